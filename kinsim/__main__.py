@@ -1,0 +1,5 @@
+"""``python -m kinsim`` runs the CLI."""
+
+from kinsim.cli import main
+
+raise SystemExit(main())

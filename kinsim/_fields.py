@@ -1,0 +1,156 @@
+"""Reading typed fields out of parsed TOML, with errors that name file and field.
+
+Shared by the model-file and scenario-file loaders so that both speak the same way:
+``<file>: <field>: <what was expected>``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from kinsim.errors import FileFieldError
+
+
+class Fields:
+    """Reads fields of one file and raises ``error_type(path, field, reason)`` on a mistake."""
+
+    def __init__(self, path: str | Path, error_type: type[FileFieldError]) -> None:
+        self.path = path
+        self.error_type = error_type
+
+    def fail(self, field: str, reason: str) -> FileFieldError:
+        """Build (not raise) the error for ``field``."""
+        return self.error_type(self.path, field, reason)
+
+    def load(self) -> dict[str, Any]:
+        """Read and parse the TOML file."""
+        try:
+            text = Path(self.path).read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise self.fail("", "file not found") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise self.fail("", f"cannot be read ({exc.__class__.__name__}: {exc})") from None
+        return self.parse(text)
+
+    def parse(self, text: str) -> dict[str, Any]:
+        """Parse TOML text; a syntax error names its line and column."""
+        try:
+            return tomllib.loads(text)
+        except tomllib.TOMLDecodeError as exc:
+            raise self.fail("", f"TOML syntax error: {exc}") from None
+
+    def keys(
+        self, table: dict[str, Any], field: str, required: Sequence[str], optional: Sequence[str]
+    ) -> None:
+        """Check that ``table`` has every required key and no unknown key."""
+        prefix = f"{field}." if field else ""
+        for key in required:
+            if key not in table:
+                raise self.fail(f"{prefix}{key}", "missing; this key is required")
+        allowed = set(required) | set(optional)
+        for key in table:
+            if key not in allowed:
+                raise self.fail(
+                    f"{prefix}{key}",
+                    f"unknown key; expected one of {', '.join(sorted(allowed))}",
+                )
+
+    def table(self, value: Any, field: str) -> dict[str, Any]:
+        """A TOML table."""
+        if not isinstance(value, dict):
+            raise self.fail(field, f"expected a table, got {_kind(value)}")
+        return value
+
+    def tables(self, value: Any, field: str, min_len: int = 1) -> list[dict[str, Any]]:
+        """An array of tables (``[[field]]``) with at least ``min_len`` entries."""
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.fail(field, f"expected an array of tables ([[{field}]]), got {_kind(value)}")
+        if len(value) < min_len:
+            raise self.fail(field, f"expected at least {min_len} entr{'y' if min_len == 1 else 'ies'}")
+        return value
+
+    def string(self, value: Any, field: str, choices: Sequence[str] | None = None) -> str:
+        """A string, optionally one of ``choices``."""
+        if not isinstance(value, str):
+            raise self.fail(field, f"expected a string, got {_kind(value)}")
+        if choices is not None and value not in choices:
+            raise self.fail(
+                field, f"expected one of {', '.join(repr(c) for c in choices)}, got {value!r}"
+            )
+        return value
+
+    def boolean(self, value: Any, field: str) -> bool:
+        """A boolean."""
+        if not isinstance(value, bool):
+            raise self.fail(field, f"expected true or false, got {_kind(value)}")
+        return value
+
+    def number(
+        self,
+        value: Any,
+        field: str,
+        *,
+        positive: bool = False,
+        nonnegative: bool = False,
+        integer: bool = False,
+    ) -> float:
+        """A finite number (TOML integer or float; booleans are refused)."""
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.fail(field, f"expected a number, got {_kind(value)}")
+        if integer and not isinstance(value, int):
+            raise self.fail(field, f"expected an integer, got {value!r}")
+        x = float(value)
+        if not math.isfinite(x):
+            raise self.fail(field, f"expected a finite number, got {value!r}")
+        if positive and x <= 0:
+            raise self.fail(field, f"expected a number > 0, got {value!r}")
+        if nonnegative and x < 0:
+            raise self.fail(field, f"expected a number >= 0, got {value!r}")
+        return x
+
+    def integer(self, value: Any, field: str, *, minimum: int | None = None) -> int:
+        """An integer, optionally ``>= minimum``."""
+        x = int(self.number(value, field, integer=True))
+        if minimum is not None and x < minimum:
+            raise self.fail(field, f"expected an integer >= {minimum}, got {x}")
+        return x
+
+    def vector(self, value: Any, field: str, length: int | None = None) -> list[float]:
+        """An array of finite numbers, optionally of a given length."""
+        if not isinstance(value, list):
+            raise self.fail(field, f"expected an array of numbers, got {_kind(value)}")
+        if length is not None and len(value) != length:
+            raise self.fail(field, f"expected an array of {length} numbers, got {len(value)}")
+        return [self.number(v, f"{field}[{i}]") for i, v in enumerate(value)]
+
+    def matrix(self, value: Any, field: str, width: int | None = None) -> list[list[float]]:
+        """A non-empty array of equal-length arrays of numbers."""
+        if not isinstance(value, list) or not value:
+            raise self.fail(field, f"expected a non-empty array of arrays, got {_kind(value)}")
+        rows = [self.vector(v, f"{field}[{i}]", width) for i, v in enumerate(value)]
+        if width is None and len({len(r) for r in rows}) != 1:
+            raise self.fail(field, "expected rows of equal length")
+        return rows
+
+    def interval(self, value: Any, field: str) -> tuple[float, float]:
+        """A ``[lower, upper]`` pair with lower <= upper."""
+        lo, hi = self.vector(value, field, 2)
+        if lo > hi:
+            raise self.fail(field, f"expected lower <= upper, got [{value[0]}, {value[1]}]")
+        return lo, hi
+
+
+def _kind(value: Any) -> str:
+    names = {
+        bool: "a boolean",
+        int: "an integer",
+        float: "a float",
+        str: "a string",
+        list: "an array",
+        dict: "a table",
+    }
+    return names.get(type(value), type(value).__name__)

@@ -1,0 +1,16 @@
+"""The one place kinsim imports MuJoCo and dm_control.
+
+``MUJOCO_GL`` must be set before either is first imported: without a display, dm_control
+otherwise warns about GLFW (an ImportError under ``-W error``). EGL renders headless.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import mujoco  # noqa: E402
+from dm_control import mjcf  # noqa: E402
+
+__all__ = ["mjcf", "mujoco"]

@@ -1,0 +1,93 @@
+"""Exceptions raised by kinsim.
+
+Every user mistake raises a subclass of :class:`KinsimError`. Each carries the data that
+explains it, and its message names the file, the field and what was expected, so that the
+CLI can print it on one line and exit with status 2.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+class KinsimError(Exception):
+    """Root of every error kinsim raises for a mistake of its user."""
+
+
+class FileFieldError(KinsimError):
+    """A value in a file (model or scenario) is wrong.
+
+    Attributes:
+        path: The file, as given by the user.
+        field: Dotted path of the offending field, e.g. ``joints[3].limits``; empty for
+            file-level problems (unreadable file, TOML syntax).
+        reason: What was expected, in words.
+    """
+
+    def __init__(self, path: str | Path, field: str, reason: str) -> None:
+        self.path = str(path)
+        self.field = field
+        self.reason = reason
+        where = f"{self.path}: {field}" if field else self.path
+        super().__init__(f"{where}: {reason}")
+
+
+class ModelFileError(FileFieldError):
+    """A robot model file (TOML) is malformed or inconsistent."""
+
+
+class ScenarioError(FileFieldError):
+    """A scenario file (TOML) is malformed or inconsistent."""
+
+
+class UnknownRobotError(KinsimError):
+    """A robot name is neither a built-in model nor a readable model file.
+
+    Attributes:
+        name: The name or path that was asked for.
+        known: The built-in robot names.
+    """
+
+    def __init__(self, name: str, known: list[str]) -> None:
+        self.name = name
+        self.known = known
+        super().__init__(
+            f"{name}: no such robot; expected a built-in name ({', '.join(known)}) "
+            "or the path of a model .toml file"
+        )
+
+
+class ShapeError(KinsimError, ValueError):
+    """An array argument has the wrong shape (e.g. ``q`` of the wrong length).
+
+    Attributes:
+        argument: Name of the argument.
+        expected: The expected shape, in words.
+        got: The shape that was given.
+    """
+
+    def __init__(self, argument: str, expected: str, got: tuple[int, ...]) -> None:
+        self.argument = argument
+        self.expected = expected
+        self.got = got
+        super().__init__(f"{argument}: expected shape {expected}, got {got}")
+
+
+class UnreachableError(KinsimError):
+    """A target that had to be reached lies outside the workspace."""
+
+
+class SimulationError(KinsimError):
+    """The MuJoCo simulation diverged or warned.
+
+    Attributes:
+        time: Simulation time [s] at which the problem was detected.
+        joint: Name of the joint most affected, or ``""`` if unknown.
+        warning: MuJoCo's warning name (e.g. ``mjWARN_BADQACC``).
+    """
+
+    def __init__(self, message: str, time: float, joint: str = "", warning: str = "") -> None:
+        self.time = time
+        self.joint = joint
+        self.warning = warning
+        super().__init__(message)
