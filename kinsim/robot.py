@@ -23,6 +23,7 @@ from kinsim.dh import (
     load_model_file,
     models_root,
 )
+from kinsim._trig import cos_sin
 from kinsim.errors import ShapeError, UnknownRobotError
 from kinsim.transforms import FloatArray
 
@@ -30,7 +31,9 @@ if TYPE_CHECKING:
     from kinsim.ik import IKBatch, IKSolution
 
 # Batches are processed in blocks of this many configurations so the working arrays stay
-# in cache; larger blocks amortise numpy's per-call overhead.
+# in cache and under malloc's mmap threshold (larger temporaries are mapped and unmapped
+# on every call, and the page faults cost more than the arithmetic); larger blocks
+# amortise numpy's per-call overhead.
 _BLOCK = 8192
 
 _Vec = Any  # a 1-D float array over the batch, or a Python float while still constant
@@ -42,15 +45,46 @@ def _frame_from_matrix(m: FloatArray) -> _Frame:
     return cols  # type: ignore[return-value]
 
 
+def _mul(a: _Vec, b: _Vec) -> _Vec:
+    """``a * b`` that keeps exact constants symbolic (0.0 absorbs, 1.0 passes through)."""
+    if isinstance(a, float):
+        if a == 0.0:
+            return 0.0
+        if a == 1.0:
+            return b
+        if a == -1.0:
+            return -b
+    if isinstance(b, float):
+        if b == 0.0:
+            return 0.0
+        if b == 1.0:
+            return a
+        if b == -1.0:
+            return -a
+    return a * b
+
+
+def _add(a: _Vec, b: _Vec) -> _Vec:
+    if isinstance(a, float) and a == 0.0:
+        return b
+    if isinstance(b, float) and b == 0.0:
+        return a
+    return a + b
+
+
+def _sub(a: _Vec, b: _Vec) -> _Vec:
+    if isinstance(b, float) and b == 0.0:
+        return a
+    if isinstance(a, float) and a == 0.0:
+        return -b
+    return a - b
+
+
 def _lincomb(u: tuple[_Vec, _Vec, _Vec], cu: float, v: tuple[_Vec, _Vec, _Vec], cv: float) -> tuple[_Vec, _Vec, _Vec]:
     """``cu*u + cv*v`` component-wise, skipping exact zeros and ones."""
 
     def one(a: _Vec, b: _Vec) -> _Vec:
-        if cv == 0.0:
-            return a if cu == 1.0 else (-a if cu == -1.0 else a * cu)
-        if cu == 0.0:
-            return b if cv == 1.0 else (-b if cv == -1.0 else b * cv)
-        return a * cu + b * cv
+        return _add(_mul(a, cu), _mul(b, cv))
 
     return (one(u[0], v[0]), one(u[1], v[1]), one(u[2], v[2]))
 
@@ -64,8 +98,7 @@ def _apply_fixed(frame: _Frame, m: FloatArray) -> _Frame:
         for k in range(3):
             acc: _Vec = 0.0
             for coef, axis in ((c0, x), (c1, y), (c2, z)):
-                if coef != 0.0:
-                    acc = acc + (axis[k] if coef == 1.0 else axis[k] * coef)
+                acc = _add(acc, _mul(axis[k], coef))
             out.append(acc)
         return (out[0], out[1], out[2])
 
@@ -73,7 +106,7 @@ def _apply_fixed(frame: _Frame, m: FloatArray) -> _Frame:
     ny = col(m[0, 1], m[1, 1], m[2, 1])
     nz = col(m[0, 2], m[1, 2], m[2, 2])
     dp = col(m[0, 3], m[1, 3], m[2, 3])
-    np_ = (p[0] + dp[0], p[1] + dp[1], p[2] + dp[2])
+    np_ = (_add(p[0], dp[0]), _add(p[1], dp[1]), _add(p[2], dp[2]))
     return (nx, ny, nz, np_)
 
 
@@ -138,27 +171,28 @@ class Robot:
         """Walk the modified-DH chain for a block; ``qt`` is ``(dof, B)``.
 
         Returns frames 0..n (``keep``) or only frame n, each as columns x, y, z, p.
+        Components that are still exact constants (0.0, 1.0) stay Python floats and cost
+        nothing, which spares most of the work of the first joints.
         """
         frame: _Frame = _frame_from_matrix(self._base)
         frames = [frame]
         for i, (ca, sa, a, d, theta, prismatic) in enumerate(self._links):
             x, y, z, p = frame
             if a != 0.0:
-                p = (p[0] + x[0] * a, p[1] + x[1] * a, p[2] + x[2] * a)
+                p = (_add(p[0], _mul(x[0], a)), _add(p[1], _mul(x[1], a)), _add(p[2], _mul(x[2], a)))
             u = _lincomb(y, ca, z, sa)
             w = _lincomb(y, -sa, z, ca)
             if prismatic:
                 ct, st = _cos_sin(theta)
                 dd: _Vec = qt[i] + d
             else:
-                ang = qt[i] + theta if theta != 0.0 else qt[i]
-                ct, st = np.cos(ang), np.sin(ang)
+                ct, st = cos_sin(qt[i] + theta if theta != 0.0 else qt[i])
                 dd = d
-            nx = (x[0] * ct + u[0] * st, x[1] * ct + u[1] * st, x[2] * ct + u[2] * st)
-            ny = (u[0] * ct - x[0] * st, u[1] * ct - x[1] * st, u[2] * ct - x[2] * st)
+            nx = tuple(_add(_mul(x[j], ct), _mul(u[j], st)) for j in range(3))
+            ny = tuple(_sub(_mul(u[j], ct), _mul(x[j], st)) for j in range(3))
             if prismatic or dd != 0.0:
-                p = (p[0] + w[0] * dd, p[1] + w[1] * dd, p[2] + w[2] * dd)
-            frame = (nx, ny, w, p)
+                p = (_add(p[0], _mul(w[0], dd)), _add(p[1], _mul(w[1], dd)), _add(p[2], _mul(w[2], dd)))
+            frame = (nx, ny, w, p)  # type: ignore[assignment]
             if keep:
                 frames.append(frame)
         return frames if keep else [frame]
