@@ -144,11 +144,61 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- view --------------------------------------------------------------------------------
+
+
+def _add_view(p: argparse.ArgumentParser) -> None:
+    p.add_argument("recording", help="a Rerun recording, e.g. logs/<scenario>.rrd")
+    p.add_argument(
+        "--summary", action="store_true", help="print the recorded summary instead of viewing"
+    )
+
+
+def _rerun_viewer() -> list[str]:
+    """The command that starts the Rerun viewer shipped with rerun-sdk."""
+    import shutil
+    from pathlib import Path
+
+    try:
+        import rerun_cli  # type: ignore[import-untyped]
+
+        bundled = Path(rerun_cli.__file__).parent / "rerun"
+        if bundled.is_file():
+            return [str(bundled)]
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if found is None:
+        raise UsageError("view: the Rerun viewer (`rerun`, from rerun-sdk) is not installed")
+    return [found]
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    import subprocess
+
+    from kinsim.record import read_recording
+
+    # Reading first turns a missing or foreign file into one line, before any window opens.
+    rec = read_recording(args.recording)
+    if args.summary:
+        print(
+            f"{rec.scenario} ({rec.robot}, kinsim {rec.kinsim_version}"
+            f"{', baseline' if rec.baseline else ''}): {args.recording}"
+        )
+        for key, value in rec.summary.items():
+            print(f"  {key:<24} {value}")
+        for event in rec.events:
+            print(f"  t = {event.time:.6g} s  {event.kind}: {event.text}")
+        return 0
+    return subprocess.call([*_rerun_viewer(), str(args.recording)])
+
+
 # -- registry ----------------------------------------------------------------------------
 
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], Handler]] = [
     ("list", "list the built-in robots", _add_list, _cmd_list),
     ("fk", "forward kinematics of one configuration", _add_fk, _cmd_fk),
+    ("view", "open a recording in the Rerun viewer", _add_view, _cmd_view),
 ]
 
 

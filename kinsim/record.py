@@ -1,0 +1,729 @@
+"""Rerun recordings of a scenario run: write them (columnar, atomic) and read them back.
+
+This module holds no kinematics: it receives the finished arrays of a run (:class:`RunData`)
+and writes them, one ``send_columns`` call per entity, to ``logs/<scenario>.rrd``. The one
+conversion it does is representational: rotation matrices to quaternions and kinsim's
+``wxyz`` order to Rerun's ``xyzw`` (in :func:`_rerun_quat`, the only place).
+
+Entity paths (no leading slash; the timeline is ``sim_time``, a duration in seconds):
+
+===============================  ==================================================================
+``world``                        static view coordinates (right-handed, z up)
+``world/bodies/<body>``          ``Transform3D`` world_T_body over time (stored as float32)
+``world/bodies/<body>/geoms/<i>`` static geometry in the body frame (``world/geoms/<i>`` for world)
+``world/target``                 ``Points3D``, one Cartesian target per time (Cartesian paths only)
+``world/tool_cmd``               ``Points3D``, FK of the joint commands [m]
+``world/tool_sim``               ``Points3D``, simulated tool site [m]
+``world/paths/{target,tool_cmd,tool_sim}``  static ``LineStrips3D`` of the whole paths
+``joints/q_cmd``                 ``Scalars`` (T, n): commanded joint values [rad | m]
+``joints/q_sim``                 ``Scalars`` (T, n): simulated joint values [rad | m]
+``errors/<name>``                ``Scalars`` (T,): consistency [m], tracking [m],
+                                 tracking_rot [rad], task [m]
+``singularity/manipulability``   ``Scalars`` (T,): Yoshikawa manipulability
+``events/branch_switch``         ``TextLog`` at the times the IK branch switched
+``events/unreachable``           ``TextLog`` at the times of unreachable samples
+``meta/run``                     static JSON: scenario, robot, kinsim version, names, mode
+``meta/scenario``                static text: the scenario's TOML source
+``meta/summary``                 static JSON: the reported figures (max errors, verdict, ...)
+===============================  ==================================================================
+
+A baseline recording (``baseline=True``) keeps only ``joints/*``, ``errors/*``,
+``singularity/*``, ``events/*`` and ``meta/*``, decimated to at most
+:data:`BASELINE_MAX_SAMPLES` samples (the last sample always kept); scalars stay float64.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import tempfile
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import numpy.typing as npt
+
+from kinsim.errors import KinsimError, ShapeError
+
+FloatArray = npt.NDArray[np.float64]
+
+APP_ID = "kinsim"
+TIMELINE = "sim_time"
+
+WORLD = "world"
+BODIES = "world/bodies"
+WORLD_GEOMS = "world/geoms"
+TARGET = "world/target"
+TOOL_CMD = "world/tool_cmd"
+TOOL_SIM = "world/tool_sim"
+PATHS = "world/paths"
+Q_CMD = "joints/q_cmd"
+Q_SIM = "joints/q_sim"
+ERRORS = "errors"
+ERROR_NAMES = ("consistency", "tracking", "tracking_rot", "task")
+MANIPULABILITY = "singularity/manipulability"
+EVENTS = "events"
+EVENT_KINDS = ("branch_switch", "unreachable")
+META_RUN = "meta/run"
+META_SCENARIO = "meta/scenario"
+META_SUMMARY = "meta/summary"
+
+BASELINE_MAX_SAMPLES = 400
+"""A baseline keeps at most this many time samples of each series."""
+
+GEOM_KINDS = ("plane", "sphere", "capsule", "ellipsoid", "cylinder", "box")
+_PLANE_HALF_EXTENT = 2.0  # [m] drawn size of an infinite MuJoCo plane (size 0)
+
+
+def error_entity(name: str) -> str:
+    """Entity path of one error series, e.g. ``errors/tracking``."""
+    return f"{ERRORS}/{name}"
+
+
+def event_entity(kind: str) -> str:
+    """Entity path of one event kind, e.g. ``events/unreachable``."""
+    return f"{EVENTS}/{kind}"
+
+
+def body_entity(body: str) -> str:
+    """Entity path of a body's world pose, e.g. ``world/bodies/link3``."""
+    import rerun as rr
+
+    return f"{BODIES}/{rr.escape_entity_path_part(body)}"
+
+
+# -- data handed over by the runner ---------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Geom:
+    """Static geometry attached to a body (MuJoCo geom semantics).
+
+    Attributes:
+        body: Name of the body it is attached to; ``""`` for the world.
+        kind: ``"plane" | "sphere" | "capsule" | "ellipsoid" | "cylinder" | "box"``.
+        size: MuJoCo ``geom_size`` [m]: radius / (radius, half-length) / half-sizes.
+        pos: Position in the body frame [m].
+        quat: Orientation in the body frame, unit quaternion ``wxyz``.
+        rgba: Colour, each channel in [0, 1].
+        name: The geom's name, ``""`` if it has none.
+    """
+
+    body: str
+    kind: str
+    size: tuple[float, float, float]
+    pos: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    rgba: tuple[float, float, float, float] = (0.7, 0.7, 0.7, 1.0)
+    name: str = ""
+
+    def __post_init__(self) -> None:
+        if self.kind not in GEOM_KINDS:
+            raise ValueError(
+                f"Geom.kind: expected one of {', '.join(GEOM_KINDS)}, got {self.kind!r}"
+            )
+
+
+_MJ_GEOM_KINDS = {
+    "mjGEOM_PLANE": "plane",
+    "mjGEOM_SPHERE": "sphere",
+    "mjGEOM_CAPSULE": "capsule",
+    "mjGEOM_ELLIPSOID": "ellipsoid",
+    "mjGEOM_CYLINDER": "cylinder",
+    "mjGEOM_BOX": "box",
+}
+
+
+def geoms_from_model(model: Any) -> tuple[Geom, ...]:
+    """The primitive geoms of a compiled ``mujoco.MjModel`` (meshes and height fields skipped).
+
+    Args:
+        model: A compiled MuJoCo model.
+
+    Returns:
+        One :class:`Geom` per primitive geom, in model order; ``body`` is ``""`` for the world.
+    """
+    from kinsim._mujoco import mujoco
+
+    kinds = {int(getattr(mujoco.mjtGeom, k)): v for k, v in _MJ_GEOM_KINDS.items()}
+    out: list[Geom] = []
+    for i in range(model.ngeom):
+        kind = kinds.get(int(model.geom_type[i]))
+        if kind is None:
+            continue
+        body_id = int(model.geom_bodyid[i])
+        out.append(
+            Geom(
+                body="" if body_id == 0 else model.body(body_id).name,
+                kind=kind,
+                size=_floats3(model.geom_size[i]),
+                pos=_floats3(model.geom_pos[i]),
+                quat=_floats4(model.geom_quat[i]),
+                rgba=_floats4(model.geom_rgba[i]),
+                name=model.geom(i).name,
+            )
+        )
+    return tuple(out)
+
+
+def _floats3(v: Any) -> tuple[float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]))
+
+
+def _floats4(v: Any) -> tuple[float, float, float, float]:
+    return (float(v[0]), float(v[1]), float(v[2]), float(v[3]))
+
+
+@dataclass(frozen=True)
+class Event:
+    """A marker on the timeline.
+
+    Attributes:
+        time: Simulation time [s].
+        kind: ``"branch_switch"`` or ``"unreachable"``.
+        text: What happened, in words.
+    """
+
+    time: float
+    kind: Literal["branch_switch", "unreachable"]
+    text: str = ""
+
+
+def _readonly(a: Any, dtype: type = np.float64) -> FloatArray:
+    view: FloatArray = np.asarray(a, dtype=dtype).view()
+    view.flags.writeable = False
+    return view
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """The finished arrays of one run, SI units; arrays are stored as read-only views.
+
+    Attributes:
+        scenario: Scenario name.
+        robot: Robot name.
+        scenario_source: TOML text of the scenario (metadata).
+        time: ``(T,)`` simulation time [s], non-decreasing.
+        joint_names: ``n`` joint names.
+        q_cmd: ``(T, n)`` commanded joint values [rad | m].
+        q_sim: ``(T, n)`` simulated joint values [rad | m].
+        body_names: ``nb`` body names.
+        body_poses: ``(T, nb, 4, 4)`` world_T_body from the simulation.
+        geoms: Static geometry attached to bodies.
+        target_path: ``(T, 3)`` Cartesian targets [m]; ``None`` for joint-space paths.
+        tool_cmd: ``(T, 3)`` FK of the commands [m].
+        tool_sim: ``(T, 3)`` simulated tool site [m].
+        errors: ``(T,)`` series by name: ``consistency`` [m], ``tracking`` [m],
+            ``tracking_rot`` [rad], ``task`` [m] (optional).
+        manipulability: ``(T,)`` manipulability measure.
+        events: Branch switches and unreachable samples.
+        summary: The reported figures (max errors, verdict, ...).
+    """
+
+    scenario: str
+    robot: str
+    scenario_source: str
+    time: FloatArray
+    joint_names: tuple[str, ...]
+    q_cmd: FloatArray
+    q_sim: FloatArray
+    body_names: tuple[str, ...]
+    body_poses: FloatArray
+    geoms: tuple[Geom, ...]
+    target_path: FloatArray | None
+    tool_cmd: FloatArray
+    tool_sim: FloatArray
+    errors: Mapping[str, FloatArray]
+    manipulability: FloatArray
+    events: tuple[Event, ...] = ()
+    summary: Mapping[str, float | int | str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        time = _readonly(self.time)
+        n_t, n, nb = time.shape[0], len(self.joint_names), len(self.body_names)
+        _check("RunData.time", "(T,)", time, (n_t,))
+        set_(self, "time", time)
+        if n_t > 1 and np.any(np.diff(time) < 0):
+            raise ValueError("RunData.time: expected non-decreasing times")
+        for name, shape in (
+            ("q_cmd", (n_t, n)),
+            ("q_sim", (n_t, n)),
+            ("body_poses", (n_t, nb, 4, 4)),
+            ("tool_cmd", (n_t, 3)),
+            ("tool_sim", (n_t, 3)),
+            ("manipulability", (n_t,)),
+        ):
+            arr = _readonly(getattr(self, name))
+            _check(f"RunData.{name}", str(shape), arr, shape)
+            set_(self, name, arr)
+        if self.target_path is not None:
+            target = _readonly(self.target_path)
+            _check("RunData.target_path", f"({n_t}, 3)", target, (n_t, 3))
+            set_(self, "target_path", target)
+        errors = {}
+        for key, series in self.errors.items():
+            arr = _readonly(series)
+            _check(f"RunData.errors[{key!r}]", f"({n_t},)", arr, (n_t,))
+            errors[key] = arr
+        set_(self, "errors", errors)
+        set_(self, "summary", dict(self.summary))
+        set_(self, "joint_names", tuple(self.joint_names))
+        set_(self, "body_names", tuple(self.body_names))
+        known = {*self.body_names, ""}
+        for g in self.geoms:
+            if g.body not in known:
+                raise ValueError(f"RunData.geoms: geom on unknown body {g.body!r}")
+        for e in self.events:
+            if e.kind not in EVENT_KINDS:
+                raise ValueError(f"RunData.events: expected kind in {EVENT_KINDS}, got {e.kind!r}")
+
+
+def _check(argument: str, expected: str, arr: FloatArray, shape: tuple[int, ...]) -> None:
+    if arr.shape != shape:
+        raise ShapeError(argument, expected, arr.shape)
+
+
+# -- writing ---------------------------------------------------------------------------------
+
+
+class RecordingError(KinsimError):
+    """A recording cannot be written, read or shown (missing file, not an .rrd, no viewer)."""
+
+
+def _rerun_quat(quat_wxyz: FloatArray) -> FloatArray:
+    """kinsim's ``wxyz`` quaternions to Rerun's ``xyzw``; the only reordering in kinsim."""
+    return np.ascontiguousarray(np.roll(quat_wxyz, -1, axis=-1))
+
+
+def _kinsim_quat(quat_xyzw: FloatArray) -> FloatArray:
+    """Rerun's ``xyzw`` quaternions back to kinsim's ``wxyz`` (inverse of :func:`_rerun_quat`)."""
+    return np.roll(quat_xyzw, 1, axis=-1)
+
+
+def baseline_indices(n_samples: int, max_samples: int = BASELINE_MAX_SAMPLES) -> npt.NDArray[Any]:
+    """Sample indices a baseline keeps: every k-th sample plus the last one."""
+    if n_samples == 0:
+        return np.zeros(0, dtype=np.intp)
+    stride = max(1, math.ceil(n_samples / max_samples))
+    return np.unique(np.r_[np.arange(0, n_samples, stride), n_samples - 1])
+
+
+def default_blueprint(baseline: bool = False) -> Any:
+    """The default Rerun layout: 3D view beside joints, errors, singularity and events."""
+    import rerun.blueprint as rrb
+
+    plots = rrb.Vertical(
+        rrb.TimeSeriesView(origin="joints", name="joints"),
+        rrb.TimeSeriesView(origin=ERRORS, name="errors"),
+        rrb.TimeSeriesView(origin="singularity", name="manipulability"),
+        rrb.TextLogView(origin=EVENTS, name="events"),
+    )
+    if baseline:
+        return rrb.Blueprint(plots, collapse_panels=True)
+    return rrb.Blueprint(
+        rrb.Horizontal(rrb.Spatial3DView(origin=WORLD, name="robot"), plots, column_shares=[3, 2]),
+        collapse_panels=True,
+    )
+
+
+def _kinsim_version() -> str:
+    from kinsim import __version__
+
+    return str(__version__)
+
+
+def write_recording(
+    data: RunData, path: str | Path, *, spawn: bool = False, baseline: bool = False
+) -> Path:
+    """Write ``data`` to a Rerun ``.rrd`` file atomically (temp file + ``os.replace``).
+
+    Args:
+        data: The finished arrays of one run.
+        path: Destination, e.g. ``logs/<scenario>.rrd``; its folder is created.
+        spawn: Also stream the recording to a newly spawned Rerun viewer.
+        baseline: Write a compact baseline (joints, errors, events, metadata; decimated).
+
+    Returns:
+        The path written.
+
+    Raises:
+        RecordingError: The file cannot be written, or the viewer cannot be started.
+    """
+    import rerun as rr
+
+    path = Path(path)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise RecordingError(f"{path}: cannot write the recording: {exc.strerror}") from None
+    os.close(fd)
+    tmp = Path(tmp_name)
+    blueprint = default_blueprint(baseline)
+    rec = rr.RecordingStream(APP_ID)
+    try:
+        rec.save(tmp, default_blueprint=blueprint)
+        _log_run(rec, data, baseline)
+        rec.flush()
+        rec.disconnect()
+        os.replace(tmp, path)
+    except BaseException:
+        # Ctrl-C or any failure: leave no half-written file behind, keep the old one.
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        raise
+    if spawn:
+        _stream_to_viewer(data, baseline, rec.get_recording_id(), blueprint)
+    return path
+
+
+def _stream_to_viewer(data: RunData, baseline: bool, recording_id: str, blueprint: Any) -> None:
+    """Send the same recording to a freshly spawned viewer (after the file is safe)."""
+    import rerun as rr
+
+    live = rr.RecordingStream(APP_ID, recording_id=recording_id)
+    try:
+        live.spawn(default_blueprint=blueprint)
+        _log_run(live, data, baseline)
+        live.flush(timeout_sec=10.0)
+    except (RuntimeError, OSError) as exc:
+        raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
+    finally:
+        live.disconnect()
+
+
+def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
+    """Log every entity of ``data``: static parts once, series as columns."""
+    import rerun as rr
+
+    keep = baseline_indices(len(data.time)) if baseline else slice(None)
+    time = data.time[keep]
+    index = [rr.TimeColumn(TIMELINE, duration=time)]
+
+    meta = {
+        "scenario": data.scenario,
+        "robot": data.robot,
+        "kinsim_version": _kinsim_version(),
+        "joint_names": list(data.joint_names),
+        "body_names": list(data.body_names),
+        "baseline": baseline,
+        "samples": len(data.time),
+    }
+    rec.send_recording_name(data.scenario)
+    rec.send_property(
+        "kinsim",
+        rr.AnyValues(
+            scenario=data.scenario,
+            robot=data.robot,
+            kinsim_version=meta["kinsim_version"],
+            mode="baseline" if baseline else "full",
+        ),
+    )
+    rec.log(META_RUN, rr.TextDocument(json.dumps(meta), media_type="text/plain"), static=True)
+    rec.log(
+        META_SCENARIO, rr.TextDocument(data.scenario_source, media_type="text/plain"), static=True
+    )
+    rec.log(
+        META_SUMMARY,
+        rr.TextDocument(json.dumps(data.summary), media_type="text/plain"),
+        static=True,
+    )
+
+    for entity, q in ((Q_CMD, data.q_cmd), (Q_SIM, data.q_sim)):
+        label = entity.rsplit("/", 1)[1]
+        rec.log(
+            entity, rr.SeriesLines(names=[f"{label} {j}" for j in data.joint_names]), static=True
+        )
+        if q.shape[1]:
+            rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=q[keep]))
+    for name, series in data.errors.items():
+        rec.send_columns(
+            error_entity(name), indexes=index, columns=rr.Scalars.columns(scalars=series[keep])
+        )
+    rec.send_columns(
+        MANIPULABILITY, indexes=index, columns=rr.Scalars.columns(scalars=data.manipulability[keep])
+    )
+    for kind in EVENT_KINDS:
+        events = [e for e in data.events if e.kind == kind]
+        if events:
+            rec.send_columns(
+                event_entity(kind),
+                indexes=[rr.TimeColumn(TIMELINE, duration=[e.time for e in events])],
+                columns=rr.TextLog.columns(
+                    text=[e.text or kind for e in events], level=["WARN"] * len(events)
+                ),
+            )
+    if not baseline:
+        _log_world(rec, data, index)
+
+
+def _log_world(rec: Any, data: RunData, index: list[Any]) -> None:
+    """The 3D part: geometry, body poses over time, target and tool paths."""
+    import rerun as rr
+
+    from kinsim.transforms import matrix_to_quat
+
+    rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
+    quats = _rerun_quat(matrix_to_quat(data.body_poses[..., :3, :3]))
+    for b, body in enumerate(data.body_names):
+        rec.send_columns(
+            body_entity(body),
+            indexes=index,
+            columns=rr.Transform3D.columns(
+                translation=np.ascontiguousarray(data.body_poses[:, b, :3, 3]),
+                quaternion=np.ascontiguousarray(quats[:, b]),
+            ),
+        )
+    for i, g in enumerate(data.geoms):
+        parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
+        entity = f"{parent}/{i}"
+        quat = rr.Quaternion(xyzw=_rerun_quat(np.array(g.quat)))
+        rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
+        rec.log(entity, _shape(g), static=True)
+    paths = {"target": data.target_path, "tool_cmd": data.tool_cmd, "tool_sim": data.tool_sim}
+    colors = {"target": (230, 60, 60), "tool_cmd": (60, 120, 230), "tool_sim": (60, 190, 90)}
+    for name, xyz in paths.items():
+        if xyz is None:
+            continue
+        rec.log(f"{PATHS}/{name}", rr.LineStrips3D([xyz], colors=[colors[name]]), static=True)
+        rec.log(
+            f"{WORLD}/{name}",
+            rr.Points3D.from_fields(colors=[colors[name]], radii=[0.01]),
+            static=True,
+        )
+        rec.send_columns(
+            f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
+        )
+
+
+def _shape(g: Geom) -> Any:
+    """The Rerun archetype drawing one geom in its own frame."""
+    import rerun as rr
+
+    rgba = [round(255 * c) for c in g.rgba]
+    style: dict[str, Any] = {"colors": [rgba], "fill_mode": "solid", "labels": [g.name or g.kind]}
+    s = g.size
+    if g.kind == "box":
+        return rr.Boxes3D(half_sizes=[s], **style)
+    if g.kind == "plane":
+        hx = s[0] or _PLANE_HALF_EXTENT
+        hy = s[1] or _PLANE_HALF_EXTENT
+        return rr.Boxes3D(half_sizes=[(hx, hy, 0.0)], **style)
+    if g.kind == "sphere":
+        return rr.Ellipsoids3D(half_sizes=[(s[0], s[0], s[0])], **style)
+    if g.kind == "ellipsoid":
+        return rr.Ellipsoids3D(half_sizes=[s], **style)
+    if g.kind == "cylinder":
+        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], **style)
+    # Rerun's capsule runs from z = 0 to z = length; MuJoCo's is centred on the frame.
+    return rr.Capsules3D(
+        lengths=[2 * s[1]], radii=[s[0]], translations=[(0.0, 0.0, -s[1])], **style
+    )
+
+
+# -- reading ---------------------------------------------------------------------------------
+
+
+@dataclass(frozen=True, eq=False)
+class Series:
+    """One entity's values over time.
+
+    Attributes:
+        time: ``(T,)`` [s], sorted.
+        values: Scalars ``(T, k)`` (``(T,)`` for ``errors/*`` and ``singularity/*``),
+            points ``(T, 3)``, body poses ``(T, 4, 4)``, text ``(T,)`` of str.
+    """
+
+    time: FloatArray
+    values: npt.NDArray[Any]
+
+
+@dataclass(frozen=True, eq=False)
+class Recording:
+    """A recording read back from an ``.rrd`` file.
+
+    Attributes:
+        path: The file.
+        scenario: Scenario name.
+        robot: Robot name.
+        kinsim_version: Version of kinsim that wrote it.
+        baseline: Whether it is a compact baseline recording.
+        joint_names: Joint names (columns of ``joints/*``).
+        body_names: Body names.
+        scenario_source: TOML source of the scenario.
+        summary: The reported figures, as written.
+        series: Entity path (no leading slash) -> :class:`Series`, for every temporal entity.
+        entities: Every entity path in the recording, static ones included.
+        static: Entity path -> component (e.g. ``Boxes3D:half_sizes``) -> ``(1, k, ...)`` array,
+            for the static data (geometry, metadata, styles).
+        events: Branch switches and unreachable samples, by time.
+    """
+
+    path: Path
+    scenario: str
+    robot: str
+    kinsim_version: str
+    baseline: bool
+    joint_names: tuple[str, ...]
+    body_names: tuple[str, ...]
+    scenario_source: str
+    summary: dict[str, Any]
+    series: dict[str, Series]
+    entities: frozenset[str]
+    static: dict[str, dict[str, npt.NDArray[Any]]]
+    events: tuple[Event, ...]
+
+    def __getitem__(self, entity: str) -> Series:
+        return self.series[entity]
+
+    def __contains__(self, entity: object) -> bool:
+        return entity in self.series
+
+
+def _list_column(col: Any) -> tuple[npt.NDArray[Any], npt.NDArray[Any]] | None:
+    """A Rerun list column as (flat values, per-row lengths); ``None`` if nested deeper."""
+    import pyarrow as pa  # type: ignore[import-untyped]
+
+    if isinstance(col, pa.ChunkedArray):
+        col = col.combine_chunks()
+    if not (pa.types.is_list(col.type) or pa.types.is_large_list(col.type)):
+        return None
+    lengths = np.asarray(col.value_lengths().fill_null(0))
+    flat = col.flatten()
+    if pa.types.is_fixed_size_list(flat.type):
+        width = flat.type.list_size
+        return np.asarray(flat.flatten()).reshape(-1, width), lengths
+    if pa.types.is_string(flat.type) or pa.types.is_large_string(flat.type):
+        return np.array(flat.to_pylist(), dtype=object), lengths
+    if pa.types.is_integer(flat.type) or pa.types.is_floating(flat.type):
+        return np.asarray(flat), lengths
+    return None
+
+
+def _per_row(flat: npt.NDArray[Any], lengths: npt.NDArray[Any], what: str) -> npt.NDArray[Any]:
+    if len(lengths) and np.any(lengths != lengths[0]):
+        raise RecordingError(f"{what}: expected the same number of values in every row")
+    k = int(lengths[0]) if len(lengths) else 0
+    return flat.reshape(len(lengths), k, *flat.shape[1:])
+
+
+def read_recording(path: str | Path) -> Recording:
+    """Read a kinsim recording back (built on ``rerun.chunk.RrdReader``).
+
+    Args:
+        path: An ``.rrd`` file written by :func:`write_recording`.
+
+    Returns:
+        The metadata, the summary and every time series, keyed by entity path.
+
+    Raises:
+        RecordingError: The file is missing or is not a kinsim recording.
+    """
+    from rerun.chunk import RrdReader
+
+    path = Path(path)
+    if not path.is_file():
+        raise RecordingError(f"{path}: no such recording file")
+    try:
+        chunks = list(RrdReader(path).stream())
+    except (ValueError, OSError, RuntimeError) as exc:
+        raise RecordingError(f"{path}: not a readable Rerun recording ({exc})") from None
+
+    static: dict[str, dict[str, npt.NDArray[Any]]] = {}
+    parts: dict[str, list[tuple[npt.NDArray[Any], dict[str, npt.NDArray[Any]]]]] = {}
+    for chunk in chunks:
+        entity = chunk.entity_path.lstrip("/")
+        batch = chunk.to_record_batch()
+        comps = {}
+        for name in batch.schema.names:
+            column = _list_column(batch.column(name)) if ":" in name else None
+            if column is not None:
+                comps[name] = _per_row(*column, f"{path}: {entity} {name}")
+        if chunk.is_static or TIMELINE not in batch.schema.names:
+            static.setdefault(entity, {}).update(comps)
+            continue
+        t_ns = np.asarray(batch.column(TIMELINE).cast("int64"))
+        parts.setdefault(entity, []).append((t_ns, comps))
+
+    def text(entity: str) -> str:
+        try:
+            return str(static[entity]["TextDocument:text"][0, 0])
+        except KeyError:
+            raise RecordingError(f"{path}: {entity}: missing; not a kinsim recording") from None
+
+    meta = json.loads(text(META_RUN))
+    series: dict[str, Series] = {}
+    events: list[Event] = []
+    for entity, pieces in parts.items():
+        t_ns = np.concatenate([p[0] for p in pieces])
+        order = np.argsort(t_ns, kind="stable")
+        comps = {
+            k: np.concatenate([p[1][k] for p in pieces if k in p[1]])[order] for k in pieces[0][1]
+        }
+        time = t_ns[order] / 1e9
+        values = _entity_values(entity, comps)
+        if values is None:
+            continue
+        series[entity] = Series(time=time, values=values)
+        kind = entity.removeprefix(EVENTS + "/")
+        if entity.startswith(EVENTS + "/") and kind in EVENT_KINDS:
+            events += [Event(float(t), kind, str(s)) for t, s in zip(time, values, strict=True)]  # type: ignore[arg-type]
+    events.sort(key=lambda e: e.time)
+    return Recording(
+        path=path,
+        scenario=str(meta["scenario"]),
+        robot=str(meta["robot"]),
+        kinsim_version=str(meta["kinsim_version"]),
+        baseline=bool(meta["baseline"]),
+        joint_names=tuple(meta["joint_names"]),
+        body_names=tuple(meta["body_names"]),
+        scenario_source=text(META_SCENARIO),
+        summary=json.loads(text(META_SUMMARY)),
+        series=series,
+        entities=frozenset(static) | frozenset(parts),
+        static=static,
+        events=tuple(events),
+    )
+
+
+
+def _entity_values(entity: str, comps: dict[str, npt.NDArray[Any]]) -> npt.NDArray[Any] | None:
+    """The documented value array of one temporal entity."""
+    if "Scalars:scalars" in comps:
+        v = comps["Scalars:scalars"].astype(np.float64)
+        if entity.startswith("joints/"):
+            return v
+        return v[:, 0] if v.shape[1] == 1 else v
+    if "Points3D:positions" in comps:
+        return comps["Points3D:positions"][:, 0].astype(np.float64)
+    if "Transform3D:translation" in comps and "Transform3D:quaternion" in comps:
+        from kinsim.transforms import quat_to_matrix
+
+        n = comps["Transform3D:translation"].shape[0]
+        pose = np.tile(np.eye(4), (n, 1, 1))
+        pose[:, :3, :3] = quat_to_matrix(_kinsim_quat(comps["Transform3D:quaternion"][:, 0]))
+        pose[:, :3, 3] = comps["Transform3D:translation"][:, 0]
+        return pose
+    if "TextLog:text" in comps:
+        return comps["TextLog:text"][:, 0]
+    return None
+
+
+def run_series(data: RunData) -> dict[str, Series]:
+    """The series of ``data`` under the entity paths a recording of it would have.
+
+    Lets a fresh run be compared with a recording without writing it first.
+    """
+    t = data.time
+    out = {Q_CMD: Series(t, data.q_cmd), Q_SIM: Series(t, data.q_sim)}
+    out.update({error_entity(k): Series(t, v) for k, v in data.errors.items()})
+    out[MANIPULABILITY] = Series(t, data.manipulability)
+    out[TOOL_CMD] = Series(t, data.tool_cmd)
+    out[TOOL_SIM] = Series(t, data.tool_sim)
+    if data.target_path is not None:
+        out[TARGET] = Series(t, data.target_path)
+    return out
