@@ -193,11 +193,158 @@ def _cmd_view(args: argparse.Namespace) -> int:
     return subprocess.call([*_rerun_viewer(), str(args.recording)])
 
 
+# -- build / check (MJCF generation and the MuJoCo consistency check) --------------------
+
+
+def _add_build(p: argparse.ArgumentParser) -> None:
+    p.add_argument("robots", nargs="*", metavar="ROBOT", help="built-in robots (default: all)")
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; fail (exit 1) naming every committed file that differs",
+    )
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    from kinsim.dh import builtin_robot_names
+    from kinsim.mjcf import BuildCheckError, build
+
+    known = builtin_robot_names()
+    for name in args.robots:
+        if name not in known:
+            raise UsageError(f"{name}: not a built-in robot; expected one of {', '.join(known)}")
+    try:
+        results = build(args.robots or None, check=args.check)
+    except BuildCheckError as exc:
+        print(f"kinsim: build --check: {exc}", file=sys.stderr)
+        return 1
+    for r in results:
+        state = ("up to date" if not r.changed else "written") if not args.check else "ok"
+        print(f"{r.path}: {state}")
+    return 0
+
+
+def _add_check(p: argparse.ArgumentParser) -> None:
+    _robot_arg(p)
+    p.add_argument("--samples", type=int, default=10_000, help="random configurations")
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _cmd_check(args: argparse.Namespace) -> int:
+    from kinsim.compare import consistency
+    from kinsim.robot import load_robot
+
+    if args.samples < 1:
+        raise UsageError(f"--samples: expected a positive integer, got {args.samples}")
+    result = consistency(load_robot(args.robot), samples=args.samples, seed=args.seed)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+    else:
+        verdict = "PASS" if result.passed else "FAIL"
+        print(f"{result.robot}: {result.samples} random configurations, MuJoCo vs analytic")
+        print(f"  max position error [m]      : {result.position_error:.3e}")
+        print(f"  max rotation error [rad]    : {result.rotation_error:.3e}")
+        print(f"  max Jacobian error          : {result.jacobian_error:.3e}")
+        print(f"  max twist error [m/s, rad/s]: {result.twist_error:.3e}")
+        print(f"  verdict (<= {result.tolerance:g}): {verdict}  ({result.seconds:.3f} s)")
+    return 0 if result.passed else 1
+
+
+# -- run ---------------------------------------------------------------------------------
+
+
+def _add_run(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "scenarios", nargs="*", help="scenario .toml files (default: every file in scenarios/)"
+    )
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
+    p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
+    p.add_argument(
+        "--baseline",
+        action="store_true",
+        help="compare every run with its committed baseline (scenarios/baselines/<name>.rrd)",
+    )
+    p.add_argument(
+        "--update-baseline", action="store_true", help="rewrite the committed baselines"
+    )
+    p.add_argument(
+        "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
+    )
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from kinsim.runner import run_scenario, summary_table
+    from kinsim.scenario import load_scenario, scenario_files
+
+    files = [Path(s) for s in args.scenarios] or scenario_files()
+    if not files:
+        raise UsageError("run: no scenario files given and none found in scenarios/")
+    # Validate every file before running any, so a typo in the last one costs no time.
+    scenarios = [load_scenario(f) for f in files]
+    logs = None if args.no_record else Path(args.logs)
+    if logs is not None:
+        logs.mkdir(parents=True, exist_ok=True)
+    base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
+    results = []
+    problems: list[str] = []
+    from tqdm import tqdm
+
+    bar = tqdm(scenarios, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
+    for sc in bar:
+        bar.set_postfix_str(sc.name)
+        res = run_scenario(sc, logs, spawn=args.spawn)
+        results.append(res)
+        if args.update_baseline:
+            from kinsim.record import write_recording
+
+            base_dir.mkdir(parents=True, exist_ok=True)
+            write_recording(res.data, base_dir / f"{sc.name}.rrd", baseline=True)
+        elif args.baseline:
+            from kinsim.baseline import compare_to_baseline
+
+            diffs = compare_to_baseline(
+                res.data, base_dir / f"{sc.name}.rrd", ignore_summary=_TIMING_KEYS
+            )
+            problems.extend(str(d) for d in diffs)
+    bar.close()
+    if args.json:
+        out: dict[str, Any] = {"results": [r.as_dict() for r in results]}
+        if args.baseline:
+            out["baseline_differences"] = problems
+        print(json.dumps(out, indent=2))
+    else:
+        print(summary_table(results))
+        for r in results:
+            for reason in r.reasons:
+                print(f"{r.name}: {reason}")
+        for line in problems:
+            print(f"baseline: {line}")
+        if args.baseline and not problems:
+            print(f"baseline: all {len(results)} runs match {base_dir}")
+    ok = all(r.ok for r in results) and not problems
+    return 0 if ok else 1
+
+
+_TIMING_KEYS = ("wall_time", "record_time")
+
+
+def _baseline_dir(first: Any) -> Any:
+    return first.resolve().parent / "baselines"
+
+
 # -- registry ----------------------------------------------------------------------------
 
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], Handler]] = [
     ("list", "list the built-in robots", _add_list, _cmd_list),
     ("fk", "forward kinematics of one configuration", _add_fk, _cmd_fk),
+    ("build", "regenerate the MuJoCo models (or --check them)", _add_build, _cmd_build),
+    ("check", "compare analytic kinematics with MuJoCo", _add_check, _cmd_check),
+    ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", _add_run, _cmd_run),
     ("view", "open a recording in the Rerun viewer", _add_view, _cmd_view),
 ]
 

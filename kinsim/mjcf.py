@@ -1,0 +1,523 @@
+"""DH table -> MuJoCo model (MJCF) with dm_control.mjcf; the committed ``models/`` files.
+
+The body tree follows the table brought to the modified convention (an exact regrouping,
+see :meth:`kinsim.dh.DHTable.to_modified`): body *k* is modified DH frame *k*, placed in
+its parent at ``Rx(alpha_{k-1}) Dx(a_{k-1}) Rz(theta_k) Dz(d_k)``, and joint *k* (hinge or
+slide) lies on the body's own z axis at its origin. ``qpos`` is therefore exactly the DH
+joint vector that :meth:`kinsim.robot.Robot.fk` takes (``ref`` is 0; offsets are baked into
+the body frames). Sites ``frame0`` ... ``frameN`` sit at the table's own DH frames (for a
+standard table, ``Dx(a_k) Rx(alpha_k)`` past body *k*), ``tool`` at the tool frame.
+
+Dynamics: every body carries a motor mass at its joint and capsule links to the next
+origin (explicit inertials, so geoms do not change the masses); joints have armature.
+One ``position`` actuator per joint (``ctrlrange`` = joint range) with
+``kp = M_jj w^2`` and ``kv = 2 zeta M_jj w``, where ``M_jj`` is the joint-space inertia at
+the home keyframe, so every joint servo has the same bandwidth ``w`` [rad/s] and damping
+ratio ``zeta`` (:class:`SimSettings`). Bodies have ``gravcomp="1"``. Collision geoms
+(group 3) are the link capsules, shortened by their radius at each end so that links meeting
+at a joint do not touch; visual geoms (group 2) never collide. Robot geoms collide with the
+world (floor, obstacles: ``contype`` 1) but not with each other in the dynamics
+(``contype`` 2 / ``conaffinity`` 1); :class:`kinsim.sim.Simulation` checks self-contact
+separately.
+
+Public functions: :func:`robot_model` (an ``mjcf.RootElement``), :func:`robot_xml` and
+:func:`scene_xml` (the file texts), :func:`build` (write or ``--check`` the committed
+files). Floats are written at full (round-trip) precision, angles in radians.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinsim._mujoco import mjcf, mujoco
+from kinsim.dh import Convention, _cos_sin, builtin_robot_names
+from kinsim.errors import KinsimError
+from kinsim.robot import Robot, load_robot
+from kinsim.transforms import FloatArray, matrix_to_quat
+
+# Linear mass density of a link [kg/m] and the motor mass at each joint [kg]: a light
+# aluminium arm; the numbers only have to make the dynamics plausible.
+_LINK_DENSITY = 6.0
+_MOTOR_MASS = 1.0
+_ARMATURE_R = 0.01  # rotor inertia reflected through the gear [kg m^2]
+_ARMATURE_P = 0.5  # reflected drive mass of a slide [kg]
+
+
+@dataclass(frozen=True)
+class SimSettings:
+    """Physics settings written into the model and used by :class:`kinsim.sim.Simulation`.
+
+    The defaults meet the tracking target (PUMA 560, 0.5 rad sines at 0.5 Hz on every
+    joint, gravity on: tool within 1 mm of FK of the commands after 0.2 s).
+
+    Attributes:
+        timestep: Physics step [s].
+        gravity: Gravity on (-9.81 m/s^2 along world z); bodies are gravity-compensated.
+        bandwidth: Servo natural frequency ``w`` [rad/s]; ``kp = M_jj w^2``.
+        dampratio: Servo damping ratio ``zeta``; ``kv = 2 zeta M_jj w``.
+        integrator: MuJoCo integrator name (``implicitfast``, ``implicit``, ``Euler``,
+            ``RK4``).
+        feedforward: Add the joint-space feed-forward ``kv qd_cmd + M_jj qdd_cmd`` as
+            ``qfrc_applied`` (velocity setpoint and inertia), so the servo does not lag.
+    """
+
+    timestep: float = 0.001
+    gravity: bool = True
+    bandwidth: float = 2.0 * math.pi * 20.0
+    dampratio: float = 1.0
+    integrator: str = "implicitfast"
+    feedforward: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("timestep", "bandwidth", "dampratio"):
+            value = getattr(self, key)
+            if not (math.isfinite(value) and value > 0.0):
+                raise SettingsError(key, f"expected a positive number, got {value!r}")
+        if self.integrator not in _INTEGRATORS:
+            raise SettingsError("integrator", f"expected one of {', '.join(_INTEGRATORS)}")
+
+
+_INTEGRATORS = ("implicitfast", "implicit", "Euler", "RK4")
+
+
+class SettingsError(KinsimError, ValueError):
+    """A :class:`SimSettings` field is out of range.
+
+    Attributes:
+        field: The field name.
+        reason: What was expected.
+    """
+
+    def __init__(self, field: str, reason: str) -> None:
+        self.field = field
+        self.reason = reason
+        super().__init__(f"SimSettings.{field}: {reason}")
+
+
+class BuildCheckError(KinsimError):
+    """A committed model file differs from what its table generates.
+
+    Attributes:
+        paths: The stale files.
+    """
+
+    def __init__(self, paths: list[Path]) -> None:
+        self.paths = paths
+        names = ", ".join(str(p) for p in paths)
+        super().__init__(f"{names}: differs from what its table generates; run `kinsim build`")
+
+
+# ---------------------------------------------------------------------------------------
+# Geometry helpers
+
+
+def _x_screw(alpha: float, a: float) -> FloatArray:
+    c, s = _cos_sin(alpha)
+    return np.array([[1.0, 0, 0, a], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1]])
+
+
+def _z_screw(theta: float, d: float) -> FloatArray:
+    c, s = _cos_sin(theta)
+    return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1.0, d], [0, 0, 0, 1]])
+
+
+def _pose_attrs(t: FloatArray) -> dict[str, Any]:
+    """``pos``/``quat`` attributes of a transform, omitting identities."""
+    out: dict[str, Any] = {}
+    p = t[:3, 3]
+    if np.any(p != 0.0):
+        out["pos"] = [float(v) + 0.0 for v in p]
+    if not np.array_equal(t[:3, :3], np.eye(3)):
+        out["quat"] = [float(v) + 0.0 for v in matrix_to_quat(t[:3, :3])]
+    return out
+
+
+def _link_radius(robot: Robot) -> float:
+    """Capsule radius [m] scaled to the robot's size."""
+    m = robot.table.to_modified()
+    reach = sum(
+        abs(r.a) + abs(r.d) + (max(abs(r.lower), abs(r.upper)) if r.is_prismatic else 0)
+        for r in m.rows
+    )
+    reach += float(np.linalg.norm(m.tool.translation))
+    return float(np.clip(0.04 * reach, 0.01, 0.05))
+
+
+def reach(robot: Robot) -> float:
+    """An upper bound of the distance [m] from frame 0 to any site."""
+    m = robot.table.to_modified()
+    total = sum(
+        abs(r.a) + abs(r.d) + (max(abs(r.lower), abs(r.upper)) if r.is_prismatic else 0)
+        for r in m.rows
+    )
+    return float(total + np.linalg.norm(m.tool.translation))
+
+
+@dataclass(frozen=True)
+class _Segment:
+    start: tuple[float, float, float]
+    end: tuple[float, float, float]
+
+    @property
+    def length(self) -> float:
+        return float(np.linalg.norm(np.subtract(self.end, self.start)))
+
+
+def _segments(points: list[FloatArray]) -> list[_Segment]:
+    """Consecutive non-degenerate segments of a polyline."""
+    out = []
+    for p0, p1 in itertools.pairwise(points):
+        if np.linalg.norm(p1 - p0) > 1e-9:
+            out.append(_Segment(tuple(float(v) for v in p0), tuple(float(v) for v in p1)))  # type: ignore[arg-type]
+    return out
+
+
+def _inertial(segments: list[_Segment], radius: float) -> tuple[FloatArray, float, FloatArray]:
+    """COM [m], mass [kg] and inertia about the COM [kg m^2] of a motor plus rods."""
+    masses = [_MOTOR_MASS]
+    coms = [np.zeros(3)]
+    sphere = 0.4 * _MOTOR_MASS * radius**2
+    inertias = [np.eye(3) * sphere]
+    for s in segments:
+        p0, p1 = np.array(s.start), np.array(s.end)
+        length = s.length
+        m = _LINK_DENSITY * length
+        u = (p1 - p0) / length
+        perp = m * (3 * radius**2 + length**2) / 12.0
+        axial = 0.5 * m * radius**2
+        masses.append(m)
+        coms.append(0.5 * (p0 + p1))
+        inertias.append(perp * (np.eye(3) - np.outer(u, u)) + axial * np.outer(u, u))
+    total = float(sum(masses))
+    com = sum(m * c for m, c in zip(masses, coms, strict=True)) / total
+    inertia = np.zeros((3, 3))
+    for m, c, i in zip(masses, coms, inertias, strict=True):
+        r = c - com
+        inertia += i + m * (np.dot(r, r) * np.eye(3) - np.outer(r, r))
+    return np.asarray(com, dtype=float), total, inertia
+
+
+# ---------------------------------------------------------------------------------------
+# Robot model
+
+
+def _body_chain(robot: Robot) -> tuple[list[FloatArray], list[FloatArray], FloatArray]:
+    """Parent-to-body transforms (bodies 1..n), site-in-body transforms (0..n), tool."""
+    mod = robot.table.to_modified()
+    parent_T_body = [_x_screw(r.alpha, r.a) @ _z_screw(r.theta, r.d) for r in mod.rows]
+    body_T_site = [np.eye(4) for _ in range(robot.dof + 1)]
+    if robot.table.convention is Convention.STANDARD:
+        for k, r in enumerate(robot.table.rows, start=1):
+            body_T_site[k] = _x_screw(r.alpha, r.a)
+        # Standard frame 0 is the base: identical to modified frame 0 only up to the first
+        # row's x screw, which to_modified keeps in row 1, so frame 0 is the base body.
+    return parent_T_body, body_T_site, mod.tool.matrix
+
+
+def home_q(robot: Robot) -> FloatArray:
+    """The home keyframe: zero, clipped into the joint limits."""
+    return np.clip(np.zeros(robot.dof), robot.limits[:, 0], robot.limits[:, 1])
+
+
+def robot_model(robot: Robot, settings: SimSettings | None = None) -> Any:
+    """The robot's MJCF as a ``dm_control.mjcf.RootElement``.
+
+    Args:
+        robot: The robot.
+        settings: Physics settings (timestep, integrator, servo bandwidth); defaults apply.
+
+    Returns:
+        The root element; ``to_xml_string()`` gives the model text.
+    """
+    settings = settings or SimSettings()
+    root = _skeleton(robot, settings)
+    inertia = _joint_inertia(root, robot)
+    w, zeta = settings.bandwidth, settings.dampratio
+    for j, name in enumerate(robot.joint_names):
+        lo, hi = (float(v) for v in robot.limits[j])
+        root.actuator.add(
+            "position",
+            name=name,
+            joint=name,
+            kp=_round(inertia[j] * w * w),
+            kv=_round(2.0 * zeta * inertia[j] * w),
+            ctrllimited="true",
+            ctrlrange=[lo, hi],
+        )
+    home = [float(v) for v in home_q(robot)]
+    root.keyframe.add("key", name="home", qpos=home, ctrl=home)
+    return root
+
+
+def _round(value: float) -> float:
+    """Six significant digits: gains come from a compiled inertia, whose last bits may
+    differ between platforms; rounding keeps the generated files identical everywhere."""
+    return float(f"{value:.6g}")
+
+
+def _skeleton(robot: Robot, settings: SimSettings) -> Any:
+    """Bodies, joints, geoms, sites and keyframe; no actuators yet."""
+    root = mjcf.RootElement(model=robot.name)
+    root.compiler.angle = "radian"
+    root.compiler.autolimits = "true"
+    root.option.timestep = settings.timestep
+    root.option.integrator = settings.integrator
+    root.option.gravity = [0.0, 0.0, -9.81 if settings.gravity else 0.0]
+    radius = _link_radius(robot)
+
+    d = root.default
+    d.geom.rgba = [0.75, 0.76, 0.8, 1.0]
+    vis = root.default.add("default", dclass="visual")
+    vis.geom.group = 2
+    vis.geom.contype = 0
+    vis.geom.conaffinity = 0
+    vis.geom.density = 0
+    col = root.default.add("default", dclass="collision")
+    col.geom.group = 3
+    col.geom.contype = 2
+    col.geom.conaffinity = 1
+    col.geom.rgba = [0.9, 0.4, 0.2, 0.4]
+    col.geom.density = 0
+    frames = root.default.add("default", dclass="frame")
+    frames.site.size = [radius * 0.3]
+    frames.site.group = 4
+    frames.site.rgba = [0.2, 0.6, 1.0, 0.8]
+
+    parent_T_body, body_T_site, tool = _body_chain(robot)
+    mod = robot.table.to_modified()
+    base = root.worldbody.add("body", name="base", **_pose_attrs(mod.base.matrix))
+    bodies = [base]
+    for k, row in enumerate(mod.rows, start=1):
+        body = bodies[-1].add(
+            "body", name=f"link{k}", gravcomp=1, **_pose_attrs(parent_T_body[k - 1])
+        )
+        kind = "slide" if row.is_prismatic else "hinge"
+        body.add(
+            "joint",
+            name=robot.joint_names[k - 1],
+            type=kind,
+            axis=[0.0, 0.0, 1.0],
+            range=[float(row.lower), float(row.upper)],
+            armature=_ARMATURE_P if row.is_prismatic else _ARMATURE_R,
+        )
+        bodies.append(body)
+
+    for k, body in enumerate(bodies):
+        # The link drawn in body k: from its origin along x (a_k), then to the next origin.
+        if k < robot.dof:
+            # The child's origin at its q = 0 (constant in this body).
+            pts = [np.zeros(3), np.array([mod.rows[k].a, 0.0, 0.0]), parent_T_body[k][:3, 3]]
+        else:
+            pts = [np.zeros(3), tool[:3, 3]]
+        if k >= 1 and mod.rows[k - 1].is_prismatic:
+            row = mod.rows[k - 1]
+            stroke = max(row.upper - row.lower, 2 * radius)
+            pts = [np.array([0.0, 0.0, -stroke]), *pts]
+        segs = _segments(pts)
+        com, mass, inertia = _inertial(segs, radius)
+        if k >= 1:
+            body.add(
+                "inertial",
+                pos=[float(v) for v in com],
+                mass=mass,
+                fullinertia=[
+                    inertia[0, 0],
+                    inertia[1, 1],
+                    inertia[2, 2],
+                    inertia[0, 1],
+                    inertia[0, 2],
+                    inertia[1, 2],
+                ],
+            )
+        body.add("geom", dclass="visual", type="sphere", size=[radius * 1.3], name=f"motor{k}")
+        for i, s in enumerate(segs):
+            body.add(
+                "geom",
+                dclass="visual",
+                type="capsule",
+                size=[radius],
+                fromto=[*s.start, *s.end],
+                name=f"link{k}_visual{i}",
+            )
+            p0, p1 = np.array(s.start), np.array(s.end)
+            if s.length > 2.5 * radius:
+                u = (p1 - p0) / s.length
+                a, b = p0 + u * radius, p1 - u * radius
+                body.add(
+                    "geom",
+                    dclass="collision",
+                    type="capsule",
+                    size=[radius * 0.8],
+                    fromto=[*(float(v) for v in a), *(float(v) for v in b)],
+                    name=f"link{k}_collision{i}",
+                )
+        body.add("site", dclass="frame", name=f"frame{k}", **_pose_attrs(body_T_site[k]))
+    bodies[-1].add(
+        "site", dclass="frame", name="tool", rgba=[1.0, 0.3, 0.3, 1.0], **_pose_attrs(tool)
+    )
+    return root
+
+
+def _joint_inertia(root: Any, robot: Robot) -> FloatArray:
+    """Diagonal of the joint-space inertia [kg m^2 or kg] at the home keyframe."""
+    model = mujoco.MjModel.from_xml_string(root.to_xml_string(precision=17))
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_q(robot)
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    return np.asarray(np.diag(full), dtype=float)
+
+
+# ---------------------------------------------------------------------------------------
+# Text output
+
+_FLOAT = re.compile(r"(?<![\w.])-?\d+\.\d*(?:e[-+]?\d+)?(?![\w.])")
+
+
+def _shortest(match: re.Match[str]) -> str:
+    """Shortest decimal that reads back as the same double (``repr``)."""
+    value = float(match.group(0))
+    text = repr(value + 0.0)
+    return text[:-2] if text.endswith(".0") else text
+
+
+def to_xml(root: Any) -> str:
+    """MJCF text at full precision: every float printed as its shortest exact decimal."""
+    text = root.to_xml_string(precision=17, zero_threshold=0.0)
+    return _FLOAT.sub(_shortest, str(text))
+
+
+def robot_xml(robot: Robot, settings: SimSettings | None = None) -> str:
+    """The text of ``models/<robot>/<robot>.xml``."""
+    header = f"<!-- Generated by `kinsim build` from {robot.name}.toml; do not edit. -->\n"
+    return header + to_xml(robot_model(robot, settings))
+
+
+def scene_xml(robot: Robot) -> str:
+    """The text of ``models/<robot>/scene.xml``: floor, light, camera, and the robot."""
+    r = reach(robot)
+    base = robot.table.base.matrix[:3, 3]
+    floor_z = float(min(0.0, base[2] - r - 0.05))
+    look = base
+    cam = base + np.array([2.2 * r + 0.5, -2.2 * r - 0.5, 1.4 * r + 0.3])
+    fmt = _fmt
+    return f"""<!-- Generated by `kinsim build`; do not edit. -->
+<mujoco model="{robot.name} scene">
+  <include file="{robot.name}.xml"/>
+  <statistic center="{fmt(look)}" extent="{_fmt_one(2 * r)}"/>
+  <visual>
+    <headlight diffuse="0.6 0.6 0.6" ambient="0.3 0.3 0.3" specular="0 0 0"/>
+    <global azimuth="-45" elevation="-25"/>
+  </visual>
+  <asset>
+    <texture type="skybox" builtin="gradient" rgb1="0.3 0.5 0.7" rgb2="0 0 0"
+      width="512" height="3072"/>
+    <texture type="2d" name="groundplane" builtin="checker" mark="edge" rgb1="0.2 0.3 0.4"
+      rgb2="0.1 0.2 0.3" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" texture="groundplane" texuniform="true" texrepeat="5 5"
+      reflectance="0.2"/>
+  </asset>
+  <worldbody>
+    <light pos="{fmt(base + np.array([0.0, 0.0, 2 * r + 1.0]))}" dir="0 0 -1" directional="true"/>
+    <geom name="floor" pos="0 0 {_fmt_one(floor_z)}" size="0 0 0.05" type="plane"
+      material="groundplane" contype="1" conaffinity="2"/>
+    <camera name="overview" pos="{fmt(cam)}" mode="targetbody" target="base"/>
+  </worldbody>
+</mujoco>
+"""
+
+
+def _fmt_one(v: float) -> str:
+    text = repr(round(float(v), 6) + 0.0)
+    return text[:-2] if text.endswith(".0") else text
+
+
+def _fmt(v: Any) -> str:
+    return " ".join(_fmt_one(x) for x in np.asarray(v, dtype=float))
+
+
+# ---------------------------------------------------------------------------------------
+# Committed files
+
+
+@dataclass(frozen=True)
+class BuildResult:
+    """One generated file.
+
+    Attributes:
+        path: Where it lives.
+        changed: The committed file differed (or was missing) before this build.
+        seconds: Time to generate the model text [s].
+    """
+
+    path: Path
+    changed: bool
+    seconds: float
+
+
+def build(names: list[str] | None = None, check: bool = False) -> list[BuildResult]:
+    """Regenerate ``models/<robot>/<robot>.xml`` and ``scene.xml``.
+
+    Args:
+        names: Built-in robot names; ``None`` or empty means all.
+        check: Write nothing; raise :class:`BuildCheckError` naming every stale file.
+
+    Returns:
+        One result per file.
+    """
+    import time
+
+    known = builtin_robot_names()
+    names = list(names) if names else known
+    results = []
+    for name in names:
+        robot = load_robot(name)
+        if robot.source is None:  # pragma: no cover - load_robot always sets it
+            raise KinsimError(f"{name}: no model file")
+        folder = robot.source.parent
+        start = time.perf_counter()
+        texts = {
+            folder / f"{robot.name}.xml": robot_xml(robot),
+            folder / "scene.xml": scene_xml(robot),
+        }
+        elapsed = time.perf_counter() - start
+        for path, text in texts.items():
+            old = path.read_text() if path.exists() else None
+            changed = old != text
+            if changed and not check:
+                path.write_text(text)
+            results.append(BuildResult(path, changed, elapsed))
+    if check:
+        stale = [r.path for r in results if r.changed]
+        if stale:
+            raise BuildCheckError(stale)
+    return results
+
+
+def compile_robot(robot: Robot, settings: SimSettings | None = None) -> Any:
+    """Compile the robot's MJCF to a ``mujoco.MjModel``."""
+    return mujoco.MjModel.from_xml_string(to_xml(robot_model(robot, settings)))
+
+
+__all__ = [
+    "BuildCheckError",
+    "BuildResult",
+    "SettingsError",
+    "SimSettings",
+    "build",
+    "compile_robot",
+    "home_q",
+    "reach",
+    "robot_model",
+    "robot_xml",
+    "scene_xml",
+    "to_xml",
+]

@@ -1,0 +1,422 @@
+"""MuJoCo simulation of a robot: drive the position servos, step, read back poses.
+
+What this module provides:
+
+* :class:`SimSettings` (from :mod:`kinsim.mjcf`): timestep, gravity, servo bandwidth and
+  damping ratio, integrator, feed-forward on/off.
+* :class:`Obstacle`: a box or sphere placed in the world frame.
+* :class:`Simulation`: builds the robot's MJCF in memory (plus obstacles), compiles it,
+  and offers :meth:`Simulation.run` (one physics step per command sample, returning a
+  :class:`SimTrace`), :meth:`Simulation.kinematics` (site poses of many configurations, no
+  dynamics) and :meth:`Simulation.collisions` (contact with an obstacle, or self-contact
+  between links, per configuration).
+
+Servo and feed-forward (the documented choice): each joint has one MuJoCo ``position``
+actuator, ``force = kp (ctrl - q) - kv qdot`` with ``ctrl = q_cmd``. A bare position
+servo lags its command by about ``kv qd / kp``; so, with ``SimSettings.feedforward``, the
+generalised force ``kv qd_cmd + M_jj qdd_cmd`` is applied as ``qfrc_applied`` (``M_jj`` the
+joint's inertia at the home keyframe; ``qd_cmd`` given or differentiated from ``q_cmd``,
+``qdd_cmd`` differentiated). Together with the actuator this is a PD law on position *and*
+velocity setpoints with an inertial feed-forward; gravity is cancelled by ``gravcomp``.
+
+Throughput: :meth:`Simulation.run` steps in C through :mod:`mujoco.batch` (``rollout``
+records ``qpos``, ``qvel``, site and body poses after every step, without the GIL), and
+:meth:`Simulation.kinematics` / :meth:`Simulation.collisions` evaluate all configurations
+on a thread pool. MuJoCo's derived fields after ``mj_step`` describe the state *before*
+the step, so the recorded poses of step ``k`` are matched with the state at sample ``k``
+(never with the state the step produced): every pose in a :class:`SimTrace` belongs to the
+``qpos`` of the same row.
+
+Divergence: a step that raises any MuJoCo warning (bad qacc, bad qpos, full contact
+buffers, ...) stops the batch; :class:`kinsim.errors.SimulationError` then names the
+simulation time and the joint MuJoCo reported.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim._mujoco import mujoco
+from kinsim.errors import ShapeError, SimulationError
+from kinsim.mjcf import SettingsError, SimSettings, robot_model, to_xml
+from kinsim.robot import Robot
+from kinsim.transforms import FloatArray, homogeneous, quat_to_matrix, rpy_to_matrix
+
+__all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation", "warning_names"]
+
+_OBSTACLE_KINDS = ("box", "sphere")
+_TIME = int(mujoco.mjtState.mjSTATE_TIME)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A fixed box or sphere in the world frame.
+
+    Attributes:
+        kind: ``"box"`` or ``"sphere"``.
+        name: Unique name (the MuJoCo geom is ``obstacle_<name>``).
+        pos: Centre [m], world frame.
+        size: Half-sizes ``(3,)`` [m] of a box, or ``(radius,)`` [m] of a sphere.
+        rpy: Orientation, fixed-axis X-Y-Z roll, pitch, yaw [rad].
+    """
+
+    kind: str
+    name: str
+    pos: tuple[float, float, float]
+    size: tuple[float, ...]
+    rpy: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        if self.kind not in _OBSTACLE_KINDS:
+            raise SettingsError("Obstacle.kind", f"expected box or sphere, got {self.kind!r}")
+        object.__setattr__(self, "pos", tuple(float(v) for v in self.pos))
+        object.__setattr__(self, "size", tuple(float(v) for v in self.size))
+        object.__setattr__(self, "rpy", tuple(float(v) for v in self.rpy))
+        want = 3 if self.kind == "box" else 1
+        if len(self.pos) != 3 or len(self.rpy) != 3:
+            raise SettingsError(f"Obstacle {self.name}", "pos and rpy need 3 numbers each")
+        if len(self.size) != want or not all(math.isfinite(v) and v > 0 for v in self.size):
+            raise SettingsError(
+                f"Obstacle {self.name}.size",
+                f"expected {want} positive number(s) for a {self.kind}, got {self.size}",
+            )
+
+
+@dataclass(frozen=True)
+class SimTrace:
+    """What a simulation run recorded, one row per command sample.
+
+    Attributes:
+        time: ``(T,)`` simulation time [s].
+        qpos: ``(T, dof)`` joint positions [rad, m].
+        qvel: ``(T, dof)`` joint velocities [rad/s, m/s].
+        site_poses: ``(T, nsite, 4, 4)`` ``world_T_site`` of ``site_names``.
+        body_poses: ``(T, nbody, 4, 4)`` ``world_T_body`` of ``body_names``.
+        site_names: ``frame0`` ... ``frameN``, ``tool``.
+        body_names: ``base``, ``link1`` ... ``linkN``.
+        ctrl: ``(T, dof)`` the actuator commands [rad, m].
+        qfrc_feedforward: ``(T, dof)`` the applied feed-forward [N m, N].
+    """
+
+    time: FloatArray
+    qpos: FloatArray
+    qvel: FloatArray
+    site_poses: FloatArray
+    body_poses: FloatArray
+    site_names: list[str] = field(default_factory=list)
+    body_names: list[str] = field(default_factory=list)
+    ctrl: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+    qfrc_feedforward: FloatArray = field(default_factory=lambda: np.zeros((0, 0)))
+
+    @property
+    def tool_poses(self) -> FloatArray:
+        """``(T, 4, 4)`` ``world_T_tool``."""
+        return self.site_poses[:, self.site_names.index("tool")]
+
+
+def warning_names() -> list[str]:
+    """MuJoCo's warning names in ``mjtWarning`` order."""
+    n = int(mujoco.mjtWarning.mjNWARNING)
+    return [mujoco.mjtWarning(i).name for i in range(n)]
+
+
+def _add_obstacles(root: Any, obstacles: Sequence[Obstacle]) -> None:
+    from kinsim.transforms import matrix_to_quat
+
+    names: set[str] = set()
+    for ob in obstacles:
+        if ob.name in names:
+            raise SettingsError("Obstacle.name", f"expected unique names, got {ob.name!r} twice")
+        names.add(ob.name)
+        quat = matrix_to_quat(rpy_to_matrix(np.array(ob.rpy)))
+        root.worldbody.add(
+            "geom",
+            name=f"obstacle_{ob.name}",
+            type=ob.kind,
+            size=list(ob.size),
+            pos=list(ob.pos),
+            quat=[float(v) for v in quat],
+            contype=1,
+            conaffinity=2,
+            rgba=[0.8, 0.2, 0.2, 0.5],
+        )
+
+
+def _poses(xpos: FloatArray, xmat: FloatArray) -> FloatArray:
+    """``(..., 3)`` positions and ``(..., 9)`` row-major rotations to ``(..., 4, 4)``."""
+    return homogeneous(xmat.reshape((*xmat.shape[:-1], 3, 3)), xpos)
+
+
+class Simulation:
+    """A compiled MuJoCo model of a robot, its servos, and optional obstacles.
+
+    Attributes:
+        robot: The robot.
+        settings: Physics settings.
+        obstacles: The obstacles in the model.
+        model: ``mujoco.MjModel`` used for dynamics.
+        data: ``mujoco.MjData``; holds the last state after :meth:`run`.
+        site_names: ``frame0`` ... ``frameN``, ``tool``.
+        body_names: ``base``, ``link1`` ... ``linkN``.
+        xml: The model text.
+    """
+
+    def __init__(
+        self,
+        robot: Robot,
+        settings: SimSettings = SimSettings(),  # noqa: B008 - frozen, so sharing is safe
+        obstacles: Sequence[Obstacle] = (),
+    ) -> None:
+        self.robot = robot
+        self.settings = settings
+        self.obstacles = tuple(obstacles)
+        root = robot_model(robot, settings)
+        _add_obstacles(root, self.obstacles)
+        self.xml = to_xml(root)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.site_names = [f"frame{k}" for k in range(robot.dof + 1)] + ["tool"]
+        self._site_ids = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, s) for s in self.site_names]
+        )
+        self.body_names = ["base"] + [f"link{k}" for k in range(1, robot.dof + 1)]
+        self._body_ids = np.array(
+            [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b) for b in self.body_names]
+        )
+        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in robot.joint_names])
+        self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in robot.joint_names])
+        # kp and kv per joint as compiled: force = kp (ctrl - q) - kv qdot.
+        self.kp = m.actuator_gainprm[:, 0].copy()
+        self.kv = -m.actuator_biasprm[:, 2].copy()
+        self.inertia = self.kv / (2.0 * settings.dampratio * settings.bandwidth)
+        self._kin_model = self._variant(contacts=False)
+        self._col_model = self._variant(contacts=True)
+        self._batches: dict[tuple[str, int], Any] = {}
+
+    # -----------------------------------------------------------------------------------
+
+    def _variant(self, contacts: bool) -> Any:
+        """A copy of the model for kinematics only or for collision checks."""
+        m = mujoco.MjModel.from_xml_string(self.xml)
+        if not contacts:
+            m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+            return m
+        # For collision queries every collision geom meets every other one, obstacles
+        # included; parent-child pairs stay filtered by MuJoCo, and the capsules are
+        # shortened at joints, so a contact means links that are not neighbours overlap.
+        for g in range(m.ngeom):
+            if m.geom_contype[g] != 0 or m.geom_conaffinity[g] != 0:
+                m.geom_contype[g] = 1
+                m.geom_conaffinity[g] = 1
+        return m
+
+    def _batch(self, which: str, nsim: int) -> Any:
+        from mujoco import batch
+
+        key = (which, nsim)
+        b = self._batches.get(key)
+        if b is None:
+            model = {"kin": self._kin_model, "col": self._col_model, "dyn": self.model}[which]
+            b = batch.Batch(model, nsim=nsim, nthread=0)
+            # Outputs must be bound before a call to be filled by it.
+            for name in ("site_xpos", "site_xmat", "ncon"):
+                b.bind(name)
+            if len(self._batches) > 8:
+                self._batches.clear()
+            self._batches[key] = b
+        return b
+
+    def _q_batch(self, q: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.robot.dof:
+            raise ShapeError("q", f"(..., {self.robot.dof})", arr.shape)
+        return arr.reshape(-1, self.robot.dof), arr.shape[:-1]
+
+    def kinematics(self, q: ArrayLike) -> FloatArray:
+        """Site poses of configurations, by MuJoCo's kinematics (no dynamics).
+
+        Args:
+            q: ``(..., dof)`` joint positions [rad, m].
+
+        Returns:
+            ``(..., nsite, 4, 4)`` ``world_T_site`` in ``site_names`` order.
+        """
+        flat, shape = self._q_batch(q)
+        b = self._batch("kin", flat.shape[0])
+        b.bind("qpos")[:, self._qadr] = flat
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        xpos = b.bind("site_xpos")[:, self._site_ids]
+        xmat = b.bind("site_xmat")[:, self._site_ids]
+        return _poses(xpos, xmat).reshape((*shape, len(self.site_names), 4, 4))
+
+    def collisions(self, q: ArrayLike) -> np.ndarray:
+        """Whether each configuration touches an obstacle or itself.
+
+        Self-contact counts between links that are not parent and child.
+
+        Args:
+            q: ``(..., dof)`` joint positions.
+
+        Returns:
+            ``(...)`` bool.
+        """
+        flat, shape = self._q_batch(q)
+        b = self._batch("col", flat.shape[0])
+        b.bind("qpos")[:, self._qadr] = flat
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        return np.asarray(b.bind("ncon") > 0).reshape(shape)
+
+    # -----------------------------------------------------------------------------------
+
+    def feedforward(
+        self, time: FloatArray, q_cmd: FloatArray, qd_cmd: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Velocity setpoints and the feed-forward force ``kv qd + M_jj qdd`` per sample."""
+        if qd_cmd is None:
+            qd = np.gradient(q_cmd, time, axis=0) if len(time) > 1 else np.zeros_like(q_cmd)
+        else:
+            qd = qd_cmd
+        if not self.settings.feedforward:
+            return qd, np.zeros_like(q_cmd)
+        qdd = np.gradient(qd, time, axis=0) if len(time) > 1 else np.zeros_like(q_cmd)
+        return qd, self.kv * qd + self.inertia * qdd
+
+    def run(self, time: ArrayLike, q_cmd: ArrayLike, qd_cmd: ArrayLike | None = None) -> SimTrace:
+        """Simulate the servos tracking joint commands, one physics step per sample.
+
+        The state starts on the commands (``qpos = q_cmd[0]``, ``qvel = qd_cmd[0]``); the
+        command of sample ``k`` acts during the step from ``time[k]`` to ``time[k + 1]``.
+
+        Args:
+            time: ``(T,)`` sample times [s], ``time[k] = time[0] + k * timestep``.
+            q_cmd: ``(T, dof)`` joint position commands [rad, m].
+            qd_cmd: ``(T, dof)`` velocity setpoints [rad/s, m/s]; differentiated from
+                ``q_cmd`` when not given.
+
+        Returns:
+            The recorded trace.
+
+        Raises:
+            SimulationError: MuJoCo warned (divergence); names the time and the joint.
+        """
+        t = np.asarray(time, dtype=float)
+        dof = self.robot.dof
+        if t.ndim != 1 or t.size == 0:
+            raise ShapeError("time", "(T,) with T >= 1", t.shape)
+        n = t.size
+        q = np.asarray(q_cmd, dtype=float)
+        if q.shape != (n, dof):
+            raise ShapeError("q_cmd", f"({n}, {dof})", q.shape)
+        qd_in = None
+        if qd_cmd is not None:
+            qd_in = np.asarray(qd_cmd, dtype=float)
+            if qd_in.shape != (n, dof):
+                raise ShapeError("qd_cmd", f"({n}, {dof})", qd_in.shape)
+        dt = self.settings.timestep
+        if n > 1 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+            raise SettingsError("timestep", f"time samples must be {dt} s apart (one step each)")
+        if not (np.all(np.isfinite(q)) and (qd_in is None or np.all(np.isfinite(qd_in)))):
+            raise SimulationError("commands are not finite", float(t[0]))
+        qd, ff = self.feedforward(t, q, qd_in)
+
+        m = self.model
+        b = self._batch("dyn", 1)
+        b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
+        b.bind("time")[:] = t[0]
+        b.bind("qpos")[0, self._qadr] = q[0]
+        b.bind("qvel")[0, self._vadr] = qd[0]
+        steps = n - 1
+        site = np.empty((n, len(self.site_names), 4, 4))
+        body = np.empty((n, len(self.body_names), 4, 4))
+        qpos = np.empty((n, dof))
+        qvel = np.empty((n, dof))
+        qpos[0], qvel[0] = q[0], qd[0]
+        if steps > 0:
+            control = np.zeros((1, steps, m.nu + m.nv))
+            control[0, :, :dof] = q[:-1]  # actuators are declared in joint order
+            control[0][:, m.nu + self._vadr] = ff[:-1]
+            spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+            rec = b.rollout(
+                steps,
+                control=control,
+                control_spec=spec,
+                record=(_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat"),
+            )
+            self._check_warnings(b, rec[_TIME][0, :, 0], t)
+            # Row k of the records holds the state after step k and the poses computed
+            # during step k, i.e. at the state of sample k: the states shift by one.
+            qpos[1:] = rec["qpos"][0][:, self._qadr]
+            qvel[1:] = rec["qvel"][0][:, self._vadr]
+            site[:-1] = _poses(
+                rec["site_xpos"][0][:, self._site_ids], rec["site_xmat"][0][:, self._site_ids]
+            )
+            body[:-1] = _poses(rec["xpos"][0][:, self._body_ids], rec["xmat"][0][:, self._body_ids])
+        # The last sample's poses: bring kinematics up to date at the final state.
+        self._sync_data(b, q[-1], ff[-1])
+        d = self.data
+        site[-1] = _poses(d.site_xpos[self._site_ids], d.site_xmat[self._site_ids])
+        body[-1] = _poses(d.xpos[self._body_ids], d.xmat[self._body_ids])
+        return SimTrace(
+            time=t.copy(),
+            qpos=qpos,
+            qvel=qvel,
+            site_poses=site,
+            body_poses=body,
+            site_names=list(self.site_names),
+            body_names=list(self.body_names),
+            ctrl=q.copy(),
+            qfrc_feedforward=ff,
+        )
+
+    def _check_warnings(self, b: Any, rec_time: FloatArray, t: FloatArray) -> None:
+        counts = b.warning[0, :, 1]
+        if not np.any(counts > 0):
+            return
+        w = int(np.argmax(counts > 0))
+        info = int(b.warning[0, w, 0])
+        dt = self.settings.timestep
+        # The batch stops a simulation at the step whose warning counters rose (MuJoCo has
+        # reset it), so the recorded time stops advancing by one step there.
+        times = np.concatenate([t[:1], rec_time])
+        bad = np.nonzero(np.abs(np.diff(times) - dt) > 1e-6 * dt)[0]
+        step = int(bad[0]) if bad.size else len(rec_time) - 1
+        when = float(t[0] + step * dt)
+        name = warning_names()[w]
+        joint = ""
+        if (
+            name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS")
+            and 0 <= info < self.model.nv
+        ):
+            jid = int(self.model.dof_jntid[info]) if name != "mjWARN_BADQPOS" else -1
+            if name == "mjWARN_BADQPOS":
+                jid = int(np.searchsorted(self.model.jnt_qposadr, info, side="right") - 1)
+            joint = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, jid) or ""
+        where = f" at joint {joint}" if joint else ""
+        raise SimulationError(
+            f"MuJoCo {name} at t = {when:.6g} s{where}: the simulation diverged; "
+            "lower SimSettings.timestep or bandwidth, or check the commands",
+            when,
+            joint,
+            name,
+        )
+
+    def _sync_data(self, b: Any, ctrl: FloatArray, ff: FloatArray) -> None:
+        """Put the batch's final state into ``self.data``, with its last command, forward."""
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_setState(self.model, self.data, np.asarray(b.state[0]), spec)
+        self.data.ctrl[:] = ctrl
+        self.data.qfrc_applied[:] = 0.0
+        self.data.qfrc_applied[self._vadr] = ff
+        mujoco.mj_forward(self.model, self.data)
+
+
+def quat_poses(pos: FloatArray, quat: FloatArray) -> FloatArray:
+    """``(..., 3)`` positions and ``(..., 4)`` wxyz quaternions to ``(..., 4, 4)``."""
+    return homogeneous(quat_to_matrix(quat), pos)
