@@ -60,6 +60,7 @@ TARGET = "world/target"
 TOOL_CMD = "world/tool_cmd"
 TOOL_SIM = "world/tool_sim"
 PATHS = "world/paths"
+PATH_NAMES = ("target", "tool_cmd", "tool_sim")
 Q_CMD = "joints/q_cmd"
 Q_SIM = "joints/q_sim"
 ERRORS = "errors"
@@ -688,7 +689,6 @@ def read_recording(path: str | Path) -> Recording:
         static=static,
         events=tuple(events),
     )
-
 
 
 def _entity_values(entity: str, comps: dict[str, npt.NDArray[Any]]) -> npt.NDArray[Any] | None:
