@@ -156,7 +156,9 @@ def compare_to_baseline(
             )
             continue
         got = series[entity]
-        if len(ref.time) and (
+        if not len(ref.time):
+            continue  # an empty baseline series holds nothing to compare
+        if (
             not len(got.time)
             or got.time[-1] < ref.time[-1] - _TIME_SLACK
             or got.time[0] > ref.time[0] + _TIME_SLACK
@@ -166,6 +168,8 @@ def compare_to_baseline(
             note = (
                 f"fresh run covers [{start:.6g}, {end:.6g}] s, "
                 f"baseline [{ref.time[0]:.6g}, {ref.time[-1]:.6g}] s"
+                if len(got.time)
+                else "fresh run has no samples"
             )
             out.append(
                 Difference(

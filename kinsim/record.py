@@ -41,6 +41,7 @@ import tempfile
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
@@ -270,8 +271,8 @@ class RunData:
             arr = _readonly(series)
             _check(f"RunData.errors[{key!r}]", f"({n_t},)", arr, (n_t,))
             errors[key] = arr
-        set_(self, "errors", errors)
-        set_(self, "summary", dict(self.summary))
+        set_(self, "errors", MappingProxyType(errors))
+        set_(self, "summary", MappingProxyType(dict(self.summary)))
         set_(self, "joint_names", tuple(self.joint_names))
         set_(self, "body_names", tuple(self.body_names))
         known = {*self.body_names, ""}
@@ -430,7 +431,7 @@ def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
     )
     rec.log(
         META_SUMMARY,
-        rr.TextDocument(json.dumps(data.summary), media_type="text/plain"),
+        rr.TextDocument(json.dumps(dict(data.summary)), media_type="text/plain"),
         static=True,
     )
 
@@ -608,7 +609,7 @@ def _list_column(col: Any) -> tuple[npt.NDArray[Any], npt.NDArray[Any]] | None:
 def _per_row(flat: npt.NDArray[Any], lengths: npt.NDArray[Any], what: str) -> npt.NDArray[Any]:
     if len(lengths) and np.any(lengths != lengths[0]):
         raise RecordingError(f"{what}: expected the same number of values in every row")
-    k = int(lengths[0]) if len(lengths) else 0
+    k = int(lengths[0]) if len(lengths) else 1  # no rows: keep the shapes indexable
     return flat.reshape(len(lengths), k, *flat.shape[1:])
 
 
@@ -669,6 +670,8 @@ def read_recording(path: str | Path) -> Recording:
         values = _entity_values(entity, comps)
         if values is None:
             continue
+        if entity in (Q_CMD, Q_SIM) and not len(time):
+            values = np.zeros((0, len(meta["joint_names"])))
         series[entity] = Series(time=time, values=values)
         kind = entity.removeprefix(EVENTS + "/")
         if entity.startswith(EVENTS + "/") and kind in EVENT_KINDS:

@@ -411,3 +411,25 @@ def test_view_launches_rerun_on_the_file(
     assert "synthetic (three_link" in out
     assert "max_tracking" in out
     assert "unreachable" in out
+
+
+def test_an_empty_run_round_trips(run: RunData, tmp_path: Path) -> None:
+    empty = dataclasses.replace(
+        run,
+        time=run.time[:0],
+        q_cmd=run.q_cmd[:0],
+        q_sim=run.q_sim[:0],
+        body_poses=run.body_poses[:0],
+        target_path=None,
+        tool_cmd=run.tool_cmd[:0],
+        tool_sim=run.tool_sim[:0],
+        errors={k: v[:0] for k, v in run.errors.items()},
+        manipulability=run.manipulability[:0],
+        events=(),
+    )
+    rec = read_recording(write_recording(empty, tmp_path / "empty.rrd"))
+    assert rec.summary == run.summary
+    assert TARGET not in rec.entities
+    for entity in (Q_CMD, Q_SIM):
+        if entity in rec:
+            assert rec[entity].values.shape == (0, 3)
