@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import sys
 from collections.abc import Callable, Sequence
 from typing import Any
@@ -40,8 +41,13 @@ def _robot_arg(p: argparse.ArgumentParser) -> None:
     p.add_argument("robot", help="built-in robot name (see `kinsim list`) or a model .toml path")
 
 
+def _fmt(v: float, digits: int = 9) -> str:
+    # Rounding then adding 0.0 turns -0.0 into 0.0: "-0.000000000" would read as a sign.
+    return f"{round(float(v), digits) + 0.0: .{digits}f}"
+
+
 def _fmt_matrix(m: np.ndarray) -> str:
-    return "\n".join("  [" + "  ".join(f"{v: .9f}" for v in row) + "]" for row in m)
+    return "\n".join("  [" + "  ".join(_fmt(v) for v in row) + "]" for row in m)
 
 
 def _pose_dict(t: np.ndarray, deg: bool) -> dict[str, Any]:
@@ -61,9 +67,9 @@ def _print_pose(label: str, pose: dict[str, Any]) -> None:
     unit = pose["rpy_unit"]
     print(f"{label}:")
     print(_fmt_matrix(np.asarray(pose["matrix"])))
-    print("  position [m]      : " + "  ".join(f"{v: .9f}" for v in pose["position"]))
-    print(f"  roll-pitch-yaw [{unit}]: " + "  ".join(f"{v: .6f}" for v in pose["rpy"]))
-    print("  quaternion (wxyz) : " + "  ".join(f"{v: .9f}" for v in pose["quat_wxyz"]))
+    print("  position [m]      : " + "  ".join(_fmt(v) for v in pose["position"]))
+    print(f"  roll-pitch-yaw [{unit}]: " + "  ".join(_fmt(v, 6) for v in pose["rpy"]))
+    print("  quaternion (wxyz) : " + "  ".join(_fmt(v) for v in pose["quat_wxyz"]))
 
 
 def joint_values(robot: Any, text: str, deg: bool, what: str = "--q") -> np.ndarray:
@@ -365,10 +371,41 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Option strings, in the parser and its sub-commands, that take exactly one value."""
+    found: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found |= _value_options(sub)
+        elif action.option_strings and action.nargs is None:
+            found.update(action.option_strings)
+    return found
+
+
+def _attach_negative_values(parser: argparse.ArgumentParser, argv: Sequence[str]) -> list[str]:
+    """Rewrite ``--q -10,20,...`` as ``--q=-10,20,...``.
+
+    argparse reads a value that starts with ``-`` and is not a plain number as an unknown
+    option ("expected one argument"), so a joint vector whose first value is negative
+    would need ``--q=``.
+    """
+    options = _value_options(parser)
+    out: list[str] = []
+    for token in argv:
+        negative = len(token) > 1 and token[0] == "-" and token[1] in "0123456789."
+        if negative and out and out[-1] in options:
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 1 check failed/unreachable, 2 bad input)."""
     parser = build_parser()
-    args = parser.parse_args(argv)
+    tokens = sys.argv[1:] if argv is None else argv
+    args = parser.parse_args(_attach_negative_values(parser, tokens))
     try:
         return int(args.handler(args))
     except KinsimError as exc:
@@ -377,3 +414,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("kinsim: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (`kinsim fk ... | head`): stop quietly, as Unix tools do, and
+        # keep the interpreter's final flush from raising again.
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141

@@ -212,6 +212,43 @@ def test_fk_model_file_path(capsys: pytest.CaptureFixture[str], tmp_path: Path) 
     )
 
 
+def test_fk_negative_first_value(capsys: pytest.CaptureFixture[str]) -> None:
+    """``--q -10,...`` works like ``--q=-10,...`` (argparse alone would refuse it)."""
+    q_deg = [-10.0, -20.0, 30.0, -40.0, 50.0, -60.0]
+    text = ",".join(f"{v:g}" for v in q_deg)
+    code, out, err = run(capsys, "fk", "puma560", "--q", text, "--deg", "--json")
+    assert (code, err) == (0, "")
+    np.testing.assert_allclose(json.loads(out)["tool"]["matrix"], puma_hand(q_deg), atol=1e-14)
+    code, out_eq, _ = run(capsys, "fk", "puma560", f"--q={text}", "--deg", "--json")
+    assert out_eq == out
+    code, out, _ = run(capsys, "fk", "planar_3r", "--q", "-.5,0,0")
+    assert code == 0
+    assert out.startswith("planar_3r: q = [-0.5, 0, 0]")
+
+
+def test_fk_text_prints_no_negative_zero(capsys: pytest.CaptureFixture[str]) -> None:
+    # The assignment pose has exact zeros that come out as -0.0 or -1e-17.
+    code, out, _ = run(capsys, "fk", "puma560", "--q", "0,30,-90,0,45,0", "--deg")
+    assert code == 0
+    assert not re.search(r"-0\.0+(?!\d*[1-9])", out), out
+
+
+def test_fk_into_a_closed_pipe_is_quiet() -> None:
+    """A reader that goes away (``| head``) gives no traceback."""
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kinsim", "fk", "puma560", "--q", "0,0,0,0,0,0", "--all-frames"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+    )
+    assert proc.stdout is not None
+    assert proc.stderr is not None
+    proc.stdout.close()  # before the child has written anything
+    err = proc.stderr.read().decode()
+    proc.stderr.close()
+    assert proc.wait(timeout=60) == 141
+    assert err == ""
+
+
 # ---------------------------------------------------------------------------------------
 # Mistakes: one line on stderr, exit 2
 
