@@ -126,7 +126,13 @@ def warning_names() -> list[str]:
     return [mujoco.mjtWarning(i).name for i in range(n)]
 
 
-def _add_obstacles(root: Any, obstacles: Sequence[Obstacle]) -> None:
+def _add_obstacles(root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = False) -> None:
+    """Obstacle geoms in the world body.
+
+    With ``box_meshes`` a box becomes a convex mesh of its eight corners: MuJoCo's
+    dedicated capsule-box test misses a capsule that pierces a thin box with both ends
+    outside it, while the general convex (mesh) test finds the overlap.
+    """
     from kinsim.transforms import matrix_to_quat
 
     names: set[str] = set()
@@ -135,11 +141,19 @@ def _add_obstacles(root: Any, obstacles: Sequence[Obstacle]) -> None:
             raise SettingsError("Obstacle.name", f"expected unique names, got {ob.name!r} twice")
         names.add(ob.name)
         quat = matrix_to_quat(rpy_to_matrix(np.array(ob.rpy)))
+        shape: dict[str, Any] = {"type": ob.kind, "size": list(ob.size)}
+        if box_meshes and ob.kind == "box":
+            corners = (
+                np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, -1).T
+            )
+            mesh = root.asset.add(
+                "mesh", name=f"obstacle_{ob.name}", vertex=(corners * ob.size).ravel().tolist()
+            )
+            shape = {"type": "mesh", "mesh": mesh}
         root.worldbody.add(
             "geom",
             name=f"obstacle_{ob.name}",
-            type=ob.kind,
-            size=list(ob.size),
+            **shape,
             pos=list(ob.pos),
             quat=[float(v) for v in quat],
             contype=1,
@@ -197,14 +211,16 @@ class Simulation:
         self.kv = -m.actuator_biasprm[:, 2].copy()
         self.inertia = self.kv / (2.0 * settings.dampratio * settings.bandwidth)
         self._kin_model = self._variant(contacts=False)
-        self._col_model = self._variant(contacts=True)
+        col_root = robot_model(robot, settings)
+        _add_obstacles(col_root, self.obstacles, box_meshes=True)
+        self._col_model = self._variant(contacts=True, xml=to_xml(col_root))
         self._batches: dict[tuple[str, int], Any] = {}
 
     # -----------------------------------------------------------------------------------
 
-    def _variant(self, contacts: bool) -> Any:
+    def _variant(self, contacts: bool, xml: str | None = None) -> Any:
         """A copy of the model for kinematics only or for collision checks."""
-        m = mujoco.MjModel.from_xml_string(self.xml)
+        m = mujoco.MjModel.from_xml_string(xml or self.xml)
         if not contacts:
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
             return m
@@ -293,6 +309,9 @@ class Simulation:
 
         The state starts on the commands (``qpos = q_cmd[0]``, ``qvel = qd_cmd[0]``); the
         command of sample ``k`` acts during the step from ``time[k]`` to ``time[k + 1]``.
+
+        With ``SimSettings.feedforward`` the commands must be smooth (they are
+        differentiated); for step commands turn the feed-forward off.
 
         Args:
             time: ``(T,)`` sample times [s], ``time[k] = time[0] + k * timestep``.
