@@ -160,29 +160,10 @@ def _add_view(p: argparse.ArgumentParser) -> None:
     )
 
 
-def _rerun_viewer() -> list[str]:
-    """The command that starts the Rerun viewer shipped with rerun-sdk."""
-    import shutil
-    from pathlib import Path
-
-    try:
-        import rerun_cli  # type: ignore[import-untyped]
-
-        bundled = Path(rerun_cli.__file__).parent / "rerun"
-        if bundled.is_file():
-            return [str(bundled)]
-    except ImportError:
-        pass
-    found = shutil.which("rerun")
-    if found is None:
-        raise UsageError("view: the Rerun viewer (`rerun`, from rerun-sdk) is not installed")
-    return [found]
-
-
 def _cmd_view(args: argparse.Namespace) -> int:
     import subprocess
 
-    from kinsim.record import read_recording
+    from kinsim.record import read_recording, viewer_executable
 
     # Reading first turns a missing or foreign file into one line, before any window opens.
     rec = read_recording(args.recording)
@@ -196,7 +177,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
         for event in rec.events:
             print(f"  t = {event.time:.6g} s  {event.kind}: {event.text}")
         return 0
-    return subprocess.call([*_rerun_viewer(), str(args.recording)])
+    return subprocess.call([viewer_executable(), str(args.recording)])
 
 
 # -- build / check (MJCF generation and the MuJoCo consistency check) --------------------

@@ -383,13 +383,39 @@ def write_recording(
     return path
 
 
+def viewer_executable() -> str:
+    """Path of the ``rerun`` viewer shipped with rerun-sdk (found even outside an active venv).
+
+    Raises:
+        RecordingError: No Rerun viewer is installed.
+    """
+    import shutil
+
+    try:
+        import rerun_cli  # type: ignore[import-untyped]
+
+        bundled = Path(rerun_cli.__file__).parent / "rerun"
+        if bundled.is_file():
+            return str(bundled)
+    except ImportError:
+        pass
+    found = shutil.which("rerun")
+    if found is None:
+        raise RecordingError("the Rerun viewer (`rerun`, from rerun-sdk) is not installed")
+    return found
+
+
 def _stream_to_viewer(data: RunData, baseline: bool, recording_id: str, blueprint: Any) -> None:
     """Send the same recording to a freshly spawned viewer (after the file is safe)."""
     import rerun as rr
 
     live = rr.RecordingStream(APP_ID, recording_id=recording_id)
     try:
-        live.spawn(default_blueprint=blueprint)
+        rr.spawn(
+            executable_path=viewer_executable(),
+            default_blueprint=blueprint,
+            recording=live,
+        )
         _log_run(live, data, baseline)
         live.flush(timeout_sec=10.0)
     except (RuntimeError, OSError) as exc:

@@ -326,12 +326,13 @@ def test_spawn_streams_the_same_recording_to_a_viewer(
     live = tmp_path / "live.rrd"
     spawned: list[object] = []
 
-    def fake_spawn(self: rr.RecordingStream, **kwargs: object) -> None:
+    def fake_spawn(*, recording: rr.RecordingStream, **kwargs: object) -> None:
         # Stand-in for the viewer (none on a headless machine): what it would receive.
+        assert Path(str(kwargs["executable_path"])).name == "rerun"
         spawned.append(kwargs.get("default_blueprint"))
-        self.save(live)
+        recording.save(live)
 
-    monkeypatch.setattr(rr.RecordingStream, "spawn", fake_spawn)
+    monkeypatch.setattr(rr, "spawn", fake_spawn)
     path = write_recording(run, tmp_path / "s.rrd", spawn=True)
     assert read_recording(path).scenario == "synthetic"
     assert len(spawned) == 1
@@ -342,10 +343,10 @@ def test_spawn_streams_the_same_recording_to_a_viewer(
 def test_viewer_failure_keeps_the_file(
     run: RunData, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    def no_viewer(self: rr.RecordingStream, **kwargs: object) -> None:
+    def no_viewer(**kwargs: object) -> None:
         raise RuntimeError("no display")
 
-    monkeypatch.setattr(rr.RecordingStream, "spawn", no_viewer)
+    monkeypatch.setattr(rr, "spawn", no_viewer)
     with pytest.raises(RecordingError, match="cannot stream to the Rerun viewer: no display"):
         write_recording(run, tmp_path / "s.rrd", spawn=True)
     assert read_recording(tmp_path / "s.rrd").scenario == "synthetic"
