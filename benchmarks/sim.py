@@ -1,0 +1,88 @@
+"""Benchmark: MJCF build time, `kinsim check puma560`, simulation harness throughput.
+
+Run: /tmp/venv/bin/python benchmarks/sim.py
+
+Prints, measured in the same run:
+* the time to generate (and compile) each built-in robot's MJCF;
+* `kinsim check puma560` with 10,000 samples: in-process (target < 1 s) and as a fresh
+  process (including Python and MuJoCo imports);
+* steps per second of :meth:`kinsim.sim.Simulation.run` (commands, feed-forward, recorded
+  qpos/qvel/site and body poses) against a bare Python `mj_step` loop on the same model
+  (target: the harness keeps >= 80 % of the bare rate).
+"""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from kinsim import mjcf
+from kinsim._mujoco import mujoco
+from kinsim.compare import consistency
+from kinsim.dh import builtin_robot_names
+from kinsim.robot import load_robot
+from kinsim.sim import Simulation
+
+
+def best(fn: object, repeat: int = 3) -> float:
+    """Best wall time [s] of ``repeat`` calls."""
+    times = []
+    for _ in range(repeat):
+        start = time.perf_counter()
+        fn()  # type: ignore[operator]
+        times.append(time.perf_counter() - start)
+    return min(times)
+
+
+def main() -> None:
+    print("MJCF build (generate + compile), best of 3:")
+    for name in builtin_robot_names():
+        robot = load_robot(name)
+        t = best(lambda robot=robot: mujoco.MjModel.from_xml_string(mjcf.robot_xml(robot)))
+        print(f"  {name:<12} {t * 1e3:7.1f} ms")
+
+    robot = load_robot("puma560")
+    t_check = best(lambda: consistency(robot, samples=10_000))
+    print(f"kinsim check puma560 (10,000 samples), in process: {t_check:.3f} s (target < 1 s)")
+    start = time.perf_counter()
+    subprocess.run(
+        [sys.executable, "-m", "kinsim", "check", "puma560", "--samples", "10000"],
+        check=True,
+        capture_output=True,
+    )
+    t_cli = time.perf_counter() - start
+    print(f"kinsim check puma560 (10,000 samples), fresh process: {t_cli:.3f} s")
+
+    sim = Simulation(robot)
+    dt = sim.settings.timestep
+    n = 20_000
+    t = np.arange(n) * dt
+    w = 2 * math.pi * 0.5
+    q = np.array([0.0, -0.6, 0.4, 0.0, 0.3, 0.0]) + 0.5 * np.sin(w * t)[:, None]
+    qd = 0.5 * w * np.cos(w * t)[:, None] * np.ones(6)
+    t_harness = best(lambda: sim.run(t, q, qd))
+
+    model = sim.model
+    data = mujoco.MjData(model)
+
+    def bare() -> None:
+        mujoco.mj_resetData(model, data)
+        data.qpos[:] = q[0]
+        step = mujoco.mj_step
+        for _ in range(n - 1):
+            step(model, data)
+
+    t_bare = best(bare)
+    rate_h, rate_b = (n - 1) / t_harness, (n - 1) / t_bare
+    print(
+        f"simulation, puma560, {n} steps: harness {rate_h:,.0f} steps/s, bare mj_step loop "
+        f"{rate_b:,.0f} steps/s, ratio {rate_h / rate_b:.2f} (target >= 0.80)"
+    )
+
+
+if __name__ == "__main__":
+    main()
