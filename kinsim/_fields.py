@@ -70,7 +70,9 @@ class Fields:
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
             raise self.fail(field, f"expected an array of tables ([[{field}]]), got {_kind(value)}")
         if len(value) < min_len:
-            raise self.fail(field, f"expected at least {min_len} entr{'y' if min_len == 1 else 'ies'}")
+            raise self.fail(
+                field, f"expected at least {min_len} entr{'y' if min_len == 1 else 'ies'}"
+            )
         return value
 
     def string(self, value: Any, field: str, choices: Sequence[str] | None = None) -> str:
@@ -103,7 +105,11 @@ class Fields:
             raise self.fail(field, f"expected a number, got {_kind(value)}")
         if integer and not isinstance(value, int):
             raise self.fail(field, f"expected an integer, got {value!r}")
-        x = float(value)
+        try:
+            x = float(value)
+        except OverflowError:
+            # TOML integers are unbounded in tomllib; float() of one past ~1.8e308 raises.
+            raise self.fail(field, "expected a finite number, got an integer too large") from None
         if not math.isfinite(x):
             raise self.fail(field, f"expected a finite number, got {value!r}")
         if positive and x <= 0:

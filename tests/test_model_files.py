@@ -63,6 +63,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "unknown_joint_type": ("joints[2].type", "expected one of 'R', 'P', got 'S'"),
     "alpha_string": ("joints[0].alpha", "expected a number, got a string"),
     "a_boolean": ("joints[2].a", "expected a number, got a boolean"),
+    # tomllib reads TOML integers unbounded; float() of this one would overflow.
+    "a_huge_integer": ("joints[2].a", "expected a finite number, got an integer too large"),
     "d_nan": ("joints[3].d", "expected a finite number, got nan"),
     "theta_inf": ("joints[0].theta", "expected a finite number, got -inf"),
     "limits_inverted": ("joints[3].limits", "expected lower <= upper, got [90.0, -90.0]"),
@@ -233,7 +235,11 @@ not_a_number = st.one_of(
     st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
     st.none(),
 )
-non_finite = st.sampled_from([math.nan, math.inf, -math.inf])
+non_finite = st.one_of(
+    st.sampled_from([math.nan, math.inf, -math.inf]),
+    st.integers(min_value=2**1024, max_value=2**1100),
+    st.integers(min_value=-(2**1100), max_value=-(2**1024)),
+)
 bad_number = st.one_of(not_a_number, non_finite)
 
 
