@@ -37,7 +37,7 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
+import uuid
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -360,11 +360,11 @@ def write_recording(
     path = Path(path)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp_name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        # Same folder, so os.replace is atomic; mode 0o666 lets the umask decide, like open().
+        tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"
+        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     except OSError as exc:
         raise RecordingError(f"{path}: cannot write the recording: {exc.strerror}") from None
-    os.close(fd)
-    tmp = Path(tmp_name)
     blueprint = default_blueprint(baseline)
     rec = rr.RecordingStream(APP_ID)
     try:

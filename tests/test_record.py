@@ -434,3 +434,12 @@ def test_an_empty_run_round_trips(run: RunData, tmp_path: Path) -> None:
     for entity in (Q_CMD, Q_SIM):
         if entity in rec:
             assert rec[entity].values.shape == (0, 3)
+
+
+def test_recordings_get_ordinary_file_permissions(run: RunData, tmp_path: Path) -> None:
+    import os
+
+    umask = os.umask(0o022)
+    os.umask(umask)
+    path = write_recording(run, tmp_path / "perm.rrd", baseline=True)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
