@@ -167,7 +167,27 @@ def test_every_documented_entity_is_recorded(written: Path, run: RunData) -> Non
         "world/bodies/link2/geoms/3",
         "world/bodies/link3/geoms/4",
     }
-    assert RrdReader(written).blueprints(), "a default blueprint is stored with the recording"
+    assert views_in_blueprint(written) == {
+        ("3D", "world"),
+        ("TimeSeries", "joints"),
+        ("TimeSeries", "errors"),
+        ("TimeSeries", "singularity"),
+        ("TextLog", "events"),
+    }
+
+
+def views_in_blueprint(path: Path) -> set[tuple[str, str]]:
+    """(view class, origin) of every view in the recording's default blueprint."""
+    reader = RrdReader(path)
+    (store,) = reader.blueprints()
+    views = set()
+    for chunk in reader.stream(store=store):
+        batch = chunk.to_record_batch()
+        if "ViewBlueprint:class_identifier" in batch.schema.names:
+            kind = batch.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            origin = batch.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views.add((kind, origin.lstrip("/")))
+    return views
 
 
 def test_series_read_back_equal_what_was_written(written: Path, run: RunData) -> None:
@@ -279,6 +299,7 @@ def test_baseline_mode_is_compact_and_decimated(run: RunData, tmp_path: Path) ->
     rec = read_recording(path)
     assert rec.baseline
     assert not any(e.startswith(WORLD) for e in rec.entities)
+    assert ("3D", "world") not in views_in_blueprint(path)
     keep = baseline_indices(3000)
     assert len(keep) <= BASELINE_MAX_SAMPLES + 1
     assert keep[0] == 0
