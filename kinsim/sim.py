@@ -242,7 +242,7 @@ class Simulation:
             model = {"kin": self._kin_model, "col": self._col_model, "dyn": self.model}[which]
             b = batch.Batch(model, nsim=nsim, nthread=0)
             # Outputs must be bound before a call to be filled by it.
-            for name in ("site_xpos", "site_xmat", "ncon"):
+            for name in ("site_xpos", "site_xmat", "xpos", "xmat", "ncon"):
                 b.bind(name)
             if len(self._batches) > 8:
                 self._batches.clear()
@@ -295,13 +295,14 @@ class Simulation:
         self, time: FloatArray, q_cmd: FloatArray, qd_cmd: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:
         """Velocity setpoints and the feed-forward force ``kv qd + M_jj qdd`` per sample."""
+        # Commands are (..., T, dof): time runs along axis -2.
         if qd_cmd is None:
-            qd = np.gradient(q_cmd, time, axis=0) if len(time) > 1 else np.zeros_like(q_cmd)
+            qd = np.gradient(q_cmd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
         else:
             qd = qd_cmd
         if not self.settings.feedforward:
             return qd, np.zeros_like(q_cmd)
-        qdd = np.gradient(qd, time, axis=0) if len(time) > 1 else np.zeros_like(q_cmd)
+        qdd = np.gradient(qd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
         return qd, self.kv * qd + self.inertia * qdd
 
     def run(self, time: ArrayLike, q_cmd: ArrayLike, qd_cmd: ArrayLike | None = None) -> SimTrace:
@@ -309,6 +310,7 @@ class Simulation:
 
         The state starts on the commands (``qpos = q_cmd[0]``, ``qvel = qd_cmd[0]``); the
         command of sample ``k`` acts during the step from ``time[k]`` to ``time[k + 1]``.
+        Afterwards :attr:`data` holds the state of the last sample, kinematics up to date.
 
         With ``SimSettings.feedforward`` the commands must be smooth (they are
         differentiated); for step commands turn the feed-forward off.
@@ -325,19 +327,44 @@ class Simulation:
         Raises:
             SimulationError: MuJoCo warned (divergence); names the time and the joint.
         """
+        q = np.asarray(q_cmd, dtype=float)
+        qd = None if qd_cmd is None else np.asarray(qd_cmd, dtype=float)
+        if q.ndim != 2:
+            raise ShapeError("q_cmd", f"(T, {self.robot.dof})", q.shape)
+        if qd is not None and qd.ndim != 2:
+            raise ShapeError("qd_cmd", f"(T, {self.robot.dof})", qd.shape)
+        return self.run_many(time, q[None], None if qd is None else qd[None])[0]
+
+    def run_many(
+        self, time: ArrayLike, q_cmd: ArrayLike, qd_cmd: ArrayLike | None = None
+    ) -> list[SimTrace]:
+        """Simulate many command trajectories at once, on a thread pool (:mod:`mujoco.batch`).
+
+        Args:
+            time: ``(T,)`` sample times [s], shared by all trajectories.
+            q_cmd: ``(B, T, dof)`` joint position commands.
+            qd_cmd: ``(B, T, dof)`` velocity setpoints, or None.
+
+        Returns:
+            One trace per trajectory; :attr:`data` holds trajectory 0's last state.
+
+        Raises:
+            SimulationError: a simulation diverged; names the time and the joint.
+        """
         t = np.asarray(time, dtype=float)
         dof = self.robot.dof
         if t.ndim != 1 or t.size == 0:
             raise ShapeError("time", "(T,) with T >= 1", t.shape)
         n = t.size
         q = np.asarray(q_cmd, dtype=float)
-        if q.shape != (n, dof):
-            raise ShapeError("q_cmd", f"({n}, {dof})", q.shape)
+        if q.ndim != 3 or q.shape[1:] != (n, dof) or q.shape[0] == 0:
+            raise ShapeError("q_cmd", f"(B, {n}, {dof})", q.shape)
+        nsim = q.shape[0]
         qd_in = None
         if qd_cmd is not None:
             qd_in = np.asarray(qd_cmd, dtype=float)
-            if qd_in.shape != (n, dof):
-                raise ShapeError("qd_cmd", f"({n}, {dof})", qd_in.shape)
+            if qd_in.shape != q.shape:
+                raise ShapeError("qd_cmd", str(q.shape), qd_in.shape)
         dt = self.settings.timestep
         if n > 1 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
             raise SettingsError("timestep", f"time samples must be {dt} s apart (one step each)")
@@ -346,21 +373,22 @@ class Simulation:
         qd, ff = self.feedforward(t, q, qd_in)
 
         m = self.model
-        b = self._batch("dyn", 1)
+        b = self._batch("dyn", nsim)
         b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
         b.bind("time")[:] = t[0]
-        b.bind("qpos")[0, self._qadr] = q[0]
-        b.bind("qvel")[0, self._vadr] = qd[0]
+        b.bind("qpos")[:, self._qadr] = q[:, 0]
+        b.bind("qvel")[:, self._vadr] = qd[:, 0]
+        nsite, nbody = len(self.site_names), len(self.body_names)
+        site = np.empty((nsim, n, nsite, 4, 4))
+        body = np.empty((nsim, n, nbody, 4, 4))
+        qpos = np.empty((nsim, n, dof))
+        qvel = np.empty((nsim, n, dof))
+        qpos[:, 0], qvel[:, 0] = q[:, 0], qd[:, 0]
         steps = n - 1
-        site = np.empty((n, len(self.site_names), 4, 4))
-        body = np.empty((n, len(self.body_names), 4, 4))
-        qpos = np.empty((n, dof))
-        qvel = np.empty((n, dof))
-        qpos[0], qvel[0] = q[0], qd[0]
         if steps > 0:
-            control = np.zeros((1, steps, m.nu + m.nv))
-            control[0, :, :dof] = q[:-1]  # actuators are declared in joint order
-            control[0][:, m.nu + self._vadr] = ff[:-1]
+            control = np.zeros((nsim, steps, m.nu + m.nv))
+            control[:, :, :dof] = q[:, :-1]  # actuators are declared in joint order
+            control[:, :, m.nu + self._vadr] = ff[:, :-1]
             spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
             rec = b.rollout(
                 steps,
@@ -368,38 +396,44 @@ class Simulation:
                 control_spec=spec,
                 record=(_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat"),
             )
-            self._check_warnings(b, rec[_TIME][0, :, 0], t)
+            for i in range(nsim):
+                self._check_warnings(b, i, rec[_TIME][i, :, 0], t)
             # Row k of the records holds the state after step k and the poses computed
             # during step k, i.e. at the state of sample k: the states shift by one.
-            qpos[1:] = rec["qpos"][0][:, self._qadr]
-            qvel[1:] = rec["qvel"][0][:, self._vadr]
-            site[:-1] = _poses(
-                rec["site_xpos"][0][:, self._site_ids], rec["site_xmat"][0][:, self._site_ids]
+            qpos[:, 1:] = rec["qpos"][:, :, self._qadr]
+            qvel[:, 1:] = rec["qvel"][:, :, self._vadr]
+            site[:, :-1] = _poses(
+                rec["site_xpos"][:, :, self._site_ids], rec["site_xmat"][:, :, self._site_ids]
             )
-            body[:-1] = _poses(rec["xpos"][0][:, self._body_ids], rec["xmat"][0][:, self._body_ids])
-        # The last sample's poses: bring kinematics up to date at the final state.
-        self._sync_data(b, q[-1], ff[-1])
-        d = self.data
-        site[-1] = _poses(d.site_xpos[self._site_ids], d.site_xmat[self._site_ids])
-        body[-1] = _poses(d.xpos[self._body_ids], d.xmat[self._body_ids])
-        return SimTrace(
-            time=t.copy(),
-            qpos=qpos,
-            qvel=qvel,
-            site_poses=site,
-            body_poses=body,
-            site_names=list(self.site_names),
-            body_names=list(self.body_names),
-            ctrl=q.copy(),
-            qfrc_feedforward=ff,
-        )
+            body[:, :-1] = _poses(
+                rec["xpos"][:, :, self._body_ids], rec["xmat"][:, :, self._body_ids]
+            )
+        # The last sample's poses: bring kinematics up to date at the final states.
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        site[:, -1] = _poses(b.site_xpos[:, self._site_ids], b.site_xmat[:, self._site_ids])
+        body[:, -1] = _poses(b.xpos[:, self._body_ids], b.xmat[:, self._body_ids])
+        self._sync_data(b, q[0, -1], ff[0, -1])
+        return [
+            SimTrace(
+                time=t.copy(),
+                qpos=qpos[i],
+                qvel=qvel[i],
+                site_poses=site[i],
+                body_poses=body[i],
+                site_names=list(self.site_names),
+                body_names=list(self.body_names),
+                ctrl=q[i].copy(),
+                qfrc_feedforward=ff[i],
+            )
+            for i in range(nsim)
+        ]
 
-    def _check_warnings(self, b: Any, rec_time: FloatArray, t: FloatArray) -> None:
-        counts = b.warning[0, :, 1]
+    def _check_warnings(self, b: Any, sim: int, rec_time: FloatArray, t: FloatArray) -> None:
+        counts = b.warning[sim, :, 1]
         if not np.any(counts > 0):
             return
         w = int(np.argmax(counts > 0))
-        info = int(b.warning[0, w, 0])
+        info = int(b.warning[sim, w, 0])
         dt = self.settings.timestep
         # The batch stops a simulation at the step whose warning counters rose (MuJoCo has
         # reset it), so the recorded time stops advancing by one step there.
@@ -413,13 +447,14 @@ class Simulation:
             name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS")
             and 0 <= info < self.model.nv
         ):
-            jid = int(self.model.dof_jntid[info]) if name != "mjWARN_BADQPOS" else -1
+            jid = int(self.model.dof_jntid[info])
             if name == "mjWARN_BADQPOS":
                 jid = int(np.searchsorted(self.model.jnt_qposadr, info, side="right") - 1)
             joint = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, jid) or ""
         where = f" at joint {joint}" if joint else ""
+        which = f" (trajectory {sim})" if b.nsim > 1 else ""
         raise SimulationError(
-            f"MuJoCo {name} at t = {when:.6g} s{where}: the simulation diverged; "
+            f"MuJoCo {name} at t = {when:.6g} s{where}{which}: the simulation diverged; "
             "lower SimSettings.timestep or bandwidth, or check the commands",
             when,
             joint,

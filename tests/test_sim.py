@@ -131,3 +131,20 @@ def test_bad_inputs() -> None:
         Obstacle("cone", "c", (0, 0, 0), (1.0,))
     with pytest.raises(SettingsError, match="unique"):
         Simulation(robot, obstacles=[Obstacle("sphere", "s", (0, 0, 0), (1.0,))] * 2)
+
+
+def test_run_many_matches_single_runs() -> None:
+    robot = load_robot("planar_rpr")
+    sim = Simulation(robot)
+    t = np.arange(300) * sim.settings.timestep
+    rng = np.random.default_rng(8)
+    starts, ends = robot.random_q(3, rng), robot.random_q(3, rng)
+    s = 0.5 - 0.5 * np.cos(np.pi * t / t[-1])  # smooth start and stop
+    q = starts[:, None] + (ends - starts)[:, None] * s[None, :, None]
+    many = sim.run_many(t, q)
+    assert len(many) == 3
+    for i in (2, 0):
+        one = sim.run(t, q[i])
+        np.testing.assert_array_equal(one.qpos, many[i].qpos)
+        np.testing.assert_array_equal(one.site_poses, many[i].site_poses)
+    np.testing.assert_array_equal(sim.data.qpos, many[0].qpos[-1])
