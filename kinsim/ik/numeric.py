@@ -1,0 +1,245 @@
+"""Numeric IK for any DH robot: batched Levenberg-Marquardt with joint limits and restarts.
+
+The step is Sugihara's LM (``(J^T J + mu (E + lambda) I) dq = J^T e`` with
+``E = |e|^2 / 2``), with a per-sample accept/reject of the step (``mu`` grows on a rejected
+step and shrinks on an accepted one) and projection onto the joint limits. ``e`` stacks the
+position error [m] and the rotation vector of ``R_target R^T`` [rad], both in the world
+frame, matching the geometric Jacobian's rows ``[v; w]``.
+
+Every target of a batch iterates at once; converged targets leave the working set. Seeds
+are deterministic: the reference configuration first (the previous sample of a path), then
+draws from ``np.random.default_rng(SEED)`` within the limits, so results repeat exactly.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from kinsim.transforms import FloatArray
+
+if TYPE_CHECKING:
+    from kinsim.robot import Robot
+
+SEED = 20240605
+# LM stops a sample below these residuals [m], [rad] (verification asks for 1e-9).
+STOP_POSITION = 1e-11
+STOP_ROTATION = 1e-11
+LAMBDA = 1e-6
+MU_MIN = 0.1
+MAX_ITER = 60
+# Seeds per pass of the batch solver, and iterations per pass.
+PASS_WIDTHS = (1, 8, 64)
+PASS_ITER = 20
+
+
+def rotation_vector(r: FloatArray) -> FloatArray:
+    """Rotation vectors ``(N, 3)`` [rad] of rotations ``(N, 3, 3)`` (log map)."""
+    v = 0.5 * np.stack(
+        [r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], axis=-1
+    )
+    s = np.linalg.norm(v, axis=-1)
+    c = 0.5 * (r[:, 0, 0] + r[:, 1, 1] + r[:, 2, 2] - 1.0)
+    angle = np.arctan2(s, c)
+    scale = np.where(s > 1e-300, angle / np.maximum(s, 1e-300), 1.0)
+    out = v * scale[:, None]
+    # Near pi the skew part vanishes; take the axis from the symmetric part instead.
+    near_pi = (s < 1e-6) & (c < 0.0)
+    if np.any(near_pi):
+        rp = r[near_pi]
+        sym = 0.5 * (rp + np.swapaxes(rp, 1, 2)) + np.eye(3)
+        col = np.argmax(np.linalg.norm(sym, axis=1), axis=-1)
+        axis = sym[np.arange(len(rp)), :, col]
+        axis /= np.linalg.norm(axis, axis=-1, keepdims=True)
+        out[near_pi] = axis * angle[near_pi, None]
+    return out
+
+
+def residual(robot: Robot, q: FloatArray, targets: FloatArray) -> FloatArray:
+    """Stacked ``[position; rotation vector]`` errors ``(N, 6)`` of ``fk(q)`` to ``targets``."""
+    t = robot.fk(q)
+    e = np.empty((q.shape[0], 6))
+    e[:, :3] = targets[:, :3, 3] - t[:, :3, 3]
+    e[:, 3:] = rotation_vector(targets[:, :3, :3] @ np.swapaxes(t[:, :3, :3], 1, 2))
+    return e
+
+
+def levenberg_marquardt(
+    robot: Robot,
+    targets: FloatArray,
+    q0: FloatArray,
+    *,
+    max_iter: int = MAX_ITER,
+    clamp: bool = True,
+    groups: np.ndarray | None = None,
+    require_within: bool = False,
+) -> tuple[FloatArray, np.ndarray]:
+    """Refine ``q0`` ``(N, dof)`` towards ``targets`` ``(N, 4, 4)``.
+
+    Args:
+        robot: The robot.
+        targets: ``world_T_tool`` targets.
+        q0: Start configurations.
+        max_iter: Iteration cap per sample.
+        clamp: Project each step onto the joint limits.
+        groups: ``(N,)`` target index per sample: once one sample of a group converges the
+            others stop (restarts of one target run side by side).
+        require_within: Count a converged sample as solved only if it lies within the
+            limits after 2 pi wrapping (:func:`wrap_into_limits`).
+
+    Returns:
+        ``(N, dof)`` configurations and ``(N,)`` solved mask (below the stop residuals, and
+        within limits with ``require_within``).
+    """
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    q = np.clip(q0, lo, hi) if clamp else q0.copy()
+    e = residual(robot, q, targets)
+    energy = 0.5 * np.einsum("ij,ij->i", e, e)
+    mu = np.full(q.shape[0], MU_MIN)
+
+    def done(err: FloatArray) -> np.ndarray:
+        out: np.ndarray = (np.linalg.norm(err[:, :3], axis=-1) <= STOP_POSITION) & (
+            np.linalg.norm(err[:, 3:], axis=-1) <= STOP_ROTATION
+        )
+        return out
+
+    def accepted(idx: np.ndarray) -> np.ndarray:
+        good: np.ndarray = converged[idx]
+        if require_within:
+            qw = wrap_into_limits(robot, q[idx][:, None, :], None)[:, 0]
+            good = good & robot.within_limits(qw)
+        return good
+
+    converged = done(e)
+    solved = None
+    if groups is not None:
+        solved = np.zeros(int(groups.max()) + 1 if groups.size else 0, dtype=bool)
+        all_idx = np.arange(q.shape[0])
+        solved[groups[all_idx[accepted(all_idx)]]] = True
+    active = np.flatnonzero(~converged if solved is None else ~converged & ~solved[groups])
+    eye = np.eye(robot.dof)
+    for _ in range(max_iter):
+        if active.size == 0:
+            break
+        qa, ea = q[active], e[active]
+        jac = robot.jacobian(qa)
+        jt = np.swapaxes(jac, 1, 2)
+        h = jt @ jac + (mu[active] * (energy[active] + LAMBDA))[:, None, None] * eye
+        g = (jt @ ea[:, :, None])[:, :, 0]
+        dq = np.linalg.solve(h, g[:, :, None])[:, :, 0]
+        qn = qa + dq
+        if clamp:
+            qn = np.clip(qn, lo, hi)
+        en = residual(robot, qn, targets[active])
+        energy_n = 0.5 * np.einsum("ij,ij->i", en, en)
+        better = energy_n < energy[active]
+        acc = active[better]
+        q[acc], e[acc], energy[acc] = qn[better], en[better], energy_n[better]
+        mu[acc] = np.maximum(mu[acc] * 0.5, MU_MIN)
+        rej = active[~better]
+        mu[rej] *= 10.0
+        converged[active] = done(e[active])
+        # A sample whose damping has exploded is stuck in a local minimum: give up on it.
+        if solved is not None and groups is not None:
+            now = active[converged[active]]
+            solved[groups[now[accepted(now)]]] = True
+            active = active[~solved[groups[active]]]
+        active = active[~converged[active] & (mu[active] < 1e8)]
+    if require_within:
+        return q, accepted(np.arange(q.shape[0]))
+    return q, converged
+
+
+def wrap_into_limits(robot: Robot, q: FloatArray, q_ref: FloatArray | None) -> FloatArray:
+    """Move revolute angles of ``q`` ``(M, K, dof)`` by multiples of 2 pi into their range.
+
+    Among the in-range values the one nearest to ``q_ref`` ``(M, dof)`` is taken (nearest to
+    the angle itself without ``q_ref``, i.e. an in-range angle stays put); an angle that fits
+    nowhere takes the value with the smallest limit violation.
+    """
+    two_pi = 2.0 * np.pi
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    centre = q if q_ref is None else np.broadcast_to(q_ref[:, None, :], q.shape)
+    base = q + two_pi * np.round((centre - q) / two_pi)
+    cand = base[..., None] + two_pi * np.array([-1.0, 0.0, 1.0])
+    lo_, hi_ = lo[:, None], hi[:, None]
+    inside = (cand >= lo_) & (cand <= hi_)
+    violation = np.maximum(lo_ - cand, 0.0) + np.maximum(cand - hi_, 0.0)
+    score = np.where(inside, np.abs(cand - centre[..., None]), 1e9 + violation)
+    best = np.take_along_axis(cand, np.argmin(score, axis=-1)[..., None], axis=-1)[..., 0]
+    out: FloatArray = np.where(robot.prismatic, q, best)
+    return out
+
+
+def seeds(robot: Robot, count: int) -> FloatArray:
+    """``(count, dof)`` deterministic seeds: the middle of the limits, then random draws."""
+    rng = np.random.default_rng(SEED)
+    mid = 0.5 * (robot.limits[:, 0] + robot.limits[:, 1])
+    return np.vstack([mid[None], robot.random_q(max(count - 1, 0), rng)])[:count]
+
+
+def solve_numeric(
+    robot: Robot,
+    targets: FloatArray,
+    q_ref: FloatArray | None,
+    *,
+    restarts: int,
+    every_seed: bool,
+) -> tuple[FloatArray, np.ndarray]:
+    """Numeric IK for ``targets`` ``(M, 4, 4)``.
+
+    Args:
+        robot: The robot.
+        targets: ``world_T_tool`` targets.
+        q_ref: ``(M, dof)`` first seed per target, or None.
+        restarts: Number of seeds tried after ``q_ref``.
+        every_seed: Run every seed on every target (to collect distinct solutions) and
+            return one column per seed; otherwise try seeds in turn only on targets not yet
+            solved and return a single column.
+
+    Returns:
+        ``(M, K, dof)`` configurations and ``(M, K)`` converged mask.
+    """
+    m, dof = targets.shape[0], robot.dof
+    pool = seeds(robot, restarts)
+    starts = [np.broadcast_to(s, (m, dof)) for s in pool]
+    if q_ref is not None:
+        starts.insert(0, q_ref)
+    if every_seed:
+        k = len(starts)
+        q0 = np.stack(starts, axis=1).reshape(m * k, dof)
+        tk = np.repeat(targets, k, axis=0)
+        q, ok = levenberg_marquardt(robot, tk, q0, clamp=False)
+        return q.reshape(m, k, dof), ok.reshape(m, k)
+    q = np.zeros((m, dof))
+    ok = np.zeros(m, dtype=bool)
+    todo = np.arange(m)
+    # Passes of growing width: most targets converge from the first seed; the rest run
+    # several restarts side by side, which costs far less than one pass per seed.
+    pos = 0
+    for width in PASS_WIDTHS:
+        if todo.size == 0 or pos >= len(starts):
+            break
+        chunk = starts[pos : pos + width]
+        pos += width
+        k = len(chunk)
+        q0 = np.stack([s[todo] for s in chunk], axis=1).reshape(todo.size * k, dof)
+        groups = np.repeat(np.arange(todo.size), k)
+        qs, oks = levenberg_marquardt(
+            robot,
+            np.repeat(targets[todo], k, axis=0),
+            q0,
+            max_iter=PASS_ITER,
+            clamp=False,
+            groups=groups,
+            require_within=True,
+        )
+        oks = oks.reshape(todo.size, k)
+        first = np.argmax(oks, axis=1)
+        hit = oks.any(axis=1)
+        qs = qs.reshape(todo.size, k, dof)[np.arange(todo.size), first]
+        q[todo[hit]] = qs[hit]
+        ok[todo[hit]] = True
+        todo = todo[~hit]
+    return q[:, None, :], ok[:, None]

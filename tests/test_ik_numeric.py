@@ -1,0 +1,93 @@
+"""Numeric IK: solve rate and FK(IK(T)) = T for the UR5e and the 7-DOF Panda, seeding."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from kinsim.ik import solve_batch
+from kinsim.ik.numeric import rotation_vector
+from kinsim.robot import load_robot
+from kinsim.transforms import pose_error, rot_x, rot_y, rot_z
+
+N = 1000
+
+
+@pytest.mark.parametrize("name", ["ur5e", "panda"])
+def test_numeric_batch_solves_random_reachable_targets(name: str) -> None:
+    robot = load_robot(name)
+    rng = np.random.default_rng(2024)
+    q = robot.random_q(N, rng)
+    targets = robot.fk(q)
+    batch = solve_batch(robot, targets)
+    assert batch.method == "numeric"
+    assert batch.branches == ("numeric",)
+    rate = batch.valid[:, 0].mean()
+    assert rate >= 0.995, f"solve rate {rate:.4f}"
+    ok = batch.valid[:, 0]
+    err = pose_error(robot.fk(batch.q[ok, 0]), targets[ok])
+    assert err.position.max() <= 1e-9
+    assert err.rotation.max() <= 1e-9
+    assert robot.within_limits(batch.q[ok, 0]).all()
+    assert np.isfinite(batch.q).all()
+
+
+def test_q_ref_is_the_first_seed_so_paths_stay_continuous() -> None:
+    robot = load_robot("panda")
+    rng = np.random.default_rng(4)
+    q = robot.random_q(200, rng)
+    nearby = q + rng.normal(scale=1e-3, size=q.shape)
+    batch = solve_batch(robot, robot.fk(nearby), q_ref=q)
+    ok = batch.valid[:, 0]
+    assert ok.mean() > 0.99
+    # Redundant arm: the solution found from q_ref stays next to it.
+    assert np.abs(batch.q[ok, 0] - q[ok]).max() < 0.05
+
+
+def test_single_target_returns_distinct_solutions_and_is_reproducible() -> None:
+    robot = load_robot("ur5e")
+    q = np.array([0.3, -1.2, 1.4, -0.5, 1.1, 0.2])
+    target = robot.fk(q)
+    a = robot.ik(target)
+    b = robot.ik(target)
+    assert a.method == "numeric"
+    assert a.reachable
+    assert a.q.shape[0] >= 2
+    assert np.array_equal(a.q, b.q)
+    for i in range(a.q.shape[0]):
+        for j in range(i + 1, a.q.shape[0]):
+            assert np.abs(a.q[i] - a.q[j]).max() > 1e-7
+    err = pose_error(robot.fk(a.q), target)
+    assert err.position.max() <= 1e-9
+    assert err.rotation.max() <= 1e-9
+    near = robot.ik(target, q_ref=q)
+    np.testing.assert_allclose(near.q[0], q, atol=1e-8)
+
+
+def test_closed_form_robots_can_be_solved_numerically_too() -> None:
+    robot = load_robot("puma560")
+    rng = np.random.default_rng(6)
+    q = robot.random_q(300, rng)
+    batch = solve_batch(robot, robot.fk(q), method="numeric")
+    assert batch.method == "numeric"
+    assert batch.valid[:, 0].mean() >= 0.99
+
+
+def test_rotation_vector_against_axis_angle() -> None:
+    rng = np.random.default_rng(1)
+    axis = rng.normal(size=(500, 3))
+    axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+    angle = rng.uniform(0, np.pi, size=500)
+    angle[:5] = np.pi
+    angle[5:10] = 1e-9
+    k = np.zeros((500, 3, 3))
+    k[:, 0, 1], k[:, 0, 2], k[:, 1, 2] = -axis[:, 2], axis[:, 1], -axis[:, 0]
+    k -= np.swapaxes(k, 1, 2)
+    s, c = np.sin(angle)[:, None, None], np.cos(angle)[:, None, None]
+    r = np.eye(3) + s * k + (1 - c) * (k @ k)  # Rodrigues, an independent construction
+    v = rotation_vector(r)
+    np.testing.assert_allclose(np.linalg.norm(v, axis=1), angle, atol=1e-9)
+    same = np.abs(np.einsum("ij,ij->i", v, axis) - angle) < 1e-7
+    flipped = np.abs(np.einsum("ij,ij->i", v, axis) + angle) < 1e-7
+    assert (same | (flipped & (angle > np.pi - 1e-9))).all()
+    assert rot_x(0.0).shape == rot_y(0.0).shape == rot_z(0.0).shape == (3, 3)

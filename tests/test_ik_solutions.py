@@ -1,0 +1,137 @@
+"""Solution sets: 2 pi wrapping, limit filtering, ordering, unreachable and singular poses."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from kinsim.errors import KinsimError, ShapeError
+from kinsim.ik import IKBatch, IKSolution, TargetError, solve_batch
+from kinsim.robot import load_robot
+from kinsim.transforms import pose_error
+
+DEG = math.pi / 180
+
+
+def test_puma_shoulder_angle_wraps_into_its_range() -> None:
+    robot = load_robot("puma560")
+    # theta_2 = -200 deg is inside -225..45 deg; atan2 gives +160 deg, which is not.
+    q = np.array([10, -200, 30, 20, 40, 50]) * DEG
+    sol = robot.ik(robot.fk(q))
+    assert isinstance(sol, IKSolution)
+    assert np.abs(sol.q - q).max(axis=1).min() < 1e-9
+    assert robot.within_limits(sol.q).all()
+    assert (sol.q[:, 1] <= 45 * DEG + 1e-12).all()
+
+
+def test_solutions_outside_limits_are_kept_with_a_mask() -> None:
+    robot = load_robot("puma560")
+    rng = np.random.default_rng(3)
+    seen_outside = 0
+    for q in robot.random_q(20, rng):
+        sol = robot.ik(robot.fk(q), q_ref=q)
+        assert sol.all_q.shape[0] == sol.within_limits.shape[0] == len(sol.all_branches)
+        assert np.array_equal(robot.within_limits(sol.all_q), sol.within_limits)
+        assert sol.q.shape[0] == int(sol.within_limits.sum()) == len(sol.branches)
+        assert sol.position_error.shape == (sol.q.shape[0],)
+        assert (sol.position_error <= 1e-9).all()
+        assert (sol.rotation_error <= 1e-9).all()
+        seen_outside += int((~sol.within_limits).sum())
+        # Nearest to q_ref first: q_ref itself is a solution, so it comes first.
+        np.testing.assert_allclose(sol.q[0], q, atol=1e-9)
+        d = np.linalg.norm(sol.q - q, axis=1)
+        assert np.all(np.diff(d) >= 0)
+    assert seen_outside > 0
+
+
+def test_arrays_are_read_only() -> None:
+    robot = load_robot("puma560")
+    sol = robot.ik(robot.fk(np.full(6, 0.3)))
+    with pytest.raises(ValueError, match="read-only"):
+        sol.q[0, 0] = 1.0
+
+
+def test_unreachable_is_a_result_not_an_error() -> None:
+    robot = load_robot("puma560")
+    far = np.eye(4)
+    far[:3, 3] = [3.0, 0.0, 0.0]
+    sol = robot.ik(far)
+    assert not sol.reachable
+    assert sol.q.shape == (0, 6)
+    assert sol.all_q.shape == (0, 6)
+    assert sol.branches == ()
+    targets = np.stack([far, robot.fk(np.full(6, 0.2))])
+    batch = robot.ik_batch(targets)
+    assert isinstance(batch, IKBatch)
+    assert batch.reachable.tolist() == [False, True]
+    assert not batch.exists[0].any()
+    assert np.isfinite(batch.q).all()
+    assert (batch.q[0] == 0.0).all()
+    for name in ("planar_3r", "planar_rpr", "stanford", "ur5e"):
+        r = load_robot(name)
+        s = r.ik(far)
+        assert not s.reachable
+        assert s.q.shape == (0, r.dof)
+
+
+def test_puma_wrist_singularity_gives_a_flagged_representative_set() -> None:
+    robot = load_robot("puma560")
+    q = np.array([20, -60, 10, 35, 0, -15]) * DEG
+    target = robot.fk(q)
+    sol = robot.ik(target, q_ref=q)
+    assert sol.singular
+    assert sol.reachable
+    err = pose_error(robot.fk(sol.all_q), target)
+    assert err.position.max() <= 1e-9
+    assert err.rotation.max() <= 1e-9
+    # theta_4 comes from q_ref; theta_4 + theta_6 carries the rest, so q itself is found.
+    np.testing.assert_allclose(sol.q[0], q, atol=1e-9)
+    # Without q_ref the documented representative is theta_4 = 0.
+    bare = robot.ik(target)
+    assert bare.singular
+    rows = [
+        i
+        for i, b in enumerate(bare.all_branches)
+        if b.endswith("/noflip") and abs(bare.all_q[i, 4]) < 1e-9
+    ]
+    assert rows
+    assert np.allclose(bare.all_q[rows, 3], 0.0, atol=1e-12)
+
+
+def test_boundary_pose_is_flagged_singular() -> None:
+    robot = load_robot("planar_3r")
+    # Fully stretched: l1 + l2 reach, the two elbow branches coincide.
+    q = np.array([0.4, 0.0, 0.3])
+    sol = robot.ik(robot.fk(q))
+    assert sol.reachable
+    assert sol.singular
+    assert sol.all_q.shape[0] == 1  # duplicates removed
+    np.testing.assert_allclose(sol.all_q[0], q, atol=1e-7)
+
+
+def test_batch_q_ref_shapes_and_branch_columns() -> None:
+    robot = load_robot("puma560")
+    rng = np.random.default_rng(8)
+    q = robot.random_q(50, rng)
+    targets = robot.fk(q)
+    a = solve_batch(robot, targets)
+    b = solve_batch(robot, targets, q_ref=q)
+    c = solve_batch(robot, targets, q_ref=q[0])
+    assert a.branches == b.branches == c.branches
+    assert np.array_equal(a.exists, b.exists)
+    with pytest.raises(ShapeError):
+        solve_batch(robot, targets, q_ref=np.zeros(5))
+    with pytest.raises(ShapeError):
+        solve_batch(robot, targets[:, :3])
+    bad = targets.copy()
+    bad[0, 0, 0] = np.nan
+    with pytest.raises(TargetError):
+        solve_batch(robot, bad)
+    with pytest.raises(ShapeError):
+        robot.ik(targets)
+    with pytest.raises(KinsimError, match="no closed-form"):
+        solve_batch(
+            load_robot("panda"), load_robot("panda").fk(np.zeros((1, 7))), method="closed-form"
+        )
