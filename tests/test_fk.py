@@ -217,8 +217,7 @@ def naive_from_toml(data: dict[str, Any], q: np.ndarray) -> np.ndarray:
         xyz = np.array(f.get("xyz", [0, 0, 0]), float) * length
         r, p, y = np.array(f.get("rpy", [0, 0, 0]), float) * ang
         m: np.ndarray = trans(0, xyz[0]) @ trans(1, xyz[1]) @ trans(2, xyz[2])
-        m = m @ rot(2, y) @ rot(1, p) @ rot(0, r)
-        return m
+        return np.asarray(m @ rot(2, y) @ rot(1, p) @ rot(0, r))
 
     t = np.broadcast_to(fixed("base"), (*q.shape[:-1], 4, 4))
     for i, j in enumerate(data["joints"]):
@@ -263,6 +262,16 @@ def test_fk_all_frames(name: str) -> None:
     eye = np.broadcast_to(np.eye(3), r.shape)
     np.testing.assert_allclose(np.swapaxes(r, -1, -2) @ r, eye, atol=1e-14)
     np.testing.assert_allclose(np.linalg.det(r), 1.0, atol=1e-14)
+
+
+def test_fk_all_across_blocks() -> None:
+    """A batch larger than the kernel's block gives the same frames as small batches."""
+    robot = kinsim.load_robot("ur5e")
+    q = uniform_q(robot, np.random.default_rng(10), (20000,))
+    frames = robot.fk_all(q)
+    for start in (0, 8191, 8192, 16383, 16384, 19999):
+        np.testing.assert_array_equal(frames[start], robot.fk_all(q[start]))
+    np.testing.assert_array_equal(robot.fk(q)[8190:8195], robot.fk(q[8190:8195]))
 
 
 def test_base_and_tool_frames_apply() -> None:

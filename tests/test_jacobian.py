@@ -106,11 +106,13 @@ def test_planar_3r_jacobian_by_hand() -> None:
     robot = kinsim.load_robot("planar_3r")
     l1, l2, l3 = 0.5, 0.4, 0.2
     rng = np.random.default_rng(13)
-    q = robot.random_q(2000, rng)
+    # More than one kernel block (8192 configurations), so block boundaries are crossed.
+    n = 20000
+    q = robot.random_q(n, rng)
     t1, t12, t123 = q[:, 0], q[:, 0] + q[:, 1], q.sum(axis=1)
     s1, s12, s123 = np.sin(t1), np.sin(t12), np.sin(t123)
     c1, c12, c123 = np.cos(t1), np.cos(t12), np.cos(t123)
-    ref = np.zeros((2000, 6, 3))
+    ref = np.zeros((n, 6, 3))
     ref[:, 0] = np.stack(
         [-l1 * s1 - l2 * s12 - l3 * s123, -l2 * s12 - l3 * s123, -l3 * s123], axis=-1
     )
