@@ -160,6 +160,14 @@ def test_puma560_matches_lecture_link_product() -> None:
         np.testing.assert_allclose(frames[:, k + 1], t, rtol=0, atol=1e-14)
 
 
+@pytest.mark.parametrize("magnitude", [10.0, 1e3, 1e4])
+def test_puma560_multi_turn_angles(magnitude: float) -> None:
+    """Joint values of many turns (a continuous joint's odometer) keep full accuracy."""
+    robot = kinsim.load_robot("puma560")
+    q = np.random.default_rng(41).uniform(-magnitude, magnitude, size=(N, 6))
+    np.testing.assert_allclose(robot.fk(q), puma_hand_product(q), rtol=0, atol=2e-15)
+
+
 def test_puma560_zero_pose_by_hand() -> None:
     # q = 0: x = a2 + a3, y = d3, z = -d4; the twists sum to -180 deg, so R = Rx(-180).
     t = kinsim.load_robot("puma560").fk(np.zeros(6))
