@@ -1,8 +1,9 @@
 """Time writing a 2,000-step recording (PUMA 560, 7 bodies) against per-step logging.
 
 Run: /tmp/venv/bin/python benchmarks/bench_record.py [--steps 2000]
-Prints the columnar write time (first call, including Rerun's import; then the median of
-warm calls), the baseline-mode write time, file sizes, and the ratio against logging the
+Prints the columnar write time (first call, including Rerun's import; then the median and
+minimum of warm calls, and the process CPU time over all threads, which shared cores
+disturb less), the baseline-mode write time, file sizes, and the ratio against logging the
 same data with one ``rec.log`` per step, measured in the same run.
 """
 
@@ -92,11 +93,12 @@ def main() -> None:
         t0 = time.perf_counter()
         write_recording(data, out / "first.rrd")
         first = time.perf_counter() - t0
-        warm = []
+        warm, cpu = [], []
         for i in range(args.repeats):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             write_recording(data, out / f"full{i}.rrd")
             warm.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
         base = []
         for i in range(args.repeats):
             t0 = time.perf_counter()
@@ -111,6 +113,10 @@ def main() -> None:
     print(f"steps: {args.steps}, bodies: {len(data.body_names)}, joints: {len(data.joint_names)}")
     print(f"columnar write, first call (incl. rerun import): {1e3 * first:8.1f} ms")
     print(f"columnar write, warm median of {args.repeats}:          {1e3 * med:8.1f} ms")
+    print(
+        f"columnar write, warm min / CPU time median:     {1e3 * min(warm):8.1f} ms"
+        f" / {1e3 * statistics.median(cpu):.1f} ms (all threads)"
+    )
     print(f"baseline write, warm median of {args.repeats}:          {1e3 * med_base:8.1f} ms")
     print(f"per-step rec.log (same data, fewer entities):   {1e3 * slow:8.1f} ms")
     print(f"ratio columnar / per-step:                      {med / slow:8.4f}")

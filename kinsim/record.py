@@ -7,25 +7,23 @@ conversion it does is representational: rotation matrices to quaternions and kin
 
 Entity paths (no leading slash; the timeline is ``sim_time``, a duration in seconds):
 
-===============================  ==================================================================
-``world``                        static view coordinates (right-handed, z up)
-``world/bodies/<body>``          ``Transform3D`` world_T_body over time (stored as float32)
-``world/bodies/<body>/geoms/<i>`` static geometry in the body frame (``world/geoms/<i>`` for world)
-``world/target``                 ``Points3D``, one Cartesian target per time (Cartesian paths only)
-``world/tool_cmd``               ``Points3D``, FK of the joint commands [m]
-``world/tool_sim``               ``Points3D``, simulated tool site [m]
-``world/paths/{target,tool_cmd,tool_sim}``  static ``LineStrips3D`` of the whole paths
-``joints/q_cmd``                 ``Scalars`` (T, n): commanded joint values [rad | m]
-``joints/q_sim``                 ``Scalars`` (T, n): simulated joint values [rad | m]
-``errors/<name>``                ``Scalars`` (T,): consistency [m], tracking [m],
-                                 tracking_rot [rad], task [m]
-``singularity/manipulability``   ``Scalars`` (T,): Yoshikawa manipulability
-``events/branch_switch``         ``TextLog`` at the times the IK branch switched
-``events/unreachable``           ``TextLog`` at the times of unreachable samples
-``meta/run``                     static JSON: scenario, robot, kinsim version, names, mode
-``meta/scenario``                static text: the scenario's TOML source
-``meta/summary``                 static JSON: the reported figures (max errors, verdict, ...)
-===============================  ==================================================================
+- ``world``: static view coordinates (right-handed, z up)
+- ``world/bodies/<body>``: ``Transform3D`` world_T_body over time (stored as float32)
+- ``world/bodies/<body>/geoms/<i>``: static geometry in the body frame (world: ``world/geoms/<i>``)
+- ``world/target``: ``Points3D``, one Cartesian target per time (Cartesian paths only)
+- ``world/tool_cmd``: ``Points3D``, FK of the joint commands [m]
+- ``world/tool_sim``: ``Points3D``, simulated tool site [m]
+- ``world/paths/{target,tool_cmd,tool_sim}``: static ``LineStrips3D`` of the whole paths
+- ``world/markers/<event kind>``: static ``Points3D`` where each event happened (labelled)
+- ``joints/q_cmd``: ``Scalars`` (T, n): commanded joint values [rad | m]
+- ``joints/q_sim``: ``Scalars`` (T, n): simulated joint values [rad | m]
+- ``errors/<name>``: ``Scalars`` (T,): consistency [m], tracking [m], tracking_rot [rad], task [m]
+- ``singularity/manipulability``: ``Scalars`` (T,): Yoshikawa manipulability
+- ``events/branch_switch``: ``TextLog`` at the times the IK branch switched
+- ``events/unreachable``: ``TextLog`` at the times of unreachable samples
+- ``meta/run``: static JSON: scenario, robot, kinsim version, names, mode
+- ``meta/scenario``: static text: the scenario's TOML source
+- ``meta/summary``: static JSON: the reported figures (max errors, verdict, ...)
 
 A baseline recording (``baseline=True``) keeps only ``joints/*``, ``errors/*``,
 ``singularity/*``, ``events/*`` and ``meta/*``, decimated to at most
@@ -62,6 +60,8 @@ TOOL_CMD = "world/tool_cmd"
 TOOL_SIM = "world/tool_sim"
 PATHS = "world/paths"
 PATH_NAMES = ("target", "tool_cmd", "tool_sim")
+MARKERS = "world/markers"
+BODY_AXIS_LENGTH = 0.05  # [m] drawn length of each body frame's axes
 Q_CMD = "joints/q_cmd"
 Q_SIM = "joints/q_sim"
 ERRORS = "errors"
@@ -506,12 +506,14 @@ def _log_world(rec: Any, data: RunData, index: list[Any]) -> None:
                 quaternion=np.ascontiguousarray(quats[:, b]),
             ),
         )
+        rec.log(body_entity(body), rr.TransformAxes3D(BODY_AXIS_LENGTH), static=True)
     for i, g in enumerate(data.geoms):
         parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
         entity = f"{parent}/{i}"
         quat = rr.Quaternion(xyzw=_rerun_quat(np.array(g.quat)))
         rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
         rec.log(entity, _shape(g), static=True)
+    _log_markers(rec, data)
     paths = {"target": data.target_path, "tool_cmd": data.tool_cmd, "tool_sim": data.tool_sim}
     colors = {"target": (230, 60, 60), "tool_cmd": (60, 120, 230), "tool_sim": (60, 190, 90)}
     for name, xyz in paths.items():
@@ -525,6 +527,34 @@ def _log_world(rec: Any, data: RunData, index: list[Any]) -> None:
         )
         rec.send_columns(
             f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
+        )
+
+
+def _log_markers(rec: Any, data: RunData) -> None:
+    """Static 3D markers where events happened: the target (unreachable) or the command."""
+    import rerun as rr
+
+    colors = {"branch_switch": (255, 165, 0), "unreachable": (220, 20, 60)}
+    for kind in EVENT_KINDS:
+        events = [e for e in data.events if e.kind == kind]
+        if not events or not len(data.time):
+            continue
+        # The sample at (or just after) each event time; no interpolation.
+        k = np.clip(np.searchsorted(data.time, [e.time for e in events]), 0, len(data.time) - 1)
+        where = (
+            data.target_path
+            if kind == "unreachable" and data.target_path is not None
+            else data.tool_cmd
+        )
+        rec.log(
+            f"{MARKERS}/{kind}",
+            rr.Points3D(
+                where[k],
+                colors=[colors[kind]],
+                radii=[0.015],
+                labels=[e.text or kind for e in events],
+            ),
+            static=True,
         )
 
 

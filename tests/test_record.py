@@ -20,6 +20,7 @@ from kinsim.record import (
     ERROR_NAMES,
     EVENT_KINDS,
     MANIPULABILITY,
+    MARKERS,
     META_RUN,
     META_SCENARIO,
     META_SUMMARY,
@@ -226,7 +227,11 @@ def test_body_poses_match_mujoco_and_quaternions_are_xyzw(written: Path, run: Ru
     model = synthetic_model()
     data = mujoco.MjData(model)
     rec = read_recording(written)
-    raw = {c.entity_path.lstrip("/"): c.to_record_batch() for c in RrdReader(written).stream()}
+    raw = {
+        c.entity_path.lstrip("/"): c.to_record_batch()
+        for c in RrdReader(written).stream()
+        if not c.is_static
+    }
     rng = np.random.default_rng(7)
     for k in rng.choice(len(run.time), size=40, replace=False):
         data.qpos[:] = run.q_sim[k]
@@ -464,3 +469,19 @@ def test_recordings_get_ordinary_file_permissions(run: RunData, tmp_path: Path) 
     os.umask(umask)
     path = write_recording(run, tmp_path / "perm.rrd", baseline=True)
     assert path.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+def test_events_are_marked_in_3d_where_they_happened(written: Path, run: RunData) -> None:
+    static = read_recording(written).static
+    assert run.target_path is not None
+    k_switch = len(run.time) // 3
+    k_unreach = [len(run.time) // 2, len(run.time) // 2 + 1]
+    switch = static[f"{MARKERS}/branch_switch"]
+    np.testing.assert_allclose(switch["Points3D:positions"][0], run.tool_cmd[[k_switch]], atol=1e-6)
+    assert list(switch["Points3D:labels"][0]) == ["branch 0 -> 1"]
+    unreachable = static[f"{MARKERS}/unreachable"]
+    np.testing.assert_allclose(
+        unreachable["Points3D:positions"][0], run.target_path[k_unreach], atol=1e-6
+    )
+    for body in run.body_names:
+        assert "TransformAxes3D:axis_length" in static[body_entity(body)]
