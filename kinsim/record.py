@@ -36,6 +36,7 @@ import json
 import math
 import os
 import uuid
+import warnings
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -687,9 +688,14 @@ def read_recording(path: str | Path) -> Recording:
     if not path.is_file():
         raise RecordingError(f"{path}: no such recording file")
     try:
-        chunks = list(RrdReader(path).stream())
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            chunks = list(RrdReader(path).stream())
     except (ValueError, OSError, RuntimeError) as exc:
         raise RecordingError(f"{path}: not a readable Rerun recording ({exc})") from None
+    # write_recording always ends a file with its footer: without one it is incomplete.
+    if any("no footer" in str(w.message) for w in caught):
+        raise RecordingError(f"{path}: incomplete recording (no footer); write it again")
 
     static: dict[str, dict[str, npt.NDArray[Any]]] = {}
     parts: dict[str, list[tuple[npt.NDArray[Any], dict[str, npt.NDArray[Any]]]]] = {}

@@ -485,3 +485,12 @@ def test_events_are_marked_in_3d_where_they_happened(written: Path, run: RunData
     )
     for body in run.body_names:
         assert "TransformAxes3D:axis_length" in static[body_entity(body)]
+
+
+@pytest.mark.parametrize("keep", [0.3, 0.9, 0.99999])
+def test_a_truncated_recording_is_refused(written: Path, tmp_path: Path, keep: float) -> None:
+    data = written.read_bytes()
+    cut = tmp_path / "cut.rrd"
+    cut.write_bytes(data[: int(keep * len(data))])
+    with pytest.raises(RecordingError, match=r"cut\.rrd: (not a readable|incomplete) "):
+        read_recording(cut)
