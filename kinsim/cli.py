@@ -150,6 +150,114 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- ik ----------------------------------------------------------------------------------
+
+
+def _add_ik(p: argparse.ArgumentParser) -> None:
+    _robot_arg(p)
+    target = p.add_mutually_exclusive_group(required=True)
+    target.add_argument(
+        "--pose",
+        help="target x,y,z,roll,pitch,yaw: metres and fixed-axis X-Y-Z angles (rad, deg with --deg)",
+    )
+    target.add_argument(
+        "--matrix", help="target world_T_tool as 16 comma-separated numbers, row-major"
+    )
+    p.add_argument("--q-ref", help="reference joint values: solutions nearest to it come first")
+    p.add_argument(
+        "--deg", action="store_true", help="angles in degrees (pose, --q-ref, printed joints)"
+    )
+    p.add_argument("--all", action="store_true", help="also list solutions outside the limits")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _ik_target(args: argparse.Namespace) -> np.ndarray:
+    from kinsim.transforms import pose_from_xyz_rpy
+
+    if args.pose is not None:
+        v = parse_numbers(args.pose, "--pose", 6)
+        rpy = np.radians(v[3:]) if args.deg else np.array(v[3:])
+        return pose_from_xyz_rpy(np.array(v[:3]), rpy)
+    m = np.array(parse_numbers(args.matrix, "--matrix", 16)).reshape(4, 4)
+    r = m[:3, :3]
+    if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]) or not np.allclose(
+        r.T @ r, np.eye(3), atol=1e-9
+    ):
+        raise UsageError(
+            "--matrix: expected a homogeneous transform (orthonormal rotation, last row 0,0,0,1)"
+        )
+    if np.linalg.det(r) < 0:
+        raise UsageError("--matrix: expected a proper rotation (determinant +1), got a reflection")
+    return m
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    from kinsim.robot import load_robot
+    from kinsim.transforms import pose_error
+
+    robot = load_robot(args.robot)
+    target = _ik_target(args)
+    q_ref = joint_values(robot, args.q_ref, args.deg, "--q-ref") if args.q_ref else None
+    sol = robot.ik(target, q_ref=q_ref)
+    q = sol.all_q if args.all else sol.q
+    labels = sol.all_branches if args.all else sol.branches
+    within = sol.within_limits if args.all else np.ones(len(sol.q), dtype=bool)
+    err = pose_error(robot.fk(q), target) if len(q) else None
+    shown = np.where(robot.prismatic, q, np.degrees(q)) if args.deg else q
+    rows = [
+        {
+            "branch": labels[i],
+            "q": shown[i].tolist(),
+            "within_limits": bool(within[i]),
+            "position_error": float(err.position[i]) if err is not None else 0.0,
+            "rotation_error": float(err.rotation[i]) if err is not None else 0.0,
+        }
+        for i in range(len(q))
+    ]
+    outside = int((~sol.within_limits).sum())
+    if args.json:
+        print(
+            json.dumps(
+                {
+                    "robot": robot.name,
+                    "method": sol.method,
+                    "reachable": sol.reachable,
+                    "singular": sol.singular,
+                    "angle_unit": "deg" if args.deg else "rad",
+                    "target": target.tolist(),
+                    "solutions": rows,
+                },
+                indent=2,
+            )
+        )
+        return 0 if sol.reachable else 1
+    if rows:
+        unit = "deg" if args.deg else "rad"
+        print(
+            f"{robot.name}: {sol.method}, {len(sol.q)} solution(s) within the limits"
+            + (f", {outside} outside" if outside else "")
+            + (" -- singular pose: a representative set" if sol.singular else "")
+            + f"  (revolute {unit}, prismatic m)"
+        )
+        width = max(8, *(len(r["branch"]) for r in rows))
+        names = "".join(f"{n:>12}" for n in robot.joint_names)
+        print(f"{'branch':<{width}}{names}  {'limits':<7} {'pos err [m]':>11} {'rot err [rad]':>13}")
+        for r in rows:
+            vals = "".join(f"{v:12.6f}" for v in r["q"])
+            ok = "ok" if r["within_limits"] else "OUTSIDE"
+            print(
+                f"{r['branch']:<{width}}{vals}  {ok:<7} "
+                f"{r['position_error']:11.1e} {r['rotation_error']:13.1e}"
+            )
+    if not sol.reachable:
+        hint = f"; {outside} solution(s) outside the joint limits (see --all)" if outside else ""
+        if args.all and outside:
+            hint = f"; {outside} solution(s) outside the joint limits, listed above"
+        print(f"{robot.name}: target unreachable: no solution within the joint limits{hint}")
+        return 1
+    return 0
+
+
 # -- view --------------------------------------------------------------------------------
 
 
@@ -329,6 +437,7 @@ def _baseline_dir(first: Any) -> Any:
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], Handler]] = [
     ("list", "list the built-in robots", _add_list, _cmd_list),
     ("fk", "forward kinematics of one configuration", _add_fk, _cmd_fk),
+    ("ik", "inverse kinematics: every solution of a target pose", _add_ik, _cmd_ik),
     ("build", "regenerate the MuJoCo models (or --check them)", _add_build, _cmd_build),
     ("check", "compare analytic kinematics with MuJoCo", _add_check, _cmd_check),
     ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", _add_run, _cmd_run),

@@ -238,7 +238,9 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
     name = f.string(data["name"], "name")
     if not name:
         raise f.fail("name", "expected a non-empty string")
-    convention = Convention(f.string(data["convention"], "convention", [c.value for c in Convention]))
+    convention = Convention(
+        f.string(data["convention"], "convention", [c.value for c in Convention])
+    )
     angle = _ANGLE_UNITS[f.string(data["angle_unit"], "angle_unit", list(_ANGLE_UNITS))]
     length = _LENGTH_UNITS[f.string(data["length_unit"], "length_unit", list(_LENGTH_UNITS))]
     if "description" in data:
@@ -263,7 +265,9 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
             scale = length if jtype is JointType.PRISMATIC else angle
             lo, hi = lo * scale, hi * scale
         elif jtype is JointType.PRISMATIC:
-            raise f.fail(f"{at}.limits", "missing; a prismatic joint needs its stroke [lower, upper]")
+            raise f.fail(
+                f"{at}.limits", "missing; a prismatic joint needs its stroke [lower, upper]"
+            )
         else:
             lo, hi = -math.pi, math.pi
         jname = f.string(joint.get("name", f"joint{i + 1}"), f"{at}.name")

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from kinsim._trig import cos_sin
 from kinsim.dh import (
     Convention,
     DHTable,
@@ -23,7 +24,6 @@ from kinsim.dh import (
     load_model_file,
     models_root,
 )
-from kinsim._trig import cos_sin
 from kinsim.errors import ShapeError, UnknownRobotError
 from kinsim.transforms import FloatArray
 
@@ -37,12 +37,16 @@ if TYPE_CHECKING:
 _BLOCK = 8192
 
 _Vec = Any  # a 1-D float array over the batch, or a Python float while still constant
-_Frame = tuple[tuple[_Vec, _Vec, _Vec], tuple[_Vec, _Vec, _Vec], tuple[_Vec, _Vec, _Vec], tuple[_Vec, _Vec, _Vec]]
+_Frame = tuple[
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+]
 
 
 def _frame_from_matrix(m: FloatArray) -> _Frame:
-    cols = tuple(tuple(float(m[r, c]) for r in range(3)) for c in range(4))
-    return cols  # type: ignore[return-value]
+    return tuple(tuple(float(m[r, c]) for r in range(3)) for c in range(4))  # type: ignore[return-value]
 
 
 def _mul(a: _Vec, b: _Vec) -> _Vec:
@@ -80,7 +84,9 @@ def _sub(a: _Vec, b: _Vec) -> _Vec:
     return a - b
 
 
-def _lincomb(u: tuple[_Vec, _Vec, _Vec], cu: float, v: tuple[_Vec, _Vec, _Vec], cv: float) -> tuple[_Vec, _Vec, _Vec]:
+def _lincomb(
+    u: tuple[_Vec, _Vec, _Vec], cu: float, v: tuple[_Vec, _Vec, _Vec], cv: float
+) -> tuple[_Vec, _Vec, _Vec]:
     """``cu*u + cv*v`` component-wise, skipping exact zeros and ones."""
 
     def one(a: _Vec, b: _Vec) -> _Vec:
@@ -137,9 +143,7 @@ class Robot:
         self.prismatic = prismatic
         self._modified = table.to_modified()
         rows = self._modified.rows
-        self._links = [
-            (*_cos_sin(r.alpha), r.a, r.d, r.theta, r.is_prismatic) for r in rows
-        ]
+        self._links = [(*_cos_sin(r.alpha), r.a, r.d, r.theta, r.is_prismatic) for r in rows]
         self._base = self._modified.base.matrix
         self._tool = self._modified.tool.matrix
         self._base_identity = self._modified.base.is_identity
@@ -179,9 +183,15 @@ class Robot:
         for i, (ca, sa, a, d, theta, prismatic) in enumerate(self._links):
             x, y, z, p = frame
             if a != 0.0:
-                p = (_add(p[0], _mul(x[0], a)), _add(p[1], _mul(x[1], a)), _add(p[2], _mul(x[2], a)))
+                p = (
+                    _add(p[0], _mul(x[0], a)),
+                    _add(p[1], _mul(x[1], a)),
+                    _add(p[2], _mul(x[2], a)),
+                )
             u = _lincomb(y, ca, z, sa)
             w = _lincomb(y, -sa, z, ca)
+            ct: _Vec
+            st: _Vec
             if prismatic:
                 ct, st = _cos_sin(theta)
                 dd: _Vec = qt[i] + d
@@ -191,7 +201,11 @@ class Robot:
             nx = tuple(_add(_mul(x[j], ct), _mul(u[j], st)) for j in range(3))
             ny = tuple(_sub(_mul(u[j], ct), _mul(x[j], st)) for j in range(3))
             if prismatic or dd != 0.0:
-                p = (_add(p[0], _mul(w[0], dd)), _add(p[1], _mul(w[1], dd)), _add(p[2], _mul(w[2], dd)))
+                p = (
+                    _add(p[0], _mul(w[0], dd)),
+                    _add(p[1], _mul(w[1], dd)),
+                    _add(p[2], _mul(w[2], dd)),
+                )
             frame = (nx, ny, w, p)  # type: ignore[assignment]
             if keep:
                 frames.append(frame)

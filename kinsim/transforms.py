@@ -95,7 +95,12 @@ def matrix_to_quat(rotation: ArrayLike) -> FloatArray:
     m00, m11, m22 = r[..., 0, 0], r[..., 1, 1], r[..., 2, 2]
     # Shepperd's method: take the largest of the four squared components for stability.
     cand = np.stack(
-        [1.0 + m00 + m11 + m22, 1.0 + m00 - m11 - m22, 1.0 - m00 + m11 - m22, 1.0 - m00 - m11 + m22],
+        [
+            1.0 + m00 + m11 + m22,
+            1.0 + m00 - m11 - m22,
+            1.0 - m00 + m11 - m22,
+            1.0 - m00 - m11 + m22,
+        ],
         axis=-1,
     )
     k = np.argmax(cand, axis=-1)
