@@ -158,7 +158,7 @@ def _add_ik(p: argparse.ArgumentParser) -> None:
     target = p.add_mutually_exclusive_group(required=True)
     target.add_argument(
         "--pose",
-        help="target x,y,z,roll,pitch,yaw: metres and fixed-axis X-Y-Z angles (rad, deg with --deg)",
+        help="target x,y,z,roll,pitch,yaw: metres, fixed-axis X-Y-Z angles (rad; deg with --deg)",
     )
     target.add_argument(
         "--matrix", help="target world_T_tool as 16 comma-separated numbers, row-major"
@@ -241,7 +241,8 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         )
         width = max(8, *(len(r["branch"]) for r in rows))
         names = "".join(f"{n:>12}" for n in robot.joint_names)
-        print(f"{'branch':<{width}}{names}  {'limits':<7} {'pos err [m]':>11} {'rot err [rad]':>13}")
+        head = f"{'branch':<{width}}{names}  {'limits':<7}"
+        print(f"{head} {'pos err [m]':>11} {'rot err [rad]':>13}")
         for r in rows:
             vals = "".join(f"{v:12.6f}" for v in r["q"])
             ok = "ok" if r["within_limits"] else "OUTSIDE"
