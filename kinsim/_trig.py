@@ -5,7 +5,9 @@ project machine, against about 1 ns for ``exp``): in forward kinematics that is 
 time. Here each angle is split as ``x = k h + r`` with ``h = 2 pi / N``; ``cos(k h)`` and
 ``sin(k h)`` come from a table, and ``|r| <= h / 2`` is so small that short Taylor series
 are exact to double precision. The angle-sum formulas then give both results at once,
-within 2 ulp of the C library for ``|x| < 1e6`` (tested).
+within 1 ulp of the C library for ``|x| < 1e3`` rad (tested); the error grows with
+``|x|`` beyond that (4e-14 at 1e6 rad), as the reduction uses a two-part ``h``. NaN and inf
+give NaN, like the C library.
 """
 
 from __future__ import annotations
@@ -42,25 +44,27 @@ _C2, _C4 = -0.5, 1.0 / 24.0
 
 def cos_sin(x: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``(cos(x), sin(x))`` of a float64 array, elementwise."""
-    kf = np.rint(x * _INV_H)
-    r = x - kf * _H_HI
-    r -= kf * _H_LO
-    idx = kf.astype(np.int64)
-    idx &= _MASK
-    ck = _COS.take(idx)
-    sk = _SIN.take(idx)
-    r2 = r * r
-    sr = r2 * _S3
-    sr *= r
-    sr += r
-    # cos r - 1, kept small so that adding it to ck loses nothing
-    em = r2 * _C4
-    em += _C2
-    em *= r2
-    c = ck * em
-    c += ck
-    c -= sk * sr
-    s = sk * em
-    s += sk
-    s += ck * sr
-    return c, s
+    # NaN and inf angles give NaN (any table index will do): no warning for them.
+    with np.errstate(invalid="ignore"):
+        kf = np.rint(x * _INV_H)
+        r = x - kf * _H_HI
+        r -= kf * _H_LO
+        idx = kf.astype(np.int64)
+        idx &= _MASK
+        ck = _COS.take(idx)
+        sk = _SIN.take(idx)
+        r2 = r * r
+        sr = r2 * _S3
+        sr *= r
+        sr += r
+        # cos r - 1, kept small so that adding it to ck loses nothing
+        em = r2 * _C4
+        em += _C2
+        em *= r2
+        c = ck * em
+        c += ck
+        c -= sk * sr
+        s = sk * em
+        s += sk
+        s += ck * sr
+        return c, s

@@ -301,8 +301,9 @@ class Robot:
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> np.ndarray:
         """Boolean ``(...)``: every joint of ``q`` within its limits (``tol`` of slack)."""
-        arr = np.asarray(q, dtype=float)
-        return np.all((arr >= self.limits[:, 0] - tol) & (arr <= self.limits[:, 1] + tol), axis=-1)
+        flat, batch = self._q(q)
+        inside = (flat >= self.limits[:, 0] - tol) & (flat <= self.limits[:, 1] + tol)
+        return np.all(inside, axis=-1).reshape(batch)
 
     def random_q(self, n: int, rng: np.random.Generator) -> FloatArray:
         """``(n, dof)`` configurations drawn uniformly within the joint limits."""

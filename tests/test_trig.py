@@ -22,3 +22,10 @@ def test_cos_sin_exact_points_and_shapes() -> None:
     np.testing.assert_allclose(s, np.sin(x), atol=1e-16)
     assert c[0, 0] == 1.0
     assert s[0, 0] == 0.0
+
+
+def test_cos_sin_nan_and_inf_give_nan_without_warning() -> None:
+    c, s = cos_sin(np.array([np.nan, np.inf, -np.inf, 0.5]))
+    assert np.isnan(c[:3]).all()
+    assert np.isnan(s[:3]).all()
+    assert c[3] == pytest.approx(np.cos(0.5), abs=2.3e-16)  # 1 ulp, as above
