@@ -33,7 +33,7 @@ from numpy.typing import ArrayLike
 from kinsim.errors import KinsimError, ShapeError
 from kinsim.ik.families import closed_form
 from kinsim.ik.numeric import levenberg_marquardt, solve_numeric, wrap_into_limits
-from kinsim.transforms import FloatArray, pose_error
+from kinsim.transforms import FloatArray
 
 if TYPE_CHECKING:
     from kinsim.robot import Robot
@@ -139,10 +139,18 @@ def _q_ref(robot: Robot, q_ref: ArrayLike | None, m: int) -> FloatArray | None:
 
 
 def _verify(robot: Robot, q: FloatArray, targets: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q)`` to ``targets``.
+
+    The rotation angle comes from the chordal distance, ``|R_a - R_b|_F = 2 sqrt(2)
+    sin(angle / 2)``: exact, accurate at small angles, and cheaper than a matrix product.
+    """
     m, k, dof = q.shape
     t = robot.fk(q.reshape(m * k, dof)).reshape(m, k, 4, 4)
-    err = pose_error(t, targets[:, None])
-    return err.position, err.rotation
+    d = t[..., :3, :] - targets[:, None, :3, :]
+    pos = np.sqrt(np.einsum("mki,mki->mk", d[..., 3], d[..., 3]))
+    chord = np.sqrt(np.einsum("mkij,mkij->mk", d[..., :3], d[..., :3]))
+    rot = 2.0 * np.arcsin(np.minimum(chord / (2.0 * np.sqrt(2.0)), 1.0))
+    return pos, rot
 
 
 def solve_batch(

@@ -154,21 +154,52 @@ def levenberg_marquardt(
 def wrap_into_limits(robot: Robot, q: FloatArray, q_ref: FloatArray | None) -> FloatArray:
     """Move revolute angles of ``q`` ``(M, K, dof)`` by multiples of 2 pi into their range.
 
-    Among the in-range values the one nearest to ``q_ref`` ``(M, dof)`` is taken (nearest to
-    the angle itself without ``q_ref``, i.e. an in-range angle stays put); an angle that fits
-    nowhere takes the value with the smallest limit violation.
+    Among the in-range values the one nearest to ``q_ref`` ``(M, dof)`` is taken (without
+    ``q_ref``: an in-range angle stays put, an out-of-range one takes the in-range value
+    nearest to it); an angle that fits nowhere takes the value with the smallest limit
+    violation.
     """
     two_pi = 2.0 * np.pi
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    centre = q if q_ref is None else np.broadcast_to(q_ref[:, None, :], q.shape)
-    base = q + two_pi * np.round((centre - q) / two_pi)
-    cand = base[..., None] + two_pi * np.array([-1.0, 0.0, 1.0])
-    lo_, hi_ = lo[:, None], hi[:, None]
-    inside = (cand >= lo_) & (cand <= hi_)
-    violation = np.maximum(lo_ - cand, 0.0) + np.maximum(cand - hi_, 0.0)
-    score = np.where(inside, np.abs(cand - centre[..., None]), 1e9 + violation)
-    best = np.take_along_axis(cand, np.argmin(score, axis=-1)[..., None], axis=-1)[..., 0]
-    out: FloatArray = np.where(robot.prismatic, q, best)
+    b = q if q_ref is None else q + two_pi * np.round((q_ref[:, None, :] - q) / two_pi)
+    revolute = ~robot.prismatic
+    # Only the (few) angles outside their range need more work.
+    bad = ~((b >= lo) & (b <= hi)) & revolute
+    b = np.where(revolute, b, q)
+    if not bad.any():
+        return b
+    idx = np.nonzero(bad)
+    lo_s = np.broadcast_to(lo, q.shape)[idx]
+    hi_s = np.broadcast_to(hi, q.shape)[idx]
+    bs = b[idx]
+    if q_ref is None:
+        centre = np.clip(bs, lo_s, hi_s)
+        bs = bs + two_pi * np.round((centre - bs) / two_pi)
+    else:
+        centre = np.broadcast_to(q_ref[:, None, :], q.shape)[idx]
+    b[idx] = _fit(bs, centre, lo_s, hi_s)
+    return b
+
+
+def _fit(b: FloatArray, centre: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """In-range neighbour ``b +- 2 pi`` nearest to ``centre``, else the least violation.
+
+    ``b`` is the 2 pi representative nearest to ``centre``; ``centre`` lies in (or next to)
+    the range, so no other representative can be nearer.
+    """
+    two_pi = 2.0 * np.pi
+    up, dn = b + two_pi, b - two_pi
+    in_b = (b >= lo) & (b <= hi)
+    in_up = (up >= lo) & (up <= hi)
+    in_dn = (dn >= lo) & (dn <= hi)
+    nearer_up = np.abs(up - centre) <= np.abs(dn - centre)
+    shifted = np.where(in_up & (nearer_up | ~in_dn), up, dn)
+    viol_b = np.maximum(lo - b, 0.0) + np.maximum(b - hi, 0.0)
+    viol_up = np.maximum(lo - up, 0.0) + np.maximum(up - hi, 0.0)
+    viol_dn = np.maximum(lo - dn, 0.0) + np.maximum(dn - hi, 0.0)
+    least = np.where(viol_up < viol_b, up, b)
+    least = np.where(viol_dn < np.minimum(viol_b, viol_up), dn, least)
+    out: FloatArray = np.where(in_b, b, np.where(in_up | in_dn, shifted, least))
     return out
 
 
