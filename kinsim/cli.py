@@ -293,7 +293,9 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 
 def _add_build(p: argparse.ArgumentParser) -> None:
-    p.add_argument("robots", nargs="*", metavar="ROBOT", help="built-in robots (default: all)")
+    p.add_argument(
+        "robots", nargs="*", metavar="ROBOT", help="built-in robots or linkages (default: all)"
+    )
     p.add_argument(
         "--check",
         action="store_true",
@@ -303,9 +305,10 @@ def _add_build(p: argparse.ArgumentParser) -> None:
 
 def _cmd_build(args: argparse.Namespace) -> int:
     from kinsim.dh import builtin_robot_names
+    from kinsim.linkages import builtin_linkage_names
     from kinsim.mjcf import BuildCheckError, build
 
-    known = builtin_robot_names()
+    known = builtin_robot_names() + builtin_linkage_names()
     for name in args.robots:
         if name not in known:
             raise UsageError(f"{name}: not a built-in robot; expected one of {', '.join(known)}")
@@ -322,18 +325,27 @@ def _cmd_build(args: argparse.Namespace) -> int:
 
 def _add_check(p: argparse.ArgumentParser) -> None:
     _robot_arg(p)
-    p.add_argument("--samples", type=int, default=10_000, help="random configurations")
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=None,
+        help="random configurations (default 10000; 64 settled runs for a linkage)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
 def _cmd_check(args: argparse.Namespace) -> int:
     from kinsim.compare import consistency
+    from kinsim.linkages import builtin_linkage_names
     from kinsim.robot import load_robot
 
-    if args.samples < 1:
+    if args.samples is not None and args.samples < 1:
         raise UsageError(f"--samples: expected a positive integer, got {args.samples}")
-    result = consistency(load_robot(args.robot), samples=args.samples, seed=args.seed)
+    if args.robot in builtin_linkage_names():
+        return _check_linkage(args)
+    samples = 10_000 if args.samples is None else args.samples
+    result = consistency(load_robot(args.robot), samples=samples, seed=args.seed)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))
     else:
@@ -344,6 +356,25 @@ def _cmd_check(args: argparse.Namespace) -> int:
         print(f"  max Jacobian error          : {result.jacobian_error:.3e}")
         print(f"  max twist error [m/s, rad/s]: {result.twist_error:.3e}")
         print(f"  verdict (<= {result.tolerance:g}): {verdict}  ({result.seconds:.3f} s)")
+    return 0 if result.passed else 1
+
+
+def _check_linkage(args: argparse.Namespace) -> int:
+    from kinsim.linkage_sim import linkage_consistency
+    from kinsim.linkages import load_linkage
+
+    samples = 64 if args.samples is None else args.samples
+    result = linkage_consistency(load_linkage(args.robot), samples=samples, seed=args.seed)
+    if args.json:
+        print(json.dumps(result.to_dict(), indent=2))
+        return 0 if result.passed else 1
+    verdict = "PASS" if result.passed else "FAIL"
+    print(f"{result.robot}: {result.samples} settled runs to random targets, MuJoCo vs solver")
+    print(f"  max loop gap [m]            : {result.closure_error:.3e}")
+    print(f"  max position error [m]      : {result.position_error:.3e}")
+    print(f"  max joint angle error [rad] : {result.angle_error:.3e}")
+    print(f"  max tracking error          : {result.tracking_error:.3e} (not judged)")
+    print(f"  verdict (<= {result.tolerance:g}): {verdict}  ({result.seconds:.3f} s)")
     return 0 if result.passed else 1
 
 

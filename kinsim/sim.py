@@ -48,7 +48,15 @@ from kinsim.mjcf import SettingsError, SimSettings, robot_model, to_xml
 from kinsim.robot import Robot
 from kinsim.transforms import FloatArray, homogeneous, quat_to_matrix, rpy_to_matrix
 
-__all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation", "warning_names"]
+__all__ = [
+    "Obstacle",
+    "Rollout",
+    "SimSettings",
+    "SimTrace",
+    "Simulation",
+    "rollout",
+    "warning_names",
+]
 
 _OBSTACLE_KINDS = ("box", "sphere")
 _TIME = int(mujoco.mjtState.mjSTATE_TIME)
@@ -374,44 +382,16 @@ class Simulation:
 
         m = self.model
         b = self._batch("dyn", nsim)
-        b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
-        b.bind("time")[:] = t[0]
-        b.bind("qpos")[:, self._qadr] = q[:, 0]
-        b.bind("qvel")[:, self._vadr] = qd[:, 0]
-        nsite, nbody = len(self.site_names), len(self.body_names)
-        site = np.empty((nsim, n, nsite, 4, 4))
-        body = np.empty((nsim, n, nbody, 4, 4))
-        qpos = np.empty((nsim, n, dof))
-        qvel = np.empty((nsim, n, dof))
-        qpos[:, 0], qvel[:, 0] = q[:, 0], qd[:, 0]
-        steps = n - 1
-        if steps > 0:
-            control = np.zeros((nsim, steps, m.nu + m.nv))
-            control[:, :, :dof] = q[:, :-1]  # actuators are declared in joint order
-            control[:, :, m.nu + self._vadr] = ff[:, :-1]
-            spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-            rec = b.rollout(
-                steps,
-                control=control,
-                control_spec=spec,
-                record=(_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat"),
-            )
-            for i in range(nsim):
-                self._check_warnings(b, i, rec[_TIME][i, :, 0], t)
-            # Row k of the records holds the state after step k and the poses computed
-            # during step k, i.e. at the state of sample k: the states shift by one.
-            qpos[:, 1:] = rec["qpos"][:, :, self._qadr]
-            qvel[:, 1:] = rec["qvel"][:, :, self._vadr]
-            site[:, :-1] = _poses(
-                rec["site_xpos"][:, :, self._site_ids], rec["site_xmat"][:, :, self._site_ids]
-            )
-            body[:, :-1] = _poses(
-                rec["xpos"][:, :, self._body_ids], rec["xmat"][:, :, self._body_ids]
-            )
-        # The last sample's poses: bring kinematics up to date at the final states.
-        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
-        site[:, -1] = _poses(b.site_xpos[:, self._site_ids], b.site_xmat[:, self._site_ids])
-        body[:, -1] = _poses(b.xpos[:, self._body_ids], b.xmat[:, self._body_ids])
+        qpos0 = np.tile(m.qpos0, (nsim, 1))
+        qpos0[:, self._qadr] = q[:, 0]
+        qvel0 = np.zeros((nsim, m.nv))
+        qvel0[:, self._vadr] = qd[:, 0]
+        qfrc = np.zeros((nsim, n, m.nv))
+        qfrc[:, :, self._vadr] = ff
+        out = rollout(b, t, dt, qpos0, qvel0, q, qfrc, self._site_ids, self._body_ids)
+        qpos = out.qpos[:, :, self._qadr]
+        qvel = out.qvel[:, :, self._vadr]
+        site, body = out.site_poses, out.body_poses
         self._sync_data(b, q[0, -1], ff[0, -1])
         return [
             SimTrace(
@@ -428,39 +408,6 @@ class Simulation:
             for i in range(nsim)
         ]
 
-    def _check_warnings(self, b: Any, sim: int, rec_time: FloatArray, t: FloatArray) -> None:
-        counts = b.warning[sim, :, 1]
-        if not np.any(counts > 0):
-            return
-        w = int(np.argmax(counts > 0))
-        info = int(b.warning[sim, w, 0])
-        dt = self.settings.timestep
-        # The batch stops a simulation at the step whose warning counters rose (MuJoCo has
-        # reset it), so the recorded time stops advancing by one step there.
-        times = np.concatenate([t[:1], rec_time])
-        bad = np.nonzero(np.abs(np.diff(times) - dt) > 1e-6 * dt)[0]
-        step = int(bad[0]) if bad.size else len(rec_time) - 1
-        when = float(t[0] + step * dt)
-        name = warning_names()[w]
-        joint = ""
-        if (
-            name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS")
-            and 0 <= info < self.model.nv
-        ):
-            jid = int(self.model.dof_jntid[info])
-            if name == "mjWARN_BADQPOS":
-                jid = int(np.searchsorted(self.model.jnt_qposadr, info, side="right") - 1)
-            joint = mujoco.mj_id2name(self.model, mujoco.mjtObj.mjOBJ_JOINT, jid) or ""
-        where = f" at joint {joint}" if joint else ""
-        which = f" (trajectory {sim})" if b.nsim > 1 else ""
-        raise SimulationError(
-            f"MuJoCo {name} at t = {when:.6g} s{where}{which}: the simulation diverged; "
-            "lower SimSettings.timestep or bandwidth, or check the commands",
-            when,
-            joint,
-            name,
-        )
-
     def _sync_data(self, b: Any, ctrl: FloatArray, ff: FloatArray) -> None:
         """Put the batch's final state into ``self.data``, with its last command, forward."""
         spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
@@ -474,3 +421,121 @@ class Simulation:
 def quat_poses(pos: FloatArray, quat: FloatArray) -> FloatArray:
     """``(..., 3)`` positions and ``(..., 4)`` wxyz quaternions to ``(..., 4, 4)``."""
     return homogeneous(quat_to_matrix(quat), pos)
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """Raw records of :func:`rollout`, one row per sample, all of the model's dofs."""
+
+    qpos: FloatArray
+    """``(B, T, nq)``."""
+    qvel: FloatArray
+    """``(B, T, nv)``."""
+    site_poses: FloatArray
+    """``(B, T, nsite, 4, 4)`` of the requested sites."""
+    body_poses: FloatArray
+    """``(B, T, nbody, 4, 4)`` of the requested bodies."""
+
+
+def rollout(
+    b: Any,
+    t: FloatArray,
+    dt: float,
+    qpos0: FloatArray,
+    qvel0: FloatArray,
+    ctrl: FloatArray,
+    qfrc: FloatArray,
+    site_ids: np.ndarray,
+    body_ids: np.ndarray,
+) -> Rollout:
+    """Step a :class:`mujoco.batch.Batch` once per sample and record poses of each sample.
+
+    Args:
+        b: The batch (``site_xpos``, ``site_xmat``, ``xpos``, ``xmat`` bound beforehand).
+        t: ``(T,)`` sample times [s].
+        dt: The model's timestep [s].
+        qpos0: ``(B, nq)`` initial positions; ``qvel0``: ``(B, nv)`` initial velocities.
+        ctrl: ``(B, T, nu)`` controls; ``qfrc``: ``(B, T, nv)`` applied forces per sample.
+        site_ids: Sites to record; ``body_ids``: bodies to record.
+
+    Returns:
+        Poses and states, every row at the same sample.
+
+    Raises:
+        SimulationError: a simulation raised a MuJoCo warning.
+    """
+    m = b.model
+    nsim, n = ctrl.shape[0], t.size
+    b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
+    b.bind("time")[:] = t[0]
+    b.bind("qpos")[:] = qpos0
+    b.bind("qvel")[:] = qvel0
+    site = np.empty((nsim, n, len(site_ids), 4, 4))
+    body = np.empty((nsim, n, len(body_ids), 4, 4))
+    qpos = np.empty((nsim, n, m.nq))
+    qvel = np.empty((nsim, n, m.nv))
+    qpos[:, 0], qvel[:, 0] = qpos0, qvel0
+    steps = n - 1
+    if steps > 0:
+        control = np.concatenate([ctrl[:, :-1], qfrc[:, :-1]], axis=2)
+        spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+        rec = b.rollout(
+            steps,
+            control=control,
+            control_spec=spec,
+            record=(_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat"),
+        )
+        for i in range(nsim):
+            _raise_on_warning(b, i, rec[_TIME][i, :, 0], t, dt)
+        # Row k of the records holds the state after step k and the poses computed during
+        # step k, i.e. at the state of sample k: the states shift by one.
+        qpos[:, 1:] = rec["qpos"]
+        qvel[:, 1:] = rec["qvel"]
+        site[:, :-1] = _poses(rec["site_xpos"][:, :, site_ids], rec["site_xmat"][:, :, site_ids])
+        body[:, :-1] = _poses(rec["xpos"][:, :, body_ids], rec["xmat"][:, :, body_ids])
+    # The last sample's poses: bring kinematics up to date at the final states.
+    b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+    site[:, -1] = _poses(b.site_xpos[:, site_ids], b.site_xmat[:, site_ids])
+    body[:, -1] = _poses(b.xpos[:, body_ids], b.xmat[:, body_ids])
+    return Rollout(qpos=qpos, qvel=qvel, site_poses=site, body_poses=body)
+
+
+def _raise_on_warning(b: Any, sim: int, rec_time: FloatArray, t: FloatArray, dt: float) -> None:
+    """Raise :class:`SimulationError` if simulation ``sim`` of the batch warned."""
+    counts = b.warning[sim, :, 1]
+    if not np.any(counts > 0):
+        return
+    model = b.model
+    w = int(np.argmax(counts > 0))
+    info = int(b.warning[sim, w, 0])
+    # The batch stops a simulation at the step whose warning counters rose (MuJoCo has
+    # reset it), so the recorded time stops advancing by one step there.
+    times = np.concatenate([t[:1], rec_time])
+    bad = np.nonzero(np.abs(np.diff(times) - dt) > 1e-6 * dt)[0]
+    step = int(bad[0]) if bad.size else len(rec_time) - 1
+    when = float(t[0] + step * dt)
+    name = warning_names()[w]
+    joint = ""
+    if name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS") and 0 <= info < model.nv:
+        jid = int(model.dof_jntid[info])
+        if name == "mjWARN_BADQPOS":
+            jid = int(np.searchsorted(model.jnt_qposadr, info, side="right") - 1)
+        joint = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, jid) or ""
+    where = f" at joint {joint}" if joint else ""
+    which = f" (trajectory {sim})" if b.nsim > 1 else ""
+    raise SimulationError(
+        f"MuJoCo {name} at t = {when:.6g} s{where}{which}: the simulation diverged; "
+        "lower SimSettings.timestep or bandwidth, or check the commands",
+        when,
+        joint,
+        name,
+    )
+
+
+def __getattr__(name: str) -> Any:
+    # The closed-chain simulation lives in kinsim.linkage_sim (it builds on this module).
+    if name in ("LinkageSimulation", "LinkageTrace"):
+        from kinsim import linkage_sim
+
+        return getattr(linkage_sim, name)
+    raise AttributeError(f"module 'kinsim.sim' has no attribute {name!r}")
