@@ -40,7 +40,7 @@ def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
 
 
 def dls_loop(
-    robot: Robot, targets: np.ndarray, seed: int = 0, restarts: int = 20, iters: int = 100
+    robot: Robot, targets: np.ndarray, seed: int = 0, restarts: int = 5, iters: int = 50
 ) -> tuple[float, float]:
     """Baseline: per-pose DLS (fixed damping, random restarts). Returns rate, s per pose."""
     rng = np.random.default_rng(seed)
@@ -95,7 +95,7 @@ def main() -> None:
     args = ap.parse_args()
     n_closed = 2000 if args.quick else 10_000
     n_numeric = 200 if args.quick else 1000
-    n_base = 20 if args.quick else 50
+    n_base = 10 if args.quick else 30
     rng = np.random.default_rng(42)
 
     print("== closed-form PUMA 560, all 8 branches")

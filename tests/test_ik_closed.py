@@ -192,3 +192,31 @@ def test_stanford_branches_follow_the_stroke() -> None:
     b2 = solve_batch(wide, wide.fk(q))
     assert b2.method == "closed-form:stanford"
     assert b2.valid[~b2.singular].all()
+
+
+@pytest.mark.parametrize("name", ["planar_3r", "planar_rpr", "stanford"])
+@pytest.mark.parametrize("variant", ["standard", "base_tool"])
+def test_families_survive_convention_base_and_tool(name: str, variant: str) -> None:
+    table = load_robot(name).table
+    if variant == "standard":
+        table = table.to_standard()
+    else:
+        table = replace(
+            table,
+            base=Frame.from_xyz_rpy([0.1, 0.2, 0.3], [1.2, 0.3, -0.4]),
+            tool=Frame.from_xyz_rpy([0.05, -0.02, 0.03], [0.0, 0.0, 0.7]),
+        )
+    robot = Robot(table)
+    q = robot.random_q(300, np.random.default_rng(17))
+    batch = solve_batch(robot, robot.fk(q))
+    assert batch.method.startswith("closed-form:")
+    diff = np.abs(_angle_diff(robot, batch.q, q[:, None, :])).max(axis=-1)
+    assert ((diff < 1e-7) & batch.valid).any(axis=1).all()
+
+
+def test_other_geometries_fall_back_to_numeric() -> None:
+    table = load_robot("puma560").table
+    rows = list(table.rows)
+    rows[4] = replace(rows[4], a=0.01)  # wrist axes no longer intersect
+    batch = solve_batch(Robot(replace(table, rows=tuple(rows))), np.eye(4)[None])
+    assert batch.method == "numeric"
