@@ -252,6 +252,18 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
         branch = f.string(ik["branch"], "ik.branch")
     elif "branch" in ik:
         raise f.fail("ik.branch", "only allowed with policy = 'branch'")
+    if branch and not is_linkage:
+        # Checked here, not only in the runner, so that `kinsim run` refuses the file
+        # before it runs any other scenario.
+        labels = _branch_labels(robot_ref)
+        if branch not in labels:
+            raise f.fail(
+                "ik.branch",
+                f"expected one of the robot's IK branches ({', '.join(labels)}), got {branch!r}"
+                if labels
+                else "policy = 'branch' needs a robot with a closed-form IK; this one is "
+                "solved numerically (one branch)",
+            )
     q_start = joint_vector(ik["q_start"], "ik.q_start") if "q_start" in ik else None
 
     # -- simulation settings, tolerances, obstacles
@@ -270,6 +282,12 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
         k: f.number(v, f"tolerances.{k}", positive=k != "settle", nonnegative=True) * units[k]
         for k, v in tol_table.items()
     }
+    if tol_values.get("settle", 0.0) >= duration:
+        # Every sample would be excluded and the tracking verdict would pass unjudged.
+        raise f.fail(
+            "tolerances.settle",
+            f"expected less than path.duration ({duration:g} s), got {tol_values['settle']:g} s",
+        )
     from kinsim.sim import Obstacle
 
     obstacles = []
@@ -278,6 +296,10 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
             at = f"obstacles[{i}]"
             f.keys(ob, at, ("kind", "pos", "size"), ("name", "rpy"))
             ok = f.string(ob["kind"], f"{at}.kind", ["box", "sphere"])
+            if ok == "sphere" and isinstance(ob["size"], list) and len(ob["size"]) != 1:
+                raise f.fail(
+                    f"{at}.size", f"a sphere takes [radius], got {len(ob['size'])} numbers"
+                )
             size = f.vector(ob["size"], f"{at}.size", 3 if ok == "box" else 1)
             if any(s <= 0 for s in size):
                 raise f.fail(f"{at}.size", "expected sizes > 0")
@@ -298,6 +320,8 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
         raise f.fail(
             "ik.policy", "linkage scenarios take the default continuous policy, no obstacles"
         )
+    if is_linkage and q_start is not None:
+        raise f.fail("ik.q_start", "not used by linkage scenarios; remove it")
 
     return Scenario(
         name=name,
@@ -334,7 +358,11 @@ def _resolve_robot(f: Fields, name: str, path: Path) -> tuple[str, int, list[boo
     ref = name
     if name not in builtin_robot_names():
         candidate = Path(name) if Path(name).is_absolute() else path.parent / name
-        if not candidate.is_file():
+        try:
+            is_file = candidate.is_file()
+        except OSError:  # e.g. a name too long for the file system
+            is_file = False
+        if not is_file:
             known = ", ".join(builtin_robot_names() + _linkage_names())
             raise f.fail(
                 "robot", f"expected a built-in robot ({known}) or a model file path, got {name!r}"
@@ -345,6 +373,15 @@ def _resolve_robot(f: Fields, name: str, path: Path) -> tuple[str, int, list[boo
     except KinsimError as exc:
         raise f.fail("robot", f"the model does not load: {exc}") from None
     return ref, robot.dof, [bool(p) for p in robot.prismatic]
+
+
+def _branch_labels(robot_ref: str) -> tuple[str, ...]:
+    """IK branch labels of a serial robot's closed form; empty when its IK is numeric."""
+    from kinsim.ik.families import closed_form
+    from kinsim.robot import load_robot
+
+    form = closed_form(load_robot(robot_ref))
+    return tuple(form.branches) if form is not None else ()
 
 
 def _sim_settings(f: Fields, table: dict[str, Any]) -> dict[str, Any]:
@@ -367,7 +404,10 @@ def _sim_settings(f: Fields, table: dict[str, Any]) -> dict[str, Any]:
         SimSettings(**out)
     except (KinsimError, ValueError) as exc:
         reason = getattr(exc, "reason", str(exc))
-        raise f.fail(f"sim.{getattr(exc, 'field', '')}".rstrip("."), reason) from None
+        key = getattr(exc, "field", "")
+        if key in table and "got" not in reason:
+            reason = f"{reason}, got {table[key]!r}"
+        raise f.fail(f"sim.{key}".rstrip("."), reason) from None
     return out
 
 
