@@ -220,3 +220,19 @@ def test_other_geometries_fall_back_to_numeric() -> None:
     rows[4] = replace(rows[4], a=0.01)  # wrist axes no longer intersect
     batch = solve_batch(Robot(replace(table, rows=tuple(rows))), np.eye(4)[None])
     assert batch.method == "numeric"
+
+
+def test_planar_rpr_against_hand_solution() -> None:
+    # Model file: x_e = d c1 + l3 c13, y_e = d s1 + l3 s13, phi_e = theta_1 + theta_3.
+    robot = load_robot("planar_rpr")
+    l3 = 0.2
+    rng = np.random.default_rng(12)
+    for q in robot.random_q(50, rng):
+        t = robot.fk(q)
+        x_e, y_e, phi = t[0, 3], t[1, 3], math.atan2(t[1, 0], t[0, 0])
+        x_w, y_w = x_e - l3 * math.cos(phi), y_e - l3 * math.sin(phi)
+        hand = np.array([math.atan2(y_w, x_w), math.hypot(x_w, y_w), 0.0])
+        hand[2] = math.remainder(phi - hand[0], 2 * math.pi)
+        sol = robot.ik(t)
+        assert sol.branches == ("d+",)
+        np.testing.assert_allclose(_angle_diff(robot, sol.q[0], hand), 0.0, atol=1e-9)

@@ -75,7 +75,7 @@ class IKSolution:
     reachable: bool
     """False when no verified solution lies within the joint limits (the pose is outside the
     workspace); exactly when ``q`` is empty. ``all_q`` may still hold solutions outside the
-    limits."""
+    limits. For the numeric method False means that no seed converged."""
     singular: bool
     """True at a singular or workspace-boundary pose (a representative set is returned)."""
     all_q: FloatArray
