@@ -147,7 +147,8 @@ def _link_radius(robot: Robot) -> float:
         for r in m.rows
     )
     reach += float(np.linalg.norm(m.tool.translation))
-    return float(np.clip(0.04 * reach, 0.01, 0.05))
+    # Rounded: the geometry need not be exact, and short numbers keep the files readable.
+    return round(float(np.clip(0.04 * reach, 0.01, 0.05)), 3)
 
 
 def reach(robot: Robot) -> float:
@@ -286,83 +287,109 @@ def _skeleton(robot: Robot, settings: SimSettings) -> Any:
     col.geom.rgba = [0.9, 0.4, 0.2, 0.4]
     col.geom.density = 0
     frames = root.default.add("default", dclass="frame")
-    frames.site.size = [radius * 0.3]
+    frames.site.size = [round(radius * 0.3, 4)]
     frames.site.group = 4
     frames.site.rgba = [0.2, 0.6, 1.0, 0.8]
 
     parent_T_body, body_T_site, tool = _body_chain(robot)
     mod = robot.table.to_modified()
-    base = root.worldbody.add("body", name="base", **_pose_attrs(mod.base.matrix))
-    bodies = [base]
+    body = root.worldbody.add("body", name="base", **_pose_attrs(mod.base.matrix))
+    solid = [_fill_body(body, 0, robot, parent_T_body, body_T_site, tool, radius)]
     for k, row in enumerate(mod.rows, start=1):
-        body = bodies[-1].add(
-            "body", name=f"link{k}", gravcomp=1, **_pose_attrs(parent_T_body[k - 1])
-        )
-        kind = "slide" if row.is_prismatic else "hinge"
+        # Each body is filled before its child is added, so the file reads base to tip.
+        body = body.add("body", name=f"link{k}", gravcomp=1, **_pose_attrs(parent_T_body[k - 1]))
         body.add(
             "joint",
             name=robot.joint_names[k - 1],
-            type=kind,
+            type="slide" if row.is_prismatic else "hinge",
             axis=[0.0, 0.0, 1.0],
             range=[float(row.lower), float(row.upper)],
             armature=_ARMATURE_P if row.is_prismatic else _ARMATURE_R,
         )
-        bodies.append(body)
+        solid.append(_fill_body(body, k, robot, parent_T_body, body_T_site, tool, radius))
+    # Links joined only through bodies without collision geometry (e.g. a wrist whose
+    # axes intersect) meet at a joint like parent and child: exclude those pairs too.
+    names = ["base"] + [f"link{k}" for k in range(1, robot.dof + 1)]
+    for i in range(len(names)):
+        for j in range(i + 2, len(names)):
+            if any(solid[i + 1 : j]):
+                break
+            if solid[i] and solid[j]:
+                root.contact.add(
+                    "exclude", name=f"{names[i]}_{names[j]}", body1=names[i], body2=names[j]
+                )
+    return root
 
-    for k, body in enumerate(bodies):
-        # The link drawn in body k: from its origin along x (a_k), then to the next origin.
-        if k < robot.dof:
-            # The child's origin at its q = 0 (constant in this body).
-            pts = [np.zeros(3), np.array([mod.rows[k].a, 0.0, 0.0]), parent_T_body[k][:3, 3]]
-        else:
-            pts = [np.zeros(3), tool[:3, 3]]
-        if k >= 1 and mod.rows[k - 1].is_prismatic:
-            row = mod.rows[k - 1]
-            stroke = max(row.upper - row.lower, 2 * radius)
-            pts = [np.array([0.0, 0.0, -stroke]), *pts]
-        segs = _segments(pts)
+
+def _fill_body(
+    body: Any,
+    k: int,
+    robot: Robot,
+    parent_T_body: list[FloatArray],
+    body_T_site: list[FloatArray],
+    tool: FloatArray,
+    radius: float,
+) -> bool:
+    """Inertial, visual and collision geoms, and sites of body ``k``; True if it collides."""
+    mod = robot.table.to_modified()
+    # The link drawn in body k: from its origin along x (a_k), then to the child's origin
+    # at the child's q = 0 (constant in this body); the last body reaches to the tool.
+    if k < robot.dof:
+        pts = [np.zeros(3), np.array([mod.rows[k].a, 0.0, 0.0]), parent_T_body[k][:3, 3]]
+    else:
+        pts = [np.zeros(3), tool[:3, 3]]
+    if k >= 1 and mod.rows[k - 1].is_prismatic:
+        # A slide carries its rod behind it, one stroke long.
+        row = mod.rows[k - 1]
+        stroke = max(row.upper - row.lower, 2 * radius)
+        pts = [np.array([0.0, 0.0, -stroke]), *pts]
+    segs = _segments(pts)
+    if k >= 1:
         com, mass, inertia = _inertial(segs, radius)
-        if k >= 1:
-            body.add(
-                "inertial",
-                pos=[float(v) for v in com],
-                mass=mass,
-                fullinertia=[
-                    inertia[0, 0],
-                    inertia[1, 1],
-                    inertia[2, 2],
-                    inertia[0, 1],
-                    inertia[0, 2],
-                    inertia[1, 2],
-                ],
-            )
-        body.add("geom", dclass="visual", type="sphere", size=[radius * 1.3], name=f"motor{k}")
-        for i, s in enumerate(segs):
+        body.add(
+            "inertial",
+            pos=[float(v) for v in com],
+            mass=mass,
+            fullinertia=[
+                inertia[0, 0],
+                inertia[1, 1],
+                inertia[2, 2],
+                inertia[0, 1],
+                inertia[0, 2],
+                inertia[1, 2],
+            ],
+        )
+    body.add(
+        "geom", dclass="visual", type="sphere", size=[round(radius * 1.3, 4)], name=f"motor{k}"
+    )
+    for i, seg in enumerate(segs):
+        body.add(
+            "geom",
+            dclass="visual",
+            type="capsule",
+            size=[radius],
+            fromto=[*seg.start, *seg.end],
+            name=f"link{k}_visual{i}",
+        )
+        p0, p1 = np.array(seg.start), np.array(seg.end)
+        if seg.length > 2.5 * radius:
+            # Shortened by the radius at both ends: links meeting at a joint never touch.
+            u = (p1 - p0) / seg.length
+            a, b = p0 + u * radius, p1 - u * radius
             body.add(
                 "geom",
-                dclass="visual",
+                dclass="collision",
                 type="capsule",
-                size=[radius],
-                fromto=[*s.start, *s.end],
-                name=f"link{k}_visual{i}",
+                size=[round(radius * 0.8, 4)],
+                fromto=[*(float(v) for v in a), *(float(v) for v in b)],
+                name=f"link{k}_collision{i}",
             )
-            p0, p1 = np.array(s.start), np.array(s.end)
-            if s.length > 2.5 * radius:
-                u = (p1 - p0) / s.length
-                a, b = p0 + u * radius, p1 - u * radius
-                body.add(
-                    "geom",
-                    dclass="collision",
-                    type="capsule",
-                    size=[radius * 0.8],
-                    fromto=[*(float(v) for v in a), *(float(v) for v in b)],
-                    name=f"link{k}_collision{i}",
-                )
-        body.add("site", dclass="frame", name=f"frame{k}", **_pose_attrs(body_T_site[k]))
-    bodies[-1].add(
-        "site", dclass="frame", name="tool", rgba=[1.0, 0.3, 0.3, 1.0], **_pose_attrs(tool)
-    )
-    return root
+    body.add("site", dclass="frame", name=f"frame{k}", **_pose_attrs(body_T_site[k]))
+    if k == robot.dof:
+        body.add(
+            "site", dclass="frame", name="tool", rgba=[1.0, 0.3, 0.3, 1.0], **_pose_attrs(tool)
+        )
+    return any(seg.length > 2.5 * radius for seg in segs)
 
 
 def _joint_inertia(root: Any, robot: Robot) -> FloatArray:

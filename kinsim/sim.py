@@ -134,12 +134,15 @@ def warning_names() -> list[str]:
     return [mujoco.mjtWarning(i).name for i in range(n)]
 
 
-def _add_obstacles(root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = False) -> None:
+def _add_obstacles(
+    root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = False, self_contact: bool = False
+) -> None:
     """Obstacle geoms in the world body.
 
     With ``box_meshes`` a box becomes a convex mesh of its eight corners: MuJoCo's
     dedicated capsule-box test misses a capsule that pierces a thin box with both ends
-    outside it, while the general convex (mesh) test finds the overlap.
+    outside it, while the general convex (mesh) test finds the overlap. With
+    ``self_contact`` the obstacles use the collision-query masks (contype = conaffinity = 1).
     """
     from kinsim.transforms import matrix_to_quat
 
@@ -165,7 +168,7 @@ def _add_obstacles(root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = 
             pos=list(ob.pos),
             quat=[float(v) for v in quat],
             contype=1,
-            conaffinity=2,
+            conaffinity=1 if self_contact else 2,
             rgba=[0.8, 0.2, 0.2, 0.5],
         )
 
@@ -219,26 +222,26 @@ class Simulation:
         self.kv = -m.actuator_biasprm[:, 2].copy()
         self.inertia = self.kv / (2.0 * settings.dampratio * settings.bandwidth)
         self._kin_model = self._variant(contacts=False)
+        # For collision queries every collision geom meets every other one, obstacles
+        # included (set in the XML: MuJoCo's broad phase also filters by per-body masks
+        # compiled from the geoms). Parent-child pairs stay filtered by MuJoCo, and the
+        # capsules are shortened at joints, so a contact means links that are not
+        # neighbours overlap, or a link touches an obstacle.
         col_root = robot_model(robot, settings)
-        _add_obstacles(col_root, self.obstacles, box_meshes=True)
+        col_class = col_root.find("default", "collision")
+        col_class.geom.contype = 1
+        col_class.geom.conaffinity = 1
+        _add_obstacles(col_root, self.obstacles, box_meshes=True, self_contact=True)
         self._col_model = self._variant(contacts=True, xml=to_xml(col_root))
         self._batches: dict[tuple[str, int], Any] = {}
 
     # -----------------------------------------------------------------------------------
 
     def _variant(self, contacts: bool, xml: str | None = None) -> Any:
-        """A copy of the model for kinematics only or for collision checks."""
+        """A copy of the model for kinematics only (contacts off) or for collision checks."""
         m = mujoco.MjModel.from_xml_string(xml or self.xml)
         if not contacts:
             m.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-            return m
-        # For collision queries every collision geom meets every other one, obstacles
-        # included; parent-child pairs stay filtered by MuJoCo, and the capsules are
-        # shortened at joints, so a contact means links that are not neighbours overlap.
-        for g in range(m.ngeom):
-            if m.geom_contype[g] != 0 or m.geom_conaffinity[g] != 0:
-                m.geom_contype[g] = 1
-                m.geom_conaffinity[g] = 1
         return m
 
     def _batch(self, which: str, nsim: int) -> Any:

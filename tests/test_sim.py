@@ -148,3 +148,37 @@ def test_run_many_matches_single_runs() -> None:
         np.testing.assert_array_equal(one.qpos, many[i].qpos)
         np.testing.assert_array_equal(one.site_poses, many[i].site_poses)
     np.testing.assert_array_equal(sim.data.qpos, many[0].qpos[-1])
+
+
+def _reference_self_contact(sim: Simulation, q: np.ndarray) -> np.ndarray:
+    """Self-contact by signed geom distances (mj_geomDistance), pair by pair."""
+    m = sim._col_model
+    d = mujoco.MjData(m)
+    excluded = {int(s) for s in m.exclude_signature}
+    geoms = [g for g in range(m.ngeom) if m.geom_contype[g] and m.geom_bodyid[g] > 0]
+    pairs = []
+    for i, a in enumerate(geoms):
+        for b in geoms[i + 1 :]:
+            ba, bb = int(m.geom_bodyid[a]), int(m.geom_bodyid[b])
+            if ba == bb or m.body_parentid[ba] == bb or m.body_parentid[bb] == ba:
+                continue
+            if (min(ba, bb) << 16) + max(ba, bb) in excluded:
+                continue
+            pairs.append((a, b))
+    out = np.zeros(q.shape[0], dtype=bool)
+    for k in range(q.shape[0]):
+        d.qpos[:] = q[k]
+        mujoco.mj_kinematics(m, d)
+        out[k] = any(mujoco.mj_geomDistance(m, d, a, b, 0.5, None) < 0 for a, b in pairs)
+    return out
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_self_collisions_match_geom_distances(name: str) -> None:
+    from kinsim.mjcf import home_q
+
+    robot = load_robot(name)
+    sim = Simulation(robot)
+    assert not bool(sim.collisions(home_q(robot)))
+    q = robot.random_q(300, np.random.default_rng(12))
+    np.testing.assert_array_equal(sim.collisions(q), _reference_self_contact(sim, q))

@@ -18,18 +18,47 @@
   </default>
   <worldbody>
     <body name="base">
+      <geom name="motor0" class="visual" type="sphere" size="0.065"/>
+      <geom name="link0_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 0.333"/>
+      <geom name="link0_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 0.05 0 0 0.28300000000000003"/>
+      <site name="frame0" class="frame"/>
       <body name="link1" pos="0 0 0.333" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
+        <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+        <geom name="motor1" class="visual" type="sphere" size="0.065"/>
+        <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-1.7628 1.7628" armature="0.01"/>
+          <inertial pos="0 -0.10344198895027625 0" mass="2.896" fullinertia="0.034306082254143645 0.0033700000000000006 0.034306082254143645 0 0 0"/>
+          <geom name="motor2" class="visual" type="sphere" size="0.065"/>
+          <geom name="link2_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 -0.316 0"/>
+          <geom name="link2_collision0" class="collision" type="capsule" size="0.04" fromto="0 -0.05 0 0 -0.266 0"/>
+          <site name="frame2" class="frame"/>
           <body name="link3" pos="0 -0.316 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
             <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
+            <inertial pos="0.01365802675585284 0 0" mass="1.495" fullinertia="0.0016187500000000004 0.00215352641617893 0.00215352641617893 0 0 0"/>
+            <geom name="motor3" class="visual" type="sphere" size="0.065"/>
+            <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.0825 0 0"/>
+            <site name="frame3" class="frame"/>
             <body name="link4" pos="0.0825 0 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
               <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-3.0718 -0.0698" armature="0.01"/>
+              <inertial pos="-0.05540898920768623 0.11644327454593315 0" mass="3.7990000000000004" fullinertia="0.06479417952566466 0.009330483283018557 0.06962591280868322 0.011984196262174257 0 0"/>
+              <geom name="motor4" class="visual" type="sphere" size="0.065"/>
+              <geom name="link4_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.0825 0 0"/>
+              <geom name="link4_visual1" class="visual" type="capsule" size="0.05" fromto="-0.0825 0 0 -0.0825 0.384 0"/>
+              <geom name="link4_collision1" class="collision" type="capsule" size="0.04" fromto="-0.0825 0.05 0 -0.0825 0.334 0"/>
+              <site name="frame4" class="frame"/>
               <body name="link5" pos="-0.0825 0.384 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
                 <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
+                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                <geom name="motor5" class="visual" type="sphere" size="0.065"/>
+                <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-0.0175 3.7525" armature="0.01"/>
+                  <inertial pos="0.015204188481675393 0 0" mass="1.528" fullinertia="0.0016600000000000005 0.0023397202931937176 0.0023397202931937176 0 0 0"/>
+                  <geom name="motor6" class="visual" type="sphere" size="0.065"/>
+                  <geom name="link6_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.088 0 0"/>
+                  <site name="frame6" class="frame"/>
                   <body name="link7" pos="0.088 0 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                     <joint name="joint7" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
                     <inertial pos="0 0 0.02091778319123021" mass="1.642" fullinertia="0.0031328729007308164 0.0031328729007308164 0.0018025000000000003 0 0 0"/>
@@ -38,43 +67,18 @@
                     <site name="frame7" class="frame"/>
                     <site name="tool" class="frame" pos="0 0 0.107" rgba="1 0.3 0.3 1"/>
                   </body>
-                  <inertial pos="0.015204188481675393 0 0" mass="1.528" fullinertia="0.0016600000000000005 0.0023397202931937176 0.0023397202931937176 0 0 0"/>
-                  <geom name="motor6" class="visual" type="sphere" size="0.065"/>
-                  <geom name="link6_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.088 0 0"/>
-                  <site name="frame6" class="frame"/>
                 </body>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-                <geom name="motor5" class="visual" type="sphere" size="0.065"/>
-                <site name="frame5" class="frame"/>
               </body>
-              <inertial pos="-0.05540898920768623 0.11644327454593315 0" mass="3.7990000000000004" fullinertia="0.06479417952566466 0.009330483283018557 0.06962591280868322 0.011984196262174257 0 0"/>
-              <geom name="motor4" class="visual" type="sphere" size="0.065"/>
-              <geom name="link4_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.0825 0 0"/>
-              <geom name="link4_visual1" class="visual" type="capsule" size="0.05" fromto="-0.0825 0 0 -0.0825 0.384 0"/>
-              <geom name="link4_collision1" class="collision" type="capsule" size="0.04000000000000001" fromto="-0.0825 0.05 0 -0.0825 0.334 0"/>
-              <site name="frame4" class="frame"/>
             </body>
-            <inertial pos="0.01365802675585284 0 0" mass="1.495" fullinertia="0.0016187500000000004 0.00215352641617893 0.00215352641617893 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.065"/>
-            <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.0825 0 0"/>
-            <site name="frame3" class="frame"/>
           </body>
-          <inertial pos="0 -0.10344198895027625 0" mass="2.896" fullinertia="0.034306082254143645 0.0033700000000000006 0.034306082254143645 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.065"/>
-          <geom name="link2_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 -0.316 0"/>
-          <geom name="link2_collision0" class="collision" type="capsule" size="0.04000000000000001" fromto="0 -0.05 0 0 -0.266 0"/>
-          <site name="frame2" class="frame"/>
         </body>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.065"/>
-        <site name="frame1" class="frame"/>
       </body>
-      <geom name="motor0" class="visual" type="sphere" size="0.065"/>
-      <geom name="link0_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 0.333"/>
-      <geom name="link0_collision0" class="collision" type="capsule" size="0.04000000000000001" fromto="0 0 0.05 0 0 0.28300000000000003"/>
-      <site name="frame0" class="frame"/>
     </body>
   </worldbody>
+  <contact>
+    <exclude name="base_link2" body1="base" body2="link2"/>
+    <exclude name="link2_link4" body1="link2" body2="link4"/>
+  </contact>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint1" kp="934.079" kv="14.8663"/>
     <position name="joint2" class="/" ctrlrange="-1.7628 1.7628" ctrllimited="true" joint="joint2" kp="48362.2" kv="769.709"/>

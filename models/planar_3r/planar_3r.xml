@@ -12,39 +12,39 @@
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
       </default>
       <default class="frame">
-        <site group="4" size="0.013200000000000002" rgba="0.2 0.6 1 0.8"/>
+        <site group="4" size="0.0132" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
   <worldbody>
     <body name="base">
+      <geom name="motor0" class="visual" type="sphere" size="0.0572"/>
+      <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
+        <inertial pos="0.1875 0 0" mass="4" fullinertia="0.003678399999999999 0.11160139999999999 0.11160139999999999 0 0 0"/>
+        <geom name="motor1" class="visual" type="sphere" size="0.0572"/>
+        <geom name="link1_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.5 0 0"/>
+        <geom name="link1_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.456 0 0"/>
+        <site name="frame1" class="frame"/>
         <body name="link2" pos="0.5 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
+          <inertial pos="0.14117647058823532 0 0" mass="3.4000000000000004" fullinertia="0.0030976 0.062171294117647075 0.062171294117647075 0 0 0"/>
+          <geom name="motor2" class="visual" type="sphere" size="0.0572"/>
+          <geom name="link2_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.4 0 0"/>
+          <geom name="link2_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.35600000000000004 0 0"/>
+          <site name="frame2" class="frame"/>
           <body name="link3" pos="0.4 0 0" gravcomp="1">
             <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-            <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.0019360000000000007 0.010809745454545458 0.010809745454545458 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.05720000000000001"/>
-            <geom name="link3_visual0" class="visual" type="capsule" size="0.044000000000000004" fromto="0 0 0 0.2 0 0"/>
-            <geom name="link3_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044000000000000004 0 0 0.156 0 0"/>
+            <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.001936 0.010809745454545458 0.010809745454545458 0 0 0"/>
+            <geom name="motor3" class="visual" type="sphere" size="0.0572"/>
+            <geom name="link3_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.2 0 0"/>
+            <geom name="link3_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.15600000000000003 0 0"/>
             <site name="frame3" class="frame"/>
             <site name="tool" class="frame" pos="0.2 0 0" rgba="1 0.3 0.3 1"/>
           </body>
-          <inertial pos="0.14117647058823532 0 0" mass="3.4000000000000004" fullinertia="0.003097600000000001 0.062171294117647075 0.062171294117647075 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.05720000000000001"/>
-          <geom name="link2_visual0" class="visual" type="capsule" size="0.044000000000000004" fromto="0 0 0 0.4 0 0"/>
-          <geom name="link2_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044000000000000004 0 0 0.35600000000000004 0 0"/>
-          <site name="frame2" class="frame"/>
         </body>
-        <inertial pos="0.1875 0 0" mass="4" fullinertia="0.003678400000000001 0.11160139999999999 0.11160139999999999 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.05720000000000001"/>
-        <geom name="link1_visual0" class="visual" type="capsule" size="0.044000000000000004" fromto="0 0 0 0.5 0 0"/>
-        <geom name="link1_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044000000000000004 0 0 0.456 0 0"/>
-        <site name="frame1" class="frame"/>
       </body>
-      <geom name="motor0" class="visual" type="sphere" size="0.05720000000000001"/>
-      <site name="frame0" class="frame"/>
     </body>
   </worldbody>
   <actuator>

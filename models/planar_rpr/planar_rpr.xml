@@ -18,31 +18,31 @@
   </default>
   <worldbody>
     <body name="base">
+      <geom name="motor0" class="visual" type="sphere" size="0.052"/>
+      <site name="frame0" class="frame"/>
       <body name="link1" quat="0.7071067811865476 0 0 0.7071067811865475" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
+        <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+        <geom name="motor1" class="visual" type="sphere" size="0.052"/>
+        <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="slide" axis="0 0 1" range="0.2 0.8" armature="0.5"/>
+          <inertial pos="0 0 -0.2347826086956522" mass="4.6000000000000005" fullinertia="0.18051478260869575 0.18051478260869575 0.0035200000000000006 0 0 0"/>
+          <geom name="motor2" class="visual" type="sphere" size="0.052"/>
+          <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 -0.6000000000000001 0 0 0"/>
+          <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0 0 -0.56 0 0 -0.04"/>
+          <site name="frame2" class="frame"/>
           <body name="link3" quat="0.5 -0.5 -0.5 -0.5" gravcomp="1">
             <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.6179938779914944 2.6179938779914944" armature="0.01"/>
             <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.0016000000000000003 0.010574545454545456 0.010574545454545456 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.052000000000000005"/>
+            <geom name="motor3" class="visual" type="sphere" size="0.052"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.2 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.16 0 0"/>
             <site name="frame3" class="frame"/>
             <site name="tool" class="frame" pos="0.2 0 0" rgba="1 0.3 0.3 1"/>
           </body>
-          <inertial pos="0 0 -0.2347826086956522" mass="4.6000000000000005" fullinertia="0.18051478260869575 0.18051478260869575 0.0035200000000000006 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.052000000000000005"/>
-          <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 -0.6000000000000001 0 0 0"/>
-          <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0 0 -0.56 0 0 -0.04"/>
-          <site name="frame2" class="frame"/>
         </body>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.052000000000000005"/>
-        <site name="frame1" class="frame"/>
       </body>
-      <geom name="motor0" class="visual" type="sphere" size="0.052000000000000005"/>
-      <site name="frame0" class="frame"/>
     </body>
   </worldbody>
   <actuator>

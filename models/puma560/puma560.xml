@@ -12,67 +12,67 @@
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
       </default>
       <default class="frame">
-        <site group="4" size="0.01210056" rgba="0.2 0.6 1 0.8"/>
+        <site group="4" size="0.012" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
   <worldbody>
     <body name="base">
+      <geom name="motor0" class="visual" type="sphere" size="0.052"/>
+      <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
+        <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+        <geom name="motor1" class="visual" type="sphere" size="0.052"/>
+        <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-3.9269908169872414 0.7853981633974483" armature="0.01"/>
+          <inertial pos="0.2032950986268778 0 0.0107135981519564" mass="4.33756" fullinertia="0.006369317106694921 0.12632004493649174 0.12326077582979682 0 -0.010618822662896711 0"/>
+          <geom name="motor2" class="visual" type="sphere" size="0.052"/>
+          <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.4318 0 0"/>
+          <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.39180000000000004 0 0"/>
+          <geom name="link2_visual1" class="visual" type="capsule" size="0.04" fromto="0.4318 0 0 0.4318 0 0.12446"/>
+          <geom name="link2_collision1" class="collision" type="capsule" size="0.032" fromto="0.4318 0 0.04 0.4318 0 0.08446000000000001"/>
+          <site name="frame2" class="frame"/>
           <body name="link3" pos="0.4318 0 0.12446" gravcomp="1">
             <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-4.363323129985824 1.3089969389957472" armature="0.01"/>
+            <inertial pos="0.014513284923183005 0.15065874076149025 0" mass="3.71272" fullinertia="0.07852161976854483 0.0030659054834010794 0.0787773492519459 -0.003248007679197673 0 0"/>
+            <geom name="motor3" class="visual" type="sphere" size="0.052"/>
+            <geom name="link3_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.02032 0 0"/>
+            <geom name="link3_visual1" class="visual" type="capsule" size="0.04" fromto="0.02032 0 0 0.02032 0.4318 0"/>
+            <geom name="link3_collision1" class="collision" type="capsule" size="0.032" fromto="0.02032 0.04 0 0.02032 0.39180000000000004 0"/>
+            <site name="frame3" class="frame"/>
             <body name="link4" pos="0.02032 0.4318 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
               <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-2.356194490192345 2.356194490192345" armature="0.01"/>
+              <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+              <geom name="motor4" class="visual" type="sphere" size="0.052"/>
+              <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                 <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.7453292519943295 1.7453292519943295" armature="0.01"/>
+                <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+                <geom name="motor5" class="visual" type="sphere" size="0.052"/>
+                <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
-                  <inertial pos="0 0 0" mass="1" fullinertia="0.0006507713436160001 0.0006507713436160001 0.0006507713436160001 0 0 0"/>
-                  <geom name="motor6" class="visual" type="sphere" size="0.052435760000000005"/>
+                  <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+                  <geom name="motor6" class="visual" type="sphere" size="0.052"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
                 </body>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.0006507713436160001 0.0006507713436160001 0.0006507713436160001 0 0 0"/>
-                <geom name="motor5" class="visual" type="sphere" size="0.052435760000000005"/>
-                <site name="frame5" class="frame"/>
               </body>
-              <inertial pos="0 0 0" mass="1" fullinertia="0.0006507713436160001 0.0006507713436160001 0.0006507713436160001 0 0 0"/>
-              <geom name="motor4" class="visual" type="sphere" size="0.052435760000000005"/>
-              <site name="frame4" class="frame"/>
             </body>
-            <inertial pos="0.014513284923183005 0.15065874076149025 0" mass="3.71272" fullinertia="0.07855147416307812 0.003112380599701035 0.07880638287009564 -0.003248007679197673 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.052435760000000005"/>
-            <geom name="link3_visual0" class="visual" type="capsule" size="0.0403352" fromto="0 0 0 0.02032 0 0"/>
-            <geom name="link3_visual1" class="visual" type="capsule" size="0.0403352" fromto="0.02032 0 0 0.02032 0.4318 0"/>
-            <geom name="link3_collision1" class="collision" type="capsule" size="0.032268160000000004" fromto="0.02032 0.0403352 0 0.02032 0.3914648 0"/>
-            <site name="frame3" class="frame"/>
           </body>
-          <inertial pos="0.2032950986268778 0 0.0107135981519564" mass="4.33756" fullinertia="0.006419998701960515 0.12635328503360713 0.12329904318226138 0 -0.010618822662896711 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.052435760000000005"/>
-          <geom name="link2_visual0" class="visual" type="capsule" size="0.0403352" fromto="0 0 0 0.4318 0 0"/>
-          <geom name="link2_collision0" class="collision" type="capsule" size="0.032268160000000004" fromto="0.0403352 0 0 0.3914648 0 0"/>
-          <geom name="link2_visual1" class="visual" type="capsule" size="0.0403352" fromto="0.4318 0 0 0.4318 0 0.12446"/>
-          <geom name="link2_collision1" class="collision" type="capsule" size="0.032268160000000004" fromto="0.4318 0 0.0403352 0.4318 0 0.0841248"/>
-          <site name="frame2" class="frame"/>
         </body>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.0006507713436160001 0.0006507713436160001 0.0006507713436160001 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.052435760000000005"/>
-        <site name="frame1" class="frame"/>
       </body>
-      <geom name="motor0" class="visual" type="sphere" size="0.052435760000000005"/>
-      <site name="frame0" class="frame"/>
     </body>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="28086.7" kv="447.013"/>
-    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="37737.3" kv="600.608"/>
-    <position name="joint3" class="/" ctrlrange="-4.363323129985824 1.3089969389957472" ctrllimited="true" joint="joint3" kp="11628.8" kv="185.079"/>
-    <position name="joint4" class="/" ctrlrange="-2.356194490192345 2.356194490192345" ctrllimited="true" joint="joint4" kp="188.743" kv="3.00394"/>
-    <position name="joint5" class="/" ctrlrange="-1.7453292519943295 1.7453292519943295" ctrllimited="true" joint="joint5" kp="178.467" kv="2.84039"/>
-    <position name="joint6" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint6" kp="168.19" kv="2.67683"/>
+    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="28084.7" kv="446.983"/>
+    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="37735.8" kv="600.583"/>
+    <position name="joint3" class="/" ctrlrange="-4.363323129985824 1.3089969389957472" ctrllimited="true" joint="joint3" kp="11627.9" kv="185.063"/>
+    <position name="joint4" class="/" ctrlrange="-2.356194490192345 2.356194490192345" ctrllimited="true" joint="joint4" kp="188.233" kv="2.99582"/>
+    <position name="joint5" class="/" ctrlrange="-1.7453292519943295 1.7453292519943295" ctrllimited="true" joint="joint5" kp="178.127" kv="2.83497"/>
+    <position name="joint6" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint6" kp="168.02" kv="2.67412"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0 0 0 0 0 0" ctrl="0 0 0 0 0 0"/>

@@ -18,16 +18,37 @@
   </default>
   <worldbody>
     <body name="base">
+      <geom name="motor0" class="visual" type="sphere" size="0.065"/>
+      <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
+        <inertial pos="0 0.036979209979209976 0" mass="1.924" fullinertia="0.0062510311683991685 0.0021550000000000007 0.0062510311683991685 0 0 0"/>
+        <geom name="motor1" class="visual" type="sphere" size="0.065"/>
+        <geom name="link1_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0.154 0"/>
+        <geom name="link1_collision0" class="collision" type="capsule" size="0.04" fromto="0 0.05 0 0 0.104 0"/>
+        <site name="frame1" class="frame"/>
         <body name="link2" pos="0 0.154 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
+          <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+          <geom name="motor2" class="visual" type="sphere" size="0.065"/>
+          <site name="frame2" class="frame"/>
           <body name="link3" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
             <joint name="joint3" class="/" type="slide" axis="0 0 1" range="0.3048 1.27" armature="0.5"/>
+            <inertial pos="0 0 -0.4115374484627165" mass="6.7912" fullinertia="0.652822960532107 0.652822960532107 0.008239000000000002 0 0 0"/>
+            <geom name="motor3" class="visual" type="sphere" size="0.065"/>
+            <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 -0.9652000000000001 0 0 0"/>
+            <geom name="link3_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 -0.9152 0 0 -0.05"/>
+            <site name="frame3" class="frame"/>
             <body name="link4" gravcomp="1">
               <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
+              <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+              <geom name="motor4" class="visual" type="sphere" size="0.065"/>
+              <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
                 <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-2.0943951023931953 2.0943951023931953" armature="0.01"/>
+                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                <geom name="motor5" class="visual" type="sphere" size="0.065"/>
+                <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
                   <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
@@ -35,34 +56,16 @@
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
                 </body>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-                <geom name="motor5" class="visual" type="sphere" size="0.065"/>
-                <site name="frame5" class="frame"/>
               </body>
-              <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-              <geom name="motor4" class="visual" type="sphere" size="0.065"/>
-              <site name="frame4" class="frame"/>
             </body>
-            <inertial pos="0 0 -0.4115374484627165" mass="6.7912" fullinertia="0.652822960532107 0.652822960532107 0.008239000000000002 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.065"/>
-            <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 -0.9652000000000001 0 0 0"/>
-            <geom name="link3_collision0" class="collision" type="capsule" size="0.04000000000000001" fromto="0 0 -0.9152 0 0 -0.05"/>
-            <site name="frame3" class="frame"/>
           </body>
-          <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.065"/>
-          <site name="frame2" class="frame"/>
         </body>
-        <inertial pos="0 0.036979209979209976 0" mass="1.924" fullinertia="0.0062510311683991685 0.0021550000000000007 0.0062510311683991685 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.065"/>
-        <geom name="link1_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0.154 0"/>
-        <geom name="link1_collision0" class="collision" type="capsule" size="0.04000000000000001" fromto="0 0.05 0 0 0.104 0"/>
-        <site name="frame1" class="frame"/>
       </body>
-      <geom name="motor0" class="visual" type="sphere" size="0.065"/>
-      <site name="frame0" class="frame"/>
     </body>
   </worldbody>
+  <contact>
+    <exclude name="link1_link3" body1="link1" body2="link3"/>
+  </contact>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="4532.83" kv="72.1423"/>
     <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="16153" kv="257.084"/>
