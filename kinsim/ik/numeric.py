@@ -118,16 +118,12 @@ def levenberg_marquardt(
         all_idx = np.arange(q.shape[0])
         solved[groups[all_idx[accepted(all_idx)]]] = True
     active = np.flatnonzero(~converged if solved is None else ~converged & ~solved[groups])
-    eye = np.eye(robot.dof)
     for _ in range(max_iter):
         if active.size == 0:
             break
         qa, ea = q[active], e[active]
         jac = robot.jacobian(qa)
-        jt = np.swapaxes(jac, 1, 2)
-        h = jt @ jac + (mu[active] * (energy[active] + LAMBDA))[:, None, None] * eye
-        g = (jt @ ea[:, :, None])[:, :, 0]
-        dq = np.linalg.solve(h, g[:, :, None])[:, :, 0]
+        dq = damped_step(jac, ea, mu[active] * (energy[active] + LAMBDA))
         qn = qa + dq
         if clamp:
             qn = np.clip(qn, lo, hi)
@@ -149,6 +145,56 @@ def levenberg_marquardt(
     if require_within:
         return q, accepted(np.arange(q.shape[0]))
     return q, converged
+
+
+# Below this many samples numpy's batched LAPACK solve is faster than the loop below.
+_SOA_MIN = 256
+
+
+def damped_step(jac: FloatArray, e: FloatArray, damping: FloatArray) -> FloatArray:
+    """``dq = (J^T J + damping I)^-1 J^T e`` for a batch ``J (N, 6, n)``, ``e (N, 6)``.
+
+    For large batches the normal equations are built and solved by Cholesky with one
+    1-D array per matrix entry ("structure of arrays"): ``n^2 / 2`` vector operations over
+    the batch beat numpy's per-matrix LAPACK calls on 6x6 and 7x7 systems.
+    """
+    n_batch, _, n = jac.shape
+    if n_batch < _SOA_MIN:
+        jt = np.swapaxes(jac, 1, 2)
+        h = jt @ jac + damping[:, None, None] * np.eye(n)
+        g = (jt @ e[:, :, None])[:, :, 0]
+        out: FloatArray = np.linalg.solve(h, g[:, :, None])[:, :, 0]
+        return out
+    cols = np.ascontiguousarray(np.moveaxis(jac, 0, -1))  # (6, n, N)
+    et = np.ascontiguousarray(e.T)  # (6, N)
+    low: list[list[FloatArray]] = [[] for _ in range(n)]
+    inv_d: list[FloatArray] = []
+    for j in range(n):
+        for i in range(j, n):
+            t = np.einsum("kn,kn->n", cols[:, i], cols[:, j])
+            if i == j:
+                t += damping
+            for k in range(j):
+                t -= low[i][k] * low[j][k]
+            if i == j:
+                d = np.sqrt(t)
+                inv_d.append(1.0 / d)
+                low[j].append(d)
+            else:
+                low[i].append(t * inv_d[j])
+    y: list[FloatArray] = []
+    for i in range(n):
+        t = np.einsum("kn,kn->n", cols[:, i], et)
+        for k in range(i):
+            t -= low[i][k] * y[k]
+        y.append(t * inv_d[i])
+    x: list[FloatArray] = [y[0]] * n
+    for i in reversed(range(n)):
+        t = y[i].copy()
+        for k in range(i + 1, n):
+            t -= low[k][i] * x[k]
+        x[i] = t * inv_d[i]
+    return np.stack(x, axis=-1)
 
 
 def wrap_into_limits(robot: Robot, q: FloatArray, q_ref: FloatArray | None) -> FloatArray:
