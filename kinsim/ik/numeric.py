@@ -163,7 +163,7 @@ def damped_step(jac: FloatArray, e: FloatArray, damping: FloatArray) -> FloatArr
         jt = np.swapaxes(jac, 1, 2)
         h = jt @ jac + damping[:, None, None] * np.eye(n)
         g = (jt @ e[:, :, None])[:, :, 0]
-        out: FloatArray = np.linalg.solve(h, g[:, :, None])[:, :, 0]
+        out: FloatArray = np.asarray(np.linalg.solve(h, g[:, :, None])[:, :, 0], dtype=float)
         return out
     cols = np.ascontiguousarray(np.moveaxis(jac, 0, -1))  # (6, n, N)
     et = np.ascontiguousarray(e.T)  # (6, N)
