@@ -24,6 +24,8 @@ from kinsim import mjcf
 from kinsim._mujoco import mujoco
 from kinsim.compare import consistency
 from kinsim.dh import builtin_robot_names
+from kinsim.linkage_sim import linkage_xml
+from kinsim.linkages import builtin_linkage_names, load_linkage
 from kinsim.robot import load_robot
 from kinsim.sim import Simulation
 
@@ -43,6 +45,10 @@ def main() -> None:
     for name in builtin_robot_names():
         robot = load_robot(name)
         t = best(lambda robot=robot: mujoco.MjModel.from_xml_string(mjcf.robot_xml(robot)))
+        print(f"  {name:<12} {t * 1e3:7.1f} ms")
+    for name in builtin_linkage_names():
+        linkage = load_linkage(name)
+        t = best(lambda lk=linkage: mujoco.MjModel.from_xml_string(linkage_xml(lk)))
         print(f"  {name:<12} {t * 1e3:7.1f} ms")
 
     robot = load_robot("puma560")
@@ -72,6 +78,7 @@ def main() -> None:
     def bare() -> None:
         mujoco.mj_resetData(model, data)
         data.qpos[:] = q[0]
+        data.ctrl[:] = q[0]  # hold the start: the same constraint load as the harness
         step = mujoco.mj_step
         for _ in range(n - 1):
             step(model, data)
@@ -81,6 +88,21 @@ def main() -> None:
     print(
         f"simulation, puma560, {n} steps: harness {rate_h:,.0f} steps/s, bare mj_step loop "
         f"{rate_b:,.0f} steps/s, ratio {rate_h / rate_b:.2f} (target >= 0.80)"
+    )
+    # A stricter baseline: MuJoCo's own C rollout of the same controls, recording nothing
+    # but the state (the harness steps in C too, and records poses besides).
+    from mujoco import rollout as mj_rollout
+
+    state0 = np.zeros(mujoco.mj_stateSize(model, int(mujoco.mjtState.mjSTATE_FULLPHYSICS)))
+    mujoco.mj_resetData(model, data)
+    data.qpos[:] = q[0]
+    mujoco.mj_getState(model, data, state0, int(mujoco.mjtState.mjSTATE_FULLPHYSICS))
+    ctrl = q[None, :-1].copy()
+    t_c = best(lambda: mj_rollout.rollout(model, data, state0[None], ctrl))
+    rate_c = (n - 1) / t_c
+    print(
+        f"  against mujoco.rollout (C, state only): {rate_c:,.0f} steps/s, "
+        f"harness/rollout {rate_h / rate_c:.2f}"
     )
 
 
