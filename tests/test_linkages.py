@@ -6,6 +6,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from kinsim.errors import ModelFileError
 from kinsim.linkages import (
@@ -16,6 +18,7 @@ from kinsim.linkages import (
     fivebar_ik,
     fivebar_joint_angles,
     load_linkage,
+    parse_linkage,
     quadruped_ik,
 )
 
@@ -182,3 +185,44 @@ def test_good_file_in_millimetres(tmp_path: Path) -> None:
     assert fb.l2 == pytest.approx(0.4)
     with pytest.raises(ModelFileError):
         load_linkage("no_such_linkage")
+
+
+_VALUES = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(-1000, 1000),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.lists(st.floats(-1.0, 1.0), max_size=4),
+    st.dictionaries(st.text(max_size=3), st.integers(), max_size=2),
+)
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    kind=st.sampled_from(["fivebar", "quadruped"]),
+    key=st.sampled_from(
+        ["name", "angle_unit", "length_unit", "links", "home", "rear", "front", "l1", "hip"]
+    ),
+    value=_VALUES,
+)
+def test_fuzzed_linkage_fields_raise_model_file_errors_only(
+    kind: str, key: str, value: object
+) -> None:
+    import tomllib
+
+    data = tomllib.loads(GOOD)
+    if kind == "quadruped":
+        data = tomllib.loads((Path(__file__).parents[1] / "models/doggy/linkage.toml").read_text())
+    if key in ("l1",):
+        data.setdefault("links", {})[key] = value
+    elif key == "hip":
+        data.setdefault("rear", {})[key] = value
+    else:
+        data[key] = value
+    message = ""
+    try:
+        parse_linkage(data, "fuzz.toml")
+    except ModelFileError as exc:
+        message = str(exc)
+    assert message == "" or message.startswith("fuzz.toml: ")
