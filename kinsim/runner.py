@@ -419,7 +419,7 @@ def run_scenario(
 
 def _run_serial(scenario: Scenario, logs: Path | None, *, spawn: bool) -> ScenarioResult:
     from kinsim.mjcf import SimSettings
-    from kinsim.record import RunData, geoms_from_model, write_recording
+    from kinsim.record import geoms_from_model
     from kinsim.sim import Simulation
 
     start = _time.perf_counter()
@@ -439,102 +439,160 @@ def _run_serial(scenario: Scenario, logs: Path | None, *, spawn: bool) -> Scenar
     qd_cmd[np.minimum(jumps + 1, len(time) - 1)] = 0.0
     trace = sim.run(time, p.q_cmd, qd_cmd)
 
-    tol = scenario.tolerances
     # consistency: every frame site and the tool site against FK of the simulated qpos
-    fk_frames = robot.fk_all(trace.qpos)
-    fk_tool = robot.fk(trace.qpos)
     n_frames = robot.dof + 1
     sites = trace.site_poses
-    cons_frames = pose_error(sites[:, :n_frames], fk_frames)
-    cons_tool = pose_error(sites[:, n_frames], fk_tool)
-    consistency = np.maximum(cons_frames.position.max(axis=1), cons_tool.position)
-    consistency_rot = np.maximum(cons_frames.rotation.max(axis=1), cons_tool.rotation)
-    # tracking: simulated tool against FK of the commands
+    cons_frames = pose_error(sites[:, :n_frames], robot.fk_all(trace.qpos))
+    cons_tool = pose_error(sites[:, n_frames], robot.fk(trace.qpos))
+    # tracking: simulated tool against FK of the commands; task: against the target
     cmd_tool = robot.fk(p.q_cmd)
     track = pose_error(sites[:, n_frames], cmd_tool)
-    errors: dict[str, FloatArray] = {
-        "consistency": consistency,
-        "tracking": track.position,
-        "tracking_rot": track.rotation,
-    }
-    settled = _settled_mask(time, p.events, tol.settle)
-    task_max = math.nan
-    reasons: list[str] = []
+    settled = _settled_mask(time, p.events, scenario.tolerances.settle)
+    task = None
     if p.targets is not None:
-        task = pose_error(sites[:, n_frames], p.targets)
-        errors["task"] = np.where(p.task_mask, task.position, np.nan)
-        judged = p.task_mask & settled
-        task_max = _max(task.position[judged])
-        if task_max > tol.task:
-            reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
-    cmax = float(max(consistency.max(), 0.0))
-    crot = float(consistency_rot.max())
-    if cmax > tol.consistency or crot > tol.consistency:
+        on_target = pose_error(sites[:, n_frames], p.targets).position
+        task = np.where(p.task_mask, on_target, np.nan)
+    measured = Measured(
+        consistency=np.maximum(cons_frames.position.max(axis=1), cons_tool.position),
+        consistency_rot=np.maximum(cons_frames.rotation.max(axis=1), cons_tool.rotation),
+        tracking=track.position,
+        tracking_rot=track.rotation,
+        task=task,
+        judged=settled,
+        task_judged=p.task_mask & settled,
+    )
+    return conclude(
+        scenario,
+        robot.name,
+        time,
+        measured,
+        p.unreachable,
+        p.events,
+        p.notes,
+        p.branch[0] if p.branch else "",
+        {
+            "joint_names": robot.joint_names,
+            "q_cmd": p.q_cmd,
+            "q_sim": trace.qpos,
+            "body_names": tuple(trace.body_names),
+            "body_poses": trace.body_poses,
+            "geoms": geoms_from_model(sim.model),
+            "target_path": None if p.targets is None else p.targets[:, :3, 3],
+            "tool_cmd": cmd_tool[:, :3, 3],
+            "tool_sim": sites[:, n_frames, :3, 3],
+            "manipulability": manipulability(robot.jacobian(trace.qpos)),
+        },
+        logs,
+        spawn,
+        start,
+    )
+
+
+@dataclass(frozen=True)
+class Measured:
+    """The error series of one run, and the samples each verdict looks at."""
+
+    consistency: FloatArray
+    """(T,) simulated sites against the analytic model of the simulated joints [m]."""
+    tracking: FloatArray
+    """(T,) simulated tool against the commanded pose [m]."""
+    tracking_rot: FloatArray
+    """(T,) rotation part of tracking [rad]."""
+    task: FloatArray | None
+    """(T,) simulated tool against the target [m], NaN where there is no target (e.g.
+    unreachable samples); None without a Cartesian target."""
+    judged: np.ndarray
+    """(T,) bool: samples the tracking verdict looks at (settled)."""
+    task_judged: np.ndarray
+    """(T,) bool: samples the task verdict looks at (settled, on target, reachable)."""
+    consistency_rot: FloatArray | None = None
+    """(T,) rotation part of consistency [rad], where the model has orientations."""
+
+
+def conclude(
+    scenario: Scenario,
+    robot_name: str,
+    time: FloatArray,
+    err: Measured,
+    unreachable: np.ndarray,
+    events: tuple[Event, ...],
+    notes: tuple[str, ...],
+    start_branch: str,
+    arrays: dict[str, Any],
+    logs: Path | None,
+    spawn: bool,
+    start: float,
+) -> ScenarioResult:
+    """Verdict against the tolerances, the recording, and the result of a finished run.
+
+    ``arrays`` holds the remaining fields of :class:`kinsim.record.RunData` (joints, bodies,
+    geometry, tool paths, manipulability).
+    """
+    from kinsim.record import RunData, write_recording
+
+    tol = scenario.tolerances
+    reasons: list[str] = []
+    cmax = float(err.consistency.max())
+    crot = 0.0 if err.consistency_rot is None else float(err.consistency_rot.max())
+    if max(cmax, crot) > tol.consistency:
         reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
-    tmax = _max(track.position[settled])
-    rmax = _max(track.rotation[settled])
+    tmax = _max(err.tracking[err.judged])
+    rmax = _max(err.tracking_rot[err.judged])
     if tmax > tol.tracking:
         reasons.append(f"tracking {tmax * 1e3:.3f} mm > {tol.tracking * 1e3:.3f} mm")
     if rmax > tol.tracking_rot:
         reasons.append(
             f"tracking {math.degrees(rmax):.4f} deg > {math.degrees(tol.tracking_rot):.4f} deg"
         )
-    n_fail = int(p.unreachable.sum())
-    if reasons:
-        verdict = "fail"
-    elif n_fail:
-        verdict = "unreachable"
-    else:
-        verdict = "pass"
+    errors: dict[str, FloatArray] = {
+        "consistency": err.consistency,
+        "tracking": err.tracking,
+        "tracking_rot": err.tracking_rot,
+    }
+    task_max = math.nan
+    if err.task is not None:
+        errors["task"] = err.task
+        task_max = _max(err.task[err.task_judged])
+        if task_max > tol.task:
+            reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
+    n_fail = int(unreachable.sum())
+    verdict = "fail" if reasons else ("unreachable" if n_fail else "pass")
     if n_fail and scenario.expect == "pass":
         reasons.append(f"{n_fail} samples unreachable")
-
-    jac = robot.jacobian(trace.qpos)
     summary: dict[str, float | int | str] = {
         "scenario": scenario.name,
-        "robot": robot.name,
+        "robot": robot_name,
         "steps": len(time),
         "verdict": verdict,
         "expected": scenario.expect,
         "max_consistency": cmax,
         "max_tracking": tmax,
-        "rms_tracking": _rms(track.position[settled]),
+        "rms_tracking": _rms(err.tracking[err.judged]),
         "max_tracking_rot": rmax,
-        "rms_tracking_rot": _rms(track.rotation[settled]),
+        "rms_tracking_rot": _rms(err.tracking_rot[err.judged]),
         "max_task": task_max,
         "ik_failures": n_fail,
-        "branch_switches": sum(e.kind == "branch_switch" for e in p.events),
-        "notes": " | ".join(p.notes),
+        "branch_switches": sum(e.kind == "branch_switch" for e in events),
+        "notes": " | ".join(notes),
     }
-    record_time = 0.0
-    recording = ""
     data = RunData(
         scenario=scenario.name,
-        robot=robot.name,
+        robot=robot_name,
         scenario_source=scenario.source,
         time=time,
-        joint_names=robot.joint_names,
-        q_cmd=p.q_cmd,
-        q_sim=trace.qpos,
-        body_names=tuple(trace.body_names),
-        body_poses=trace.body_poses,
-        geoms=geoms_from_model(sim.model),
-        target_path=None if p.targets is None else p.targets[:, :3, 3],
-        tool_cmd=cmd_tool[:, :3, 3],
-        tool_sim=sites[:, n_frames, :3, 3],
         errors=errors,
-        manipulability=manipulability(jac),
-        events=p.events,
+        events=tuple(events),
         summary=summary,
+        **arrays,
     )
+    record_time, recording = 0.0, ""
     if logs is not None:
         t0 = _time.perf_counter()
-        path = write_recording(data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
+        recording = str(write_recording(data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn))
         record_time = _time.perf_counter() - t0
-        recording = str(path)
     return ScenarioResult(
         name=scenario.name,
-        robot=robot.name,
+        robot=robot_name,
         steps=len(time),
         expected=scenario.expect,
         verdict=verdict,
@@ -550,9 +608,9 @@ def _run_serial(scenario: Scenario, logs: Path | None, *, spawn: bool) -> Scenar
         record_time=record_time,
         recording=recording,
         reasons=tuple(reasons),
-        notes=p.notes,
-        start_branch=p.branch[0] if p.branch else "",
-        events=p.events,
+        notes=tuple(notes),
+        start_branch=start_branch,
+        events=tuple(events),
         data=data,
     )
 

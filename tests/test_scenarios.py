@@ -41,8 +41,11 @@ def test_there_are_scenarios_for_the_lecture() -> None:
 @pytest.mark.parametrize("name", [f.stem for f in FILES])
 def test_scenario_meets_its_expectation(runs: dict[str, ScenarioResult], name: str) -> None:
     r = runs[name]
+    sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
     assert r.ok, f"{name}: verdict {r.verdict}, expected {r.expected}: {r.reasons}"
-    assert r.max_consistency <= 1e-9
+    # A serial chain's model is its DH table to rounding; a closed chain's loop is closed
+    # by a soft equality constraint, bounded by the scenario (and by 0.01 mm at most).
+    assert r.max_consistency <= (min(sc.tolerances.consistency, 1e-5) if sc.linkage else 1e-9)
     if r.expected == "unreachable":
         assert r.ik_failures > 0
         assert any(e.kind == "unreachable" for e in r.events)
@@ -178,3 +181,26 @@ def test_baseline_comparison_catches_a_perturbed_joint(runs: dict[str, ScenarioR
     assert abs(d.time - data.time[k]) <= 0.02
     assert "puma_circle" in str(d)
     assert "q_sim" in str(d)
+
+
+def test_fivebar_end_point_follows_the_figure_eight(runs: dict[str, ScenarioResult]) -> None:
+    from kinsim.linkages import fivebar_points, load_linkage
+
+    r = runs["fivebar_figure_eight"]
+    fb = load_linkage("fivebar")
+    data: RunData = r.data
+    # The simulated end point (MuJoCo site E, world x-y plane) against the figure eight
+    # written out by hand: x = cx + ax sin(2 pi s), y = cy + ay sin(4 pi s), s quintic.
+    sc = load_scenario(ROOT / "scenarios" / "fivebar_figure_eight.toml")
+    tau = np.asarray(data.time) / sc.motion.duration
+    s = tau**3 * (10 - 15 * tau + 6 * tau**2)
+    cx, cy = sc.motion.center
+    ax, ay = sc.motion.amplitude
+    expected = np.c_[cx + ax * np.sin(2 * np.pi * s), cy + ay * np.sin(4 * np.pi * s)]
+    tool = np.asarray(data.tool_sim)
+    settled = np.asarray(data.time) >= 0.2
+    assert np.max(np.linalg.norm(tool[settled, :2] - expected[settled], axis=1)) <= 1e-3
+    assert np.max(np.abs(tool[:, 2])) <= 1e-9
+    # The commanded cranks put E on the path (the lecture's IK, checked by its forward).
+    home = fivebar_points(fb, fb.home_angles())["E"]
+    assert np.linalg.norm(home - expected[0]) <= 1e-3
