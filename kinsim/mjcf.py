@@ -20,9 +20,14 @@ world (floor, obstacles: ``contype`` 1) but not with each other in the dynamics
 (``contype`` 2 / ``conaffinity`` 1); :class:`kinsim.sim.Simulation` checks self-contact
 separately.
 
+Pairs of links joined only through bodies without collision geometry (intersecting wrist
+axes) get a ``<contact><exclude>``, like parent and child.
+
 Public functions: :func:`robot_model` (an ``mjcf.RootElement``), :func:`robot_xml` and
 :func:`scene_xml` (the file texts), :func:`build` (write or ``--check`` the committed
-files). Floats are written at full (round-trip) precision, angles in radians.
+files, serial robots and the closed chains of :mod:`kinsim.linkage_sim`). Floats are
+written as their shortest exact decimal (a double reads back bit for bit), angles in
+radians; servo gains are rounded to 6 digits so the files are identical on every platform.
 """
 
 from __future__ import annotations

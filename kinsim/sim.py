@@ -9,7 +9,12 @@ What this module provides:
   and offers :meth:`Simulation.run` (one physics step per command sample, returning a
   :class:`SimTrace`), :meth:`Simulation.kinematics` (site poses of many configurations, no
   dynamics) and :meth:`Simulation.collisions` (contact with an obstacle, or self-contact
-  between links, per configuration).
+  between links, per configuration); :meth:`Simulation.run_many` runs many command
+  trajectories at once.
+* :func:`rollout`: the stepping core, shared with the closed chains.
+* ``LinkageSimulation`` / ``LinkageTrace`` (re-exported from :mod:`kinsim.linkage_sim`):
+  the five-bar and the quadruped, ``run(time, cmd)`` returning actuated joints, end point
+  or body pose, and the loop-closure gap per sample.
 
 Servo and feed-forward (the documented choice): each joint has one MuJoCo ``position``
 actuator, ``force = kp (ctrl - q) - kv qdot`` with ``ctrl = q_cmd``. A bare position
@@ -26,6 +31,16 @@ on a thread pool. MuJoCo's derived fields after ``mj_step`` describe the state *
 the step, so the recorded poses of step ``k`` are matched with the state at sample ``k``
 (never with the state the step produced): every pose in a :class:`SimTrace` belongs to the
 ``qpos`` of the same row.
+
+Simulated time starts on the commands (``qpos = q_cmd[0]``), one physics step per sample;
+commands must be smooth when the feed-forward is on (they are differentiated). Measured:
+PUMA 560, 0.5 rad sines at 0.5 Hz on all joints, gravity on, default settings: tool within
+0.30 mm of FK of the commands after 0.2 s (1 ms step, servo bandwidth 20 Hz).
+
+Collisions: the dynamics model lets links touch the world (obstacles, floor) but not each
+other; :meth:`Simulation.collisions` uses a copy where every collision capsule meets every
+other one, except parent-child pairs and links joined only through bodies without
+collision geometry. Short links (under 2.5 radii) carry no collision geometry.
 
 Divergence: a step that raises any MuJoCo warning (bad qacc, bad qpos, full contact
 buffers, ...) stops the batch; :class:`kinsim.errors.SimulationError` then names the
@@ -46,7 +61,7 @@ from kinsim._mujoco import mujoco
 from kinsim.errors import ShapeError, SimulationError
 from kinsim.mjcf import SettingsError, SimSettings, robot_model, to_xml
 from kinsim.robot import Robot
-from kinsim.transforms import FloatArray, homogeneous, quat_to_matrix, rpy_to_matrix
+from kinsim.transforms import FloatArray, homogeneous, rpy_to_matrix
 
 __all__ = [
     "Obstacle",
@@ -419,11 +434,6 @@ class Simulation:
         self.data.qfrc_applied[:] = 0.0
         self.data.qfrc_applied[self._vadr] = ff
         mujoco.mj_forward(self.model, self.data)
-
-
-def quat_poses(pos: FloatArray, quat: FloatArray) -> FloatArray:
-    """``(..., 3)`` positions and ``(..., 4)`` wxyz quaternions to ``(..., 4, 4)``."""
-    return homogeneous(quat_to_matrix(quat), pos)
 
 
 @dataclass(frozen=True)
