@@ -207,23 +207,27 @@ def wrap_into_limits(robot: Robot, q: FloatArray, q_ref: FloatArray | None) -> F
     """
     two_pi = 2.0 * np.pi
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
-    b = q if q_ref is None else q + two_pi * np.round((q_ref[:, None, :] - q) / two_pi)
     revolute = ~robot.prismatic
-    # Only the (few) angles outside their range need more work.
-    bad = ~((b >= lo) & (b <= hi)) & revolute
-    b = np.where(revolute, b, q)
-    if not bad.any():
+    if q_ref is None:
+        b = q.copy()
+    else:
+        b = q + np.round((q_ref[:, None, :] - q) / two_pi) * np.where(revolute, two_pi, 0.0)
+    # Only the (few) angles outside their range need more work; flat indices keep the
+    # gather and scatter cheap.
+    bad = ((b < lo) | (b > hi)) & revolute
+    idx = np.flatnonzero(bad)
+    if idx.size == 0:
         return b
-    idx = np.nonzero(bad)
-    lo_s = np.broadcast_to(lo, q.shape)[idx]
-    hi_s = np.broadcast_to(hi, q.shape)[idx]
-    bs = b[idx]
+    joint = idx % q.shape[-1]
+    lo_s, hi_s = lo[joint], hi[joint]
+    flat = b.reshape(-1)
+    bs = flat[idx]
     if q_ref is None:
         centre = np.clip(bs, lo_s, hi_s)
         bs = bs + two_pi * np.round((centre - bs) / two_pi)
     else:
-        centre = np.broadcast_to(q_ref[:, None, :], q.shape)[idx]
-    b[idx] = _fit(bs, centre, lo_s, hi_s)
+        centre = np.broadcast_to(q_ref[:, None, :], q.shape).reshape(-1)[idx]
+    flat[idx] = _fit(bs, centre, lo_s, hi_s)
     return b
 
 
