@@ -11,9 +11,10 @@ standard table, ``Dx(a_k) Rx(alpha_k)`` past body *k*), ``tool`` at the tool fra
 Dynamics: every body carries a motor mass at its joint and capsule links to the next
 origin (explicit inertials, so geoms do not change the masses); joints have armature.
 One ``position`` actuator per joint (``ctrlrange`` = joint range) with
-``kp = M_jj w^2`` and ``kv = 2 zeta M_jj w``, where ``M_jj`` is the joint-space inertia at
-the home keyframe, so every joint servo has the same bandwidth ``w`` [rad/s] and damping
-ratio ``zeta`` (:class:`SimSettings`). Bodies have ``gravcomp="1"``. Collision geoms
+``kp = M_jj w^2`` and ``kv = 2 zeta M_jj w``, where ``M_jj`` is the largest joint-space
+inertia of the joint over the home pose and 64 fixed random configurations, so every joint
+servo keeps at least the bandwidth ``w`` [rad/s] with damping ratio ``zeta``
+(:class:`SimSettings`). Bodies have ``gravcomp="1"``. Collision geoms
 (group 3) are the link capsules, shortened by their radius at each end so that links meeting
 at a joint do not touch; visual geoms (group 2) never collide. Robot geoms collide with the
 world (floor, obstacles: ``contype`` 1) but not with each other in the dynamics
@@ -398,14 +399,28 @@ def _fill_body(
 
 
 def _joint_inertia(root: Any, robot: Robot) -> FloatArray:
-    """Diagonal of the joint-space inertia [kg m^2 or kg] at the home keyframe."""
+    """Diagonal of the joint-space inertia [kg m^2 or kg] over the workspace.
+
+    The reflected inertia of a joint changes with the configuration (a vertical first axis
+    sees almost none with the arm upright); the servo is tuned for the largest value over
+    the home pose and a fixed set of random in-limit configurations, so that it keeps its
+    bandwidth everywhere (elsewhere it is only stiffer, which the implicit damping absorbs).
+    """
     model = mujoco.MjModel.from_xml_string(root.to_xml_string(precision=17))
     data = mujoco.MjData(model)
-    data.qpos[:] = home_q(robot)
-    mujoco.mj_forward(model, data)
+    rng = np.random.default_rng(0)
+    qs = np.vstack([home_q(robot)[None], robot.random_q(_INERTIA_SAMPLES, rng)])
+    diag = np.empty(qs.shape)
     full = np.zeros((model.nv, model.nv))
-    mujoco.mj_fullM(model, data, full)
-    return np.asarray(np.diag(full), dtype=float)
+    for i, q in enumerate(qs):
+        data.qpos[:] = q
+        mujoco.mj_forward(model, data)
+        mujoco.mj_fullM(model, data, full)
+        diag[i] = np.diag(full)
+    return np.asarray(diag.max(axis=0), dtype=float)
+
+
+_INERTIA_SAMPLES = 64
 
 
 # ---------------------------------------------------------------------------------------

@@ -20,7 +20,7 @@ Servo and feed-forward (the documented choice): each joint has one MuJoCo ``posi
 actuator, ``force = kp (ctrl - q) - kv qdot`` with ``ctrl = q_cmd``. A bare position
 servo lags its command by about ``kv qd / kp``; so, with ``SimSettings.feedforward``, the
 generalised force ``kv qd_cmd + M_jj qdd_cmd`` is applied as ``qfrc_applied`` (``M_jj`` the
-joint's inertia at the home keyframe; ``qd_cmd`` given or differentiated from ``q_cmd``,
+joint's largest inertia, as the gains use; ``qd_cmd`` given or differentiated from ``q_cmd``,
 ``qdd_cmd`` differentiated). Together with the actuator this is a PD law on position *and*
 velocity setpoints with an inertial feed-forward; gravity is cancelled by ``gravcomp``.
 
@@ -35,7 +35,8 @@ the step, so the recorded poses of step ``k`` are matched with the state at samp
 Simulated time starts on the commands (``qpos = q_cmd[0]``), one physics step per sample;
 commands must be smooth when the feed-forward is on (they are differentiated). Measured:
 PUMA 560, 0.5 rad sines at 0.5 Hz on all joints, gravity on, default settings: tool within
-0.30 mm of FK of the commands after 0.2 s (1 ms step, servo bandwidth 20 Hz).
+0.19 mm of FK of the commands after 0.2 s (1 ms step, servo bandwidth 20 Hz); without the
+feed-forward 26 mm.
 
 Collisions: the dynamics model lets links touch the world (obstacles, floor) but not each
 other; :meth:`Simulation.collisions` uses a copy where every collision capsule meets every

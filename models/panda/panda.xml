@@ -80,11 +80,11 @@
     <exclude name="link2_link4" body1="link2" body2="link4"/>
   </contact>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint1" kp="934.079" kv="14.8663"/>
-    <position name="joint2" class="/" ctrlrange="-1.7628 1.7628" ctrllimited="true" joint="joint2" kp="48362.2" kv="769.709"/>
-    <position name="joint3" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint3" kp="865.071" kv="13.768"/>
-    <position name="joint4" class="/" ctrlrange="-3.0718 -0.0698" ctrllimited="true" joint="joint4" kp="11879.5" kv="189.069"/>
-    <position name="joint5" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint5" kp="445.492" kv="7.09022"/>
+    <position name="joint1" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint1" kp="53856" kv="857.145"/>
+    <position name="joint2" class="/" ctrlrange="-1.7628 1.7628" ctrllimited="true" joint="joint2" kp="53962.4" kv="858.838"/>
+    <position name="joint3" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint3" kp="21323.8" kv="339.378"/>
+    <position name="joint4" class="/" ctrlrange="-3.0718 -0.0698" ctrllimited="true" joint="joint4" kp="14856.8" kv="236.453"/>
+    <position name="joint5" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint5" kp="457.084" kv="7.27472"/>
     <position name="joint6" class="/" ctrlrange="-0.0175 3.7525" ctrllimited="true" joint="joint6" kp="462.054" kv="7.35382"/>
     <position name="joint7" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint7" kp="186.378" kv="2.96629"/>
   </actuator>

@@ -46,7 +46,7 @@
     </body>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="5524.45" kv="87.9244"/>
+    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="47986.3" kv="763.725"/>
     <position name="joint2" class="/" ctrlrange="0.2 0.8" ctrllimited="true" joint="joint2" kp="115277" kv="1834.69"/>
     <position name="joint3" class="/" ctrlrange="-2.6179938779914944 2.6179938779914944" ctrllimited="true" joint="joint3" kp="428.262" kv="6.816"/>
   </actuator>

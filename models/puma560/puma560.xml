@@ -67,8 +67,8 @@
     </body>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="28084.7" kv="446.983"/>
-    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="37735.8" kv="600.583"/>
+    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="61305.7" kv="975.71"/>
+    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="61507.6" kv="978.924"/>
     <position name="joint3" class="/" ctrlrange="-4.363323129985824 1.3089969389957472" ctrllimited="true" joint="joint3" kp="11627.9" kv="185.063"/>
     <position name="joint4" class="/" ctrlrange="-2.356194490192345 2.356194490192345" ctrllimited="true" joint="joint4" kp="188.233" kv="2.99582"/>
     <position name="joint5" class="/" ctrlrange="-1.7453292519943295 1.7453292519943295" ctrllimited="true" joint="joint5" kp="178.127" kv="2.83497"/>

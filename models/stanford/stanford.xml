@@ -67,8 +67,8 @@
     <exclude name="link1_link3" body1="link1" body2="link3"/>
   </contact>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="4532.83" kv="72.1423"/>
-    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="16153" kv="257.084"/>
+    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="155983" kv="2482.55"/>
+    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="165154" kv="2628.51"/>
     <position name="joint3" class="/" ctrlrange="0.3048 1.27" ctrllimited="true" joint="joint3" kp="162512" kv="2586.46"/>
     <position name="joint4" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint4" kp="205.288" kv="3.26726"/>
     <position name="joint5" class="/" ctrlrange="-2.0943951023931953 2.0943951023931953" ctrllimited="true" joint="joint5" kp="189.496" kv="3.01593"/>

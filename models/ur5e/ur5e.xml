@@ -74,9 +74,9 @@
   </contact>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint1" kp="75081.7" kv="1194.96"/>
-    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="73528.3" kv="1170.24"/>
-    <position name="joint3" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint3" kp="14756.7" kv="234.86"/>
-    <position name="joint4" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint4" kp="662.026" kv="10.5365"/>
+    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="81695" kv="1300.22"/>
+    <position name="joint3" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint3" kp="18841.2" kv="299.867"/>
+    <position name="joint4" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint4" kp="843.923" kv="13.4315"/>
     <position name="joint5" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint5" kp="383.253" kv="6.09965"/>
     <position name="joint6" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>
   </actuator>
