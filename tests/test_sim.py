@@ -182,3 +182,20 @@ def test_self_collisions_match_geom_distances(name: str) -> None:
     assert not bool(sim.collisions(home_q(robot)))
     q = robot.random_q(300, np.random.default_rng(12))
     np.testing.assert_array_equal(sim.collisions(q), _reference_self_contact(sim, q))
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_every_robot_tracks_sines_within_a_millimetre(name: str) -> None:
+    robot = load_robot(name)
+    sim = Simulation(robot)
+    dt = sim.settings.timestep
+    t = np.arange(round(2.0 / dt) + 1) * dt
+    w = 2 * math.pi * 0.5
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    centre = np.where(robot.prismatic, (lo + hi) / 2, np.clip((lo + hi) / 2, lo + 0.5, hi - 0.5))
+    amp = np.where(robot.prismatic, 0.1, 0.5)
+    q = centre + amp * np.sin(w * t)[:, None]
+    qd = amp * w * np.cos(w * t)[:, None]
+    trace = sim.run(t, q, qd)
+    err = pose_error(trace.tool_poses, robot.fk(q)).position
+    assert err[t >= 0.2].max() <= 1e-3
