@@ -9,6 +9,7 @@ import pytest
 
 from kinsim.errors import KinsimError, ShapeError
 from kinsim.ik import IKBatch, IKSolution, TargetError, solve_batch
+from kinsim.ik.numeric import wrap_into_limits
 from kinsim.robot import load_robot
 from kinsim.transforms import pose_error
 
@@ -135,3 +136,37 @@ def test_batch_q_ref_shapes_and_branch_columns() -> None:
         solve_batch(
             load_robot("panda"), load_robot("panda").fk(np.zeros((1, 7))), method="closed-form"
         )
+
+
+def _wrap_reference(q: float, lo: float, hi: float, centre: float | None) -> float:
+    """Brute force: every q + 2 pi k, the in-range one nearest the centre, else least violation."""
+    cands = [q + 2 * math.pi * k for k in range(-4, 5)]
+    inside = [c for c in cands if lo <= c <= hi]
+    if inside:
+        c0 = q if centre is None else centre
+        return min(inside, key=lambda c: abs(c - c0))
+    return min(cands, key=lambda c: max(lo - c, 0.0) + max(c - hi, 0.0))
+
+
+def test_wrap_into_limits_against_brute_force() -> None:
+    robot = load_robot("puma560")
+    rng = np.random.default_rng(13)
+    q = rng.uniform(-9.0, 9.0, size=(40, 3, 6))
+    ref = robot.random_q(40, rng)
+    plain = wrap_into_limits(robot, q, None)
+    towards = wrap_into_limits(robot, q, ref)
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    for m in range(40):
+        for k in range(3):
+            for j in range(6):
+                want = _wrap_reference(q[m, k, j], lo[j], hi[j], None)
+                assert plain[m, k, j] == pytest.approx(want, abs=1e-12)
+                want = _wrap_reference(q[m, k, j], lo[j], hi[j], ref[m, j])
+                assert towards[m, k, j] == pytest.approx(want, abs=1e-12)
+    ur5e = load_robot("ur5e")  # +-360 deg: two in-range values, the nearer one wins
+    w = wrap_into_limits(ur5e, np.full((1, 1, 6), -2.0), np.full((1, 6), 3.5))
+    np.testing.assert_allclose(w, -2.0 + 2 * math.pi)
+    assert wrap_into_limits(ur5e, np.full((1, 1, 6), 0.5), np.full((1, 6), 5.5))[0, 0, 0] == 0.5
+    stanford = load_robot("stanford")  # prismatic joints never wrap
+    qs = np.full((1, 1, 6), 7.0)
+    assert wrap_into_limits(stanford, qs, np.zeros((1, 6)))[0, 0, 2] == 7.0
