@@ -211,6 +211,9 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
         spec["poses"] = tuple(pose(r, f"path.waypoints[{i}]") for i, r in enumerate(rows))
     elif kind == "branch_tour":
         spec["poses"] = (pose(p["pose"], "path.pose"),)
+        # One IK call: refused here rather than in the runner, after other files have run.
+        if not _has_ik_solution(robot_ref, spec["poses"][0]):
+            raise f.fail("path.pose", "no IK solution within the joint limits")
     elif kind == "circle":
         spec["center"] = tuple(v * length for v in f.vector(p["center"], "path.center", 3))
         spec["radius"] = f.number(p["radius"], "path.radius", positive=True) * length
@@ -382,6 +385,15 @@ def _branch_labels(robot_ref: str) -> tuple[str, ...]:
 
     form = closed_form(load_robot(robot_ref))
     return tuple(form.branches) if form is not None else ()
+
+
+def _has_ik_solution(robot_ref: str, target: tuple[tuple[float, ...], ...]) -> bool:
+    """Whether a serial robot reaches ``target`` (4x4) within its joint limits."""
+    from kinsim.robot import load_robot
+
+    # Absurd but finite positions (1e300 m) overflow inside IK: that is "no solution".
+    with np.errstate(all="ignore"):
+        return bool(len(load_robot(robot_ref).ik(np.asarray(target, dtype=float)).q))
 
 
 def _sim_settings(f: Fields, table: dict[str, Any]) -> dict[str, Any]:

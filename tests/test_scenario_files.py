@@ -81,6 +81,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "start_angle, time_scaling, turns",
     ),
     "circle_missing_radius": ("path.radius", "missing; this key is required"),
+    "branch_tour_unreachable": ("path.pose", "no IK solution within the joint limits"),
     "duration_negative": ("path.duration", "expected a number > 0, got -4.0"),
     "duration_zero": ("path.duration", "expected a number > 0, got 0"),
     "duration_nan": ("path.duration", "expected a finite number, got nan"),
@@ -539,7 +540,13 @@ def _good(name: str) -> dict[str, Any]:
 
 GOOD = {
     name: _good(name)
-    for name in ("puma_circle", "puma_obstacle", "planar3r_elbow_down", "stanford_line")
+    for name in (
+        "puma_circle",
+        "puma_obstacle",
+        "puma_branch_tour",
+        "planar3r_elbow_down",
+        "stanford_line",
+    )
 }
 GOOD["ur5e_poses"] = _good("ur5e_poses")
 GOOD["joint"] = {
