@@ -701,7 +701,7 @@ def test_fuzz_edited_toml_text_never_crashes(data: st.DataObject) -> None:
 # Recordings follow the umask
 
 
-@pytest.mark.parametrize("umask", [0o022, 0o027, 0o077])
+@pytest.mark.parametrize("umask", [0o022, 0o027, 0o077], ids=oct)
 def test_recording_mode_follows_the_umask(umask: int, tmp_path: Path) -> None:
     from kinsim.record import RunData, write_recording
 
