@@ -31,6 +31,8 @@ if TYPE_CHECKING:
 PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous")
 IK_POLICIES = ("continuous", "branch", "collision_free")
 EXPECTATIONS = ("pass", "unreachable")
+MAX_SAMPLES = 2_000_000
+"""A run has at most this many time samples (one physics step each): ~1 GB of poses."""
 _ANGLE = {"deg": math.pi / 180.0, "rad": 1.0}
 _LENGTH = {"m": 1.0, "mm": 1e-3}
 
@@ -271,6 +273,13 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
 
     # -- simulation settings, tolerances, obstacles
     sim = _sim_settings(f, f.table(data.get("sim", {}), "sim"))
+    timestep = sim.get("timestep", _default_timestep(is_linkage))
+    if duration / timestep > MAX_SAMPLES:
+        raise f.fail(
+            "path.duration",
+            f"expected at most {MAX_SAMPLES:,} samples of {timestep:g} s "
+            f"({MAX_SAMPLES * timestep:g} s), got {duration:g} s",
+        )
     tol_table = f.table(data.get("tolerances", {}), "tolerances")
     tol_fields = [x.name for x in dataclasses.fields(Tolerances)]
     f.keys(tol_table, "tolerances", (), tol_fields)
@@ -342,6 +351,16 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
         tolerances=Tolerances(**tol_values),
         obstacles=tuple(obstacles),
     )
+
+
+def _default_timestep(linkage: bool) -> float:
+    if linkage:
+        from kinsim.linkage_sim import LINKAGE_SETTINGS
+
+        return LINKAGE_SETTINGS.timestep
+    from kinsim.mjcf import SimSettings
+
+    return SimSettings().timestep
 
 
 def _with_rotation(
