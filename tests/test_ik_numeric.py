@@ -91,3 +91,16 @@ def test_rotation_vector_against_axis_angle() -> None:
     flipped = np.abs(np.einsum("ij,ij->i", v, axis) + angle) < 1e-7
     assert (same | (flipped & (angle > np.pi - 1e-9))).all()
     assert rot_x(0.0).shape == rot_y(0.0).shape == rot_z(0.0).shape == (3, 3)
+
+
+def test_boundary_targets_of_the_ur5e_converge() -> None:
+    # theta_3 = 0: the arm is stretched, the target on the workspace boundary, J singular.
+    robot = load_robot("ur5e")
+    rng = np.random.default_rng(31)
+    q = np.round(robot.random_q(60, rng) / (np.pi / 4)) * (np.pi / 4)
+    q[:, 2] = 0.0
+    batch = solve_batch(robot, robot.fk(q))
+    assert batch.reachable.all()
+    err = pose_error(robot.fk(batch.q[:, 0]), robot.fk(q))
+    assert err.position.max() <= 1e-9
+    assert err.rotation.max() <= 1e-9

@@ -89,7 +89,7 @@ def test_puma_wrist_singularity_gives_a_flagged_representative_set() -> None:
     assert err.rotation.max() <= 1e-9
     # theta_4 comes from q_ref; theta_4 + theta_6 carries the rest, so q itself is found.
     np.testing.assert_allclose(sol.q[0], q, atol=1e-9)
-    # Without q_ref the documented representative is theta_4 = 0.
+    # Without q_ref the documented representative shares the rotation: |theta_4| = |theta_6|.
     bare = robot.ik(target)
     assert bare.singular
     rows = [
@@ -98,7 +98,9 @@ def test_puma_wrist_singularity_gives_a_flagged_representative_set() -> None:
         if b.endswith("/noflip") and abs(bare.all_q[i, 4]) < 1e-9
     ]
     assert rows
-    assert np.allclose(bare.all_q[rows, 3], 0.0, atol=1e-12)
+    np.testing.assert_allclose(np.abs(bare.all_q[rows, 3]), np.abs(bare.all_q[rows, 5]))
+    # q has theta_4 + theta_6 = 20 deg, so the shared representative is 10 deg each.
+    assert np.any(np.abs(bare.all_q[rows, 3] - 10 * DEG) < 1e-9)
 
 
 def test_boundary_pose_is_flagged_singular() -> None:

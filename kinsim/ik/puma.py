@@ -25,7 +25,7 @@ when the elbow lies above the shoulder-wrist line as seen with the reach pointin
 Singular (flagged, representative set): shoulder (``rho = 0``), elbow stretched or folded
 (``a3^2 + d4^2 = K^2``, the workspace boundary), wrist centre on the joint-2 axis
 (``theta_2`` free: taken from ``q_ref``), wrist (``theta_5 = 0``: ``theta_4`` from
-``q_ref``).
+``q_ref``, else ``theta_4`` and ``theta_6`` share the rotation evenly).
 """
 
 from __future__ import annotations
@@ -110,7 +110,7 @@ def match(table: DHTable) -> ClosedForm | None:
             r03[:, 1, 0], r03[:, 1, 1], r03[:, 1, 2] = s1 * c23, -s1 * s23, c1
             r03[:, 2, 0], r03[:, 2, 1], r03[:, 2, 2] = -s23, -c23, 0.0
             n36 = np.swapaxes(r03, 1, 2) @ inner[:, :3, :3]
-            w, w_sing = wrist_angles(n36, *alphas, t_ref[:, 3])
+            w, w_sing = wrist_angles(n36, *alphas, None if q_ref is None else t_ref[:, 3])
             singular |= ok_arm & w_sing
             for f in range(2):
                 col = q[:, 2 * k + f]

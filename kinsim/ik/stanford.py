@@ -18,7 +18,8 @@ the shoulder, a solution only where the stroke of ``d_3`` allows it, else it is 
 outside the limits); wrist ``noflip``/``flip``.
 
 Singular (flagged, representative set): ``rho = 0`` (shoulder), ``b = 0`` (``theta_2`` free:
-taken from ``q_ref``), ``theta_5 = 0`` (``theta_4`` from ``q_ref``).
+taken from ``q_ref``), ``theta_5 = 0`` (``theta_4`` from ``q_ref``, else shared
+evenly with ``theta_6``).
 """
 
 from __future__ import annotations
@@ -95,7 +96,7 @@ def match(table: DHTable) -> ClosedForm | None:
             t2 = np.where(on_shoulder, t_ref[:, 1], np.arctan2(s_b * rho, s_b * pz))
             r03 = rot_z(t1) @ rx_m90 @ rot_z(t2) @ rx_p90
             n36 = np.swapaxes(r03, 1, 2) @ inner[:, :3, :3]
-            w, w_sing = wrist_angles(n36, *alphas, t_ref[:, 3])
+            w, w_sing = wrist_angles(n36, *alphas, None if q_ref is None else t_ref[:, 3])
             singular |= ok_arm & w_sing
             for f in range(2):
                 col = q[:, 2 * k + f]

@@ -8,7 +8,9 @@ which is a Z-Y-Z Euler product ``Rz(t4) Ry(-s t5) Rz(e t6) E`` (``s = sign(alpha
 Two solutions per rotation ("noflip" with ``t5 >= 0`` and "flip" with
 ``t4 + pi, -t5, t6 + pi``). At ``sin t5 = 0`` only ``t4 + t6`` (or ``t4 - t6``) is fixed:
 the representative set then gives the "noflip" column ``t4`` of the reference
-configuration (0 without one; "flip" has ``t4 + pi``) and flags the pose singular.
+configuration ("flip" has ``t4 + pi``); without one, ``t4`` and ``t6`` share the rotation
+about the aligned axes evenly (``|t4| = |t6|``, which keeps both inside symmetric limits
+whenever that is possible). The pose is flagged singular.
 """
 
 from __future__ import annotations
@@ -22,7 +24,11 @@ SINGULAR_SIN = 1e-10
 
 
 def wrist_angles(
-    n_36: FloatArray, alpha_3: float, alpha_4: float, alpha_5: float, t4_ref: FloatArray
+    n_36: FloatArray,
+    alpha_3: float,
+    alpha_4: float,
+    alpha_5: float,
+    t4_ref: FloatArray | None,
 ) -> tuple[FloatArray, np.ndarray]:
     """Wrist angles for rotations ``R_3^6`` ``(M, 3, 3)``.
 
@@ -31,7 +37,8 @@ def wrist_angles(
         alpha_3: Twist of row 4 [rad].
         alpha_4: Twist of row 5 [rad], +-pi/2.
         alpha_5: Twist of row 6 [rad], +-pi/2.
-        t4_ref: ``(M,)`` angle [rad] used for ``t4`` at a wrist singularity.
+        t4_ref: ``(M,)`` angle [rad] used for ``t4`` at a wrist singularity, or None: then
+            ``t4`` and ``t6`` share the rotation about the aligned axes evenly.
 
     Returns:
         ``(M, 2, 3)`` angles ``(t4, t5, t6)`` [rad] for noflip, flip; ``(M,)`` singular mask.
@@ -52,12 +59,15 @@ def wrist_angles(
     b = np.arctan2(sb, cb)
     singular = sb < SINGULAR_SIN
     s4 = 1.0 if np.sin(alpha_4) > 0 else -1.0
-    # At the singularity the "noflip" column (the second when s4 > 0) gets t4 = t4_ref.
-    a_ref = t4_ref - np.pi if s4 > 0 else t4_ref
-    a = np.where(singular, a_ref, np.arctan2(n[:, 1, 2], n[:, 0, 2]))
     # a + c (or a - c) from the well-conditioned combination, so c stays accurate as sin b -> 0.
     sum_ac = np.arctan2(n[:, 1, 0] - n[:, 0, 1], n[:, 0, 0] + n[:, 1, 1])
     dif_ac = np.arctan2(-(n[:, 1, 0] + n[:, 0, 1]), -(n[:, 0, 0] - n[:, 1, 1]))
+    # At the singularity the "noflip" column (the second when s4 > 0) gets t4 = t4_ref, or
+    # without a reference half the rotation about the aligned axes (|t4| = |t6|).
+    shift = np.pi if s4 > 0 else 0.0
+    shared = 0.5 * np.where(cb >= 0.0, sum_ac, dif_ac)
+    a_rep = (shared if t4_ref is None else t4_ref) - shift
+    a = np.where(singular, a_rep, np.arctan2(n[:, 1, 2], n[:, 0, 2]))
     c = np.where(cb >= 0.0, sum_ac - a, a - dif_ac)
     eps6 = -1.0 if same else 1.0
     out = np.empty((n.shape[0], 2, 3))
