@@ -432,7 +432,7 @@ def builtin_linkage_names() -> list[str]:
 
 
 def load_linkage(name_or_path: str | Path) -> FiveBar | Quadruped:
-    """A built-in linkage by name, or one from a ``linkage.toml`` file.
+    """A built-in linkage by name, or one from a ``linkage.toml`` file (or its folder).
 
     Raises:
         ModelFileError: the file is missing or malformed (naming file, field, expectation).
@@ -441,6 +441,8 @@ def load_linkage(name_or_path: str | Path) -> FiveBar | Quadruped:
     path = Path(text)
     if text in builtin_linkage_names():
         path = models_root() / text / LINKAGE_FILE
+    elif path.is_dir() and (path / LINKAGE_FILE).is_file():
+        path = path / LINKAGE_FILE
     f = Fields(path, ModelFileError)
     if not path.is_file() and path.suffix != ".toml":
         raise f.fail(

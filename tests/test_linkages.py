@@ -183,7 +183,8 @@ def test_good_file_in_millimetres(tmp_path: Path) -> None:
     fb = load_linkage(path)
     assert isinstance(fb, FiveBar)
     assert fb.l2 == pytest.approx(0.4)
-    with pytest.raises(ModelFileError):
+    assert load_linkage(tmp_path) == fb
+    with pytest.raises(ModelFileError, match="no such linkage"):
         load_linkage("no_such_linkage")
 
 
