@@ -178,10 +178,11 @@ class _Segment:
 
 
 def _segments(points: list[FloatArray]) -> list[_Segment]:
-    """Consecutive non-degenerate segments of a polyline."""
+    """Consecutive segments of a polyline, skipping those under 1 um (MuJoCo rejects a
+    capsule whose ends nearly coincide, and nothing that short is worth drawing)."""
     out = []
     for p0, p1 in itertools.pairwise(points):
-        if np.linalg.norm(p1 - p0) > 1e-9:
+        if np.linalg.norm(p1 - p0) > 1e-6:
             out.append(_Segment(tuple(float(v) for v in p0), tuple(float(v) for v in p1)))  # type: ignore[arg-type]
     return out
 
@@ -255,8 +256,13 @@ def robot_model(robot: Robot, settings: SimSettings | None = None) -> Any:
             joint=name,
             kp=_round(inertia[j] * w * w),
             kv=_round(2.0 * zeta * inertia[j] * w),
-            ctrllimited="true",
-            ctrlrange=[lo, hi],
+            # A locked joint (lower == upper) has no range MuJoCo accepts: leave it free
+            # to the servo, which holds it at its command.
+            **(
+                {"ctrllimited": "true", "ctrlrange": [lo, hi]}
+                if lo < hi
+                else {"ctrllimited": "false"}
+            ),
         )
     home = [float(v) for v in home_q(robot)]
     root.keyframe.add("key", name="home", qpos=home, ctrl=home)
@@ -309,7 +315,11 @@ def _skeleton(robot: Robot, settings: SimSettings) -> Any:
             name=robot.joint_names[k - 1],
             type="slide" if row.is_prismatic else "hinge",
             axis=[0.0, 0.0, 1.0],
-            range=[float(row.lower), float(row.upper)],
+            **(
+                {"range": [float(row.lower), float(row.upper)]}
+                if row.lower < row.upper
+                else {"limited": "false"}
+            ),
             armature=_ARMATURE_P if row.is_prismatic else _ARMATURE_R,
         )
         solid.append(_fill_body(body, k, robot, parent_T_body, body_T_site, tool, radius))
@@ -390,12 +400,29 @@ def _fill_body(
                 fromto=[*(float(v) for v in a), *(float(v) for v in b)],
                 name=f"link{k}_collision{i}",
             )
-    body.add("site", dclass="frame", name=f"frame{k}", **_pose_attrs(body_T_site[k]))
+    _add_site(body, f"frame{k}", body_T_site[k])
     if k == robot.dof:
-        body.add(
-            "site", dclass="frame", name="tool", rgba=[1.0, 0.3, 0.3, 1.0], **_pose_attrs(tool)
-        )
+        _add_site(body, "tool", tool, rgba=[1.0, 0.3, 0.3, 1.0])
     return any(seg.length > 2.5 * radius for seg in segs)
+
+
+# MuJoCo treats a site whose offset from its body is within about 1e-6 of zero (or whose
+# rotation is that close to the identity) as sitting exactly on the body frame, and drops
+# the offset: up to 1e-6 m or rad of error. Such a site gets a child body of its own.
+_SAMEFRAME = 1e-5
+
+
+def _add_site(body: Any, name: str, body_T_site: FloatArray, **attrs: Any) -> None:
+    p = body_T_site[:3, 3]
+    q = matrix_to_quat(body_T_site[:3, :3])
+    exact_rot = np.array_equal(body_T_site[:3, :3], np.eye(3))
+    near_pos = bool(np.any(p != 0.0)) and float(np.abs(p).max()) < _SAMEFRAME
+    near_rot = not exact_rot and float(np.abs(q - [1.0, 0.0, 0.0, 0.0]).max()) < _SAMEFRAME
+    if near_pos or near_rot:
+        holder = body.add("body", name=f"{name}_offset", **_pose_attrs(body_T_site))
+        holder.add("site", dclass="frame", name=name, **attrs)
+        return
+    body.add("site", dclass="frame", name=name, **attrs, **_pose_attrs(body_T_site))
 
 
 def _joint_inertia(root: Any, robot: Robot) -> FloatArray:

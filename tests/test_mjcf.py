@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from kinsim import mjcf as km
 from kinsim._mujoco import mujoco
@@ -151,3 +153,44 @@ def test_model_settings_are_written() -> None:
 def test_bad_settings(kwargs: dict[str, object]) -> None:
     with pytest.raises(km.SettingsError, match="SimSettings"):
         km.SimSettings(**kwargs)  # type: ignore[arg-type]
+
+
+_angle = st.floats(-math.pi, math.pi, allow_nan=False)
+_length = st.floats(-0.5, 0.5, allow_nan=False)
+
+
+@st.composite
+def _tables(draw: st.DrawFn) -> DHTable:
+    n = draw(st.integers(1, 7))
+    rows = []
+    for _ in range(n):
+        prismatic = draw(st.booleans())
+        lo = draw(st.floats(-1.0, 0.9)) if prismatic else draw(st.floats(-3.0, 0.0))
+        hi = lo + draw(st.floats(0.05, 1.0)) if prismatic else draw(st.floats(0.0, 3.0))
+        rows.append(
+            DHRow(
+                P if prismatic else R,
+                draw(_angle),
+                draw(_length),
+                draw(_length),
+                draw(_angle),
+                lo,
+                hi,
+            )
+        )
+    conv = draw(st.sampled_from([Convention.MODIFIED, Convention.STANDARD]))
+    xyz = st.lists(_length, min_size=3, max_size=3)
+    rpy = st.lists(_angle, min_size=3, max_size=3)
+    base = Frame.from_xyz_rpy(draw(xyz), draw(rpy))
+    tool = Frame.from_xyz_rpy(draw(xyz), draw(rpy))
+    return DHTable("random", conv, tuple(rows), base=base, tool=tool)
+
+
+@settings(max_examples=25, deadline=None)
+@given(_tables())
+def test_any_table_builds_a_consistent_model(table: DHTable) -> None:
+    robot = Robot(table)
+    result = consistency(robot, samples=500, seed=0)
+    assert result.passed, result
+    model = km.compile_robot(robot)
+    assert model.nu == robot.dof
