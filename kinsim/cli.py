@@ -342,7 +342,7 @@ def _cmd_check(args: argparse.Namespace) -> int:
 
     if args.samples is not None and args.samples < 1:
         raise UsageError(f"--samples: expected a positive integer, got {args.samples}")
-    if args.robot in builtin_linkage_names():
+    if args.robot in builtin_linkage_names() or args.robot.endswith("linkage.toml"):
         return _check_linkage(args)
     samples = 10_000 if args.samples is None else args.samples
     result = consistency(load_robot(args.robot), samples=samples, seed=args.seed)
