@@ -236,3 +236,21 @@ def test_planar_rpr_against_hand_solution() -> None:
         sol = robot.ik(t)
         assert sol.branches == ("d+",)
         np.testing.assert_allclose(_angle_diff(robot, sol.q[0], hand), 0.0, atol=1e-9)
+
+
+def test_stanford_branch_labels_match_geometry() -> None:
+    robot = load_robot("stanford")
+    rows = [replace(r, lower=-math.pi, upper=math.pi) for r in robot.table.rows]
+    rows[2] = replace(rows[2], lower=-1.27, upper=1.27)
+    wide = Robot(DHTable("stanford_wide", "modified", tuple(rows)))
+    batch = solve_batch(wide, wide.fk(wide.random_q(300, np.random.default_rng(23))))
+    for k, label in enumerate(batch.branches):
+        shoulder, boom, wrist = label.split("/")
+        q = batch.q[batch.exists[:, k], k]
+        frames = wide.fk_all(q)
+        # The shoulder offset d2 = 0.154 m points left of the reach along x1.
+        reach = np.einsum("ij,ij->i", frames[:, 4, :3, 3], frames[:, 1, :3, 0])
+        assert ((reach > 0) == (shoulder == "left")).all()
+        assert ((q[:, 2] > 0) == (boom == "boom+")).all()
+        t5 = np.remainder(q[:, 4] + np.pi, 2 * np.pi) - np.pi
+        assert (t5 >= -1e-12).all() if wrist == "noflip" else (t5 <= 1e-12).all()
