@@ -21,7 +21,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from kinsim.dh import DHTable, _cos_sin
-from kinsim.transforms import FloatArray
+from kinsim.transforms import FloatArray, inverse
 
 if TYPE_CHECKING:
     from kinsim.robot import Robot
@@ -82,9 +82,18 @@ def is_zero(value: float) -> bool:
     return abs(value) <= GEOMETRY_TOL
 
 
-def inner_targets(pre: FloatArray, targets: FloatArray, post: FloatArray) -> FloatArray:
-    """``pre^-1 @ targets @ post^-1`` for a batch ``(M, 4, 4)``."""
-    return np.linalg.inv(pre) @ targets @ np.linalg.inv(post)
+def inner_map(pre: FloatArray, post: FloatArray) -> Callable[[FloatArray], FloatArray]:
+    """``targets -> pre^-1 @ targets @ post^-1`` for ``(M, 4, 4)``, skipping identities."""
+    pre_inv, post_inv = inverse(pre), inverse(post)
+    eye = np.eye(4)
+    left = None if np.array_equal(pre_inv, eye) else pre_inv
+    right = None if np.array_equal(post_inv, eye) else post_inv
+
+    def apply(targets: FloatArray) -> FloatArray:
+        out = targets if left is None else left @ targets
+        return out if right is None else out @ right
+
+    return apply
 
 
 def ends(table: DHTable) -> tuple[FloatArray, FloatArray]:

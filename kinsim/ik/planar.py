@@ -36,7 +36,7 @@ from kinsim.ik.families import (
     Candidates,
     ClosedForm,
     ends,
-    inner_targets,
+    inner_map,
     is_angle,
     is_zero,
     link,
@@ -113,9 +113,11 @@ def _match_3r(table: DHTable) -> ClosedForm | None:
     n2 = np.pi if a2 < 0 else 0.0
     l1, l2 = abs(a1), abs(a2)
 
+    to_inner = inner_map(pre, post)
+
     def solve(targets: FloatArray, q_ref: FloatArray | None) -> Candidates:
         m = targets.shape[0]
-        inner = inner_targets(pre, targets, post)
+        inner = to_inner(targets)
         t_ref = offsets + (np.zeros((m, 3)) if q_ref is None else q_ref)
         free = t_ref[:, 0] + n1
         down, up, ok1, singular = lecture_3r(
@@ -156,9 +158,11 @@ def _match_rpr(table: DHTable) -> ClosedForm | None:
     cu = float(c[:2] @ u[:2])
     cc = float(c[:2] @ c[:2])
 
+    to_inner = inner_map(pre, post)
+
     def solve(targets: FloatArray, q_ref: FloatArray | None) -> Candidates:
         m = targets.shape[0]
-        inner = inner_targets(pre, targets, post)
+        inner = to_inner(targets)
         wx, wy = inner[:, 0, 3], inner[:, 1, 3]
         phi = _planar_angle(inner)
         disc = cu * cu - cc + wx * wx + wy * wy

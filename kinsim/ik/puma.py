@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinsim.dh import DHTable
-from kinsim.ik.families import Candidates, ClosedForm, ends, inner_targets, is_angle, is_zero
+from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
 from kinsim.ik.wrist import wrist_angles
 from kinsim.transforms import FloatArray
 
@@ -77,9 +77,11 @@ def match(table: DHTable) -> ClosedForm | None:
             columns.append((s_rho, s_el))
             labels.extend([f"{sh_name}/{el_name}/noflip", f"{sh_name}/{el_name}/flip"])
 
+    to_inner = inner_map(pre, post)
+
     def solve(targets: FloatArray, q_ref: FloatArray | None) -> Candidates:
         m = targets.shape[0]
-        inner = inner_targets(pre, targets, post)
+        inner = to_inner(targets)
         t_ref = offsets + (np.zeros((m, 6)) if q_ref is None else q_ref)
         px, py, pz = inner[:, 0, 3], inner[:, 1, 3], inner[:, 2, 3]
         rho2 = px * px + py * py - d3 * d3
