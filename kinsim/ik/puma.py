@@ -106,12 +106,14 @@ def match(table: DHTable) -> ClosedForm | None:
                 on_axis, t_ref[:, 1] + t3, np.arctan2(bb * u - aa * pz, aa * u + bb * pz)
             )
             c23, s23 = np.cos(t23), np.sin(t23)
-            # R_0^3 = Rz(t1) Rx(-90) Rz(t23), written out.
-            r03 = np.empty((m, 3, 3))
-            r03[:, 0, 0], r03[:, 0, 1], r03[:, 0, 2] = c1 * c23, -c1 * s23, -s1
-            r03[:, 1, 0], r03[:, 1, 1], r03[:, 1, 2] = s1 * c23, -s1 * s23, c1
-            r03[:, 2, 0], r03[:, 2, 1], r03[:, 2, 2] = -s23, -c23, 0.0
-            n36 = np.swapaxes(r03, 1, 2) @ inner[:, :3, :3]
+            # n36 = R_0^3^T R_0^6 with R_0^3 = Rz(t1) Rx(-90) Rz(t23), row by row (rows of
+            # R_0^6 are r0, r1, r2; h = c1 r0 + s1 r1): cheaper than a batched matmul.
+            r06 = inner[:, :3, :3]
+            h = c1[:, None] * r06[:, 0] + s1[:, None] * r06[:, 1]
+            n36 = np.empty((m, 3, 3))
+            n36[:, 0] = c23[:, None] * h - s23[:, None] * r06[:, 2]
+            n36[:, 1] = -s23[:, None] * h - c23[:, None] * r06[:, 2]
+            n36[:, 2] = c1[:, None] * r06[:, 1] - s1[:, None] * r06[:, 0]
             w, w_sing = wrist_angles(n36, *alphas, None if q_ref is None else t_ref[:, 3])
             singular |= ok_arm & w_sing
             for f in range(2):

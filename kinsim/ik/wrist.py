@@ -48,12 +48,15 @@ def wrist_angles(
         ca = 0.0
     if abs(sa) < 1e-15:
         sa = 0.0
-    rx3_t = np.array([[1.0, 0.0, 0.0], [0.0, ca, sa], [0.0, -sa, ca]])
-    n = rx3_t @ n_36
+    # n = Rx(alpha_3)^T n_36, row by row (twists are usually 0 or +-90 deg: exact).
+    n = np.empty_like(n_36)
+    n[:, 0] = n_36[:, 0]
+    n[:, 1] = ca * n_36[:, 1] + sa * n_36[:, 2]
+    n[:, 2] = ca * n_36[:, 2] - sa * n_36[:, 1]
     same = np.sin(alpha_4) * np.sin(alpha_5) > 0
     if same:
         # n @ Rx(180)^T flips the y and z columns.
-        n = n * np.array([1.0, -1.0, -1.0])
+        n[:, :, 1:] *= -1.0
     sb = np.hypot(n[:, 0, 2], n[:, 1, 2])
     cb = n[:, 2, 2]
     b = np.arctan2(sb, cb)
