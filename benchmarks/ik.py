@@ -69,22 +69,42 @@ def dls_loop(
     return solved / len(targets), (time.perf_counter() - t0) / len(targets)
 
 
-def rtb_ikine(name: str, targets: np.ndarray) -> tuple[float, float] | None:
-    """roboticstoolbox ``ikine_LM`` rate and s per pose, or None when it is not installed."""
+def rtb_ikine(robot: Robot, targets: np.ndarray) -> tuple[float, float] | str:
+    """roboticstoolbox ``ikine_LM`` on kinsim's own table: rate, s per pose; or why not."""
     try:
         import roboticstoolbox as rtb  # type: ignore[import-not-found]
         from spatialmath import SE3  # type: ignore[import-not-found]
     except ImportError:
-        return None
-    model = {"puma560": None, "ur5e": "UR5", "panda": "Panda"}[name]
-    if model is None:
-        return None
-    robot = getattr(rtb.models.DH, model)()
+        return "roboticstoolbox-python not importable: skipped"
+    table = robot.table
+    links = []
+    for r in table.rows:
+        kind = {
+            ("modified", False): rtb.RevoluteMDH,
+            ("modified", True): rtb.PrismaticMDH,
+            ("standard", False): rtb.RevoluteDH,
+            ("standard", True): rtb.PrismaticDH,
+        }[(table.convention.value, r.is_prismatic)]
+        if r.is_prismatic:
+            links.append(
+                kind(alpha=r.alpha, a=r.a, theta=r.theta, offset=r.d, qlim=[r.lower, r.upper])
+            )
+        else:
+            links.append(kind(alpha=r.alpha, a=r.a, d=r.d, offset=r.theta, qlim=[r.lower, r.upper]))
+    model = rtb.DHRobot(links, name=table.name)
+    model.base = SE3(table.base.matrix, check=False)
+    model.tool = SE3(table.tool.matrix, check=False)
+    # Same reference: the rtb model must reproduce kinsim's FK before its IK is compared.
+    q = robot.random_q(1, np.random.default_rng(0))[0]
+    if not np.allclose(model.fkine(q).A, robot.fk(q), atol=1e-9):
+        return "roboticstoolbox model of this table disagrees with kinsim's FK: skipped"
     solved = 0
     t0 = time.perf_counter()
     for t in targets:
-        sol = robot.ikine_LM(SE3(t, check=False), tol=1e-12)
-        solved += bool(sol.success)
+        sol = model.ikine_LM(SE3(t, check=False), tol=1e-18, joint_limits=True)
+        if sol.success and robot.within_limits(sol.q):
+            err = pose_error(robot.fk(sol.q), t)
+            solved += bool(err.position <= 1e-9 and err.rotation <= 1e-9)
     return solved / len(targets), (time.perf_counter() - t0) / len(targets)
 
 
@@ -139,9 +159,9 @@ def main() -> None:
             f"          baseline per-pose numpy DLS loop ({n_base} poses): solved "
             f"{rate_b * 100:.0f}%, {per_b * 1e6:.0f} us/pose; ratio x{per_b / per:.1f}"
         )
-        rtb = rtb_ikine(name, targets)
-        if rtb is None:
-            print("          roboticstoolbox-python not importable (or no model): skipped")
+        rtb = rtb_ikine(robot, targets)
+        if isinstance(rtb, str):
+            print(f"          {rtb}")
         else:
             print(
                 f"          roboticstoolbox ikine_LM: solved {rtb[0] * 100:.1f}%, "
