@@ -52,6 +52,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -76,6 +77,7 @@ __all__ = [
 
 _OBSTACLE_KINDS = ("box", "sphere")
 _TIME = int(mujoco.mjtState.mjSTATE_TIME)
+_CHUNK = 2048  # steps per rollout call
 
 
 @dataclass(frozen=True)
@@ -480,6 +482,7 @@ def rollout(
     """
     m = b.model
     nsim, n = ctrl.shape[0], t.size
+    sites, bodies = _as_index(site_ids), _as_index(body_ids)
     b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
     b.bind("time")[:] = t[0]
     b.bind("qpos")[:] = qpos0
@@ -493,25 +496,52 @@ def rollout(
     if steps > 0:
         control = np.concatenate([ctrl[:, :-1], qfrc[:, :-1]], axis=2)
         spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-        rec = b.rollout(
-            steps,
-            control=control,
-            control_spec=spec,
-            record=(_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat"),
-        )
-        for i in range(nsim):
-            _raise_on_warning(b, i, rec[_TIME][i, :, 0], t, dt)
-        # Row k of the records holds the state after step k and the poses computed during
-        # step k, i.e. at the state of sample k: the states shift by one.
-        qpos[:, 1:] = rec["qpos"]
-        qvel[:, 1:] = rec["qvel"]
-        site[:, :-1] = _poses(rec["site_xpos"][:, :, site_ids], rec["site_xmat"][:, :, site_ids])
-        body[:, :-1] = _poses(rec["xpos"][:, :, body_ids], rec["xmat"][:, :, body_ids])
+        fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat")
+
+        def fill(start: int, stop: int, rec: dict[Any, FloatArray]) -> None:
+            _fill_poses(
+                site[:, start:stop], rec["site_xpos"][:, :, sites], rec["site_xmat"][:, :, sites]
+            )
+            _fill_poses(body[:, start:stop], rec["xpos"][:, :, bodies], rec["xmat"][:, :, bodies])
+
+        # Step in chunks: while MuJoCo steps one chunk (without the GIL), a second thread
+        # turns the previous chunk's records into 4x4 poses.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            jobs = []
+            for start in range(0, steps, _CHUNK):
+                stop = min(start + _CHUNK, steps)
+                rec = b.rollout(
+                    stop - start, control=control[:, start:stop], control_spec=spec, record=fields
+                )
+                for i in range(nsim):
+                    _raise_on_warning(b, i, rec[_TIME][i, :, 0], t[start:], dt)
+                # Row k of the records holds the state after step k and the poses computed
+                # during step k, i.e. at the state of sample k: the states shift by one.
+                qpos[:, start + 1 : stop + 1] = rec["qpos"]
+                qvel[:, start + 1 : stop + 1] = rec["qvel"]
+                jobs.append(pool.submit(fill, start, stop, rec))
+            for job in jobs:
+                job.result()
     # The last sample's poses: bring kinematics up to date at the final states.
     b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
-    site[:, -1] = _poses(b.site_xpos[:, site_ids], b.site_xmat[:, site_ids])
-    body[:, -1] = _poses(b.xpos[:, body_ids], b.xmat[:, body_ids])
+    _fill_poses(site[:, -1], b.site_xpos[:, sites], b.site_xmat[:, sites])
+    _fill_poses(body[:, -1], b.xpos[:, bodies], b.xmat[:, bodies])
     return Rollout(qpos=qpos, qvel=qvel, site_poses=site, body_poses=body)
+
+
+def _as_index(ids: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive ids (a view, no copy), else the ids themselves."""
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + ids.size)
+    return ids
+
+
+def _fill_poses(out: FloatArray, xpos: FloatArray, xmat: FloatArray) -> None:
+    """Write ``(..., 3)`` positions and ``(..., 9)`` rotations into ``out[..., 4, 4]``."""
+    out[..., :3, :3] = xmat.reshape((*xmat.shape[:-1], 3, 3))
+    out[..., :3, 3] = xpos
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
 
 
 def _raise_on_warning(b: Any, sim: int, rec_time: FloatArray, t: FloatArray, dt: float) -> None:

@@ -199,3 +199,17 @@ def test_every_robot_tracks_sines_within_a_millimetre(name: str) -> None:
     trace = sim.run(t, q, qd)
     err = pose_error(trace.tool_poses, robot.fk(q)).position
     assert err[t >= 0.2].max() <= 1e-3
+
+
+def test_late_divergence_is_timed_across_chunks() -> None:
+    robot = load_robot("planar_3r")
+    settings = SimSettings(
+        bandwidth=2 * math.pi * 2000, integrator="Euler", gravity=False, feedforward=False
+    )
+    sim = Simulation(robot, settings)
+    t = np.arange(6000) * sim.settings.timestep
+    q = np.zeros((6000, 3))
+    q[3000:] = 0.5  # at rest until a step at 3 s kicks the unstable servo
+    with pytest.raises(SimulationError) as info:
+        sim.run(t, q)
+    assert 3.0 <= info.value.time <= 3.05
