@@ -39,6 +39,12 @@ __version__ = "0.1.0"
 _LAZY = {
     "IKBatch": "kinsim.ik",
     "IKSolution": "kinsim.ik",
+    "TargetError": "kinsim.ik",
+    "Leg": "kinsim.linkages",
+    "builtin_linkage_names": "kinsim.linkages",
+    "fivebar_forward": "kinsim.linkages",
+    "fivebar_ik": "kinsim.linkages",
+    "quadruped_ik": "kinsim.linkages",
     "FiveBar": "kinsim.linkages",
     "Quadruped": "kinsim.linkages",
     "load_linkage": "kinsim.linkages",
@@ -57,8 +63,17 @@ _LAZY = {
 
 if TYPE_CHECKING:
     from kinsim.baseline import compare_to_baseline
-    from kinsim.ik import IKBatch, IKSolution
-    from kinsim.linkages import FiveBar, Quadruped, load_linkage
+    from kinsim.ik import IKBatch, IKSolution, TargetError
+    from kinsim.linkages import (
+        FiveBar,
+        Leg,
+        Quadruped,
+        builtin_linkage_names,
+        fivebar_forward,
+        fivebar_ik,
+        load_linkage,
+        quadruped_ik,
+    )
     from kinsim.mjcf import SimSettings
     from kinsim.record import RunData, read_recording, write_recording
     from kinsim.runner import ScenarioResult, run_scenario
@@ -85,6 +100,7 @@ __all__ = [
     "IKSolution",
     "JointType",
     "KinsimError",
+    "Leg",
     "ModelFileError",
     "Obstacle",
     "PoseError",
@@ -98,16 +114,21 @@ __all__ = [
     "SimSettings",
     "Simulation",
     "SimulationError",
+    "TargetError",
     "UnknownRobotError",
     "UnreachableError",
     "__version__",
+    "builtin_linkage_names",
     "builtin_robot_names",
     "compare_to_baseline",
+    "fivebar_forward",
+    "fivebar_ik",
     "load_linkage",
     "load_model_file",
     "load_robot",
     "load_scenario",
     "pose_error",
+    "quadruped_ik",
     "read_recording",
     "run_scenario",
     "write_recording",
