@@ -10,7 +10,7 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import mujoco  # noqa: E402
-from dm_control import mjcf  # noqa: E402
+import mujoco
+from dm_control import mjcf
 
 __all__ = ["mjcf", "mujoco"]

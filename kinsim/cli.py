@@ -394,9 +394,7 @@ def _add_run(p: argparse.ArgumentParser) -> None:
         action="store_true",
         help="compare every run with its committed baseline (scenarios/baselines/<name>.rrd)",
     )
-    p.add_argument(
-        "--update-baseline", action="store_true", help="rewrite the committed baselines"
-    )
+    p.add_argument("--update-baseline", action="store_true", help="rewrite the committed baselines")
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
     )
@@ -427,10 +425,17 @@ def _cmd_run(args: argparse.Namespace) -> int:
         res = run_scenario(sc, logs, spawn=args.spawn)
         results.append(res)
         if args.update_baseline:
+            from kinsim.baseline import compare_to_baseline
             from kinsim.record import write_recording
 
-            base_dir.mkdir(parents=True, exist_ok=True)
-            write_recording(res.data, base_dir / f"{sc.name}.rrd", baseline=True)
+            target = base_dir / f"{sc.name}.rrd"
+            # Rerun stamps row ids and times into every file: rewrite only what changed,
+            # so that an unchanged baseline is not a new binary in the history.
+            if not target.is_file() or compare_to_baseline(
+                res.data, target, ignore_summary=_TIMING_KEYS
+            ):
+                base_dir.mkdir(parents=True, exist_ok=True)
+                write_recording(res.data, target, baseline=True)
         elif args.baseline:
             from kinsim.baseline import compare_to_baseline
 
