@@ -273,9 +273,27 @@ class Robot:
         Returns:
             ``(..., 6, dof)``.
         """
+        return self._jacobian(q, with_pose=False)[1]
+
+    def fk_jacobian(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``(fk(q), jacobian(q))`` from one walk of the chain (what Newton-type IK needs).
+
+        Returns:
+            ``(..., 4, 4)`` tool poses and ``(..., 6, dof)`` Jacobians.
+        """
+        pose, jac = self._jacobian(q, with_pose=True)
+        assert pose is not None
+        return pose, jac
+
+    def _jacobian(self, q: ArrayLike, with_pose: bool) -> tuple[FloatArray | None, FloatArray]:
         flat, batch = self._q(q)
         n = flat.shape[0]
         out = np.zeros((n, 6, self.dof))
+        pose = None
+        if with_pose:
+            pose = np.empty((n, 4, 4))
+            pose[:, 3, :3] = 0.0
+            pose[:, 3, 3] = 1.0
         qt = np.ascontiguousarray(flat.T)
         for s in range(0, n, _BLOCK):
             blk = out[s : s + _BLOCK]
@@ -283,6 +301,8 @@ class Robot:
             tip = frames[-1]
             if not self._tool_identity:
                 tip = _apply_fixed(tip, self._tool)
+            if pose is not None:
+                self._write(pose[s : s + _BLOCK], tip)
             pt = tip[3]
             for j in range(self.dof):
                 z, o = frames[j + 1][2], frames[j + 1][3]
@@ -294,7 +314,8 @@ class Robot:
                 blk[:, 1, j] = z[2] * rx - z[0] * rz
                 blk[:, 2, j] = z[0] * ry - z[1] * rx
                 blk[:, 3, j], blk[:, 4, j], blk[:, 5, j] = z
-        return out.reshape(batch + (6, self.dof))
+        jac = out.reshape(batch + (6, self.dof))
+        return (None if pose is None else pose.reshape(batch + (4, 4))), jac
 
     # -----------------------------------------------------------------------------------
     # Limits and IK

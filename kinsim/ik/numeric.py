@@ -65,8 +65,12 @@ def rotation_vector(r: FloatArray) -> FloatArray:
 
 def residual(robot: Robot, q: FloatArray, targets: FloatArray) -> FloatArray:
     """Stacked ``[position; rotation vector]`` errors ``(N, 6)`` of ``fk(q)`` to ``targets``."""
-    t = robot.fk(q)
-    e = np.empty((q.shape[0], 6))
+    return pose_residual(robot.fk(q), targets)
+
+
+def pose_residual(t: FloatArray, targets: FloatArray) -> FloatArray:
+    """Stacked ``[position; rotation vector]`` errors ``(N, 6)`` of poses ``t`` to ``targets``."""
+    e = np.empty((t.shape[0], 6))
     e[:, :3] = targets[:, :3, 3] - t[:, :3, 3]
     e[:, 3:] = rotation_vector(targets[:, :3, :3] @ np.swapaxes(t[:, :3, :3], 1, 2))
     return e
@@ -101,7 +105,9 @@ def levenberg_marquardt(
     """
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     q = np.clip(q0, lo, hi) if clamp else q0.copy()
-    e = residual(robot, q, targets)
+    # The Jacobian of every accepted point comes with its pose from one walk of the chain.
+    pose, jac_all = robot.fk_jacobian(q)
+    e = pose_residual(pose, targets)
     energy = 0.5 * np.einsum("ij,ij->i", e, e)
     mu = np.full(q.shape[0], MU_MIN)
 
@@ -129,16 +135,17 @@ def levenberg_marquardt(
         if active.size == 0:
             break
         qa, ea = q[active], e[active]
-        jac = robot.jacobian(qa)
-        dq = damped_step(jac, ea, mu[active] * (energy[active] + LAMBDA))
+        dq = damped_step(jac_all[active], ea, mu[active] * (energy[active] + LAMBDA))
         qn = qa + dq
         if clamp:
             qn = np.clip(qn, lo, hi)
-        en = residual(robot, qn, targets[active])
+        pose_n, jac_n = robot.fk_jacobian(qn)
+        en = pose_residual(pose_n, targets[active])
         energy_n = 0.5 * np.einsum("ij,ij->i", en, en)
         better = energy_n < energy[active]
         acc = active[better]
         q[acc], e[acc], energy[acc] = qn[better], en[better], energy_n[better]
+        jac_all[acc] = jac_n[better]
         mu[acc] = np.maximum(mu[acc] * 0.5, MU_MIN)
         rej = active[~better]
         mu[rej] *= 10.0
