@@ -243,14 +243,33 @@ def wrap_into_limits(robot: Robot, q: FloatArray, q_ref: FloatArray | None) -> F
     bs = flat[idx]
     rev = revolute[joint]
     if q_ref is None:
-        centre = np.clip(bs, lo_s, hi_s)
-        bs = np.where(rev, bs + two_pi * np.round((centre - bs) / two_pi), bs)
+        out = np.where(rev, _nearest_in_range(bs, lo_s - LIMIT_SNAP, hi_s + LIMIT_SNAP), bs)
     else:
         centre = np.broadcast_to(q_ref[:, None, :], q.shape).reshape(-1)[idx]
-    out = np.where(rev, _fit(bs, centre, lo_s - LIMIT_SNAP, hi_s + LIMIT_SNAP), bs)
+        out = np.where(rev, _fit(bs, centre, lo_s - LIMIT_SNAP, hi_s + LIMIT_SNAP), bs)
     snap = (out >= lo_s - LIMIT_SNAP) & (out <= hi_s + LIMIT_SNAP)
     flat[idx] = np.where(snap, np.clip(out, lo_s, hi_s), out)
     return b
+
+
+def _nearest_in_range(b: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The ``b + 2 pi k`` in ``[lo, hi]`` nearest to out-of-range angles ``b``, else the
+    one of the two representatives around the range with the smaller violation.
+
+    Below the range the nearest candidate is the smallest representative ``>= lo``; above
+    it the largest ``<= hi``; if that one overshoots, no representative fits.
+    """
+    two_pi = 2.0 * np.pi
+    below = b < lo
+    # First representative on the far side of the violated limit, moving towards the range.
+    k = np.ceil(np.where(below, lo - b, b - hi) / two_pi)
+    near = np.where(below, b + two_pi * k, b - two_pi * k)
+    fits = (near >= lo) & (near <= hi)
+    back = np.where(below, near - two_pi, near + two_pi)
+    viol_near = np.where(below, near - hi, lo - near)
+    viol_back = np.where(below, lo - back, back - hi)
+    out: FloatArray = np.where(fits | (viol_near <= viol_back), near, back)
+    return np.where((b >= lo) & (b <= hi), b, out)
 
 
 def _fit(b: FloatArray, centre: FloatArray, lo: FloatArray, hi: FloatArray) -> FloatArray:
