@@ -244,7 +244,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         head = f"{'branch':<{width}}{names}  {'limits':<7}"
         print(f"{head} {'pos err [m]':>11} {'rot err [rad]':>13}")
         for r in rows:
-            vals = "".join(f"{v:12.6f}" for v in r["q"])
+            vals = "".join(f"{round(v, 6) + 0.0:12.6f}" for v in r["q"])
             ok = "ok" if r["within_limits"] else "OUTSIDE"
             print(
                 f"{r['branch']:<{width}}{vals}  {ok:<7} "
