@@ -146,7 +146,7 @@ def _targets(scenario: Scenario, time: FloatArray) -> FloatArray:
     )
 
 
-def _distance(robot: Robot, q: FloatArray, ref: FloatArray) -> FloatArray:
+def _distance(q: FloatArray, ref: FloatArray) -> FloatArray:
     """Joint-space distance of candidates ``q (..., n)`` from ``ref`` (broadcast)."""
     d = q - ref
     return np.sqrt(np.sum(d * d, axis=-1))
@@ -155,7 +155,7 @@ def _distance(robot: Robot, q: FloatArray, ref: FloatArray) -> FloatArray:
 def _reference(robot: Robot, scenario: Scenario) -> FloatArray:
     if scenario.q_start is not None:
         return np.asarray(scenario.q_start, dtype=float)
-    # Without a start configuration, prefer the one nearest the middle of every range.
+    # Without a start configuration: the zero configuration, clipped into the limits.
     return np.clip(np.zeros(robot.dof), robot.limits[:, 0], robot.limits[:, 1])
 
 
@@ -231,7 +231,6 @@ def _follow(
     valid: np.ndarray,
     labels: tuple[str, ...],
     ref: FloatArray,
-    robot: Robot,
 ) -> tuple[FloatArray, np.ndarray, list[str], list[Event]]:
     """Pick, sample after sample, the admissible solution nearest the previous command.
 
@@ -241,7 +240,7 @@ def _follow(
     at branch switches and unreachable stretches.
     """
     n_t = len(time)
-    out = np.zeros((n_t, robot.dof))
+    out = np.zeros((n_t, q.shape[-1]))
     unreachable: np.ndarray = np.asarray(~valid.any(axis=1))
     col = np.full(n_t, -1)
     events: list[Event] = []
@@ -258,7 +257,7 @@ def _follow(
             k = end
             continue
         cols = np.flatnonzero(valid[k])
-        j = int(cols[int(np.argmin(_distance(robot, q[k, cols], prev)))])
+        j = int(cols[int(np.argmin(_distance(q[k, cols], prev)))])
         label = labels[j] if len(labels) > 1 else labels[0]
         if prev_label and label != prev_label and not (k and unreachable[k - 1]):
             events.append(Event(float(time[k]), "branch_switch", f"{prev_label} -> {label}"))
@@ -267,7 +266,7 @@ def _follow(
         # Stay on j until it is invalid or another admissible column is strictly nearer.
         seg_q = q[k + 1 :]
         seg_prev = q[k:-1, j]
-        d_all = np.where(valid[k + 1 :], _distance(robot, seg_q, seg_prev[:, None, :]), np.inf)
+        d_all = np.where(valid[k + 1 :], _distance(seg_q, seg_prev[:, None, :]), np.inf)
         leave = ~valid[k + 1 :, j] | (d_all.min(axis=1) < d_all[:, j])
         end = k + 1 + int(np.argmax(leave)) if leave.any() else n_t
         out[k:end] = q[k:end, j]
@@ -315,7 +314,7 @@ def plan(robot: Robot, scenario: Scenario, time: FloatArray, sim: Any) -> Plan:
         hits = hits.reshape(valid.shape)
         first = np.flatnonzero(valid[0])
         if len(first):
-            order = first[np.argsort(_distance(robot, q[0, first], ref))]
+            order = first[np.argsort(_distance(q[0, first], ref))]
             blocked = [labels[j] for j in order if hits[0, j]]
             free = [labels[j] for j in order if not hits[0, j]]
             notes.append(
@@ -324,7 +323,7 @@ def plan(robot: Robot, scenario: Scenario, time: FloatArray, sim: Any) -> Plan:
                 f"taken: {free[0] if free else 'none'}"
             )
         valid = valid & ~hits
-    q_cmd, unreachable, branch, events = _follow(time, q, valid, labels, ref, robot)
+    q_cmd, unreachable, branch, events = _follow(time, q, valid, labels, ref)
     return Plan(
         time, q_cmd, targets, ~unreachable, unreachable, tuple(branch), tuple(events), tuple(notes)
     )

@@ -46,13 +46,6 @@ from kinsim.scenario import Scenario
 from kinsim.transforms import FloatArray
 
 
-class _Unit:
-    """Stand-in for a Robot in :func:`kinsim.runner._follow` (only ``dof`` is used)."""
-
-    def __init__(self, dof: int) -> None:
-        self.dof = dof
-
-
 def _assembly_mode(fb: FiveBar, angles: FloatArray) -> FloatArray:
     """``+1`` where A lies to the left of B -> C, ``-1`` otherwise, for ``(..., 4)`` angles."""
     t = angles
@@ -185,7 +178,6 @@ def _plan_fivebar(
         valid,
         sol.modes,
         ref,
-        _Unit(4),  # type: ignore[arg-type]
     )
     return angles[:, [0, 2]], unreachable, events, labels
 
@@ -202,7 +194,6 @@ def _plan_quadruped(
         sol.valid,
         sol.branches,
         ref,
-        _Unit(4),  # type: ignore[arg-type]
     )
     return angles, unreachable, events, labels
 
