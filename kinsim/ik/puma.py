@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from kinsim._trig import cos_sin
 from kinsim.dh import DHTable
 from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
 from kinsim.ik.wrist import wrist_angles
@@ -97,7 +98,7 @@ def match(table: DHTable) -> ClosedForm | None:
         for k, (s_rho, s_el) in enumerate(columns):
             t1 = phi_xy - np.arctan2(d3, s_rho * rho)
             t3 = beta - np.arctan2(kk, s_el * el)
-            c1, s1, c3, s3 = np.cos(t1), np.sin(t1), np.cos(t3), np.sin(t3)
+            (c1, s1), (c3, s3) = cos_sin(t1), cos_sin(t3)
             u = c1 * px + s1 * py
             aa, bb = a2 * c3 + a3, a2 * s3 - d4
             on_axis = np.hypot(u, pz) < AXIS_TOL
@@ -105,7 +106,7 @@ def match(table: DHTable) -> ClosedForm | None:
             t23 = np.where(
                 on_axis, t_ref[:, 1] + t3, np.arctan2(bb * u - aa * pz, aa * u + bb * pz)
             )
-            c23, s23 = np.cos(t23), np.sin(t23)
+            c23, s23 = cos_sin(t23)
             # n36 = R_0^3^T R_0^6 with R_0^3 = Rz(t1) Rx(-90) Rz(t23), row by row (rows of
             # R_0^6 are r0, r1, r2; h = c1 r0 + s1 r1): cheaper than a batched matmul.
             r06 = inner[:, :3, :3]
