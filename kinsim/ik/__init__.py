@@ -261,17 +261,22 @@ def solve(
     q_all = b.q[0, rows]
     labels = [b.branches[i] for i in rows]
     pos, rot = b.position_error[0, rows], b.rotation_error[0, rows]
-    keep: list[int] = []
-    for i in range(len(rows)):
-        if all(np.max(np.abs(q_all[i] - q_all[j])) > _DUPLICATE_TOL for j in keep):
-            keep.append(i)
-    q_all, pos, rot = q_all[keep], pos[keep], rot[keep]
-    labels = [labels[i] for i in keep]
     within = robot.within_limits(q_all)
-    dist = np.zeros(len(keep)) if ref is None else np.linalg.norm(q_all - ref[0], axis=-1)
+    dist = np.zeros(len(rows)) if ref is None else np.linalg.norm(q_all - ref[0], axis=-1)
     order = np.lexsort((dist, ~within))
     q_all, pos, rot, within = q_all[order], pos[order], rot[order], within[order]
     labels = [labels[i] for i in order]
+    # Revolute angles 2 pi apart are the same arm configuration (a joint range wider than
+    # 2 pi admits both): keep the first, i.e. the within-limits one nearest to q_ref.
+    revolute = ~robot.prismatic
+    keep: list[int] = []
+    for i in range(len(q_all)):
+        gap = q_all[i] - q_all[keep]
+        gap = np.where(revolute, np.abs((gap + np.pi) % (2.0 * np.pi) - np.pi), np.abs(gap))
+        if not len(keep) or np.all(gap.max(axis=-1) > _DUPLICATE_TOL):
+            keep.append(i)
+    q_all, pos, rot, within = q_all[keep], pos[keep], rot[keep], within[keep]
+    labels = [labels[i] for i in keep]
     inside = np.flatnonzero(within)
     return IKSolution(
         q=_readonly(q_all[inside].reshape(-1, robot.dof)),
