@@ -68,7 +68,11 @@ class Fields:
     def tables(self, value: Any, field: str, min_len: int = 1) -> list[dict[str, Any]]:
         """An array of tables (``[[field]]``) with at least ``min_len`` entries."""
         if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
-            raise self.fail(field, f"expected an array of tables ([[{field}]]), got {_kind(value)}")
+            got = _kind(value)
+            if isinstance(value, list):
+                odd = next(v for v in value if not isinstance(v, dict))
+                got = f"an array holding {_kind(odd)}"
+            raise self.fail(field, f"expected an array of tables ([[{field}]]), got {got}")
         if len(value) < min_len:
             raise self.fail(
                 field, f"expected at least {min_len} entr{'y' if min_len == 1 else 'ies'}"

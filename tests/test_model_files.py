@@ -53,7 +53,10 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "unknown_length_unit": ("length_unit", "expected one of 'm', 'mm', got 'cm'"),
     "missing_joints": ("joints", "missing; this key is required"),
     "no_joints": ("joints", "expected at least 1 entry"),
-    "joints_not_tables": ("joints", "expected an array of tables ([[joints]]), got an array"),
+    "joints_not_tables": (
+        "joints",
+        "expected an array of tables ([[joints]]), got an array holding an integer",
+    ),
     "joints_single_table": ("joints", "expected an array of tables ([[joints]]), got a table"),
     "unknown_joint_key": (
         "joints[1].offset",

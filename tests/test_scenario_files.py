@@ -143,7 +143,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "obstacles_not_tables": (
         "obstacles",
-        "expected an array of tables ([[obstacles]]), got an array",
+        "expected an array of tables ([[obstacles]]), got an array holding a string",
     ),
     "obstacle_missing_pos": ("obstacles[0].pos", "missing; this key is required"),
     "obstacle_unknown_kind": (
