@@ -251,7 +251,7 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
             raise f.fail("sources", "expected an array of strings")
 
     rows = []
-    names: set[str] = set()
+    names: dict[str, int] = {}
     for i, joint in enumerate(f.tables(data["joints"], "joints")):
         at = f"joints[{i}]"
         f.keys(joint, at, _JOINT_REQUIRED, _JOINT_OPTIONAL)
@@ -271,9 +271,14 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
         else:
             lo, hi = -math.pi, math.pi
         jname = f.string(joint.get("name", f"joint{i + 1}"), f"{at}.name")
-        if not jname or jname in names:
-            raise f.fail(f"{at}.name", f"expected a unique non-empty name, got {jname!r}")
-        names.add(jname)
+        if not jname:
+            raise f.fail(f"{at}.name", "expected a non-empty name")
+        if jname in names:
+            raise f.fail(
+                f"{at}.name",
+                f"expected a unique name; {jname!r} is already the name of joints[{names[jname]}]",
+            )
+        names[jname] = i
         rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname))
 
     frames = {}

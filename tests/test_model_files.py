@@ -79,7 +79,10 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "joints[1].limits",
         "missing; a prismatic joint needs its stroke [lower, upper]",
     ),
-    "duplicate_joint_name": ("joints[2].name", "expected a unique non-empty name, got 'elbow'"),
+    "duplicate_joint_name": (
+        "joints[2].name",
+        "expected a unique name; 'elbow' is already the name of joints[0]",
+    ),
     "tool_xyz_two_values": ("tool.xyz", "expected an array of 3 numbers, got 2"),
     "tool_unknown_key": ("tool.quat", "unknown key; expected one of rpy, xyz"),
     "tool_rpy_inf": ("tool.rpy[1]", "expected a finite number, got inf"),
