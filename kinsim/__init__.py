@@ -52,7 +52,7 @@ _LAZY = {
     "SimSettings": "kinsim.mjcf",
     "Simulation": "kinsim.sim",
     "RunData": "kinsim.record",
-    "read_recording": "kinsim.record",
+    "read_recording": "kinsim.replay",
     "write_recording": "kinsim.record",
     "compare_to_baseline": "kinsim.baseline",
     "Scenario": "kinsim.scenario",
@@ -75,7 +75,8 @@ if TYPE_CHECKING:
         quadruped_ik,
     )
     from kinsim.mjcf import SimSettings
-    from kinsim.record import RunData, read_recording, write_recording
+    from kinsim.record import RunData, write_recording
+    from kinsim.replay import read_recording
     from kinsim.runner import ScenarioResult, run_scenario
     from kinsim.scenario import Scenario, load_scenario
     from kinsim.sim import Obstacle, Simulation

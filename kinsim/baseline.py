@@ -24,12 +24,9 @@ from kinsim.record import (
     MANIPULABILITY,
     Q_CMD,
     Q_SIM,
-    Recording,
     RunData,
-    Series,
-    read_recording,
-    run_series,
 )
+from kinsim.replay import Recording, Series, read_recording, run_series
 
 _TIME_SLACK = 1e-6  # [s] a fresh run may end this much before the baseline (ns time stamps)
 

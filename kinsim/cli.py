@@ -272,7 +272,8 @@ def _add_view(p: argparse.ArgumentParser) -> None:
 def _cmd_view(args: argparse.Namespace) -> int:
     import subprocess
 
-    from kinsim.record import read_recording, viewer_executable
+    from kinsim.record import viewer_executable
+    from kinsim.replay import read_recording
 
     # Reading first turns a missing or foreign file into one line, before any window opens.
     rec = read_recording(args.recording)

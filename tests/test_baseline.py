@@ -10,7 +10,8 @@ import pytest
 from test_record import make_run
 
 from kinsim.baseline import Difference, Tolerance, compare_to_baseline
-from kinsim.record import Q_CMD, Q_SIM, RunData, read_recording, write_recording
+from kinsim.record import Q_CMD, Q_SIM, RunData, write_recording
+from kinsim.replay import read_recording
 
 N = 1500
 

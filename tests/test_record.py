@@ -40,9 +40,9 @@ from kinsim.record import (
     error_entity,
     event_entity,
     geoms_from_model,
-    read_recording,
     write_recording,
 )
+from kinsim.replay import read_recording
 
 XML = """
 <mujoco model="three_link">

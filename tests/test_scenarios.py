@@ -1,7 +1,7 @@
 """Every scenario in scenarios/ runs, meets its expectation, and records what it reports.
 
 The recordings are read back with ``rerun.chunk.RrdReader`` (directly, for the entity
-list, and through :func:`kinsim.record.read_recording` for values) so that the file, not
+list, and through :func:`kinsim.replay.read_recording` for values) so that the file, not
 the runner's memory, is what is checked.
 """
 
@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from kinsim.baseline import compare_to_baseline
-from kinsim.record import RunData, read_recording
+from kinsim.record import RunData
+from kinsim.replay import read_recording
 from kinsim.robot import load_robot
 from kinsim.runner import ScenarioResult, run_scenario
 from kinsim.scenario import load_scenario, scenario_files
