@@ -103,6 +103,21 @@ def _cmd_list(args: argparse.Namespace) -> int:
                 "description": r.table.description,
             }
         )
+    from kinsim.linkages import FiveBar, builtin_linkage_names, load_linkage
+
+    for name in builtin_linkage_names():
+        lk = load_linkage(name)
+        rows.append(
+            {
+                "name": name,
+                # Mobility of the closed chain: the five-bar's end point, the body's pose.
+                "dof": 2 if isinstance(lk, FiveBar) else 3,
+                "joint_types": "closed",
+                "convention": "linkage",
+                "description": lk.description,
+            }
+        )
+    rows.sort(key=lambda row: str(row["name"]))
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0

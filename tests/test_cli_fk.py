@@ -93,6 +93,8 @@ def test_list_names_every_builtin(capsys: pytest.CaptureFixture[str]) -> None:
     assert lines[0].split() == ["robot", "dof", "joints", "convention", "description"]
     rows = {line.split()[0]: line.split()[1:4] for line in lines[1:]}
     assert rows == {
+        "doggy": ["3", "closed", "linkage"],
+        "fivebar": ["2", "closed", "linkage"],
         "panda": ["7", "RRRRRRR", "modified"],
         "planar_3r": ["3", "RRR", "modified"],
         "planar_rpr": ["3", "RPR", "modified"],
