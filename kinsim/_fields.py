@@ -14,6 +14,11 @@ from typing import Any
 
 from kinsim.errors import FileFieldError
 
+ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
+"""``angle_unit`` values and their factor to radians."""
+LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
+"""``length_unit`` values and their factor to metres."""
+
 
 class Fields:
     """Reads fields of one file and raises ``error_type(path, field, reason)`` on a mistake."""
@@ -58,6 +63,12 @@ class Fields:
                     f"{prefix}{key}",
                     f"unknown key; expected one of {', '.join(sorted(allowed))}",
                 )
+
+    def units(self, data: dict[str, Any]) -> tuple[float, float]:
+        """Factors to SI of the file's ``angle_unit`` (to rad) and ``length_unit`` (to m)."""
+        angle = self.string(data["angle_unit"], "angle_unit", list(ANGLE_UNITS))
+        length = self.string(data["length_unit"], "length_unit", list(LENGTH_UNITS))
+        return ANGLE_UNITS[angle], LENGTH_UNITS[length]
 
     def table(self, value: Any, field: str) -> dict[str, Any]:
         """A TOML table."""

@@ -210,8 +210,6 @@ _TOP_REQUIRED = ("name", "convention", "angle_unit", "length_unit", "joints")
 _TOP_OPTIONAL = ("base", "tool", "description", "sources")
 _JOINT_REQUIRED = ("type", "alpha", "a", "d", "theta")
 _JOINT_OPTIONAL = ("limits", "name")
-_ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
-_LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
 
 
 def models_root() -> Path:
@@ -241,8 +239,7 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
     convention = Convention(
         f.string(data["convention"], "convention", [c.value for c in Convention])
     )
-    angle = _ANGLE_UNITS[f.string(data["angle_unit"], "angle_unit", list(_ANGLE_UNITS))]
-    length = _LENGTH_UNITS[f.string(data["length_unit"], "length_unit", list(_LENGTH_UNITS))]
+    angle, length = f.units(data)
     if "description" in data:
         f.string(data["description"], "description")
     if "sources" in data:

@@ -41,7 +41,6 @@ Parameters are frozen dataclasses loaded from ``models/<name>/linkage.toml``
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -57,9 +56,6 @@ from kinsim.transforms import FloatArray
 LINKAGE_FILE = "linkage.toml"
 # A cosine beyond +-1 by less than this is an assembly boundary, not a failure [-].
 COS_TOL = 1e-12
-
-_ANGLE_UNITS = {"deg": math.pi / 180.0, "rad": 1.0}
-_LENGTH_UNITS = {"m": 1.0, "mm": 1e-3}
 
 
 # ---------------------------------------------------------------------------------------
@@ -467,8 +463,7 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
     name = f.string(data["name"], "name")
     if not name:
         raise f.fail("name", "expected a non-empty string")
-    angle = _ANGLE_UNITS[f.string(data["angle_unit"], "angle_unit", list(_ANGLE_UNITS))]
-    length = _LENGTH_UNITS[f.string(data["length_unit"], "length_unit", list(_LENGTH_UNITS))]
+    angle, length = f.units(data)
     description = f.string(data.get("description", ""), "description")
     if kind == "fivebar":
         links = f.table(data["links"], "links")

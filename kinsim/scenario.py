@@ -33,8 +33,6 @@ IK_POLICIES = ("continuous", "branch", "collision_free")
 EXPECTATIONS = ("pass", "unreachable")
 MAX_SAMPLES = 2_000_000
 """A run has at most this many time samples (one physics step each): ~1 GB of poses."""
-_ANGLE = {"deg": math.pi / 180.0, "rad": 1.0}
-_LENGTH = {"m": 1.0, "mm": 1e-3}
 
 
 @dataclass(frozen=True)
@@ -144,8 +142,7 @@ def parse_scenario(data: dict[str, Any], path: Path, source: str = "") -> Scenar
     """Validate parsed TOML of a scenario file (see :func:`load_scenario`)."""
     f = Fields(path, ScenarioError)
     f.keys(data, "", _TOP_REQ, _TOP_OPT)
-    angle = _ANGLE[f.string(data["angle_unit"], "angle_unit", list(_ANGLE))]
-    length = _LENGTH[f.string(data["length_unit"], "length_unit", list(_LENGTH))]
+    angle, length = f.units(data)
     name = f.string(data.get("name", path.stem), "name")
     if not name or any(c in name for c in "/\\ "):
         raise f.fail("name", f"expected a non-empty name without spaces or slashes, got {name!r}")
