@@ -3,8 +3,11 @@
 A robot is written once, as a Denavit-Hartenberg table; kinsim derives its forward
 kinematics, Jacobian, inverse kinematics and a MuJoCo model, and checks that they agree.
 
-Importing kinsim does no work: no file is read, nothing is compiled, and MuJoCo, dm_control
-and Rerun are imported only when a name that needs them is first used (PEP 562).
+The package is layered along the data flow, each layer importing only from those below
+it: :mod:`kinsim.model` -> :mod:`kinsim.ik` -> :mod:`kinsim.physics` ->
+:mod:`kinsim.scenario` -> :mod:`kinsim.recording` -> :mod:`kinsim.jobs` ->
+:mod:`kinsim.cli`. Importing kinsim does no work: no file is read, nothing is compiled,
+and every name below is imported from its layer when it is first used (PEP 562).
 """
 
 from __future__ import annotations
@@ -12,74 +15,85 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-from kinsim.dh import (
-    Convention,
-    DHRow,
-    DHTable,
-    Frame,
-    JointType,
-    builtin_robot_names,
-    load_model_file,
-)
-from kinsim.errors import (
-    KinsimError,
-    ModelFileError,
-    ScenarioError,
-    ShapeError,
-    SimulationError,
-    UnknownRobotError,
-    UnreachableError,
-)
-from kinsim.robot import Robot, load_robot
-from kinsim.transforms import PoseError, pose_error
+from kinsim.version import __version__
 
-__version__ = "0.1.0"
-
-# Names whose modules import MuJoCo, dm_control, Rerun or the IK solvers: loaded on first use.
+# Public name -> the module that defines it, imported on first use.
 _LAZY = {
-    "IKBatch": "kinsim.ik",
-    "IKSolution": "kinsim.ik",
-    "TargetError": "kinsim.ik",
-    "Leg": "kinsim.linkages",
-    "builtin_linkage_names": "kinsim.linkages",
-    "fivebar_forward": "kinsim.linkages",
-    "fivebar_ik": "kinsim.linkages",
-    "quadruped_ik": "kinsim.linkages",
-    "FiveBar": "kinsim.linkages",
-    "Quadruped": "kinsim.linkages",
-    "load_linkage": "kinsim.linkages",
-    "Obstacle": "kinsim.sim",
-    "SimSettings": "kinsim.mjcf",
-    "Simulation": "kinsim.sim",
-    "RunData": "kinsim.record",
-    "read_recording": "kinsim.replay",
-    "write_recording": "kinsim.record",
-    "compare_to_baseline": "kinsim.baseline",
-    "Scenario": "kinsim.scenario",
-    "load_scenario": "kinsim.scenario",
-    "ScenarioResult": "kinsim.runner",
-    "run_scenario": "kinsim.runner",
+    "Convention": "kinsim.model.dh",
+    "DHRow": "kinsim.model.dh",
+    "DHTable": "kinsim.model.dh",
+    "Frame": "kinsim.model.dh",
+    "JointType": "kinsim.model.dh",
+    "KinsimError": "kinsim.errors",
+    "ModelFileError": "kinsim.errors",
+    "ParameterError": "kinsim.errors",
+    "ScenarioError": "kinsim.errors",
+    "ShapeError": "kinsim.errors",
+    "SimulationError": "kinsim.errors",
+    "TargetError": "kinsim.errors",
+    "UnknownRobotError": "kinsim.errors",
+    "UnreachableError": "kinsim.errors",
+    "PoseError": "kinsim.model.transforms",
+    "pose_error": "kinsim.model.transforms",
+    "builtin_robot_names": "kinsim.model.catalog",
+    "builtin_linkage_names": "kinsim.model.catalog",
+    "load_linkage": "kinsim.model.catalog",
+    "load_model_file": "kinsim.model.modelfile",
+    "Mechanism": "kinsim.model.mechanism",
+    "FiveBar": "kinsim.model.fivebar",
+    "fivebar_forward": "kinsim.model.fivebar",
+    "fivebar_ik": "kinsim.model.fivebar",
+    "Leg": "kinsim.model.quadruped",
+    "Quadruped": "kinsim.model.quadruped",
+    "quadruped_ik": "kinsim.model.quadruped",
+    "IKBatch": "kinsim.ik.solve",
+    "IKSolution": "kinsim.ik.solve",
+    "Robot": "kinsim.ik.robot",
+    "load_robot": "kinsim.ik.robot",
+    "load_mechanism": "kinsim.ik.robot",
+    "Obstacle": "kinsim.physics.settings",
+    "SimSettings": "kinsim.physics.settings",
+    "Simulation": "kinsim.physics.harness",
+    "Scenario": "kinsim.scenario.spec",
+    "load_scenario": "kinsim.scenario.load",
+    "RunData": "kinsim.scenario.result",
+    "ScenarioResult": "kinsim.scenario.result",
+    "read_recording": "kinsim.recording.read",
+    "write_recording": "kinsim.recording.write",
+    "compare_to_baseline": "kinsim.recording.baseline",
+    "run_scenario": "kinsim.jobs.run",
 }
 
 if TYPE_CHECKING:
-    from kinsim.baseline import compare_to_baseline
-    from kinsim.ik import IKBatch, IKSolution, TargetError
-    from kinsim.linkages import (
-        FiveBar,
-        Leg,
-        Quadruped,
-        builtin_linkage_names,
-        fivebar_forward,
-        fivebar_ik,
-        load_linkage,
-        quadruped_ik,
+    from kinsim.errors import (
+        KinsimError,
+        ModelFileError,
+        ParameterError,
+        ScenarioError,
+        ShapeError,
+        SimulationError,
+        TargetError,
+        UnknownRobotError,
+        UnreachableError,
     )
-    from kinsim.mjcf import SimSettings
-    from kinsim.record import RunData, write_recording
-    from kinsim.replay import read_recording
-    from kinsim.runner import ScenarioResult, run_scenario
-    from kinsim.scenario import Scenario, load_scenario
-    from kinsim.sim import Obstacle, Simulation
+    from kinsim.ik.robot import Robot, load_mechanism, load_robot
+    from kinsim.ik.solve import IKBatch, IKSolution
+    from kinsim.jobs.run import run_scenario
+    from kinsim.model.catalog import builtin_linkage_names, builtin_robot_names, load_linkage
+    from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+    from kinsim.model.fivebar import FiveBar, fivebar_forward, fivebar_ik
+    from kinsim.model.mechanism import Mechanism
+    from kinsim.model.modelfile import load_model_file
+    from kinsim.model.quadruped import Leg, Quadruped, quadruped_ik
+    from kinsim.model.transforms import PoseError, pose_error
+    from kinsim.physics.harness import Simulation
+    from kinsim.physics.settings import Obstacle, SimSettings
+    from kinsim.recording.baseline import compare_to_baseline
+    from kinsim.recording.read import read_recording
+    from kinsim.recording.write import write_recording
+    from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.result import RunData, ScenarioResult
+    from kinsim.scenario.spec import Scenario
 
 
 def __getattr__(name: str) -> Any:
@@ -89,6 +103,10 @@ def __getattr__(name: str) -> Any:
     value = getattr(import_module(module), name)
     globals()[name] = value
     return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
 
 
 __all__ = [
@@ -102,8 +120,10 @@ __all__ = [
     "JointType",
     "KinsimError",
     "Leg",
+    "Mechanism",
     "ModelFileError",
     "Obstacle",
+    "ParameterError",
     "PoseError",
     "Quadruped",
     "Robot",
@@ -125,6 +145,7 @@ __all__ = [
     "fivebar_forward",
     "fivebar_ik",
     "load_linkage",
+    "load_mechanism",
     "load_model_file",
     "load_robot",
     "load_scenario",

@@ -1,8 +1,9 @@
-"""Exceptions raised by kinsim.
+"""Every exception kinsim raises, in one place.
 
 Every user mistake raises a subclass of :class:`KinsimError`. Each carries the data that
-explains it, and its message names the file, the field and what was expected, so that the
-CLI can print it on one line and exit with status 2.
+explains it, and its message names the file (or argument), the field and what was
+expected, so that the CLI can print it on one line and exit with status 2. Errors about an
+argument of a Python call also derive from :class:`ValueError`, as Python users expect.
 """
 
 from __future__ import annotations
@@ -33,11 +34,34 @@ class FileFieldError(KinsimError):
 
 
 class ModelFileError(FileFieldError):
-    """A robot model file (TOML) is malformed or inconsistent."""
+    """A robot or linkage model file (TOML) is malformed or inconsistent."""
 
 
 class ScenarioError(FileFieldError):
     """A scenario file (TOML) is malformed or inconsistent."""
+
+
+class ParameterError(KinsimError, ValueError):
+    """An argument or field of a kinsim object is out of range or of the wrong kind.
+
+    Attributes:
+        field: What is wrong, e.g. ``DHRow.alpha`` or ``SimSettings.timestep``.
+        reason: What was expected, in words.
+    """
+
+    def __init__(self, field: str, reason: str) -> None:
+        self.field = field
+        self.reason = reason
+        super().__init__(f"{field}: {reason}")
+
+
+class SettingsError(ParameterError):
+    """A physics setting (:class:`kinsim.physics.settings.SimSettings`, an obstacle) is
+    out of range."""
+
+
+class UsageError(KinsimError):
+    """A command-line argument is malformed."""
 
 
 class UnknownRobotError(KinsimError):
@@ -45,7 +69,7 @@ class UnknownRobotError(KinsimError):
 
     Attributes:
         name: The name or path that was asked for.
-        known: The built-in robot names.
+        known: The built-in model names.
     """
 
     def __init__(self, name: str, known: list[str]) -> None:
@@ -73,6 +97,10 @@ class ShapeError(KinsimError, ValueError):
         super().__init__(f"{argument}: expected shape {expected}, got {got}")
 
 
+class TargetError(KinsimError, ValueError):
+    """An IK target or reference is not what IK takes (a finite rigid 4x4 transform)."""
+
+
 class UnreachableError(KinsimError):
     """A target that had to be reached lies outside the workspace."""
 
@@ -91,3 +119,20 @@ class SimulationError(KinsimError):
         self.joint = joint
         self.warning = warning
         super().__init__(message)
+
+
+class BuildCheckError(KinsimError):
+    """A committed model file differs from what its table generates.
+
+    Attributes:
+        paths: The stale files.
+    """
+
+    def __init__(self, paths: list[Path]) -> None:
+        self.paths = paths
+        names = ", ".join(str(p) for p in paths)
+        super().__init__(f"{names}: differs from what its table generates; run `kinsim build`")
+
+
+class RecordingError(KinsimError):
+    """A recording cannot be written, read or shown (missing file, not an .rrd, no viewer)."""

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import kinsim
-from kinsim.dh import models_root
+from kinsim.model.catalog import models_root
 
 
 def test_all_is_sorted_unique_and_every_name_imports() -> None:

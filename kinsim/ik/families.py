@@ -1,30 +1,22 @@
-"""Robot families with a closed-form IK, recognised from the geometry of the DH table.
-
-A family is recognised from the twists, lengths and offsets of the table brought to the
-modified convention, never from the robot's name, so a user's own arm of the same shape
-(a PUMA-like arm with other lengths, say) gets the same closed form.
+"""What the closed-form families share: their result types and geometry tests.
 
 Each family module (:mod:`kinsim.ik.planar`, :mod:`kinsim.ik.puma`,
-:mod:`kinsim.ik.stanford`) offers ``match(table) -> ClosedForm | None``. A closed form
+:mod:`kinsim.ik.stanford`) offers ``match(table) -> ClosedForm | None``; a closed form
 maps a batch of targets ``world_T_tool`` ``(M, 4, 4)`` to candidate joint vectors
-``(M, K, dof)``: column ``k`` is the same branch for every target.
+``(M, K, dof)``: column ``k`` is the same branch for every target. :mod:`kinsim.ik.closed`
+tries the families in turn.
 """
 
 from __future__ import annotations
 
 import math
-import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
-from kinsim.dh import DHTable, _cos_sin
-from kinsim.transforms import FloatArray, inverse
-
-if TYPE_CHECKING:
-    from kinsim.robot import Robot
+from kinsim.model.dh import DHTable
+from kinsim.model.transforms import FloatArray, dh_link, inverse
 
 # Tolerance on a twist or a length being exactly the value a family needs [rad], [m].
 GEOMETRY_TOL = 1e-12
@@ -55,20 +47,6 @@ class ClosedForm:
     """Label of each candidate column."""
     solve: SolveFn
     """``solve(targets (M, 4, 4), q_ref (M, dof) | None) -> Candidates``."""
-
-
-def link(alpha: float, a: float, theta: float, d: float) -> FloatArray:
-    """Modified-DH link transform ``Rx(alpha) Dx(a) Rz(theta) Dz(d)`` (4x4)."""
-    ca, sa = _cos_sin(alpha)
-    ct, st = _cos_sin(theta)
-    return np.array(
-        [
-            [ct, -st, 0.0, a],
-            [st * ca, ct * ca, -sa, -sa * d],
-            [st * sa, ct * sa, ca, ca * d],
-            [0.0, 0.0, 0.0, 1.0],
-        ]
-    )
 
 
 def is_angle(value: float, target_deg: float) -> bool:
@@ -104,32 +82,10 @@ def ends(table: DHTable) -> tuple[FloatArray, FloatArray]:
     ends with a bare ``Rz`` (or ``Dz``) of the first and last joint.
     """
     first, last = table.rows[0], table.rows[-1]
-    pre = table.base.matrix @ link(first.alpha, first.a, 0.0, 0.0)
+    pre = table.base.matrix @ dh_link(first.alpha, first.a, 0.0, 0.0)
     if not first.is_prismatic:
-        pre = pre @ link(0.0, 0.0, 0.0, first.d)
+        pre = pre @ dh_link(0.0, 0.0, 0.0, first.d)
     post = table.tool.matrix
     if not last.is_prismatic:
-        post = link(0.0, 0.0, 0.0, last.d) @ post
+        post = dh_link(0.0, 0.0, 0.0, last.d) @ post
     return pre, post
-
-
-_MATCHERS: list[Callable[[DHTable], ClosedForm | None]] = []
-_CACHE: weakref.WeakKeyDictionary[Robot, ClosedForm | None] = weakref.WeakKeyDictionary()
-
-
-def closed_form(robot: Robot) -> ClosedForm | None:
-    """The closed form for ``robot``'s geometry, or None (then IK is numeric)."""
-    if robot in _CACHE:
-        return _CACHE[robot]
-    if not _MATCHERS:
-        from kinsim.ik import planar, puma, stanford
-
-        _MATCHERS.extend([planar.match, puma.match, stanford.match])
-    table = robot.table.to_modified()
-    found = None
-    for matcher in _MATCHERS:
-        found = matcher(table)
-        if found is not None:
-            break
-    _CACHE[robot] = found
-    return found

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.dh import DHTable
 from kinsim.ik.families import (
     Candidates,
     ClosedForm,
@@ -39,9 +38,9 @@ from kinsim.ik.families import (
     inner_map,
     is_angle,
     is_zero,
-    link,
 )
-from kinsim.transforms import FloatArray
+from kinsim.model.dh import DHTable
+from kinsim.model.transforms import FloatArray, dh_link
 
 # A cosine beyond +-1 by less than this is the workspace boundary, not outside it [-].
 COS_TOL = 1e-12
@@ -107,7 +106,7 @@ def _match_3r(table: DHTable) -> ClosedForm | None:
         return None
     pre, post = ends(table)
     # d_2 shifts along the common z axis only; with d_1 in pre and d_3 in post the plane is z = 0.
-    post = link(0.0, 0.0, 0.0, r[1].d) @ post
+    post = dh_link(0.0, 0.0, 0.0, r[1].d) @ post
     offsets = np.array([row.theta for row in r])
     n1 = np.pi if a1 < 0 else 0.0
     n2 = np.pi if a2 < 0 else 0.0
@@ -146,7 +145,9 @@ def _match_rpr(table: DHTable) -> ClosedForm | None:
     # Frame 1 (turning with theta_1) to frame 3 before Rz(theta_3), as a function of d.
 
     def g(d: float) -> FloatArray:
-        return link(r[1].alpha, r[1].a, r[1].theta, r[1].d + d) @ link(r[2].alpha, r[2].a, 0.0, 0.0)
+        return dh_link(r[1].alpha, r[1].a, r[1].theta, r[1].d + d) @ dh_link(
+            r[2].alpha, r[2].a, 0.0, 0.0
+        )
 
     g0, g1 = g(0.0), g(1.0)
     c, u = g0[:3, 3], g1[:3, 3] - g0[:3, 3]

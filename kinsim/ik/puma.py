@@ -32,11 +32,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim._trig import cos_sin
-from kinsim.dh import DHTable
 from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
 from kinsim.ik.wrist import wrist_angles
-from kinsim.transforms import FloatArray
+from kinsim.model.dh import DHTable
+from kinsim.model.transforms import FloatArray
+from kinsim.model.trig import cos_sin
 
 # A squared-length discriminant within this of zero counts as zero (boundary) [m^2].
 DISC_TOL = 1e-14

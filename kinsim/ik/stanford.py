@@ -26,10 +26,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.dh import DHTable
 from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
 from kinsim.ik.wrist import wrist_angles
-from kinsim.transforms import FloatArray, rot_x, rot_z
+from kinsim.model.dh import DHTable
+from kinsim.model.transforms import FloatArray, rot_x, rot_z
 
 # A squared-length discriminant within this of zero counts as zero [m^2].
 DISC_TOL = 1e-14

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.transforms import FloatArray
+from kinsim.model.transforms import FloatArray
 
 # |sin t5| below which t4 is no longer determined by the target [-].
 SINGULAR_SIN = 1e-10

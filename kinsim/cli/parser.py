@@ -1,0 +1,159 @@
+"""The ``kinsim`` argument parser: every sub-command's arguments, and nothing heavy.
+
+Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models` and
+:mod:`kinsim.cli.runs`; :func:`kinsim.cli.main` imports only the one a command needs, so
+that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Sequence
+
+from kinsim.version import __version__
+
+
+def robot_arg(p: argparse.ArgumentParser) -> None:
+    """The positional ROBOT argument."""
+    p.add_argument("robot", help="built-in robot name (see `kinsim list`) or a model .toml path")
+
+
+def add_list(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_fk(p: argparse.ArgumentParser) -> None:
+    robot_arg(p)
+    p.add_argument("--q", required=True, help="joint values, comma separated, base to tip")
+    p.add_argument(
+        "--deg", action="store_true", help="revolute values (and printed angles) in degrees"
+    )
+    p.add_argument("--all-frames", action="store_true", help="print every DH frame 0..n too")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_ik(p: argparse.ArgumentParser) -> None:
+    robot_arg(p)
+    target = p.add_mutually_exclusive_group(required=True)
+    target.add_argument(
+        "--pose",
+        help="target x,y,z,roll,pitch,yaw: metres, fixed-axis X-Y-Z angles (rad; deg with --deg)",
+    )
+    target.add_argument(
+        "--matrix", help="target world_T_tool as 16 comma-separated numbers, row-major"
+    )
+    p.add_argument("--q-ref", help="reference joint values: solutions nearest to it come first")
+    p.add_argument(
+        "--deg", action="store_true", help="angles in degrees (pose, --q-ref, printed joints)"
+    )
+    p.add_argument("--all", action="store_true", help="also list solutions outside the limits")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_build(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim build``."""
+    p.add_argument(
+        "robots", nargs="*", metavar="ROBOT", help="built-in robots or linkages (default: all)"
+    )
+    p.add_argument(
+        "--check",
+        action="store_true",
+        help="write nothing; fail (exit 1) naming every committed file that differs",
+    )
+
+
+def add_check(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim check``."""
+    robot_arg(p)
+    p.add_argument(
+        "--samples",
+        type=int,
+        default=None,
+        help="random configurations (default 10000; 64 settled runs for a linkage)",
+    )
+    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_run(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim run``."""
+    p.add_argument(
+        "scenarios", nargs="*", help="scenario .toml files (default: every file in scenarios/)"
+    )
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
+    p.add_argument("--no-record", action="store_true", help="write no recording")
+    p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
+    p.add_argument(
+        "--baseline",
+        action="store_true",
+        help="compare every run with its committed baseline (scenarios/baselines/<name>.rrd)",
+    )
+    p.add_argument("--update-baseline", action="store_true", help="rewrite the committed baselines")
+    p.add_argument(
+        "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
+    )
+
+
+def add_view(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim view``."""
+    p.add_argument("recording", help="a Rerun recording, e.g. logs/<scenario>.rrd")
+    p.add_argument(
+        "--summary", action="store_true", help="print the recorded summary instead of viewing"
+    )
+
+
+# (name, help, add-arguments function, handler module, handler function)
+COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, str]] = [
+    ("list", "list the built-in robots", add_list, "kinematics", "cmd_list"),
+    ("fk", "forward kinematics of one configuration", add_fk, "kinematics", "cmd_fk"),
+    ("ik", "inverse kinematics: every solution of a target pose", add_ik, "kinematics", "cmd_ik"),
+    ("build", "regenerate the MuJoCo models (or --check them)", add_build, "models", "cmd_build"),
+    ("check", "compare analytic kinematics with MuJoCo", add_check, "models", "cmd_check"),
+    ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", add_run, "runs", "cmd_run"),
+    ("view", "open a recording in the Rerun viewer", add_view, "runs", "cmd_view"),
+]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser with every sub-command."""
+    parser = argparse.ArgumentParser(
+        prog="kinsim", description="Simulation-validated kinematics testbed."
+    )
+    parser.add_argument("--version", action="version", version=f"kinsim {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for name, help_text, add, module, handler in COMMANDS:
+        p = sub.add_parser(name, help=help_text, description=help_text)
+        add(p)
+        p.set_defaults(module=module, handler=handler)
+    return parser
+
+
+def _value_options(parser: argparse.ArgumentParser) -> set[str]:
+    """Option strings, in the parser and its sub-commands, that take exactly one value."""
+    found: set[str] = set()
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                found |= _value_options(sub)
+        elif action.option_strings and action.nargs is None:
+            found.update(action.option_strings)
+    return found
+
+
+def attach_negative_values(parser: argparse.ArgumentParser, argv: Sequence[str]) -> list[str]:
+    """Rewrite ``--q -10,20,...`` as ``--q=-10,20,...``.
+
+    argparse reads a value that starts with ``-`` and is not a plain number as an unknown
+    option ("expected one argument"), so a joint vector whose first value is negative
+    would need ``--q=``.
+    """
+    options = _value_options(parser)
+    out: list[str] = []
+    for token in argv:
+        negative = len(token) > 1 and token[0] == "-" and token[1] in "0123456789."
+        if negative and out and out[-1] in options:
+            out[-1] = f"{out[-1]}={token}"
+        else:
+            out.append(token)
+    return out

@@ -1,0 +1,157 @@
+"""The :class:`Robot`: a serial chain with its inverse kinematics, and :func:`load_robot`.
+
+:class:`~kinsim.model.chain.SerialChain` gives the forward kinematics and the Jacobian;
+:class:`Robot` adds ``ik`` and ``ik_batch`` and implements the
+:class:`~kinsim.model.mechanism.Mechanism` protocol for serial arms: its configuration and
+its commands are the joint vector, its output the tool pose.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.errors import ModelFileError
+from kinsim.ik.closed import closed_form
+from kinsim.ik.solve import IKBatch, IKSolution, solve, solve_batch
+from kinsim.ik.track import numeric_track
+from kinsim.model.catalog import builtin_robot_names, load_model
+from kinsim.model.chain import SerialChain
+from kinsim.model.dh import DHTable
+from kinsim.model.mechanism import Mechanism, PathSolutions, Task
+from kinsim.model.transforms import FloatArray
+
+
+class Robot(SerialChain):
+    """A serial robot: the kinematics of its DH table (see :class:`SerialChain`) and its IK.
+
+    Attributes:
+        table: The DH table as written (its own convention).
+        name: Robot name.
+        dof: Number of joints.
+        joint_types: e.g. ``"RRRRRR"``; ``"P"`` marks a prismatic joint.
+        joint_names: Joint names base to tip.
+        limits: ``(dof, 2)`` read-only array of joint limits [rad] or strokes [m].
+    """
+
+    def ik(self, target: ArrayLike, q_ref: ArrayLike | None = None) -> IKSolution:
+        """Every solution of one target pose ``world_T_tool`` (4x4); see :mod:`kinsim.ik`."""
+        return solve(self, target, q_ref)
+
+    def ik_batch(self, targets: ArrayLike, q_ref: ArrayLike | None = None) -> IKBatch:
+        """Solutions for many target poses ``(m, 4, 4)`` at once, as fixed-shape arrays."""
+        return solve_batch(self, targets, q_ref)
+
+    @property
+    def ik_method(self) -> str:
+        """``"closed-form:<family>"`` when the geometry has a closed form, else ``"numeric"``."""
+        form = closed_form(self)
+        return "numeric" if form is None else form.method
+
+    # -- the Mechanism protocol (kinsim.model.mechanism) ------------------------------------
+
+    kind = "serial"
+    task = Task.POSE
+    start_note = ""
+
+    @property
+    def description(self) -> str:
+        """The model file's description."""
+        return self.table.description
+
+    @property
+    def task_frame(self) -> FloatArray:
+        """Targets are ``world_T_tool``: the task frame is the world."""
+        return np.eye(4)
+
+    @property
+    def actuated_names(self) -> tuple[str, ...]:
+        """Every joint is driven."""
+        return self.joint_names
+
+    @property
+    def config_names(self) -> tuple[str, ...]:
+        """The joint vector."""
+        return self.joint_names
+
+    @property
+    def config_prismatic(self) -> np.ndarray:
+        """The prismatic joints."""
+        return self.prismatic
+
+    @property
+    def mobility(self) -> int:
+        """The number of joints."""
+        return self.dof
+
+    @property
+    def convention(self) -> str:
+        """The table's DH convention."""
+        return self.table.convention.value
+
+    @property
+    def branch_labels(self) -> tuple[str, ...]:
+        """The closed form's branch labels; empty when IK is numeric (one track)."""
+        form = closed_form(self)
+        return () if form is None else tuple(form.branches)
+
+    def home_config(self) -> FloatArray:
+        """The zero configuration, clipped into the joint limits."""
+        return np.clip(np.zeros(self.dof), self.limits[:, 0], self.limits[:, 1])
+
+    def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
+        """Every branch of the closed form at each target, else one numeric track from
+        ``ref`` (:func:`kinsim.ik.track.numeric_track`)."""
+        if closed_form(self) is not None:
+            batch = self.ik_batch(targets)
+            return PathSolutions(batch.q, batch.valid, tuple(batch.branches), ordered=True)
+        q, valid = numeric_track(self, targets, ref)
+        return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)
+
+    def every_solution(
+        self, target: FloatArray, ref: FloatArray
+    ) -> tuple[FloatArray, tuple[str, ...]]:
+        """Every solution within the limits, nearest to ``ref`` first (:meth:`ik`)."""
+        sol = self.ik(target, q_ref=ref)
+        return np.asarray(sol.q), sol.branches
+
+    def commands(self, config: FloatArray) -> FloatArray:
+        """The joint vector is the command."""
+        return np.asarray(config, dtype=float)
+
+    def output(self, commands: FloatArray) -> FloatArray:
+        """The tool pose ``world_T_tool`` (:meth:`fk`)."""
+        return self.fk(commands)
+
+    def singularity(self, config: FloatArray) -> FloatArray:
+        """Yoshikawa's manipulability (:meth:`manipulability`)."""
+        return self.manipulability(config)
+
+
+def load_robot(name_or_path: str | Path) -> Robot:
+    """A built-in robot by name (see ``kinsim list``) or a robot from a model ``.toml`` file.
+
+    Raises:
+        UnknownRobotError: the name is neither built in nor an existing file.
+        ModelFileError: the file is malformed, or is a closed chain.
+    """
+    model, path = load_model(name_or_path, builtin_robot_names())
+    if not isinstance(model, DHTable):
+        raise ModelFileError(path, "kind", f"expected a serial robot, got {model.kind!r}")
+    return Robot(model, source=path)
+
+
+def load_mechanism(name_or_path: str | Path) -> Mechanism:
+    """Any built-in model by name, or any model file: a :class:`Robot` for a serial
+    ``kind``, the closed chain itself otherwise (each implements the protocol).
+
+    Raises:
+        UnknownRobotError: the name is neither built in nor an existing file.
+        ModelFileError: the file is malformed.
+    """
+    model, path = load_model(name_or_path)
+    if isinstance(model, DHTable):
+        return Robot(model, source=path)
+    return model

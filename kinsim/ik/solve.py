@@ -1,0 +1,284 @@
+"""Inverse kinematics: every solution of a target pose, verified by forward kinematics.
+
+:func:`solve` (``robot.ik``) returns an :class:`IKSolution` for one target and
+:func:`solve_batch` (``robot.ik_batch``) an :class:`IKBatch` of fixed-shape arrays for many.
+Targets are ``world_T_tool`` (the table's base and tool transforms included).
+
+Method: a closed form where the robot's geometry belongs to a known family
+(:mod:`kinsim.ik.families`: planar 3R and RPR, PUMA-like, Stanford-like), else numeric
+Levenberg-Marquardt (:mod:`kinsim.ik.numeric`). Every candidate then goes through the same
+steps:
+
+1. revolute angles move by multiples of 2 pi into the joint range where that fits (towards
+   ``q_ref`` when given, else as little as possible);
+2. FK verification: a solution counts only with position error <= 1e-9 m and rotation
+   error <= 1e-9 rad (a candidate close to that is first polished by a few Newton steps);
+3. :func:`solve` removes duplicates, keeps the solutions outside the limits in ``all_q``
+   with a ``within_limits`` mask, and orders solutions by distance to ``q_ref``.
+
+A target outside the workspace (no verified solution within the joint limits) gives
+``reachable == False`` and empty ``q`` (no exception,
+no NaN). At singular and boundary poses a representative set is returned (documented per
+family) and ``singular`` is True.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.errors import ParameterError, ShapeError, TargetError
+from kinsim.ik.closed import closed_form
+from kinsim.ik.numeric import levenberg_marquardt, solve_numeric
+from kinsim.ik.wrap import wrap_into_limits
+from kinsim.model.chain import SerialChain
+from kinsim.model.transforms import FloatArray, rotation_angle
+
+POSITION_TOL = 1e-9
+"""A solution's tool position must be within this of the target [m]."""
+ROTATION_TOL = 1e-9
+"""A solution's tool rotation must be within this of the target [rad]."""
+# Candidates this close are polished by Newton steps before verification [m], [rad].
+_POLISH_WITHIN = 1e-4
+# Two solutions closer than this (max abs joint difference) are one [rad or m].
+_DUPLICATE_TOL = 1e-7
+# Smallest Jacobian singular value below which a numeric solution is flagged singular.
+_SINGULAR_SIGMA = 1e-6
+_NUMERIC_RESTARTS = 72
+
+Method = Literal["auto", "closed-form", "numeric"]
+
+
+def _readonly(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
+    return a
+
+
+@dataclass(frozen=True)
+class IKSolution:
+    """Every verified solution of one target pose (arrays are read-only)."""
+
+    q: FloatArray
+    """``(m, dof)`` solutions within the joint limits, nearest to ``q_ref`` first."""
+    branches: tuple[str, ...]
+    """Branch label of each row of ``q`` (e.g. ``"left/up/noflip"``, ``"numeric"``)."""
+    reachable: bool
+    """False when no verified solution lies within the joint limits (the pose is outside the
+    workspace); exactly when ``q`` is empty. ``all_q`` may still hold solutions outside the
+    limits. For the numeric method False means that no seed converged."""
+    singular: bool
+    """True at a singular or workspace-boundary pose (a representative set is returned)."""
+    all_q: FloatArray
+    """``(k, dof)`` every verified solution, within limits or not."""
+    all_branches: tuple[str, ...]
+    """Branch label of each row of ``all_q``."""
+    within_limits: np.ndarray
+    """``(k,)`` bool mask over ``all_q``."""
+    position_error: FloatArray
+    """``(m,)`` tool position residual of each row of ``q`` [m]."""
+    rotation_error: FloatArray
+    """``(m,)`` tool rotation residual of each row of ``q`` [rad]."""
+    method: str
+    """``"closed-form:<family>"`` or ``"numeric"``."""
+
+
+@dataclass(frozen=True)
+class IKBatch:
+    """Solutions of ``M`` targets as fixed-shape arrays over ``K`` branch columns."""
+
+    q: FloatArray
+    """``(M, K, dof)``; 0.0 where no verified solution exists (never NaN)."""
+    valid: np.ndarray
+    """``(M, K)`` bool: verified solution within the joint limits."""
+    exists: np.ndarray
+    """``(M, K)`` bool: verified solution, limits ignored."""
+    branches: tuple[str, ...]
+    """``K`` labels; for a closed form column ``k`` is one branch for every target."""
+    reachable: np.ndarray
+    """``(M,)`` bool: at least one valid solution (verified and within the limits)."""
+    singular: np.ndarray
+    """``(M,)`` bool: singular or workspace-boundary pose."""
+    position_error: FloatArray
+    """``(M, K)`` tool position residual [m] (0.0 where no solution exists)."""
+    rotation_error: FloatArray
+    """``(M, K)`` tool rotation residual [rad] (0.0 where no solution exists)."""
+    method: str
+    """``"closed-form:<family>"`` or ``"numeric"``."""
+
+
+def _targets(targets: ArrayLike) -> FloatArray:
+    t = np.asarray(targets, dtype=float)
+    if t.ndim != 3 or t.shape[1:] != (4, 4):
+        raise ShapeError("targets", "(m, 4, 4)", t.shape)
+    if not np.all(np.isfinite(t)):
+        raise TargetError("targets: expected finite 4x4 homogeneous transforms, got NaN or inf")
+    return t
+
+
+def _q_ref(robot: SerialChain, q_ref: ArrayLike | None, m: int) -> FloatArray | None:
+    if q_ref is None:
+        return None
+    r = np.asarray(q_ref, dtype=float)
+    if r.shape == (robot.dof,):
+        r = np.broadcast_to(r, (m, robot.dof))
+    if r.shape != (m, robot.dof):
+        raise ShapeError("q_ref", f"({robot.dof},) or ({m}, {robot.dof})", r.shape)
+    if not np.all(np.isfinite(r)):
+        raise TargetError("q_ref: expected finite joint values, got NaN or inf")
+    return np.array(r)
+
+
+def _verify(
+    robot: SerialChain, q: FloatArray, targets: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q)`` to ``targets``."""
+    m, k, dof = q.shape
+    t = robot.fk(q.reshape(m * k, dof)).reshape(m, k, 4, 4)
+    d = t[..., :3, 3] - targets[:, None, :3, 3]
+    pos = np.sqrt(np.einsum("mki,mki->mk", d, d))
+    rot = rotation_angle(t[..., :3, :3], targets[:, None, :3, :3])
+    return pos, rot
+
+
+def solve_batch(
+    robot: SerialChain,
+    targets: ArrayLike,
+    q_ref: ArrayLike | None = None,
+    *,
+    method: Method = "auto",
+    restarts: int = _NUMERIC_RESTARTS,
+) -> IKBatch:
+    """IK for many targets ``world_T_tool`` ``(M, 4, 4)`` at once.
+
+    Args:
+        robot: The robot.
+        targets: Target poses.
+        q_ref: None, ``(dof,)`` or ``(M, dof)`` reference configurations (first numeric
+            seed; 2 pi wrapping and singular representatives follow it).
+        method: ``"auto"`` (closed form when the geometry has one, else numeric),
+            ``"closed-form"`` (an error when there is none) or ``"numeric"``.
+        restarts: Numeric seeds tried after ``q_ref``.
+
+    Returns:
+        An :class:`IKBatch`. A numeric batch has a single column ``"numeric"``.
+    """
+    t = _targets(targets)
+    m = t.shape[0]
+    ref = _q_ref(robot, q_ref, m)
+    return _solve(robot, t, ref, method, restarts, every_seed=False)
+
+
+def _solve(
+    robot: SerialChain,
+    t: FloatArray,
+    ref: FloatArray | None,
+    method: Method,
+    restarts: int,
+    every_seed: bool,
+) -> IKBatch:
+    m = t.shape[0]
+    form = closed_form(robot) if method != "numeric" else None
+    if method == "closed-form" and form is None:
+        raise ParameterError(
+            "method", f"{robot.name} has no closed-form IK for its geometry; use 'numeric'"
+        )
+    if form is not None:
+        cand = form.solve(t, ref)
+        q, ok, singular = cand.q, cand.ok, cand.singular.copy()
+        branches, name = form.branches, form.method
+    else:
+        q, ok = solve_numeric(robot, t, ref, restarts=restarts, every_seed=every_seed)
+        singular = np.zeros(m, dtype=bool)
+        branches, name = ("numeric",) * q.shape[1], "numeric"
+    q = wrap_into_limits(robot, q, ref)
+    pos, rot = _verify(robot, q, t)
+    verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
+    close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
+    if np.any(close):
+        mi, ki = np.nonzero(close)
+        qp, _ = levenberg_marquardt(robot, t[mi], q[mi, ki], max_iter=10, clamp=False)
+        q[mi, ki] = qp
+        q = wrap_into_limits(robot, q, ref)
+        pos, rot = _verify(robot, q, t)
+        verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
+    if form is None and np.any(verified):
+        mi, ki = np.nonzero(verified)
+        sigma = np.linalg.svd(robot.jacobian(q[mi, ki]), compute_uv=False)[:, -1]
+        np.logical_or.at(singular, mi, sigma < _SINGULAR_SIGMA)
+    within = robot.within_limits(q)
+    q = np.where(verified[..., None], q, 0.0)
+    return IKBatch(
+        q=_readonly(q),
+        valid=_readonly(verified & within),
+        exists=_readonly(verified),
+        branches=tuple(branches),
+        reachable=_readonly(np.asarray((verified & within).any(axis=1))),
+        singular=_readonly(np.asarray(singular & ok.any(axis=1))),
+        position_error=_readonly(np.where(verified, pos, 0.0)),
+        rotation_error=_readonly(np.where(verified, rot, 0.0)),
+        method=name,
+    )
+
+
+def solve(
+    robot: SerialChain,
+    target: ArrayLike,
+    q_ref: ArrayLike | None = None,
+    *,
+    method: Method = "auto",
+    restarts: int = _NUMERIC_RESTARTS,
+) -> IKSolution:
+    """Every solution of one target pose ``world_T_tool`` (4x4).
+
+    Args:
+        robot: The robot.
+        target: Target pose.
+        q_ref: ``(dof,)`` reference configuration: solutions are ordered by distance to it,
+            it is the first numeric seed, and angles wrap towards it. Without it solutions
+            keep the branch order.
+        method: See :func:`solve_batch`.
+        restarts: Numeric seeds tried after ``q_ref`` (all of them, to collect distinct
+            solutions).
+    """
+    t = np.asarray(target, dtype=float)
+    if t.shape != (4, 4):
+        raise ShapeError("target", "(4, 4)", t.shape)
+    t = _targets(t[None])
+    ref = _q_ref(robot, q_ref, 1)
+    b = _solve(robot, t, ref, method, restarts, every_seed=True)
+    rows = np.flatnonzero(b.exists[0])
+    q_all = b.q[0, rows]
+    labels = [b.branches[i] for i in rows]
+    pos, rot = b.position_error[0, rows], b.rotation_error[0, rows]
+    within = robot.within_limits(q_all)
+    dist = np.zeros(len(rows)) if ref is None else np.linalg.norm(q_all - ref[0], axis=-1)
+    order = np.lexsort((dist, ~within))
+    q_all, pos, rot, within = q_all[order], pos[order], rot[order], within[order]
+    labels = [labels[i] for i in order]
+    # Revolute angles 2 pi apart are the same arm configuration (a joint range wider than
+    # 2 pi admits both): keep the first, i.e. the within-limits one nearest to q_ref.
+    revolute = ~robot.prismatic
+    keep: list[int] = []
+    for i in range(len(q_all)):
+        gap = q_all[i] - q_all[keep]
+        gap = np.where(revolute, np.abs((gap + np.pi) % (2.0 * np.pi) - np.pi), np.abs(gap))
+        if not len(keep) or np.all(gap.max(axis=-1) > _DUPLICATE_TOL):
+            keep.append(i)
+    q_all, pos, rot, within = q_all[keep], pos[keep], rot[keep], within[keep]
+    labels = [labels[i] for i in keep]
+    inside = np.flatnonzero(within)
+    return IKSolution(
+        q=_readonly(q_all[inside].reshape(-1, robot.dof)),
+        branches=tuple(labels[i] for i in inside),
+        reachable=bool(b.reachable[0]),
+        singular=bool(b.singular[0]),
+        all_q=_readonly(q_all.reshape(-1, robot.dof)),
+        all_branches=tuple(labels),
+        within_limits=_readonly(within),
+        position_error=_readonly(pos[inside]),
+        rotation_error=_readonly(rot[inside]),
+        method=b.method,
+    )

@@ -1,0 +1,68 @@
+"""One scenario run, simulated and recorded; its baseline compared or rewritten."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import replace
+from pathlib import Path
+
+from kinsim.errors import RecordingError
+from kinsim.recording.baseline import Difference, compare_to_baseline
+from kinsim.recording.write import write_recording
+from kinsim.scenario.result import RunData, ScenarioResult
+from kinsim.scenario.run import simulate
+from kinsim.scenario.spec import Scenario
+
+
+def run_scenario(
+    scenario: Scenario,
+    logs: Path | None = Path("logs"),
+    *,
+    spawn: bool = False,
+) -> ScenarioResult:
+    """Run one scenario end to end and write ``logs/<name>.rrd`` (``logs=None``: no file).
+
+    Raises:
+        ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
+        SimulationError: MuJoCo diverged.
+        RecordingError: the recording cannot be written.
+    """
+    start = time.perf_counter()
+    result = simulate(scenario)
+    if logs is None or result.data is None:
+        return result
+    t0 = time.perf_counter()
+    path = write_recording(result.data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
+    now = time.perf_counter()
+    return replace(result, recording=str(path), record_time=now - t0, wall_time=now - start)
+
+
+TIMING_KEYS = ("wall_time", "record_time")
+"""Summary figures a baseline comparison ignores: they differ from run to run."""
+
+
+def _data(result: ScenarioResult) -> RunData:
+    if result.data is None:
+        raise RecordingError(f"{result.name}: the run kept no data to compare or record")
+    return result.data
+
+
+def baseline_differences(result: ScenarioResult, folder: Path) -> list[Difference]:
+    """How a run differs from its committed baseline ``folder/<name>.rrd``; empty if not."""
+    return compare_to_baseline(
+        _data(result), folder / f"{result.name}.rrd", ignore_summary=TIMING_KEYS
+    )
+
+
+def update_baseline(result: ScenarioResult, folder: Path) -> bool:
+    """Rewrite the baseline of a run if it differs (or is missing); True if written.
+
+    Rerun stamps row ids and times into every file: only a baseline that changed is
+    rewritten, so that an unchanged one is not a new binary in the history.
+    """
+    target = folder / f"{result.name}.rrd"
+    if target.is_file() and not baseline_differences(result, folder):
+        return False
+    folder.mkdir(parents=True, exist_ok=True)
+    write_recording(_data(result), target, baseline=True)
+    return True

@@ -1,0 +1,332 @@
+"""A serial kinematic chain: forward kinematics, every DH frame, the geometric Jacobian.
+
+:class:`SerialChain` is the kinematics of a DH table; :class:`kinsim.ik.robot.Robot` adds
+inverse kinematics on top of it (one layer up, so that IK builds on this and not the
+other way round).
+
+Internally every table is brought to the modified convention (an exact regrouping, see
+:meth:`DHTable.to_modified`), so one kernel serves both; frames of a standard-convention
+table are recovered with a constant transform per frame. The kernel works on columns of
+rotation matrices as separate 1-D arrays over the batch ("structure of arrays"), which
+numpy evaluates far faster than stacks of small 4x4 matrix products.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.errors import ShapeError
+from kinsim.model.dh import Convention, DHTable
+from kinsim.model.transforms import FloatArray, exact_cos_sin, x_screw
+from kinsim.model.trig import cos_sin
+
+# Batches are processed in blocks of this many configurations so the working arrays stay
+# in cache and under malloc's mmap threshold (larger temporaries are mapped and unmapped
+# on every call, and the page faults cost more than the arithmetic); larger blocks
+# amortise numpy's per-call overhead.
+_BLOCK = 8192
+
+_Vec = Any  # a 1-D float array over the batch, or a Python float while still constant
+_Frame = tuple[
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+    tuple[_Vec, _Vec, _Vec],
+]
+
+
+def _frame_from_matrix(m: FloatArray) -> _Frame:
+    return tuple(tuple(float(m[r, c]) for r in range(3)) for c in range(4))  # type: ignore[return-value]
+
+
+def _mul(a: _Vec, b: _Vec) -> _Vec:
+    """``a * b`` that keeps exact constants symbolic (0.0 absorbs, 1.0 passes through)."""
+    if isinstance(a, float):
+        if a == 0.0:
+            return 0.0
+        if a == 1.0:
+            return b
+        if a == -1.0:
+            return -b
+    if isinstance(b, float):
+        if b == 0.0:
+            return 0.0
+        if b == 1.0:
+            return a
+        if b == -1.0:
+            return -a
+    return a * b
+
+
+def _add(a: _Vec, b: _Vec) -> _Vec:
+    if isinstance(a, float) and a == 0.0:
+        return b
+    if isinstance(b, float) and b == 0.0:
+        return a
+    return a + b
+
+
+def _sub(a: _Vec, b: _Vec) -> _Vec:
+    if isinstance(b, float) and b == 0.0:
+        return a
+    if isinstance(a, float) and a == 0.0:
+        return -b
+    return a - b
+
+
+def _lincomb(
+    u: tuple[_Vec, _Vec, _Vec], cu: float, v: tuple[_Vec, _Vec, _Vec], cv: float
+) -> tuple[_Vec, _Vec, _Vec]:
+    """``cu*u + cv*v`` component-wise, skipping exact zeros and ones."""
+
+    def one(a: _Vec, b: _Vec) -> _Vec:
+        return _add(_mul(a, cu), _mul(b, cv))
+
+    return (one(u[0], v[0]), one(u[1], v[1]), one(u[2], v[2]))
+
+
+def _apply_fixed(frame: _Frame, m: FloatArray) -> _Frame:
+    """``frame @ m`` for a constant 4x4 transform ``m``."""
+    x, y, z, p = frame
+
+    def col(c0: float, c1: float, c2: float) -> tuple[_Vec, _Vec, _Vec]:
+        out = []
+        for k in range(3):
+            acc: _Vec = 0.0
+            for coef, axis in ((c0, x), (c1, y), (c2, z)):
+                acc = _add(acc, _mul(axis[k], coef))
+            out.append(acc)
+        return (out[0], out[1], out[2])
+
+    nx = col(m[0, 0], m[1, 0], m[2, 0])
+    ny = col(m[0, 1], m[1, 1], m[2, 1])
+    nz = col(m[0, 2], m[1, 2], m[2, 2])
+    dp = col(m[0, 3], m[1, 3], m[2, 3])
+    np_ = (_add(p[0], dp[0]), _add(p[1], dp[1]), _add(p[2], dp[2]))
+    return (nx, ny, nz, np_)
+
+
+class SerialChain:
+    """The kinematics of a serial robot described by a DH table.
+
+    Attributes:
+        table: The DH table as written (its own convention).
+        name: Robot name.
+        dof: Number of joints.
+        joint_types: e.g. ``"RRRRRR"``; ``"P"`` marks a prismatic joint.
+        joint_names: Joint names base to tip.
+        limits: ``(dof, 2)`` read-only array of joint limits [rad] or strokes [m].
+    """
+
+    def __init__(self, table: DHTable, source: Path | None = None) -> None:
+        self.table = table
+        self.source = source
+        self.name = table.name
+        self.dof = table.dof
+        self.joint_types = table.joint_types
+        self.joint_names = table.joint_names
+        limits = np.array([[r.lower, r.upper] for r in table.rows], dtype=float)
+        limits.setflags(write=False)
+        self.limits = limits
+        prismatic = np.array([r.is_prismatic for r in table.rows])
+        prismatic.setflags(write=False)
+        self.prismatic = prismatic
+        self._modified = table.to_modified()
+        rows = self._modified.rows
+        self._links = [(*exact_cos_sin(r.alpha), r.a, r.d, r.theta, r.is_prismatic) for r in rows]
+        self._base = self._modified.base.matrix
+        self._tool = self._modified.tool.matrix
+        self._base_identity = self._modified.base.is_identity
+        self._tool_identity = self._modified.tool.is_identity
+        # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
+        self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
+        if table.convention is Convention.STANDARD:
+            for k, r in enumerate(table.rows, start=1):
+                if r.a != 0.0 or r.alpha != 0.0:
+                    self._frame_post[k] = x_screw(r.alpha, r.a)
+
+    def __repr__(self) -> str:
+        kind = type(self).__name__
+        return f"{kind}({self.name!r}, dof={self.dof}, joint_types={self.joint_types!r})"
+
+    # -----------------------------------------------------------------------------------
+    # Batched kinematics
+
+    def _q(self, q: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
+        arr = np.asarray(q, dtype=float)
+        if arr.ndim == 0 or arr.shape[-1] != self.dof:
+            raise ShapeError("q", f"(..., {self.dof}) for {self.name}", arr.shape)
+        batch = arr.shape[:-1]
+        return arr.reshape(-1, self.dof), batch
+
+    def _chain(self, qt: FloatArray, keep: bool) -> list[_Frame]:
+        """Walk the modified-DH chain for a block; ``qt`` is ``(dof, B)``.
+
+        Returns frames 0..n (``keep``) or only frame n, each as columns x, y, z, p.
+        Components that are still exact constants (0.0, 1.0) stay Python floats and cost
+        nothing, which spares most of the work of the first joints.
+        """
+        frame: _Frame = _frame_from_matrix(self._base)
+        frames = [frame]
+        for i, (ca, sa, a, d, theta, prismatic) in enumerate(self._links):
+            x, y, z, p = frame
+            if a != 0.0:
+                p = (
+                    _add(p[0], _mul(x[0], a)),
+                    _add(p[1], _mul(x[1], a)),
+                    _add(p[2], _mul(x[2], a)),
+                )
+            u = _lincomb(y, ca, z, sa)
+            w = _lincomb(y, -sa, z, ca)
+            ct: _Vec
+            st: _Vec
+            if prismatic:
+                ct, st = exact_cos_sin(theta)
+                dd: _Vec = qt[i] + d
+            else:
+                ct, st = cos_sin(qt[i] + theta if theta != 0.0 else qt[i])
+                dd = d
+            nx = tuple(_add(_mul(x[j], ct), _mul(u[j], st)) for j in range(3))
+            ny = tuple(_sub(_mul(u[j], ct), _mul(x[j], st)) for j in range(3))
+            if prismatic or dd != 0.0:
+                p = (
+                    _add(p[0], _mul(w[0], dd)),
+                    _add(p[1], _mul(w[1], dd)),
+                    _add(p[2], _mul(w[2], dd)),
+                )
+            frame = (nx, ny, w, p)  # type: ignore[assignment]
+            if keep:
+                frames.append(frame)
+        return frames if keep else [frame]
+
+    @staticmethod
+    def _write(out: FloatArray, frame: _Frame) -> None:
+        """Write a frame's columns into ``out[..., 4, 4]`` (already holding [0 0 0 1])."""
+        for c in range(4):
+            for r in range(3):
+                out[:, r, c] = frame[c][r]
+
+    def fk(self, q: ArrayLike) -> FloatArray:
+        """Tool pose in the world frame, ``world_T_tool``.
+
+        Args:
+            q: Joint variables ``(..., dof)`` [rad for R, m for P].
+
+        Returns:
+            ``(..., 4, 4)`` homogeneous transforms.
+        """
+        flat, batch = self._q(q)
+        n = flat.shape[0]
+        out = np.empty((n, 4, 4))
+        out[:, 3, :3] = 0.0
+        out[:, 3, 3] = 1.0
+        qt = np.ascontiguousarray(flat.T)
+        for s in range(0, n, _BLOCK):
+            (frame,) = self._chain(qt[:, s : s + _BLOCK], keep=False)
+            if not self._tool_identity:
+                frame = _apply_fixed(frame, self._tool)
+            self._write(out[s : s + _BLOCK], frame)
+        return out.reshape(batch + (4, 4))
+
+    def fk_all(self, q: ArrayLike) -> FloatArray:
+        """Every DH frame 0..n in the world frame (frame 0 is the base frame).
+
+        Frames follow the table's own convention: for a standard table frame *k* sits at
+        the end of link *k*; for a modified table at joint *k*.
+
+        Returns:
+            ``(..., dof + 1, 4, 4)`` homogeneous transforms.
+        """
+        flat, batch = self._q(q)
+        n = flat.shape[0]
+        out = np.empty((n, self.dof + 1, 4, 4))
+        out[:, :, 3, :3] = 0.0
+        out[:, :, 3, 3] = 1.0
+        qt = np.ascontiguousarray(flat.T)
+        for s in range(0, n, _BLOCK):
+            frames = self._chain(qt[:, s : s + _BLOCK], keep=True)
+            for k, frame in enumerate(frames):
+                post = self._frame_post[k]
+                if post is not None:
+                    frame = _apply_fixed(frame, post)
+                self._write(out[s : s + _BLOCK, k], frame)
+        return out.reshape(batch + (self.dof + 1, 4, 4))
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Geometric Jacobian at the tool point, in the world frame.
+
+        Rows are ``[vx vy vz wx wy wz]``: the tool point's linear velocity [m/s] and the
+        tool's angular velocity [rad/s] per unit joint rate.
+
+        Returns:
+            ``(..., 6, dof)``.
+        """
+        return self._jacobian(q, with_pose=False)[1]
+
+    def fk_jacobian(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """``(fk(q), jacobian(q))`` from one walk of the chain (what Newton-type IK needs).
+
+        Returns:
+            ``(..., 4, 4)`` tool poses and ``(..., 6, dof)`` Jacobians.
+        """
+        pose, jac = self._jacobian(q, with_pose=True)
+        assert pose is not None
+        return pose, jac
+
+    def _jacobian(self, q: ArrayLike, with_pose: bool) -> tuple[FloatArray | None, FloatArray]:
+        flat, batch = self._q(q)
+        n = flat.shape[0]
+        out = np.zeros((n, 6, self.dof))
+        pose = None
+        if with_pose:
+            pose = np.empty((n, 4, 4))
+            pose[:, 3, :3] = 0.0
+            pose[:, 3, 3] = 1.0
+        qt = np.ascontiguousarray(flat.T)
+        for s in range(0, n, _BLOCK):
+            blk = out[s : s + _BLOCK]
+            frames = self._chain(qt[:, s : s + _BLOCK], keep=True)
+            tip = frames[-1]
+            if not self._tool_identity:
+                tip = _apply_fixed(tip, self._tool)
+            if pose is not None:
+                self._write(pose[s : s + _BLOCK], tip)
+            pt = tip[3]
+            for j in range(self.dof):
+                z, o = frames[j + 1][2], frames[j + 1][3]
+                if self._links[j][5]:
+                    blk[:, 0, j], blk[:, 1, j], blk[:, 2, j] = z
+                    continue
+                rx, ry, rz = pt[0] - o[0], pt[1] - o[1], pt[2] - o[2]
+                blk[:, 0, j] = z[1] * rz - z[2] * ry
+                blk[:, 1, j] = z[2] * rx - z[0] * rz
+                blk[:, 2, j] = z[0] * ry - z[1] * rx
+                blk[:, 3, j], blk[:, 4, j], blk[:, 5, j] = z
+        jac = out.reshape(batch + (6, self.dof))
+        return (None if pose is None else pose.reshape(batch + (4, 4))), jac
+
+    # -----------------------------------------------------------------------------------
+    # Limits and IK
+
+    def within_limits(self, q: ArrayLike, tol: float = 0.0) -> np.ndarray:
+        """Boolean ``(...)``: every joint of ``q`` within its limits (``tol`` of slack)."""
+        flat, batch = self._q(q)
+        inside = (flat >= self.limits[:, 0] - tol) & (flat <= self.limits[:, 1] + tol)
+        return np.all(inside, axis=-1).reshape(batch)
+
+    def random_q(self, n: int, rng: np.random.Generator) -> FloatArray:
+        """``(n, dof)`` configurations drawn uniformly within the joint limits."""
+        return rng.uniform(self.limits[:, 0], self.limits[:, 1], size=(n, self.dof))
+
+    def manipulability(self, q: ArrayLike) -> FloatArray:
+        """Yoshikawa's measure ``(...)``: the product of the Jacobian's singular values."""
+        return manipulability(self.jacobian(q))
+
+
+def manipulability(jac: FloatArray) -> FloatArray:
+    """Yoshikawa's measure of Jacobians ``(..., 6, n)``: the product of their singular values."""
+    return np.prod(np.linalg.svd(jac, compute_uv=False), axis=-1)

@@ -1,0 +1,159 @@
+"""One protocol for everything kinsim moves: serial arms and closed chains alike.
+
+A :class:`Mechanism` says what a path moves (its :class:`Task`: a tool pose, a point in a
+plane, a body pose in a plane), what a solver returns for a path (configurations, one
+column per branch), which joints are actuated (the commands), and the forward map from
+commands back to the task. The scenario runner, the simulator, ``kinsim check``, the
+recorder and the baselines work through this protocol only; the MuJoCo side of each kind
+lives in :mod:`kinsim.physics.rigs`.
+
+Targets and outputs are ``(T, 4, 4)`` transforms in the mechanism's task frame
+(``task_frame`` maps it into the world): a point in a plane is a pose with the identity
+rotation, a planar body pose ``(x, y, phi)`` is ``Rz(phi)`` at ``(x, y, 0)``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from enum import Enum
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.model.transforms import FloatArray
+
+
+class Task(str, Enum):
+    """What a mechanism's path prescribes."""
+
+    POSE = "pose"
+    """A tool pose ``world_T_tool`` (serial arms)."""
+    POINT = "point"
+    """A point ``(x, y)`` [m] in the mechanism's plane (the five-bar's end point)."""
+    PLANAR_POSE = "planar_pose"
+    """A body pose ``(x, y, phi)`` [m, m, rad] in the mechanism's plane (the quadruped)."""
+
+    @property
+    def dimension(self) -> int:
+        """Number of coordinates of a target: 6 for a pose, 2 for a point, 3 for a body."""
+        return {"pose": 6, "point": 2, "planar_pose": 3}[self.value]
+
+
+@dataclass(frozen=True)
+class PathSolutions:
+    """Every admissible solution of each target of a path.
+
+    Attributes:
+        q: ``(T, K, m)`` configurations (0.0 where not valid).
+        valid: ``(T, K)`` bool: the solution exists and is admissible (limits, assembly).
+        labels: ``K`` branch labels; with ``ordered`` column ``k`` is branch ``labels[k]``
+            at every sample.
+        ordered: True when the columns are branches (closed forms); False for one numeric
+            track.
+    """
+
+    q: FloatArray
+    valid: np.ndarray
+    labels: tuple[str, ...]
+    ordered: bool
+
+
+class Mechanism(Protocol):
+    """What every mechanism offers the stages above the model (see the module docstring)."""
+
+    @property
+    def name(self) -> str:
+        """Model name."""
+
+    @property
+    def kind(self) -> str:
+        """``"serial"``, ``"fivebar"`` or ``"quadruped"``: the ``kind`` of its model file."""
+
+    @property
+    def description(self) -> str:
+        """One line about the model."""
+
+    @property
+    def task(self) -> Task:
+        """What a path of this mechanism prescribes."""
+
+    @property
+    def task_frame(self) -> FloatArray:
+        """``world_T_task`` (4x4): where targets and outputs live in the world."""
+
+    @property
+    def actuated_names(self) -> tuple[str, ...]:
+        """The driven joints, in command order."""
+
+    @property
+    def config_names(self) -> tuple[str, ...]:
+        """Coordinates of a configuration (what path following compares)."""
+
+    @property
+    def config_prismatic(self) -> np.ndarray:
+        """``(m,)`` bool: configuration coordinates that are lengths [m], not angles."""
+
+    @property
+    def mobility(self) -> int:
+        """Degrees of freedom of the mechanism."""
+
+    @property
+    def joint_types(self) -> str:
+        """e.g. ``"RRPRRR"``; ``"closed"`` for a closed chain."""
+
+    @property
+    def convention(self) -> str:
+        """``"modified"`` or ``"standard"`` (DH) or ``"linkage"``."""
+
+    @property
+    def branch_labels(self) -> tuple[str, ...]:
+        """Labels of the solver's branch columns; empty when they are not branches."""
+
+    @property
+    def start_note(self) -> str:
+        """A format string for the branch a run starts on (``""``: none is reported)."""
+
+    def home_config(self) -> FloatArray:
+        """``(m,)`` the configuration a path starts nearest to, by default."""
+
+    def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
+        """Every admissible solution of targets ``(T, 4, 4)``; ``ref`` is where the path
+        starts (numeric solvers follow it)."""
+
+    def every_solution(
+        self, target: FloatArray, ref: FloatArray
+    ) -> tuple[FloatArray, tuple[str, ...]]:
+        """``(k, m)`` every admissible solution of one target, nearest to ``ref`` first,
+        and their labels."""
+
+    def commands(self, config: FloatArray) -> FloatArray:
+        """Actuated joint values ``(..., nact)`` of configurations ``(..., m)``."""
+
+    def output(self, commands: FloatArray) -> FloatArray:
+        """The forward map: ``(T, 4, 4)`` task-frame output of commands ``(T, nact)``
+        (NaN where the mechanism cannot be assembled)."""
+
+    def singularity(self, config: FloatArray) -> FloatArray:
+        """``(T,)`` distance from singularity (0 at a singular configuration)."""
+
+
+def planar_poses(xy: ArrayLike, phi: ArrayLike | None = None) -> FloatArray:
+    """``(T, 4, 4)`` poses in a plane: ``Rz(phi)`` at ``(x, y, 0)``; identity rotation when
+    ``phi`` is None."""
+    p = np.asarray(xy, dtype=float)
+    out = np.zeros(p.shape[:-1] + (4, 4))
+    out[..., :2, 3] = p[..., :2]
+    out[..., 2, 2] = out[..., 3, 3] = 1.0
+    if phi is None:
+        out[..., 0, 0] = out[..., 1, 1] = 1.0
+        return out
+    c, s = np.cos(phi), np.sin(phi)
+    out[..., 0, 0], out[..., 0, 1] = c, -s
+    out[..., 1, 0], out[..., 1, 1] = s, c
+    return out
+
+
+def planar_coordinates(poses: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``x, y, phi`` of planar poses ``(T, 4, 4)`` (see :func:`planar_poses`)."""
+    return poses[..., 0, 3], poses[..., 1, 3], np.arctan2(poses[..., 1, 0], poses[..., 0, 0])

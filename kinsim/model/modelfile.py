@@ -1,0 +1,206 @@
+"""Model files (``models/<name>/<name>.toml``): validated into SI-unit model objects.
+
+Every model file has a ``kind``: ``"serial"`` (a DH table; the key may be left out) gives
+a :class:`~kinsim.model.dh.DHTable`, ``"fivebar"`` a :class:`~kinsim.model.fivebar.FiveBar`
+and ``"quadruped"`` a :class:`~kinsim.model.quadruped.Quadruped`. Units are converted here,
+once; every mistake raises :class:`~kinsim.errors.ModelFileError` naming the file, the
+field and what was expected.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any
+
+from kinsim.errors import ModelFileError, ParameterError
+from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+from kinsim.model.fields import Fields
+from kinsim.model.fivebar import FiveBar
+from kinsim.model.quadruped import Leg, Quadruped
+
+MODEL_KINDS = ("serial", "fivebar", "quadruped")
+"""The ``kind`` values of a model file."""
+
+Model = DHTable | FiveBar | Quadruped
+
+_TOP_REQUIRED = ("name", "convention", "angle_unit", "length_unit", "joints")
+_TOP_OPTIONAL = ("kind", "base", "tool", "description", "sources")
+_JOINT_REQUIRED = ("type", "alpha", "a", "d", "theta")
+_JOINT_OPTIONAL = ("limits", "name")
+
+
+def parse_any(data: dict[str, Any], path: str | Path) -> Model:
+    """Validate parsed TOML of a model file of any ``kind``."""
+    f = Fields(path, ModelFileError)
+    kind = f.string(data.get("kind", "serial"), "kind", MODEL_KINDS)
+    return parse_model(data, path) if kind == "serial" else parse_linkage(data, path)
+
+
+def read_model(path: str | Path) -> Model:
+    """Read and validate a model file of any ``kind``.
+
+    Raises:
+        ModelFileError: naming the file, the field and what was expected.
+    """
+    return parse_any(Fields(path, ModelFileError).load(), path)
+
+
+def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
+    """Validate parsed TOML of a serial model file and build its :class:`DHTable` in SI units."""
+    f = Fields(path, ModelFileError)
+    f.keys(data, "", _TOP_REQUIRED, _TOP_OPTIONAL)
+    if "kind" in data:
+        f.string(data["kind"], "kind", ["serial"])
+    name = f.string(data["name"], "name")
+    if not name:
+        raise f.fail("name", "expected a non-empty string")
+    convention = Convention(
+        f.string(data["convention"], "convention", [c.value for c in Convention])
+    )
+    angle, length = f.units(data)
+    if "description" in data:
+        f.string(data["description"], "description")
+    if "sources" in data:
+        sources = data["sources"]
+        if not isinstance(sources, list) or not all(isinstance(s, str) for s in sources):
+            raise f.fail("sources", "expected an array of strings")
+
+    rows = []
+    names: dict[str, int] = {}
+    for i, joint in enumerate(f.tables(data["joints"], "joints")):
+        at = f"joints[{i}]"
+        f.keys(joint, at, _JOINT_REQUIRED, _JOINT_OPTIONAL)
+        jtype = JointType(f.string(joint["type"], f"{at}.type", [t.value for t in JointType]))
+        alpha = f.number(joint["alpha"], f"{at}.alpha") * angle
+        a = f.number(joint["a"], f"{at}.a") * length
+        d = f.number(joint["d"], f"{at}.d") * length
+        theta = f.number(joint["theta"], f"{at}.theta") * angle
+        if "limits" in joint:
+            lo, hi = f.interval(joint["limits"], f"{at}.limits")
+            scale = length if jtype is JointType.PRISMATIC else angle
+            lo, hi = lo * scale, hi * scale
+        elif jtype is JointType.PRISMATIC:
+            raise f.fail(
+                f"{at}.limits", "missing; a prismatic joint needs its stroke [lower, upper]"
+            )
+        else:
+            lo, hi = -math.pi, math.pi
+        jname = f.string(joint.get("name", f"joint{i + 1}"), f"{at}.name")
+        if not jname:
+            raise f.fail(f"{at}.name", "expected a non-empty name")
+        if jname in names:
+            raise f.fail(
+                f"{at}.name",
+                f"expected a unique name; {jname!r} is already the name of joints[{names[jname]}]",
+            )
+        names[jname] = i
+        rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname))
+
+    frames = {}
+    for key in ("base", "tool"):
+        frames[key] = Frame()
+        if key in data:
+            t = f.table(data[key], key)
+            f.keys(t, key, (), ("xyz", "rpy"))
+            xyz = [v * length for v in f.vector(t.get("xyz", [0.0, 0.0, 0.0]), f"{key}.xyz", 3)]
+            rpy = [v * angle for v in f.vector(t.get("rpy", [0.0, 0.0, 0.0]), f"{key}.rpy", 3)]
+            frames[key] = Frame.from_xyz_rpy(xyz, rpy)
+    return DHTable(
+        name=name,
+        convention=convention,
+        rows=tuple(rows),
+        base=frames["base"],
+        tool=frames["tool"],
+        description=str(data.get("description", "")),
+    )
+
+
+def load_model_file(path: str | Path) -> DHTable:
+    """Read and validate a serial model ``.toml`` file.
+
+    Raises:
+        ModelFileError: naming the file, the field and what was expected; a closed-chain
+            file is refused here (see :func:`read_model`).
+    """
+    model = read_model(path)
+    if not isinstance(model, DHTable):
+        raise ModelFileError(path, "kind", f"expected a serial robot, got {model.kind!r}")
+    return model
+
+
+def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped:
+    """Validate parsed TOML of a closed-chain model file and build it in SI units."""
+    f = Fields(path, ModelFileError)
+    if "kind" not in data:
+        raise f.fail("kind", 'missing; expected "fivebar" or "quadruped"')
+    kind = f.string(data["kind"], "kind", ["fivebar", "quadruped"])
+    common = ("kind", "name", "angle_unit", "length_unit")
+    if kind == "fivebar":
+        f.keys(data, "", (*common, "links", "home"), ("description",))
+    else:
+        f.keys(data, "", (*common, "rear", "front", "home"), ("description",))
+    name = f.string(data["name"], "name")
+    if not name:
+        raise f.fail("name", "expected a non-empty string")
+    angle, length = f.units(data)
+    description = f.string(data.get("description", ""), "description")
+    if kind == "fivebar":
+        links = f.table(data["links"], "links")
+        f.keys(links, "links", ("l1", "l2", "l3", "l4", "l5", "d"), ())
+        lv = {k: f.number(links[k], f"links.{k}", positive=k != "d") * length for k in links}
+        home = f.table(data["home"], "home")
+        f.keys(home, "home", ("t1", "t3"), ("mode",))
+        mode = f.string(home.get("mode", "+"), "home.mode", ["+", "-"])
+        fb = FiveBar(
+            name=name,
+            l1=lv["l1"],
+            l2=lv["l2"],
+            l3=lv["l3"],
+            l4=lv["l4"],
+            l5=lv["l5"],
+            d=lv["d"],
+            home=(f.number(home["t1"], "home.t1") * angle, f.number(home["t3"], "home.t3") * angle),
+            home_mode=mode,
+            description=description,
+        )
+        try:
+            fb.home_angles()
+        except ParameterError:
+            raise f.fail(
+                "home", "the home angles cannot be assembled (the loop does not close)"
+            ) from None
+        return fb
+    legs = []
+    for key in ("rear", "front"):
+        t = f.table(data[key], key)
+        f.keys(t, key, ("hip", "foot", "thigh", "shank"), ("knee",))
+        legs.append(
+            Leg(
+                hip=_point(f, t["hip"], f"{key}.hip", length),
+                foot=_point(f, t["foot"], f"{key}.foot", length),
+                thigh=f.number(t["thigh"], f"{key}.thigh", positive=True) * length,
+                shank=f.number(t["shank"], f"{key}.shank", positive=True) * length,
+                knee=f.string(t.get("knee", "+"), f"{key}.knee", ["+", "-"]),
+            )
+        )
+    home = f.table(data["home"], "home")
+    f.keys(home, "home", ("body",), ())
+    bx, by, bphi = f.vector(home["body"], "home.body", 3)
+    qd = Quadruped(
+        name=name,
+        rear=legs[0],
+        front=legs[1],
+        home=(bx * length, by * length, bphi * angle),
+        description=description,
+    )
+    try:
+        qd.home_angles()
+    except ParameterError:
+        raise f.fail("home.body", "the feet cannot be reached from this body pose") from None
+    return qd
+
+
+def _point(f: Fields, value: Any, field: str, length: float) -> tuple[float, float]:
+    x, y = f.vector(value, field, 2)
+    return (x * length, y * length)

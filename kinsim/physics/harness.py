@@ -1,0 +1,371 @@
+"""One simulation harness for every mechanism: drive the servos, step, read back.
+
+:class:`Simulation` builds a mechanism's MJCF through its rig (:mod:`kinsim.physics.rigs`),
+adds obstacles, compiles it once, and offers :meth:`Simulation.run` (one physics step per
+command sample, returning a :class:`~kinsim.physics.rig.SimTrace`),
+:meth:`Simulation.run_many` (many command trajectories at once), and, for joint vectors of
+the model's joints, :meth:`Simulation.kinematics` (site poses, no dynamics) and
+:meth:`Simulation.collisions` (contact with an obstacle, or self-contact between links).
+The kinematic and collision variants of the model are compiled on first use.
+
+Servo and feed-forward (the documented choice): each actuated joint has one MuJoCo
+``position`` actuator, ``force = kp (ctrl - q) - kv qdot`` with ``ctrl = q_cmd``. A bare
+position servo lags its command by about ``kv qd / kp``; so, with
+``SimSettings.feedforward``, the generalised force ``kv qd_cmd + M_jj qdd_cmd`` is applied
+as ``qfrc_applied`` (``M_jj`` the inertia the model builder tuned the servo for, ``kv`` the
+compiled damping; ``qd_cmd`` given or differentiated from ``q_cmd``, ``qdd_cmd``
+differentiated). Together with the actuator this is a PD law on position *and* velocity
+setpoints with an inertial feed-forward; gravity is cancelled by ``gravcomp``.
+
+Simulated time starts on the commands (the rig's initial state), one physics step per
+sample; commands must be smooth when the feed-forward is on (they are differentiated).
+Measured: PUMA 560, 0.5 rad sines at 0.5 Hz on all joints, gravity on, default settings:
+tool within 0.19 mm of FK of the commands after 0.2 s (1 ms step, servo bandwidth 20 Hz);
+without the feed-forward 26 mm.
+
+Collisions: the dynamics model lets links touch the world (obstacles, floor) but not each
+other; :meth:`Simulation.collisions` uses a copy where every collision capsule meets every
+other one, except parent-child pairs and links joined only through bodies without
+collision geometry. Short links (under 2.5 radii) carry no collision geometry.
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.errors import SettingsError, ShapeError, SimulationError
+from kinsim.model.mechanism import Mechanism
+from kinsim.model.transforms import FloatArray, homogeneous, matrix_to_quat, rpy_to_matrix
+from kinsim.physics.engine import batch, mujoco
+from kinsim.physics.rig import SimTrace
+from kinsim.physics.rigs import rig_for
+from kinsim.physics.rollout import rollout
+from kinsim.physics.settings import Obstacle, SimSettings
+from kinsim.physics.xml import to_xml
+
+__all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
+
+
+def _add_obstacles(
+    root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = False, self_contact: bool = False
+) -> None:
+    """Obstacle geoms in the world body.
+
+    With ``box_meshes`` a box becomes a convex mesh of its eight corners: MuJoCo's
+    dedicated capsule-box test misses a capsule that pierces a thin box with both ends
+    outside it, while the general convex (mesh) test finds the overlap. With
+    ``self_contact`` the obstacles use the collision-query masks (contype = conaffinity = 1).
+    """
+    names: set[str] = set()
+    for ob in obstacles:
+        if ob.name in names:
+            raise SettingsError("Obstacle.name", f"expected unique names, got {ob.name!r} twice")
+        names.add(ob.name)
+        quat = matrix_to_quat(rpy_to_matrix(np.array(ob.rpy)))
+        shape: dict[str, Any] = {"type": ob.kind, "size": list(ob.size)}
+        if box_meshes and ob.kind == "box":
+            corners = (
+                np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, -1).T
+            )
+            mesh = root.asset.add(
+                "mesh", name=f"obstacle_{ob.name}", vertex=(corners * ob.size).ravel().tolist()
+            )
+            shape = {"type": "mesh", "mesh": mesh}
+        root.worldbody.add(
+            "geom",
+            name=f"obstacle_{ob.name}",
+            **shape,
+            pos=list(ob.pos),
+            quat=[float(v) for v in quat],
+            contype=1,
+            conaffinity=1 if self_contact else 2,
+            rgba=[0.8, 0.2, 0.2, 0.5],
+        )
+
+
+def _poses(xpos: FloatArray, xmat: FloatArray) -> FloatArray:
+    """``(..., 3)`` positions and ``(..., 9)`` row-major rotations to ``(..., 4, 4)``."""
+    return homogeneous(xmat.reshape((*xmat.shape[:-1], 3, 3)), xpos)
+
+
+class Simulation:
+    """A compiled MuJoCo model of a mechanism, its servos, and optional obstacles.
+
+    Attributes:
+        mechanism: The mechanism (a :class:`~kinsim.ik.robot.Robot`, a five-bar, ...).
+        rig: Its MuJoCo side.
+        settings: Physics settings.
+        obstacles: The obstacles in the model.
+        model: ``mujoco.MjModel`` used for dynamics.
+        data: ``mujoco.MjData``; holds the last state after :meth:`run`.
+        joint_names: Every joint of the model; ``actuated_names``: the driven ones.
+        site_names, body_names: What a trace records.
+        kv: ``(nact,)`` compiled servo damping [N m s/rad or N s/m].
+        inertia: ``(nact,)`` the inertia each servo was tuned for.
+        xml: The model text.
+    """
+
+    def __init__(
+        self,
+        mechanism: Mechanism,
+        settings: SimSettings | None = None,
+        obstacles: Sequence[Obstacle] = (),
+    ) -> None:
+        self.mechanism = mechanism
+        self.rig = rig_for(mechanism)
+        self.settings = settings if settings is not None else self.rig.default_settings
+        self.obstacles = tuple(obstacles)
+        built = self.rig.build(self.settings)
+        # The collision variant starts from the same root, without the dynamics obstacles.
+        self._root = copy.deepcopy(built.root)
+        _add_obstacles(built.root, self.obstacles)
+        self.xml = to_xml(built.root)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self.joint_names = tuple(m.joint(j).name for j in range(m.njnt))
+        self.actuated_names = tuple(built.servos.joints)
+        sites, bodies = self.rig.recorded(m)
+        self.site_names, self.body_names = tuple(sites), tuple(bodies)
+        self._site_ids = np.array([m.site(s).id for s in sites], dtype=int)
+        self._body_ids = np.array([m.body(b).id for b in bodies], dtype=int)
+        self._qadr = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.joint_names])
+        self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
+        self._act_q = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.actuated_names])
+        self._act_v = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.actuated_names])
+        # kp and kv per actuator as compiled: force = kp (ctrl - q) - kv qdot.
+        self.kp = m.actuator_gainprm[:, 0].copy()
+        self.kv = -m.actuator_biasprm[:, 2].copy()
+        self.inertia = np.asarray(built.servos.inertia, dtype=float)
+        self._variants: dict[str, Any] = {}
+        self._batches: dict[tuple[str, int], Any] = {}
+
+    # -----------------------------------------------------------------------------------
+
+    def _variant(self, which: str) -> Any:
+        """The dynamics model, or (compiled on first use) a copy for kinematics only
+        (contacts off) or for collision checks."""
+        if which == "dyn":
+            return self.model
+        found = self._variants.get(which)
+        if found is None:
+            if which == "kin":
+                found = copy.copy(self.model)
+                found.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+            else:
+                found = mujoco.MjModel.from_xml_string(self._collision_xml())
+            self._variants[which] = found
+        return found
+
+    def _collision_xml(self) -> str:
+        """Every collision geom meets every other one, obstacles included.
+
+        Set in the XML: MuJoCo's broad phase also filters by per-body masks compiled from
+        the geoms. Parent-child pairs stay filtered by MuJoCo, and the capsules are
+        shortened at joints, so a contact means links that are not neighbours overlap, or
+        a link touches an obstacle.
+        """
+        root = copy.deepcopy(self._root)
+        col_class = root.find("default", "collision")
+        if col_class is not None:
+            col_class.geom.contype = 1
+            col_class.geom.conaffinity = 1
+        _add_obstacles(root, self.obstacles, box_meshes=True, self_contact=True)
+        return to_xml(root)
+
+    def _batch(self, which: str, nsim: int) -> Any:
+        key = (which, nsim)
+        b = self._batches.get(key)
+        if b is None:
+            b = batch.Batch(self._variant(which), nsim=nsim, nthread=0)
+            # Outputs must be bound before a call to be filled by it.
+            for name in ("site_xpos", "site_xmat", "xpos", "xmat", "ncon"):
+                b.bind(name)
+            if len(self._batches) > 8:
+                self._batches.clear()
+            self._batches[key] = b
+        return b
+
+    def _q_batch(self, q: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
+        arr = np.asarray(q, dtype=float)
+        n = len(self.joint_names)
+        if arr.ndim == 0 or arr.shape[-1] != n:
+            raise ShapeError("q", f"(..., {n})", arr.shape)
+        return arr.reshape(-1, n), arr.shape[:-1]
+
+    def kinematics(self, q: ArrayLike) -> FloatArray:
+        """Site poses of joint vectors, by MuJoCo's kinematics (no dynamics).
+
+        Args:
+            q: ``(..., njoint)`` positions of the model's joints [rad, m].
+
+        Returns:
+            ``(..., nsite, 4, 4)`` ``world_T_site`` in ``site_names`` order.
+        """
+        flat, shape = self._q_batch(q)
+        b = self._batch("kin", flat.shape[0])
+        b.bind("qpos")[:, self._qadr] = flat
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        xpos = b.bind("site_xpos")[:, self._site_ids]
+        xmat = b.bind("site_xmat")[:, self._site_ids]
+        return _poses(xpos, xmat).reshape((*shape, len(self.site_names), 4, 4))
+
+    def collisions(self, q: ArrayLike) -> np.ndarray:
+        """Whether each joint vector touches an obstacle or itself.
+
+        Self-contact counts between links that are not parent and child.
+
+        Args:
+            q: ``(..., njoint)`` positions of the model's joints.
+
+        Returns:
+            ``(...)`` bool.
+        """
+        flat, shape = self._q_batch(q)
+        b = self._batch("col", flat.shape[0])
+        b.bind("qpos")[:, self._qadr] = flat
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        return np.asarray(b.bind("ncon") > 0).reshape(shape)
+
+    # -----------------------------------------------------------------------------------
+
+    def feedforward(
+        self, time: FloatArray, q_cmd: FloatArray, qd_cmd: FloatArray | None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Velocity setpoints and the feed-forward force ``kv qd + M_jj qdd`` per sample."""
+        # Commands are (..., T, nact): time runs along axis -2.
+        if qd_cmd is None:
+            qd = np.gradient(q_cmd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
+        else:
+            qd = qd_cmd
+        if not self.settings.feedforward:
+            return qd, np.zeros_like(q_cmd)
+        qdd = np.gradient(qd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
+        return qd, self.kv * qd + self.inertia * qdd
+
+    def run(
+        self,
+        time: ArrayLike,
+        q_cmd: ArrayLike,
+        qd_cmd: ArrayLike | None = None,
+        start: ArrayLike | None = None,
+    ) -> SimTrace:
+        """Simulate the servos tracking commands, one physics step per sample.
+
+        The state starts on the commands (the rig's initial state; ``start`` is the first
+        target, ``(4, 4)``, where the commands do not fix the state); the command of
+        sample ``k`` acts during the step from ``time[k]`` to ``time[k + 1]``. Afterwards
+        :attr:`data` holds the state of the last sample, kinematics up to date.
+
+        With ``SimSettings.feedforward`` the commands must be smooth (they are
+        differentiated); for step commands turn the feed-forward off.
+
+        Args:
+            time: ``(T,)`` sample times [s], ``time[k] = time[0] + k * timestep``.
+            q_cmd: ``(T, nact)`` commands of the actuated joints [rad, m].
+            qd_cmd: ``(T, nact)`` velocity setpoints [rad/s, m/s]; differentiated from
+                ``q_cmd`` when not given.
+            start: ``(4, 4)`` the first target, in the mechanism's task frame.
+
+        Returns:
+            The recorded trace.
+
+        Raises:
+            SimulationError: MuJoCo warned (divergence); names the time and the joint.
+        """
+        q = np.asarray(q_cmd, dtype=float)
+        qd = None if qd_cmd is None else np.asarray(qd_cmd, dtype=float)
+        nact = len(self.actuated_names)
+        if q.ndim != 2:
+            raise ShapeError("q_cmd", f"(T, {nact})", q.shape)
+        if qd is not None and qd.ndim != 2:
+            raise ShapeError("qd_cmd", f"(T, {nact})", qd.shape)
+        first = None if start is None else np.asarray(start, dtype=float)[None]
+        return self.run_many(time, q[None], None if qd is None else qd[None], first)[0]
+
+    def run_many(
+        self,
+        time: ArrayLike,
+        commands: ArrayLike,
+        velocities: ArrayLike | None = None,
+        start: ArrayLike | None = None,
+    ) -> list[SimTrace]:
+        """Simulate many command trajectories at once, on a thread pool (:mod:`mujoco.batch`).
+
+        Args:
+            time: ``(T,)`` sample times [s], shared by all trajectories.
+            commands: ``(B, T, nact)`` commands of the actuated joints.
+            velocities: ``(B, T, nact)`` velocity setpoints, or None.
+            start: ``(B, 4, 4)`` first targets (see :meth:`run`), or None.
+
+        Returns:
+            One trace per trajectory; :attr:`data` holds trajectory 0's last state.
+
+        Raises:
+            SimulationError: a simulation diverged; names the time and the joint.
+        """
+        t = np.asarray(time, dtype=float)
+        nact = len(self.actuated_names)
+        if t.ndim != 1 or t.size == 0:
+            raise ShapeError("time", "(T,) with T >= 1", t.shape)
+        n = t.size
+        q = np.asarray(commands, dtype=float)
+        if q.ndim != 3 or q.shape[1:] != (n, nact) or q.shape[0] == 0:
+            raise ShapeError("q_cmd", f"(B, {n}, {nact})", q.shape)
+        nsim = q.shape[0]
+        qd_in = None
+        if velocities is not None:
+            qd_in = np.asarray(velocities, dtype=float)
+            if qd_in.shape != q.shape:
+                raise ShapeError("qd_cmd", str(q.shape), qd_in.shape)
+        dt = self.settings.timestep
+        if n > 1 and not np.allclose(np.diff(t), dt, rtol=1e-9, atol=1e-12):
+            raise SettingsError(
+                "SimSettings.timestep", f"time samples must be {dt} s apart (one step each)"
+            )
+        if not (np.all(np.isfinite(q)) and (qd_in is None or np.all(np.isfinite(qd_in)))):
+            raise SimulationError("commands are not finite", float(t[0]))
+        qd, ff = self.feedforward(t, q, qd_in)
+        first = None if start is None else np.asarray(start, dtype=float)
+
+        m = self.model
+        b = self._batch("dyn", nsim)
+        qpos0, qvel0 = self.rig.initial_state(m, q[:, 0], qd[:, 0], first)
+        qfrc = np.zeros((nsim, n, m.nv))
+        qfrc[:, :, self._act_v] = ff
+        out = rollout(b, t, dt, qpos0, qvel0, q, qfrc, self._site_ids, self._body_ids)
+        self._sync_data(b, q[0, -1], ff[0, -1])
+        qpos = out.qpos[:, :, self._qadr]
+        qvel = out.qvel[:, :, self._vadr]
+        act = out.qpos[:, :, self._act_q]
+        return [
+            SimTrace(
+                time=t.copy(),
+                qpos=qpos[i],
+                qvel=qvel[i],
+                actuated=act[i],
+                ctrl=q[i].copy(),
+                qfrc_feedforward=ff[i],
+                site_poses=out.site_poses[i],
+                body_poses=out.body_poses[i],
+                joint_names=self.joint_names,
+                actuated_names=self.actuated_names,
+                site_names=self.site_names,
+                body_names=self.body_names,
+            )
+            for i in range(nsim)
+        ]
+
+    def _sync_data(self, b: Any, ctrl: FloatArray, ff: FloatArray) -> None:
+        """Put the batch's final state into ``self.data``, with its last command, forward."""
+        spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
+        mujoco.mj_setState(self.model, self.data, np.asarray(b.state[0]), spec)
+        self.data.ctrl[:] = ctrl
+        self.data.qfrc_applied[:] = 0.0
+        self.data.qfrc_applied[self._act_v] = ff
+        mujoco.mj_forward(self.model, self.data)

@@ -1,0 +1,216 @@
+"""The lecture's closed chains as MuJoCo models (MJCF): the five-bar and the quadruped.
+
+Geometry comes from :mod:`kinsim.model.fivebar` and :mod:`kinsim.model.quadruped`.
+
+**Five-bar** (``models/fivebar/fivebar.xml``): in the world x-y plane, hinges on z. The
+left chain is ``crank_left`` (hinge ``t1`` at O, absolute angle) and ``coupler_left``
+(hinge ``b`` at B, reading ``t2 - t1``) with sites ``A`` and ``E``; the right chain is
+``crank_right`` (hinge ``t3`` at D) and ``coupler_right`` (hinge ``c`` at C, ``t4 - t3``)
+with site ``A_right``. ``<equality><connect site1="A" site2="A_right"/>`` closes the loop
+at A. Position actuators drive ``t1`` and ``t3`` (the actuated angles).
+
+**Quadruped** (``models/doggy/doggy.xml``): the lecture's x-y plane (y up) is mapped onto
+the world x-z plane by the body ``plane`` (``Rx(90 deg)``), so gravity acts along the
+lecture's -y. The ``torso`` is a planar floating body (slides ``x_B``, ``y_B``, hinge
+``phi_B``: qpos is the lecture's body pose). Each leg is a thigh (hip hinge, relative to
+the body) and a shank (knee hinge, relative to the thigh) whose tip site ``*_foot`` is
+pinned by a ``connect`` equality to a ground site ``*_ground`` at the fixed foot point.
+Position actuators drive ``theta_1 .. theta_4`` (hips and knees), the joints the lecture
+solves for. Every moving body is gravity-compensated, as in the serial robots (without it
+the torso's 2 kg sag about 8 mm against the servos).
+
+Equality constraints use ``solref = (2 timestep, 1)`` (FIELD-NOTES: the default leaves a
+0.2 mm gap) and the default timestep is 0.5 ms.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from kinsim.model.fivebar import FiveBar, fivebar_joint_angles
+from kinsim.model.quadruped import PLANE_QUAT, Quadruped
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.engine import mjcf, mujoco
+from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
+from kinsim.physics.xml import Built, Servos, round_gain, to_xml
+
+RADIUS = 0.012  # link capsule radius [m]
+_DENSITY = 2.0  # link mass per length [kg/m]
+_JOINT_MASS = 0.1  # mass at each joint [kg]
+_ARMATURE = 0.002  # reflected rotor inertia [kg m^2]
+
+
+def _defaults(root: Any, settings: SimSettings) -> None:
+    root.compiler.angle = "radian"
+    root.compiler.autolimits = "true"
+    root.option.timestep = settings.timestep
+    root.option.integrator = settings.integrator
+    root.option.gravity = [0.0, 0.0, -9.81 if settings.gravity else 0.0]
+    d = root.default
+    # Linkage links pass through each other in the plane: no contacts at all.
+    d.geom.contype = 0
+    d.geom.conaffinity = 0
+    d.geom.group = 2
+    d.geom.rgba = [0.75, 0.76, 0.8, 1.0]
+    d.site.size = [RADIUS * 0.6]
+    d.site.group = 4
+    d.site.rgba = [1.0, 0.3, 0.3, 1.0]
+    d.joint.armature = _ARMATURE
+    d.joint.damping = 0.01
+    d.equality.solref = [2.0 * settings.timestep, 1.0]
+
+
+def _bar(body: Any, name: str, length: float) -> None:
+    """A straight link along the body's x axis: capsule, explicit inertial."""
+    m = _DENSITY * length
+    mass = m + _JOINT_MASS
+    com = 0.5 * length * m / mass
+    r2 = RADIUS**2
+    # Rod about its own centre plus the joint mass at x = 0, both moved to the COM.
+    i_perp = m * (3 * r2 + length**2) / 12 + m * (0.5 * length - com) ** 2 + _JOINT_MASS * com**2
+    i_axial = 0.5 * m * r2 + 0.4 * _JOINT_MASS * r2
+    body.add("inertial", pos=[com, 0.0, 0.0], mass=mass, diaginertia=[i_axial, i_perp, i_perp])
+    body.add(
+        "geom", name=f"{name}_geom", type="capsule", size=[RADIUS], fromto=[0, 0, 0, length, 0, 0]
+    )
+
+
+def _servos(
+    root: Any,
+    joints: list[str],
+    settings: SimSettings,
+    home_qpos: FloatArray,
+    loops: list[tuple[str, str]],
+) -> Servos:
+    """Position actuators with ``kp = I w^2``, ``kv = 2 zeta I w`` (see :mod:`kinsim.mjcf`).
+
+    ``I`` is the inertia the actuator feels in the *closed* chain at home: the inverse of
+    the diagonal of ``P = M^-1 - M^-1 J^T (J M^-1 J^T)^+ J M^-1`` (``J`` the loop
+    constraints' Jacobian), so the torso's mass moved through the legs counts.
+    """
+    model = mujoco.MjModel.from_xml_string(to_xml(root))
+    data = mujoco.MjData(model)
+    data.qpos[:] = home_qpos
+    mujoco.mj_forward(model, data)
+    full = np.zeros((model.nv, model.nv))
+    mujoco.mj_fullM(model, data, full)
+    minv = np.linalg.inv(full)
+    rows = []
+    for a, b in loops:
+        ja, jb = np.zeros((3, model.nv)), np.zeros((3, model.nv))
+        mujoco.mj_jacSite(model, data, ja, None, model.site(a).id)
+        mujoco.mj_jacSite(model, data, jb, None, model.site(b).id)
+        rows.append(ja - jb)
+    jac = np.vstack(rows)
+    proj = minv - minv @ jac.T @ np.linalg.pinv(jac @ minv @ jac.T, rcond=1e-10) @ jac @ minv
+    w, zeta = settings.bandwidth, settings.dampratio
+    inertias = []
+    for name in joints:
+        dof = model.jnt_dofadr[model.joint(name).id]
+        inertia = 1.0 / float(proj[dof, dof])
+        inertias.append(inertia)
+        root.actuator.add(
+            "position",
+            name=name,
+            joint=name,
+            kp=round_gain(inertia * w * w),
+            kv=round_gain(2.0 * zeta * inertia * w),
+            ctrllimited="true",
+            ctrlrange=[-math.pi, math.pi],
+        )
+    return Servos(tuple(joints), np.array(inertias))
+
+
+def fivebar_home_qpos(fb: FiveBar) -> FloatArray:
+    """qpos ``(t1, t2 - t1, t3, t4 - t3)`` [rad] of the home pose."""
+    return np.asarray(fivebar_joint_angles(fb.home_angles())[:4], dtype=float)
+
+
+def quadruped_home_qpos(qd: Quadruped) -> FloatArray:
+    """qpos ``(x_B, y_B, phi_B, theta_1 .. theta_4)`` of the home pose."""
+    return np.concatenate([np.array(qd.home, dtype=float), qd.home_angles()])
+
+
+def fivebar_model(fb: FiveBar, settings: SimSettings = LINKAGE_SETTINGS) -> Built:
+    """The five-bar's MJCF (``dm_control.mjcf.RootElement``) and its servos."""
+    root = mjcf.RootElement(model=fb.name)
+    _defaults(root, settings)
+    wb = root.worldbody
+    wb.add("site", name="O", pos=[0.0, 0.0, 0.0])
+    wb.add("site", name="D", pos=[fb.d, 0.0, 0.0])
+    crank_l = wb.add("body", name="crank_left")
+    crank_l.add("joint", name="t1", type="hinge", axis=[0, 0, 1])
+    _bar(crank_l, "crank_left", fb.l1)
+    coupler_l = crank_l.add("body", name="coupler_left", pos=[fb.l1, 0.0, 0.0])
+    coupler_l.add("joint", name="b", type="hinge", axis=[0, 0, 1])
+    _bar(coupler_l, "coupler_left", max(fb.l2, fb.l5))
+    coupler_l.add("site", name="B", pos=[0.0, 0.0, 0.0])
+    coupler_l.add("site", name="A", pos=[fb.l5, 0.0, 0.0])
+    coupler_l.add("site", name="E", pos=[fb.l2, 0.0, 0.0], rgba=[0.2, 0.6, 1.0, 1.0])
+    crank_r = wb.add("body", name="crank_right", pos=[fb.d, 0.0, 0.0])
+    crank_r.add("joint", name="t3", type="hinge", axis=[0, 0, 1])
+    _bar(crank_r, "crank_right", fb.l3)
+    coupler_r = crank_r.add("body", name="coupler_right", pos=[fb.l3, 0.0, 0.0])
+    coupler_r.add("joint", name="c", type="hinge", axis=[0, 0, 1])
+    _bar(coupler_r, "coupler_right", fb.l4)
+    coupler_r.add("site", name="C", pos=[0.0, 0.0, 0.0])
+    coupler_r.add("site", name="A_right", pos=[fb.l4, 0.0, 0.0])
+    root.equality.add("connect", name="loop_A", site1="A", site2="A_right")
+    home = fivebar_home_qpos(fb)
+    servos = _servos(root, ["t1", "t3"], settings, home, [("A", "A_right")])
+    root.keyframe.add("key", name="home", qpos=[float(v) for v in home], ctrl=[home[0], home[2]])
+    return Built(root, servos)
+
+
+def quadruped_model(qd: Quadruped, settings: SimSettings = LINKAGE_SETTINGS) -> Built:
+    """The quadruped's MJCF (``dm_control.mjcf.RootElement``) and its servos."""
+    root = mjcf.RootElement(model=qd.name)
+    _defaults(root, settings)
+    plane = root.worldbody.add("body", name="plane", quat=list(PLANE_QUAT))
+    torso = plane.add("body", name="torso", gravcomp=1)
+    torso.add("joint", name="x_B", type="slide", axis=[1, 0, 0])
+    torso.add("joint", name="y_B", type="slide", axis=[0, 1, 0])
+    torso.add("joint", name="phi_B", type="hinge", axis=[0, 0, 1])
+    hips = np.array([qd.rear.hip, qd.front.hip])
+    span = float(np.linalg.norm(hips[1] - hips[0]))
+    torso.add(
+        "inertial",
+        pos=[float(v) for v in hips.mean(axis=0)] + [0.0],
+        mass=2.0,
+        diaginertia=[0.01, 2.0 * span**2 / 12 + 0.005, 2.0 * span**2 / 12 + 0.005],
+    )
+    torso.add(
+        "geom",
+        name="torso_geom",
+        type="capsule",
+        size=[2 * RADIUS],
+        fromto=[*qd.rear.hip, 0.0, *qd.front.hip, 0.0],
+    )
+    torso.add("site", name="B", pos=[0.0, 0.0, 0.0])
+    joints = []
+    for leg, tag, hip_j, knee_j in (
+        (qd.rear, "rear", "theta_1", "theta_2"),
+        (qd.front, "front", "theta_3", "theta_4"),
+    ):
+        thigh = torso.add("body", name=f"{tag}_thigh", pos=[*leg.hip, 0.0], gravcomp=1)
+        thigh.add("joint", name=hip_j, type="hinge", axis=[0, 0, 1])
+        _bar(thigh, f"{tag}_thigh", leg.thigh)
+        thigh.add("site", name=f"{tag}_hip", pos=[0.0, 0.0, 0.0])
+        shank = thigh.add("body", name=f"{tag}_shank", pos=[leg.thigh, 0.0, 0.0], gravcomp=1)
+        shank.add("joint", name=knee_j, type="hinge", axis=[0, 0, 1])
+        _bar(shank, f"{tag}_shank", leg.shank)
+        shank.add("site", name=f"{tag}_knee", pos=[0.0, 0.0, 0.0])
+        shank.add("site", name=f"{tag}_foot", pos=[leg.shank, 0.0, 0.0])
+        plane.add("site", name=f"{tag}_ground", pos=[*leg.foot, 0.0], rgba=[0.2, 0.6, 1.0, 1.0])
+        root.equality.add("connect", name=f"{tag}_pin", site1=f"{tag}_foot", site2=f"{tag}_ground")
+        joints += [hip_j, knee_j]
+    home = quadruped_home_qpos(qd)
+    loops = [(f"{tag}_foot", f"{tag}_ground") for tag in ("rear", "front")]
+    servos = _servos(root, joints, settings, home, loops)
+    root.keyframe.add(
+        "key", name="home", qpos=[float(v) for v in home], ctrl=[float(v) for v in home[3:]]
+    )
+    return Built(root, servos)

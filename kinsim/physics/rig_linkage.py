@@ -1,0 +1,58 @@
+"""What the closed chains' rigs share: loop gaps, recorded names, settled check runs.
+
+A closed chain's loop is closed by equality constraints, which act only in the dynamics,
+not in ``mj_kinematics``: its ``kinsim check`` drives the model to random targets along
+a smooth ramp and compares the *settled* state with the linkage solver.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.rig import SimTrace
+
+LOOP_TOLERANCE = 1e-5
+"""Pass bound of the loop closure and of the simulated-vs-solver figures [m, rad]."""
+
+LABELS = {
+    "closure_error": "max loop gap [m]",
+    "position_error": "max position error [m]",
+    "angle_error": "max joint angle error [rad]",
+    "tracking_error": "max tracking error (not judged)",
+}
+JUDGED = ("closure_error", "position_error", "angle_error")
+MOVE = 0.4
+"""Seconds of the smooth move to each random target."""
+SETTLE = 0.3
+"""Seconds the model settles at the target before it is compared."""
+
+
+def all_recorded(model: Any) -> tuple[list[str], list[str]]:
+    """Every site and every body but the world."""
+    return (
+        [model.site(s).name for s in range(model.nsite)],
+        [model.body(b).name for b in range(1, model.nbody)],
+    )
+
+
+def loop_gap(trace: SimTrace, pairs: tuple[tuple[str, str], ...]) -> FloatArray:
+    """``(T,)`` largest distance [m] between the sites of each loop-closing pair."""
+    gaps = [
+        np.linalg.norm(trace.site(a)[:, :3, 3] - trace.site(b)[:, :3, 3], axis=-1) for a, b in pairs
+    ]
+    return np.max(np.stack(gaps, axis=-1), axis=-1)
+
+
+def check_time(timestep: float) -> tuple[FloatArray, FloatArray]:
+    """Sample times of a check run [s] and its ramp ``(1, T, 1)`` from 0 to 1 (cosine)."""
+    t: FloatArray = np.arange(round((MOVE + SETTLE) / timestep) + 1, dtype=float) * timestep
+    s = np.clip(t / MOVE, 0.0, 1.0)
+    return t, (0.5 - 0.5 * np.cos(np.pi * s))[None, :, None]
+
+
+def wrap(a: FloatArray) -> FloatArray:
+    """Angles [rad] wrapped into (-pi, pi]."""
+    return np.asarray(np.angle(np.exp(1j * a)), dtype=float)

@@ -1,0 +1,168 @@
+"""Stepping MuJoCo: many simulations at once through :mod:`mujoco.batch`, in chunks.
+
+:func:`rollout` steps a batch once per command sample and records, for every sample, the
+state and the site and body poses *of that state* (MuJoCo's derived fields after a step
+describe the state before it: the records shift by one). Divergence: a step that raises
+any MuJoCo warning (bad qacc, bad qpos, full contact buffers, ...) stops the batch;
+:class:`~kinsim.errors.SimulationError` then names the simulation time and the joint
+MuJoCo reported.
+"""
+
+from __future__ import annotations
+
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kinsim.errors import SimulationError
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.engine import mujoco
+
+_TIME = int(mujoco.mjtState.mjSTATE_TIME)
+CHUNK = 2048
+"""Steps per ``mujoco.batch`` rollout call."""
+
+
+def warning_names() -> list[str]:
+    """MuJoCo's warning names in ``mjtWarning`` order."""
+    n = int(mujoco.mjtWarning.mjNWARNING)
+    return [mujoco.mjtWarning(i).name for i in range(n)]
+
+
+@dataclass(frozen=True)
+class Rollout:
+    """Raw records of :func:`rollout`, one row per sample, all of the model's dofs."""
+
+    qpos: FloatArray
+    """``(B, T, nq)``."""
+    qvel: FloatArray
+    """``(B, T, nv)``."""
+    site_poses: FloatArray
+    """``(B, T, nsite, 4, 4)`` of the requested sites."""
+    body_poses: FloatArray
+    """``(B, T, nbody, 4, 4)`` of the requested bodies."""
+
+
+def rollout(
+    b: Any,
+    t: FloatArray,
+    dt: float,
+    qpos0: FloatArray,
+    qvel0: FloatArray,
+    ctrl: FloatArray,
+    qfrc: FloatArray,
+    site_ids: np.ndarray,
+    body_ids: np.ndarray,
+) -> Rollout:
+    """Step a :class:`mujoco.batch.Batch` once per sample and record poses of each sample.
+
+    Args:
+        b: The batch (``site_xpos``, ``site_xmat``, ``xpos``, ``xmat`` bound beforehand).
+        t: ``(T,)`` sample times [s].
+        dt: The model's timestep [s].
+        qpos0: ``(B, nq)`` initial positions; ``qvel0``: ``(B, nv)`` initial velocities.
+        ctrl: ``(B, T, nu)`` controls; ``qfrc``: ``(B, T, nv)`` applied forces per sample.
+        site_ids: Sites to record; ``body_ids``: bodies to record.
+
+    Returns:
+        Poses and states, every row at the same sample.
+
+    Raises:
+        SimulationError: a simulation raised a MuJoCo warning.
+    """
+    m = b.model
+    nsim, n = ctrl.shape[0], t.size
+    sites, bodies = _as_index(site_ids), _as_index(body_ids)
+    b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
+    b.bind("time")[:] = t[0]
+    b.bind("qpos")[:] = qpos0
+    b.bind("qvel")[:] = qvel0
+    site = np.empty((nsim, n, len(site_ids), 4, 4))
+    body = np.empty((nsim, n, len(body_ids), 4, 4))
+    qpos = np.empty((nsim, n, m.nq))
+    qvel = np.empty((nsim, n, m.nv))
+    qpos[:, 0], qvel[:, 0] = qpos0, qvel0
+    steps = n - 1
+    if steps > 0:
+        control = np.concatenate([ctrl[:, :-1], qfrc[:, :-1]], axis=2)
+        spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+        fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat")
+
+        def fill(start: int, stop: int, rec: dict[Any, FloatArray]) -> None:
+            _fill_poses(
+                site[:, start:stop], rec["site_xpos"][:, :, sites], rec["site_xmat"][:, :, sites]
+            )
+            _fill_poses(body[:, start:stop], rec["xpos"][:, :, bodies], rec["xmat"][:, :, bodies])
+
+        # Step in chunks: while MuJoCo steps one chunk (without the GIL), a second thread
+        # turns the previous chunk's records into 4x4 poses.
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            jobs = []
+            for start in range(0, steps, CHUNK):
+                stop = min(start + CHUNK, steps)
+                rec = b.rollout(
+                    stop - start, control=control[:, start:stop], control_spec=spec, record=fields
+                )
+                for i in range(nsim):
+                    _raise_on_warning(b, i, rec[_TIME][i, :, 0], t[start:], dt)
+                # Row k of the records holds the state after step k and the poses computed
+                # during step k, i.e. at the state of sample k: the states shift by one.
+                qpos[:, start + 1 : stop + 1] = rec["qpos"]
+                qvel[:, start + 1 : stop + 1] = rec["qvel"]
+                jobs.append(pool.submit(fill, start, stop, rec))
+            for job in jobs:
+                job.result()
+    # The last sample's poses: bring kinematics up to date at the final states.
+    b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+    _fill_poses(site[:, -1], b.site_xpos[:, sites], b.site_xmat[:, sites])
+    _fill_poses(body[:, -1], b.xpos[:, bodies], b.xmat[:, bodies])
+    return Rollout(qpos=qpos, qvel=qvel, site_poses=site, body_poses=body)
+
+
+def _as_index(ids: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive ids (a view, no copy), else the ids themselves."""
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + ids.size)
+    return ids
+
+
+def _fill_poses(out: FloatArray, xpos: FloatArray, xmat: FloatArray) -> None:
+    """Write ``(..., 3)`` positions and ``(..., 9)`` rotations into ``out[..., 4, 4]``."""
+    out[..., :3, :3] = xmat.reshape((*xmat.shape[:-1], 3, 3))
+    out[..., :3, 3] = xpos
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
+
+
+def _raise_on_warning(b: Any, sim: int, rec_time: FloatArray, t: FloatArray, dt: float) -> None:
+    """Raise :class:`SimulationError` if simulation ``sim`` of the batch warned."""
+    counts = b.warning[sim, :, 1]
+    if not np.any(counts > 0):
+        return
+    model = b.model
+    w = int(np.argmax(counts > 0))
+    info = int(b.warning[sim, w, 0])
+    # The batch stops a simulation at the step whose warning counters rose (MuJoCo has
+    # reset it), so the recorded time stops advancing by one step there.
+    times = np.concatenate([t[:1], rec_time])
+    bad = np.nonzero(np.abs(np.diff(times) - dt) > 1e-6 * dt)[0]
+    step = int(bad[0]) if bad.size else len(rec_time) - 1
+    when = float(t[0] + step * dt)
+    name = warning_names()[w]
+    joint = ""
+    if name in ("mjWARN_BADQACC", "mjWARN_BADQVEL", "mjWARN_BADQPOS") and 0 <= info < model.nv:
+        jid = int(model.dof_jntid[info])
+        if name == "mjWARN_BADQPOS":
+            jid = int(np.searchsorted(model.jnt_qposadr, info, side="right") - 1)
+        joint = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, jid) or ""
+    where = f" at joint {joint}" if joint else ""
+    which = f" (trajectory {sim})" if b.nsim > 1 else ""
+    raise SimulationError(
+        f"MuJoCo {name} at t = {when:.6g} s{where}{which}: the simulation diverged; "
+        "lower SimSettings.timestep or bandwidth, or check the commands",
+        when,
+        joint,
+        name,
+    )

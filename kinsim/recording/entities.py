@@ -1,0 +1,95 @@
+"""The layout of a kinsim recording: entity paths, the timeline, quaternion order.
+
+Entity paths (no leading slash; the timeline is ``sim_time``, a duration in seconds):
+
+- ``world``: static view coordinates (right-handed, z up)
+- ``world/bodies/<body>``: ``Transform3D`` world_T_body over time (stored as float32)
+- ``world/bodies/<body>/geoms/<i>``: static geometry in the body frame (world: ``world/geoms/<i>``)
+- ``world/target``: ``Points3D``, one target per time (target paths only)
+- ``world/tool_cmd``: ``Points3D``, the output of the joint commands [m]
+- ``world/tool_sim``: ``Points3D``, the simulated output (tool site, end point, body) [m]
+- ``world/paths/{target,tool_cmd,tool_sim}``: static ``LineStrips3D`` of the whole paths
+- ``world/markers/<event kind>``: static ``Points3D`` where each event happened (labelled)
+- ``joints/q_cmd``: ``Scalars`` (T, n): commanded joint values [rad | m]
+- ``joints/q_sim``: ``Scalars`` (T, n): simulated joint values [rad | m]
+- ``errors/<name>``: ``Scalars`` (T,): consistency [m], tracking [m], tracking_rot [rad], task [m]
+- ``singularity/manipulability``: ``Scalars`` (T,): the mechanism's singularity measure
+- ``events/branch_switch``: ``TextLog`` at the times the IK branch switched
+- ``events/unreachable``: ``TextLog`` at the times of unreachable samples
+- ``meta/run``: static JSON: scenario, robot, kinsim version, names, mode
+- ``meta/scenario``: static text: the scenario's TOML source
+- ``meta/summary``: static JSON: the reported figures (max errors, verdict, ...)
+
+Rerun's quaternions are ``xyzw``, kinsim's ``wxyz``: :func:`to_rerun_quat` and
+:func:`from_rerun_quat` are the only reordering in kinsim.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+import rerun as rr
+
+from kinsim.model.transforms import FloatArray
+
+APP_ID = "kinsim"
+TIMELINE = "sim_time"
+
+WORLD = "world"
+BODIES = "world/bodies"
+WORLD_GEOMS = "world/geoms"
+TARGET = "world/target"
+TOOL_CMD = "world/tool_cmd"
+TOOL_SIM = "world/tool_sim"
+PATHS = "world/paths"
+PATH_NAMES = ("target", "tool_cmd", "tool_sim")
+MARKERS = "world/markers"
+BODY_AXIS_LENGTH = 0.05  # [m] drawn length of each body frame's axes
+Q_CMD = "joints/q_cmd"
+Q_SIM = "joints/q_sim"
+ERRORS = "errors"
+ERROR_NAMES = ("consistency", "tracking", "tracking_rot", "task")
+MANIPULABILITY = "singularity/manipulability"
+EVENTS = "events"
+META_RUN = "meta/run"
+META_SCENARIO = "meta/scenario"
+META_SUMMARY = "meta/summary"
+
+BASELINE_MAX_SAMPLES = 400
+"""A baseline keeps at most this many time samples of each series."""
+
+
+def error_entity(name: str) -> str:
+    """Entity path of one error series, e.g. ``errors/tracking``."""
+    return f"{ERRORS}/{name}"
+
+
+def event_entity(kind: str) -> str:
+    """Entity path of one event kind, e.g. ``events/unreachable``."""
+    return f"{EVENTS}/{kind}"
+
+
+def body_entity(body: str) -> str:
+    """Entity path of a body's world pose, e.g. ``world/bodies/link3``."""
+    return f"{BODIES}/{rr.escape_entity_path_part(body)}"
+
+
+def baseline_indices(n_samples: int, max_samples: int = BASELINE_MAX_SAMPLES) -> npt.NDArray[Any]:
+    """Sample indices a baseline keeps: every k-th sample plus the last one."""
+    if n_samples == 0:
+        return np.zeros(0, dtype=np.intp)
+    stride = max(1, math.ceil(n_samples / max_samples))
+    return np.unique(np.r_[np.arange(0, n_samples, stride), n_samples - 1])
+
+
+def to_rerun_quat(quat_wxyz: FloatArray) -> FloatArray:
+    """kinsim's ``wxyz`` quaternions to Rerun's ``xyzw``; the only reordering in kinsim."""
+    return np.ascontiguousarray(np.roll(quat_wxyz, -1, axis=-1))
+
+
+def from_rerun_quat(quat_xyzw: FloatArray) -> FloatArray:
+    """Rerun's ``xyzw`` quaternions back to kinsim's ``wxyz`` (inverse of :func:`to_rerun_quat`)."""
+    return np.roll(quat_xyzw, 1, axis=-1)

@@ -1,0 +1,234 @@
+"""The result of a run: its figures and verdict (:class:`ScenarioResult`, the one summary
+that feeds the run table, ``--json``, the recording and the baseline) and its finished
+arrays (:class:`RunData`, what a recording holds)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+
+from kinsim.errors import ParameterError, ShapeError
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.geoms import Geom
+from kinsim.scenario.events import EVENT_KINDS, Event
+from kinsim.scenario.verdict import Verdict
+
+
+def _readonly(a: Any, dtype: type = np.float64) -> FloatArray:
+    view: FloatArray = np.asarray(a, dtype=dtype).view()
+    view.flags.writeable = False
+    return view
+
+
+@dataclass(frozen=True, eq=False)
+class RunData:
+    """The finished arrays of one run, SI units; arrays are stored as read-only views.
+
+    Attributes:
+        scenario: Scenario name.
+        robot: Robot name.
+        scenario_source: TOML text of the scenario (metadata).
+        time: ``(T,)`` simulation time [s], non-decreasing.
+        joint_names: ``n`` joint names.
+        q_cmd: ``(T, n)`` commanded joint values [rad | m].
+        q_sim: ``(T, n)`` simulated joint values [rad | m].
+        body_names: ``nb`` body names.
+        body_poses: ``(T, nb, 4, 4)`` world_T_body from the simulation.
+        geoms: Static geometry attached to bodies.
+        target_path: ``(T, 3)`` Cartesian targets [m]; ``None`` for joint-space paths.
+        tool_cmd: ``(T, 3)`` FK of the commands [m].
+        tool_sim: ``(T, 3)`` simulated tool site [m].
+        errors: ``(T,)`` series by name: ``consistency`` [m], ``tracking`` [m],
+            ``tracking_rot`` [rad], ``task`` [m] (optional).
+        manipulability: ``(T,)`` manipulability measure.
+        events: Branch switches and unreachable samples.
+        summary: The reported figures (max errors, verdict, ...).
+    """
+
+    scenario: str
+    robot: str
+    scenario_source: str
+    time: FloatArray
+    joint_names: tuple[str, ...]
+    q_cmd: FloatArray
+    q_sim: FloatArray
+    body_names: tuple[str, ...]
+    body_poses: FloatArray
+    geoms: tuple[Geom, ...]
+    target_path: FloatArray | None
+    tool_cmd: FloatArray
+    tool_sim: FloatArray
+    errors: Mapping[str, FloatArray]
+    manipulability: FloatArray
+    events: tuple[Event, ...] = ()
+    summary: Mapping[str, float | int | str] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        time = _readonly(self.time)
+        n_t, n, nb = time.shape[0], len(self.joint_names), len(self.body_names)
+        _check("RunData.time", "(T,)", time, (n_t,))
+        set_(self, "time", time)
+        if n_t > 1 and np.any(np.diff(time) < 0):
+            raise ParameterError("RunData.time", "expected non-decreasing times")
+        for name, shape in (
+            ("q_cmd", (n_t, n)),
+            ("q_sim", (n_t, n)),
+            ("body_poses", (n_t, nb, 4, 4)),
+            ("tool_cmd", (n_t, 3)),
+            ("tool_sim", (n_t, 3)),
+            ("manipulability", (n_t,)),
+        ):
+            arr = _readonly(getattr(self, name))
+            _check(f"RunData.{name}", str(shape), arr, shape)
+            set_(self, name, arr)
+        if self.target_path is not None:
+            target = _readonly(self.target_path)
+            _check("RunData.target_path", f"({n_t}, 3)", target, (n_t, 3))
+            set_(self, "target_path", target)
+        errors = {}
+        for key, series in self.errors.items():
+            arr = _readonly(series)
+            _check(f"RunData.errors[{key!r}]", f"({n_t},)", arr, (n_t,))
+            errors[key] = arr
+        set_(self, "errors", MappingProxyType(errors))
+        set_(self, "summary", MappingProxyType(dict(self.summary)))
+        set_(self, "joint_names", tuple(self.joint_names))
+        set_(self, "body_names", tuple(self.body_names))
+        known = {*self.body_names, ""}
+        for g in self.geoms:
+            if g.body not in known:
+                raise ParameterError("RunData.geoms", f"geom on unknown body {g.body!r}")
+        for e in self.events:
+            if e.kind not in EVENT_KINDS:
+                raise ParameterError(
+                    "RunData.events", f"expected kind in {EVENT_KINDS}, got {e.kind!r}"
+                )
+
+
+def _check(argument: str, expected: str, arr: FloatArray, shape: tuple[int, ...]) -> None:
+    if arr.shape != shape:
+        raise ShapeError(argument, expected, arr.shape)
+
+
+@dataclass(frozen=True)
+class ScenarioResult:
+    """The figures of one run; lengths [m], angles [rad].
+
+    The one summary of a run: :meth:`record` is what a recording and a baseline store,
+    :meth:`as_dict` what ``--json`` prints, and the run table shows the same figures.
+    """
+
+    name: str
+    robot: str
+    steps: int
+    expected: str
+    verdict: str
+    """``pass``, ``fail`` or ``unreachable``."""
+    max_consistency: float
+    max_tracking: float
+    rms_tracking: float
+    max_tracking_rot: float
+    rms_tracking_rot: float
+    max_task: float
+    """NaN where the path has no Cartesian target."""
+    ik_failures: int
+    branch_switches: int
+    wall_time: float = 0.0
+    """[s], the whole run including recording."""
+    record_time: float = 0.0
+    """[s] spent writing the recording."""
+    recording: str = ""
+    reasons: tuple[str, ...] = ()
+    notes: tuple[str, ...] = ()
+    """What IK decided, in words (e.g. which branches a collision ruled out)."""
+    start_branch: str = ""
+    """IK branch of the first command."""
+    events: tuple[Event, ...] = field(default=(), repr=False)
+    data: RunData | None = field(default=None, repr=False, compare=False)
+    """The finished arrays of the run (for recordings and baselines), None if not kept."""
+
+    @classmethod
+    def of(
+        cls,
+        name: str,
+        robot: str,
+        steps: int,
+        expected: str,
+        verdict: Verdict,
+        **rest: Any,
+    ) -> ScenarioResult:
+        """A result from a :class:`~kinsim.scenario.verdict.Verdict` and the run's facts."""
+        return cls(
+            name=name,
+            robot=robot,
+            steps=steps,
+            expected=expected,
+            verdict=verdict.verdict,
+            max_consistency=verdict.max_consistency,
+            max_tracking=verdict.max_tracking,
+            rms_tracking=verdict.rms_tracking,
+            max_tracking_rot=verdict.max_tracking_rot,
+            rms_tracking_rot=verdict.rms_tracking_rot,
+            max_task=verdict.max_task,
+            ik_failures=verdict.ik_failures,
+            branch_switches=verdict.branch_switches,
+            reasons=verdict.reasons,
+            **rest,
+        )
+
+    @property
+    def ok(self) -> bool:
+        """True when the verdict is what the scenario expects."""
+        return self.verdict == self.expected
+
+    def record(self) -> dict[str, float | int | str]:
+        """The summary a recording (and a baseline) stores; SI units."""
+        return {
+            "scenario": self.name,
+            "robot": self.robot,
+            "steps": self.steps,
+            "verdict": self.verdict,
+            "expected": self.expected,
+            "max_consistency": self.max_consistency,
+            "max_tracking": self.max_tracking,
+            "rms_tracking": self.rms_tracking,
+            "max_tracking_rot": self.max_tracking_rot,
+            "rms_tracking_rot": self.rms_tracking_rot,
+            "max_task": self.max_task,
+            "ik_failures": self.ik_failures,
+            "branch_switches": self.branch_switches,
+            "notes": " | ".join(self.notes),
+        }
+
+    def as_dict(self) -> dict[str, Any]:
+        """JSON-ready figures (lengths in mm, angles in deg, as printed)."""
+        mm, deg = 1e3, 180.0 / math.pi
+        return {
+            "scenario": self.name,
+            "robot": self.robot,
+            "steps": self.steps,
+            "expected": self.expected,
+            "verdict": self.verdict,
+            "ok": self.ok,
+            "max_consistency_m": self.max_consistency,
+            "max_tracking_mm": self.max_tracking * mm,
+            "rms_tracking_mm": self.rms_tracking * mm,
+            "max_tracking_deg": self.max_tracking_rot * deg,
+            "rms_tracking_deg": self.rms_tracking_rot * deg,
+            "max_task_mm": None if math.isnan(self.max_task) else self.max_task * mm,
+            "ik_failures": self.ik_failures,
+            "branch_switches": self.branch_switches,
+            "wall_time_s": self.wall_time,
+            "record_time_s": self.record_time,
+            "recording": self.recording,
+            "reasons": list(self.reasons),
+            "notes": list(self.notes),
+            "start_branch": self.start_branch,
+            "events": [{"time": e.time, "kind": e.kind, "text": e.text} for e in self.events],
+        }

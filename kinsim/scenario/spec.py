@@ -1,0 +1,101 @@
+"""A validated scenario: what moves, along which path, judged how. SI units throughout.
+
+A scenario says which mechanism moves along which path, how IK picks among its solutions,
+how the physics is set up, what tolerances apply and what outcome is expected. Files are
+read by :mod:`kinsim.scenario.load`, one parser per TOML table
+(:mod:`kinsim.scenario.tables`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from kinsim.model.mechanism import Mechanism
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.settings import Obstacle, SimSettings
+from kinsim.scenario.trajectory import TimeScaling
+
+PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous")
+IK_POLICIES = ("continuous", "branch", "collision_free")
+EXPECTATIONS = ("pass", "unreachable")
+MAX_SAMPLES = 2_000_000
+"""A run has at most this many time samples (one physics step each): ~1 GB of poses."""
+
+
+@dataclass(frozen=True)
+class PathSpec:
+    """The path, in SI units. Fields not used by ``kind`` keep their defaults."""
+
+    kind: str
+    duration: float
+    """[s]"""
+    time_scaling: TimeScaling = TimeScaling.QUINTIC
+    orientation: str = "fixed"
+    """``fixed`` (hold the first pose's orientation) or ``interpolate`` (slerp)."""
+    waypoints: tuple[tuple[float, ...], ...] = ()
+    """Joint waypoints (``joint``) [rad | m]."""
+    poses: tuple[tuple[tuple[float, ...], ...], ...] = ()
+    """4x4 waypoint poses (``line``: start and end; ``poses``; ``branch_tour``: one)."""
+    center: tuple[float, ...] = ()
+    """Circle centre [m]; lissajous centre (point [m] or body pose [m, m, rad])."""
+    radius: float = 0.0
+    normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
+    turns: float = 1.0
+    start_angle: float = 0.0
+    amplitude: tuple[float, ...] = ()
+    frequency: tuple[float, ...] = ()
+    phase: tuple[float, ...] = ()
+
+    def pose_array(self) -> FloatArray:
+        """The waypoint poses as an ``(m, 4, 4)`` array."""
+        return np.asarray(self.poses, dtype=float).reshape(-1, 4, 4)
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """What a passing run must keep to."""
+
+    consistency: float = 1e-9
+    """Simulated site vs FK of the simulated qpos [m]."""
+    tracking: float = 1e-3
+    """Simulated tool vs FK of the commands, after ``settle`` [m]."""
+    tracking_rot: float = math.radians(0.5)
+    """Rotation part of tracking, after ``settle`` [rad]."""
+    task: float = 1e-3
+    """Simulated tool vs the Cartesian target, after ``settle`` [m]."""
+    settle: float = 0.2
+    """Start-up time excluded from tracking and task verdicts [s]."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario, SI units throughout."""
+
+    name: str
+    path: Path
+    """The scenario file."""
+    source: str
+    """The file's text (recorded as metadata)."""
+    robot: str
+    """Built-in model name, or a resolved model file path."""
+    motion: PathSpec
+    mechanism: Mechanism = field(repr=False, compare=False)
+    """The loaded mechanism (a :class:`~kinsim.ik.robot.Robot`, a five-bar, ...)."""
+    description: str = ""
+    expect: str = "pass"
+    ik_policy: str = "continuous"
+    ik_branch: str = ""
+    q_start: tuple[float, ...] | None = None
+    sim: SimSettings = field(default_factory=SimSettings)
+    """Physics settings (the mechanism's defaults where the file gives none)."""
+    tolerances: Tolerances = field(default_factory=Tolerances)
+    obstacles: tuple[Obstacle, ...] = ()
+
+    @property
+    def linkage(self) -> bool:
+        """True when the mechanism is a closed chain (five-bar, quadruped)."""
+        return self.mechanism.convention == "linkage"
