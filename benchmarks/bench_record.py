@@ -17,8 +17,12 @@ from pathlib import Path
 
 import numpy as np
 
-from kinsim.record import Event, Geom, RunData, body_entity, write_recording
-from kinsim.robot import load_robot
+from kinsim.ik.robot import load_robot
+from kinsim.physics.geoms import Geom
+from kinsim.recording.entities import body_entity
+from kinsim.recording.write import write_recording
+from kinsim.scenario.events import Event
+from kinsim.scenario.result import RunData
 
 
 def synthetic_run(steps: int) -> RunData:
@@ -57,7 +61,7 @@ def per_step(data: RunData, path: Path) -> None:
     """The slow way columnar logging replaces: one ``rec.log`` per entity per step."""
     import rerun as rr
 
-    from kinsim.transforms import matrix_to_quat
+    from kinsim.model.transforms import matrix_to_quat
 
     rec = rr.RecordingStream("kinsim-bench")
     rec.save(path)

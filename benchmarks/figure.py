@@ -1,6 +1,6 @@
 """Render the README picture: the PUMA 560 drawing its circle (scenarios/puma_circle.toml).
 
-The robot is the MuJoCo model that ``kinsim run`` simulates (``kinsim.sim.Simulation``),
+The robot is the MuJoCo model that ``kinsim run`` simulates (``kinsim.Simulation``),
 with a floor and a light added for the picture only. It is posed at the IK command of one
 sample of the scenario's plan; the circle's target path is drawn as small spheres joined by
 a thin line, the current target as a larger sphere. Rendering is offscreen (EGL).
@@ -21,13 +21,11 @@ from pathlib import Path
 import numpy as np
 from PIL import Image
 
-from kinsim._mujoco import mujoco
-from kinsim.mjcf import SimSettings
-from kinsim.paths import sample_times
-from kinsim.robot import load_robot
-from kinsim.runner import plan
-from kinsim.scenario import load_scenario
-from kinsim.sim import Simulation
+from kinsim.physics.engine import mujoco
+from kinsim.physics.harness import Simulation
+from kinsim.scenario.load import load_scenario
+from kinsim.scenario.plan import plan
+from kinsim.scenario.trajectory import sample_times
 
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "puma_circle.toml"
@@ -126,17 +124,16 @@ AXIS_LENGTH = 0.12
 def render(at: float, out: Path) -> tuple[float, int]:
     """Render the picture at fraction ``at`` of the path; returns (seconds, bytes)."""
     scenario = load_scenario(SCENARIO)
-    robot = load_robot(scenario.robot)
-    settings = SimSettings(**scenario.sim)
-    sim = Simulation(robot, settings, scenario.obstacles)
-    times = sample_times(scenario.motion.duration, settings.timestep)
-    p = plan(robot, scenario, times, sim)
+    robot = scenario.mechanism
+    sim = Simulation(robot, scenario.sim, scenario.obstacles)
+    times = sample_times(scenario.motion.duration, scenario.sim.timestep)
+    p = plan(scenario, times, sim.collisions)
     assert p.targets is not None
     k = round(at * (len(times) - 1))
 
     model = _with_floor_and_light(sim.xml)
     data = mujoco.MjData(model)
-    for name, q in zip(robot.joint_names, p.q_cmd[k], strict=True):
+    for name, q in zip(robot.actuated_names, p.commands[k], strict=True):
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = q
     mujoco.mj_forward(model, data)
 

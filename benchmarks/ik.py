@@ -24,9 +24,9 @@ from typing import Any
 import numpy as np
 
 from kinsim.ik import solve_batch
-from kinsim.ik.families import closed_form
-from kinsim.robot import Robot, load_robot
-from kinsim.transforms import pose_error
+from kinsim.ik.closed import closed_form
+from kinsim.ik.robot import Robot, load_robot
+from kinsim.model.transforms import pose_error
 
 
 def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:

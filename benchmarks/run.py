@@ -34,12 +34,10 @@ def main() -> None:
 
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
 
-    from kinsim._mujoco import mujoco
-    from kinsim.mjcf import SimSettings
-    from kinsim.robot import load_robot
-    from kinsim.runner import run_scenario
-    from kinsim.scenario import load_scenario, scenario_files
-    from kinsim.sim import Simulation
+    from kinsim.jobs.run import run_scenario
+    from kinsim.physics.engine import mujoco
+    from kinsim.physics.harness import Simulation
+    from kinsim.scenario.load import load_scenario, scenario_files
 
     circle = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
     with tempfile.TemporaryDirectory() as tmp:
@@ -53,7 +51,7 @@ def main() -> None:
         assert best is not None
 
         # Baseline: the bare physics, one mj_step per sample on the same compiled model.
-        sim = Simulation(load_robot(circle.robot), SimSettings(**circle.sim))
+        sim = Simulation(circle.mechanism, circle.sim)
         model, data = sim.model, mujoco.MjData(sim.model)
         bare = []
         for _ in range(args.repeat):

@@ -6,7 +6,7 @@ Prints, measured in the same run:
 * the time to generate (and compile) each built-in robot's MJCF;
 * `kinsim check puma560` with 10,000 samples: in-process (target < 1 s) and as a fresh
   process (including Python and MuJoCo imports);
-* steps per second of :meth:`kinsim.sim.Simulation.run` (commands, feed-forward, recorded
+* steps per second of :meth:`kinsim.Simulation.run` (commands, feed-forward, recorded
   qpos/qvel/site and body poses) against a bare Python `mj_step` loop on the same model
   (target: the harness keeps >= 80 % of the bare rate).
 """
@@ -20,14 +20,12 @@ import time
 
 import numpy as np
 
-from kinsim import mjcf
-from kinsim._mujoco import mujoco
-from kinsim.compare import consistency
-from kinsim.dh import builtin_robot_names
-from kinsim.linkage_sim import linkage_xml
-from kinsim.linkages import builtin_linkage_names, load_linkage
-from kinsim.robot import load_robot
-from kinsim.sim import Simulation
+from kinsim.ik.robot import load_mechanism, load_robot
+from kinsim.model.catalog import builtin_models
+from kinsim.physics.check import check
+from kinsim.physics.engine import mujoco
+from kinsim.physics.harness import Simulation
+from kinsim.physics.rigs import rig_for
 
 
 def best(fn: object, repeat: int = 3) -> float:
@@ -42,17 +40,13 @@ def best(fn: object, repeat: int = 3) -> float:
 
 def main() -> None:
     print("MJCF build (generate + compile), best of 3:")
-    for name in builtin_robot_names():
-        robot = load_robot(name)
-        t = best(lambda robot=robot: mujoco.MjModel.from_xml_string(mjcf.robot_xml(robot)))
-        print(f"  {name:<12} {t * 1e3:7.1f} ms")
-    for name in builtin_linkage_names():
-        linkage = load_linkage(name)
-        t = best(lambda lk=linkage: mujoco.MjModel.from_xml_string(linkage_xml(lk)))
+    for name in builtin_models():
+        rig = rig_for(load_mechanism(name))
+        t = best(lambda rig=rig: mujoco.MjModel.from_xml_string(rig.model_xml()))
         print(f"  {name:<12} {t * 1e3:7.1f} ms")
 
     robot = load_robot("puma560")
-    t_check = best(lambda: consistency(robot, samples=10_000))
+    t_check = best(lambda: check(robot, samples=10_000))
     print(f"kinsim check puma560 (10,000 samples), in process: {t_check:.3f} s (target < 1 s)")
     start = time.perf_counter()
     subprocess.run(

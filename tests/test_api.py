@@ -6,6 +6,7 @@ import json
 import subprocess
 import sys
 import textwrap
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -135,3 +136,48 @@ def test_import_does_no_work() -> None:
     assert loaded == []
     assert "kinsim.ik" not in report["modules"]
     assert "kinsim._mujoco" not in report["modules"]
+
+
+_HEAVY = ("mujoco", "dm_control", "rerun")
+_LOAD_PROBE = textwrap.dedent(
+    """
+    import json, sys
+    from pathlib import Path
+    import kinsim
+    for path in sorted(Path(sys.argv[1]).glob("*.toml")):
+        kinsim.load_scenario(path)
+    robot = kinsim.load_robot("puma560")
+    robot.ik(robot.fk([0.1, 0.2, 0.3, 0.4, 0.5, 0.6]))
+    kinsim.load_linkage("fivebar")
+    print(json.dumps(sorted(sys.modules)))
+    """
+)
+
+
+def test_loading_scenarios_and_solving_ik_import_no_physics_or_recording() -> None:
+    scenarios = Path(__file__).resolve().parents[1] / "scenarios"
+    proc = subprocess.run(
+        [sys.executable, "-c", _LOAD_PROBE, str(scenarios)],
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=True,
+    )
+    modules = json.loads(proc.stdout)
+    assert [m for m in modules if m.split(".")[0] in _HEAVY] == []
+    assert "kinsim.physics.harness" not in modules
+
+
+def test_cli_fk_imports_no_physics_or_recording() -> None:
+    probe = (
+        "import sys, json, io, contextlib\n"
+        "from kinsim.cli import main\n"
+        "with contextlib.redirect_stdout(io.StringIO()):\n"
+        "    main(['fk', 'puma560', '--q', '0,0,0,0,0,0'])\n"
+        "print(json.dumps(sorted(sys.modules)))\n"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", probe], capture_output=True, text=True, timeout=120, check=True
+    )
+    modules = json.loads(proc.stdout)
+    assert [m for m in modules if m.split(".")[0] in _HEAVY] == []

@@ -44,12 +44,6 @@ class Robot(SerialChain):
         """Solutions for many target poses ``(m, 4, 4)`` at once, as fixed-shape arrays."""
         return solve_batch(self, targets, q_ref)
 
-    @property
-    def ik_method(self) -> str:
-        """``"closed-form:<family>"`` when the geometry has a closed form, else ``"numeric"``."""
-        form = closed_form(self)
-        return "numeric" if form is None else form.method
-
     # -- the Mechanism protocol (kinsim.model.mechanism) ------------------------------------
 
     kind = "serial"
@@ -69,11 +63,6 @@ class Robot(SerialChain):
     @property
     def actuated_names(self) -> tuple[str, ...]:
         """Every joint is driven."""
-        return self.joint_names
-
-    @property
-    def config_names(self) -> tuple[str, ...]:
-        """The joint vector."""
         return self.joint_names
 
     @property

@@ -140,7 +140,6 @@ class SerialChain:
         self._links = [(*exact_cos_sin(r.alpha), r.a, r.d, r.theta, r.is_prismatic) for r in rows]
         self._base = self._modified.base.matrix
         self._tool = self._modified.tool.matrix
-        self._base_identity = self._modified.base.is_identity
         self._tool_identity = self._modified.tool.is_identity
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
@@ -198,7 +197,7 @@ class SerialChain:
                     _add(p[1], _mul(w[1], dd)),
                     _add(p[2], _mul(w[2], dd)),
                 )
-            frame = (nx, ny, w, p)  # type: ignore[assignment]
+            frame = (nx, ny, w, p)
             if keep:
                 frames.append(frame)
         return frames if keep else [frame]

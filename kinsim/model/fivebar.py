@@ -111,7 +111,6 @@ class FiveBar:
     kind = "fivebar"
     task = Task.POINT
     actuated_names = ("t1", "t3")
-    config_names = ("t1", "t2", "t3", "t4")
     mobility = 2
     joint_types = "closed"
     convention = "linkage"

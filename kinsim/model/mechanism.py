@@ -87,10 +87,6 @@ class Mechanism(Protocol):
         """The driven joints, in command order."""
 
     @property
-    def config_names(self) -> tuple[str, ...]:
-        """Coordinates of a configuration (what path following compares)."""
-
-    @property
     def config_prismatic(self) -> np.ndarray:
         """``(m,)`` bool: configuration coordinates that are lengths [m], not angles."""
 

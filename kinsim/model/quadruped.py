@@ -95,7 +95,6 @@ class Quadruped:
     kind = "quadruped"
     task = Task.PLANAR_POSE
     actuated_names = ("theta_1", "theta_2", "theta_3", "theta_4")
-    config_names = actuated_names
     mobility = 3
     joint_types = "closed"
     convention = "linkage"

@@ -138,8 +138,7 @@ class Simulation:
         self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
         self._act_q = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.actuated_names])
         self._act_v = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.actuated_names])
-        # kp and kv per actuator as compiled: force = kp (ctrl - q) - kv qdot.
-        self.kp = m.actuator_gainprm[:, 0].copy()
+        # kv per actuator as compiled: force = kp (ctrl - q) - kv qdot.
         self.kv = -m.actuator_biasprm[:, 2].copy()
         self.inertia = np.asarray(built.servos.inertia, dtype=float)
         self._variants: dict[str, Any] = {}

@@ -8,10 +8,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from kinsim.model.dh import DHRow, DHTable, Frame, JointType
 from kinsim.ik import solve_batch
 from kinsim.ik.planar import lecture_3r
 from kinsim.ik.robot import Robot, load_robot
+from kinsim.model.dh import DHRow, DHTable, Frame, JointType
 from kinsim.model.transforms import pose_error
 
 N = 1000

@@ -9,8 +9,8 @@ import pytest
 
 from kinsim.errors import KinsimError, ShapeError
 from kinsim.ik import IKBatch, IKSolution, TargetError, solve_batch
-from kinsim.ik.wrap import wrap_into_limits
 from kinsim.ik.robot import load_robot
+from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.transforms import pose_error
 
 DEG = math.pi / 180

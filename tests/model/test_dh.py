@@ -14,8 +14,8 @@ import numpy as np
 import pytest
 
 from kinsim.errors import ParameterError
-from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 from kinsim.ik.robot import Robot
+from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 
 
 def rx(t: float) -> np.ndarray:
@@ -141,7 +141,7 @@ def test_row_rejects_inverted_limits_and_table_needs_joints() -> None:
         ValueError, match=r"DHRow\.lower: expected lower <= upper, got 1\.0 > -1\.0"
     ):
         DHRow(JointType.REVOLUTE, 0, 0, 0, 0, lower=1.0, upper=-1.0)
-    with pytest.raises(ParameterError, match="DHRow.joint_type: expected 'R' or 'P', got 'X'"):
+    with pytest.raises(ParameterError, match=r"DHRow\.joint_type: expected 'R' or 'P', got 'X'"):
         DHRow("X", 0, 0, 0, 0)  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="at least one joint"):
         DHTable("t", Convention.MODIFIED, ())

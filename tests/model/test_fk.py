@@ -16,8 +16,8 @@ import numpy as np
 import pytest
 
 import kinsim
-from kinsim.model.catalog import builtin_robot_names, models_root
 from kinsim.errors import KinsimError, ShapeError
+from kinsim.model.catalog import builtin_robot_names, models_root
 
 N = 2000
 BUILTINS = ["panda", "planar_3r", "planar_rpr", "puma560", "stanford", "ur5e"]

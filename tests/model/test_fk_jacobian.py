@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from kinsim.model.catalog import builtin_robot_names
 from kinsim.ik.robot import load_robot
+from kinsim.model.catalog import builtin_robot_names
 
 
 @pytest.mark.parametrize("name", builtin_robot_names())

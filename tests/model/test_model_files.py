@@ -21,11 +21,11 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import kinsim
-from kinsim.model.fields import Fields
+from kinsim.errors import KinsimError, ModelFileError
 from kinsim.model.catalog import builtin_robot_names, models_root
 from kinsim.model.dh import Convention, DHTable, JointType
+from kinsim.model.fields import Fields
 from kinsim.model.modelfile import parse_model
-from kinsim.errors import KinsimError, ModelFileError
 
 BAD = Path(__file__).parents[1] / "data" / "bad_models"
 

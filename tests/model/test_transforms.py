@@ -20,7 +20,6 @@ from kinsim.model.transforms import (
     rot_y,
     rot_z,
     rotation_angle,
-    rotation_exp,
     rotation_log,
     rpy_to_matrix,
 )

@@ -11,6 +11,10 @@ from hypothesis import strategies as st
 
 from kinsim.cli import main
 from kinsim.errors import BuildCheckError, SettingsError
+from kinsim.ik.robot import Robot, load_robot
+from kinsim.model.catalog import builtin_robot_names, models_root
+from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+from kinsim.model.transforms import pose_error
 from kinsim.physics import rig_serial
 from kinsim.physics import serial_model as km
 from kinsim.physics.build import build
@@ -18,10 +22,8 @@ from kinsim.physics.check import check
 from kinsim.physics.engine import mujoco
 from kinsim.physics.settings import SimSettings
 from kinsim.physics.xml import to_xml
-from kinsim.model.catalog import builtin_robot_names, models_root
-from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
-from kinsim.ik.robot import Robot, load_robot
-from kinsim.model.transforms import pose_error
+
+pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
 
 ROBOTS = builtin_robot_names()
 

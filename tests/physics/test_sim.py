@@ -7,14 +7,15 @@ import math
 import numpy as np
 import pytest
 
-from kinsim.physics.engine import mujoco
-from kinsim.model.catalog import builtin_robot_names, models_root
-from kinsim.errors import ShapeError, SimulationError
-from kinsim.errors import SettingsError
-from kinsim.physics.settings import SimSettings
+from kinsim.errors import SettingsError, ShapeError, SimulationError
 from kinsim.ik.robot import load_robot
-from kinsim.physics.harness import Obstacle, Simulation
+from kinsim.model.catalog import builtin_robot_names, models_root
 from kinsim.model.transforms import pose_error
+from kinsim.physics.engine import mujoco
+from kinsim.physics.harness import Obstacle, Simulation
+from kinsim.physics.settings import SimSettings
+
+pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
 
 ROBOTS = builtin_robot_names()
 

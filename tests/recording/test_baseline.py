@@ -11,9 +11,9 @@ from test_record import make_run
 
 from kinsim.recording.baseline import Difference, Tolerance, compare_to_baseline
 from kinsim.recording.entities import Q_CMD, Q_SIM
+from kinsim.recording.read import read_recording
 from kinsim.recording.write import write_recording
 from kinsim.scenario.result import RunData
-from kinsim.recording.read import read_recording
 
 N = 1500
 

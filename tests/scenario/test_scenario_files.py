@@ -25,19 +25,16 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from kinsim.model.fields import Fields
 from kinsim.errors import ScenarioError
-from kinsim.scenario.trajectory import TimeScaling
+from kinsim.model.fields import Fields
 from kinsim.physics.settings import SimSettings
 from kinsim.scenario.load import load_scenario, parse_scenario, scenario_files
 from kinsim.scenario.spec import Scenario, Tolerances
+from kinsim.scenario.trajectory import TimeScaling
 
 BAD = Path(__file__).parents[1] / "data" / "bad_scenarios"
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 ROBOTS = "panda, planar_3r, planar_rpr, puma560, stanford, ur5e, doggy, fivebar"
-PUMA_BRANCHES = ", ".join(
-    f"{s}/{e}/{w}" for s in ("left", "right") for e in ("up", "down") for w in ("noflip", "flip")
-)
 
 # file stem -> (field, reason): the message is "<path>: <field>: <reason>" ("{bad}" is the
 # corpus folder, for messages that quote a second file).

@@ -13,13 +13,15 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from kinsim.recording.baseline import compare_to_baseline
-from kinsim.recording.write import RunData
-from kinsim.recording.read import read_recording
 from kinsim.ik.robot import load_robot
 from kinsim.jobs.run import run_scenario
-from kinsim.scenario.result import ScenarioResult
+from kinsim.recording.baseline import compare_to_baseline
+from kinsim.recording.read import read_recording
+from kinsim.recording.write import RunData
 from kinsim.scenario.load import load_scenario, scenario_files
+from kinsim.scenario.result import ScenarioResult
+
+pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
 
 ROOT = Path(__file__).resolve().parents[2]
 FILES = scenario_files(ROOT / "scenarios")
