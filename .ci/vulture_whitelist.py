@@ -23,3 +23,6 @@ _.disableflags, _.writeable
 
 # the feed-forward force a run applied: a record field for users of a trace
 SimTrace.qfrc_feedforward
+
+# pytest reads the module-level marks of the physics tests
+pytestmark  # type: ignore[name-defined]
