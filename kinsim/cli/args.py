@@ -8,13 +8,18 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import UsageError
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH
 from kinsim.model.transforms import matrix_to_quat, matrix_to_rpy
 
 
 def parse_numbers(text: str, what: str, count: int | None = None) -> list[float]:
     """Parse ``"1,2,3"`` into floats, naming the option in any error."""
+    fields = text.replace(" ", "").split(",")
+    for i, field in enumerate(fields):
+        if field == "":
+            raise UsageError(f"{what}: value {i + 1} of {len(fields)} is empty, in {text!r}")
     try:
-        values = [float(v) for v in text.replace(" ", "").split(",") if v != ""]
+        values = [float(v) for v in fields]
     except ValueError:
         raise UsageError(f"{what}: expected comma-separated numbers, got {text!r}") from None
     if not all(math.isfinite(v) for v in values):
@@ -22,6 +27,15 @@ def parse_numbers(text: str, what: str, count: int | None = None) -> list[float]
     if count is not None and len(values) != count:
         raise UsageError(f"{what}: expected {count} comma-separated numbers, got {len(values)}")
     return values
+
+
+def within(what: str, values: Any, bound: float, unit: str) -> None:
+    """Refuse values whose magnitude exceeds ``bound`` (SI), naming the option."""
+    big = [float(v) for v in np.ravel(values) if abs(v) > bound]
+    if big:
+        raise UsageError(
+            f"{what}: expected values within [-{bound:.6g}, {bound:.6g}] {unit}, got {big[0]:g}"
+        )
 
 
 def fmt(v: float, digits: int = 9) -> str:
@@ -62,4 +76,6 @@ def joint_values(robot: Any, text: str, deg: bool, what: str = "--q") -> np.ndar
     q = np.array(parse_numbers(text, what, robot.dof))
     if deg:
         q = np.where(robot.prismatic, q, np.radians(q))
+    within(what, q[robot.prismatic], MAX_LENGTH, "m (prismatic)")
+    within(what, q[~robot.prismatic], MAX_JOINT_ANGLE, "rad (revolute)")
     return q

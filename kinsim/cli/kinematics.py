@@ -8,11 +8,12 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.cli.args import joint_values, parse_numbers, pose_dict, print_pose
+from kinsim.cli.args import joint_values, parse_numbers, pose_dict, print_pose, within
 from kinsim.errors import UsageError
 from kinsim.ik.robot import load_mechanism, load_robot
+from kinsim.model.bounds import MAX_LENGTH, MAX_TWIST
 from kinsim.model.catalog import builtin_models
-from kinsim.model.transforms import pose_error, pose_from_xyz_rpy
+from kinsim.model.transforms import pose_error, pose_from_xyz_rpy, rigid_problem
 
 
 def cmd_list(args: argparse.Namespace) -> int:
@@ -64,18 +65,15 @@ def cmd_fk(args: argparse.Namespace) -> int:
 def _ik_target(args: argparse.Namespace) -> np.ndarray:
     if args.pose is not None:
         v = parse_numbers(args.pose, "--pose", 6)
+        within("--pose", v[:3], MAX_LENGTH, "m")
         rpy = np.radians(v[3:]) if args.deg else np.array(v[3:])
+        within("--pose", rpy, MAX_TWIST, "rad")
         return pose_from_xyz_rpy(np.array(v[:3]), rpy)
     m = np.array(parse_numbers(args.matrix, "--matrix", 16)).reshape(4, 4)
-    r = m[:3, :3]
-    if not np.allclose(m[3], [0.0, 0.0, 0.0, 1.0]) or not np.allclose(
-        r.T @ r, np.eye(3), atol=1e-9
-    ):
-        raise UsageError(
-            "--matrix: expected a homogeneous transform (orthonormal rotation, last row 0,0,0,1)"
-        )
-    if np.linalg.det(r) < 0:
-        raise UsageError("--matrix: expected a proper rotation (determinant +1), got a reflection")
+    within("--matrix", m[:3, 3], MAX_LENGTH, "m")
+    problem = rigid_problem(m[None])
+    if problem is not None:
+        raise UsageError(f"--matrix: {problem[1]} (16 numbers, row-major)")
     return m
 
 
@@ -108,7 +106,9 @@ def cmd_ik(args: argparse.Namespace) -> int:
                     "method": sol.method,
                     "reachable": sol.reachable,
                     "singular": sol.singular,
+                    "reason": sol.reason,
                     "angle_unit": "deg" if args.deg else "rad",
+                    "length_unit": "m",
                     "target": target.tolist(),
                     "solutions": rows,
                 },
@@ -136,9 +136,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
                 f"{r['position_error']:11.1e} {r['rotation_error']:13.1e}"
             )
     if not sol.reachable:
-        hint = f"; {outside} solution(s) outside the joint limits (see --all)" if outside else ""
-        if args.all and outside:
-            hint = f"; {outside} solution(s) outside the joint limits, listed above"
-        print(f"{robot.name}: target unreachable: no solution within the joint limits{hint}")
+        hint = " (see --all)" if outside and not args.all else ""
+        print(f"{robot.name}: target unreachable: {sol.reason}{hint}")
         return 1
     return 0

@@ -9,8 +9,32 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable, Sequence
+from typing import NoReturn
 
+from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED
 from kinsim.version import __version__
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose mistakes are one line: ``kinsim fk: error: ...``, exit 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
+
+
+def int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
+        return value
+
+    return parse
 
 
 def robot_arg(p: argparse.ArgumentParser) -> None:
@@ -67,11 +91,11 @@ def add_check(p: argparse.ArgumentParser) -> None:
     robot_arg(p)
     p.add_argument(
         "--samples",
-        type=int,
+        type=int_in(1, MAX_CHECK_SAMPLES),
         default=None,
         help="random configurations (default 10000; 64 settled runs for a linkage)",
     )
-    p.add_argument("--seed", type=int, default=0, help="random seed")
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
@@ -84,12 +108,15 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
-    p.add_argument(
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
         "--baseline",
         action="store_true",
         help="compare every run with its committed baseline (scenarios/baselines/<name>.rrd)",
     )
-    p.add_argument("--update-baseline", action="store_true", help="rewrite the committed baselines")
+    which.add_argument(
+        "--update-baseline", action="store_true", help="rewrite the committed baselines"
+    )
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
     )
@@ -117,11 +144,11 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every sub-command."""
-    parser = argparse.ArgumentParser(
-        prog="kinsim", description="Simulation-validated kinematics testbed."
-    )
+    parser = Parser(prog="kinsim", description="Simulation-validated kinematics testbed.")
     parser.add_argument("--version", action="version", version=f"kinsim {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    sub = parser.add_subparsers(
+        dest="command", required=True, metavar="COMMAND", parser_class=Parser
+    )
     for name, help_text, add, module, handler in COMMANDS:
         p = sub.add_parser(name, help=help_text, description=help_text)
         add(p)

@@ -13,32 +13,38 @@ from typing import Any
 from tqdm import tqdm
 
 from kinsim.errors import UsageError
+from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, run_scenario, update_baseline
 from kinsim.recording.read import read_recording
-from kinsim.recording.write import viewer_executable
+from kinsim.recording.write import sweep_stale, viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
 
 
 def cmd_run(args: argparse.Namespace) -> int:
-    """Run scenarios; exit 1 when a verdict is not what its scenario expects."""
-    files = [Path(s) for s in args.scenarios] or scenario_files()
+    """Run scenarios; exit 1 when a verdict is not what its scenario expects.
+
+    Every file, setting, output path and memory estimate is checked before the first
+    physics step (:func:`kinsim.jobs.preflight.prepare`): a bad one costs no run and
+    touches no log.
+    """
+    files = [_scenario_path(s) for s in args.scenarios] or scenario_files()
     if not files:
         raise UsageError("run: no scenario files given and none found in scenarios/")
-    # Validate every file before running any, so a typo in the last one costs no time.
     scenarios = [load_scenario(f) for f in files]
     logs = None if args.no_record else Path(args.logs)
+    prepared = prepare(scenarios, logs)
     if logs is not None:
-        logs.mkdir(parents=True, exist_ok=True)
+        sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
     results = []
     problems: list[str] = []
-    bar = tqdm(scenarios, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
-    for sc in bar:
-        bar.set_postfix_str(sc.name)
-        res = run_scenario(sc, logs, spawn=args.spawn)
+    bar = tqdm(prepared, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
+    for item in bar:
+        bar.set_postfix_str(item.scenario.name)
+        res = run_scenario(item.scenario, logs, spawn=args.spawn, sim=item.sim)
         results.append(res)
-        if args.update_baseline:
+        if args.update_baseline and res.data is not None:
             update_baseline(res, base_dir)
         elif args.baseline:
             problems.extend(str(d) for d in baseline_differences(res, base_dir))
@@ -59,6 +65,16 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"baseline: all {len(results)} runs match {base_dir}")
     ok = all(r.ok for r in results) and not problems
     return 0 if ok else 1
+
+
+def _scenario_path(text: str) -> Path:
+    """A scenario file given on the command line: a path, or a built-in scenario's name."""
+    path = Path(text)
+    if path.suffix != ".toml" and not path.exists():
+        builtin = {f.stem: f for f in scenario_files()}
+        if text in builtin:
+            return builtin[text]
+    return path
 
 
 def _baseline_dir(first: Path) -> Path:
@@ -83,25 +99,30 @@ def cmd_view(args: argparse.Namespace) -> int:
 
 
 def summary_table(results: list[ScenarioResult]) -> str:
-    """The end-of-run table, one row per scenario."""
+    """The end-of-run table, one row per scenario: its figures, what the scenario expected
+    and what happened ("-" where a figure was not measured)."""
     head = (
         f"{'scenario':<24} {'robot':<11} {'steps':>6} {'consist[m]':>10} {'trk max':>8} "
         f"{'trk rms':>8} {'trk max':>8} {'trk rms':>8} {'task':>8} {'IK':>4} "
-        f"{'verdict':<12} {'wall':>6}"
+        f"{'expected':<11} {'verdict':<11} {'wall':>6}"
     )
     units = (
         f"{'':<24} {'':<11} {'':>6} {'':>10} {'[mm]':>8} {'[mm]':>8} {'[deg]':>8} {'[deg]':>8} "
-        f"{'[mm]':>8} {'fail':>4} {'':<12} {'[s]':>6}"
+        f"{'[mm]':>8} {'fail':>4} {'':<11} {'':<11} {'[s]':>6}"
     )
     lines = [head, units]
+    mm, deg = 1e3, 180.0 / math.pi
+
+    def num(value: float, scale: float, width: int, spec: str) -> str:
+        return f"{'-':>{width}}" if math.isnan(value) else f"{value * scale:>{width}{spec}}"
+
     for r in results:
-        deg = 180.0 / math.pi
-        task = "-" if math.isnan(r.max_task) else f"{r.max_task * 1e3:8.3f}"
-        verdict = r.verdict if r.ok else f"{r.verdict}(!{r.expected})"
+        verdict = r.verdict if r.ok else f"{r.verdict} (!)"
         lines.append(
-            f"{r.name:<24} {r.robot:<11} {r.steps:>6} {r.max_consistency:>10.2e} "
-            f"{r.max_tracking * 1e3:>8.3f} {r.rms_tracking * 1e3:>8.3f} "
-            f"{r.max_tracking_rot * deg:>8.4f} {r.rms_tracking_rot * deg:>8.4f} {task:>8} "
-            f"{r.ik_failures:>4} {verdict:<12} {r.wall_time:>6.2f}"
+            f"{r.name:<24} {r.robot:<11} {r.steps:>6} {num(r.max_consistency, 1.0, 10, '.2e')} "
+            f"{num(r.max_tracking, mm, 8, '.3f')} {num(r.rms_tracking, mm, 8, '.3f')} "
+            f"{num(r.max_tracking_rot, deg, 8, '.4f')} {num(r.rms_tracking_rot, deg, 8, '.4f')} "
+            f"{num(r.max_task, mm, 8, '.3f')} {r.ik_failures:>4} {r.expected:<11} "
+            f"{verdict:<11} {r.wall_time:>6.2f}"
         )
     return "\n".join(lines)

@@ -49,6 +49,12 @@ class ClosedForm:
     """``solve(targets (M, 4, 4), q_ref (M, dof) | None) -> Candidates``."""
 
 
+def length_scale(table: DHTable) -> float:
+    """The arm's length scale [m] (``sum |a| + |d|``, at least 1 mm): tolerances on lengths
+    are relative to it, so that a tiny arm and a huge one are judged alike."""
+    return max(sum(abs(r.a) + abs(r.d) for r in table.rows), 1e-3)
+
+
 def is_angle(value: float, target_deg: float) -> bool:
     """True when ``value`` [rad] equals ``target_deg`` modulo 360 deg."""
     diff = math.remainder(value - math.radians(target_deg), 2.0 * math.pi)

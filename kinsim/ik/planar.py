@@ -38,13 +38,14 @@ from kinsim.ik.families import (
     inner_map,
     is_angle,
     is_zero,
+    length_scale,
 )
 from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray, dh_link
 
 # A cosine beyond +-1 by less than this is the workspace boundary, not outside it [-].
 COS_TOL = 1e-12
-# Wrist this close to joint 1 leaves theta_1 free when l1 = l2 [m].
+# Wrist this close to joint 1 (times l1 + l2) leaves theta_1 free when l1 = l2 [-].
 ORIGIN_TOL = 1e-12
 
 
@@ -80,7 +81,7 @@ def lecture_3r(
     reachable = np.abs(cos_beta) <= 1.0 + COS_TOL
     beta = np.arccos(np.clip(cos_beta, -1.0, 1.0))
     theta2 = np.pi - beta
-    at_origin = r <= ORIGIN_TOL
+    at_origin = r <= ORIGIN_TOL * (l1 + l2)
     cos_gamma = (r2 + l1 * l1 - l2 * l2) / (2.0 * np.where(at_origin, 1.0, r) * l1)
     gamma = np.where(at_origin, 0.0, np.arccos(np.clip(cos_gamma, -1.0, 1.0)))
     alpha = np.where(at_origin, theta1_free, np.arctan2(y_w, x_w))
@@ -156,6 +157,8 @@ def _match_rpr(table: DHTable) -> ClosedForm | None:
         return None
     s3 = 1.0 if axis3[2] > 0 else -1.0
     psi = float(np.arctan2(g0[1, 0], g0[0, 0]))
+    # The discriminant is a squared length: its tolerance scales with the arm [m^2].
+    disc_tol = COS_TOL * length_scale(table) ** 2
     cu = float(c[:2] @ u[:2])
     cc = float(c[:2] @ c[:2])
 
@@ -167,8 +170,8 @@ def _match_rpr(table: DHTable) -> ClosedForm | None:
         wx, wy = inner[:, 0, 3], inner[:, 1, 3]
         phi = _planar_angle(inner)
         disc = cu * cu - cc + wx * wx + wy * wy
-        ok1 = disc >= -COS_TOL
-        singular = ok1 & (np.abs(disc) <= COS_TOL)
+        ok1 = disc >= -disc_tol
+        singular = ok1 & (np.abs(disc) <= disc_tol)
         root = np.sqrt(np.maximum(disc, 0.0))
         q = np.zeros((m, 2, 3))
         for k, sign in enumerate((1.0, -1.0)):

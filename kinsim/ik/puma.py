@@ -32,15 +32,25 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
+from kinsim.ik.families import (
+    Candidates,
+    ClosedForm,
+    ends,
+    inner_map,
+    is_angle,
+    is_zero,
+    length_scale,
+)
 from kinsim.ik.wrist import wrist_angles
 from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray
 from kinsim.model.trig import cos_sin
 
-# A squared-length discriminant within this of zero counts as zero (boundary) [m^2].
+# A squared-length discriminant within this (times the arm's length scale squared) of
+# zero counts as zero: the workspace boundary [-].
 DISC_TOL = 1e-14
-# Wrist centre this close to the joint-2 axis leaves theta_2 free [m].
+# Wrist centre this close (times the length scale) to the joint-2 axis leaves theta_2
+# free [-].
 AXIS_TOL = 1e-10
 
 
@@ -64,6 +74,8 @@ def match(table: DHTable) -> ClosedForm | None:
     if not shape:
         return None
     pre, post = ends(table)
+    scale = length_scale(table)
+    disc_tol, axis_tol = DISC_TOL * scale**2, AXIS_TOL * scale
     a2, a3 = r[2].a, r[3].a
     d3, d4 = r[1].d + r[2].d, r[3].d
     offsets = np.array([row.theta for row in r])
@@ -88,8 +100,8 @@ def match(table: DHTable) -> ClosedForm | None:
         rho2 = px * px + py * py - d3 * d3
         kk = (px * px + py * py + pz * pz - a2 * a2 - a3 * a3 - d3 * d3 - d4 * d4) / (2.0 * a2)
         el2 = a3 * a3 + d4 * d4 - kk * kk
-        ok_arm = (rho2 >= -DISC_TOL) & (el2 >= -DISC_TOL)
-        singular = ok_arm & ((np.abs(rho2) <= DISC_TOL) | (np.abs(el2) <= DISC_TOL))
+        ok_arm = (rho2 >= -disc_tol) & (el2 >= -disc_tol)
+        singular = ok_arm & ((np.abs(rho2) <= disc_tol) | (np.abs(el2) <= disc_tol))
         rho = np.sqrt(np.maximum(rho2, 0.0))
         el = np.sqrt(np.maximum(el2, 0.0))
         phi_xy = np.arctan2(py, px)
@@ -101,7 +113,7 @@ def match(table: DHTable) -> ClosedForm | None:
             (c1, s1), (c3, s3) = cos_sin(t1), cos_sin(t3)
             u = c1 * px + s1 * py
             aa, bb = a2 * c3 + a3, a2 * s3 - d4
-            on_axis = np.hypot(u, pz) < AXIS_TOL
+            on_axis = np.hypot(u, pz) < axis_tol
             singular |= ok_arm & on_axis
             t23 = np.where(
                 on_axis, t_ref[:, 1] + t3, np.arctan2(bb * u - aa * pz, aa * u + bb * pz)

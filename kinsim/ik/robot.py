@@ -71,6 +71,11 @@ class Robot(SerialChain):
         return self.prismatic
 
     @property
+    def config_limits(self) -> FloatArray:
+        """The joint limits."""
+        return self.limits
+
+    @property
     def mobility(self) -> int:
         """The number of joints."""
         return self.dof

@@ -35,7 +35,7 @@ from kinsim.ik.closed import closed_form
 from kinsim.ik.numeric import levenberg_marquardt, solve_numeric
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray, rotation_angle
+from kinsim.model.transforms import FloatArray, rigid_problem, rotation_angle
 
 POSITION_TOL = 1e-9
 """A solution's tool position must be within this of the target [m]."""
@@ -45,8 +45,12 @@ ROTATION_TOL = 1e-9
 _POLISH_WITHIN = 1e-4
 # Two solutions closer than this (max abs joint difference) are one [rad or m].
 _DUPLICATE_TOL = 1e-7
-# Smallest Jacobian singular value below which a numeric solution is flagged singular.
-_SINGULAR_SIGMA = 1e-6
+SINGULAR_CONDITION = 1e-4
+"""A numeric solution is singular when its Jacobian, linear rows divided by the arm's
+length scale (:attr:`SerialChain.reach`) so that every entry is dimensionless, has a
+smallest-to-largest singular value ratio below this. A solver that converges to 1e-11 on
+the workspace boundary stops about 5e-6 rad from the exact singularity, so the bound
+sits well above that and well below random configurations (~1e-2)."""
 _NUMERIC_RESTARTS = 72
 
 Method = Literal["auto", "closed-form", "numeric"]
@@ -83,6 +87,11 @@ class IKSolution:
     """``(m,)`` tool rotation residual of each row of ``q`` [rad]."""
     method: str
     """``"closed-form:<family>"`` or ``"numeric"``."""
+    reason: str = ""
+    """Why there is no solution within the limits (``""`` when ``reachable``): outside the
+    workspace (farther than the arm reaches, or no real solution of the closed form's
+    equations), outside the joint limits (solutions exist, all beyond them), or not
+    found by the numeric seeds; prefixed with "singular pose" at a singular target."""
 
 
 @dataclass(frozen=True)
@@ -109,12 +118,15 @@ class IKBatch:
     """``"closed-form:<family>"`` or ``"numeric"``."""
 
 
-def _targets(targets: ArrayLike) -> FloatArray:
+def _targets(targets: ArrayLike, name: str = "targets") -> FloatArray:
     t = np.asarray(targets, dtype=float)
     if t.ndim != 3 or t.shape[1:] != (4, 4):
-        raise ShapeError("targets", "(m, 4, 4)", t.shape)
-    if not np.all(np.isfinite(t)):
-        raise TargetError("targets: expected finite 4x4 homogeneous transforms, got NaN or inf")
+        raise ShapeError(name, "(m, 4, 4)", t.shape)
+    problem = rigid_problem(t)
+    if problem is not None:
+        k, reason = problem
+        where = f"{name}[{k}]" if name == "targets" else name
+        raise TargetError(f"{where}: {reason}")
     return t
 
 
@@ -206,8 +218,7 @@ def _solve(
         verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
     if form is None and np.any(verified):
         mi, ki = np.nonzero(verified)
-        sigma = np.linalg.svd(robot.jacobian(q[mi, ki]), compute_uv=False)[:, -1]
-        np.logical_or.at(singular, mi, sigma < _SINGULAR_SIGMA)
+        np.logical_or.at(singular, mi, singular_configurations(robot, q[mi, ki]))
     within = robot.within_limits(q)
     q = np.where(verified[..., None], q, 0.0)
     return IKBatch(
@@ -221,6 +232,34 @@ def _solve(
         rotation_error=_readonly(np.where(verified, rot, 0.0)),
         method=name,
     )
+
+
+def singular_configurations(robot: SerialChain, q: FloatArray) -> np.ndarray:
+    """``(N,)`` bool: the Jacobian at ``q`` ``(N, dof)`` is singular (scale-aware, see
+    :data:`SINGULAR_CONDITION`)."""
+    jac = robot.jacobian(q)
+    jac[..., :3, :] /= robot.reach
+    sigma = np.linalg.svd(jac, compute_uv=False)
+    out: np.ndarray = sigma[:, -1] < SINGULAR_CONDITION * sigma[:, 0]
+    return out
+
+
+def _reason(b: IKBatch, robot: SerialChain, target: FloatArray, outside: int) -> str:
+    """Why a target has no solution within the limits, in words (``""`` if it has one)."""
+    if b.reachable[0]:
+        return ""
+    if outside:
+        return f"outside the joint limits: {outside} solution(s) exist beyond them"
+    origin = robot.fk_all(np.zeros(robot.dof))[0, :3, 3]
+    distance = float(np.linalg.norm(target[:3, 3] - origin))
+    if distance > robot.reach:
+        return (
+            f"outside the workspace: {distance:.4g} m from frame 0, beyond the arm's reach "
+            f"of {robot.reach:.4g} m"
+        )
+    if b.method != "numeric":
+        return "outside the workspace: the closed form's equations have no real solution"
+    return "no solution found by the numeric seeds (outside the workspace, or missed)"
 
 
 def solve(
@@ -246,7 +285,7 @@ def solve(
     t = np.asarray(target, dtype=float)
     if t.shape != (4, 4):
         raise ShapeError("target", "(4, 4)", t.shape)
-    t = _targets(t[None])
+    t = _targets(t[None], "target")
     ref = _q_ref(robot, q_ref, 1)
     b = _solve(robot, t, ref, method, restarts, every_seed=True)
     rows = np.flatnonzero(b.exists[0])
@@ -270,6 +309,9 @@ def solve(
     q_all, pos, rot, within = q_all[keep], pos[keep], rot[keep], within[keep]
     labels = [labels[i] for i in keep]
     inside = np.flatnonzero(within)
+    reason = _reason(b, robot, t[0], int((~within).sum()))
+    if reason and b.singular[0]:
+        reason = f"singular pose: {reason}"
     return IKSolution(
         q=_readonly(q_all[inside].reshape(-1, robot.dof)),
         branches=tuple(labels[i] for i in inside),
@@ -281,4 +323,5 @@ def solve(
         position_error=_readonly(pos[inside]),
         rotation_error=_readonly(rot[inside]),
         method=b.method,
+        reason=reason,
     )

@@ -26,14 +26,23 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.ik.families import Candidates, ClosedForm, ends, inner_map, is_angle, is_zero
+from kinsim.ik.families import (
+    Candidates,
+    ClosedForm,
+    ends,
+    inner_map,
+    is_angle,
+    is_zero,
+    length_scale,
+)
 from kinsim.ik.wrist import wrist_angles
 from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray, rot_x, rot_z
 
-# A squared-length discriminant within this of zero counts as zero [m^2].
+# A squared-length discriminant within this (times the arm's length scale squared) of
+# zero counts as zero [-].
 DISC_TOL = 1e-14
-# A boom shorter than this leaves theta_2 free [m].
+# A boom shorter than this (times the length scale) leaves theta_2 free [-].
 BOOM_TOL = 1e-10
 
 
@@ -58,6 +67,8 @@ def match(table: DHTable) -> ClosedForm | None:
     if not shape:
         return None
     pre, post = ends(table)
+    scale = length_scale(table)
+    disc_tol, boom_tol = DISC_TOL * scale**2, BOOM_TOL * scale
     d2 = r[1].d
     boom_const = r[2].d + r[3].d
     # t = q + offsets; the prismatic row's constant theta turns about the boom, like t4.
@@ -84,11 +95,11 @@ def match(table: DHTable) -> ClosedForm | None:
         t_ref = offsets + (np.zeros((m, 6)) if q_ref is None else q_ref)
         px, py, pz = inner[:, 0, 3], inner[:, 1, 3], inner[:, 2, 3]
         rho2 = px * px + py * py - d2 * d2
-        ok_arm = rho2 >= -DISC_TOL
-        singular = ok_arm & (np.abs(rho2) <= DISC_TOL)
+        ok_arm = rho2 >= -disc_tol
+        singular = ok_arm & (np.abs(rho2) <= disc_tol)
         rho_abs = np.sqrt(np.maximum(rho2, 0.0))
         boom_abs = np.hypot(rho_abs, pz)
-        on_shoulder = boom_abs < BOOM_TOL
+        on_shoulder = boom_abs < boom_tol
         singular |= ok_arm & on_shoulder
         phi_xy = np.arctan2(py, px)
         q = np.zeros((m, 8, 6))

@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from kinsim.errors import RecordingError
+from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
 from kinsim.recording.write import write_recording
 from kinsim.scenario.result import RunData, ScenarioResult
@@ -19,16 +20,24 @@ def run_scenario(
     logs: Path | None = Path("logs"),
     *,
     spawn: bool = False,
+    sim: Simulation | None = None,
 ) -> ScenarioResult:
     """Run one scenario end to end and write ``logs/<name>.rrd`` (``logs=None``: no file).
 
+    A run that diverged has a failed verdict and no recording (the previous one stays).
+
+    Args:
+        scenario: The scenario.
+        logs: Folder of the recording, or None.
+        spawn: Stream the recording to a live viewer too.
+        sim: The scenario's compiled simulation, if a preflight check built it.
+
     Raises:
         ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
-        SimulationError: MuJoCo diverged.
         RecordingError: the recording cannot be written.
     """
     start = time.perf_counter()
-    result = simulate(scenario)
+    result = simulate(scenario, sim)
     if logs is None or result.data is None:
         return result
     t0 = time.perf_counter()
@@ -49,6 +58,9 @@ def _data(result: ScenarioResult) -> RunData:
 
 def baseline_differences(result: ScenarioResult, folder: Path) -> list[Difference]:
     """How a run differs from its committed baseline ``folder/<name>.rrd``; empty if not."""
+    if result.data is None:
+        note = "the run produced no data to compare (" + "; ".join(result.reasons) + ")"
+        return [Difference(result.name, "run", None, "", "", 0.0, note)]
     return compare_to_baseline(
         _data(result), folder / f"{result.name}.rrd", ignore_summary=TIMING_KEYS
     )

@@ -321,6 +321,17 @@ class SerialChain:
         """``(n, dof)`` configurations drawn uniformly within the joint limits."""
         return rng.uniform(self.limits[:, 0], self.limits[:, 1], size=(n, self.dof))
 
+    @property
+    def reach(self) -> float:
+        """An upper bound of the distance [m] from frame 0 to any DH frame or the tool:
+        the chain's length scale (``sum |a| + |d|`` plus strokes and the tool offset)."""
+        m = self._modified
+        total = sum(
+            abs(r.a) + abs(r.d) + (max(abs(r.lower), abs(r.upper)) if r.is_prismatic else 0)
+            for r in m.rows
+        )
+        return float(total + np.linalg.norm(m.tool.translation))
+
     def manipulability(self, q: ArrayLike) -> FloatArray:
         """Yoshikawa's measure ``(...)``: the product of the Jacobian's singular values."""
         return manipulability(self.jacobian(q))

@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import ParameterError
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS, MAX_LENGTH, name_problem
 from kinsim.model.transforms import FloatArray, matrix_to_rpy, rpy_to_matrix, x_screw
 
 
@@ -106,20 +107,29 @@ class DHRow:
     """Joint name; ``""`` means ``joint<i>`` (1-based)."""
 
     def __post_init__(self) -> None:
-        for key in ("alpha", "a", "d", "theta", "lower", "upper"):
-            value = getattr(self, key)
-            if not math.isfinite(value):
-                raise ParameterError(f"DHRow.{key}", f"expected a finite number, got {value!r}")
-        if self.lower > self.upper:
-            raise ParameterError(
-                "DHRow.lower", f"expected lower <= upper, got {self.lower} > {self.upper}"
-            )
         try:
             object.__setattr__(self, "joint_type", JointType(self.joint_type))
         except ValueError:
             raise ParameterError(
                 "DHRow.joint_type", f"expected 'R' or 'P', got {self.joint_type!r}"
             ) from None
+        limit = MAX_LENGTH if self.is_prismatic else MAX_JOINT_ANGLE
+        bounds = {"alpha": MAX_JOINT_ANGLE, "a": MAX_LENGTH, "d": MAX_LENGTH}
+        bounds |= {"theta": MAX_JOINT_ANGLE, "lower": limit, "upper": limit}
+        for key, bound in bounds.items():
+            value = getattr(self, key)
+            if not math.isfinite(value):
+                raise ParameterError(f"DHRow.{key}", f"expected a finite number, got {value!r}")
+            if abs(value) > bound:
+                raise ParameterError(
+                    f"DHRow.{key}", f"expected a magnitude of at most {bound:.6g}, got {value!r}"
+                )
+        if self.name and name_problem(self.name):
+            raise ParameterError("DHRow.name", name_problem(self.name))
+        if self.lower > self.upper:
+            raise ParameterError(
+                "DHRow.lower", f"expected lower <= upper, got {self.lower} > {self.upper}"
+            )
 
     @property
     def is_prismatic(self) -> bool:
@@ -151,6 +161,22 @@ class DHTable:
         object.__setattr__(self, "rows", tuple(self.rows))
         if not self.rows:
             raise ParameterError("DHTable.rows", "expected at least one joint")
+        if len(self.rows) > MAX_JOINTS:
+            raise ParameterError(
+                "DHTable.rows", f"expected at most {MAX_JOINTS} joints, got {len(self.rows)}"
+            )
+        if name_problem(self.name):
+            raise ParameterError("DHTable.name", name_problem(self.name))
+        for key in ("base", "tool"):
+            frame = getattr(self, key)
+            values = (*frame.rotation, *frame.translation)
+            if (
+                not all(math.isfinite(v) for v in values)
+                or max(abs(v) for v in frame.translation) > MAX_LENGTH
+            ):
+                raise ParameterError(
+                    f"DHTable.{key}", f"expected a finite frame within {MAX_LENGTH:g} m"
+                )
 
     @property
     def dof(self) -> int:

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import FileFieldError
+from kinsim.model.bounds import MAX_LENGTH, MAX_TWIST, name_problem
 
 MAX_FILE_BYTES = 1 << 20
 """Largest model or scenario file kinsim reads [bytes]."""
@@ -30,6 +31,9 @@ class Fields:
     def __init__(self, path: str | Path, error_type: type[FileFieldError]) -> None:
         self.path = path
         self.error_type = error_type
+        # The file's units once :meth:`units` has read them (SI until then).
+        self.angle_unit, self.angle_factor = "rad", 1.0
+        self.length_unit, self.length_factor = "m", 1.0
 
     def fail(self, field: str, reason: str) -> FileFieldError:
         """Build (not raise) the error for ``field``."""
@@ -92,10 +96,65 @@ class Fields:
                 )
 
     def units(self, data: dict[str, Any]) -> tuple[float, float]:
-        """Factors to SI of the file's ``angle_unit`` (to rad) and ``length_unit`` (to m)."""
+        """Factors to SI of the file's ``angle_unit`` (to rad) and ``length_unit`` (to m).
+
+        They are kept, so that :meth:`length` and :meth:`angle` convert and state ranges
+        in the file's own units.
+        """
         angle = self.string(data["angle_unit"], "angle_unit", list(ANGLE_UNITS))
         length = self.string(data["length_unit"], "length_unit", list(LENGTH_UNITS))
-        return ANGLE_UNITS[angle], LENGTH_UNITS[length]
+        self.angle_unit, self.angle_factor = angle, ANGLE_UNITS[angle]
+        self.length_unit, self.length_factor = length, LENGTH_UNITS[length]
+        return self.angle_factor, self.length_factor
+
+    def length(
+        self, value: Any, field: str, *, bound: float = MAX_LENGTH, positive: bool = False
+    ) -> float:
+        """A length in the file's unit, within ``[-bound, bound]`` m (``(0, bound]`` if
+        ``positive``); returned in metres."""
+        return self.ranged(value, field, bound, self.length_factor, self.length_unit, positive)
+
+    def angle(
+        self, value: Any, field: str, *, bound: float = MAX_TWIST, positive: bool = False
+    ) -> float:
+        """An angle in the file's unit, within ``[-bound, bound]`` rad; returned in rad."""
+        return self.ranged(value, field, bound, self.angle_factor, self.angle_unit, positive)
+
+    def ranged(
+        self, value: Any, field: str, bound: float, factor: float, unit: str, positive: bool
+    ) -> float:
+        """A number in a unit whose SI magnitude is at most ``bound``; returned in SI."""
+        x = self.number(value, field, positive=positive)
+        if abs(x) * factor > bound:
+            lo = 0 if positive else -bound / factor
+            raise self.fail(
+                field,
+                f"expected a number in [{lo:.6g}, {bound / factor:.6g}] {unit}, got {value!r}",
+            )
+        return x * factor
+
+    def lengths(self, value: Any, field: str, n: int | None = None) -> list[float]:
+        """An array of lengths (see :meth:`length`), optionally of ``n`` numbers; in m."""
+        return [self.length(v, f"{field}[{i}]") for i, v in enumerate(self._array(value, field, n))]
+
+    def angles(self, value: Any, field: str, n: int | None = None) -> list[float]:
+        """An array of angles (see :meth:`angle`), optionally of ``n`` numbers; in rad."""
+        return [self.angle(v, f"{field}[{i}]") for i, v in enumerate(self._array(value, field, n))]
+
+    def name(self, value: Any, field: str) -> str:
+        """A name: a string of the safe character set and length (:mod:`kinsim.model.bounds`)."""
+        text = self.string(value, field)
+        problem = name_problem(text)
+        if problem:
+            raise self.fail(field, problem)
+        return text
+
+    def _array(self, value: Any, field: str, n: int | None) -> list[Any]:
+        if not isinstance(value, list):
+            raise self.fail(field, f"expected an array of numbers, got {_kind(value)}")
+        if n is not None and len(value) != n:
+            raise self.fail(field, f"expected an array of {n} numbers, got {len(value)}")
+        return value
 
     def table(self, value: Any, field: str) -> dict[str, Any]:
         """A TOML table."""
@@ -127,6 +186,15 @@ class Fields:
             )
         return value
 
+    def text(self, value: Any, field: str, max_length: int = 2000) -> str:
+        """Free text (a description): printable, one paragraph, at most ``max_length``."""
+        text = self.string(value, field)
+        if len(text) > max_length:
+            raise self.fail(field, f"expected at most {max_length} characters, got {len(text)}")
+        if not text.isprintable():
+            raise self.fail(field, "expected printable text (no control characters)")
+        return text
+
     def boolean(self, value: Any, field: str) -> bool:
         """A boolean."""
         if not isinstance(value, bool):
@@ -141,8 +209,10 @@ class Fields:
         positive: bool = False,
         nonnegative: bool = False,
         integer: bool = False,
+        within: tuple[float, float] | None = None,
     ) -> float:
-        """A finite number (TOML integer or float; booleans are refused)."""
+        """A finite number (TOML integer or float; booleans are refused), optionally
+        within the closed interval ``within``."""
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(field, f"expected a number, got {_kind(value)}")
         if integer and not isinstance(value, int):
@@ -158,6 +228,10 @@ class Fields:
             raise self.fail(field, f"expected a number > 0, got {value!r}")
         if nonnegative and x < 0:
             raise self.fail(field, f"expected a number >= 0, got {value!r}")
+        if within is not None and not within[0] <= x <= within[1]:
+            raise self.fail(
+                field, f"expected a number in [{within[0]:g}, {within[1]:g}], got {value!r}"
+            )
         return x
 
     def integer(self, value: Any, field: str, *, minimum: int | None = None) -> int:
@@ -169,11 +243,8 @@ class Fields:
 
     def vector(self, value: Any, field: str, length: int | None = None) -> list[float]:
         """An array of finite numbers, optionally of a given length."""
-        if not isinstance(value, list):
-            raise self.fail(field, f"expected an array of numbers, got {_kind(value)}")
-        if length is not None and len(value) != length:
-            raise self.fail(field, f"expected an array of {length} numbers, got {len(value)}")
-        return [self.number(v, f"{field}[{i}]") for i, v in enumerate(value)]
+        items = self._array(value, field, length)
+        return [self.number(v, f"{field}[{i}]") for i, v in enumerate(items)]
 
     def matrix(self, value: Any, field: str, width: int | None = None) -> list[list[float]]:
         """A non-empty array of equal-length arrays of numbers."""

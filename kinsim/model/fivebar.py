@@ -40,6 +40,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH, name_problem
 from kinsim.model.mechanism import PathSolutions, Task, planar_coordinates, planar_poses
 from kinsim.model.planar import circles, two_link, unit, vector
 from kinsim.model.transforms import FloatArray
@@ -74,10 +75,13 @@ class FiveBar:
     def __post_init__(self) -> None:
         for key in ("l1", "l2", "l3", "l4", "l5", "d"):
             value = getattr(self, key)
-            if not math.isfinite(value) or (key != "d" and value <= 0.0):
+            if not math.isfinite(value) or (key != "d" and value <= 0.0) or abs(value) > MAX_LENGTH:
                 raise ParameterError(
-                    f"FiveBar.{key}", f"expected a finite length > 0, got {value!r}"
+                    f"FiveBar.{key}",
+                    f"expected a length > 0 of at most {MAX_LENGTH:g} m, got {value!r}",
                 )
+        if name_problem(self.name):
+            raise ParameterError("FiveBar.name", name_problem(self.name))
         if self.home_mode not in ("+", "-"):
             raise ParameterError(
                 "FiveBar.home_mode", f"expected '+' or '-', got {self.home_mode!r}"
@@ -126,6 +130,11 @@ class FiveBar:
     def config_prismatic(self) -> np.ndarray:
         """No configuration coordinate is a length."""
         return np.zeros(4, dtype=bool)
+
+    @property
+    def config_limits(self) -> FloatArray:
+        """The angles have no limits (two turns each way)."""
+        return np.tile([-MAX_JOINT_ANGLE, MAX_JOINT_ANGLE], (4, 1))
 
     def home_config(self) -> FloatArray:
         """The home pose's absolute angles (:meth:`home_angles`)."""

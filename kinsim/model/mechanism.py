@@ -91,6 +91,10 @@ class Mechanism(Protocol):
         """``(m,)`` bool: configuration coordinates that are lengths [m], not angles."""
 
     @property
+    def config_limits(self) -> FloatArray:
+        """``(m, 2)`` the range of each configuration coordinate [rad or m]."""
+
+    @property
     def mobility(self) -> int:
         """Degrees of freedom of the mechanism."""
 

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import ModelFileError, ParameterError
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 from kinsim.model.fields import Fields
 from kinsim.model.fivebar import FiveBar
@@ -52,43 +53,48 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
     f.keys(data, "", _TOP_REQUIRED, _TOP_OPTIONAL)
     if "kind" in data:
         f.string(data["kind"], "kind", ["serial"])
-    name = f.string(data["name"], "name")
-    if not name:
-        raise f.fail("name", "expected a non-empty string")
+    name = f.name(data["name"], "name")
     convention = Convention(
         f.string(data["convention"], "convention", [c.value for c in Convention])
     )
-    angle, length = f.units(data)
+    f.units(data)
     if "description" in data:
-        f.string(data["description"], "description")
+        f.text(data["description"], "description")
     if "sources" in data:
         sources = data["sources"]
-        if not isinstance(sources, list) or not all(isinstance(s, str) for s in sources):
+        if not isinstance(sources, list):
             raise f.fail("sources", "expected an array of strings")
+        for i, source in enumerate(sources):
+            f.text(source, f"sources[{i}]")
 
     rows = []
     names: dict[str, int] = {}
-    for i, joint in enumerate(f.tables(data["joints"], "joints")):
+    joints = f.tables(data["joints"], "joints")
+    if len(joints) > MAX_JOINTS:
+        raise f.fail("joints", f"expected at most {MAX_JOINTS} joints, got {len(joints)}")
+    for i, joint in enumerate(joints):
         at = f"joints[{i}]"
         f.keys(joint, at, _JOINT_REQUIRED, _JOINT_OPTIONAL)
         jtype = JointType(f.string(joint["type"], f"{at}.type", [t.value for t in JointType]))
-        alpha = f.number(joint["alpha"], f"{at}.alpha") * angle
-        a = f.number(joint["a"], f"{at}.a") * length
-        d = f.number(joint["d"], f"{at}.d") * length
-        theta = f.number(joint["theta"], f"{at}.theta") * angle
+        alpha = f.angle(joint["alpha"], f"{at}.alpha")
+        a = f.length(joint["a"], f"{at}.a")
+        d = f.length(joint["d"], f"{at}.d")
+        theta = f.angle(joint["theta"], f"{at}.theta")
         if "limits" in joint:
             lo, hi = f.interval(joint["limits"], f"{at}.limits")
-            scale = length if jtype is JointType.PRISMATIC else angle
-            lo, hi = lo * scale, hi * scale
+            if jtype is JointType.PRISMATIC:
+                lo, hi = f.length(lo, f"{at}.limits[0]"), f.length(hi, f"{at}.limits[1]")
+            else:
+                bound = MAX_JOINT_ANGLE
+                lo = f.angle(lo, f"{at}.limits[0]", bound=bound)
+                hi = f.angle(hi, f"{at}.limits[1]", bound=bound)
         elif jtype is JointType.PRISMATIC:
             raise f.fail(
                 f"{at}.limits", "missing; a prismatic joint needs its stroke [lower, upper]"
             )
         else:
             lo, hi = -math.pi, math.pi
-        jname = f.string(joint.get("name", f"joint{i + 1}"), f"{at}.name")
-        if not jname:
-            raise f.fail(f"{at}.name", "expected a non-empty name")
+        jname = f.name(joint.get("name", f"joint{i + 1}"), f"{at}.name")
         if jname in names:
             raise f.fail(
                 f"{at}.name",
@@ -103,8 +109,8 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
         if key in data:
             t = f.table(data[key], key)
             f.keys(t, key, (), ("xyz", "rpy"))
-            xyz = [v * length for v in f.vector(t.get("xyz", [0.0, 0.0, 0.0]), f"{key}.xyz", 3)]
-            rpy = [v * angle for v in f.vector(t.get("rpy", [0.0, 0.0, 0.0]), f"{key}.rpy", 3)]
+            xyz = f.lengths(t.get("xyz", [0.0, 0.0, 0.0]), f"{key}.xyz", 3)
+            rpy = f.angles(t.get("rpy", [0.0, 0.0, 0.0]), f"{key}.rpy", 3)
             frames[key] = Frame.from_xyz_rpy(xyz, rpy)
     return DHTable(
         name=name,
@@ -140,15 +146,13 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
         f.keys(data, "", (*common, "links", "home"), ("description",))
     else:
         f.keys(data, "", (*common, "rear", "front", "home"), ("description",))
-    name = f.string(data["name"], "name")
-    if not name:
-        raise f.fail("name", "expected a non-empty string")
-    angle, length = f.units(data)
-    description = f.string(data.get("description", ""), "description")
+    name = f.name(data["name"], "name")
+    f.units(data)
+    description = f.text(data.get("description", ""), "description")
     if kind == "fivebar":
         links = f.table(data["links"], "links")
         f.keys(links, "links", ("l1", "l2", "l3", "l4", "l5", "d"), ())
-        lv = {k: f.number(links[k], f"links.{k}", positive=k != "d") * length for k in links}
+        lv = {k: f.length(links[k], f"links.{k}", positive=k != "d") for k in links}
         home = f.table(data["home"], "home")
         f.keys(home, "home", ("t1", "t3"), ("mode",))
         mode = f.string(home.get("mode", "+"), "home.mode", ["+", "-"])
@@ -160,7 +164,7 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
             l4=lv["l4"],
             l5=lv["l5"],
             d=lv["d"],
-            home=(f.number(home["t1"], "home.t1") * angle, f.number(home["t3"], "home.t3") * angle),
+            home=(f.angle(home["t1"], "home.t1"), f.angle(home["t3"], "home.t3")),
             home_mode=mode,
             description=description,
         )
@@ -177,10 +181,10 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
         f.keys(t, key, ("hip", "foot", "thigh", "shank"), ("knee",))
         legs.append(
             Leg(
-                hip=_point(f, t["hip"], f"{key}.hip", length),
-                foot=_point(f, t["foot"], f"{key}.foot", length),
-                thigh=f.number(t["thigh"], f"{key}.thigh", positive=True) * length,
-                shank=f.number(t["shank"], f"{key}.shank", positive=True) * length,
+                hip=_point(f, t["hip"], f"{key}.hip"),
+                foot=_point(f, t["foot"], f"{key}.foot"),
+                thigh=f.length(t["thigh"], f"{key}.thigh", positive=True),
+                shank=f.length(t["shank"], f"{key}.shank", positive=True),
                 knee=f.string(t.get("knee", "+"), f"{key}.knee", ["+", "-"]),
             )
         )
@@ -191,7 +195,11 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
         name=name,
         rear=legs[0],
         front=legs[1],
-        home=(bx * length, by * length, bphi * angle),
+        home=(
+            f.length(bx, "home.body[0]"),
+            f.length(by, "home.body[1]"),
+            f.angle(bphi, "home.body[2]"),
+        ),
         description=description,
     )
     try:
@@ -201,6 +209,6 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
     return qd
 
 
-def _point(f: Fields, value: Any, field: str, length: float) -> tuple[float, float]:
-    x, y = f.vector(value, field, 2)
-    return (x * length, y * length)
+def _point(f: Fields, value: Any, field: str) -> tuple[float, float]:
+    x, y = f.lengths(value, field, 2)
+    return (x, y)

@@ -28,6 +28,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH, name_problem
 from kinsim.model.mechanism import PathSolutions, Task, planar_coordinates, planar_poses
 from kinsim.model.planar import two_link, unit
 from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
@@ -56,10 +57,16 @@ class Leg:
     def __post_init__(self) -> None:
         for key in ("thigh", "shank"):
             value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ParameterError(f"Leg.{key}", f"expected a finite length > 0, got {value!r}")
-        if not all(math.isfinite(v) for v in (*self.hip, *self.foot)):
-            raise ParameterError("Leg.hip, Leg.foot", "expected finite points")
+            if not (math.isfinite(value) and 0.0 < value <= MAX_LENGTH):
+                raise ParameterError(
+                    f"Leg.{key}",
+                    f"expected a length > 0 of at most {MAX_LENGTH:g} m, got {value!r}",
+                )
+        points = (*self.hip, *self.foot)
+        if not all(math.isfinite(v) and abs(v) <= MAX_LENGTH for v in points):
+            raise ParameterError(
+                "Leg.hip, Leg.foot", f"expected finite points within {MAX_LENGTH:g} m"
+            )
         if self.knee not in ("+", "-"):
             raise ParameterError("Leg.knee", f"expected '+' or '-', got {self.knee!r}")
 
@@ -76,6 +83,12 @@ class Quadruped:
     home: tuple[float, float, float]
     """Nominal body pose ``(x_B, y_B, phi_B)`` [m, m, rad]."""
     description: str = ""
+
+    def __post_init__(self) -> None:
+        if name_problem(self.name):
+            raise ParameterError("Quadruped.name", name_problem(self.name))
+        if not all(math.isfinite(v) and abs(v) <= MAX_LENGTH for v in self.home):
+            raise ParameterError("Quadruped.home", f"expected a finite pose within {MAX_LENGTH:g}")
 
     def home_angles(self) -> FloatArray:
         """Relative ``(theta_1, theta_2, theta_3, theta_4)`` [rad] of the home pose.
@@ -110,6 +123,11 @@ class Quadruped:
     def config_prismatic(self) -> np.ndarray:
         """No configuration coordinate is a length."""
         return np.zeros(4, dtype=bool)
+
+    @property
+    def config_limits(self) -> FloatArray:
+        """The angles have no limits (two turns each way)."""
+        return np.tile([-MAX_JOINT_ANGLE, MAX_JOINT_ANGLE], (4, 1))
 
     def home_config(self) -> FloatArray:
         """The home pose's leg angles (:meth:`home_angles`)."""

@@ -164,6 +164,35 @@ def inverse(transform: ArrayLike) -> FloatArray:
     return homogeneous(r_t, -(r_t @ t[..., :3, 3:4])[..., 0])
 
 
+RIGID_TOLERANCE = 1e-9
+"""How far a rotation may be from orthonormal, ``|R^T R - I|`` entrywise [-]."""
+
+
+def rigid_problem(transforms: ArrayLike, tol: float = RIGID_TOLERANCE) -> tuple[int, str] | None:
+    """The first of ``(M, 4, 4)`` that is not a rigid transform, and why; None if all are.
+
+    A rigid transform is finite, its rotation orthonormal to ``tol`` with determinant +1,
+    and its bottom row exactly ``[0, 0, 0, 1]``.
+    """
+    t = np.asarray(transforms, dtype=float)
+    finite = np.isfinite(t).all(axis=(-1, -2))
+    bottom = np.all(t[..., 3, :] == np.array([0.0, 0.0, 0.0, 1.0]), axis=-1)
+    r = np.where(finite[..., None, None], t[..., :3, :3], np.eye(3))
+    gram = np.abs(np.swapaxes(r, -1, -2) @ r - np.eye(3)).max(axis=(-1, -2))
+    det = np.linalg.det(r)
+    checks = (
+        (finite, "expected finite numbers, got NaN or inf"),
+        (bottom, "expected the bottom row exactly [0, 0, 0, 1]"),
+        (gram <= tol, f"expected an orthonormal rotation (|R^T R - I| <= {tol:g})"),
+        (det > 0.0, "expected a proper rotation (determinant +1), got a reflection"),
+    )
+    for ok, reason in checks:
+        if not np.all(ok):
+            k = int(np.argmax(~np.asarray(ok).reshape(-1)))
+            return k, reason
+    return None
+
+
 def rotation_angle(r_a: ArrayLike, r_b: ArrayLike) -> FloatArray:
     """Angle [rad] of the rotation taking ``r_a`` to ``r_b``, both ``(..., 3, 3)``.
 

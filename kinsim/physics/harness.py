@@ -46,6 +46,7 @@ from kinsim.physics.rig import SimTrace
 from kinsim.physics.rigs import rig_for
 from kinsim.physics.rollout import rollout
 from kinsim.physics.settings import Obstacle, SimSettings
+from kinsim.physics.stability import STATES, Stability, servo_stability
 from kinsim.physics.xml import to_xml
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
@@ -230,6 +231,20 @@ class Simulation:
         b.bind("qpos")[:, self._qadr] = flat
         b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
         return np.asarray(b.bind("ncon") > 0).reshape(shape)
+
+    def stability(self, states: int = STATES, seed: int = 0) -> Stability:
+        """Whether the integrator keeps the servos stable (:mod:`kinsim.physics.stability`)."""
+        s = self.settings
+        return servo_stability(
+            self.model,
+            self.rig.states(self.model, states, seed),
+            self._act_v,
+            self.actuated_names,
+            s.bandwidth,
+            s.dampratio,
+            s.integrator,
+            s.timestep,
+        )
 
     # -----------------------------------------------------------------------------------
 

@@ -175,6 +175,9 @@ class Rig(Protocol):
     def recorded(self, model: Any) -> tuple[list[str], list[str]]:
         """Site and body names a trace records, of the compiled model."""
 
+    def states(self, model: Any, count: int, seed: int) -> FloatArray:
+        """``(K, nq)`` states at which the servos' stability is checked (home first)."""
+
     def initial_state(
         self, model: Any, commands: FloatArray, velocities: FloatArray, start: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:

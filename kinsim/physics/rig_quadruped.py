@@ -77,6 +77,10 @@ class QuadrupedRig:
         """Every site and body."""
         return all_recorded(model)
 
+    def states(self, model: Any, count: int, seed: int) -> FloatArray:
+        """The assembled home pose (random poses need not close the loop)."""
+        return np.asarray(model.key_qpos[:1], dtype=float)
+
     def initial_state(
         self, model: Any, commands: FloatArray, velocities: FloatArray, start: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:

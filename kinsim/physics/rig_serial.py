@@ -71,6 +71,15 @@ class SerialRig:
         sites = [f"frame{k}" for k in range(dof + 1)] + ["tool"]
         return sites, ["base"] + [f"link{k}" for k in range(1, dof + 1)]
 
+    def states(self, model: Any, count: int, seed: int) -> FloatArray:
+        """Home and ``count`` random configurations within the limits."""
+        robot = self.mechanism
+        qadr, _ = joint_addresses(model, robot.joint_names)
+        out = np.tile(model.qpos0, (count + 1, 1))
+        out[0] = model.key_qpos[0]
+        out[1:, qadr] = robot.random_q(count, np.random.default_rng(seed))
+        return out
+
     def initial_state(
         self, model: Any, commands: FloatArray, velocities: FloatArray, start: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:

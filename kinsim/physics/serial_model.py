@@ -70,17 +70,7 @@ def _pose_attrs(t: FloatArray) -> dict[str, Any]:
 def _link_radius(robot: SerialChain) -> float:
     """Capsule radius [m] scaled to the robot's size."""
     # Rounded: the geometry need not be exact, and short numbers keep the files readable.
-    return round(float(np.clip(0.04 * reach(robot), 0.01, 0.05)), 3)
-
-
-def reach(robot: SerialChain) -> float:
-    """An upper bound of the distance [m] from frame 0 to any site."""
-    m = robot.table.to_modified()
-    total = sum(
-        abs(r.a) + abs(r.d) + (max(abs(r.lower), abs(r.upper)) if r.is_prismatic else 0)
-        for r in m.rows
-    )
-    return float(total + np.linalg.norm(m.tool.translation))
+    return round(float(np.clip(0.04 * robot.reach, 0.01, 0.05)), 3)
 
 
 @dataclass(frozen=True)
@@ -369,7 +359,7 @@ def robot_xml(robot: SerialChain, settings: SimSettings | None = None) -> str:
 
 def scene_xml(robot: SerialChain) -> str:
     """The text of ``models/<robot>/scene.xml``: floor, light, camera, and the robot."""
-    r = reach(robot)
+    r = robot.reach
     base = robot.table.base.matrix[:3, 3]
     floor_z = float(min(0.0, base[2] - r - 0.05))
     return scene_text(robot.name, base, r, floor_z, "base")

@@ -13,6 +13,7 @@ kept); scalars stay float64.
 from __future__ import annotations
 
 import json
+import math
 import os
 import shutil
 import uuid
@@ -92,10 +93,11 @@ def write_recording(
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         # Same folder, so os.replace is atomic; mode 0o666 lets the umask decide, like open().
-        tmp = path.parent / f".{path.name}.{uuid.uuid4().hex}.tmp"
+        # The process id in the name lets a later run sweep what a killed one left.
+        tmp = path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}{TEMP_SUFFIX}"
         os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     except OSError as exc:
-        raise RecordingError(f"{path}: cannot write the recording: {exc.strerror}") from None
+        raise RecordingError(f"{path}: cannot write the recording: {_reason(exc)}") from None
     blueprint = default_blueprint(baseline)
     rec = rr.RecordingStream(APP_ID)
     try:
@@ -104,14 +106,72 @@ def write_recording(
         rec.flush()
         rec.disconnect()
         os.replace(tmp, path)
+    except (RuntimeError, OSError) as exc:
+        # Rerun's file writer stops on a full disk or a file-size limit and says so here.
+        rec.disconnect()
+        tmp.unlink(missing_ok=True)
+        free = _free_bytes(path.parent)
+        raise RecordingError(
+            f"{path}: cannot write the recording ({_reason(exc)}; {free / 1e6:.1f} MB free "
+            "there); the previous recording, if any, is unchanged"
+        ) from None
     except BaseException:
-        # Ctrl-C or any failure: leave no half-written file behind, keep the old one.
+        # Ctrl-C, SIGTERM or any failure: leave no half-written file, keep the old one.
         rec.disconnect()
         tmp.unlink(missing_ok=True)
         raise
     if spawn:
         _stream_to_viewer(data, baseline, rec.get_recording_id(), blueprint)
     return path
+
+
+TEMP_SUFFIX = ".kinsim-tmp"
+"""Suffix of the temporary file a recording is written to before it replaces the old one."""
+
+
+def _reason(exc: BaseException) -> str:
+    return getattr(exc, "strerror", None) or str(exc) or type(exc).__name__
+
+
+def _free_bytes(folder: Path) -> float:
+    try:
+        return float(shutil.disk_usage(folder).free)
+    except OSError:
+        return math.nan
+
+
+def sweep_stale(folder: Path) -> list[Path]:
+    """Remove temporary recordings that killed kinsim processes left in ``folder``.
+
+    Only kinsim's own temporary files (``.<name>.rrd.<pid>.<hex>.kinsim-tmp``) whose
+    process no longer runs are removed; a running process's file is left alone.
+    """
+    removed: list[Path] = []
+    try:
+        candidates = list(folder.glob(f".*.rrd.*{TEMP_SUFFIX}"))
+    except OSError:
+        return removed
+    for tmp in candidates:
+        parts = tmp.name[: -len(TEMP_SUFFIX)].split(".")
+        pid = int(parts[-2]) if len(parts) >= 3 and parts[-2].isdigit() else -1
+        if pid > 0 and _alive(pid):
+            continue
+        try:
+            tmp.unlink()
+            removed.append(tmp)
+        except OSError:
+            pass
+    return removed
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
 
 
 def viewer_executable() -> str:

@@ -9,11 +9,13 @@ This is the one place where the stages meet; each stage is a plain function else
 
 from __future__ import annotations
 
+import math
 import time as _time
 from dataclasses import replace
 
 import numpy as np
 
+from kinsim.errors import SimulationError
 from kinsim.ik.track import JUMP
 from kinsim.model.transforms import FloatArray, pose_error
 from kinsim.physics.geoms import geoms_from_model
@@ -23,7 +25,7 @@ from kinsim.scenario.plan import Plan, plan
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.trajectory import sample_times
-from kinsim.scenario.verdict import Measured, judge, settled_mask
+from kinsim.scenario.verdict import Measured, Verdict, judge, settled_mask
 
 
 def velocities(commands: FloatArray, timestep: float) -> FloatArray:
@@ -38,22 +40,32 @@ def velocities(commands: FloatArray, timestep: float) -> FloatArray:
     return qd
 
 
-def simulate(scenario: Scenario) -> ScenarioResult:
+def simulate(scenario: Scenario, sim: Simulation | None = None) -> ScenarioResult:
     """Run one scenario end to end, without recording it (see :func:`kinsim.jobs.run_scenario`).
+
+    Args:
+        scenario: The scenario.
+        sim: Its compiled simulation, if one was built already (by a preflight check).
+
+    A run that MuJoCo cannot finish (it diverged) is a result too: verdict ``fail``, with
+    the scenario file, the time, the joint and what to change as its reason, and no data.
 
     Raises:
         ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
-        SimulationError: MuJoCo diverged.
     """
     start = _time.perf_counter()
     mech = scenario.mechanism
-    sim = Simulation(mech, scenario.sim, scenario.obstacles)
+    if sim is None:
+        sim = Simulation(mech, scenario.sim, scenario.obstacles)
     time = sample_times(scenario.motion.duration, scenario.sim.timestep)
     p = plan(scenario, time, sim.collisions)
     first = None if p.targets is None else p.targets[0]
-    trace = sim.run(time, p.commands, velocities(p.commands, scenario.sim.timestep), first)
+    try:
+        trace = sim.run(time, p.commands, velocities(p.commands, scenario.sim.timestep), first)
+    except SimulationError as exc:
+        return _diverged(scenario, len(time), exc, _time.perf_counter() - start)
     measured, out_cmd, out_sim = measure(sim, scenario, p, trace)
-    verdict = judge(measured, scenario.tolerances, scenario.expect, p.unreachable, p.events)
+    verdict = judge(measured, scenario.tolerances, scenario.expect, p.unreachable, p.events, time)
     result = ScenarioResult.of(
         scenario.name,
         mech.name,
@@ -91,6 +103,22 @@ def simulate(scenario: Scenario) -> ScenarioResult:
         summary=result.record(),
     )
     return replace(result, data=data, wall_time=_time.perf_counter() - start)
+
+
+def _diverged(
+    scenario: Scenario, steps: int, exc: SimulationError, seconds: float
+) -> ScenarioResult:
+    where = f" at joint {exc.joint}" if exc.joint else ""
+    what = f"MuJoCo {exc.warning}" if exc.warning else str(exc)
+    reason = (
+        f"{scenario.path}: the simulation diverged ({what}) at t = {exc.time:.6g} s{where}: "
+        "lower sim.timestep or sim.bandwidth, or give the path more time"
+    )
+    nan = math.nan
+    verdict = Verdict("fail", (reason,), nan, nan, nan, nan, nan, nan, 0, 0)
+    return ScenarioResult.of(
+        scenario.name, scenario.mechanism.name, steps, scenario.expect, verdict, wall_time=seconds
+    )
 
 
 def measure(

@@ -40,6 +40,8 @@ class PathSpec:
     """Joint waypoints (``joint``) [rad | m]."""
     poses: tuple[tuple[tuple[float, ...], ...], ...] = ()
     """4x4 waypoint poses (``line``: start and end; ``poses``; ``branch_tour``: one)."""
+    branches: int = 0
+    """``branch_tour``: the number of IK solutions of its pose, found at loading."""
     center: tuple[float, ...] = ()
     """Circle centre [m]; lissajous centre (point [m] or body pose [m, m, rad])."""
     radius: float = 0.0

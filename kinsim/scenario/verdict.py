@@ -12,6 +12,10 @@ Errors measured at every step (:class:`Measured`):
 Tracking and task verdicts skip ``tolerances.settle`` seconds at the start and after every
 discontinuity of the commands (a branch switch, or the return from an unreachable stretch),
 where a servo cannot follow by construction; consistency is judged at every step.
+
+A verdict never passes what it did not judge: any non-finite figure fails the run with
+the time it first appears, and so does a tracking verdict that looked at fewer than
+:data:`~kinsim.model.bounds.MIN_JUDGED_SAMPLES` samples.
 """
 
 from __future__ import annotations
@@ -21,6 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kinsim.model.bounds import MIN_JUDGED_SAMPLES
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
 from kinsim.scenario.spec import Tolerances
@@ -81,15 +86,39 @@ def _max(x: FloatArray) -> float:
     return float(np.max(x)) if len(x) else 0.0
 
 
+def _not_finite(name: str, series: FloatArray, mask: np.ndarray, time: FloatArray) -> list[str]:
+    """A reason when a judged value of ``series`` is NaN or infinite."""
+    bad = mask & ~np.isfinite(series)
+    if not bad.any():
+        return []
+    k = int(np.argmax(bad))
+    return [f"{name} is not finite ({series[k]}) at t = {time[k]:.6g} s: nothing was judged there"]
+
+
 def judge(
     err: Measured,
     tol: Tolerances,
     expect: str,
     unreachable: np.ndarray,
     events: tuple[Event, ...],
+    time: FloatArray,
 ) -> Verdict:
     """The verdict against the tolerances and what the scenario expects."""
     reasons: list[str] = []
+    every = np.ones(len(time), dtype=bool)
+    reasons += _not_finite("consistency", err.consistency, every, time)
+    if err.consistency_rot is not None:
+        reasons += _not_finite("consistency (rotation)", err.consistency_rot, every, time)
+    reasons += _not_finite("tracking", err.tracking, err.judged, time)
+    reasons += _not_finite("tracking (rotation)", err.tracking_rot, err.judged, time)
+    if err.task is not None:
+        reasons += _not_finite("task error", err.task, err.task_judged, time)
+    n_judged = int(err.judged.sum())
+    if n_judged < MIN_JUDGED_SAMPLES:
+        reasons.append(
+            f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are needed): "
+            "the settle time and the events leave too little of the run"
+        )
     cmax = float(err.consistency.max())
     crot = 0.0 if err.consistency_rot is None else float(err.consistency_rot.max())
     if max(cmax, crot) > tol.consistency:

@@ -22,6 +22,7 @@ from hypothesis import strategies as st
 
 import kinsim
 from kinsim.errors import KinsimError, ModelFileError
+from kinsim.model.bounds import name_problem
 from kinsim.model.catalog import builtin_robot_names, models_root
 from kinsim.model.dh import Convention, DHTable, JointType
 from kinsim.model.fields import Fields
@@ -43,7 +44,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "empty_file": ("name", "missing; this key is required"),
     "missing_name": ("name", "missing; this key is required"),
-    "empty_name": ("name", "expected a non-empty string"),
+    "empty_name": ("name", "expected a non-empty name"),
     "name_not_string": ("name", "expected a string, got an integer"),
     "unknown_top_key": (
         "colour",
@@ -89,7 +90,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "tool_unknown_key": ("tool.quat", "unknown key; expected one of rpy, xyz"),
     "tool_rpy_inf": ("tool.rpy[1]", "expected a finite number, got inf"),
     "base_not_table": ("base", "expected a table, got a float"),
-    "sources_not_strings": ("sources", "expected an array of strings"),
+    "sources_not_strings": ("sources[1]", "expected a string, got an integer"),
 }
 
 
@@ -296,7 +297,7 @@ def test_fuzz_bad_top_level_value(key: str, value: Any) -> None:
     data = copy.deepcopy(VALID)
     data[key] = value
     valid = {
-        "name": isinstance(value, str) and value != "",
+        "name": isinstance(value, str) and name_problem(value) == "",
         "convention": value in ("modified", "standard"),
         "angle_unit": value in ("deg", "rad"),
         "length_unit": value in ("m", "mm"),

@@ -317,14 +317,20 @@ def test_baseline_mode_is_compact_and_decimated(run: RunData, tmp_path: Path) ->
 
 
 @pytest.mark.parametrize("when", ["_log_world", "_log_run"])
-@pytest.mark.parametrize("exc", [KeyboardInterrupt, RuntimeError])
+@pytest.mark.parametrize(
+    ("exc", "raised"),
+    [(KeyboardInterrupt, KeyboardInterrupt), (RuntimeError, RecordingError)],
+)
 def test_interrupted_write_leaves_the_old_file_and_no_temp(
     run: RunData,
     tmp_path: Path,
     monkeypatch: pytest.MonkeyPatch,
     when: str,
     exc: type[BaseException],
+    raised: type[BaseException],
 ) -> None:
+    # Ctrl-C propagates; a writer failure (Rerun raises RuntimeError on a full disk) is
+    # one RecordingError line. Either way the old recording stays and no temp is left.
     path = write_recording(run, tmp_path / "logs" / "synthetic.rrd")
     before = path.read_bytes()
 
@@ -332,8 +338,9 @@ def test_interrupted_write_leaves_the_old_file_and_no_temp(
         raise exc("interrupted")
 
     monkeypatch.setattr(record, when, boom)
-    with pytest.raises(exc):
+    with pytest.raises(raised) as info:
         write_recording(run, path)
+    assert "\n" not in str(info.value)
     assert path.read_bytes() == before
     assert [p.name for p in path.parent.iterdir()] == ["synthetic.rrd"]
 

@@ -65,7 +65,11 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "bad_angle_unit": ("angle_unit", "expected one of 'deg', 'rad', got 'degrees'"),
     "bad_length_unit": ("length_unit", "expected one of 'm', 'mm', got 'cm'"),
-    "bad_name": ("name", "expected a non-empty name without spaces or slashes, got 'my circle'"),
+    "bad_name": (
+        "name",
+        "expected a name of letters, digits, '_', '.' and '-' (not starting with '.' or '-'), "
+        "got 'my circle'",
+    ),
     "bad_expect": ("expect", "expected one of 'pass', 'unreachable', got 'fail'"),
     "path_not_table": ("path", "expected a table, got a string"),
     "missing_path_kind": ("path.kind", "missing; this key is required"),
@@ -268,7 +272,7 @@ length_unit = "mm"
 kind = "joint"
 duration = 2.5
 time_scaling = "cubic"
-waypoints = [[30, 60, 600, 0, 30, 0], [-45, 90, 250, 180, -90, 360]]
+waypoints = [[30, 60, 600, 0, 30, 0], [-45, 90, 350, 160, -90, 150]]
 
 [ik]
 q_start = [10, 20, 450, 30, 40, 50]
@@ -301,7 +305,7 @@ def test_units_are_converted_at_loading(tmp_path: Path) -> None:
         sc.motion.waypoints,
         [
             [30 * DEG, 60 * DEG, 0.6, 0.0, 30 * DEG, 0.0],
-            [-0.25 * math.pi, 0.5 * math.pi, 0.25, math.pi, -0.5 * math.pi, 2 * math.pi],
+            [-0.25 * math.pi, 0.5 * math.pi, 0.35, 160 * DEG, -0.5 * math.pi, 150 * DEG],
         ],
         rtol=1e-15,
     )

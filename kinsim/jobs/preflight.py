@@ -1,0 +1,134 @@
+"""Everything about a batch of runs that can be checked before the first physics step.
+
+:func:`prepare` takes every scenario of a ``kinsim run`` and checks, before any of them
+runs or touches a log: that no two share a name (they would write the same recording),
+that the log folder is a folder kinsim can write, that each model compiles and its servos
+are stable at the scenario's settings (:mod:`kinsim.physics.stability`), that each run
+fits in memory and its recording on the disk. The compiled simulations are kept for the
+runs, so nothing is built twice.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import shutil
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+from kinsim.errors import RecordingError, ScenarioError
+from kinsim.physics.harness import Simulation
+from kinsim.scenario.spec import Scenario
+
+MEMORY_SHARE = 0.6
+"""A run may plan to use at most this share of the memory available when it starts."""
+RECORDING_BYTES_PER_STEP = 600.0
+"""Bytes a full-rate recording takes per step and body (measured: ~550 on the PUMA 560)."""
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A scenario checked for running, and its compiled simulation."""
+
+    scenario: Scenario
+    sim: Simulation
+
+
+def run_bytes(sim: Simulation, steps: int) -> float:
+    """A generous estimate of the memory [bytes] one run holds at its peak.
+
+    Per step: the trace (states, site and body poses), the plan (targets, every IK branch
+    of every sample and their FK verification), the measures and their copies in the
+    recorder; calibrated on the PUMA 560 circle (5.9 KB a step measured).
+    """
+    nsite, nbody = len(sim.site_names), len(sim.body_names)
+    per_step = 400.0 * (nsite + nbody + len(sim.joint_names)) + 4000.0
+    return steps * per_step + 200e6
+
+
+def available_bytes() -> float:
+    """Memory available to a new allocation [bytes] (``MemAvailable``), or inf if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:
+        pass
+    return math.inf
+
+
+def check_logs(folder: Path) -> None:
+    """The log folder exists (or is created) and takes a new file; else one line."""
+    try:
+        if folder.exists() and not folder.is_dir():
+            raise RecordingError(f"{folder}: --logs: expected a folder, got a file")
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".kinsim-probe.{os.getpid()}.{uuid.uuid4().hex}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except RecordingError:
+        raise
+    except OSError as exc:
+        reason = exc.strerror or str(exc)
+        raise RecordingError(
+            f"{folder}: --logs: cannot write recordings there ({reason})"
+        ) from None
+
+
+def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
+    """Check every scenario for running, in order, before any runs (see the module)."""
+    seen: dict[str, Scenario] = {}
+    for sc in scenarios:
+        if sc.name in seen:
+            raise ScenarioError(
+                sc.path,
+                "name",
+                f"expected a unique scenario name; {sc.name!r} is also the name of "
+                f"{seen[sc.name].path} (both would write {sc.name}.rrd)",
+            )
+        seen[sc.name] = sc
+    if logs is not None:
+        check_logs(logs)
+    out = []
+    memory = available_bytes()
+    need_disk = 0.0
+    for sc in scenarios:
+        sim = Simulation(sc.mechanism, sc.sim, sc.obstacles)
+        _check_stability(sc, sim)
+        steps = round(sc.motion.duration / sc.sim.timestep) + 1
+        need = run_bytes(sim, steps)
+        if need > MEMORY_SHARE * memory:
+            raise ScenarioError(
+                sc.path,
+                "path.duration",
+                f"{steps:,} steps would need about {need / 1e9:.1f} GB of memory, "
+                f"{memory / 1e9:.1f} GB is available: shorten the path or lengthen sim.timestep",
+            )
+        need_disk += steps * RECORDING_BYTES_PER_STEP * max(1, len(sim.body_names))
+        out.append(Prepared(sc, sim))
+    if logs is not None:
+        free = float(shutil.disk_usage(logs).free)
+        if need_disk > free:
+            raise RecordingError(
+                f"{logs}: --logs: the recordings need about {need_disk / 1e6:.0f} MB, "
+                f"{free / 1e6:.0f} MB is free there"
+            )
+    return out
+
+
+def _check_stability(sc: Scenario, sim: Simulation) -> None:
+    s = sc.sim
+    st = sim.stability()
+    if st.stable:
+        return
+    raise ScenarioError(
+        sc.path,
+        "sim.bandwidth",
+        f"the servos would diverge: with sim.timestep = {s.timestep:g} s and the "
+        f"{s.integrator} integrator, the stiffest servo mode ({st.w_max:.4g} rad/s, joint "
+        f"{st.joint}) is unstable; lower sim.bandwidth to at most {st.max_bandwidth:.4g} "
+        f"rad/s or sim.timestep to at most {st.max_timestep:.3g} s"
+        + (", or use implicitfast" if s.integrator in ("Euler", "RK4") else ""),
+    )

@@ -1,0 +1,62 @@
+"""What kinsim accepts: the documented, physically sensible range of every input.
+
+Every number a user gives (in a model file, a scenario file, on the command line or to a
+constructor) is finite and inside the range below, checked once where it enters; names
+are short and made of a safe character set (valid MJCF names and file names). The README
+lists the same table (a test keeps the two equal).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+
+MAX_LENGTH = 100.0
+"""Largest magnitude of a length [m]: link lengths and offsets, positions, sizes, strokes."""
+MAX_TWIST = 2.0 * math.pi
+"""Largest magnitude of a constant angle [rad]: DH twists and offsets, rpy, phases."""
+MAX_JOINT_ANGLE = 4.0 * math.pi
+"""Largest magnitude of a revolute joint value or limit [rad] (two turns each way)."""
+MAX_JOINTS = 64
+"""Most joints of a serial model."""
+MAX_NAME = 64
+"""Longest name [characters] of a model, joint, scenario or obstacle."""
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
+"""A name: letters, digits, ``_``, ``.`` and ``-``, not starting with ``.`` or ``-``."""
+
+TIMESTEP = (1e-5, 0.05)
+"""Physics step [s]."""
+BANDWIDTH = (0.1, 1e4)
+"""Servo natural frequency [rad/s] (stability is checked against the timestep too)."""
+DAMPRATIO = (0.05, 10.0)
+"""Servo damping ratio [-]."""
+MAX_POSITION_TOLERANCE = 1.0
+"""Largest consistency, tracking or task tolerance [m]."""
+MAX_FREQUENCY = 100.0
+"""Largest Lissajous frequency [Hz]."""
+MAX_TURNS = 1000.0
+"""Most turns of a circle."""
+MAX_WAYPOINTS = 10_000
+"""Most waypoints of a path."""
+MAX_OBSTACLES = 256
+"""Most obstacles of a scenario."""
+MIN_JUDGED_SAMPLES = 10
+"""Fewest samples a run's tracking verdict must look at (after the settle time)."""
+MAX_CHECK_SAMPLES = 10_000_000
+"""Most random samples of ``kinsim check`` (run in blocks, so memory stays bounded)."""
+MAX_SEED = 2**32 - 1
+"""Largest random seed."""
+
+
+def name_problem(name: str) -> str:
+    """Why ``name`` is not a valid name, or ``""`` when it is."""
+    if not name:
+        return "expected a non-empty name"
+    if len(name) > MAX_NAME:
+        return f"expected a name of at most {MAX_NAME} characters, got {len(name)}"
+    if not NAME_PATTERN.fullmatch(name):
+        return (
+            "expected a name of letters, digits, '_', '.' and '-' (not starting with '.' "
+            f"or '-'), got {name!a}"
+        )
+    return ""
