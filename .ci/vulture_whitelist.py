@@ -14,6 +14,7 @@ from kinsim.physics.rig import SimTrace
 
 # PEP 562 hooks of the package, and the handlers kinsim.cli.main imports by name
 __dir__, __getattr__
+_.error  # argparse calls ArgumentParser.error, which kinsim.cli.parser.Parser overrides
 cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view
 
 # dm_control.mjcf element attributes and MuJoCo model options, set to be written or used

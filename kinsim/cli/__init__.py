@@ -29,7 +29,7 @@ class Terminated(BaseException):
     """SIGTERM arrived: unwind like Ctrl-C, cleaning up what was being written."""
 
 
-def _on_sigterm(signum: int, frame: FrameType | None) -> None:
+def _on_sigterm(_signum: int, _frame: FrameType | None) -> None:
     raise Terminated
 
 
