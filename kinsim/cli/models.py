@@ -33,8 +33,6 @@ def cmd_build(args: argparse.Namespace) -> int:
 
 def cmd_check(args: argparse.Namespace) -> int:
     """MuJoCo against the analytic model at random samples; exit 1 if it fails."""
-    if args.samples is not None and args.samples < 1:
-        raise UsageError(f"--samples: expected a positive integer, got {args.samples}")
     result = check(load_mechanism(args.robot), samples=args.samples, seed=args.seed)
     if args.json:
         print(json.dumps(result.to_dict(), indent=2))

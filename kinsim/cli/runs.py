@@ -15,6 +15,7 @@ from tqdm import tqdm
 from kinsim.errors import UsageError
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, run_scenario, update_baseline
+from kinsim.model.fields import probe
 from kinsim.recording.read import read_recording
 from kinsim.recording.write import sweep_stale, viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
@@ -70,7 +71,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 def _scenario_path(text: str) -> Path:
     """A scenario file given on the command line: a path, or a built-in scenario's name."""
     path = Path(text)
-    if path.suffix != ".toml" and not path.exists():
+    if path.suffix != ".toml" and not probe(path):
         builtin = {f.stem: f for f in scenario_files()}
         if text in builtin:
             return builtin[text]

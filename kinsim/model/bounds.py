@@ -13,6 +13,8 @@ import re
 
 MAX_LENGTH = 100.0
 """Largest magnitude of a length [m]: link lengths and offsets, positions, sizes, strokes."""
+MIN_LINK = 1e-3
+"""Shortest link of a closed chain [m] (a bar MuJoCo can draw and integrate)."""
 MAX_TWIST = 2.0 * math.pi
 """Largest magnitude of a constant angle [rad]: DH twists and offsets, rpy, phases."""
 MAX_JOINT_ANGLE = 4.0 * math.pi
@@ -24,6 +26,8 @@ MAX_NAME = 64
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")
 """A name: letters, digits, ``_``, ``.`` and ``-``, not starting with ``.`` or ``-``."""
 
+MAX_DURATION = 1e6
+"""Longest path [s] (the sample count bounds it further: ``MAX_SAMPLES`` steps)."""
 TIMESTEP = (1e-5, 0.05)
 """Physics step [s]."""
 BANDWIDTH = (0.1, 1e4)

@@ -8,12 +8,13 @@ will do.
 
 from __future__ import annotations
 
+import os
 import tomllib
 from pathlib import Path
 
 from kinsim.errors import ModelFileError, UnknownRobotError
 from kinsim.model.dh import DHTable
-from kinsim.model.fields import Fields
+from kinsim.model.fields import Fields, probe
 from kinsim.model.fivebar import FiveBar
 from kinsim.model.modelfile import Model, read_model
 from kinsim.model.quadruped import Quadruped
@@ -22,8 +23,16 @@ SERIAL = "serial"
 """The ``kind`` of a DH-table model."""
 
 
+MODELS_ENV = "KINSIM_MODELS"
+"""Environment variable naming another folder of built-in models (a catalog of one's own)."""
+
+
 def models_root() -> Path:
-    """Folder holding the built-in models (``models/`` of the source tree, or of the wheel)."""
+    """Folder holding the built-in models: ``$KINSIM_MODELS`` if set, else ``models/`` of
+    the source tree (or of the wheel)."""
+    own = os.environ.get(MODELS_ENV)
+    if own:
+        return Path(own)
     package = Path(__file__).resolve().parent.parent
     for candidate in (package.parent / "models", package / "_models"):
         if candidate.is_dir():
@@ -34,7 +43,7 @@ def models_root() -> Path:
 def builtin_models() -> dict[str, str]:
     """Built-in model names and their ``kind``, sorted by name."""
     root = models_root()
-    if not root.is_dir():
+    if not probe(root, "is_dir"):
         return {}
     out = {}
     for folder in sorted(root.iterdir()):
@@ -69,13 +78,10 @@ def model_path(name_or_path: str | Path, known: list[str] | None = None) -> Path
     if text in builtin_models():
         return models_root() / text / f"{text}.toml"
     path = Path(text)
-    try:
-        if path.is_dir() and (path / f"{path.name}.toml").is_file():
-            return path / f"{path.name}.toml"
-        if path.suffix == ".toml" or path.exists():
-            return path
-    except OSError:  # e.g. a name too long for the file system
-        pass
+    if probe(path, "is_dir") and probe(path / f"{path.name}.toml", "is_file"):
+        return path / f"{path.name}.toml"
+    if path.suffix == ".toml" or probe(path):
+        return path
     raise UnknownRobotError(text, list(builtin_models()) if known is None else known)
 
 

@@ -108,11 +108,21 @@ class Fields:
         return self.angle_factor, self.length_factor
 
     def length(
-        self, value: Any, field: str, *, bound: float = MAX_LENGTH, positive: bool = False
+        self,
+        value: Any,
+        field: str,
+        *,
+        bound: float = MAX_LENGTH,
+        positive: bool = False,
+        minimum: float = 0.0,
     ) -> float:
         """A length in the file's unit, within ``[-bound, bound]`` m (``(0, bound]`` if
-        ``positive``); returned in metres."""
-        return self.ranged(value, field, bound, self.length_factor, self.length_unit, positive)
+        ``positive``, and at least ``minimum`` m); returned in metres."""
+        x = self.ranged(value, field, bound, self.length_factor, self.length_unit, positive)
+        if minimum > 0.0 and x < minimum:
+            lo = minimum / self.length_factor
+            raise self.fail(field, f"expected at least {lo:.6g} {self.length_unit}, got {value!r}")
+        return x
 
     def angle(
         self, value: Any, field: str, *, bound: float = MAX_TWIST, positive: bool = False
@@ -273,6 +283,15 @@ def _kind(value: Any) -> str:
         dict: "a table",
     }
     return names.get(type(value), type(value).__name__)
+
+
+def probe(path: Path, test: str = "exists") -> bool:
+    """``path.exists()`` (or ``is_file``, ``is_dir``) that is False, not an error, for a
+    name the file system cannot take (too long, an embedded NUL)."""
+    try:
+        return bool(getattr(path, test)())
+    except (OSError, ValueError):
+        return False
 
 
 def _os_reason(exc: BaseException) -> str:

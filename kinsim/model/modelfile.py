@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import ModelFileError, ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS, MIN_LINK
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 from kinsim.model.fields import Fields
 from kinsim.model.fivebar import FiveBar
@@ -152,7 +152,12 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
     if kind == "fivebar":
         links = f.table(data["links"], "links")
         f.keys(links, "links", ("l1", "l2", "l3", "l4", "l5", "d"), ())
-        lv = {k: f.length(links[k], f"links.{k}", positive=k != "d") for k in links}
+        lv = {
+            k: f.length(links[k], f"links.{k}", positive=True, minimum=MIN_LINK)
+            if k != "d"
+            else f.length(links[k], "links.d")
+            for k in links
+        }
         home = f.table(data["home"], "home")
         f.keys(home, "home", ("t1", "t3"), ("mode",))
         mode = f.string(home.get("mode", "+"), "home.mode", ["+", "-"])
@@ -183,8 +188,8 @@ def parse_linkage(data: dict[str, Any], path: str | Path) -> FiveBar | Quadruped
             Leg(
                 hip=_point(f, t["hip"], f"{key}.hip"),
                 foot=_point(f, t["foot"], f"{key}.foot"),
-                thigh=f.length(t["thigh"], f"{key}.thigh", positive=True),
-                shank=f.length(t["shank"], f"{key}.shank", positive=True),
+                thigh=f.length(t["thigh"], f"{key}.thigh", positive=True, minimum=MIN_LINK),
+                shank=f.length(t["shank"], f"{key}.shank", positive=True, minimum=MIN_LINK),
                 knee=f.string(t.get("knee", "+"), f"{key}.knee", ["+", "-"]),
             )
         )

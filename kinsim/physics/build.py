@@ -7,7 +7,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from kinsim.errors import BuildCheckError
+from kinsim.errors import BuildCheckError, ModelFileError
 from kinsim.ik.robot import load_mechanism
 from kinsim.model.catalog import builtin_models, model_path
 from kinsim.physics.rigs import rig_for
@@ -49,6 +49,10 @@ def build(names: list[str] | None = None, check: bool = False) -> list[BuildResu
             folder / f"{mechanism.name}.xml": rig.model_xml(),
             folder / "scene.xml": rig.scene_xml(),
         }
+        for path in texts:
+            # Names are checked at loading; this keeps the output inside the model's folder.
+            if path.resolve().parent != folder.resolve():
+                raise ModelFileError(path, "name", f"expected a file inside {folder}")
         elapsed = time.perf_counter() - start
         for path, text in texts.items():
             old = path.read_text() if path.exists() else None

@@ -9,6 +9,7 @@ closes only in the dynamics, after settled runs to random targets
 
 from __future__ import annotations
 
+from kinsim.errors import ParameterError
 from kinsim.model.mechanism import Mechanism
 from kinsim.physics.harness import Simulation
 from kinsim.physics.rig import CheckResult
@@ -20,4 +21,9 @@ def check(mechanism: Mechanism, samples: int | None = None, seed: int = 0) -> Ch
     settled runs of a closed chain)."""
     sim = Simulation(mechanism)
     n = sim.rig.check_samples if samples is None else samples
+    if not 1 <= n <= sim.rig.max_check_samples:
+        raise ParameterError(
+            "--samples",
+            f"expected 1 to {sim.rig.max_check_samples:,} samples for {mechanism.name}, got {n:,}",
+        )
     return sim.rig.check(sim, n, seed)

@@ -10,8 +10,21 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from typing import Any
+
 import mujoco
 from dm_control import mjcf
 from mujoco import batch
 
-__all__ = ["batch", "mjcf", "mujoco"]
+from kinsim.errors import ParameterError
+
+__all__ = ["batch", "compile_model", "mjcf", "mujoco"]
+
+
+def compile_model(xml: str, what: str) -> Any:
+    """Compile MJCF text; a model MuJoCo refuses is one :class:`ParameterError` line."""
+    try:
+        return mujoco.MjModel.from_xml_string(xml)
+    except ValueError as exc:
+        reason = " ".join(str(exc).split())
+        raise ParameterError(what, f"MuJoCo cannot compile the model: {reason}") from None

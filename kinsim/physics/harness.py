@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike
 from kinsim.errors import SettingsError, ShapeError, SimulationError
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray, homogeneous, matrix_to_quat, rpy_to_matrix
-from kinsim.physics.engine import batch, mujoco
+from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import SimTrace
 from kinsim.physics.rigs import rig_for
 from kinsim.physics.rollout import rollout
@@ -126,7 +126,7 @@ class Simulation:
         self._root = copy.deepcopy(built.root)
         _add_obstacles(built.root, self.obstacles)
         self.xml = to_xml(built.root)
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.model = compile_model(self.xml, mechanism.name)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.joint_names = tuple(m.joint(j).name for j in range(m.njnt))
@@ -158,7 +158,7 @@ class Simulation:
                 found = copy.copy(self.model)
                 found.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
             else:
-                found = mujoco.MjModel.from_xml_string(self._collision_xml())
+                found = compile_model(self._collision_xml(), self.mechanism.name)
             self._variants[which] = found
         return found
 

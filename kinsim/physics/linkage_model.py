@@ -33,7 +33,7 @@ import numpy as np
 from kinsim.model.fivebar import FiveBar, fivebar_joint_angles
 from kinsim.model.quadruped import PLANE_QUAT, Quadruped
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.engine import mjcf, mujoco
+from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
 from kinsim.physics.xml import Built, Servos, round_gain, to_xml
 
@@ -91,7 +91,7 @@ def _servos(
     the diagonal of ``P = M^-1 - M^-1 J^T (J M^-1 J^T)^+ J M^-1`` (``J`` the loop
     constraints' Jacobian), so the torso's mass moved through the legs counts.
     """
-    model = mujoco.MjModel.from_xml_string(to_xml(root))
+    model = compile_model(to_xml(root), str(root.model))
     data = mujoco.MjData(model)
     data.qpos[:] = home_qpos
     mujoco.mj_forward(model, data)

@@ -163,6 +163,10 @@ class Rig(Protocol):
     def check_samples(self) -> int:
         """Samples of ``kinsim check`` when none are asked for."""
 
+    @property
+    def max_check_samples(self) -> int:
+        """Most samples ``kinsim check`` takes (its time grows with them; memory does not)."""
+
     def build(self, settings: SimSettings) -> Built:
         """The MJCF root element and its servos."""
 

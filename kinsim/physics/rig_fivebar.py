@@ -31,6 +31,7 @@ from kinsim.physics.rig_linkage import (
     LOOP_TOLERANCE,
     all_recorded,
     check_time,
+    final_states,
     loop_gap,
     wrap,
 )
@@ -48,6 +49,8 @@ class FiveBarRig:
     mechanism: FiveBar
     check_samples: int = 64
     """Samples of ``kinsim check`` by default (settled runs)."""
+    max_check_samples: int = 10_000
+    """Most samples ``kinsim check`` takes (settled runs, in blocks)."""
 
     @property
     def default_settings(self) -> SimSettings:
@@ -122,7 +125,12 @@ class FiveBarRig:
             pose = fivebar_forward(fb, cand[:, 0], cand[:, 1])
             targets = np.vstack([targets, cand[pose.valid[:, 0]]])
         targets = targets[:samples]
-        traces = sim.run_many(t, home + (targets - home)[:, None, :] * ramp)
+        traces = final_states(
+            sim,
+            t,
+            samples,
+            lambda lo, hi: (home + (targets[lo:hi] - home)[:, None, :] * ramp, None),
+        )
         final = np.array([self.config(tr)[-1] for tr in traces])
         sol = fivebar_forward(fb, final[:, 0], final[:, 2])
         k = sol.modes.index(fb.home_mode)

@@ -7,12 +7,14 @@ a smooth ramp and compares the *settled* state with the linkage solver.
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.rig import SimTrace
+from kinsim.physics.rig import Runner, SimTrace
 
 LOOP_TOLERANCE = 1e-5
 """Pass bound of the loop closure and of the simulated-vs-solver figures [m, rad]."""
@@ -51,6 +53,41 @@ def check_time(timestep: float) -> tuple[FloatArray, FloatArray]:
     t: FloatArray = np.arange(round((MOVE + SETTLE) / timestep) + 1, dtype=float) * timestep
     s = np.clip(t / MOVE, 0.0, 1.0)
     return t, (0.5 - 0.5 * np.cos(np.pi * s))[None, :, None]
+
+
+BLOCK = 32
+"""Settled runs simulated at once: memory stays bounded whatever the sample count."""
+
+
+Block = tuple[FloatArray, FloatArray | None]
+
+
+def final_states(
+    sim: Runner, time: FloatArray, samples: int, block: Callable[[int, int], Block]
+) -> list[SimTrace]:
+    """Run ``samples`` settled runs in blocks and keep each run's last sample only.
+
+    ``block(lo, hi)`` gives the commands ``(hi - lo, T, nact)`` of runs ``lo .. hi - 1``
+    and their first targets (or None): memory stays bounded whatever ``samples`` is.
+    """
+    out: list[SimTrace] = []
+    for lo in range(0, samples, BLOCK):
+        commands, first = block(lo, min(lo + BLOCK, samples))
+        for tr in sim.run_many(time, commands, start=first):
+            out.append(
+                dataclasses.replace(
+                    tr,
+                    time=tr.time[-1:],
+                    qpos=tr.qpos[-1:],
+                    qvel=tr.qvel[-1:],
+                    actuated=tr.actuated[-1:],
+                    ctrl=tr.ctrl[-1:],
+                    qfrc_feedforward=tr.qfrc_feedforward[-1:],
+                    site_poses=tr.site_poses[-1:].copy(),
+                    body_poses=tr.body_poses[-1:].copy(),
+                )
+            )
+    return out
 
 
 def wrap(a: FloatArray) -> FloatArray:

@@ -22,7 +22,7 @@ import numpy as np
 from kinsim.errors import SimulationError
 from kinsim.model.mechanism import planar_coordinates, planar_poses
 from kinsim.model.planar import unit
-from kinsim.model.quadruped import Quadruped, quadruped_ik
+from kinsim.model.quadruped import BRANCHES, Quadruped, quadruped_ik
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.linkage_model import RADIUS, quadruped_model
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
@@ -32,6 +32,7 @@ from kinsim.physics.rig_linkage import (
     LOOP_TOLERANCE,
     all_recorded,
     check_time,
+    final_states,
     loop_gap,
     wrap,
 )
@@ -50,6 +51,8 @@ class QuadrupedRig:
     mechanism: Quadruped
     check_samples: int = 64
     """Samples of ``kinsim check`` by default (settled runs)."""
+    max_check_samples: int = 10_000
+    """Most samples ``kinsim check`` takes (settled runs, in blocks)."""
 
     @property
     def default_settings(self) -> SimSettings:
@@ -120,15 +123,20 @@ class QuadrupedRig:
         home = np.array(qd.home)
         branch = f"{qd.rear.knee}/{qd.front.knee}"
         targets = home + rng.uniform(-1, 1, (samples, 3)) * _CHECK_SPREAD
-        path = home + (targets - home)[:, None, :] * ramp  # (B, T, 3)
-        ik = quadruped_ik(qd, path.reshape(-1, 3))
-        k = ik.branches.index(branch)
-        if not np.all(ik.valid[:, k]):
-            raise SimulationError(f"{qd.name}: a random body pose near home is unreachable", 0.0)
-        cmd = ik.angles[:, k].reshape(samples, t.size, 4)
-        traces = sim.run_many(
-            t, cmd, start=planar_poses(home[:2], home[2])[None].repeat(samples, 0)
-        )
+        k = BRANCHES.index(branch)
+        start_pose = planar_poses(home[:2], home[2])
+
+        def block(lo: int, hi: int) -> tuple[FloatArray, FloatArray]:
+            path = home + (targets[lo:hi] - home)[:, None, :] * ramp  # (B, T, 3)
+            ik = quadruped_ik(qd, path.reshape(-1, 3))
+            if not np.all(ik.valid[:, k]):
+                raise SimulationError(
+                    f"{qd.name}: a random body pose near home is unreachable", 0.0
+                )
+            cmd = ik.angles[:, k].reshape(hi - lo, t.size, 4)
+            return cmd, np.repeat(start_pose[None], hi - lo, axis=0)
+
+        traces = final_states(sim, t, samples, block)
         body = np.array([self._body(tr)[-1] for tr in traces])
         legs = np.array([tr.actuated[-1] for tr in traces])
         sol = quadruped_ik(qd, body)

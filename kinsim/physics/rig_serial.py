@@ -15,6 +15,7 @@ velocities ``cvel``, not from the Jacobian. All figures are maxima over the samp
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -23,12 +24,14 @@ import numpy as np
 
 from kinsim.ik.robot import Robot
 from kinsim.model.transforms import FloatArray, homogeneous, pose_error
-from kinsim.physics.engine import batch, mujoco
+from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
 from kinsim.physics.serial_model import robot_model, robot_xml, scene_xml
 from kinsim.physics.settings import SERIAL_SETTINGS, SimSettings
 from kinsim.physics.xml import Built, to_xml
 
+CHECK_BLOCK = 20_000
+"""Configurations compared at once by ``kinsim check``."""
 TOLERANCE = 1e-9
 """Pass bound of every ``kinsim check`` figure of a serial arm [m, rad, m/s, rad/s]."""
 
@@ -47,6 +50,8 @@ class SerialRig:
     mechanism: Robot
     check_samples: int = 10_000
     """Samples of ``kinsim check`` by default (random configurations)."""
+    max_check_samples: int = 10_000_000
+    """Most samples ``kinsim check`` takes (configurations, in blocks)."""
 
     @property
     def default_settings(self) -> SimSettings:
@@ -115,19 +120,30 @@ class SerialRig:
         start = time.perf_counter()
         robot = self.mechanism
         rng = np.random.default_rng(seed)
-        q = robot.random_q(samples, rng)
-        qd = rng.uniform(-1.0, 1.0, size=q.shape)
-        poses, jac_mj, twist_mj = mujoco_kinematics(robot, q, qd)
-        jac = robot.jacobian(q)
-        twist = np.einsum("nij,nj->ni", jac, qd)
-        ef = pose_error(poses[:, :-1], robot.fk_all(q))
-        et = pose_error(poses[:, -1], robot.fk(q))
-        figures = {
-            "position_error": float(max(ef.position.max(), et.position.max())),
-            "rotation_error": float(max(ef.rotation.max(), et.rotation.max())),
-            "jacobian_error": float(np.abs(jac - jac_mj).max()),
-            "twist_error": float(np.abs(twist - twist_mj).max()),
-        }
+        model = check_model(robot)
+        worst = dict.fromkeys(_LABELS, 0.0)
+        # In blocks: memory stays bounded whatever the sample count.
+        for lo in range(0, samples, CHECK_BLOCK):
+            n = min(CHECK_BLOCK, samples - lo)
+            q = robot.random_q(n, rng)
+            qd = rng.uniform(-1.0, 1.0, size=q.shape)
+            poses, jac_mj, twist_mj = mujoco_kinematics(robot, q, qd, model)
+            jac = robot.jacobian(q)
+            twist = np.einsum("nij,nj->ni", jac, qd)
+            ef = pose_error(poses[:, :-1], robot.fk_all(q))
+            et = pose_error(poses[:, -1], robot.fk(q))
+            block = {
+                "position_error": max(ef.position.max(), et.position.max()),
+                "rotation_error": max(ef.rotation.max(), et.rotation.max()),
+                "jacobian_error": np.abs(jac - jac_mj).max(),
+                "twist_error": np.abs(twist - twist_mj).max(),
+            }
+            for key, value in block.items():
+                # A non-finite figure stays: a later finite block must not hide it.
+                if math.isfinite(worst[key]):
+                    v = float(value)
+                    worst[key] = v if not math.isfinite(v) else max(worst[key], v)
+        figures = worst
         return CheckResult(
             robot=robot.name,
             samples=samples,
@@ -152,7 +168,7 @@ def check_model(robot: Robot) -> Any:
     root = robot_model(robot).root
     root.sensor.add("framelinvel", name="tool_linvel", objtype="site", objname="tool")
     root.sensor.add("frameangvel", name="tool_angvel", objtype="site", objname="tool")
-    model = mujoco.MjModel.from_xml_string(to_xml(root))
+    model = compile_model(to_xml(root), robot.name)
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
     return model
 

@@ -40,7 +40,7 @@ import numpy as np
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import Convention
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
-from kinsim.physics.engine import mjcf, mujoco
+from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import SimSettings
 from kinsim.physics.xml import Built, Servos, round_gain, scene_text, to_xml
 
@@ -334,7 +334,7 @@ def _joint_inertia(root: Any, robot: SerialChain) -> FloatArray:
     the home pose and a fixed set of random in-limit configurations, so that it keeps its
     bandwidth everywhere (elsewhere it is only stiffer, which the implicit damping absorbs).
     """
-    model = mujoco.MjModel.from_xml_string(root.to_xml_string(precision=17))
+    model = compile_model(root.to_xml_string(precision=17), robot.name)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
     qs = np.vstack([home_q(robot)[None], robot.random_q(_INERTIA_SAMPLES, rng)])

@@ -21,6 +21,7 @@ import pyarrow as pa  # type: ignore[import-untyped]
 from rerun.chunk import RrdReader
 
 from kinsim.errors import RecordingError
+from kinsim.model.fields import probe
 from kinsim.model.transforms import FloatArray, quat_to_matrix
 from kinsim.recording.entities import (
     EVENTS,
@@ -135,7 +136,7 @@ def read_recording(path: str | Path) -> Recording:
         RecordingError: The file is missing or is not a kinsim recording.
     """
     path = Path(path)
-    if not path.is_file():
+    if not probe(path, "is_file"):
         raise RecordingError(f"{path}: no such recording file")
     try:
         with warnings.catch_warnings(record=True) as caught:

@@ -13,7 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.model.bounds import MAX_FREQUENCY, MAX_TURNS, MAX_WAYPOINTS
+from kinsim.model.bounds import MAX_DURATION, MAX_FREQUENCY, MAX_TURNS, MAX_WAYPOINTS
 from kinsim.model.catalog import builtin_linkage_names
 from kinsim.model.mechanism import Task
 from kinsim.model.transforms import pose_from_xyz_rpy
@@ -61,7 +61,9 @@ def parse_path(ctx: Context, p: dict[str, Any]) -> PathSpec:
         raise f.fail("path.kind", reason)
     spec: dict[str, Any] = {
         "kind": kind,
-        "duration": f.number(p["duration"], "path.duration", positive=True),
+        "duration": f.number(
+            p["duration"], "path.duration", positive=True, within=(0.0, MAX_DURATION)
+        ),
         "time_scaling": TimeScaling(
             f.string(
                 p.get("time_scaling", "quintic"),

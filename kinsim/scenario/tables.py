@@ -28,7 +28,7 @@ from kinsim.model.bounds import (
     TIMESTEP,
 )
 from kinsim.model.catalog import builtin_linkage_names, builtin_models, builtin_robot_names
-from kinsim.model.fields import Fields
+from kinsim.model.fields import Fields, probe
 from kinsim.model.mechanism import Mechanism, Task
 from kinsim.physics.settings import (
     INTEGRATORS,
@@ -94,7 +94,7 @@ def _check_judged(
 ) -> None:
     """Refuse a scenario whose verdict would look at (almost) nothing."""
     f, dt = ctx.f, sim.timestep
-    n = ctx.samples(motion.duration, dt)
+    n = ctx.samples(min(motion.duration, 2.0 * MAX_SAMPLES * dt), dt)
     if n > MAX_SAMPLES + 1:
         raise f.fail(
             "path.duration",
@@ -138,11 +138,7 @@ def parse_robot(f: Fields, name: str, path: Path) -> tuple[str, Mechanism]:
     ref = name
     if name not in builtin_models():
         candidate = Path(name) if Path(name).is_absolute() else path.parent / name
-        try:
-            is_file = candidate.is_file()
-        except (OSError, ValueError):  # a name too long for the file system, a NUL
-            is_file = False
-        if not is_file:
+        if not probe(candidate, "is_file"):
             known = ", ".join(builtin_robot_names() + builtin_linkage_names())
             raise f.fail(
                 "robot",

@@ -90,7 +90,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "duration_nan": ("path.duration", "expected a finite number, got nan"),
     "duration_too_long": (
         "path.duration",
-        "expected at most 2,000,000 samples of 0.001 s (2000 s), got 1e+09 s",
+        "expected at most 2,000,000 samples of 0.001 s (2000 s), got 5000 s",
     ),
     "duration_string": ("path.duration", "expected a number, got a string"),
     "radius_string": ("path.radius", "expected a number, got a string"),

@@ -1,0 +1,154 @@
+"""Faults a run must survive: signals, a full disk, a killed process's leftovers, a
+simulation that diverges. Each ends in one line on stderr and loses no earlier recording."""
+
+from __future__ import annotations
+
+import os
+import resource
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from kinsim.cli import main
+from kinsim.errors import SimulationError
+from kinsim.physics.harness import Simulation
+from kinsim.recording.read import read_recording
+from kinsim.recording.write import TEMP_SUFFIX, sweep_stale
+
+pytestmark = pytest.mark.slow  # MuJoCo physics and subprocesses: seconds, and still run in CI
+
+REPO = Path(__file__).resolve().parents[2]
+LONG = """robot = "puma560"
+name = "long_circle"
+angle_unit = "deg"
+length_unit = "m"
+[path]
+kind = "circle"
+duration = 200.0
+center = [0.5, 0.1, 0.3]
+radius = 0.1
+rpy = [180, 0, 0]
+turns = 20
+"""
+
+
+def _kinsim(*args: str, **kwargs: object) -> subprocess.Popen[str]:
+    return subprocess.Popen(
+        [sys.executable, "-m", "kinsim", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        **kwargs,  # type: ignore[call-overload]
+    )
+
+
+def _earlier(logs: Path, name: str) -> bytes:
+    """An earlier complete recording of ``name`` in ``logs``: its bytes."""
+    assert main(["run", str(REPO / "scenarios" / "puma_circle.toml"), "--logs", str(logs)]) == 0
+    (logs / "puma_circle.rrd").rename(logs / f"{name}.rrd")
+    return (logs / f"{name}.rrd").read_bytes()
+
+
+@pytest.mark.parametrize(
+    ("sig", "code", "line"),
+    [(signal.SIGTERM, 143, "kinsim: terminated\n"), (signal.SIGINT, 130, "kinsim: interrupted\n")],
+)
+def test_a_signal_mid_run_is_one_line_and_loses_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], sig: int, code: int, line: str
+) -> None:
+    logs = tmp_path / "logs"
+    before = _earlier(logs, "long_circle")
+    capsys.readouterr()
+    scenario = tmp_path / "long_circle.toml"
+    scenario.write_text(LONG)
+    proc = _kinsim("run", str(scenario), "--logs", str(logs))
+    time.sleep(4.0)  # past the imports and the preflight: physics is running
+    assert proc.poll() is None, "the run ended before the signal"
+    proc.send_signal(sig)
+    out, err = proc.communicate(timeout=60)
+    assert proc.returncode == code, err
+    assert err == line
+    assert "Traceback" not in out
+    assert sorted(p.name for p in logs.iterdir()) == ["long_circle.rrd"]
+    assert (logs / "long_circle.rrd").read_bytes() == before
+
+
+def test_a_full_disk_is_one_line_and_keeps_the_old_recording(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    logs = tmp_path / "logs"
+    before = _earlier(logs, "puma_circle")
+    capsys.readouterr()
+
+    def small_files() -> None:  # a file-size limit: what a full disk looks like to a writer
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (100_000, 100_000))
+
+    proc = _kinsim(
+        "run",
+        str(REPO / "scenarios" / "puma_circle.toml"),
+        "--logs",
+        str(logs),
+        preexec_fn=small_files,
+    )
+    out, err = proc.communicate(timeout=120)
+    assert proc.returncode == 2, err
+    assert err.count("\n") == 1
+    assert "puma_circle.rrd: cannot write the recording" in err
+    assert "Traceback" not in err + out
+    assert sorted(p.name for p in logs.iterdir()) == ["puma_circle.rrd"]
+    assert (logs / "puma_circle.rrd").read_bytes() == before
+
+
+def test_a_killed_runs_temporary_file_is_swept_by_the_next_run(tmp_path: Path) -> None:
+    logs = tmp_path / "logs"
+    logs.mkdir()
+    # A process id that is certainly gone: a child that has exited and been reaped.
+    dead = subprocess.run(
+        [sys.executable, "-c", "import os; print(os.getpid())"],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    stale = logs / f".puma_circle.rrd.{int(dead.stdout)}.0123abcd{TEMP_SUFFIX}"
+    stale.write_bytes(b"x" * 1000)
+    live = logs / f".other.rrd.{os.getpid()}.4567ef{TEMP_SUFFIX}"
+    live.write_bytes(b"y")
+    stranger = logs / ".notes.tmp"
+    stranger.write_bytes(b"z")
+    assert main(["run", str(REPO / "scenarios" / "puma_circle.toml"), "--logs", str(logs)]) == 0
+    names = sorted(p.name for p in logs.iterdir())
+    assert stale.name not in names
+    assert live.name in names  # a running process's file is left alone
+    assert stranger.name in names  # so is anything that is not kinsim's
+    assert sweep_stale(logs) == []
+    assert read_recording(logs / "puma_circle.rrd").scenario == "puma_circle"
+
+
+def test_a_diverging_simulation_fails_the_run_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    logs = tmp_path / "logs"
+    before = _earlier(logs, "puma_circle")
+    capsys.readouterr()
+
+    def diverge(self: Simulation, *args: object, **kwargs: object) -> None:
+        raise SimulationError("diverged", 1.234, "joint2", "mjWARN_BADQACC")
+
+    monkeypatch.setattr(Simulation, "run", diverge)
+    scenario = REPO / "scenarios" / "puma_circle.toml"
+    assert main(["run", str(scenario), "--logs", str(logs)]) == 1
+    out, err = capsys.readouterr()
+    assert err == ""
+    reason = [line for line in out.splitlines() if "diverged" in line]
+    assert len(reason) == 1
+    assert str(scenario) in reason[0]
+    assert "t = 1.234 s" in reason[0]
+    assert "joint2" in reason[0]
+    assert "sim.timestep" in reason[0]
+    assert (logs / "puma_circle.rrd").read_bytes() == before
