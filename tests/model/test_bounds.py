@@ -1,0 +1,67 @@
+"""The README's table of accepted ranges states the values kinsim.model.bounds enforces."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from kinsim.model import bounds
+from kinsim.model.bounds import name_problem
+
+README = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+
+STATED = {
+    "MAX_LENGTH": ("within ±100 m", bounds.MAX_LENGTH == 100.0),
+    "MAX_TWIST": ("within ±360 deg", math.isclose(math.degrees(bounds.MAX_TWIST), 360.0)),
+    "MAX_JOINT_ANGLE": (
+        "within ±720 deg",
+        math.isclose(math.degrees(bounds.MAX_JOINT_ANGLE), 720.0),
+    ),
+    "MAX_JOINTS": ("at most 64", bounds.MAX_JOINTS == 64),
+    "MIN_LINK": ("at least 1 mm", bounds.MIN_LINK == 1e-3),
+    "MAX_NAME": ("1–64 of", bounds.MAX_NAME == 64),
+    "MAX_DURATION": ("up to 1e6 s", bounds.MAX_DURATION == 1e6),
+    "MIN_JUDGED_SAMPLES": ("at least 10 steps", bounds.MIN_JUDGED_SAMPLES == 10),
+    "TIMESTEP": ("1e-05 to 0.05 s", bounds.TIMESTEP == (1e-5, 0.05)),
+    "BANDWIDTH": ("0.1 to 10000 rad/s", bounds.BANDWIDTH == (0.1, 1e4)),
+    "DAMPRATIO": ("0.05 to 10", bounds.DAMPRATIO == (0.05, 10.0)),
+    "MAX_POSITION_TOLERANCE": ("up to 1 m", bounds.MAX_POSITION_TOLERANCE == 1.0),
+    "MAX_TURNS": ("up to 1000 turns", bounds.MAX_TURNS == 1000.0),
+    "MAX_FREQUENCY": ("up to 100 Hz", bounds.MAX_FREQUENCY == 100.0),
+    "MAX_WAYPOINTS": ("at most 10000", bounds.MAX_WAYPOINTS == 10_000),
+    "MAX_OBSTACLES": ("at most 256", bounds.MAX_OBSTACLES == 256),
+    "MAX_CHECK_SAMPLES": ("1 to 10,000,000", bounds.MAX_CHECK_SAMPLES == 10_000_000),
+    "MAX_SEED": ("seed 0 to 4294967295", bounds.MAX_SEED == 4294967295),
+}
+
+
+@pytest.mark.parametrize("name", sorted(STATED))
+def test_readme_states_each_bound(name: str) -> None:
+    words, holds = STATED[name]
+    row = next((line for line in README.splitlines() if f"`{name}`" in line), "")
+    assert row, f"{name} is not in the README's table"
+    assert words in row
+    assert holds, f"{name} differs from what the README says ({words})"
+
+
+@pytest.mark.parametrize(
+    ("name", "ok"),
+    [
+        ("puma560", True),
+        ("a" * 64, True),
+        ("a" * 65, False),
+        ("ur5e.v2-left_arm", True),
+        ("", False),
+        (".hidden", False),
+        ("-flag", False),
+        ("a/b", False),
+        ("a b", False),
+        ("a\x00b", False),
+        ("é", False),
+        ("..", False),
+    ],
+)
+def test_names(name: str, ok: bool) -> None:
+    assert (name_problem(name) == "") is ok
