@@ -1,26 +1,21 @@
-"""Closed-form IK chosen by the geometry of the DH table, never by the robot's name.
+"""Closed-form IK chosen by the geometry of the arm, never by the robot's name.
 
-A family is recognised from the twists, lengths and offsets of the table brought to the
-modified convention, so a user's own arm of the same shape (a PUMA-like arm with other
-lengths, say) gets the same closed form. The families are tried in turn; the result is
-cached per chain.
+Planar arms (3R, RPR) are recognised from the table brought to the modified convention
+(:mod:`kinsim.ik.planar`); 6-joint arms from their joint-axis lines at the zero
+configuration (:mod:`kinsim.ik.poe`), whatever convention, signs and offsets the table
+is written in, and solved by compiled subproblem decomposition
+(:mod:`kinsim.ik.geometric`). The result is cached per chain.
 """
 
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
 
-from kinsim.ik import planar, puma, stanford
+from kinsim.ik import planar
 from kinsim.ik.families import ClosedForm
+from kinsim.ik.poe import axes_of, classify
 from kinsim.model.chain import SerialChain
-from kinsim.model.dh import DHTable
 
-_MATCHERS: tuple[Callable[[DHTable], ClosedForm | None], ...] = (
-    planar.match,
-    puma.match,
-    stanford.match,
-)
 _CACHE: weakref.WeakKeyDictionary[SerialChain, ClosedForm | None] = weakref.WeakKeyDictionary()
 
 
@@ -28,11 +23,12 @@ def closed_form(chain: SerialChain) -> ClosedForm | None:
     """The closed form for ``chain``'s geometry, or None (then IK is numeric)."""
     if chain in _CACHE:
         return _CACHE[chain]
-    table = chain.table.to_modified()
-    found = None
-    for matcher in _MATCHERS:
-        found = matcher(table)
-        if found is not None:
-            break
+    found = planar.match(chain.table.to_modified())
+    if found is None and chain.dof == 6 and classify(axes_of(chain)).family:
+        # Imported here: the compiled solver loads numba (about half a second), which a
+        # forward-kinematics command or a planar arm never needs.
+        from kinsim.ik import geometric
+
+        found = geometric.match(chain)
     _CACHE[chain] = found
     return found

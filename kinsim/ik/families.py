@@ -1,10 +1,10 @@
 """What the closed-form families share: their result types and geometry tests.
 
-Each family module (:mod:`kinsim.ik.planar`, :mod:`kinsim.ik.puma`,
-:mod:`kinsim.ik.stanford`) offers ``match(table) -> ClosedForm | None``; a closed form
-maps a batch of targets ``world_T_tool`` ``(M, 4, 4)`` to candidate joint vectors
-``(M, K, dof)``: column ``k`` is the same branch for every target. :mod:`kinsim.ik.closed`
-tries the families in turn.
+:mod:`kinsim.ik.planar` (numpy) offers ``match(table) -> ClosedForm | None`` whose
+``solve`` maps a batch of targets ``world_T_tool`` ``(M, 4, 4)`` to candidate joint
+vectors ``(M, K, dof)``; :mod:`kinsim.ik.geometric` (compiled, 6-joint arms) offers
+``match(chain)`` whose ``verified`` also wraps and verifies them. Either way column ``k``
+is the same branch for every target. :mod:`kinsim.ik.closed` tries them in turn.
 """
 
 from __future__ import annotations
@@ -38,15 +38,45 @@ SolveFn = Callable[[FloatArray, FloatArray | None], Candidates]
 
 
 @dataclass(frozen=True)
+class Verified:
+    """Compiled closed-form output, already wrapped into the limits and verified."""
+
+    q: FloatArray
+    """``(M, K, dof)`` joint vectors, one candidate per branch."""
+    verified: np.ndarray
+    """``(M, K)`` bool: FK of ``q`` within the verification tolerance of the target."""
+    close: np.ndarray
+    """``(M, K)`` bool: not verified, but close enough to polish by Newton steps."""
+    position_error: FloatArray
+    """``(M, K)`` [m]."""
+    rotation_error: FloatArray
+    """``(M, K)`` [rad]."""
+    singular: np.ndarray
+    """``(M,)`` bool: boundary or singular pose."""
+
+
+VerifiedFn = Callable[[FloatArray, FloatArray | None], Verified]
+OneFn = Callable[[FloatArray, FloatArray | None], "tuple[bool, int, int, FloatArray] | None"]
+
+
+@dataclass(frozen=True)
 class ClosedForm:
-    """A closed-form solver bound to one table."""
+    """A closed-form solver bound to one table: ``solve`` (numpy, candidates only) or the
+    compiled ``verified`` (wrapping and verification included) with its single-target
+    path ``one``."""
 
     method: str
-    """e.g. ``"closed-form:puma"``."""
+    """e.g. ``"closed-form:planar_3r"``."""
     branches: tuple[str, ...]
     """Label of each candidate column."""
-    solve: SolveFn
+    solve: SolveFn | None
     """``solve(targets (M, 4, 4), q_ref (M, dof) | None) -> Candidates``."""
+    verified: VerifiedFn | None = None
+    """``verified(targets, q_ref) -> Verified``."""
+    one: OneFn | None = None
+    """``one(target (1, 4, 4), q_ref (1, dof) | None)``: ``(singular, rows, within,
+    out)``, rows sorted as :func:`kinsim.ik.solve.solve` returns them (see
+    :func:`kinsim.ik.six_dof.solve_sorted`), or None: take the general path."""
 
 
 def length_scale(table: DHTable) -> float:

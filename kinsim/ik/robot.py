@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 from kinsim.errors import ModelFileError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.solve import IKBatch, IKSolution, solve, solve_batch
-from kinsim.ik.track import numeric_track
+from kinsim.ik.track import closed_form_track, numeric_track
 from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
@@ -96,11 +96,12 @@ class Robot(SerialChain):
         return np.clip(np.zeros(self.dof), self.limits[:, 0], self.limits[:, 1])
 
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
-        """Every branch of the closed form at each target, else one numeric track from
-        ``ref`` (:func:`kinsim.ik.track.numeric_track`)."""
+        """Every branch of the closed form at each target, each continuous from ``ref``
+        (:func:`kinsim.ik.track.closed_form_track`), else one numeric track from ``ref``
+        (:func:`kinsim.ik.track.numeric_track`)."""
         if closed_form(self) is not None:
-            batch = self.ik_batch(targets)
-            return PathSolutions(batch.q, batch.valid, tuple(batch.branches), ordered=True)
+            q, valid, labels = closed_form_track(self, targets, ref)
+            return PathSolutions(q, valid, labels, ordered=True)
         q, valid = numeric_track(self, targets, ref)
         return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)
 

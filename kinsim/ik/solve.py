@@ -32,6 +32,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form
+from kinsim.ik.families import ClosedForm
 from kinsim.ik.numeric import levenberg_marquardt, solve_numeric
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
@@ -52,6 +53,9 @@ smallest-to-largest singular value ratio below this. A solver that converges to 
 the workspace boundary stops about 5e-6 rad from the exact singularity, so the bound
 sits well above that and well below random configurations (~1e-2)."""
 _NUMERIC_RESTARTS = 72
+# Newton steps polishing a close candidate, and rescuing a singular target's seeds.
+_POLISH_STEPS = 10
+_RESCUE_STEPS = 60
 
 Method = Literal["auto", "closed-form", "numeric"]
 
@@ -192,46 +196,82 @@ def _solve(
     every_seed: bool,
 ) -> IKBatch:
     m = t.shape[0]
-    form = closed_form(robot) if method != "numeric" else None
-    if method == "closed-form" and form is None:
-        raise ParameterError(
-            "method", f"{robot.name} has no closed-form IK for its geometry; use 'numeric'"
-        )
-    if form is not None:
-        cand = form.solve(t, ref)
-        q, ok, singular = cand.q, cand.ok, cand.singular.copy()
-        branches, name = form.branches, form.method
+    form = _form(robot, method)
+    if form is not None and form.verified is not None:
+        v = form.verified(t, ref)
+        q, singular = v.q, v.singular
+        verified, close, pos, rot = v.verified, v.close, v.position_error, v.rotation_error
+        ok = np.ones(verified.shape, dtype=bool)
     else:
-        q, ok = solve_numeric(robot, t, ref, restarts=restarts, every_seed=every_seed)
-        singular = np.zeros(m, dtype=bool)
-        branches, name = ("numeric",) * q.shape[1], "numeric"
-    q = wrap_into_limits(robot, q, ref)
-    pos, rot = _verify(robot, q, t)
-    verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
-    close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
-    if np.any(close):
-        mi, ki = np.nonzero(close)
-        qp, _ = levenberg_marquardt(robot, t[mi], q[mi, ki], max_iter=10, clamp=False)
-        q[mi, ki] = qp
+        if form is not None and form.solve is not None:
+            cand = form.solve(t, ref)
+            q, ok, singular = cand.q, cand.ok, cand.singular.copy()
+        else:
+            q, ok = solve_numeric(robot, t, ref, restarts=restarts, every_seed=every_seed)
+            singular = np.zeros(m, dtype=bool)
         q = wrap_into_limits(robot, q, ref)
         pos, rot = _verify(robot, q, t)
         verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
+        close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
+        singular = singular & ok.any(axis=1)
+    if np.any(close):
+        _polish(robot, t, ref, q, close, verified, pos, rot, _POLISH_STEPS)
+    # A singular target without a verified branch (an angle free, a tangent) may still be
+    # reachable: its representatives are seeds for longer Newton runs.
+    stuck = singular & ~verified.any(axis=1)
+    if form is not None and np.any(stuck):
+        _polish(robot, t, ref, q, ok & stuck[:, None], verified, pos, rot, _RESCUE_STEPS)
     if form is None and np.any(verified):
         mi, ki = np.nonzero(verified)
         np.logical_or.at(singular, mi, singular_configurations(robot, q[mi, ki]))
     within = robot.within_limits(q)
     q = np.where(verified[..., None], q, 0.0)
+    if form is None:
+        branches, name = ("numeric",) * q.shape[1], "numeric"
+    else:
+        branches, name = form.branches, form.method
     return IKBatch(
         q=_readonly(q),
         valid=_readonly(verified & within),
         exists=_readonly(verified),
         branches=tuple(branches),
         reachable=_readonly(np.asarray((verified & within).any(axis=1))),
-        singular=_readonly(np.asarray(singular & ok.any(axis=1))),
+        singular=_readonly(np.asarray(singular)),
         position_error=_readonly(np.where(verified, pos, 0.0)),
         rotation_error=_readonly(np.where(verified, rot, 0.0)),
         method=name,
     )
+
+
+def _form(robot: SerialChain, method: Method) -> ClosedForm | None:
+    form = closed_form(robot) if method != "numeric" else None
+    if method == "closed-form" and form is None:
+        raise ParameterError(
+            "method", f"{robot.name} has no closed-form IK for its geometry; use 'numeric'"
+        )
+    return form
+
+
+def _polish(
+    robot: SerialChain,
+    t: FloatArray,
+    ref: FloatArray | None,
+    q: FloatArray,
+    close: np.ndarray,
+    verified: np.ndarray,
+    pos: FloatArray,
+    rot: FloatArray,
+    steps: int,
+) -> None:
+    """``steps`` Newton (LM) steps for the candidates marked ``close``, then wrapping and
+    verification again; ``q``, ``verified``, ``pos`` and ``rot`` are updated in place."""
+    mi, ki = np.nonzero(close)
+    qp, _ = levenberg_marquardt(robot, t[mi], q[mi, ki], max_iter=steps, clamp=False)
+    qp = wrap_into_limits(robot, qp[:, None], None if ref is None else ref[mi])[:, 0]
+    p, r = _verify(robot, qp[:, None], t[mi])
+    q[mi, ki] = qp
+    pos[mi, ki], rot[mi, ki] = p[:, 0], r[:, 0]
+    verified[mi, ki] = (p[:, 0] <= POSITION_TOL) & (r[:, 0] <= ROTATION_TOL)
 
 
 def singular_configurations(robot: SerialChain, q: FloatArray) -> np.ndarray:
@@ -244,9 +284,11 @@ def singular_configurations(robot: SerialChain, q: FloatArray) -> np.ndarray:
     return out
 
 
-def _reason(b: IKBatch, robot: SerialChain, target: FloatArray, outside: int) -> str:
+def _reason(
+    robot: SerialChain, method: str, target: FloatArray, reachable: bool, outside: int
+) -> str:
     """Why a target has no solution within the limits, in words (``""`` if it has one)."""
-    if b.reachable[0]:
+    if reachable:
         return ""
     if outside:
         return f"outside the joint limits: {outside} solution(s) exist beyond them"
@@ -257,7 +299,7 @@ def _reason(b: IKBatch, robot: SerialChain, target: FloatArray, outside: int) ->
             f"outside the workspace: {distance:.4g} m from frame 0, beyond the arm's reach "
             f"of {robot.reach:.4g} m"
         )
-    if b.method != "numeric":
+    if method != "numeric":
         return "outside the workspace: the closed form's equations have no real solution"
     return "no solution found by the numeric seeds (outside the workspace, or missed)"
 
@@ -285,6 +327,11 @@ def solve(
     t = np.asarray(target, dtype=float)
     if t.shape != (4, 4):
         raise ShapeError("target", "(4, 4)", t.shape)
+    form = _form(robot, method)
+    if form is not None and form.one is not None:
+        fast = _solve_compiled(robot, form, t, q_ref)
+        if fast is not None:
+            return fast
     t = _targets(t[None], "target")
     ref = _q_ref(robot, q_ref, 1)
     b = _solve(robot, t, ref, method, restarts, every_seed=True)
@@ -309,13 +356,14 @@ def solve(
     q_all, pos, rot, within = q_all[keep], pos[keep], rot[keep], within[keep]
     labels = [labels[i] for i in keep]
     inside = np.flatnonzero(within)
-    reason = _reason(b, robot, t[0], int((~within).sum()))
+    reachable = bool(b.reachable[0])
+    reason = _reason(robot, b.method, t[0], reachable, int((~within).sum()))
     if reason and b.singular[0]:
         reason = f"singular pose: {reason}"
     return IKSolution(
         q=_readonly(q_all[inside].reshape(-1, robot.dof)),
         branches=tuple(labels[i] for i in inside),
-        reachable=bool(b.reachable[0]),
+        reachable=reachable,
         singular=bool(b.singular[0]),
         all_q=_readonly(q_all.reshape(-1, robot.dof)),
         all_branches=tuple(labels),
@@ -323,5 +371,43 @@ def solve(
         position_error=_readonly(pos[inside]),
         rotation_error=_readonly(rot[inside]),
         method=b.method,
+        reason=reason,
+    )
+
+
+def _solve_compiled(
+    robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
+) -> IKSolution | None:
+    """:func:`solve` in one compiled call (:func:`kinsim.ik.six_dof.solve_sorted`); None
+    where the general path must answer (invalid input, a candidate to polish)."""
+    assert form.one is not None
+    ref = None
+    if q_ref is not None:
+        ref = np.asarray(q_ref, dtype=float)
+        if ref.shape != (robot.dof,):
+            return None
+        ref = np.ascontiguousarray(ref).reshape(1, robot.dof)
+    got = form.one(np.ascontiguousarray(t).reshape(1, 4, 4), ref)
+    if got is None:
+        return None
+    singular, n, inside, out = got
+    out.setflags(write=False)  # every view below is read-only with it
+    rows = out[:n]
+    labels = tuple(map(form.branches.__getitem__, rows[:, 8].astype(int).tolist()))
+    reachable = inside > 0
+    reason = "" if reachable else _reason(robot, form.method, t, False, n)
+    if reason and singular:
+        reason = f"singular pose: {reason}"
+    return IKSolution(
+        q=rows[:inside, :6],
+        branches=labels[:inside],
+        reachable=reachable,
+        singular=singular,
+        all_q=rows[:, :6],
+        all_branches=labels,
+        within_limits=_readonly(rows[:, 9] > 0.0),
+        position_error=rows[:inside, 6],
+        rotation_error=rows[:inside, 7],
+        method=form.method,
         reason=reason,
     )

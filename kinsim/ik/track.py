@@ -58,3 +58,36 @@ def numeric_track(
         if valid[k]:
             q[k] = sol.q[0]
     return q, valid
+
+
+def closed_form_track(
+    robot: SerialChain, targets: FloatArray, ref: FloatArray
+) -> tuple[FloatArray, np.ndarray, tuple[str, ...]]:
+    """Every closed-form branch along targets ``(T, 4, 4)``, each continuous in time.
+
+    The first sample's revolute angles are the 2 pi representatives nearest ``ref``;
+    later samples of a branch follow its previous sample (a joint turning past pi keeps
+    turning instead of jumping by 2 pi), where the joint range allows it, else they take
+    the representative within the range.
+
+    Returns:
+        ``(T, K, dof)`` solutions, ``(T, K)`` bool (verified and within the limits), the
+        ``K`` branch labels.
+    """
+    batch = solve_batch(robot, targets, q_ref=ref)
+    q = np.array(batch.q)
+    exists = np.asarray(batch.exists)
+    revolute = ~robot.prismatic
+    two_pi = 2.0 * np.pi
+    # Carry each branch's last existing sample forward over gaps, then unwrap in time.
+    index = np.where(exists, np.arange(len(q))[:, None], 0)
+    last = np.maximum.accumulate(index, axis=0)
+    filled = np.take_along_axis(q, last[..., None], axis=0)
+    step = np.diff(filled, axis=0)
+    turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
+    shift = np.concatenate([np.zeros((1, *q.shape[1:])), -np.cumsum(turns, axis=0)])
+    shifted = q + shift
+    keep = robot.within_limits(shifted) | ~robot.within_limits(q)
+    q = np.where((keep & exists)[..., None], shifted, q)
+    valid = exists & robot.within_limits(q)
+    return q, valid, batch.branches

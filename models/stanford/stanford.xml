@@ -45,7 +45,7 @@
               <geom name="motor4" class="visual" type="sphere" size="0.065"/>
               <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-2.0943951023931953 2.0943951023931953" armature="0.01"/>
+                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.5707963267948966 1.5707963267948966" armature="0.01"/>
                 <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
                 <geom name="motor5" class="visual" type="sphere" size="0.065"/>
                 <site name="frame5" class="frame"/>
@@ -71,7 +71,7 @@
     <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="165154" kv="2628.51"/>
     <position name="joint3" class="/" ctrlrange="0.3048 1.27" ctrllimited="true" joint="joint3" kp="162512" kv="2586.46"/>
     <position name="joint4" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint4" kp="205.288" kv="3.26726"/>
-    <position name="joint5" class="/" ctrlrange="-2.0943951023931953 2.0943951023931953" ctrllimited="true" joint="joint5" kp="189.496" kv="3.01593"/>
+    <position name="joint5" class="/" ctrlrange="-1.5707963267948966 1.5707963267948966" ctrllimited="true" joint="joint5" kp="189.496" kv="3.01593"/>
     <position name="joint6" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>
   </actuator>
   <keyframe>

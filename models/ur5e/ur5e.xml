@@ -35,7 +35,7 @@
           <geom name="link2_collision0" class="collision" type="capsule" size="0.04" fromto="-0.05 0 0 -0.375 0 0"/>
           <site name="frame2" class="frame" pos="-0.425 0 0"/>
           <body name="link3" pos="-0.425 0 0" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
             <inertial pos="-0.18664678064050083 0 0.012835701902239345" mass="4.1530000000000005" fullinertia="0.008494332548478957 0.10602841021193612 0.10247532766345717 0 0.010957357631834433 0"/>
             <geom name="motor3" class="visual" type="sphere" size="0.065"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.3922 0 0"/>
@@ -74,8 +74,8 @@
   </contact>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint1" kp="75081.7" kv="1194.96"/>
-    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="81695" kv="1300.22"/>
-    <position name="joint3" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint3" kp="18841.2" kv="299.867"/>
+    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="81694.4" kv="1300.21"/>
+    <position name="joint3" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint3" kp="18841.2" kv="299.867"/>
     <position name="joint4" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint4" kp="843.923" kv="13.4315"/>
     <position name="joint5" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint5" kp="383.253" kv="6.09965"/>
     <position name="joint6" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>

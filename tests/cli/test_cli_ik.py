@@ -22,7 +22,7 @@ def test_ik_json_solutions_reproduce_the_pose(capsys: pytest.CaptureFixture[str]
     q = np.array([0.2, -0.9, 0.4, 0.3, 0.7, -0.5])
     assert main(["ik", "puma560", "--pose", _pose_arg("puma560", q), "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["method"] == "closed-form:puma"
+    assert out["method"] == "closed-form:spherical_wrist_parallel"
     assert out["reachable"] is True
     robot = load_robot("puma560")
     qs = np.array([s["q"] for s in out["solutions"]])

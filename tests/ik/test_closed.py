@@ -29,8 +29,8 @@ def _angle_diff(robot: Robot, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     [
         ("planar_3r", "closed-form:planar_3r", 2),
         ("planar_rpr", "closed-form:planar_rpr", 2),
-        ("puma560", "closed-form:puma", 8),
-        ("stanford", "closed-form:stanford", 8),
+        ("puma560", "closed-form:spherical_wrist_parallel", 8),
+        ("stanford", "closed-form:spherical_wrist_prismatic", 8),
     ],
 )
 def test_fk_of_ik_is_identity_and_original_is_found(name: str, method: str, k: int) -> None:
@@ -169,7 +169,7 @@ def test_user_robot_of_the_same_shape_gets_the_closed_form() -> None:
         q = robot.random_q(N, rng)
         targets = robot.fk(q)
         batch = solve_batch(robot, targets)
-        assert batch.method == "closed-form:puma"
+        assert batch.method == "closed-form:spherical_wrist_parallel"
         assert batch.reachable.all()
         diff = np.abs(_angle_diff(robot, batch.q, q[:, None, :])).max(axis=-1)
         assert ((diff < 1e-7) & batch.exists).any(axis=1).all()
@@ -190,7 +190,7 @@ def test_stanford_branches_follow_the_stroke() -> None:
     wide = Robot(DHTable("stanford_wide", "modified", tuple(rows)))
     q = wide.random_q(200, rng)
     b2 = solve_batch(wide, wide.fk(q))
-    assert b2.method == "closed-form:stanford"
+    assert b2.method == "closed-form:spherical_wrist_prismatic"
     assert b2.valid[~b2.singular].all()
 
 

@@ -1,12 +1,14 @@
-"""Numeric IK: solve rate and FK(IK(T)) = T for the UR5e and the 7-DOF Panda, seeding."""
+"""Numeric IK: solve rate and FK(IK(T)) = T for the UR5e (asked for numeric: it has a
+closed form) and the 7-DOF Panda, seeding, boundary targets."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from kinsim.ik import solve_batch
+from kinsim.ik import solve, solve_batch
 from kinsim.ik.robot import load_robot
+from kinsim.ik.solve import Method
 from kinsim.model.transforms import pose_error
 
 N = 1000
@@ -18,7 +20,7 @@ def test_numeric_batch_solves_random_reachable_targets(name: str) -> None:
     rng = np.random.default_rng(2024)
     q = robot.random_q(N, rng)
     targets = robot.fk(q)
-    batch = solve_batch(robot, targets)
+    batch = solve_batch(robot, targets, method="numeric")
     assert batch.method == "numeric"
     assert batch.branches == ("numeric",)
     rate = batch.valid[:, 0].mean()
@@ -47,8 +49,8 @@ def test_single_target_returns_distinct_solutions_and_is_reproducible() -> None:
     robot = load_robot("ur5e")
     q = np.array([0.3, -1.2, 1.4, -0.5, 1.1, 0.2])
     target = robot.fk(q)
-    a = robot.ik(target)
-    b = robot.ik(target)
+    a = solve(robot, target, method="numeric")
+    b = solve(robot, target, method="numeric")
     assert a.method == "numeric"
     assert a.reachable
     assert a.q.shape[0] >= 2
@@ -59,7 +61,7 @@ def test_single_target_returns_distinct_solutions_and_is_reproducible() -> None:
     err = pose_error(robot.fk(a.q), target)
     assert err.position.max() <= 1e-9
     assert err.rotation.max() <= 1e-9
-    near = robot.ik(target, q_ref=q)
+    near = solve(robot, target, q_ref=q, method="numeric")
     np.testing.assert_allclose(near.q[0], q, atol=1e-8)
 
 
@@ -72,14 +74,18 @@ def test_closed_form_robots_can_be_solved_numerically_too() -> None:
     assert batch.valid[:, 0].mean() >= 0.99
 
 
-def test_boundary_targets_of_the_ur5e_converge() -> None:
-    # theta_3 = 0: the arm is stretched, the target on the workspace boundary, J singular.
+@pytest.mark.parametrize("method", ["numeric", "closed-form"])
+def test_boundary_targets_of_the_ur5e_converge(method: Method) -> None:
+    # theta_3 = 0: the arm is stretched, the target on the workspace boundary, J singular;
+    # on a 45 deg grid many also have theta_5 = 0 (axis 6 parallel to 2-4: a free angle).
     robot = load_robot("ur5e")
     rng = np.random.default_rng(31)
     q = np.round(robot.random_q(60, rng) / (np.pi / 4)) * (np.pi / 4)
     q[:, 2] = 0.0
-    batch = solve_batch(robot, robot.fk(q))
+    targets = robot.fk(q)
+    batch = solve_batch(robot, targets, method=method)
     assert batch.reachable.all()
-    err = pose_error(robot.fk(batch.q[:, 0]), robot.fk(q))
+    mi, ki = np.nonzero(batch.valid)
+    err = pose_error(robot.fk(batch.q[mi, ki]), targets[mi])
     assert err.position.max() <= 1e-9
     assert err.rotation.max() <= 1e-9

@@ -165,9 +165,12 @@ def test_wrap_into_limits_against_brute_force() -> None:
                 assert plain[m, k, j] == pytest.approx(want, abs=1e-12)
                 want = _wrap_reference(q[m, k, j], lo[j], hi[j], ref[m, j])
                 assert towards[m, k, j] == pytest.approx(want, abs=1e-12)
-    ur5e = load_robot("ur5e")  # +-360 deg: two in-range values, the nearer one wins
+    # UR5e: +-360 deg, two in-range values, the nearer one wins; the elbow's +-180 deg
+    # admits only one.
+    ur5e = load_robot("ur5e")
     w = wrap_into_limits(ur5e, np.full((1, 1, 6), -2.0), np.full((1, 6), 3.5))
-    np.testing.assert_allclose(w, -2.0 + 2 * math.pi)
+    up = -2.0 + 2 * math.pi
+    np.testing.assert_allclose(w[0, 0], [up, up, -2.0, up, up, up])
     assert wrap_into_limits(ur5e, np.full((1, 1, 6), 0.5), np.full((1, 6), 5.5))[0, 0, 0] == 0.5
     stanford = load_robot("stanford")  # prismatic joints never wrap
     qs = np.full((1, 1, 6), 7.0)

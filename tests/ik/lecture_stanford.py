@@ -10,7 +10,7 @@ The lecture's FK gives the wrist centre ``p = (c1 s2 b - s1 d2, s1 s2 b + c1 d2,
 with the boom length ``b = d_3 + d_4`` (``d_3`` the prismatic variable plus its offset).
 Hence ``rho = s2 b = +-sqrt(p_x^2 + p_y^2 - d2^2)``,
 ``theta_1 = atan2(p_y, p_x) - atan2(d2, rho)``, ``b = +-sqrt(rho^2 + p_z^2)``,
-``theta_2 = atan2(rho / b, p_z / b)``; the wrist (:mod:`kinsim.ik.wrist`) gives the rest.
+``theta_2 = atan2(rho / b, p_z / b)``; the wrist (:mod:`lecture_wrist`) gives the rest.
 
 Eight branches: shoulder ``left`` (offset ``d2`` to the left of the reach ``rho``) or
 ``right``; boom ``boom+`` (``b > 0``) or ``boom-`` (``b < 0``: the boom reaches through
@@ -25,6 +25,7 @@ evenly with ``theta_6``).
 from __future__ import annotations
 
 import numpy as np
+from lecture_wrist import wrist_angles
 
 from kinsim.ik.families import (
     Candidates,
@@ -35,7 +36,6 @@ from kinsim.ik.families import (
     is_zero,
     length_scale,
 )
-from kinsim.ik.wrist import wrist_angles
 from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray, rot_x, rot_z
 
@@ -120,4 +120,4 @@ def match(table: DHTable) -> ClosedForm | None:
         q[~ok] = 0.0
         return Candidates(q=q, ok=ok, singular=singular)
 
-    return ClosedForm("closed-form:stanford", tuple(labels), solve)
+    return ClosedForm("closed-form:spherical_wrist_prismatic", tuple(labels), solve)

@@ -14,7 +14,7 @@ Robotics, sec. 4.7, re-derived here in the same symbols, ``d3`` standing for ``d
 * with ``u = c1 p_x + s1 p_y``, ``A = a2 c3 + a3``, ``B = a2 s3 - d4``:
   ``theta_23 = atan2(B u - A p_z, A u + B p_z)``, ``theta_2 = theta_23 - theta_3``;
 
-then the wrist (:mod:`kinsim.ik.wrist`) gives ``theta_4..6``: eight branches in all.
+then the wrist (:mod:`lecture_wrist`) gives ``theta_4..6``: eight branches in all.
 
 Branch labels, fixed per column: shoulder ``left`` when the shoulder offset ``d3`` points
 to the left of the reach ``u`` (seen from above, ``z_0`` up), else ``right``; elbow ``up``
@@ -31,6 +31,7 @@ Singular (flagged, representative set): shoulder (``rho = 0``), elbow stretched 
 from __future__ import annotations
 
 import numpy as np
+from lecture_wrist import wrist_angles
 
 from kinsim.ik.families import (
     Candidates,
@@ -41,7 +42,6 @@ from kinsim.ik.families import (
     is_zero,
     length_scale,
 )
-from kinsim.ik.wrist import wrist_angles
 from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray
 from kinsim.model.trig import cos_sin
@@ -138,4 +138,4 @@ def match(table: DHTable) -> ClosedForm | None:
         q[~ok] = 0.0
         return Candidates(q=q, ok=ok, singular=singular)
 
-    return ClosedForm("closed-form:puma", tuple(labels), solve)
+    return ClosedForm("closed-form:spherical_wrist_parallel", tuple(labels), solve)

@@ -1,0 +1,162 @@
+"""An arm's joint-axis lines at the zero configuration, and what they say about its shape.
+
+Whatever DH convention, sign choices and offsets a table is written in, its joints are
+lines in space: joint ``k`` turns about (or slides along) the unit vector ``h[k]`` through
+the point ``points[k]``, both in the world frame at ``q = 0`` (the product-of-exponentials
+form). The kinematics is then
+
+    p_0T = p[0] + R_1 (p[1] + R_2 (p[2] + ... + R_n p[n]))     (prismatic: + q_k h[k])
+
+with ``R_k = rot(h[k], q_k)`` and ``p[k]`` the vector from joint ``k``'s reference point to
+joint ``k + 1``'s (``p[n]`` to the tool). Reference points are moved along their axes to
+where axes meet, so that ``p`` of intersecting axes is zero. :func:`classify` names the
+pairs of axes that are parallel, coincident or intersecting; the closed-form families of
+:mod:`kinsim.ik.six_dof` are chosen from that, never from how the table is written.
+Tolerances are relative to the arm's length scale.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinsim.model.chain import SerialChain
+from kinsim.model.transforms import FloatArray
+
+ANGLE_TOL = 1e-9
+"""Two axes are parallel when ``|h_i x h_j|`` is below this [-]."""
+LENGTH_TOL = 1e-9
+"""Two lines meet when their distance is below this times the arm's length scale [-]."""
+
+
+@dataclass(frozen=True)
+class Axes:
+    """The joint-axis lines of an arm at ``q = 0``, in the world frame.
+
+    Attributes:
+        h: ``(n, 3)`` unit axis directions (the DH ``z`` axes, so ``q`` keeps its sign).
+        points: ``(n, 3)`` a point on each axis [m].
+        prismatic: ``(n,)`` bool.
+        tool: ``(4, 4)`` ``world_T_tool`` at ``q = 0``.
+        scale: The arm's length scale [m].
+    """
+
+    h: FloatArray
+    points: FloatArray
+    prismatic: np.ndarray
+    tool: FloatArray
+    scale: float
+
+    def parallel(self, i: int, j: int) -> bool:
+        """Axes ``i`` and ``j`` are parallel (or anti-parallel)."""
+        return bool(np.linalg.norm(np.cross(self.h[i], self.h[j])) < ANGLE_TOL)
+
+    def distance(self, i: int, j: int) -> float:
+        """Shortest distance between the lines of axes ``i`` and ``j`` [m]."""
+        d = self.points[j] - self.points[i]
+        n = np.cross(self.h[i], self.h[j])
+        if np.linalg.norm(n) < ANGLE_TOL:
+            return float(np.linalg.norm(d - (d @ self.h[i]) * self.h[i]))
+        return float(abs(d @ n) / np.linalg.norm(n))
+
+    def intersect(self, i: int, j: int) -> bool:
+        """Axes ``i`` and ``j`` meet in one point (not parallel, zero distance)."""
+        return not self.parallel(i, j) and self.distance(i, j) < LENGTH_TOL * self.scale
+
+    def coincident(self, i: int, j: int) -> bool:
+        """Axes ``i`` and ``j`` are the same line."""
+        return self.parallel(i, j) and self.distance(i, j) < LENGTH_TOL * self.scale
+
+    def meeting_point(self, i: int, j: int) -> FloatArray:
+        """The point where intersecting axes ``i`` and ``j`` meet (the midpoint of the
+        common perpendicular)."""
+        pi, pj, hi, hj = self.points[i], self.points[j], self.h[i], self.h[j]
+        w = pi - pj
+        b = hi @ hj
+        denom = 1.0 - b * b
+        s = (b * (hj @ w) - (hi @ w)) / denom
+        t = ((hj @ w) - b * (hi @ w)) / denom
+        return np.asarray(0.5 * ((pi + s * hi) + (pj + t * hj)), dtype=float)
+
+
+def axes_of(chain: SerialChain) -> Axes:
+    """The joint-axis lines of ``chain`` at ``q = 0``."""
+    modified = SerialChain(chain.table.to_modified())
+    frames = modified.fk_all(np.zeros(chain.dof))
+    h = np.ascontiguousarray(frames[1:, :3, 2])
+    points = np.ascontiguousarray(frames[1:, :3, 3])
+    return Axes(
+        h=h,
+        points=points,
+        prismatic=np.array(chain.prismatic),
+        tool=chain.fk(np.zeros(chain.dof)),
+        scale=max(chain.reach, 1e-3),
+    )
+
+
+def offsets(axes: Axes, points: FloatArray) -> FloatArray:
+    """``(n + 1, 3)`` the ``p`` vectors for reference points ``points`` ``(n, 3)``:
+    world origin to the first, each to the next, the last to the tool."""
+    chain = np.vstack([np.zeros((1, 3)), points, axes.tool[None, :3, 3]])
+    return np.ascontiguousarray(np.diff(chain, axis=0))
+
+
+@dataclass(frozen=True)
+class Shape:
+    """What :func:`classify` found: the family of a 6-DOF arm, and its reference points."""
+
+    family: str
+    """``"spherical_wrist_parallel"``, ``"spherical_wrist_intersecting"``,
+    ``"spherical_wrist_prismatic"``, ``"three_parallel"``, or ``""`` (none)."""
+    points: FloatArray
+    """``(6, 3)`` reference points on the axes, moved to where axes meet."""
+
+
+def classify(axes: Axes) -> Shape:
+    """The closed-form family of a 6-joint arm from its axis lines (``""`` if none)."""
+    none = Shape("", axes.points)
+    if len(axes.h) != 6:
+        return none
+    kinds = "".join("P" if p else "R" for p in axes.prismatic)
+    pts = axes.points.copy()
+    # Axes 4 and 6 may coincide at q = 0 (the wrist is then singular there, as the
+    # PUMA's is): a spherical wrist only needs all three lines through one point.
+    wrist = (
+        kinds[3:] == "RRR"
+        and axes.intersect(3, 4)
+        and axes.intersect(4, 5)
+        and np.linalg.norm(axes.meeting_point(3, 4) - axes.meeting_point(4, 5))
+        < LENGTH_TOL * axes.scale
+    )
+    if wrist:
+        w = axes.meeting_point(3, 4)
+        pts[3] = pts[4] = pts[5] = w
+        if (
+            kinds[:3] == "RRR"
+            and axes.parallel(1, 2)
+            and not axes.coincident(1, 2)
+            and not axes.parallel(0, 1)
+        ):
+            return Shape("spherical_wrist_parallel", pts)
+        if kinds[:3] == "RRR" and axes.intersect(0, 1) and not axes.parallel(1, 2):
+            pts[0] = pts[1] = axes.meeting_point(0, 1)
+            return Shape("spherical_wrist_intersecting", pts)
+        if kinds[:3] == "RRP" and axes.intersect(0, 1):
+            pts[0] = pts[1] = axes.meeting_point(0, 1)
+            return Shape("spherical_wrist_prismatic", pts)
+        return none
+    three = (
+        kinds == "RRRRRR"
+        and axes.parallel(1, 2)
+        and axes.parallel(2, 3)
+        and not axes.coincident(1, 2)
+        and not axes.coincident(2, 3)
+        and not axes.parallel(0, 1)
+        and not axes.parallel(3, 4)
+        and axes.intersect(4, 5)
+    )
+    if three:
+        pts[4] = pts[5] = axes.meeting_point(4, 5)
+        return Shape("three_parallel", pts)
+    return none

@@ -1,0 +1,575 @@
+"""Closed-form IK of 6-joint arms by subproblem decomposition, verified, compiled (numba).
+
+Each family (:func:`kinsim.ik.poe.classify`) writes a target's eight candidate branches
+into row ``k = 4 a + 2 b + c`` of its output, ``a, b, c`` the root taken by its three
+two-root subproblems, in that order:
+
+* ``spherical_wrist_parallel`` (axes 4, 5, 6 meet; 2 parallel to 3: the PUMA 560, most
+  six-axis industrial arms): ``q1`` by SP4 (axis 2's component of the wrist centre is
+  fixed), ``q3`` by SP3 (the elbow's distance), ``q2`` by SP1;
+* ``spherical_wrist_intersecting`` (axes 4, 5, 6 meet; 1 meets 2): ``q3`` by SP3 (the
+  shoulder-to-wrist distance), ``(q1, q2)`` by SP2;
+* ``spherical_wrist_prismatic`` (RRP + spherical wrist, 1 meets 2: the Stanford arm): the
+  boom ``q3`` from a quadratic in the shoulder-to-wrist distance, ``(q1, q2)`` by SP2;
+* ``three_parallel`` (axes 2, 3, 4 parallel; 5 meets 6: the UR family): ``q1`` by SP4,
+  ``q5`` by SP4 (axis 2's component of axis 6 is fixed), ``q2 + q3 + q4`` and ``q6`` by
+  SP1, the planar elbow ``q3`` by SP3 and ``q2`` by SP1.
+
+A spherical wrist's ``(q4, q5)`` come from SP2 and ``q6`` from SP1. Where an angle is free
+(the wrist with axes 4 and 6 aligned, a wrist centre on an axis) the representative set
+takes it from ``q_ref`` (or shares the free rotation evenly between ``q4`` and ``q6``), and
+the pose is flagged singular, as it is at a tangent of any subproblem (the workspace
+boundary). A subproblem without an exact root gives its least-squares root: the
+verification rejects it, or, near a tangent where round-off hid the root, Newton steps
+polish it (:mod:`kinsim.ik.solve`).
+
+Every candidate then goes through the steps of :mod:`kinsim.ik.solve` without leaving
+compiled code: revolute angles move by multiples of 2 pi into the joint range (the rules
+of :func:`kinsim.ik.wrap.wrap_into_limits`), the tool pose is recomputed from the axis
+lines (product of exponentials, independent of the subproblems) and compared with the
+target. The geometry travels as one array (:func:`pack`), so that a call costs one
+dispatch.
+
+Output rows ``(8, WIDTH)``: ``q`` (6), position error [m], rotation error [rad], status
+(:data:`VERIFIED`, :data:`CLOSE`, :data:`FAILED`), within the limits (1/0).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from kinsim.ik.subproblems import (
+    EYE,
+    Angle,
+    Mat,
+    Vec,
+    add,
+    cross,
+    dot,
+    mat,
+    mm,
+    mtv,
+    mv,
+    neg,
+    of,
+    rot,
+    rot_a,
+    row,
+    scale,
+    sp1,
+    sp2,
+    sp3,
+    sp4,
+    sub,
+    transpose,
+)
+from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
+
+FAMILIES = (
+    "spherical_wrist_parallel",
+    "spherical_wrist_intersecting",
+    "spherical_wrist_prismatic",
+    "three_parallel",
+)
+WIDTH = 10
+"""Columns of an output row: ``q`` (6), position error, rotation error, status, within."""
+VERIFIED, CLOSE, FAILED = 1.0, 2.0, 3.0
+"""Status of a row: verified (position and rotation within :data:`TOL`); close (within
+:data:`POLISH`: worth Newton steps); failed."""
+TOL = 1e-9
+"""Verification tolerance: position [m] and rotation [rad] (as :mod:`kinsim.ik.solve`)."""
+POLISH = 1e-4
+"""Candidates this close are polished before verification [m], [rad]."""
+DUPLICATE = 1e-7
+"""Two solutions closer than this (max abs joint difference) are one [rad or m]."""
+# Rows of the packed geometry (pack): axes, offsets, tool rotation at zero, limits, the
+# output column of each branch.
+_H, _P, _RT, _LO, _HI, _COL = 0, 6, 13, 16, 18, 20
+_ROWS = 23
+_TWO_PI = 2.0 * math.pi
+
+
+def pack(
+    h: FloatArray,
+    p: FloatArray,
+    r_tool0: FloatArray,
+    limits: FloatArray,
+    columns: tuple[int, ...] = tuple(range(8)),
+) -> FloatArray:
+    """The geometry of one arm as a ``(23, 3)`` array: axes ``h (6, 3)``, offsets
+    ``p (7, 3)``, the tool's rotation at ``q = 0``, lower then upper limits ``(6, 2)``,
+    and the output column of branch ``k = 4 a + 2 b + c``."""
+    g = np.zeros((_ROWS, 3))
+    g[_COL:].reshape(-1)[:8] = columns
+    g[_H : _H + 6] = h
+    g[_P : _P + 7] = p
+    g[_RT : _RT + 3] = r_tool0
+    g[_LO : _LO + 2] = limits[:, 0].reshape(2, 3)
+    g[_HI : _HI + 2] = limits[:, 1].reshape(2, 3)
+    return g
+
+
+@njit(cache=True, error_model="numpy")
+def _limit(g: FloatArray, base: int, j: int) -> float:
+    return float(g[base + j // 3, j % 3])
+
+
+@njit(cache=True, error_model="numpy")
+def _prismatic(family: int, j: int) -> bool:
+    return family == 2 and j == 2
+
+
+# -- the families ------------------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _wrist_one(
+    r36: Mat, h4: Vec, h5: Vec, h6: Vec, t1: Angle, t2: Angle, share: bool
+) -> tuple[Angle, Angle, Angle]:
+    q4, q5 = neg(t1), t2
+    r45 = mm(rot_a(h4, q4), rot_a(h5, q5))
+    q6, _ = sp1(h5, mtv(r45, mv(r36, h5)), h6, 0.0)
+    if share:
+        # q4 and q6 turn about one line: share the turn evenly (|q4| = |q6|).
+        s = 1.0 if dot(h4, mv(rot_a(h5, q5), h6)) > 0 else -1.0
+        total = q4[0] + s * q6[0]
+        q4, q6 = of(0.5 * total), of(0.5 * total * s)
+    return q4, q5, q6
+
+
+@njit(cache=True, error_model="numpy")
+def _wrist(
+    r36: Mat, h4: Vec, h5: Vec, h6: Vec, q4_ref: float, has_ref: bool
+) -> tuple[tuple[Angle, Angle, Angle], tuple[Angle, Angle, Angle], bool]:
+    """Both wrist solutions ``(q4, q5, q6)`` of ``rot(h4, q4) rot(h5, q5) rot(h6, q6) =
+    r36``, and whether ``q4`` was free (axes 4 and 6 aligned: it then follows ``q4_ref``,
+    or without a reference ``q4`` and ``q6`` share the turn)."""
+    t1a, t2a, t1b, t2b, _, free = sp2(mv(r36, h6), h6, h4, h5, -q4_ref if has_ref else 0.0)
+    share = free and not has_ref
+    wa = _wrist_one(r36, h4, h5, h6, t1a, t2a, share)
+    wb = _wrist_one(r36, h4, h5, h6, t1b, t2b, share)
+    return wa, wb, free
+
+
+@njit(cache=True, error_model="numpy")
+def _put(out: FloatArray, g: FloatArray, m: int, k: int, q: tuple[float, ...]) -> None:
+    col = int(g[_COL + k // 3, k % 3])
+    for j in range(6):
+        out[m, col, j] = q[j]
+    # A branch without an exact root is still verified: at a tangent round-off may hide
+    # the root, and the least-squares candidate then polishes onto it.
+    out[m, col, 8] = FAILED
+
+
+@njit(cache=True, error_model="numpy")
+def candidates(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    m: int,
+    out: FloatArray,
+) -> bool:
+    """The eight candidates of target ``targets[m]`` into ``out[m, :, :6]`` (status
+    :data:`FAILED`: to be verified; least squares where a subproblem has no exact root).
+    True at a singular or boundary pose (a representative set: a subproblem at a
+    tangent, or an angle free)."""
+    h0, h1, h2 = row(g, _H), row(g, _H + 1), row(g, _H + 2)
+    h3, h4, h5 = row(g, _H + 3), row(g, _H + 4), row(g, _H + 5)
+    p0, p1, p2 = row(g, _P), row(g, _P + 1), row(g, _P + 2)
+    p3, p4, p6 = row(g, _P + 3), row(g, _P + 4), row(g, _P + 6)
+    rt = (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))
+    t = (
+        (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
+        (targets[m, 1, 0], targets[m, 1, 1], targets[m, 1, 2]),
+        (targets[m, 2, 0], targets[m, 2, 1], targets[m, 2, 2]),
+    )
+    r06 = mm(t, transpose(rt))
+    w = sub((targets[m, 0, 3], targets[m, 1, 3], targets[m, 2, 3]), mv(r06, p6))
+    wv = sub(w, p0)
+    ref = (refs[m, 0], refs[m, 1], refs[m, 2], refs[m, 3], refs[m, 4], refs[m, 5])
+    if not has_ref:
+        ref = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+    minus_p2 = scale(-1.0, p2)
+    singular = False
+    if family == 0:
+        d = dot(h1, add(add(p1, p2), p3))
+        a1, a2, na = sp4(wv, h1, h0, d)
+        singular = na == 1
+        for a in range(2):
+            q1 = a1 if a == 0 else a2
+            r1 = rot_a(h0, q1)
+            v = sub(mtv(r1, wv), p1)
+            b1, b2, nb = sp3(p3, minus_p2, h2, math.sqrt(dot(v, v)))
+            singular = singular or nb == 1
+            for b in range(2):
+                q3 = b1 if b == 0 else b2
+                r3 = rot_a(h2, q3)
+                q2, ok = sp1(add(p2, mv(r3, p3)), v, h1, ref[1])
+                singular = singular or not ok
+                r03 = mm(mm(r1, rot_a(h1, q2)), r3)
+                wa, wb, free = _wrist(mm(transpose(r03), r06), h3, h4, h5, ref[3], has_ref)
+                singular = singular or free
+                k = 4 * a + 2 * b
+                _put(out, g, m, k, (q1[0], q2[0], q3[0], wa[0][0], wa[1][0], wa[2][0]))
+                _put(out, g, m, k + 1, (q1[0], q2[0], q3[0], wb[0][0], wb[1][0], wb[2][0]))
+    elif family == 1 or family == 2:
+        r2 = dot(wv, wv)
+        if family == 1:
+            e1, e2, na = sp3(p3, minus_p2, h2, math.sqrt(r2))
+            s1, s2 = e1[0], e2[0]
+        else:
+            c0 = add(p2, p3)
+            ch = dot(c0, h2)
+            disc = ch * ch - dot(c0, c0) + r2
+            tol = 1e-24 * max(r2, 1e-300)
+            na = 2 if disc > tol else (1 if disc > -tol else 0)
+            root = math.sqrt(max(disc, 0.0))
+            s1, s2 = -ch + root, -ch - root
+            e1 = e2 = of(0.0)
+        singular = na == 1
+        for a in range(2):
+            if family == 1:
+                e3 = e1 if a == 0 else e2
+                r3 = rot_a(h2, e3)
+                u = add(p2, mv(r3, p3))
+            else:
+                r3 = EYE
+                u = add(c0, scale(s1 if a == 0 else s2, h2))
+            t1a, t2a, t1b, t2b, nb, free = sp2(wv, u, h0, h1, -ref[0])
+            singular = singular or nb == 1 or free
+            for b in range(2):
+                q1, q2 = (neg(t1a), t2a) if b == 0 else (neg(t1b), t2b)
+                r03 = mm(mm(rot_a(h0, q1), rot_a(h1, q2)), r3)
+                wa, wb, wfree = _wrist(mm(transpose(r03), r06), h3, h4, h5, ref[3], has_ref)
+                singular = singular or wfree
+                x3 = s1 if a == 0 else s2
+                k = 4 * a + 2 * b
+                _put(out, g, m, k, (q1[0], q2[0], x3, wa[0][0], wa[1][0], wa[2][0]))
+                _put(out, g, m, k + 1, (q1[0], q2[0], x3, wb[0][0], wb[1][0], wb[2][0]))
+    else:
+        d = dot(h1, add(add(add(p1, p2), p3), p4))
+        a1, a2, na = sp4(wv, h1, h0, d)
+        singular = na == 1
+        s3 = 1.0 if dot(h2, h1) > 0 else -1.0
+        s4 = 1.0 if dot(h3, h1) > 0 else -1.0
+        for a in range(2):
+            q1 = a1 if a == 0 else a2
+            r1t = transpose(rot_a(h0, q1))
+            mr = mm(r1t, r06)
+            mh5 = mv(mr, h5)
+            b1, b2, nb = sp4(h1, h5, h4, dot(h1, mh5))
+            singular = singular or nb == 1
+            for b in range(2):
+                q5 = b1 if b == 0 else b2
+                r5 = rot_a(h4, q5)
+                fallback = ref[1] + s3 * ref[2] + s4 * ref[3]
+                theta, ok = sp1(mv(r5, h5), mh5, h1, fallback)
+                singular = singular or not ok
+                rt1 = rot_a(h1, theta)
+                z = mtv(r5, mtv(rt1, mv(mr, h4)))
+                q6, ok6 = sp1(h4, z, h5, ref[5])
+                singular = singular or not ok6
+                v = sub(sub(mv(r1t, wv), p1), mv(rt1, p4))
+                c1, c2, nc = sp3(p3, minus_p2, h2, math.sqrt(dot(v, v)))
+                singular = singular or nc == 1
+                for c in range(2):
+                    q3 = c1 if c == 0 else c2
+                    q2, ok2 = sp1(add(p2, mv(rot_a(h2, q3), p3)), v, h1, ref[1])
+                    singular = singular or not ok2
+                    q4 = s4 * (theta[0] - q2[0] - s3 * q3[0])
+                    q = (q1[0], q2[0], q3[0], q4, q5[0], q6[0])
+                    _put(out, g, m, 4 * a + 2 * b + c, q)
+    return singular
+
+
+# -- wrapping, verification -------------------------------------------------------------
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_in_range(b: float, lo: float, hi: float) -> float:
+    """The ``b + 2 pi k`` in ``[lo, hi]`` nearest to ``b``, else the representative next
+    to the range with the smaller violation (:func:`kinsim.ik.wrap._nearest_in_range`)."""
+    if lo <= b <= hi:
+        return b
+    below = b < lo
+    k = math.ceil(((lo - b) if below else (b - hi)) / _TWO_PI)
+    near = b + _TWO_PI * k if below else b - _TWO_PI * k
+    if lo <= near <= hi:
+        return near
+    back = near - _TWO_PI if below else near + _TWO_PI
+    viol_near = near - hi if below else lo - near
+    viol_back = lo - back if below else back - hi
+    return near if viol_near <= viol_back else back
+
+
+@njit(cache=True, error_model="numpy")
+def _violation(x: float, lo: float, hi: float) -> float:
+    return max(lo - x, 0.0) + max(x - hi, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _fit(b: float, centre: float, lo: float, hi: float) -> float:
+    """In-range neighbour ``b +- 2 pi`` nearest to ``centre``, else the least violation
+    (:func:`kinsim.ik.wrap._fit`)."""
+    if lo <= b <= hi:
+        return b
+    up, dn = b + _TWO_PI, b - _TWO_PI
+    in_up, in_dn = lo <= up <= hi, lo <= dn <= hi
+    if in_up or in_dn:
+        nearer_up = abs(up - centre) <= abs(dn - centre)
+        return up if in_up and (nearer_up or not in_dn) else dn
+    v_b, v_up, v_dn = _violation(b, lo, hi), _violation(up, lo, hi), _violation(dn, lo, hi)
+    least = up if v_up < v_b else b
+    return dn if v_dn < min(v_b, v_up) else least
+
+
+@njit(cache=True, error_model="numpy")
+def _wrap(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
+    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules."""
+    if revolute and has_ref:
+        x = x + float(round((ref - x) / _TWO_PI)) * _TWO_PI
+    if lo <= x <= hi:
+        return x
+    if revolute:
+        lo_s, hi_s = lo - LIMIT_SNAP, hi + LIMIT_SNAP
+        x = _fit(x, ref, lo_s, hi_s) if has_ref else _nearest_in_range(x, lo_s, hi_s)
+    if lo - LIMIT_SNAP <= x <= hi + LIMIT_SNAP:
+        x = min(max(x, lo), hi)
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _joint(family: int, g: FloatArray, j: int, x: float, r: Mat, pos: Vec) -> tuple[Mat, Vec]:
+    """Joint ``j`` at value ``x`` and the offset after it, applied to ``(r, pos)``."""
+    h = row(g, _H + j)
+    if _prismatic(family, j):
+        pos = add(pos, mv(r, scale(x, h)))
+    else:
+        r = mm(r, rot(h, x))
+    return r, add(pos, mv(r, row(g, _P + j + 1)))
+
+
+@njit(cache=True, error_model="numpy")
+def fk(family: int, g: FloatArray, q: FloatArray) -> tuple[Mat, Vec]:
+    """``world_T_tool`` of ``q (6,)`` as ``(R, p)`` from the axis lines (product of
+    exponentials: ``p = p0 + R1 (p1 + R2 (p2 + ... + R6 p6))``)."""
+    r, pos = EYE, row(g, _P)
+    for j in range(6):
+        r, pos = _joint(family, g, j, q[j], r, pos)
+    return mm(r, (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))), pos
+
+
+@njit(cache=True, error_model="numpy")
+def _rotation_angle(a: Mat, b: Mat) -> float:
+    """Angle of ``a^T b`` (:func:`kinsim.model.transforms.rotation_angle`)."""
+    at = transpose(a)
+    bt = transpose(b)
+    d00, d11, d22 = dot(at[0], bt[0]), dot(at[1], bt[1]), dot(at[2], bt[2])
+    sx = dot(at[2], bt[1]) - dot(at[1], bt[2])
+    sy = dot(at[0], bt[2]) - dot(at[2], bt[0])
+    sz = dot(at[1], bt[0]) - dot(at[0], bt[1])
+    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _store(cache: FloatArray, j: int, r: Mat, pos: Vec) -> None:
+    for i in range(3):
+        cache[j, 3 * i], cache[j, 3 * i + 1], cache[j, 3 * i + 2] = r[i]
+    cache[j, 9], cache[j, 10], cache[j, 11] = pos
+
+
+@njit(cache=True, error_model="numpy")
+def _load(cache: FloatArray, j: int) -> tuple[Mat, Vec]:
+    c = cache[j]
+    r = ((c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]))
+    return r, (c[9], c[10], c[11])
+
+
+@njit(cache=True, error_model="numpy")
+def solve_target(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    m: int,
+    out: FloatArray,
+) -> bool:
+    """Candidates of ``targets[m]``, wrapped and verified, into ``out[m] (8, WIDTH)``;
+    True at a singular or boundary pose.
+
+    The FK of each candidate is the product of its six joint motions; where a candidate's
+    leading joint values equal the previous one's (branches share ``q1``, often ``q2,
+    q3``) the product of those factors is reused, not recomputed.
+    """
+    singular = candidates(family, g, targets, refs, has_ref, m, out)
+    rt = (
+        (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
+        (targets[m, 1, 0], targets[m, 1, 1], targets[m, 1, 2]),
+        (targets[m, 2, 0], targets[m, 2, 1], targets[m, 2, 2]),
+    )
+    pt = (targets[m, 0, 3], targets[m, 1, 3], targets[m, 2, 3])
+    tool = (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))
+    cache = np.empty((6, 12))
+    prev = np.empty(6)
+    have = 0
+    for k in range(8):
+        within = True
+        for j in range(6):
+            lo, hi = _limit(g, _LO, j), _limit(g, _HI, j)
+            ref = refs[m, j] if has_ref else 0.0
+            x = _wrap(out[m, k, j], lo, hi, not _prismatic(family, j), ref, has_ref)
+            out[m, k, j] = x
+            within = within and lo <= x <= hi
+        start = 0
+        while start < have and out[m, k, start] == prev[start]:
+            start += 1
+        r, pos = (EYE, row(g, _P)) if start == 0 else _load(cache, start - 1)
+        for j in range(start, 6):
+            r, pos = _joint(family, g, j, out[m, k, j], r, pos)
+            _store(cache, j, r, pos)
+            prev[j] = out[m, k, j]
+        have = 6
+        d = sub(pos, pt)
+        err = math.sqrt(dot(d, d))
+        angle = _rotation_angle(mm(r, tool), rt)
+        out[m, k, 6], out[m, k, 7], out[m, k, 9] = err, angle, 1.0 if within else 0.0
+        if err <= TOL and angle <= TOL:
+            out[m, k, 8] = VERIFIED
+        elif err <= POLISH and angle <= POLISH:
+            out[m, k, 8] = CLOSE
+        else:
+            out[m, k, 8] = FAILED
+    return singular
+
+
+@njit(cache=True, error_model="numpy")
+def _rigid(t: FloatArray, tol: float) -> bool:
+    """``t`` is a rigid transform (:func:`kinsim.model.transforms.rigid_problem`)."""
+    for i in range(4):
+        for j in range(4):
+            if not math.isfinite(t[i, j]):
+                return False
+    if t[3, 0] != 0.0 or t[3, 1] != 0.0 or t[3, 2] != 0.0 or t[3, 3] != 1.0:
+        return False
+    r = mat(t)
+    rt = transpose(r)
+    for i in range(3):
+        for j in range(3):
+            if abs(dot(rt[i], rt[j]) - (1.0 if i == j else 0.0)) > tol:
+                return False
+    return dot(r[0], cross(r[1], r[2])) > 0.0
+
+
+@njit(cache=True, error_model="numpy")
+def solve_sorted(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    out: FloatArray,
+) -> tuple[int, bool, int, int]:
+    """One target ``targets (1, 4, 4)`` (``refs (1, 6)``), all the way to
+    :class:`kinsim.ik.solve.IKSolution`'s rows.
+
+    ``out (8, WIDTH)`` receives the distinct verified solutions, within the limits first,
+    then by distance to ``ref`` (branch order without one); column 8 holds each row's
+    branch index instead of its status. Returns ``(code, singular, rows, within)``:
+    code 0 done, 1 the target or ``ref`` is not valid input, 2 a candidate needs Newton
+    polish, or a singular target has no verified branch (the caller takes the general
+    path).
+    """
+    if not _rigid(targets[0], RIGID_TOLERANCE):
+        return 1, False, 0, 0
+    ref = refs[0]
+    for j in range(6):
+        if not math.isfinite(ref[j]):
+            return 1, False, 0, 0
+    buffer = np.empty((1, 8, WIDTH))
+    singular = solve_target(family, g, targets, refs, has_ref, 0, buffer)
+    raw = buffer[0]
+    # Verified rows, within the limits first, then nearest to ref (an insertion sort on
+    # the key, stable: ties keep the branch order).
+    order = np.empty(8, dtype=np.int64)
+    key = np.empty(8)
+    outside = np.empty(8, dtype=np.bool_)
+    n = 0
+    for k in range(8):
+        if raw[k, 8] == CLOSE:
+            return 2, False, 0, 0
+        if raw[k, 8] != VERIFIED:
+            continue
+        dist = 0.0
+        if has_ref:
+            for j in range(6):
+                dist += (raw[k, j] - ref[j]) ** 2
+        kk, ko = math.sqrt(dist), raw[k, 9] == 0.0
+        i = n
+        while i > 0 and (outside[i - 1] > ko or (outside[i - 1] == ko and key[i - 1] > kk)):
+            key[i], order[i], outside[i] = key[i - 1], order[i - 1], outside[i - 1]
+            i -= 1
+        key[i], order[i], outside[i] = kk, k, ko
+        n += 1
+    if n == 0 and singular:
+        return 2, False, 0, 0
+    rows = 0
+    inside = 0
+    for i in range(n):
+        k = order[i]
+        duplicate = False
+        for r in range(rows):
+            gap = 0.0
+            for j in range(6):
+                diff = raw[k, j] - out[r, j]
+                if not _prismatic(family, j):
+                    diff = (diff + math.pi) % _TWO_PI - math.pi
+                gap = max(gap, abs(diff))
+            if gap <= DUPLICATE:
+                duplicate = True
+                break
+        if duplicate:
+            continue
+        for j in range(WIDTH):
+            out[rows, j] = raw[k, j]
+        out[rows, 8] = k
+        inside += 1 if raw[k, 9] > 0 else 0
+        rows += 1
+    return 0, singular, rows, inside
+
+
+@njit(cache=True, error_model="numpy")
+def solve_targets(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    out: FloatArray,
+    singular: np.ndarray,
+) -> None:
+    """:func:`solve_target` for ``targets (M, 4, 4)``, ``refs (M, 6)`` into ``out (M, 8,
+    WIDTH)`` and ``singular (M,)``, one core."""
+    for m in range(targets.shape[0]):
+        singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def solve_targets_parallel(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    out: FloatArray,
+    singular: np.ndarray,
+) -> None:
+    """:func:`solve_targets` on every core."""
+    for m in prange(targets.shape[0]):
+        singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
