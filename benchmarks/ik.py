@@ -1,32 +1,47 @@
-"""IK benchmark: closed-form PUMA 560 throughput and numeric IK solve rate and time.
+"""IK benchmark: kinsim against EAIK, ik-geo and Robotics Toolbox, same poses, one run.
 
-Prints, for figures measured in this run on this machine:
+Prints, for figures measured in this run on this machine (ratios are against kinsim in
+the same run):
 
-* closed-form PUMA 560, all eight branches, a batch of 10,000 poses (whole pipeline:
-  closed form, 2 pi wrapping, FK verification) and the closed-form kernel alone; baseline:
-  the same solver called once per pose in a Python loop;
-* numeric IK (batched LM with restarts) for the PUMA 560, UR5e and Panda on 1,000 random
-  reachable poses (FK of random in-limit configurations): solve rate to 1e-9 m / 1e-9 rad
-  within the limits and mean time per pose; baseline: a straightforward per-pose numpy
-  damped-least-squares loop with random restarts, on a subset;
-* roboticstoolbox-python's ``ikine_LM`` on the same poses when it is importable.
+* one pose per call, every branch, verified: ``robot.ik(T)`` for the PUMA 560 (Robotics
+  Toolbox's own standard-DH table, loaded as a kinsim model), the Stanford arm and the
+  UR5e; EAIK ``IK`` and ik-geo ``get_ik`` on the same arm (built from kinsim's axis lines,
+  their FK checked against kinsim's first); RTB's analytic ``ikine_a`` (PUMA only, called
+  once per branch: eight calls) and its C++ ``ik_LM`` (one solution a call);
+* batched: ``robot.ik_batch`` of 10,000 poses (both cores, and one) against EAIK's
+  ``IK_batched``;
+* numeric IK (Levenberg-Marquardt with restarts) for the Panda and the UR5e: batched, and
+  one pose per call.
 
+Each tool's result is checked here with kinsim's DH forward kinematics: "verified" counts
+solutions within 1e-9 m and 1e-9 rad of the target, "found" the poses whose generating
+configuration is among the solutions. Tolerances as the tools state them: kinsim verifies
+every returned solution to 1e-9 m / 1e-9 rad; EAIK and ik-geo return closed-form values
+without a residual check (least-squares flags only); RTB ``ikine_a`` and ``ik_LM`` accept a
+residual below ``tol = 1e-6`` (their default).
+
+Peers are benchmark-only extras (``pip install .[bench]``); a missing one is skipped.
 Run: ``python benchmarks/ik.py`` (``--quick`` for smaller sizes).
 """
 
 from __future__ import annotations
 
 import argparse
+import importlib
+import math
 import time
 from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 
-from kinsim.ik import solve_batch
-from kinsim.ik.closed import closed_form
+from kinsim.ik import solve, solve_batch
+from kinsim.ik.poe import axes_of, classify, offsets
 from kinsim.ik.robot import Robot, load_robot
-from kinsim.model.transforms import pose_error
+from kinsim.model.dh import DHRow, DHTable, JointType
+from kinsim.model.transforms import FloatArray, pose_error
+
+TOL = 1e-9
 
 
 def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
@@ -39,43 +54,122 @@ def best_of(fn: Callable[[], Any], repeat: int) -> tuple[float, Any]:
     return best, out
 
 
-def dls_loop(
-    robot: Robot, targets: np.ndarray, seed: int = 0, restarts: int = 5, iters: int = 50
-) -> tuple[float, float]:
-    """Baseline: per-pose DLS (fixed damping, random restarts). Returns rate, s per pose."""
-    rng = np.random.default_rng(seed)
-    solved = 0
-    t0 = time.perf_counter()
-    for t in targets:
-        for _ in range(restarts):
-            q = robot.random_q(1, rng)[0]
-            ok = False
-            for _ in range(iters):
-                f = robot.fk(q)
-                e = np.empty(6)
-                e[:3] = t[:3, 3] - f[:3, 3]
-                r = t[:3, :3] @ f[:3, :3].T
-                e[3:] = 0.5 * np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-                if np.linalg.norm(e[:3]) < 1e-11 and np.linalg.norm(e[3:]) < 1e-11:
-                    ok = True
-                    break
-                j = robot.jacobian(q)
-                q = q + j.T @ np.linalg.solve(j @ j.T + 1e-4 * np.eye(6), e)
-            if ok and robot.within_limits(q):
-                err = pose_error(robot.fk(q), t)
-                if err.position <= 1e-9 and err.rotation <= 1e-9:
-                    solved += 1
-                    break
-    return solved / len(targets), (time.perf_counter() - t0) / len(targets)
-
-
-def rtb_ikine(robot: Robot, targets: np.ndarray) -> tuple[float, float] | str:
-    """roboticstoolbox ``ikine_LM`` on kinsim's own table: rate, s per pose; or why not."""
+def optional(name: str) -> Any | None:
+    """The module, or None when it is not installed."""
     try:
-        import roboticstoolbox as rtb  # type: ignore[import-not-found]
-        from spatialmath import SE3  # type: ignore[import-not-found]
+        return importlib.import_module(name)
     except ImportError:
-        return "roboticstoolbox-python not importable: skipped"
+        return None
+
+
+def rtb_puma_table() -> Robot:
+    """Robotics Toolbox for Python's Puma560 (standard DH), written as a kinsim table."""
+    geo = (
+        (90, 0.0, 0.67183, -160, 160),
+        (0, 0.4318, 0.0, -45, 225),
+        (-90, 0.0203, 0.15005, -225, 45),
+        (90, 0.0, 0.4318, -110, 170),
+        (-90, 0.0, 0.0, -100, 100),
+        (0, 0.0, 0.0, -266, 266),
+    )
+    deg = math.pi / 180
+    rows = tuple(
+        DHRow(JointType.REVOLUTE, al * deg, a, d, 0.0, lo * deg, hi * deg)
+        for al, a, d, lo, hi in geo
+    )
+    return Robot(DHTable("rtb_puma560", "standard", rows))
+
+
+def check(robot: Robot, q_sets: list[FloatArray], targets: FloatArray, q0: FloatArray) -> str:
+    """Verified solutions, worst residual and originals found, by kinsim's DH FK."""
+    verified = total = found = 0
+    worst = 0.0
+    for qs, t, orig in zip(q_sets, targets, q0, strict=True):
+        qs = np.asarray(qs, dtype=float).reshape(-1, robot.dof)
+        if not len(qs):
+            continue
+        err = pose_error(robot.fk(qs), t)
+        res = np.maximum(err.position, err.rotation)
+        worst = max(worst, float(res.max()))
+        total += len(qs)
+        verified += int((res <= TOL).sum())
+        d = qs - orig
+        d = np.where(robot.prismatic, d, np.remainder(d + np.pi, 2 * np.pi) - np.pi)
+        found += bool((np.abs(d).max(axis=1) < 1e-6).any())
+    return (
+        f"{verified}/{total} solutions verified to 1e-9 (worst residual {worst:.1e}); "
+        f"original found {found}/{len(targets)}"
+    )
+
+
+def hp_model(robot: Robot) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Axis directions ``H (6, 3)``, offsets ``P (7, 3)`` and the tool's rotation at zero,
+    as EAIK and ik-geo take them (their tool frame is the world-aligned last frame)."""
+    axes = axes_of(robot)
+    shape = classify(axes)
+    return axes.h, offsets(axes, shape.points), axes.tool[:3, :3]
+
+
+def to_peer(targets: FloatArray, r_tool0: FloatArray) -> FloatArray:
+    """Targets with the tool's zero rotation taken out (the peers' tool convention)."""
+    out = targets.copy()
+    out[:, :3, :3] = targets[:, :3, :3] @ r_tool0.T
+    return out
+
+
+def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator) -> None:
+    """One target per call, all branches."""
+    q0 = robot.random_q(n, rng)
+    targets = robot.fk(q0)
+    robot.ik(targets[0])  # warm-up (compilation, cache)
+    t_k, sols = best_of(lambda: [robot.ik(t) for t in targets], 3)
+    per_k = t_k / n
+    print(
+        f"{name:9s} kinsim robot.ik: {per_k * 1e6:6.1f} us/call ({sols[0].method}); "
+        f"{check(robot, [s.all_q for s in sols], targets, q0)}"
+    )
+    h, p, r0 = hp_model(robot)
+    peer_t = to_peer(targets, r0)
+    eaik = optional("eaik.IK_HP")
+    if eaik is not None and not robot.prismatic.any():
+        model = eaik.HPRobot(h, p)
+        if np.allclose(model.fwdKin(q0[0]), peer_t[0], atol=1e-9):
+            model.IK(peer_t[0])
+            t_e, out = best_of(lambda: [model.IK(t) for t in peer_t], 3)
+            print(
+                f"          EAIK IK: {t_e / n * 1e6:6.1f} us/call, kinsim/EAIK x"
+                f"{per_k / (t_e / n):.2f}; {check(robot, [o.Q for o in out], targets, q0)}"
+            )
+        else:
+            print("          EAIK: its FK of this model disagrees with kinsim's: skipped")
+    elif eaik is None:
+        print("          EAIK not installed: skipped")
+    ikg = optional("ik_geo")
+    kind = {
+        "spherical_wrist_parallel": "spherical_two_parallel",
+        "spherical_wrist_intersecting": "spherical_two_intersecting",
+        "three_parallel": "three_parallel_two_intersecting",
+    }.get(classify(axes_of(robot)).family)
+    if ikg is not None and kind is not None:
+        model = getattr(ikg.Robot, kind)(h.tolist(), p.tolist())
+        args = [(t[:3, :3].T.tolist(), t[:3, 3].tolist()) for t in peer_t]
+        t_g, out = best_of(lambda: [model.get_ik(r, x) for r, x in args], 3)
+        qs = [np.array([s[0] for s in o]) for o in out]
+        print(
+            f"          ik-geo get_ik: {t_g / n * 1e6:6.1f} us/call, kinsim/ik-geo x"
+            f"{per_k / (t_g / n):.2f}; {check(robot, qs, targets, q0)}"
+        )
+    elif ikg is None:
+        print("          ik-geo not installed: skipped")
+    rtb_single(name, robot, targets, q0, per_k)
+
+
+def rtb_model(robot: Robot) -> Any | None:
+    """A Robotics Toolbox DHRobot of ``robot``'s table (FK checked), or None."""
+    rtb = optional("roboticstoolbox")
+    sm = optional("spatialmath")
+    if rtb is None or sm is None:
+        return None
     table = robot.table
     links = []
     for r in table.rows:
@@ -92,81 +186,153 @@ def rtb_ikine(robot: Robot, targets: np.ndarray) -> tuple[float, float] | str:
         else:
             links.append(kind(alpha=r.alpha, a=r.a, d=r.d, offset=r.theta, qlim=[r.lower, r.upper]))
     model = rtb.DHRobot(links, name=table.name)
-    model.base = SE3(table.base.matrix, check=False)
-    model.tool = SE3(table.tool.matrix, check=False)
-    # Same reference: the rtb model must reproduce kinsim's FK before its IK is compared.
+    model.base = sm.SE3(table.base.matrix, check=False)
+    model.tool = sm.SE3(table.tool.matrix, check=False)
     q = robot.random_q(1, np.random.default_rng(0))[0]
     if not np.allclose(model.fkine(q).A, robot.fk(q), atol=1e-9):
-        return "roboticstoolbox model of this table disagrees with kinsim's FK: skipped"
-    solved = 0
-    t0 = time.perf_counter()
-    for t in targets:
-        sol = model.ikine_LM(SE3(t, check=False), tol=1e-18, joint_limits=True)
-        if sol.success and robot.within_limits(sol.q):
-            err = pose_error(robot.fk(sol.q), t)
-            solved += bool(err.position <= 1e-9 and err.rotation <= 1e-9)
-    return solved / len(targets), (time.perf_counter() - t0) / len(targets)
+        return None
+    return model
+
+
+def rtb_single(name: str, robot: Robot, targets: FloatArray, q0: FloatArray, per_k: float) -> None:
+    """RTB's analytic ikine_a (PUMA: eight calls for eight branches) and C++ ik_LM."""
+    rtb = optional("roboticstoolbox")
+    sm = optional("spatialmath")
+    if rtb is None or sm is None:
+        print("          roboticstoolbox-python not installed: skipped")
+        return
+    n = len(targets)
+    if name == "puma560":
+        puma = rtb.models.DH.Puma560()
+        if np.allclose(puma.fkine(q0[0]).A, targets[0], atol=1e-9):
+            poses = [sm.SE3(t, check=False) for t in targets]
+            configs = [a + b + c for a in "lr" for b in "ud" for c in "nf"]
+
+            def analytic() -> list[FloatArray]:
+                out = []
+                for pose in poses:
+                    sols = [puma.ikine_a(pose, config=c) for c in configs]
+                    out.append(np.array([s.q for s in sols if s.success]))
+                return out
+
+            t_a, qs = best_of(analytic, 1)
+            print(
+                f"          RTB ikine_a x8 configs: {t_a / n * 1e6:6.0f} us/pose, kinsim "
+                f"x{(t_a / n) / per_k:.0f} faster; {check(robot, qs, targets, q0)}"
+            )
+    model = rtb_model(robot)
+    if model is None:
+        print("          RTB: model of this table disagrees with kinsim's FK: skipped")
+        return
+    model.ik_LM(targets[0])
+
+    def lm() -> list[FloatArray]:
+        out = []
+        for t in targets:
+            sol = model.ik_LM(t)
+            out.append(np.asarray(sol.q) if sol.success else np.zeros((0, robot.dof)))
+        return out
+
+    t_l, qs = best_of(lm, 3)
+    print(
+        f"          RTB ik_LM (C++, one solution, tol 1e-6): {t_l / n * 1e6:6.1f} us/call, "
+        f"kinsim (all branches) / ik_LM x{per_k / (t_l / n):.2f}; "
+        f"{check(robot, qs, targets, q0)}"
+    )
+
+
+def batched(name: str, robot: Robot, n: int, rng: np.random.Generator) -> None:
+    """A batch of ``n`` poses: kinsim (both cores, one core) and EAIK's IK_batched."""
+    numba = importlib.import_module("numba")
+    q0 = robot.random_q(n, rng)
+    targets = robot.fk(q0)
+    robot.ik_batch(targets[:100])
+    t_k, b = best_of(lambda: robot.ik_batch(targets), 3)
+    cores = numba.get_num_threads()
+    numba.set_num_threads(1)
+    robot.ik_batch(targets[:100])
+    t_1, _ = best_of(lambda: robot.ik_batch(targets), 3)
+    numba.set_num_threads(cores)
+    per = t_k / n
+    qs = [b.q[m][b.exists[m]] for m in range(n)]
+    print(
+        f"{name:9s} kinsim ik_batch: {per * 1e6:.2f} us/pose on {cores} cores "
+        f"({t_1 / n * 1e6:.2f} on one); {check(robot, qs, targets, q0)}"
+    )
+    eaik = optional("eaik.IK_HP")
+    if eaik is None or robot.prismatic.any():
+        return
+    h, p, r0 = hp_model(robot)
+    model = eaik.HPRobot(h, p)
+    peer = list(to_peer(targets, r0))
+    for threads in sorted({1, cores}):
+        t_e, out = best_of(lambda th=threads: model.IK_batched(peer, th), 3)
+        print(
+            f"          EAIK IK_batched ({threads} thread{'s' * (threads > 1)}): "
+            f"{t_e / n * 1e6:.2f} us/pose; kinsim ({cores} cores) / EAIK x{per / (t_e / n):.2f}"
+        )
+    print(f"          EAIK: {check(robot, [o.Q for o in out], targets, q0)}")
+
+
+def numeric(name: str, n_batch: int, n_single: int) -> None:
+    """Numeric IK: batched, and one pose per call (every seed, and the first solution)."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(7)
+    q0 = robot.random_q(n_batch, rng)
+    targets = robot.fk(q0)
+    t_b, b = best_of(lambda: solve_batch(robot, targets, method="numeric"), 1)
+    print(
+        f"{name:9s} numeric batched: {t_b / n_batch * 1e6:.0f} us/pose, solved "
+        f"{b.valid[:, 0].mean() * 100:.1f}% within the limits"
+    )
+    sub = targets[:n_single]
+    t_all, _ = best_of(lambda: [solve(robot, t, method="numeric") for t in sub], 1)
+    seeds = robot.random_q(n_single, rng)
+    t_one, sols = best_of(
+        lambda: [
+            solve(robot, t, q_ref=s, method="numeric", restarts=8)
+            for t, s in zip(sub, seeds, strict=True)
+        ],
+        1,
+    )
+    rate = np.mean([s.reachable for s in sols])
+    print(
+        f"          one pose per call: every seed (72 restarts, all distinct solutions) "
+        f"{t_all / n_single * 1e3:.1f} ms/call; from a random seed, up to 8 restarts "
+        f"{t_one / n_single * 1e6:.0f} us/call (solved {rate * 100:.0f}%; target <= 200 us)"
+    )
+    model = rtb_model(robot)
+    if model is not None:
+        model.ik_LM(sub[0])
+        t_l, out = best_of(lambda: [model.ik_LM(t) for t in sub], 3)
+        ok = np.mean([bool(o.success) for o in out])
+        print(
+            f"          RTB ik_LM (C++): {t_l / n_single * 1e6:.0f} us/call (solved "
+            f"{ok * 100:.0f}%, tol 1e-6)"
+        )
 
 
 def main() -> None:
     """Run the benchmark and print the figures."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="smaller batches (a smoke run)")
+    ap.add_argument("--quick", action="store_true", help="smaller sizes (a smoke run)")
     args = ap.parse_args()
-    n_closed = 2000 if args.quick else 10_000
-    n_numeric = 200 if args.quick else 1000
-    n_base = 10 if args.quick else 30
-    rng = np.random.default_rng(42)
-
-    print("== closed-form PUMA 560, all 8 branches")
-    puma = load_robot("puma560")
-    targets = puma.fk(puma.random_q(n_closed, rng))
-    form = closed_form(puma)
-    assert form is not None
-    solve_batch(puma, targets[:10])  # warm-up
-    t_full, batch = best_of(lambda: solve_batch(puma, targets), 5)
-    t_kernel, _ = best_of(lambda: form.solve(targets, None), 5)
-    sub = targets[:500]
-    t_loop, _ = best_of(lambda: [solve_batch(puma, t[None]) for t in sub], 1)
-    per_loop = t_loop / len(sub)
-    print(
-        f"batch of {n_closed}: pipeline {t_full * 1e3:.1f} ms = {n_closed / t_full:,.0f} poses/s "
-        f"({t_full / n_closed * 1e6:.2f} us/pose; target >= 200,000 poses/s); "
-        f"kernel alone {n_closed / t_kernel:,.0f} poses/s ({t_kernel / n_closed * 1e6:.2f} us/pose)"
-    )
-    print(
-        f"  all reachable: {bool(batch.reachable.all())}, solutions verified "
-        f"{int(batch.exists.sum())}/{batch.exists.size}; baseline (same solver, one call per "
-        f"pose, {len(sub)} poses): {per_loop * 1e6:.0f} us/pose; batched speed-up "
-        f"x{per_loop / (t_full / n_closed):.0f}"
-    )
-
-    print(f"== numeric IK (batched LM + restarts), {n_numeric} random reachable poses")
-    for name in ("puma560", "ur5e", "panda"):
-        robot = load_robot(name)
-        targets = robot.fk(robot.random_q(n_numeric, np.random.default_rng(7)))
-        t_num, b = best_of(lambda r=robot, t=targets: solve_batch(r, t, method="numeric"), 3)
-        ok = b.valid[:, 0]
-        err = pose_error(robot.fk(b.q[ok, 0]), targets[ok])
-        worst = (float(err.position.max()), float(err.rotation.max())) if ok.any() else (0, 0)
-        per = t_num / n_numeric
-        print(
-            f"{name:8s}: solved {ok.mean() * 100:.1f}% (target >= 99.5%), {per * 1e6:.0f} us/pose "
-            f"batched (target <= 200 us); worst residual {worst[0]:.1e} m, {worst[1]:.1e} rad"
-        )
-        rate_b, per_b = dls_loop(robot, targets[:n_base])
-        print(
-            f"          baseline per-pose numpy DLS loop ({n_base} poses): solved "
-            f"{rate_b * 100:.0f}%, {per_b * 1e6:.0f} us/pose; ratio x{per_b / per:.1f}"
-        )
-        rtb = rtb_ikine(robot, targets)
-        if isinstance(rtb, str):
-            print(f"          {rtb}")
-        else:
-            print(
-                f"          roboticstoolbox ikine_LM: solved {rtb[0] * 100:.1f}%, "
-                f"{rtb[1] * 1e6:.0f} us/pose; time ratio x{rtb[1] / per:.1f}"
-            )
+    n_single = 300 if args.quick else 2000
+    n_batch = 2000 if args.quick else 10_000
+    arms = {
+        "puma560": rtb_puma_table(),
+        "stanford": load_robot("stanford"),
+        "ur5e": load_robot("ur5e"),
+    }
+    print(f"== one pose per call, all branches, verified ({n_single} random reachable poses)")
+    for name, robot in arms.items():
+        single_pose(name, robot, n_single, np.random.default_rng(1))
+    print(f"== batched, all branches, verified ({n_batch} poses)")
+    for name, robot in arms.items():
+        batched(name, robot, n_batch, np.random.default_rng(2))
+    print("== numeric IK (Levenberg-Marquardt with restarts)")
+    for name in ("panda", "ur5e"):
+        numeric(name, 200 if args.quick else 1000, 20 if args.quick else 100)
 
 
 if __name__ == "__main__":

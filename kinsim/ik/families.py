@@ -51,8 +51,12 @@ class Verified:
     """``(M, K)`` [m]."""
     rotation_error: FloatArray
     """``(M, K)`` [rad]."""
+    within: np.ndarray
+    """``(M, K)`` bool: ``q`` within the joint limits."""
     singular: np.ndarray
     """``(M,)`` bool: boundary or singular pose."""
+    rigid: np.ndarray
+    """``(M,)`` bool: the target is a rigid transform (else it was not solved)."""
 
 
 VerifiedFn = Callable[[FloatArray, FloatArray | None], Verified]

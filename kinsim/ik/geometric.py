@@ -89,22 +89,26 @@ class Kernel:
         self.geometry = geometry
 
     def batch(self, targets: FloatArray, q_ref: FloatArray | None) -> Verified:
-        """Every branch of ``targets (M, 4, 4)``, wrapped and verified."""
+        """Every branch of ``targets (M, 4, 4)``, wrapped and verified (arrays are views
+        into one buffer)."""
         m = targets.shape[0]
         t = np.ascontiguousarray(targets, dtype=float)
         refs = np.zeros((m, 6)) if q_ref is None else np.ascontiguousarray(q_ref, dtype=float)
-        out = np.empty((m, 8, six_dof.WIDTH))
-        singular = np.empty(m, dtype=bool)
+        out = np.zeros((m, 8, six_dof.WIDTH))
+        singular = np.zeros(m, dtype=bool)
+        rigid = np.empty(m, dtype=bool)
         run = six_dof.solve_targets_parallel if m >= _PARALLEL_MIN else six_dof.solve_targets
-        run(self.family, self.geometry, t, refs, q_ref is not None, out, singular)
+        run(self.family, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
         status = out[..., 8]
         return Verified(
-            q=np.ascontiguousarray(out[..., :6]),
+            q=out[..., :6],
             verified=status == six_dof.VERIFIED,
             close=status == six_dof.CLOSE,
             position_error=out[..., 6],
             rotation_error=out[..., 7],
+            within=out[..., 9] > 0.0,
             singular=singular,
+            rigid=rigid,
         )
 
     def one(

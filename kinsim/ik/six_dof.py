@@ -553,11 +553,15 @@ def solve_targets(
     has_ref: bool,
     out: FloatArray,
     singular: np.ndarray,
+    rigid: np.ndarray,
 ) -> None:
     """:func:`solve_target` for ``targets (M, 4, 4)``, ``refs (M, 6)`` into ``out (M, 8,
-    WIDTH)`` and ``singular (M,)``, one core."""
+    WIDTH)`` and ``singular (M,)``, one core; ``rigid (M,)`` False where a target is not a
+    rigid transform (its rows are then left unsolved)."""
     for m in range(targets.shape[0]):
-        singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
+        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        if rigid[m]:
+            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -569,7 +573,10 @@ def solve_targets_parallel(
     has_ref: bool,
     out: FloatArray,
     singular: np.ndarray,
+    rigid: np.ndarray,
 ) -> None:
     """:func:`solve_targets` on every core."""
     for m in prange(targets.shape[0]):
-        singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
+        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        if rigid[m]:
+            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)

@@ -32,7 +32,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form
-from kinsim.ik.families import ClosedForm
+from kinsim.ik.families import ClosedForm, Verified
 from kinsim.ik.numeric import levenberg_marquardt, solve_numeric
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
@@ -122,11 +122,13 @@ class IKBatch:
     """``"closed-form:<family>"`` or ``"numeric"``."""
 
 
-def _targets(targets: ArrayLike, name: str = "targets") -> FloatArray:
+def _targets(targets: ArrayLike, name: str = "targets", rigid: bool = True) -> FloatArray:
+    """Targets as ``(M, 4, 4)`` floats; with ``rigid`` each checked to be a rigid
+    transform (else a :class:`TargetError` naming the first that is not)."""
     t = np.asarray(targets, dtype=float)
     if t.ndim != 3 or t.shape[1:] != (4, 4):
         raise ShapeError(name, "(m, 4, 4)", t.shape)
-    problem = rigid_problem(t)
+    problem = rigid_problem(t) if rigid else None
     if problem is not None:
         k, reason = problem
         where = f"{name}[{k}]" if name == "targets" else name
@@ -181,7 +183,9 @@ def solve_batch(
     Returns:
         An :class:`IKBatch`. A numeric batch has a single column ``"numeric"``.
     """
-    t = _targets(targets)
+    form = _form(robot, method)
+    # A compiled closed form checks the targets itself, in the same pass.
+    t = _targets(targets, rigid=form is None or form.verified is None)
     m = t.shape[0]
     ref = _q_ref(robot, q_ref, m)
     return _solve(robot, t, ref, method, restarts, every_seed=False)
@@ -198,29 +202,20 @@ def _solve(
     m = t.shape[0]
     form = _form(robot, method)
     if form is not None and form.verified is not None:
-        v = form.verified(t, ref)
-        q, singular = v.q, v.singular
-        verified, close, pos, rot = v.verified, v.close, v.position_error, v.rotation_error
-        ok = np.ones(verified.shape, dtype=bool)
+        return _solve_verified(robot, form, form.verified(t, ref), t, ref)
+    if form is not None and form.solve is not None:
+        cand = form.solve(t, ref)
+        q, ok, singular = cand.q, cand.ok, cand.singular.copy()
     else:
-        if form is not None and form.solve is not None:
-            cand = form.solve(t, ref)
-            q, ok, singular = cand.q, cand.ok, cand.singular.copy()
-        else:
-            q, ok = solve_numeric(robot, t, ref, restarts=restarts, every_seed=every_seed)
-            singular = np.zeros(m, dtype=bool)
-        q = wrap_into_limits(robot, q, ref)
-        pos, rot = _verify(robot, q, t)
-        verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
-        close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
-        singular = singular & ok.any(axis=1)
+        q, ok = solve_numeric(robot, t, ref, restarts=restarts, every_seed=every_seed)
+        singular = np.zeros(m, dtype=bool)
+    q = wrap_into_limits(robot, q, ref)
+    pos, rot = _verify(robot, q, t)
+    verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
+    close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
+    singular = singular & ok.any(axis=1)
     if np.any(close):
         _polish(robot, t, ref, q, close, verified, pos, rot, _POLISH_STEPS)
-    # A singular target without a verified branch (an angle free, a tangent) may still be
-    # reachable: its representatives are seeds for longer Newton runs.
-    stuck = singular & ~verified.any(axis=1)
-    if form is not None and np.any(stuck):
-        _polish(robot, t, ref, q, ok & stuck[:, None], verified, pos, rot, _RESCUE_STEPS)
     if form is None and np.any(verified):
         mi, ki = np.nonzero(verified)
         np.logical_or.at(singular, mi, singular_configurations(robot, q[mi, ki]))
@@ -240,6 +235,49 @@ def _solve(
         position_error=_readonly(np.where(verified, pos, 0.0)),
         rotation_error=_readonly(np.where(verified, rot, 0.0)),
         method=name,
+    )
+
+
+def _solve_verified(
+    robot: SerialChain, form: ClosedForm, v: Verified, t: FloatArray, ref: FloatArray | None
+) -> IKBatch:
+    """The IKBatch of a compiled closed form's output (its arrays are updated in place)."""
+    if not v.rigid.all():
+        _targets(t)  # raises, naming the first target that is not a rigid transform
+    q, verified, pos, rot, within = v.q, v.verified, v.position_error, v.rotation_error, v.within
+    # A singular target without a verified branch (an angle free, a tangent) may still be
+    # reachable: its representatives seed longer Newton runs.
+    for rescue in (False, True):
+        mask = (v.singular & ~verified.any(axis=1))[:, None] & ~verified if rescue else v.close
+        if np.any(mask):
+            _polish(
+                robot,
+                t,
+                ref,
+                q,
+                mask,
+                verified,
+                pos,
+                rot,
+                _RESCUE_STEPS if rescue else _POLISH_STEPS,
+            )
+            mi, ki = np.nonzero(mask)
+            within[mi, ki] = robot.within_limits(q[mi, ki])
+    unverified = ~verified
+    q[unverified] = 0.0
+    pos[unverified] = 0.0
+    rot[unverified] = 0.0
+    valid = verified & within
+    return IKBatch(
+        q=_readonly(q),
+        valid=_readonly(valid),
+        exists=_readonly(verified),
+        branches=form.branches,
+        reachable=_readonly(valid.any(axis=1)),
+        singular=_readonly(v.singular),
+        position_error=_readonly(pos),
+        rotation_error=_readonly(rot),
+        method=form.method,
     )
 
 
