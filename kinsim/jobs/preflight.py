@@ -95,7 +95,7 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
     memory = available_bytes()
     need_disk = 0.0
     for sc in scenarios:
-        sim = Simulation(sc.mechanism, sc.sim, sc.obstacles)
+        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
         _check_stability(sc, sim)
         steps = round(sc.motion.duration / sc.sim.timestep) + 1
         need = run_bytes(sim, steps)

@@ -44,7 +44,7 @@ from kinsim.model.transforms import FloatArray, homogeneous, matrix_to_quat, rpy
 from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import SimTrace
 from kinsim.physics.rigs import rig_for
-from kinsim.physics.rollout import rollout
+from kinsim.physics.rollout import Rollout, Stepper, rollout
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
 from kinsim.physics.xml import to_xml
@@ -252,14 +252,17 @@ class Simulation:
         self, time: FloatArray, q_cmd: FloatArray, qd_cmd: FloatArray | None
     ) -> tuple[FloatArray, FloatArray]:
         """Velocity setpoints and the feed-forward force ``kv qd + M_jj qdd`` per sample."""
-        # Commands are (..., T, nact): time runs along axis -2.
+        # Commands are (..., T, nact): time runs along axis -2. The samples are one step
+        # apart (checked by run_many): differences by the step, so that a path cut into
+        # pieces (one sample of overlap each side) is differentiated to the same bits.
+        dt = self.settings.timestep
         if qd_cmd is None:
-            qd = np.gradient(q_cmd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
+            qd = np.gradient(q_cmd, dt, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
         else:
             qd = qd_cmd
         if not self.settings.feedforward:
             return qd, np.zeros_like(q_cmd)
-        qdd = np.gradient(qd, time, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
+        qdd = np.gradient(qd, dt, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
         return qd, self.kv * qd + self.inertia * qdd
 
     def run(
@@ -350,10 +353,29 @@ class Simulation:
         m = self.model
         b = self._batch("dyn", nsim)
         qpos0, qvel0 = self.rig.initial_state(m, q[:, 0], qd[:, 0], first)
-        qfrc = np.zeros((nsim, n, m.nv))
+        out = rollout(b, t, dt, qpos0, qvel0, q, self.applied(ff), self._site_ids, self._body_ids)
+        self.sync_data(b, q[0, -1], ff[0, -1])
+        return self.traces(t, q, ff, out)
+
+    def stepper(
+        self, t0: float, q0: FloatArray, qd0: FloatArray, start: FloatArray | None
+    ) -> Stepper:
+        """A rollout of one trajectory taken piece by piece (:class:`Stepper`), starting
+        on the first command ``q0`` ``(nact,)`` at velocity ``qd0`` (``start``: the first
+        target, see :meth:`run`); :meth:`traces` turns its records into a trace."""
+        first = None if start is None else np.asarray(start, dtype=float)[None]
+        qpos0, qvel0 = self.rig.initial_state(self.model, q0[None], qd0[None], first)
+        b = self._batch("dyn", 1)
+        return Stepper(b, t0, self.settings.timestep, qpos0, qvel0, self._site_ids, self._body_ids)
+
+    def applied(self, ff: FloatArray) -> FloatArray:
+        """``(B, T, nv)`` generalised forces of a feed-forward ``(B, T, nact)``."""
+        qfrc = np.zeros((*ff.shape[:2], self.model.nv))
         qfrc[:, :, self._act_v] = ff
-        out = rollout(b, t, dt, qpos0, qvel0, q, qfrc, self._site_ids, self._body_ids)
-        self._sync_data(b, q[0, -1], ff[0, -1])
+        return qfrc
+
+    def traces(self, t: FloatArray, q: FloatArray, ff: FloatArray, out: Rollout) -> list[SimTrace]:
+        """One :class:`SimTrace` per trajectory of a rollout's records."""
         qpos = out.qpos[:, :, self._qadr]
         qvel = out.qvel[:, :, self._vadr]
         act = out.qpos[:, :, self._act_q]
@@ -372,10 +394,10 @@ class Simulation:
                 site_names=self.site_names,
                 body_names=self.body_names,
             )
-            for i in range(nsim)
+            for i in range(len(q))
         ]
 
-    def _sync_data(self, b: Any, ctrl: FloatArray, ff: FloatArray) -> None:
+    def sync_data(self, b: Any, ctrl: FloatArray, ff: FloatArray) -> None:
         """Put the batch's final state into ``self.data``, with its last command, forward."""
         spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_setState(self.model, self.data, np.asarray(b.state[0]), spec)

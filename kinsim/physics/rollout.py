@@ -72,53 +72,103 @@ def rollout(
     Raises:
         SimulationError: a simulation raised a MuJoCo warning.
     """
-    m = b.model
-    nsim, n = ctrl.shape[0], t.size
-    sites, bodies = _as_index(site_ids), _as_index(body_ids)
-    b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
-    b.bind("time")[:] = t[0]
-    b.bind("qpos")[:] = qpos0
-    b.bind("qvel")[:] = qvel0
-    site = np.empty((nsim, n, len(site_ids), 4, 4))
-    body = np.empty((nsim, n, len(body_ids), 4, 4))
-    qpos = np.empty((nsim, n, m.nq))
-    qvel = np.empty((nsim, n, m.nv))
-    qpos[:, 0], qvel[:, 0] = qpos0, qvel0
-    steps = n - 1
-    if steps > 0:
-        control = np.concatenate([ctrl[:, :-1], qfrc[:, :-1]], axis=2)
-        spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-        fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat")
+    stepper = Stepper(b, float(t[0]), dt, qpos0, qvel0, site_ids, body_ids)
+    return stepper.advance(t, ctrl, qfrc, final=True)
 
-        def fill(start: int, stop: int, rec: dict[Any, FloatArray]) -> None:
-            _fill_poses(
-                site[:, start:stop], rec["site_xpos"][:, :, sites], rec["site_xmat"][:, :, sites]
-            )
-            _fill_poses(body[:, start:stop], rec["xpos"][:, :, bodies], rec["xmat"][:, :, bodies])
 
-        # Step in chunks: while MuJoCo steps one chunk (without the GIL), a second thread
-        # turns the previous chunk's records into 4x4 poses.
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            jobs = []
-            for start in range(0, steps, CHUNK):
-                stop = min(start + CHUNK, steps)
-                rec = b.rollout(
-                    stop - start, control=control[:, start:stop], control_spec=spec, record=fields
+class Stepper:
+    """A rollout taken in pieces: :meth:`advance` steps the samples it is given and
+    returns their records, keeping the state of the next sample for the next call.
+
+    Stepping a path in pieces gives the same numbers, bit for bit, as stepping it at
+    once: MuJoCo steps one state after the other either way.
+    """
+
+    def __init__(
+        self,
+        b: Any,
+        t0: float,
+        dt: float,
+        qpos0: FloatArray,
+        qvel0: FloatArray,
+        site_ids: np.ndarray,
+        body_ids: np.ndarray,
+    ) -> None:
+        self._b, self._dt = b, dt
+        self._sites, self._bodies = _as_index(site_ids), _as_index(body_ids)
+        self._nsite, self._nbody = len(site_ids), len(body_ids)
+        b.reset(stage=int(mujoco.mjtStage.mjSTAGE_NONE))
+        b.bind("time")[:] = t0
+        b.bind("qpos")[:] = qpos0
+        b.bind("qvel")[:] = qvel0
+        # The state of the next sample to be returned (MuJoCo already holds it).
+        self._qpos = np.array(qpos0, dtype=float)
+        self._qvel = np.array(qvel0, dtype=float)
+
+    @property
+    def batch(self) -> Any:
+        """The :class:`mujoco.batch.Batch` being stepped."""
+        return self._b
+
+    def advance(self, t: FloatArray, ctrl: FloatArray, qfrc: FloatArray, final: bool) -> Rollout:
+        """Records of the samples ``t`` ``(n,)`` from their controls ``(B, n, nu)`` and
+        applied forces ``(B, n, nv)``: one step per sample, but none after the last
+        sample of the path (``final``), whose poses are computed without a step."""
+        b = self._b
+        m = b.model
+        nsim, n = ctrl.shape[0], t.size
+        sites, bodies = self._sites, self._bodies
+        site = np.empty((nsim, n, self._nsite, 4, 4))
+        body = np.empty((nsim, n, self._nbody, 4, 4))
+        # One row more than returned: the state after the last step is the next sample's.
+        qpos = np.empty((nsim, n + 1, m.nq))
+        qvel = np.empty((nsim, n + 1, m.nv))
+        qpos[:, 0], qvel[:, 0] = self._qpos, self._qvel
+        steps = n - 1 if final else n
+        if steps > 0:
+            control = np.concatenate([ctrl[:, :steps], qfrc[:, :steps]], axis=2)
+            spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
+            fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat")
+
+            def fill(start: int, stop: int, rec: dict[Any, FloatArray]) -> None:
+                _fill_poses(
+                    site[:, start:stop],
+                    rec["site_xpos"][:, :, sites],
+                    rec["site_xmat"][:, :, sites],
                 )
-                for i in range(nsim):
-                    _raise_on_warning(b, i, rec[_TIME][i, :, 0], t[start:], dt)
-                # Row k of the records holds the state after step k and the poses computed
-                # during step k, i.e. at the state of sample k: the states shift by one.
-                qpos[:, start + 1 : stop + 1] = rec["qpos"]
-                qvel[:, start + 1 : stop + 1] = rec["qvel"]
-                jobs.append(pool.submit(fill, start, stop, rec))
-            for job in jobs:
-                job.result()
-    # The last sample's poses: bring kinematics up to date at the final states.
-    b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
-    _fill_poses(site[:, -1], b.site_xpos[:, sites], b.site_xmat[:, sites])
-    _fill_poses(body[:, -1], b.xpos[:, bodies], b.xmat[:, bodies])
-    return Rollout(qpos=qpos, qvel=qvel, site_poses=site, body_poses=body)
+                _fill_poses(
+                    body[:, start:stop], rec["xpos"][:, :, bodies], rec["xmat"][:, :, bodies]
+                )
+
+            # Step in chunks: while MuJoCo steps one chunk (without the GIL), a second
+            # thread turns the previous chunk's records into 4x4 poses.
+            with ThreadPoolExecutor(max_workers=1) as pool:
+                jobs = []
+                for start in range(0, steps, CHUNK):
+                    stop = min(start + CHUNK, steps)
+                    rec = b.rollout(
+                        stop - start,
+                        control=control[:, start:stop],
+                        control_spec=spec,
+                        record=fields,
+                    )
+                    for i in range(nsim):
+                        _raise_on_warning(b, i, rec[_TIME][i, :, 0], t[start:], self._dt)
+                    # Row k of the records holds the state after step k and the poses
+                    # computed during step k, i.e. at the state of sample k: the states
+                    # shift by one.
+                    qpos[:, start + 1 : stop + 1] = rec["qpos"]
+                    qvel[:, start + 1 : stop + 1] = rec["qvel"]
+                    jobs.append(pool.submit(fill, start, stop, rec))
+                for job in jobs:
+                    job.result()
+        if final:
+            # The last sample's poses: bring kinematics up to date at the final states.
+            b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+            _fill_poses(site[:, -1], b.site_xpos[:, sites], b.site_xmat[:, sites])
+            _fill_poses(body[:, -1], b.xpos[:, bodies], b.xmat[:, bodies])
+        self._qpos, self._qvel = qpos[:, n].copy(), qvel[:, n].copy()
+        return Rollout(qpos=qpos[:, :n], qvel=qvel[:, :n], site_poses=site, body_poses=body)
 
 
 def _as_index(ids: np.ndarray) -> slice | np.ndarray:

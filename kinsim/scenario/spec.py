@@ -96,6 +96,14 @@ class Scenario:
     """Physics settings (the mechanism's defaults where the file gives none)."""
     tolerances: Tolerances = field(default_factory=Tolerances)
     obstacles: tuple[Obstacle, ...] = ()
+    plant: Mechanism | None = field(default=None, repr=False, compare=False)
+    """The mechanism MuJoCo simulates when it is not the one IK plans for (a robot with
+    a perturbed DH table, in a tolerance study); None: the same."""
+
+    @property
+    def simulated(self) -> Mechanism:
+        """The mechanism MuJoCo simulates: :attr:`plant`, else :attr:`mechanism`."""
+        return self.mechanism if self.plant is None else self.plant
 
     @property
     def linkage(self) -> bool:

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 
 import numpy as np
 
@@ -78,21 +79,171 @@ def settled_mask(time: FloatArray, events: tuple[Event, ...], settle: float) -> 
     return mask
 
 
-def _rms(x: FloatArray) -> float:
-    return float(np.sqrt(np.mean(x * x))) if len(x) else 0.0
+class ExactSum:
+    """The exact sum of float64 values, added in any pieces, in any order.
+
+    Every finite float64 is an integer multiple of ``2**-1126`` when its mantissa is
+    written as a 53-bit integer: the sum is kept as one Python integer of such units, so
+    that a mean over a path cut into pieces is the same number, bit for bit, as over the
+    whole path (a float running sum, or numpy's pairwise sum, depends on the cuts).
+    """
+
+    def __init__(self) -> None:
+        self._units = 0
+        self.count = 0
+        self._nan = False
+        self._inf = False
+
+    def add(self, x: FloatArray) -> None:
+        """Add every value of ``x``."""
+        x = np.asarray(x, dtype=np.float64).ravel()
+        self.count += x.size
+        finite = np.isfinite(x)
+        if not finite.all():
+            self._nan |= bool(np.isnan(x).any())
+            self._inf |= bool(np.isinf(x).any())
+            x = x[finite]
+        if not x.size:
+            return
+        mant, exp = np.frexp(x)
+        whole = (mant * 2.0**53).astype(np.int64)  # exact: |whole| < 2**53
+        shift = (exp.astype(np.int64) + (1126 - 53)).astype(np.intp)
+        # Sum the mantissas by exponent in two 26-bit halves: exact in float64 as long as
+        # a piece has fewer than 2**26 values.
+        for lo in range(0, x.size, 1 << 25):
+            sl = slice(lo, lo + (1 << 25))
+            w, sh = whole[sl], shift[sl]
+            hi_part = np.bincount(sh, weights=(w >> 26).astype(np.float64))
+            lo_part = np.bincount(sh, weights=(w & ((1 << 26) - 1)).astype(np.float64))
+            for k in np.flatnonzero((hi_part != 0) | (lo_part != 0)):
+                self._units += ((int(hi_part[k]) << 26) + int(lo_part[k])) << int(k)
+
+    def mean(self) -> float:
+        """The mean, correctly rounded (NaN if a value was NaN, inf if one was infinite)."""
+        if self._nan:
+            return math.nan
+        if self._inf:
+            return math.inf
+        if not self.count:
+            return 0.0
+        return float(Fraction(self._units, self.count << 1126))
 
 
 def _max(x: FloatArray) -> float:
     return float(np.max(x)) if len(x) else 0.0
 
 
-def _not_finite(name: str, series: FloatArray, mask: np.ndarray, time: FloatArray) -> list[str]:
-    """A reason when a judged value of ``series`` is NaN or infinite."""
+def _first_not_finite(series: FloatArray, mask: np.ndarray, time: FloatArray) -> tuple[float, float]:
+    """``(time, value)`` of the first judged non-finite value; NaN time if there is none."""
     bad = mask & ~np.isfinite(series)
     if not bad.any():
-        return []
+        return math.nan, math.nan
     k = int(np.argmax(bad))
-    return [f"{name} is not finite ({series[k]}) at t = {time[k]:.6g} s: nothing was judged there"]
+    return float(time[k]), float(series[k])
+
+
+_SERIES = (
+    ("consistency", "consistency"),
+    ("consistency (rotation)", "consistency_rot"),
+    ("tracking", "tracking"),
+    ("tracking (rotation)", "tracking_rot"),
+    ("task error", "task"),
+)
+
+
+class Tally:
+    """The verdict's figures, gathered piece by piece along a run (:meth:`add`), judged
+    at its end (:meth:`verdict`): the same figures, bit for bit, however the run is cut."""
+
+    def __init__(self) -> None:
+        self._first: dict[str, tuple[float, float]] = {}
+        self._cmax = 0.0
+        self._crot = 0.0
+        self._tmax = 0.0
+        self._rmax = 0.0
+        self._task: float | None = None
+        self._rms = ExactSum()
+        self._rms_rot = ExactSum()
+        self.judged = 0
+        self.unreachable = 0
+        self.samples = 0
+
+    def add(self, err: Measured, unreachable: np.ndarray, time: FloatArray) -> None:
+        """Take the next samples of a run: their errors, unreachable samples and times."""
+        every = np.ones(len(time), dtype=bool)
+        masks = {
+            "consistency": (err.consistency, every),
+            "consistency_rot": (err.consistency_rot, every),
+            "tracking": (err.tracking, err.judged),
+            "tracking_rot": (err.tracking_rot, err.judged),
+            "task": (err.task, err.task_judged),
+        }
+        for key, (series, mask) in masks.items():
+            if series is not None and key not in self._first:
+                when, value = _first_not_finite(series, mask, time)
+                if not math.isnan(when):
+                    self._first[key] = (when, value)
+        if len(time):
+            # np.maximum, not max(): a NaN is kept whichever piece it is in.
+            self._cmax = float(np.maximum(self._cmax, err.consistency.max()))
+            if err.consistency_rot is not None:
+                self._crot = float(np.maximum(self._crot, err.consistency_rot.max()))
+        tracking, rotation = err.tracking[err.judged], err.tracking_rot[err.judged]
+        self._tmax = float(np.maximum(self._tmax, _max(tracking)))
+        self._rmax = float(np.maximum(self._rmax, _max(rotation)))
+        self._rms.add(tracking * tracking)
+        self._rms_rot.add(rotation * rotation)
+        if err.task is not None:
+            task = _max(err.task[err.task_judged])
+            self._task = task if self._task is None else float(np.maximum(self._task, task))
+        self.judged += int(err.judged.sum())
+        self.unreachable += int(unreachable.sum())
+        self.samples += len(time)
+
+    def verdict(self, tol: Tolerances, expect: str, events: tuple[Event, ...]) -> Verdict:
+        """The verdict against the tolerances and what the scenario expects."""
+        reasons: list[str] = []
+        for name, key in _SERIES:
+            if key in self._first:
+                when, value = self._first[key]
+                reasons.append(
+                    f"{name} is not finite ({value}) at t = {when:.6g} s: nothing was judged there"
+                )
+        n_judged = self.judged
+        if n_judged < MIN_JUDGED_SAMPLES:
+            reasons.append(
+                f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are "
+                "needed): the settle time and the events leave too little of the run"
+            )
+        cmax, crot = self._cmax, self._crot
+        if max(cmax, crot) > tol.consistency:
+            reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
+        tmax, rmax = self._tmax, self._rmax
+        if tmax > tol.tracking:
+            reasons.append(f"tracking {tmax * 1e3:.3f} mm > {tol.tracking * 1e3:.3f} mm")
+        if rmax > tol.tracking_rot:
+            reasons.append(
+                f"tracking {math.degrees(rmax):.4f} deg > {math.degrees(tol.tracking_rot):.4f} deg"
+            )
+        task_max = math.nan if self._task is None else self._task
+        if task_max > tol.task:
+            reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
+        n_fail = self.unreachable
+        verdict = "fail" if reasons else ("unreachable" if n_fail else "pass")
+        if n_fail and expect == "pass":
+            reasons.append(f"{n_fail} samples unreachable")
+        return Verdict(
+            verdict=verdict,
+            reasons=tuple(reasons),
+            max_consistency=cmax,
+            max_tracking=tmax,
+            rms_tracking=math.sqrt(self._rms.mean()),
+            max_tracking_rot=rmax,
+            rms_tracking_rot=math.sqrt(self._rms_rot.mean()),
+            max_task=task_max,
+            ik_failures=n_fail,
+            branch_switches=sum(e.kind == "branch_switch" for e in events),
+        )
 
 
 def judge(
@@ -104,51 +255,6 @@ def judge(
     time: FloatArray,
 ) -> Verdict:
     """The verdict against the tolerances and what the scenario expects."""
-    reasons: list[str] = []
-    every = np.ones(len(time), dtype=bool)
-    reasons += _not_finite("consistency", err.consistency, every, time)
-    if err.consistency_rot is not None:
-        reasons += _not_finite("consistency (rotation)", err.consistency_rot, every, time)
-    reasons += _not_finite("tracking", err.tracking, err.judged, time)
-    reasons += _not_finite("tracking (rotation)", err.tracking_rot, err.judged, time)
-    if err.task is not None:
-        reasons += _not_finite("task error", err.task, err.task_judged, time)
-    n_judged = int(err.judged.sum())
-    if n_judged < MIN_JUDGED_SAMPLES:
-        reasons.append(
-            f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are needed): "
-            "the settle time and the events leave too little of the run"
-        )
-    cmax = float(err.consistency.max())
-    crot = 0.0 if err.consistency_rot is None else float(err.consistency_rot.max())
-    if max(cmax, crot) > tol.consistency:
-        reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
-    tmax = _max(err.tracking[err.judged])
-    rmax = _max(err.tracking_rot[err.judged])
-    if tmax > tol.tracking:
-        reasons.append(f"tracking {tmax * 1e3:.3f} mm > {tol.tracking * 1e3:.3f} mm")
-    if rmax > tol.tracking_rot:
-        reasons.append(
-            f"tracking {math.degrees(rmax):.4f} deg > {math.degrees(tol.tracking_rot):.4f} deg"
-        )
-    task_max = math.nan
-    if err.task is not None:
-        task_max = _max(err.task[err.task_judged])
-        if task_max > tol.task:
-            reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
-    n_fail = int(unreachable.sum())
-    verdict = "fail" if reasons else ("unreachable" if n_fail else "pass")
-    if n_fail and expect == "pass":
-        reasons.append(f"{n_fail} samples unreachable")
-    return Verdict(
-        verdict=verdict,
-        reasons=tuple(reasons),
-        max_consistency=cmax,
-        max_tracking=tmax,
-        rms_tracking=_rms(err.tracking[err.judged]),
-        max_tracking_rot=rmax,
-        rms_tracking_rot=_rms(err.tracking_rot[err.judged]),
-        max_task=task_max,
-        ik_failures=n_fail,
-        branch_switches=sum(e.kind == "branch_switch" for e in events),
-    )
+    tally = Tally()
+    tally.add(err, unreachable, time)
+    return tally.verdict(tol, expect, events)

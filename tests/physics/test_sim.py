@@ -89,6 +89,8 @@ def test_divergence_names_time_and_joint() -> None:
     sim = Simulation(robot, SimSettings(bandwidth=2 * math.pi * 2000, integrator="Euler"))
     t = np.arange(500) * sim.settings.timestep
     q = np.repeat(robot.random_q(1, np.random.default_rng(1)), 500, axis=0)
+    # A slow ramp: the unstable servo has something to amplify (at exact rest it stays put).
+    q += np.linspace(0.0, 1e-3, 500)[:, None]
     with pytest.raises(SimulationError) as info:
         sim.run(t, q)
     err = info.value

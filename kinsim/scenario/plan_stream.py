@@ -1,0 +1,248 @@
+"""Planning a path piece by piece: the same commands as :func:`~kinsim.scenario.plan.plan`
+of the whole path, bit for bit, in memory that does not grow with its duration.
+
+Most of planning is sample by sample (targets, closed-form IK, the linkages' solvers,
+collision queries) and is simply cut. Three things carry from one piece to the next:
+
+* **following** (:func:`~kinsim.scenario.follow.follow_chunk`): the previous command,
+  the branch, an unreachable stretch in progress;
+* **closed-form branch continuity** (as :func:`kinsim.ik.track.closed_form_track`): each
+  branch's last existing sample and the running sum of its 2 pi turns;
+* **numeric tracking** (as :func:`kinsim.ik.track.numeric_track`): its keyframes, solved
+  in sequence over the whole path first (one in :data:`~kinsim.ik.track.KEY_STRIDE`
+  samples, a few bytes a step), then the samples between them, piece by piece.
+
+``tests/scenario/test_stream.py`` holds these against the whole-path functions.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from kinsim.errors import ScenarioError
+from kinsim.ik.closed import closed_form
+from kinsim.ik.robot import Robot
+from kinsim.ik.solve import solve, solve_batch
+from kinsim.ik.track import JUMP, KEY_STRIDE
+from kinsim.model.mechanism import Mechanism, PathSolutions
+from kinsim.model.transforms import FloatArray
+from kinsim.scenario.events import Event
+from kinsim.scenario.follow import FollowState, follow_chunk
+from kinsim.scenario.plan import (
+    Collides,
+    Plan,
+    _collision_note,
+    _collisions,
+    plan,
+    reference,
+    targets,
+)
+from kinsim.scenario.spec import Scenario
+
+KEY_BLOCK = 4096
+"""Keyframes of a numeric track solved per block of targets (bounds their memory)."""
+
+
+class PathSolver(Protocol):
+    """Every admissible solution of the next targets of a path, continuing the last call."""
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        """Solutions of targets ``(n, 4, 4)``: samples ``start .. start + n - 1``."""
+
+
+class ClosedFormTrack:
+    """:func:`kinsim.ik.track.closed_form_track`, piece by piece."""
+
+    def __init__(self, robot: Robot, ref: FloatArray) -> None:
+        self.robot, self.ref = robot, ref
+        self._filled: FloatArray | None = None  # (K, dof) last existing solution of each branch
+        self._turns: FloatArray | None = None  # (K, dof) running sum of the 2 pi turns
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        robot = self.robot
+        batch = solve_batch(robot, goal, q_ref=self.ref)
+        q = np.array(batch.q)
+        exists = np.asarray(batch.exists)
+        revolute = ~robot.prismatic
+        two_pi = 2.0 * np.pi
+        if self._filled is None:
+            q_ext, ex_ext = q, exists
+        else:
+            # The previous piece's last filled row stands in for the samples before.
+            q_ext = np.concatenate([self._filled[None], q])
+            ex_ext = np.concatenate([np.ones((1, q.shape[1]), bool), exists])
+        index = np.where(ex_ext, np.arange(len(q_ext))[:, None], 0)
+        last = np.maximum.accumulate(index, axis=0)
+        filled = np.take_along_axis(q_ext, last[..., None], axis=0)
+        step = np.diff(filled, axis=0)
+        turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
+        if self._turns is None:
+            # The first sample: no turn yet (the whole-path function's leading zeros).
+            summed = np.cumsum(turns, axis=0)
+            shift = np.concatenate([np.zeros((1, *q.shape[1:])), -summed])
+        else:
+            # cumsum is sequential: starting it from the carried sum adds in the same order.
+            summed = np.cumsum(np.concatenate([self._turns[None], turns]), axis=0)[1:]
+            shift = -summed
+        if len(summed):
+            self._turns = summed[-1]
+        elif self._turns is None:
+            self._turns = np.zeros(q.shape[1:])
+        self._filled = filled[-1]
+        shifted = q + shift
+        keep = robot.within_limits(shifted) | ~robot.within_limits(q)
+        q = np.where((keep & exists)[..., None], shifted, q)
+        valid = exists & robot.within_limits(q)
+        return PathSolutions(q, valid, batch.branches, ordered=True)
+
+
+class NumericTrack:
+    """:func:`kinsim.ik.track.numeric_track`, piece by piece, after its keyframes."""
+
+    def __init__(
+        self, robot: Robot, ref: FloatArray, n_samples: int, goal_at: Callable[[FloatArray], FloatArray]
+    ) -> None:
+        self.robot = robot
+        keys = np.unique(np.r_[np.arange(0, n_samples, KEY_STRIDE), n_samples - 1])
+        key_q = np.zeros((len(keys), robot.dof))
+        key_ok = np.zeros(len(keys), dtype=bool)
+        prev = ref
+        for lo in range(0, len(keys), KEY_BLOCK):
+            block = keys[lo : lo + KEY_BLOCK]
+            goal = goal_at(block)
+            for i, target in enumerate(goal):
+                sol = solve(robot, target, q_ref=prev, restarts=0)
+                if not len(sol.q):
+                    sol = solve(robot, target, q_ref=prev)
+                if len(sol.q):
+                    key_q[lo + i], key_ok[lo + i], prev = sol.q[0], True, sol.q[0]
+        self._good = keys[key_ok]
+        self._good_q = key_q[key_ok]
+        self._limit = max(2.0 * np.abs(np.diff(self._good_q, axis=0)).max(initial=0.0), JUMP)
+        self._last_q: FloatArray | None = None
+        self._last_valid = False
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        robot, n = self.robot, len(goal)
+        if not len(self._good):
+            return PathSolutions(
+                np.zeros((n, 1, robot.dof)), np.zeros((n, 1), bool), ("numeric",), False
+            )
+        index = np.arange(start, start + n)
+        seeds = np.stack(
+            [np.interp(index, self._good, self._good_q[:, j]) for j in range(robot.dof)], axis=1
+        )
+        batch = solve_batch(robot, goal, q_ref=seeds, method="numeric", restarts=0)
+        q = batch.q[:, 0].copy()
+        valid = batch.valid[:, 0].copy()
+        strayed = valid & (np.abs(q - seeds).max(axis=1) > self._limit)
+        for k in np.flatnonzero(~valid | strayed):
+            if k:
+                before, ok = q[k - 1], bool(valid[k - 1])
+            else:
+                before, ok = self._last_q, self._last_valid
+            seed = before if (start + k) and ok and before is not None else seeds[k]
+            sol = solve(robot, goal[k], q_ref=seed)
+            valid[k] = bool(len(sol.q))
+            if valid[k]:
+                q[k] = sol.q[0]
+        if n:
+            self._last_q, self._last_valid = q[-1].copy(), bool(valid[-1])
+        return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)
+
+
+def path_solver(scenario: Scenario, n_samples: int, dt: float) -> PathSolver:
+    """The piecewise solver of a scenario's mechanism (its targets, from its reference)."""
+    mech = scenario.mechanism
+    ref = reference(scenario)
+    if isinstance(mech, Robot):
+        if closed_form(mech) is not None:
+            return ClosedFormTrack(mech, ref)
+        return NumericTrack(
+            mech, ref, n_samples, lambda keys: targets(scenario, keys.astype(np.float64) * dt)
+        )
+    return _Direct(mech, ref)
+
+
+class _Direct:
+    """A mechanism whose solver treats every sample on its own (the linkages)."""
+
+    def __init__(self, mech: Mechanism, ref: FloatArray) -> None:
+        self.mech, self.ref = mech, ref
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        return self.mech.solve_path(goal, self.ref)
+
+
+class PlanStream:
+    """:func:`~kinsim.scenario.plan.plan`, one piece of the path after the other.
+
+    Call it with consecutive pieces of the sample times; each call returns the plan of
+    its samples. :attr:`events` and :attr:`notes` hold what planning found so far.
+    """
+
+    def __init__(
+        self, scenario: Scenario, n_samples: int, collides: Collides | None = None
+    ) -> None:
+        self.scenario = scenario
+        self.collides = collides
+        self.events: list[Event] = []
+        self.notes: list[str] = []
+        self._ref = reference(scenario)
+        self._state = FollowState(self._ref)
+        self._start = 0
+        kind = scenario.motion.kind
+        self._solver = (
+            None
+            if kind in ("joint", "branch_tour")
+            else path_solver(scenario, n_samples, scenario.sim.timestep)
+        )
+
+    def __call__(self, time: FloatArray) -> Plan:
+        sc, start = self.scenario, self._start
+        self._start += len(time)
+        if self._solver is None:
+            # Joint paths and branch tours are functions of time alone.
+            p = plan(sc, time)
+            if not start:
+                self.events += p.events
+                self.notes += p.notes
+            return p
+        mech = sc.mechanism
+        goal = targets(sc, time)
+        sol = self._solver(goal, start)
+        q, valid, labels = sol.q, sol.valid, sol.labels
+        if sc.ik_policy == "branch":
+            if not sol.ordered or sc.ik_branch not in labels:
+                raise ScenarioError(
+                    sc.path,
+                    "ik.branch",
+                    f"expected one of the robot's IK branches ({', '.join(labels)}), "
+                    f"got {sc.ik_branch!r}",
+                )
+            valid = valid & np.array([lab == sc.ik_branch for lab in labels])
+        elif sc.ik_policy == "collision_free" and self.collides is not None:
+            hits = _collisions(q, valid, self.collides)
+            if not start:
+                self.notes += _collision_note(q, valid, hits, labels, self._ref)
+            valid = valid & ~hits
+        config, unreachable, branch, events, self._state = follow_chunk(
+            time, q, valid, labels, self._state
+        )
+        if not start and mech.start_note and branch:
+            self.notes.append(mech.start_note.format(branch[0]))
+        self.events += events
+        return Plan(
+            time,
+            config,
+            mech.commands(config),
+            goal,
+            ~unreachable,
+            unreachable,
+            tuple(branch),
+            tuple(events),
+            (),
+        )

@@ -1,0 +1,324 @@
+"""A run as a stream: plan, simulate, measure and judge a path in pieces of
+:data:`CHUNK_STEPS` samples, handing each piece to its sinks (a recording, a baseline,
+the arrays in memory) and keeping nothing of it afterwards: memory does not grow with
+the duration of a run.
+
+The pieces join without a seam: planning carries its state (:mod:`.plan_stream`), the
+simulation its state (:class:`~kinsim.physics.rollout.Stepper`), the commanded
+velocities and the feed-forward are differentiated over a window two samples wider on
+each side, and the verdict is gathered exactly (:class:`~kinsim.scenario.verdict.Tally`).
+A run's figures, series and verdict are the same, bit for bit, whatever the piece size
+(``tests/scenario/test_stream.py``).
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field, replace
+from typing import Protocol
+
+import numpy as np
+
+from kinsim.errors import SimulationError
+from kinsim.model.mechanism import Mechanism
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.geoms import Geom, geoms_from_model
+from kinsim.physics.harness import Simulation
+from kinsim.physics.rig import world_points
+from kinsim.scenario.events import Event
+from kinsim.scenario.measure import measure, velocities
+from kinsim.scenario.plan import Plan
+from kinsim.scenario.plan_stream import PlanStream
+from kinsim.scenario.result import RunData, ScenarioResult
+from kinsim.scenario.spec import Scenario
+from kinsim.scenario.verdict import Tally, Verdict
+
+CHUNK_STEPS = 8192
+"""Samples of one piece of a run (a few tens of MB of poses and solutions)."""
+HALO = 2
+"""Samples of commands beyond each end of a piece that its feed-forward needs."""
+
+Progress = Callable[[int, int], None]
+"""Called after each piece with the samples done and the samples of the run."""
+
+
+@dataclass(frozen=True)
+class RunHeader:
+    """What a sink knows before the first piece of a run.
+
+    Attributes:
+        scenario: The scenario.
+        mechanism: The simulated mechanism (its singularity measure, its task frame).
+        steps: Samples of the whole run.
+        timestep: [s] between samples.
+        joint_names: The actuated joints (columns of the joint series).
+        body_names: Bodies whose poses are recorded.
+        geoms: Static geometry.
+        has_target: The path has Cartesian targets.
+    """
+
+    scenario: Scenario
+    mechanism: Mechanism
+    steps: int
+    timestep: float
+    joint_names: tuple[str, ...]
+    body_names: tuple[str, ...]
+    geoms: tuple[Geom, ...]
+    has_target: bool
+
+
+@dataclass(frozen=True, eq=False)
+class RunChunk:
+    """One piece of a run at full rate: samples ``start .. start + len(time) - 1``.
+
+    The arrays are as :class:`~kinsim.scenario.result.RunData` documents them; ``config``
+    ``(n, m)`` is the simulated configuration (for :meth:`singularity`), ``events`` every
+    event planning found so far (some may lie in later pieces).
+    """
+
+    start: int
+    time: FloatArray
+    q_cmd: FloatArray
+    q_sim: FloatArray
+    body_poses: FloatArray
+    target_path: FloatArray | None
+    tool_cmd: FloatArray
+    tool_sim: FloatArray
+    errors: dict[str, FloatArray]
+    config: FloatArray
+    mechanism: Mechanism = field(repr=False)
+    events: tuple[Event, ...] = ()
+
+    def singularity(self, index: np.ndarray | slice = slice(None)) -> FloatArray:
+        """The singularity measure at some samples of the piece (local indices)."""
+        return np.asarray(self.mechanism.singularity(self.config[index]), dtype=float)
+
+
+class Sink(Protocol):
+    """Takes a run piece by piece (a recording, a baseline, the arrays in memory)."""
+
+    def begin(self, header: RunHeader) -> None:
+        """Before the first piece."""
+
+    def add(self, chunk: RunChunk) -> None:
+        """One piece, in order."""
+
+    def end(self, result: ScenarioResult) -> None:
+        """After the last piece: the run's figures and verdict, its events."""
+
+    def abort(self) -> None:
+        """The run stopped (it diverged, or was interrupted): keep nothing of it."""
+
+
+def stream_run(
+    scenario: Scenario,
+    sim: Simulation | None = None,
+    sinks: Sequence[Sink] = (),
+    *,
+    chunk: int = CHUNK_STEPS,
+    progress: Progress | None = None,
+) -> ScenarioResult:
+    """Run one scenario end to end in pieces of ``chunk`` samples, feeding ``sinks``.
+
+    A run that MuJoCo cannot finish (it diverged) is a result too: verdict ``fail`` with
+    the reason, and every sink aborted.
+
+    Raises:
+        ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
+    """
+    start = _time.perf_counter()
+    if sim is None:
+        sim = Simulation(scenario.simulated, scenario.sim, scenario.obstacles)
+    n_t = round(scenario.motion.duration / scenario.sim.timestep) + 1
+    run = _Pipeline(scenario, sim, n_t, max(HALO + 1, int(chunk)))
+    header = RunHeader(
+        scenario=scenario,
+        mechanism=sim.mechanism,
+        steps=n_t,
+        timestep=scenario.sim.timestep,
+        joint_names=tuple(sim.mechanism.actuated_names),
+        body_names=tuple(sim.body_names),
+        geoms=geoms_from_model(sim.model),
+        has_target=scenario.motion.kind != "joint",
+    )
+    begun: list[Sink] = []
+    try:
+        for s in sinks:
+            s.begin(header)
+            begun.append(s)
+        for piece in run:
+            for s in sinks:
+                s.add(piece)
+            if progress is not None:
+                progress(piece.start + len(piece.time), n_t)
+    except SimulationError as exc:
+        for s in begun:
+            s.abort()
+        return _diverged(scenario, n_t, exc, _time.perf_counter() - start)
+    except BaseException:
+        for s in begun:
+            s.abort()
+        raise
+    verdict = run.tally.verdict(scenario.tolerances, scenario.expect, tuple(run.plans.events))
+    result = ScenarioResult.of(
+        scenario.name,
+        sim.mechanism.name,
+        n_t,
+        scenario.expect,
+        verdict,
+        notes=tuple(run.plans.notes),
+        start_branch=run.start_branch,
+        events=tuple(run.plans.events),
+        wall_time=_time.perf_counter() - start,
+    )
+    for s in sinks:
+        s.end(result)
+    return replace(result, wall_time=_time.perf_counter() - start)
+
+
+class _Pipeline:
+    """The pieces of one run, in order (iterate once)."""
+
+    def __init__(self, scenario: Scenario, sim: Simulation, n_t: int, chunk: int) -> None:
+        self.scenario, self.sim, self.n_t, self.chunk = scenario, sim, n_t, chunk
+        self.plans = PlanStream(scenario, n_t, sim.collisions)
+        self.tally = Tally()
+        self.start_branch = ""
+
+    def _plan(self, k0: int) -> Plan | None:
+        if k0 >= self.n_t:
+            return None
+        k1 = min(k0 + self.chunk, self.n_t)
+        return self.plans(np.arange(k0, k1, dtype=np.float64) * self.scenario.sim.timestep)
+
+    def __iter__(self):  # type: ignore[no-untyped-def]
+        sc, sim, n_t = self.scenario, self.sim, self.n_t
+        mech = sim.mechanism
+        dt = sc.sim.timestep
+        cur = self._plan(0)
+        assert cur is not None
+        self.start_branch = cur.branch[0] if cur.branch else ""
+        first = None if cur.targets is None else cur.targets[0]
+        tail = np.zeros((0, cur.commands.shape[1]))
+        stepper = None
+        k0 = 0
+        while cur is not None:
+            k1 = k0 + len(cur.time)
+            nxt = self._plan(k1)
+            ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:HALO]
+            window = np.concatenate([tail, cur.commands, ahead])
+            w0 = k0 - len(tail)
+            bad = ~np.all(np.isfinite(cur.commands), axis=1)
+            if bad.any():
+                raise SimulationError("commands are not finite", float(cur.time[np.argmax(bad)]))
+            qd_w = velocities(window, dt)
+            # qd on [k0 - 1, k1 + 1) is exact there; its derivative then on [k0, k1).
+            lo, hi = max(k0 - 1, 0) - w0, min(k1 + 1, n_t) - w0
+            qd_x = qd_w[lo:hi]
+            _, ff_x = sim.feedforward(np.arange(len(qd_x)), qd_x[None], qd_x[None])
+            a = k0 - (w0 + lo)
+            qd = qd_x[a : a + len(cur.time)]
+            ff = ff_x[0, a : a + len(cur.time)]
+            if stepper is None:
+                stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
+            final = nxt is None
+            out = stepper.advance(
+                cur.time, cur.commands[None], sim.applied(ff[None]), final=final
+            )
+            trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
+            if final:
+                sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])
+            events = tuple(self.plans.events)
+            measured, out_cmd, out_sim = measure(sim, sc, replace(cur, events=events), trace)
+            self.tally.add(measured, cur.unreachable, cur.time)
+            errors = {
+                "consistency": measured.consistency,
+                "tracking": measured.tracking,
+                "tracking_rot": measured.tracking_rot,
+            }
+            if measured.task is not None:
+                errors["task"] = measured.task
+            yield RunChunk(
+                start=k0,
+                time=cur.time,
+                q_cmd=cur.commands,
+                q_sim=trace.actuated,
+                body_poses=trace.body_poses,
+                target_path=None if cur.targets is None else world_points(mech, cur.targets),
+                tool_cmd=world_points(mech, out_cmd),
+                tool_sim=world_points(mech, out_sim),
+                errors=errors,
+                config=sim.rig.config(trace),
+                mechanism=mech,
+                events=events,
+            )
+            tail = np.concatenate([tail, cur.commands])[-HALO:]
+            cur, k0 = nxt, k1
+
+
+def _diverged(
+    scenario: Scenario, steps: int, exc: SimulationError, seconds: float
+) -> ScenarioResult:
+    where = f" at joint {exc.joint}" if exc.joint else ""
+    what = f"MuJoCo {exc.warning}" if exc.warning else str(exc)
+    reason = (
+        f"{scenario.path}: the simulation diverged ({what}) at t = {exc.time:.6g} s{where}: "
+        "lower sim.timestep or sim.bandwidth, or give the path more time"
+    )
+    nan = math.nan
+    verdict = Verdict("fail", (reason,), nan, nan, nan, nan, nan, nan, 0, 0)
+    return ScenarioResult.of(
+        scenario.name, scenario.mechanism.name, steps, scenario.expect, verdict, wall_time=seconds
+    )
+
+
+class Collect:
+    """A sink that keeps every piece: the run's arrays in memory (:class:`RunData`).
+
+    For tests and the Python API; its memory grows with the run.
+    """
+
+    def __init__(self) -> None:
+        self.data: RunData | None = None
+        self._header: RunHeader | None = None
+        self._chunks: list[RunChunk] = []
+
+    def begin(self, header: RunHeader) -> None:
+        self._header, self._chunks = header, []
+
+    def add(self, chunk: RunChunk) -> None:
+        self._chunks.append(chunk)
+
+    def abort(self) -> None:
+        self._chunks = []
+
+    def end(self, result: ScenarioResult) -> None:
+        h, cs = self._header, self._chunks
+        assert h is not None
+
+        def cat(name: str) -> FloatArray:
+            return np.concatenate([getattr(c, name) for c in cs])
+
+        sc = h.scenario
+        self.data = RunData(
+            scenario=sc.name,
+            robot=h.mechanism.name,
+            scenario_source=sc.source,
+            time=cat("time"),
+            joint_names=h.joint_names,
+            q_cmd=cat("q_cmd"),
+            q_sim=cat("q_sim"),
+            body_names=h.body_names,
+            body_poses=cat("body_poses"),
+            geoms=h.geoms,
+            target_path=cat("target_path") if h.has_target else None,
+            tool_cmd=cat("tool_cmd"),
+            tool_sim=cat("tool_sim"),
+            errors={k: np.concatenate([c.errors[k] for c in cs]) for k in cs[0].errors},
+            manipulability=np.concatenate([c.singularity() for c in cs]),
+            events=result.events,
+            summary=result.record(),
+        )
+        self._chunks = []
