@@ -2,17 +2,17 @@
 
 from __future__ import annotations
 
-import time
 from dataclasses import replace
 from pathlib import Path
 
 from kinsim.errors import RecordingError
 from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
+from kinsim.recording.stream import BaselineTap, RecordingSink
 from kinsim.recording.write import write_recording
 from kinsim.scenario.result import RunData, ScenarioResult
-from kinsim.scenario.run import simulate
 from kinsim.scenario.spec import Scenario
+from kinsim.scenario.stream import Collect, Progress, Sink, stream_run
 
 
 def run_scenario(
@@ -21,29 +21,45 @@ def run_scenario(
     *,
     spawn: bool = False,
     sim: Simulation | None = None,
+    keep: str = "full",
+    progress: Progress | None = None,
 ) -> ScenarioResult:
     """Run one scenario end to end and write ``logs/<name>.rrd`` (``logs=None``: no file).
 
-    A run that diverged has a failed verdict and no recording (the previous one stays).
+    The run streams in pieces (:func:`kinsim.scenario.stream.stream_run`): its recording
+    is written as it goes, decimated by the scenario's ``[record]`` table. A run that
+    diverged has a failed verdict and no recording (the previous one stays).
 
     Args:
         scenario: The scenario.
         logs: Folder of the recording, or None.
         spawn: Stream the recording to a live viewer too.
         sim: The scenario's compiled simulation, if a preflight check built it.
+        keep: What :attr:`ScenarioResult.data` keeps: ``"full"`` every sample (memory
+            grows with the run), ``"baseline"`` a baseline's samples, ``"none"`` nothing.
+        progress: Called after each piece with the samples done and the run's samples.
 
     Raises:
         ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
         RecordingError: the recording cannot be written.
     """
-    start = time.perf_counter()
-    result = simulate(scenario, sim)
-    if logs is None or result.data is None:
-        return result
-    t0 = time.perf_counter()
-    path = write_recording(result.data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
-    now = time.perf_counter()
-    return replace(result, recording=str(path), record_time=now - t0, wall_time=now - start)
+    sinks: list[Sink] = []
+    recorder = None
+    if logs is not None:
+        recorder = RecordingSink(Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
+        sinks.append(recorder)
+    holder: Collect | BaselineTap | None = (
+        Collect() if keep == "full" else BaselineTap() if keep == "baseline" else None
+    )
+    if holder is not None:
+        sinks.append(holder)
+    result = stream_run(scenario, sim, sinks, progress=progress)
+    data = None if holder is None else holder.data
+    if recorder is None or recorder.written is None:
+        return replace(result, data=data)
+    return replace(
+        result, data=data, recording=str(recorder.written), record_time=recorder.seconds
+    )
 
 
 TIMING_KEYS = ("wall_time", "record_time")

@@ -34,6 +34,8 @@ BANDWIDTH = (0.1, 1e4)
 """Servo natural frequency [rad/s] (stability is checked against the timestep too)."""
 DAMPRATIO = (0.05, 10.0)
 """Servo damping ratio [-]."""
+RECORD_RATE = (0.01, 1e5)
+"""Recording rate of poses, points and joints [Hz] (``record.rate``)."""
 MAX_POSITION_TOLERANCE = 1.0
 """Largest consistency, tracking or task tolerance [m]."""
 MAX_FREQUENCY = 100.0

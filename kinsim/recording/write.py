@@ -18,6 +18,7 @@ import os
 import shutil
 import uuid
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -25,7 +26,7 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from kinsim.errors import RecordingError
-from kinsim.model.transforms import matrix_to_quat
+from kinsim.model.transforms import FloatArray, matrix_to_quat
 from kinsim.physics.geoms import Geom
 from kinsim.recording.entities import (
     APP_ID,
@@ -49,7 +50,7 @@ from kinsim.recording.entities import (
     event_entity,
     to_rerun_quat,
 )
-from kinsim.scenario.events import EVENT_KINDS
+from kinsim.scenario.events import EVENT_KINDS, Event
 from kinsim.scenario.result import RunData
 from kinsim.version import __version__
 
@@ -90,39 +91,67 @@ def write_recording(
         RecordingError: The file cannot be written, or the viewer cannot be started.
     """
     path = Path(path)
-    try:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        # Same folder, so os.replace is atomic; mode 0o666 lets the umask decide, like open().
-        # The process id in the name lets a later run sweep what a killed one left.
-        tmp = path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}{TEMP_SUFFIX}"
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-    except OSError as exc:
-        raise RecordingError(f"{path}: cannot write the recording: {_reason(exc)}") from None
     blueprint = default_blueprint(baseline)
-    rec = rr.RecordingStream(APP_ID)
-    try:
-        rec.save(tmp, default_blueprint=blueprint)
-        _log_run(rec, data, baseline)
-        rec.flush()
-        rec.disconnect()
-        os.replace(tmp, path)
-    except (RuntimeError, OSError) as exc:
-        # Rerun's file writer stops on a full disk or a file-size limit and says so here.
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        free = _free_bytes(path.parent)
-        raise RecordingError(
-            f"{path}: cannot write the recording ({_reason(exc)}; {free / 1e6:.1f} MB free "
-            "there); the previous recording, if any, is unchanged"
-        ) from None
-    except BaseException:
-        # Ctrl-C, SIGTERM or any failure: leave no half-written file, keep the old one.
-        rec.disconnect()
-        tmp.unlink(missing_ok=True)
-        raise
+    out = RecordingFile(path, blueprint)
+    out.run(lambda rec: _log_run(rec, data, baseline))
     if spawn:
-        _stream_to_viewer(data, baseline, rec.get_recording_id(), blueprint)
+        _stream_to_viewer(data, baseline, out.recording_id, blueprint)
     return path
+
+
+class RecordingFile:
+    """A recording written to a temporary file beside its destination and moved into
+    place only when complete (``os.replace``): a failure, Ctrl-C or a killed process
+    leaves the previous recording, if any, as it was.
+
+    Raises:
+        RecordingError: The file cannot be created (on construction) or written.
+    """
+
+    def __init__(self, path: Path, blueprint: Any) -> None:
+        self.path = path
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            # Same folder, so os.replace is atomic; mode 0o666 lets the umask decide, like
+            # open(). The process id in the name lets a later run sweep what a killed one left.
+            self._tmp = path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}{TEMP_SUFFIX}"
+            os.close(os.open(self._tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        except OSError as exc:
+            raise RecordingError(f"{path}: cannot write the recording: {_reason(exc)}") from None
+        self.rec = rr.RecordingStream(APP_ID)
+        self.recording_id = self.rec.get_recording_id()
+        self._open = True
+        self.run(lambda rec: rec.save(self._tmp, default_blueprint=blueprint), finish=False)
+
+    def run(self, log: Callable[[Any], None], finish: bool = True) -> None:
+        """Log with ``log(rec)`` and, with ``finish``, complete the file; on any failure
+        remove the temporary file (a writer failure is one :class:`RecordingError`)."""
+        try:
+            log(self.rec)
+            if finish:
+                self.rec.flush()
+                self.rec.disconnect()
+                os.replace(self._tmp, self.path)
+                self._open = False
+        except (RuntimeError, OSError) as exc:
+            # Rerun's file writer stops on a full disk or a file-size limit and says so here.
+            self.abort()
+            free = _free_bytes(self.path.parent)
+            raise RecordingError(
+                f"{self.path}: cannot write the recording ({_reason(exc)}; "
+                f"{free / 1e6:.1f} MB free there); the previous recording, if any, is unchanged"
+            ) from None
+        except BaseException:
+            # Ctrl-C, SIGTERM or any failure: leave no half-written file, keep the old one.
+            self.abort()
+            raise
+
+    def abort(self) -> None:
+        """Stop writing and remove the temporary file (nothing replaces the destination)."""
+        if self._open:
+            self._open = False
+            self.rec.disconnect()
+            self._tmp.unlink(missing_ok=True)
 
 
 TEMP_SUFFIX = ".kinsim-tmp"
@@ -212,12 +241,24 @@ def _stream_to_viewer(data: RunData, baseline: bool, recording_id: str, blueprin
         live.disconnect()
 
 
-def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
-    """Log every entity of ``data``: static parts once, series as columns."""
-    keep = baseline_indices(len(data.time)) if baseline else slice(None)
-    time = data.time[keep]
-    index = [rr.TimeColumn(TIMELINE, duration=time)]
+_COLORS = {"target": (230, 60, 60), "tool_cmd": (60, 120, 230), "tool_sim": (60, 190, 90)}
+_MARKER_COLORS = {"branch_switch": (255, 165, 0), "unreachable": (220, 20, 60)}
 
+
+def log_header(
+    rec: Any,
+    data: RunData,
+    *,
+    baseline: bool,
+    samples: int,
+    paths: tuple[str, ...] = (),
+) -> None:
+    """What a recording states once, before its series: metadata, names, geometry, styles.
+
+    ``data`` gives the names, the geometry and the source (its arrays are not logged
+    here); ``samples`` is the number of samples of the run; ``paths`` the points that
+    will be logged (``target``, ``tool_cmd``, ``tool_sim``).
+    """
     meta = {
         "scenario": data.scenario,
         "robot": data.robot,
@@ -225,7 +266,7 @@ def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
         "joint_names": list(data.joint_names),
         "body_names": list(data.body_names),
         "baseline": baseline,
-        "samples": len(data.time),
+        "samples": samples,
     }
     rec.send_recording_name(data.scenario)
     rec.send_property(
@@ -241,53 +282,15 @@ def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
     rec.log(
         META_SCENARIO, rr.TextDocument(data.scenario_source, media_type="text/plain"), static=True
     )
-    rec.log(
-        META_SUMMARY,
-        rr.TextDocument(json.dumps(dict(data.summary)), media_type="text/plain"),
-        static=True,
-    )
-
-    for entity, q in ((Q_CMD, data.q_cmd), (Q_SIM, data.q_sim)):
+    for entity in (Q_CMD, Q_SIM):
         label = entity.rsplit("/", 1)[1]
         rec.log(
             entity, rr.SeriesLines(names=[f"{label} {j}" for j in data.joint_names]), static=True
         )
-        if q.shape[1]:
-            rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=q[keep]))
-    for name, series in data.errors.items():
-        rec.send_columns(
-            error_entity(name), indexes=index, columns=rr.Scalars.columns(scalars=series[keep])
-        )
-    rec.send_columns(
-        MANIPULABILITY, indexes=index, columns=rr.Scalars.columns(scalars=data.manipulability[keep])
-    )
-    for kind in EVENT_KINDS:
-        events = [e for e in data.events if e.kind == kind]
-        if events:
-            rec.send_columns(
-                event_entity(kind),
-                indexes=[rr.TimeColumn(TIMELINE, duration=[e.time for e in events])],
-                columns=rr.TextLog.columns(
-                    text=[e.text or kind for e in events], level=["WARN"] * len(events)
-                ),
-            )
-    if not baseline:
-        _log_world(rec, data, index)
-
-
-def _log_world(rec: Any, data: RunData, index: list[Any]) -> None:
-    """The 3D part: geometry, body poses over time, target and tool paths."""
+    if baseline:
+        return
     rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    quats = to_rerun_quat(matrix_to_quat(data.body_poses[..., :3, :3]))
-    for b, body in enumerate(data.body_names):
-        rec.send_columns(
-            body_entity(body),
-            indexes=index,
-            columns=rr.Transform3D.columns(
-                translation=np.ascontiguousarray(data.body_poses[:, b, :3, 3]),
-                quaternion=np.ascontiguousarray(quats[:, b]),
-            ),
-        )
+    for body in data.body_names:
         rec.log(body_entity(body), rr.TransformAxes3D(BODY_AXIS_LENGTH), static=True)
     for i, g in enumerate(data.geoms):
         parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
@@ -295,47 +298,148 @@ def _log_world(rec: Any, data: RunData, index: list[Any]) -> None:
         quat = rr.Quaternion(xyzw=to_rerun_quat(np.array(g.quat)))
         rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
         rec.log(entity, _shape(g), static=True)
-    _log_markers(rec, data)
-    paths = {"target": data.target_path, "tool_cmd": data.tool_cmd, "tool_sim": data.tool_sim}
-    colors = {"target": (230, 60, 60), "tool_cmd": (60, 120, 230), "tool_sim": (60, 190, 90)}
-    for name, xyz in paths.items():
-        if xyz is None:
-            continue
-        rec.log(f"{PATHS}/{name}", rr.LineStrips3D([xyz], colors=[colors[name]]), static=True)
+    for name in paths:
         rec.log(
             f"{WORLD}/{name}",
-            rr.Points3D.from_fields(colors=[colors[name]], radii=[0.01]),
+            rr.Points3D.from_fields(colors=[_COLORS[name]], radii=[0.01]),
             static=True,
         )
+
+
+def log_samples(
+    rec: Any,
+    time: FloatArray,
+    q_cmd: FloatArray | None = None,
+    q_sim: FloatArray | None = None,
+    manipulability: FloatArray | None = None,
+    body_names: tuple[str, ...] = (),
+    body_poses: FloatArray | None = None,
+    points: dict[str, FloatArray] | None = None,
+) -> None:
+    """Series at the samples ``time`` ``(k,)``, as columns: joints ``(k, n)``,
+    manipulability ``(k,)``, body poses ``(k, nb, 4, 4)`` and points ``(k, 3)`` by name
+    (each only when given)."""
+    if not len(time):
+        return
+    index = [rr.TimeColumn(TIMELINE, duration=time)]
+    for entity, q in ((Q_CMD, q_cmd), (Q_SIM, q_sim)):
+        if q is not None and q.shape[1]:
+            rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=q))
+    if manipulability is not None:
+        rec.send_columns(
+            MANIPULABILITY, indexes=index, columns=rr.Scalars.columns(scalars=manipulability)
+        )
+    if body_poses is not None:
+        quats = to_rerun_quat(matrix_to_quat(body_poses[..., :3, :3]))
+        for b, body in enumerate(body_names):
+            rec.send_columns(
+                body_entity(body),
+                indexes=index,
+                columns=rr.Transform3D.columns(
+                    translation=np.ascontiguousarray(body_poses[:, b, :3, 3]),
+                    quaternion=np.ascontiguousarray(quats[:, b]),
+                ),
+            )
+    for name, xyz in (points or {}).items():
         rec.send_columns(
             f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
         )
 
 
-def _log_markers(rec: Any, data: RunData) -> None:
-    """Static 3D markers where events happened: the target (unreachable) or the command."""
-    colors = {"branch_switch": (255, 165, 0), "unreachable": (220, 20, 60)}
-    for kind in EVENT_KINDS:
-        events = [e for e in data.events if e.kind == kind]
-        if not events or not len(data.time):
-            continue
-        # The sample at (or just after) each event time; no interpolation.
-        k = np.clip(np.searchsorted(data.time, [e.time for e in events]), 0, len(data.time) - 1)
-        where = (
-            data.target_path
-            if kind == "unreachable" and data.target_path is not None
-            else data.tool_cmd
+def log_errors(rec: Any, name: str, time: FloatArray, values: FloatArray) -> None:
+    """One error series (``errors/<name>``) at the samples ``time``."""
+    if len(time):
+        rec.send_columns(
+            error_entity(name),
+            indexes=[rr.TimeColumn(TIMELINE, duration=time)],
+            columns=rr.Scalars.columns(scalars=values),
         )
+
+
+def log_footer(rec: Any, summary: dict[str, Any], events: tuple[Event, ...]) -> None:
+    """What a recording states once its run is over: the summary and the events."""
+    rec.log(
+        META_SUMMARY, rr.TextDocument(json.dumps(summary), media_type="text/plain"), static=True
+    )
+    for kind in EVENT_KINDS:
+        of_kind = [e for e in events if e.kind == kind]
+        if of_kind:
+            rec.send_columns(
+                event_entity(kind),
+                indexes=[rr.TimeColumn(TIMELINE, duration=[e.time for e in of_kind])],
+                columns=rr.TextLog.columns(
+                    text=[e.text or kind for e in of_kind], level=["WARN"] * len(of_kind)
+                ),
+            )
+
+
+def log_overview(
+    rec: Any,
+    events: tuple[Event, ...],
+    markers: dict[str, FloatArray],
+    paths: dict[str, FloatArray],
+) -> None:
+    """The 3D overview of a finished run: a marker ``(n, 3)`` for each event of a kind
+    (in event order), and each whole path ``(k, 3)`` as one line strip."""
+    for kind, where in markers.items():
+        of_kind = [e for e in events if e.kind == kind]
         rec.log(
             f"{MARKERS}/{kind}",
             rr.Points3D(
-                where[k],
-                colors=[colors[kind]],
+                where,
+                colors=[_MARKER_COLORS[kind]],
                 radii=[0.015],
-                labels=[e.text or kind for e in events],
+                labels=[e.text or kind for e in of_kind],
             ),
             static=True,
         )
+    for name, xyz in paths.items():
+        rec.log(f"{PATHS}/{name}", rr.LineStrips3D([xyz], colors=[_COLORS[name]]), static=True)
+
+
+def point_paths(data: RunData) -> dict[str, FloatArray]:
+    """The point series of ``data`` by name: target (if any), tool_cmd, tool_sim."""
+    paths = {"target": data.target_path, "tool_cmd": data.tool_cmd, "tool_sim": data.tool_sim}
+    return {k: v for k, v in paths.items() if v is not None}
+
+
+def marker_index(time: FloatArray, events: tuple[Event, ...]) -> np.ndarray:
+    """The sample at (or just after) each event time; no interpolation."""
+    return np.clip(np.searchsorted(time, [e.time for e in events]), 0, max(len(time) - 1, 0))
+
+
+def marker_source(kind: str, has_target: bool) -> str:
+    """Where an event of ``kind`` is drawn: the target (unreachable), else the command."""
+    return "target" if kind == "unreachable" and has_target else "tool_cmd"
+
+
+def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
+    """Log every entity of ``data``: static parts once, series as columns."""
+    full = data.samples is None
+    keep = baseline_indices(len(data.time)) if baseline and full else slice(None)
+    samples = len(data.time) if full else int(data.samples or 0)
+    paths = () if baseline else tuple(point_paths(data))
+    log_header(rec, data, baseline=baseline, samples=samples, paths=paths)
+    time = data.time[keep]
+    log_samples(rec, time, data.q_cmd[keep], data.q_sim[keep], data.manipulability[keep])
+    for name, series in data.errors.items():
+        log_errors(rec, name, time, series[keep])
+    if not baseline:
+        _log_world(rec, data)
+    log_footer(rec, dict(data.summary), data.events)
+
+
+def _log_world(rec: Any, data: RunData) -> None:
+    """The 3D part: body poses over time, target and tool paths, event markers."""
+    points = point_paths(data)
+    log_samples(rec, data.time, body_names=data.body_names, body_poses=data.body_poses, points=points)
+    markers = {}
+    for kind in EVENT_KINDS:
+        events = tuple(e for e in data.events if e.kind == kind)
+        if events and len(data.time):
+            source = points[marker_source(kind, data.target_path is not None)]
+            markers[kind] = source[marker_index(data.time, events)]
+    log_overview(rec, data.events, markers, points)
 
 
 def _shape(g: Geom) -> Any:

@@ -48,6 +48,8 @@ class RunData:
         manipulability: ``(T,)`` manipulability measure.
         events: Branch switches and unreachable samples.
         summary: The reported figures (max errors, verdict, ...).
+        samples: The number of samples of the run when the arrays hold only some of them
+            (a baseline's); None when they hold every sample.
     """
 
     scenario: str
@@ -67,6 +69,7 @@ class RunData:
     manipulability: FloatArray
     events: tuple[Event, ...] = ()
     summary: Mapping[str, float | int | str] = field(default_factory=dict)
+    samples: int | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

@@ -22,8 +22,11 @@ from kinsim.scenario.trajectory import TimeScaling
 PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous")
 IK_POLICIES = ("continuous", "branch", "collision_free")
 EXPECTATIONS = ("pass", "unreachable")
-MAX_SAMPLES = 2_000_000
-"""A run has at most this many time samples (one physics step each): ~1 GB of poses."""
+MAX_SAMPLES = 20_000_000
+"""A run has at most this many time samples (one physics step each; 5.5 h at 1 kHz). A run
+is taken in pieces, so its memory does not grow with them; its time does."""
+RECORD_ERRORS = ("max", "full")
+"""``record.errors``: the largest value of each recorded interval, or every step."""
 
 
 @dataclass(frozen=True)
@@ -74,6 +77,26 @@ class Tolerances:
 
 
 @dataclass(frozen=True)
+class RecordSettings:
+    """What a run's recording keeps (the ``[record]`` table).
+
+    Body poses, tool and target points and joint series are recorded at ``rate`` (every
+    ``stride`` steps, and the last one); errors either at every step (``"full"``) or, for
+    each interval between two recorded samples, at the step where each error is largest
+    (``"max"``): decimation never hides a worst case.
+    """
+
+    rate: float = 50.0
+    """[Hz] sampling rate of poses, points and joints (at or above the step rate: every step)."""
+    errors: str = "max"
+    """``"max"`` or ``"full"``."""
+
+    def stride(self, timestep: float) -> int:
+        """Steps between two recorded samples at ``timestep`` [s]."""
+        return max(1, round(1.0 / (self.rate * timestep)))
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A validated scenario, SI units throughout."""
 
@@ -96,6 +119,7 @@ class Scenario:
     """Physics settings (the mechanism's defaults where the file gives none)."""
     tolerances: Tolerances = field(default_factory=Tolerances)
     obstacles: tuple[Obstacle, ...] = ()
+    record: RecordSettings = field(default_factory=RecordSettings)
     plant: Mechanism | None = field(default=None, repr=False, compare=False)
     """The mechanism MuJoCo simulates when it is not the one IK plans for (a robot with
     a perturbed DH table, in a tolerance study); None: the same."""

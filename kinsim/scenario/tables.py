@@ -25,6 +25,7 @@ from kinsim.model.bounds import (
     MAX_OBSTACLES,
     MAX_POSITION_TOLERANCE,
     MIN_JUDGED_SAMPLES,
+    RECORD_RATE,
     TIMESTEP,
 )
 from kinsim.model.catalog import builtin_linkage_names, builtin_models, builtin_robot_names
@@ -43,13 +44,15 @@ from kinsim.scenario.spec import (
     EXPECTATIONS,
     IK_POLICIES,
     MAX_SAMPLES,
+    RECORD_ERRORS,
     PathSpec,
+    RecordSettings,
     Scenario,
     Tolerances,
 )
 
 _TOP_REQ = ("robot", "angle_unit", "length_unit", "path")
-_TOP_OPT = ("name", "description", "expect", "ik", "sim", "tolerances", "obstacles")
+_TOP_OPT = ("name", "description", "expect", "ik", "sim", "tolerances", "obstacles", "record")
 _SIM_RANGES = {"timestep": TIMESTEP, "bandwidth": BANDWIDTH, "dampratio": DAMPRATIO}
 
 
@@ -71,6 +74,7 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
     obstacles = parse_obstacles(ctx, data["obstacles"]) if "obstacles" in data else ()
     if policy == "collision_free" and not obstacles:
         raise f.fail("ik.policy", "collision_free needs at least one [[obstacles]] entry")
+    record = parse_record(ctx, f.table(data.get("record", {}), "record"))
     return Scenario(
         name=name,
         path=path,
@@ -86,7 +90,20 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
         sim=sim,
         tolerances=tolerances,
         obstacles=obstacles,
+        record=record,
     )
+
+
+def parse_record(ctx: Context, table: dict[str, Any]) -> RecordSettings:
+    """``[record]``: what the run's recording keeps."""
+    f = ctx.f
+    f.keys(table, "record", (), ("rate", "errors"))
+    out: dict[str, Any] = {}
+    if "rate" in table:
+        out["rate"] = f.number(table["rate"], "record.rate", positive=True, within=RECORD_RATE)
+    if "errors" in table:
+        out["errors"] = f.string(table["errors"], "record.errors", RECORD_ERRORS)
+    return RecordSettings(**out)
 
 
 def _check_judged(

@@ -15,7 +15,7 @@ import pytest
 
 from kinsim.cli import main
 from kinsim.errors import SimulationError
-from kinsim.physics.harness import Simulation
+from kinsim.physics.rollout import Stepper
 from kinsim.recording.read import read_recording
 from kinsim.recording.write import TEMP_SUFFIX, sweep_stale
 
@@ -137,10 +137,10 @@ def test_a_diverging_simulation_fails_the_run_in_one_line(
     before = _earlier(logs, "puma_circle")
     capsys.readouterr()
 
-    def diverge(self: Simulation, *args: object, **kwargs: object) -> None:
+    def diverge(self: Stepper, *args: object, **kwargs: object) -> None:
         raise SimulationError("diverged", 1.234, "joint2", "mjWARN_BADQACC")
 
-    monkeypatch.setattr(Simulation, "run", diverge)
+    monkeypatch.setattr(Stepper, "advance", diverge)
     scenario = REPO / "scenarios" / "puma_circle.toml"
     assert main(["run", str(scenario), "--logs", str(logs)]) == 1
     out, err = capsys.readouterr()

@@ -52,7 +52,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "unknown_top_key": (
         "speed",
         "unknown key; expected one of angle_unit, description, expect, ik, length_unit, name, "
-        "obstacles, path, robot, sim, tolerances",
+        "obstacles, path, record, robot, sim, tolerances",
     ),
     "unknown_robot": (
         "robot",
@@ -90,7 +90,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "duration_nan": ("path.duration", "expected a finite number, got nan"),
     "duration_too_long": (
         "path.duration",
-        "expected at most 2,000,000 samples of 0.001 s (2000 s), got 5000 s",
+        "expected at most 20,000,000 samples of 0.001 s (20000 s), got 50000 s",
     ),
     "duration_string": ("path.duration", "expected a number, got a string"),
     "radius_string": ("path.radius", "expected a number, got a string"),

@@ -85,15 +85,20 @@ def test_recording_holds_what_was_reported(runs: dict[str, ScenarioResult], name
     # The maxima the runner reported are the maxima of the recorded series.
     assert float(np.max(rec["errors/consistency"].values)) == r.max_consistency
     data: RunData = r.data
-    settled = data.time >= load_scenario(ROOT / "scenarios" / f"{name}.toml").tolerances.settle
-    tracking = rec["errors/tracking"].values
-    assert float(np.max(tracking)) >= r.max_tracking
-    if not r.events:
-        assert float(np.max(tracking[settled])) == r.max_tracking
+    sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
+    stride = sc.record.stride(sc.sim.timestep)
+    tracking = rec["errors/tracking"]
+    assert float(np.max(tracking.values)) >= r.max_tracking
+    if not r.events and round(sc.tolerances.settle / sc.sim.timestep) % stride == 0:
+        # Each recorded interval keeps its largest error: the judged maximum is recorded.
+        settled = tracking.time >= sc.tolerances.settle - 1e-9
+        assert float(np.max(tracking.values[settled])) == r.max_tracking
     if not math.isnan(r.max_task):
         assert "errors/task" in rec
-    assert len(rec["joints/q_sim"].time) == r.steps
-    np.testing.assert_array_equal(rec["joints/q_cmd"].values, data.q_cmd)
+    # Poses and joints every `stride` steps, and the last step.
+    kept = np.unique(np.r_[np.arange(0, r.steps, stride), r.steps - 1])
+    assert len(rec["joints/q_sim"].time) == len(kept)
+    np.testing.assert_array_equal(rec["joints/q_cmd"].values, data.q_cmd[kept])
 
 
 def test_puma_circle_tracks_within_a_millimetre_with_gravity(

@@ -1,0 +1,334 @@
+"""Recording a run as it streams: each piece is decimated and written as it comes
+(:class:`RecordingSink`), so that neither memory nor the file grows with every step.
+
+What is kept follows the scenario's ``[record]`` table
+(:class:`~kinsim.scenario.spec.RecordSettings`): poses, points, joints and
+manipulability every ``stride`` steps (and the last step); errors at every step, or, per
+interval of ``stride`` steps, at the step where each is largest. NaN ranks above every
+number there (a failure is never hidden), except in the task series, where NaN marks a
+sample without a target. The entities are those of :mod:`.entities`, written by the
+functions of :mod:`.write`; :class:`BaselineTap` keeps a baseline's samples of a run.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import rerun as rr
+
+from kinsim.errors import RecordingError
+from kinsim.model.transforms import FloatArray
+from kinsim.recording.entities import APP_ID, baseline_indices
+from kinsim.recording.write import (
+    RecordingFile,
+    default_blueprint,
+    log_errors,
+    log_footer,
+    log_header,
+    log_overview,
+    log_samples,
+    marker_source,
+    viewer_executable,
+)
+from kinsim.scenario.events import Event
+from kinsim.scenario.result import RunData, ScenarioResult
+from kinsim.scenario.spec import RecordSettings
+from kinsim.scenario.stream import RunChunk, RunHeader
+
+MAX_PATH_POINTS = 100_000
+"""Most points of each whole-path line strip (a coarser stride beyond it)."""
+
+
+def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
+    """Local indices of the recorded samples among samples ``start .. start + n - 1`` of a
+    run of ``total``: every ``stride``-th sample of the run and its last one."""
+    g = np.arange(start, start + n)
+    return np.flatnonzero((g % stride == 0) | (g == total - 1))
+
+
+class WindowMax:
+    """The largest value of each interval of ``stride`` samples of a series, taken piece
+    by piece: ``(time, value)`` of the first sample where it is reached."""
+
+    def __init__(self, stride: int, total: int, nan_is_worst: bool) -> None:
+        self.stride, self.total = stride, total
+        self._nan = math.inf if nan_is_worst else -math.inf
+        self._open: tuple[int, float, float, float] | None = None  # window, key, time, value
+
+    def add(self, start: int, time: FloatArray, values: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The intervals these samples complete: their times and values."""
+        n = len(values)
+        if not n:
+            return np.zeros(0), np.zeros(0)
+        key = np.where(np.isnan(values), self._nan, values)
+        window = (start + np.arange(n)) // self.stride
+        starts = np.r_[0, np.flatnonzero(np.diff(window)) + 1]
+        best = np.maximum.reduceat(key, starts)
+        lengths = np.diff(np.r_[starts, n])
+        hit = key == np.repeat(best, lengths)
+        first = np.minimum.reduceat(np.where(hit, np.arange(n), n), starts)
+        w_ids, keys = window[starts], best
+        times, vals = time[first].astype(float), values[first].astype(float)
+        if self._open is not None and self._open[0] == w_ids[0] and not keys[0] > self._open[1]:
+            # The interval began in an earlier piece, whose best is not beaten (ties: first).
+            times[0], vals[0], keys[0] = self._open[2], self._open[3], self._open[1]
+        last_w = int(w_ids[-1])
+        complete = start + n >= min((last_w + 1) * self.stride, self.total)
+        if complete:
+            self._open = None
+            return times, vals
+        self._open = (last_w, float(keys[-1]), float(times[-1]), float(vals[-1]))
+        return times[:-1], vals[:-1]
+
+
+def _empty(header: RunHeader) -> RunData:
+    """A run with no samples, carrying the header's names, geometry and source."""
+    n, nb = len(header.joint_names), len(header.body_names)
+    sc = header.scenario
+    return RunData(
+        scenario=sc.name,
+        robot=header.mechanism.name,
+        scenario_source=sc.source,
+        time=np.zeros(0),
+        joint_names=header.joint_names,
+        q_cmd=np.zeros((0, n)),
+        q_sim=np.zeros((0, n)),
+        body_names=header.body_names,
+        body_poses=np.zeros((0, nb, 4, 4)),
+        geoms=header.geoms,
+        target_path=np.zeros((0, 3)) if header.has_target else None,
+        tool_cmd=np.zeros((0, 3)),
+        tool_sim=np.zeros((0, 3)),
+        errors={},
+        manipulability=np.zeros(0),
+    )
+
+
+class RecordingSink:
+    """Writes a streamed run to ``path`` atomically (see :class:`~.write.RecordingFile`).
+
+    Args:
+        path: Destination, e.g. ``logs/<scenario>.rrd``.
+        settings: What to keep; the scenario's ``[record]`` table when None.
+        spawn: Stream the same recording to a newly spawned Rerun viewer too.
+
+    Attributes:
+        seconds: Wall time spent recording [s].
+        written: The path, once the run ended and the file is in place.
+    """
+
+    def __init__(
+        self, path: Path, settings: RecordSettings | None = None, spawn: bool = False
+    ) -> None:
+        self.path, self.settings, self.spawn = Path(path), settings, spawn
+        self.seconds = 0.0
+        self.written: Path | None = None
+        self._file: RecordingFile | None = None
+        self._live: Any = None
+
+    # -- the Sink protocol (kinsim.scenario.stream) ----------------------------------------
+
+    def begin(self, header: RunHeader) -> None:
+        t0 = _time.perf_counter()
+        settings = self.settings or header.scenario.record
+        n_t = header.steps
+        self._header = header
+        self._stride = settings.stride(header.timestep)
+        self._path_stride = max(self._stride, math.ceil(n_t / MAX_PATH_POINTS))
+        self._full_errors = settings.errors == "full"
+        self._windows: dict[str, WindowMax] = {}
+        self._paths: dict[str, list[FloatArray]] = {}
+        self._pending: list[Event] = []
+        self._seen = 0
+        self._markers: dict[str, list[FloatArray]] = {}
+        self._last: dict[str, FloatArray] = {}
+        names = ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
+        blueprint = default_blueprint()
+        self._file = RecordingFile(self.path, blueprint)
+        if self.spawn:
+            self._live = rr.RecordingStream(APP_ID, recording_id=self._file.recording_id)
+            try:
+                rr.spawn(
+                    executable_path=viewer_executable(),
+                    default_blueprint=blueprint,
+                    recording=self._live,
+                )
+            except (RuntimeError, OSError) as exc:
+                self.abort()
+                raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
+        empty = _empty(header)
+        self._log(lambda rec: log_header(rec, empty, baseline=False, samples=n_t, paths=names))
+        self.seconds += _time.perf_counter() - t0
+
+    def add(self, chunk: RunChunk) -> None:
+        t0 = _time.perf_counter()
+        h, n = self._header, len(chunk.time)
+        keep = recorded(chunk.start, n, self._stride, h.steps)
+        points = {"tool_cmd": chunk.tool_cmd, "tool_sim": chunk.tool_sim}
+        if chunk.target_path is not None:
+            points = {"target": chunk.target_path, **points}
+        picked = {k: v[keep] for k, v in points.items()}
+        manip = chunk.singularity(keep)
+        series = {"errors": self._errors(chunk)}
+
+        def log(rec: Any) -> None:
+            log_samples(
+                rec,
+                chunk.time[keep],
+                chunk.q_cmd[keep],
+                chunk.q_sim[keep],
+                manip,
+                h.body_names,
+                chunk.body_poses[keep],
+                picked,
+            )
+            for name, (t, v) in series["errors"].items():
+                log_errors(rec, name, t, v)
+
+        self._log(log)
+        on_path = recorded(chunk.start, n, self._path_stride, h.steps)
+        for name, xyz in points.items():
+            self._paths.setdefault(name, []).append(np.array(xyz[on_path]))
+            self._last[name] = xyz[-1]
+        self._place_markers(chunk, points)
+        self.seconds += _time.perf_counter() - t0
+
+    def end(self, result: ScenarioResult) -> None:
+        t0 = _time.perf_counter()
+        errors = {}
+        for name, window in self._windows.items():
+            if window._open is not None:
+                _, _, t, v = window._open
+                errors[name] = (np.array([t]), np.array([v]))
+        for e in self._pending:  # events after the last sample: drawn at it
+            self._markers.setdefault(e.kind, []).append(self._where(e.kind, self._last))
+        markers = {k: np.asarray(v) for k, v in self._markers.items()}
+        paths = {k: np.concatenate(v) for k, v in self._paths.items()}
+        summary = result.record()
+
+        def log(rec: Any) -> None:
+            for name, (t, v) in errors.items():
+                log_errors(rec, name, t, v)
+            log_overview(rec, result.events, markers, paths)
+            log_footer(rec, summary, result.events)
+
+        self._log(log)
+        assert self._file is not None
+        self._file.run(lambda rec: None)
+        if self._live is not None:
+            self._live.flush(timeout_sec=10.0)
+            self._live.disconnect()
+        self.written = self.path
+        self.seconds += _time.perf_counter() - t0
+
+    def abort(self) -> None:
+        if self._file is not None:
+            self._file.abort()
+        if self._live is not None:
+            self._live.disconnect()
+            self._live = None
+
+    # -------------------------------------------------------------------------------------
+
+    def _log(self, log: Any) -> None:
+        assert self._file is not None
+        self._file.run(log, finish=False)
+        if self._live is not None:
+            try:
+                log(self._live)
+            except (RuntimeError, OSError) as exc:
+                self.abort()
+                raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
+
+    def _errors(self, chunk: RunChunk) -> dict[str, tuple[FloatArray, FloatArray]]:
+        if self._full_errors:
+            return {k: (chunk.time, v) for k, v in chunk.errors.items()}
+        out = {}
+        for name, values in chunk.errors.items():
+            window = self._windows.get(name)
+            if window is None:
+                window = WindowMax(self._stride, self._header.steps, nan_is_worst=name != "task")
+                self._windows[name] = window
+            out[name] = window.add(chunk.start, chunk.time, values)
+        return out
+
+    def _where(self, kind: str, points: dict[str, FloatArray]) -> FloatArray:
+        return points[marker_source(kind, self._header.has_target)]
+
+    def _place_markers(self, chunk: RunChunk, points: dict[str, FloatArray]) -> None:
+        """Each event at the sample at (or just after) its time, once that sample came."""
+        self._pending += chunk.events[self._seen :]
+        self._seen = len(chunk.events)
+        t_last = chunk.time[-1]
+        keep: list[Event] = []
+        for e in self._pending:
+            if e.time <= t_last:
+                k = int(np.searchsorted(chunk.time, e.time))
+                self._markers.setdefault(e.kind, []).append(self._where(e.kind, points)[k])
+            else:
+                keep.append(e)
+        self._pending = keep
+
+
+class BaselineTap:
+    """Keeps the samples of a streamed run that a baseline holds
+    (:func:`~kinsim.recording.entities.baseline_indices`), as :class:`RunData` with
+    ``samples`` set: :attr:`data`, once the run ended."""
+
+    def __init__(self) -> None:
+        self.data: RunData | None = None
+
+    def begin(self, header: RunHeader) -> None:
+        self._header = header
+        self._keep = baseline_indices(header.steps)
+        self._parts: list[dict[str, Any]] = []
+
+    def add(self, chunk: RunChunk) -> None:
+        lo = np.searchsorted(self._keep, chunk.start)
+        hi = np.searchsorted(self._keep, chunk.start + len(chunk.time))
+        k = self._keep[lo:hi] - chunk.start
+        part: dict[str, Any] = {
+            name: getattr(chunk, name)[k]
+            for name in ("time", "q_cmd", "q_sim", "body_poses", "tool_cmd", "tool_sim")
+        }
+        if chunk.target_path is not None:
+            part["target_path"] = chunk.target_path[k]
+        part["errors"] = {n: v[k] for n, v in chunk.errors.items()}
+        part["manipulability"] = chunk.singularity(k)
+        self._parts.append(part)
+
+    def end(self, result: ScenarioResult) -> None:
+        parts, h = self._parts, self._header
+
+        def cat(name: str) -> Any:
+            return np.concatenate([p[name] for p in parts])
+
+        base = _empty(h)
+        self.data = RunData(
+            **{
+                **{f: getattr(base, f) for f in ("scenario", "robot", "scenario_source")},
+                "time": cat("time"),
+                "joint_names": h.joint_names,
+                "q_cmd": cat("q_cmd"),
+                "q_sim": cat("q_sim"),
+                "body_names": h.body_names,
+                "body_poses": cat("body_poses"),
+                "geoms": h.geoms,
+                "target_path": cat("target_path") if h.has_target else None,
+                "tool_cmd": cat("tool_cmd"),
+                "tool_sim": cat("tool_sim"),
+                "errors": {n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]},
+                "manipulability": cat("manipulability"),
+                "events": result.events,
+                "summary": result.record(),
+                "samples": h.steps,
+            }
+        )
+        self._parts = []
+
+    def abort(self) -> None:
+        self._parts = []
