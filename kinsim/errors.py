@@ -136,3 +136,8 @@ class BuildCheckError(KinsimError):
 
 class RecordingError(KinsimError):
     """A recording cannot be written, read or shown (missing file, not an .rrd, no viewer)."""
+
+
+class RemoteError(KinsimError):
+    """A run in a worker process (a parallel ``kinsim run``, a sweep) stopped on one of
+    the errors above; the message is that error's (which may not cross processes)."""

@@ -11,7 +11,7 @@ import argparse
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED
+from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_JOBS, MAX_SEED
 from kinsim.version import __version__
 
 
@@ -120,6 +120,12 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
     )
+    jobs_arg(p, "scenarios run at once, one process each (default: one per core)")
+
+
+def jobs_arg(p: argparse.ArgumentParser, what: str) -> None:
+    """The ``-j/--jobs N`` option."""
+    p.add_argument("-j", "--jobs", type=int_in(1, MAX_JOBS), default=None, metavar="N", help=what)
 
 
 def add_view(p: argparse.ArgumentParser) -> None:

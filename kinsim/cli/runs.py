@@ -10,11 +10,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from tqdm import tqdm
-
+from kinsim.cli.progress import RunProgress
 from kinsim.errors import UsageError
+from kinsim.jobs.parallel import default_jobs, run_all
 from kinsim.jobs.preflight import prepare
-from kinsim.jobs.run import baseline_differences, run_scenario, update_baseline
+from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model.fields import probe
 from kinsim.recording.read import read_recording
 from kinsim.recording.write import sweep_stale, viewer_executable
@@ -38,18 +38,27 @@ def cmd_run(args: argparse.Namespace) -> int:
     if logs is not None:
         sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
-    results = []
+    keep = "baseline" if args.baseline or args.update_baseline else "none"
+    jobs = args.jobs or default_jobs(sum(p.steps for p in prepared), len(prepared))
     problems: list[str] = []
-    bar = tqdm(prepared, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
-    for item in bar:
-        bar.set_postfix_str(item.scenario.name)
-        res = run_scenario(item.scenario, logs, spawn=args.spawn, sim=item.sim)
-        results.append(res)
-        if args.update_baseline and res.data is not None:
-            update_baseline(res, base_dir)
-        elif args.baseline:
-            problems.extend(str(d) for d in baseline_differences(res, base_dir))
-    bar.close()
+    with RunProgress(prepared) as bar:
+
+        def finished(res: ScenarioResult) -> None:
+            bar.finished(res)
+            if args.update_baseline and res.data is not None:
+                update_baseline(res, base_dir)
+            elif args.baseline:
+                problems.extend(str(d) for d in baseline_differences(res, base_dir))
+
+        results = run_all(
+            prepared,
+            logs,
+            jobs=jobs,
+            keep=keep,
+            spawn=args.spawn,
+            report=bar.report,
+            done=finished,
+        )
     if args.json:
         out: dict[str, Any] = {"results": [r.as_dict() for r in results]}
         if args.baseline:

@@ -34,6 +34,11 @@ class Prepared:
     scenario: Scenario
     sim: Simulation
 
+    @property
+    def steps(self) -> int:
+        """Samples of the run (one physics step each)."""
+        return round(self.scenario.motion.duration / self.scenario.sim.timestep) + 1
+
 
 def run_bytes(sim: Simulation, steps: int) -> float:
     """A generous estimate of the memory [bytes] one run holds at its peak.

@@ -114,6 +114,19 @@ class RunData:
                 )
 
 
+    def __getstate__(self) -> dict[str, Any]:
+        # Read-only mappings do not pickle: a run crosses processes (parallel runs) as dicts.
+        state = dict(self.__dict__)
+        state["errors"], state["summary"] = dict(self.errors), dict(self.summary)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            object.__setattr__(self, key, value)
+        object.__setattr__(self, "errors", MappingProxyType(dict(state["errors"])))
+        object.__setattr__(self, "summary", MappingProxyType(dict(state["summary"])))
+
+
 def _check(argument: str, expected: str, arr: FloatArray, shape: tuple[int, ...]) -> None:
     if arr.shape != shape:
         raise ShapeError(argument, expected, arr.shape)

@@ -35,7 +35,7 @@ from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.verdict import Tally, Verdict
 
-CHUNK_STEPS = 8192
+CHUNK_STEPS = 2048
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
 HALO = 2
 """Samples of commands beyond each end of a piece that its feed-forward needs."""

@@ -1,0 +1,204 @@
+"""Many runs on every core: a pool of worker processes, each running whole scenarios.
+
+:func:`run_all` runs prepared scenarios one after another in this process (``jobs=1``),
+or on a pool of ``jobs`` processes (``spawn``ed: MuJoCo's and numba's threads do not
+survive a ``fork``). A worker reloads its scenario from its file (the parent checked
+it already), runs it exactly as a serial run would, writes its recording, and sends its
+progress to the parent piece by piece; the results come back in the order given, the
+same figures and verdicts as a serial run. Each worker's numba runs one thread
+(``NUMBA_NUM_THREADS=1``): the processes share the cores instead.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import queue
+import signal
+import threading
+from collections.abc import Callable, Sequence
+from concurrent.futures import Future, ProcessPoolExecutor
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any
+
+from kinsim.errors import KinsimError, RemoteError
+
+if TYPE_CHECKING:  # a worker imports this module before it may load numba
+    from kinsim.jobs.preflight import Prepared
+    from kinsim.scenario.result import ScenarioResult
+
+Report = Callable[[str, int, int], None]
+"""Progress of one run: its name, the samples done, the samples of the run."""
+
+_QUEUE: Any = None  # the worker's end of the progress queue
+
+
+def cores() -> int:
+    """Cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+AUTO_PARALLEL_STEPS = 400_000
+"""Steps of all runs together above which ``kinsim run`` uses every core by default: a
+worker process takes 2-3 s to start (MuJoCo, Rerun, the compiled IK), which shorter
+batches would not win back."""
+
+
+def default_jobs(steps: int, runs: int) -> int:
+    """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given."""
+    return min(cores(), runs) if steps >= AUTO_PARALLEL_STEPS else 1
+
+
+@dataclass(frozen=True)
+class Task:
+    """One run for a worker: the scenario's file and how to run it."""
+
+    path: str
+    name: str
+    logs: str | None
+    keep: str
+
+
+class WorkerStop(BaseException):
+    """SIGTERM reached a worker: unwind, so that its recording leaves no temp file."""
+
+
+def _on_term(_signum: int, _frame: FrameType | None) -> None:
+    raise WorkerStop
+
+
+def init_worker(progress: Any) -> None:
+    """A new worker: one numba thread, quiet libraries, progress sent to ``progress``."""
+    global _QUEUE
+    os.environ["NUMBA_NUM_THREADS"] = "1"
+    os.environ.setdefault("RUST_LOG", "off")
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    signal.signal(signal.SIGTERM, _on_term)
+    _QUEUE = progress
+
+
+def run_task(task: Task) -> ScenarioResult:
+    """Run one task in a worker (see the module docstring)."""
+    import logging
+    import warnings
+
+    import numpy as np
+
+    from kinsim.jobs.run import run_scenario
+    from kinsim.scenario.load import load_scenario
+
+    logging.getLogger("absl").setLevel(logging.CRITICAL)
+    try:
+        scenario = load_scenario(task.path)
+    except KinsimError as exc:
+        raise RemoteError(str(exc)) from None
+
+    def report(done: int, total: int) -> None:
+        if _QUEUE is not None:
+            _QUEUE.put((task.name, done, total))
+
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            logs = None if task.logs is None else Path(task.logs)
+            return run_scenario(scenario, logs, keep=task.keep, progress=report)
+    except KinsimError as exc:
+        # Errors with fields do not unpickle; the message is what the user sees.
+        raise RemoteError(str(exc)) from None
+
+
+def run_all(
+    prepared: Sequence[Prepared],
+    logs: Path | None,
+    *,
+    jobs: int,
+    keep: str = "none",
+    spawn: bool = False,
+    report: Report | None = None,
+    done: Callable[[ScenarioResult], None] | None = None,
+) -> list[ScenarioResult]:
+    """Run every prepared scenario; results in the order given.
+
+    Args:
+        prepared: Checked scenarios (:func:`kinsim.jobs.preflight.prepare`).
+        logs: Folder of the recordings, or None.
+        jobs: Processes to run on; 1 runs here, one scenario after the other.
+        keep: What each result keeps of its arrays (see :func:`kinsim.jobs.run.run_scenario`).
+        spawn: Stream each recording to a live viewer too (runs here, one at a time).
+        report: Progress of the runs, piece by piece.
+        done: Called with each result as it finishes (in the order given).
+    """
+    from kinsim.jobs.run import run_scenario
+
+    if jobs <= 1 or len(prepared) <= 1 or spawn:
+        out = []
+        for item in prepared:
+            name = item.scenario.name
+
+            def each(d: int, t: int, name: str = name) -> None:
+                if report is not None:
+                    report(name, d, t)
+
+            res = run_scenario(item.scenario, logs, spawn=spawn, sim=item.sim, keep=keep, progress=each)
+            out.append(res)
+            if done is not None:
+                done(res)
+        return out
+    return _pool(prepared, logs, min(jobs, len(prepared)), keep, report, done)
+
+
+def _pool(
+    prepared: Sequence[Prepared],
+    logs: Path | None,
+    jobs: int,
+    keep: str,
+    report: Report | None,
+    done: Callable[[ScenarioResult], None] | None,
+) -> list[ScenarioResult]:
+    ctx = mp.get_context("spawn")
+    progress = ctx.SimpleQueue()
+    stop = threading.Event()
+
+    def relay() -> None:
+        while not stop.is_set() or not progress.empty():
+            try:
+                msg = progress.get() if not progress.empty() else None
+            except (EOFError, OSError, queue.Empty):
+                return
+            if msg is None:
+                stop.wait(0.05)
+            elif report is not None:
+                report(*msg)
+
+    listener = threading.Thread(target=relay, daemon=True)
+    listener.start()
+    tasks = [
+        Task(str(p.scenario.path), p.scenario.name, None if logs is None else str(logs), keep)
+        for p in prepared
+    ]
+    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=init_worker, initargs=(progress,))
+    try:
+        futures: list[Future[ScenarioResult]] = [pool.submit(run_task, t) for t in tasks]
+        results = []
+        for f in futures:
+            results.append(f.result())
+            if done is not None:
+                done(results[-1])
+        pool.shutdown()
+        return results
+    except BaseException:
+        # Ctrl-C reaches the workers too; SIGTERM only this process: pass it on, so that
+        # each worker removes its half-written recording.
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            if proc.is_alive():
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+    finally:
+        stop.set()
+        listener.join(timeout=1.0)
