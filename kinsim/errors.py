@@ -41,6 +41,10 @@ class ScenarioError(FileFieldError):
     """A scenario file (TOML) is malformed or inconsistent."""
 
 
+class SweepError(FileFieldError):
+    """A sweep file (TOML) is malformed, or one of its variants is not a valid scenario."""
+
+
 class ParameterError(KinsimError, ValueError):
     """An argument or field of a kinsim object is out of range or of the wrong kind.
 

@@ -52,6 +52,10 @@ MAX_CHECK_SAMPLES = 10_000_000
 """Most random samples of ``kinsim check`` (run in blocks, so memory stays bounded)."""
 MAX_SEED = 2**32 - 1
 """Largest random seed."""
+MAX_VARIANTS = 100_000
+"""Most variants of a sweep (grid combinations or random samples)."""
+MAX_PARAMETERS = 16
+"""Most parameters a sweep varies."""
 MAX_JOBS = 256
 """Most worker processes of ``kinsim run -j`` and ``kinsim sweep -j``."""
 

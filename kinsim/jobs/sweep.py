@@ -1,0 +1,387 @@
+"""``kinsim sweep``: every variant of a sweep file run, one row each, resumable.
+
+The variants (:mod:`.sweep_file`) run in batches on a local pool of worker processes
+(spawned, one numba thread each), or on a Ray cluster (``ray_address``; Ray is an
+optional dependency, ``pip install 'kinsim[ray]'``). Each finished variant is appended
+to ``<out>/variants.csv`` at once, in one write, and flushed to disk: a sweep that is
+killed keeps every row it finished, and the next run with the same sweep file skips
+those and runs the rest (a row half-written by the kill is dropped and its variant run
+again), so that no variant is lost and none is counted twice. ``manifest.json`` records
+what the rows depend on (the sweep file, its scenario, kinsim's version): results of a
+different sweep are never mixed in. When every variant is done the sweep writes
+``variants.parquet`` (the same rows, typed), ``summary.json`` and ``sweep.rrd`` (metrics
+against parameters, :mod:`kinsim.recording.sweep`).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import multiprocessing as mp
+import os
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from kinsim.errors import KinsimError, RemoteError, UsageError
+from kinsim.jobs.parallel import cores, init_worker
+from kinsim.jobs.sweep_file import Sweep, Value, variant
+
+METRICS = (
+    "verdict",
+    "ok",
+    "steps",
+    "max_consistency",
+    "max_tracking",
+    "rms_tracking",
+    "max_tracking_rot",
+    "rms_tracking_rot",
+    "max_task",
+    "ik_failures",
+    "branch_switches",
+    "wall_time",
+    "reasons",
+)
+"""The figures of each variant's row (SI units: m, rad, s), after its parameters."""
+INTEGERS = ("steps", "ik_failures", "branch_switches")
+JOURNAL = "variants.csv"
+Row = dict[str, Any]
+
+
+@dataclass(frozen=True)
+class SweepRun:
+    """What a sweep did: every row (by variant), and how many ran now or were resumed."""
+
+    sweep: Sweep
+    out: Path
+    rows: list[Row]
+    ran: int
+    resumed: int
+    seconds: float
+
+
+# -- in a worker ------------------------------------------------------------------------
+
+_SIMS: dict[Any, Any] = {}
+
+
+def run_batch(sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str) -> list[Row]:
+    """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
+    import logging
+    import time
+    import warnings
+
+    import numpy as np
+
+    from kinsim.physics.harness import Simulation
+    from kinsim.recording.stream import RecordingSink
+    from kinsim.scenario.stream import stream_run
+
+    logging.getLogger("absl").setLevel(logging.CRITICAL)
+    rows = []
+    for index, values in items:
+        start = time.perf_counter()
+        row: Row = {"variant": index, **values}
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                sc = variant(sweep, values)
+                sc = replace(sc, name=f"{sweep.name}_{index:05d}")
+                # Variants that differ only in their path share a compiled model.
+                plant = getattr(sc.simulated, "table", sc.simulated.name)
+                key = (plant, sc.sim, sc.obstacles)
+                sim = _SIMS.get(key)
+                if sim is None:
+                    if len(_SIMS) >= 8:
+                        _SIMS.clear()
+                    sim = _SIMS[key] = Simulation(sc.simulated, sc.sim, sc.obstacles)
+                sinks = [RecordingSink(Path(record) / f"{sc.name}.rrd")] if record else []
+                res = stream_run(sc, sim, sinks)
+            figures = res.record()
+            row.update({k: figures[k] for k in METRICS if k in figures})
+            row.update(ok=res.ok, wall_time=time.perf_counter() - start)
+            row["reasons"] = " | ".join(res.reasons)
+        except KinsimError as exc:
+            # A combination of values that no single value showed to be invalid.
+            row.update(_invalid(str(exc)), wall_time=time.perf_counter() - start)
+        rows.append(row)
+    return rows
+
+
+def _invalid(reason: str) -> Row:
+    nan = math.nan
+    return {
+        "verdict": "invalid",
+        "ok": False,
+        "steps": 0,
+        **{k: nan for k in METRICS if k.startswith(("max_", "rms_"))},
+        "ik_failures": 0,
+        "branch_switches": 0,
+        "reasons": " ".join(reason.split()),
+    }
+
+
+# -- the journal --------------------------------------------------------------------------
+
+
+def columns(sweep: Sweep) -> list[str]:
+    """The columns of a sweep's table: the variant, its parameters, its figures."""
+    return ["variant", *(p.field for p in sweep.parameters), *METRICS]
+
+
+def _line(cols: list[str], row: Row) -> bytes:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(
+        [" ".join(str(row[c]).split()) if c == "reasons" else row[c] for c in cols]
+    )
+    return buf.getvalue().encode("utf-8")
+
+
+def read_journal(path: Path, cols: list[str]) -> dict[int, Row]:
+    """The finished rows of a journal by variant; a torn last line is cut off the file."""
+    if not path.is_file():
+        return {}
+    raw = path.read_bytes()
+    end = raw.rfind(b"\n") + 1
+    if end < len(raw):
+        with path.open("r+b") as fh:  # the line a kill interrupted
+            fh.truncate(end)
+    text = raw[:end].decode("utf-8")
+    reader = csv.reader(io.StringIO(text))
+    head = next(reader, None)
+    if head != cols:
+        raise UsageError(f"{path}: not the table of this sweep (its columns differ)")
+    rows = {}
+    for rec in reader:
+        if len(rec) != len(cols):
+            continue
+        row = dict(zip(cols, rec, strict=True))
+        rows[int(row["variant"])] = row
+    return rows
+
+
+def _typed(sweep: Sweep, values: list[dict[str, Value]], row: Row) -> Row:
+    """A journal row with its types back: parameters from the sweep, figures parsed."""
+    i = int(row["variant"])
+    out: Row = {"variant": i, **values[i]}
+    for k in METRICS:
+        v = row[k]
+        if k in INTEGERS:
+            out[k] = int(v)
+        elif k == "ok":
+            out[k] = v in (True, "True")
+        elif k in ("verdict", "reasons"):
+            out[k] = str(v)
+        else:
+            out[k] = float(v)
+    return out
+
+
+def _manifest(out: Path, sweep: Sweep, n: int, restart: bool) -> None:
+    path = out / "manifest.json"
+    mine = {"sweep": sweep.name, "digest": sweep.digest(), "variants": n}
+    journal = out / JOURNAL
+    if restart:
+        journal.unlink(missing_ok=True)
+    elif journal.exists():
+        try:
+            theirs = json.loads(path.read_text())
+        except (OSError, ValueError):
+            theirs = None
+        if theirs != mine:
+            raise UsageError(
+                f"{out}: holds results of another sweep (its file, its scenario or kinsim's "
+                "version differ): pass --restart to discard them, or --out for another folder"
+            )
+    path.write_text(json.dumps(mine, indent=2) + "\n")
+
+
+# -- running --------------------------------------------------------------------------------
+
+Progress = Callable[[int, int], None]
+
+
+def run_sweep(
+    sweep: Sweep,
+    out: Path,
+    *,
+    jobs: int | None = None,
+    ray_address: str | None = None,
+    restart: bool = False,
+    progress: Progress | None = None,
+) -> SweepRun:
+    """Run every variant of ``sweep`` not yet in ``out`` (see the module docstring).
+
+    Args:
+        sweep: The sweep.
+        out: Its folder (created).
+        jobs: Local worker processes (default: one per core); ignored on Ray.
+        ray_address: Run on Ray: ``""`` starts a local Ray instance, else the address of
+            a cluster. None: the local pool.
+        restart: Discard the results already in ``out``.
+        progress: Called with the variants done and the variants of the sweep.
+
+    Raises:
+        UsageError: ``out`` holds another sweep's results, or Ray is not installed.
+        RecordingError: a file cannot be written.
+    """
+    import time
+
+    start = time.perf_counter()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise UsageError(f"{out}: --out: cannot create the folder ({exc.strerror})") from None
+    values = sweep.variants()
+    n = len(values)
+    cols = columns(sweep)
+    _manifest(out, sweep, n, restart)
+    journal = out / JOURNAL
+    done = read_journal(journal, cols)
+    resumed = len(done)
+    todo = [(i, values[i]) for i in range(n) if i not in done]
+    record = ""
+    if sweep.record:
+        record = str(out / "variants")
+        Path(record).mkdir(exist_ok=True)
+    fd = os.open(journal, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o666)
+    try:
+        if os.fstat(fd).st_size == 0:
+            os.write(fd, _line(cols, {c: c for c in cols}))
+        count = resumed
+        if progress is not None:
+            progress(count, n)
+        workers = 1 if ray_address is not None else (jobs or cores())
+        for rows in _batches(sweep, todo, record, workers, ray_address):
+            os.write(fd, b"".join(_line(cols, r) for r in rows))
+            os.fsync(fd)
+            for r in rows:
+                done[int(r["variant"])] = r
+            count += len(rows)
+            if progress is not None:
+                progress(count, n)
+    finally:
+        os.close(fd)
+    typed = [_typed(sweep, values, done[i]) for i in range(n)]
+    _write_outputs(sweep, out, typed)
+    return SweepRun(sweep, out, typed, len(todo), resumed, time.perf_counter() - start)
+
+
+def _split(todo: list[tuple[int, dict[str, Value]]], workers: int) -> list[list[Any]]:
+    """Batches small enough to share the work out, large enough to cost little to send."""
+    size = max(1, min(16, len(todo) // (4 * workers) or 1))
+    return [todo[i : i + size] for i in range(0, len(todo), size)]
+
+
+def _batches(
+    sweep: Sweep, todo: list[Any], record: str, workers: int, ray_address: str | None
+) -> Iterator[list[Row]]:
+    if not todo:
+        return
+    if ray_address is not None:
+        yield from _on_ray(sweep, _split(todo, cores()), record, ray_address)
+        return
+    ctx = mp.get_context("spawn")
+    pool = ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx, initializer=init_worker,
+                               initargs=(None,))
+    try:
+        pending: set[Future[list[Row]]] = {
+            pool.submit(run_batch, sweep, b, record) for b in _split(todo, workers)
+        }
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                yield f.result()
+        pool.shutdown()
+    except BaseException:
+        for proc in list(getattr(pool, "_processes", {}).values()):
+            if proc.is_alive():
+                proc.terminate()
+        pool.shutdown(wait=True, cancel_futures=True)
+        raise
+
+
+def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iterator[list[Row]]:
+    try:
+        # Imported here: Ray is an optional dependency (`pip install 'kinsim[ray]'`).
+        import ray  # type: ignore[import-not-found,unused-ignore]
+    except ImportError:
+        raise UsageError("--ray: Ray is not installed; pip install 'kinsim[ray]'") from None
+    env = {"NUMBA_NUM_THREADS": "1", "RUST_LOG": "off", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    started = not ray.is_initialized()
+    if started:
+        try:
+            ray.init(
+                address=address or None,
+                include_dashboard=False,
+                log_to_driver=False,
+                logging_level="ERROR",
+                runtime_env={"env_vars": env},
+            )
+        except (ConnectionError, RuntimeError, ValueError) as exc:
+            raise UsageError(f"--ray {address}: cannot connect to Ray ({exc})".strip()) from None
+    try:
+        remote = ray.remote(num_cpus=1)(run_batch)
+        refs = [remote.remote(sweep, b, record) for b in batches]
+        while refs:
+            ready, refs = ray.wait(refs, num_returns=1)
+            for ref in ready:
+                try:
+                    yield ray.get(ref)
+                except ray.exceptions.RayError as exc:
+                    raise RemoteError(f"a Ray worker failed: {str(exc).splitlines()[0]}") from None
+    finally:
+        if started:
+            ray.shutdown()
+
+
+def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
+    """The typed table (Parquet), the summary (JSON) and the recording of a finished sweep."""
+    import pyarrow as pa  # type: ignore[import-untyped]
+    import pyarrow.parquet as pq  # type: ignore[import-untyped]
+
+    from kinsim.recording.sweep import write_sweep_recording
+
+    cols = columns(sweep)
+    table = pa.table({c: [r[c] for r in rows] for c in cols})
+    tmp = out / ".variants.parquet.tmp"
+    pq.write_table(table, tmp)
+    os.replace(tmp, out / "variants.parquet")
+    summary = summarize(sweep, rows)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
+    write_sweep_recording(out / "sweep.rrd", sweep.name, [p.field for p in sweep.parameters],
+                          rows, json.dumps(summary, default=str))
+
+
+FIGURES = ("max_consistency", "max_tracking", "rms_tracking", "max_tracking_rot", "max_task")
+
+
+def summarize(sweep: Sweep, rows: list[Row]) -> dict[str, Any]:
+    """Counts by verdict and, per figure, its range over the variants and the worst one."""
+    verdicts: dict[str, int] = {}
+    for r in rows:
+        verdicts[r["verdict"]] = verdicts.get(r["verdict"], 0) + 1
+    figures: dict[str, Any] = {}
+    for k in FIGURES:
+        finite = [(r[k], r) for r in rows if isinstance(r[k], float) and math.isfinite(r[k])]
+        if not finite:
+            continue
+        worst = max(finite, key=lambda x: x[0])
+        figures[k] = {
+            "min": min(v for v, _ in finite),
+            "max": worst[0],
+            "worst_variant": worst[1]["variant"],
+            "worst_parameters": {p.field: worst[1][p.field] for p in sweep.parameters},
+        }
+    return {
+        "sweep": sweep.name,
+        "scenario": str(sweep.scenario_path),
+        "variants": len(rows),
+        "ok": sum(bool(r["ok"]) for r in rows),
+        "verdicts": verdicts,
+        "figures": figures,
+    }
