@@ -20,11 +20,16 @@ from pathlib import Path
 from kinsim.errors import RecordingError, ScenarioError
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.spec import Scenario
+from kinsim.scenario.stream import CHUNK_STEPS
 
 MEMORY_SHARE = 0.6
 """A run may plan to use at most this share of the memory available when it starts."""
-RECORDING_BYTES_PER_STEP = 600.0
-"""Bytes a full-rate recording takes per step and body (measured: ~550 on the PUMA 560)."""
+PROCESS_BYTES = 400e6
+"""What a run's process holds before its first sample: MuJoCo, dm_control, Rerun, numba
+and the compiled IK (measured: ~340 MB)."""
+RECORDED_SAMPLE_BYTES = 60.0
+"""Bytes a recorded sample takes per temporal entity (measured: ~35 with Rerun's
+row ids, times and compression; 17 entities on the PUMA 560)."""
 
 
 @dataclass(frozen=True)
@@ -43,13 +48,25 @@ class Prepared:
 def run_bytes(sim: Simulation, steps: int) -> float:
     """A generous estimate of the memory [bytes] one run holds at its peak.
 
-    Per step: the trace (states, site and body poses), the plan (targets, every IK branch
-    of every sample and their FK verification), the measures and their copies in the
-    recorder; calibrated on the PUMA 560 circle (5.9 KB a step measured).
+    A run streams (:mod:`kinsim.scenario.stream`): what it holds is its process, the
+    pieces in flight (the trace, every IK branch of every sample and their FK
+    verification, the measures: calibrated on the PUMA 560 circle), and the little that
+    grows with the run: numeric IK keyframes and the recording's overview paths, a few
+    bytes a step.
     """
     nsite, nbody = len(sim.site_names), len(sim.body_names)
-    per_step = 400.0 * (nsite + nbody + len(sim.joint_names)) + 4000.0
-    return steps * per_step + 200e6
+    per_sample = 400.0 * (nsite + nbody + len(sim.joint_names)) + 4000.0
+    in_flight = min(steps, 3 * CHUNK_STEPS) * per_sample
+    return PROCESS_BYTES + in_flight + 8.0 * steps
+
+
+def recording_bytes(sc: Scenario, sim: Simulation, steps: int) -> float:
+    """A generous estimate of the size [bytes] of a run's recording, as its ``[record]``
+    table decimates it (``benchmarks/long_run.py`` measures the real size)."""
+    kept = steps / sc.record.stride(sc.sim.timestep) + 1
+    entities = len(sim.body_names) + 10  # tool, target, command points; joints; errors
+    errors = steps * 4 * RECORDED_SAMPLE_BYTES if sc.record.errors == "full" else 0.0
+    return 2e6 + kept * entities * RECORDED_SAMPLE_BYTES + errors
 
 
 def available_bytes() -> float:
@@ -111,7 +128,7 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
                 f"{steps:,} steps would need about {need / 1e9:.1f} GB of memory, "
                 f"{memory / 1e9:.1f} GB is available: shorten the path or lengthen sim.timestep",
             )
-        need_disk += steps * RECORDING_BYTES_PER_STEP * max(1, len(sim.body_names))
+        need_disk += recording_bytes(sc, sim, steps)
         out.append(Prepared(sc, sim))
     if logs is not None:
         free = float(shutil.disk_usage(logs).free)

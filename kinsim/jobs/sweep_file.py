@@ -171,6 +171,10 @@ def load_sweep(path: str | Path) -> Sweep:
             )
     sweep = Sweep(name, here, text, scenario_path, base_text, mode, samples, seed, record, params)
     base = _base(sweep)
+    try:
+        parse_scenario(_copy(base), scenario_path, base_text)
+    except KinsimError as exc:
+        raise f.fail("scenario", f"the base scenario is not valid: {exc}") from None
     for i, p in enumerate(params):
         for value in p.extremes():
             try:
@@ -182,7 +186,11 @@ def load_sweep(path: str | Path) -> Sweep:
 
 
 def _reason(exc: KinsimError) -> str:
-    return getattr(exc, "reason", None) or str(exc)
+    """The mistake in a variant, without the file (the message names the sweep file)."""
+    field, reason = getattr(exc, "field", ""), getattr(exc, "reason", "")
+    if not reason:
+        return str(exc)
+    return f"{field}: {reason}" if field else reason
 
 
 def _count(f: Fields, value: Any, at: str) -> int:
@@ -276,8 +284,11 @@ def _check_field(f: Fields, field: str, at: str) -> None:
 
 
 def _base(sweep: Sweep) -> dict[str, Any]:
-    f = Fields(sweep.scenario_path, ScenarioError)
-    return f.parse(sweep.scenario_source)
+    f = Fields(sweep.path, SweepError)
+    try:
+        return Fields(sweep.scenario_path, ScenarioError).parse(sweep.scenario_source)
+    except ScenarioError as exc:
+        raise f.fail("scenario", f"the base scenario is not valid: {exc}") from None
 
 
 def variant(sweep: Sweep, values: dict[str, Value], base: dict[str, Any] | None = None) -> Scenario:
@@ -287,12 +298,12 @@ def variant(sweep: Sweep, values: dict[str, Value], base: dict[str, Any] | None 
         KinsimError: the variant is not a valid scenario.
     """
     data = tomllib.loads(sweep.scenario_source) if base is None else _copy(base)
-    offsets: list[tuple[list[str | int], float]] = []
+    offsets: list[tuple[str, list[str | int], float]] = []
     for field, value in values.items():
         parts = _parts(field)
         assert parts is not None
         if parts[0] == "dh":
-            offsets.append((parts, float(value)))
+            offsets.append((field, parts, float(value)))
             continue
         _put(sweep, data, parts, value, field)
     sc = parse_scenario(data, sweep.scenario_path, sweep.scenario_source)
@@ -336,16 +347,19 @@ def _put(sweep: Sweep, data: dict[str, Any], parts: list[str | int], value: Valu
         raise SweepError(sweep.path, field, "not a table in the scenario file")
 
 
-def _perturbed(sweep: Sweep, sc: Scenario, offsets: list[tuple[list[str | int], float]]) -> Robot:
+def _perturbed(
+    sweep: Sweep, sc: Scenario, offsets: list[tuple[str, list[str | int], float]]
+) -> Robot:
     mech = sc.mechanism
     if not isinstance(mech, Robot):
-        raise SweepError(sweep.path, "parameters", "dh.* perturbations need a serial robot")
+        raise SweepError(sweep.path, "", "dh.* perturbations need a serial robot (a DH table)")
     rows = list(mech.table.rows)
-    for parts, delta in offsets:
+    for field, parts, delta in offsets:
         i, key = int(parts[2]), str(parts[3])
         if i >= len(rows):
             raise SweepError(
-                sweep.path, ".".join(str(p) for p in parts),
+                sweep.path,
+                field,
                 f"the robot has {len(rows)} joints (joints[0] to joints[{len(rows) - 1}])",
             )
         rows[i] = dataclasses.replace(rows[i], **{key: getattr(rows[i], key) + delta})

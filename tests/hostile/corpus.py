@@ -126,8 +126,15 @@ FILES: dict[str, str] = {
     "s_settle_nan.toml": scenario(rest="[tolerances]\nsettle = nan"),
     "s_settle_given_long.toml": scenario(rest="[tolerances]\nsettle = 0.6"),
     "s_duration_huge.toml": scenario(duration="1e12"),
-    "s_duration_samples.toml": scenario(duration="3000"),
-    "s_memory.toml": scenario(duration="1999", rest="[sim]\ntimestep = 0.001"),
+    "s_duration_samples.toml": scenario(duration="30000"),
+    "s_memory.toml": scenario(duration="20000.5", rest="[sim]\ntimestep = 0.001"),
+    "s_record_rate_zero.toml": scenario(rest="[record]\nrate = 0"),
+    "s_record_rate_huge.toml": scenario(rest="[record]\nrate = 1e9"),
+    "s_record_rate_nan.toml": scenario(rest="[record]\nrate = nan"),
+    "s_record_rate_text.toml": scenario(rest='[record]\nrate = "fast"'),
+    "s_record_errors_bad.toml": scenario(rest='[record]\nerrors = "sometimes"'),
+    "s_record_unknown.toml": scenario(rest="[record]\ntransforms = 10"),
+    "s_record_not_table.toml": scenario(top="record = 5"),
     "s_bandwidth_unstable.toml": scenario(rest="[sim]\nbandwidth = 5000"),
     "s_bandwidth_huge.toml": scenario(rest="[sim]\nbandwidth = 1e6"),
     "s_euler_unstable.toml": scenario(rest='[sim]\nintegrator = "Euler"'),
@@ -192,6 +199,9 @@ FILES: dict[str, str] = {
         robot="fivebar",
         kind="lissajous",
         path=LISSA.format(amp="[1e308, 0.03]", freq="[1, 2]"),
+    ),
+    "s_lissajous_good.toml": scenario(
+        robot="fivebar", kind="lissajous", path=LISSA.format(amp="[0.02, 0.01]", freq="[1, 2]")
     ),
     "s_lissajous_three.toml": scenario(
         robot="fivebar",
@@ -259,6 +269,13 @@ SCENARIO_FIELDS = {
     "s_duration_huge.toml": "path.duration",
     "s_duration_samples.toml": "path.duration",
     "s_memory.toml": "path.duration",
+    "s_record_rate_zero.toml": "record.rate",
+    "s_record_rate_huge.toml": "record.rate",
+    "s_record_rate_nan.toml": "record.rate",
+    "s_record_rate_text.toml": "record.rate",
+    "s_record_errors_bad.toml": "record.errors",
+    "s_record_unknown.toml": "record.transforms",
+    "s_record_not_table.toml": "record",
     "s_bandwidth_unstable.toml": "sim.bandwidth",
     "s_bandwidth_huge.toml": "sim.bandwidth",
     "s_euler_unstable.toml": "sim.bandwidth",
@@ -301,6 +318,105 @@ SCENARIO_FIELDS = {
     "s_key_long.toml": "ik.",
     "s_too_big.toml": "bytes",
     "s_binary.toml": "",
+}
+
+
+SWEEP = 'scenario = "s_good.toml"\nangle_unit = "deg"\nlength_unit = "mm"\n{top}\n{params}\n'
+RADIUS = '[[parameters]]\nfield = "sim.bandwidth"\nvalues = [50, 100]'
+
+
+def sweep(top: str = 'mode = "grid"', params: str = RADIUS) -> str:
+    """The text of a sweep of the good scenario with some parts replaced."""
+    return SWEEP.format(top=top, params=params)
+
+
+SWEEP_FILES: dict[str, tuple[str, str]] = {
+    # name: (text, the field its one line must name)
+    "w_no_scenario.toml": ('angle_unit = "deg"\nlength_unit = "mm"\n' + RADIUS, "scenario"),
+    "w_scenario_missing.toml": (sweep().replace("s_good.toml", "nothing.toml"), "scenario"),
+    "w_scenario_bad.toml": (sweep().replace("s_good.toml", "s_record_rate_nan.toml"), "record.rate"),
+    "w_mode_bad.toml": (sweep(top='mode = "everything"'), "mode"),
+    "w_unknown_key.toml": (sweep(top='mode = "grid"\nworkers = 8'), "workers"),
+    "w_no_parameters.toml": (sweep(params=""), "parameters"),
+    "w_parameters_not_tables.toml": (sweep(params="parameters = [1, 2]"), "parameters"),
+    "w_field_missing.toml": (sweep(params="[[parameters]]\nvalues = [1]"), "parameters[0].field"),
+    "w_field_root.toml": (
+        sweep(params='[[parameters]]\nfield = "robot"\nvalues = ["ur5e"]'), "parameters[0].field"
+    ),
+    "w_field_table.toml": (
+        sweep(params='[[parameters]]\nfield = "obstacles.pos"\nvalues = [1]'),
+        "parameters[0].field",
+    ),
+    "w_field_garbage.toml": (
+        sweep(params='[[parameters]]\nfield = "path..radius[x]"\nvalues = [1]'),
+        "parameters[0].field",
+    ),
+    "w_dh_field.toml": (
+        sweep(params='[[parameters]]\nfield = "dh.joints[1].limits"\nvalues = [1]'),
+        "parameters[0].field",
+    ),
+    "w_dh_joint.toml": (
+        sweep(params='[[parameters]]\nfield = "dh.joints[9].a"\nvalues = [1]'),
+        "parameters[0].values",
+    ),
+    "w_dh_huge.toml": (
+        sweep(params='[[parameters]]\nfield = "dh.joints[1].a"\nvalues = [1e300]'),
+        "parameters[0].values[0]",
+    ),
+    "w_dh_nan.toml": (
+        sweep(params='[[parameters]]\nfield = "dh.joints[1].d"\nrange = [nan, 1]\nsteps = 2'),
+        "parameters[0].range",
+    ),
+    "w_both.toml": (sweep(params=RADIUS + "\nrange = [1, 2]"), "parameters[0]"),
+    "w_neither.toml": (sweep(params='[[parameters]]\nfield = "sim.bandwidth"'), "parameters[0]"),
+    "w_values_empty.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.bandwidth"\nvalues = []'),
+        "parameters[0].values",
+    ),
+    "w_value_out_of_bounds.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.timestep"\nvalues = [0.001, 1.0]'),
+        "parameters[0].values",
+    ),
+    "w_value_wrong_type.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.bandwidth"\nvalues = ["fast"]'),
+        "parameters[0].values",
+    ),
+    "w_range_reversed.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.bandwidth"\nrange = [100, 50]\nsteps = 2'),
+        "parameters[0].range",
+    ),
+    "w_range_no_steps.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.bandwidth"\nrange = [50, 100]'),
+        "parameters[0].steps",
+    ),
+    "w_steps_zero.toml": (
+        sweep(params='[[parameters]]\nfield = "sim.bandwidth"\nrange = [50, 100]\nsteps = 0'),
+        "parameters[0].steps",
+    ),
+    "w_grid_too_big.toml": (
+        sweep(
+            params='[[parameters]]\nfield = "sim.bandwidth"\nrange = [50, 100]\nsteps = 1000\n'
+            '[[parameters]]\nfield = "sim.dampratio"\nrange = [0.5, 1]\nsteps = 1000'
+        ),
+        "parameters",
+    ),
+    "w_duplicate.toml": (sweep(params=RADIUS + "\n" + RADIUS), "parameters[1].field"),
+    "w_random_no_samples.toml": (sweep(top='mode = "random"'), "samples"),
+    "w_samples_zero.toml": (sweep(top='mode = "random"\nsamples = 0'), "samples"),
+    "w_samples_huge.toml": (sweep(top='mode = "random"\nsamples = 10000000'), "samples"),
+    "w_samples_on_grid.toml": (sweep(top='mode = "grid"\nsamples = 5'), "samples"),
+    "w_seed_negative.toml": (sweep(top='mode = "random"\nsamples = 5\nseed = -1'), "seed"),
+    "w_seed_float.toml": (sweep(top='mode = "random"\nsamples = 5\nseed = 1.5'), "seed"),
+    "w_record_text.toml": (sweep(top='mode = "grid"\nrecord = "yes"'), "record"),
+    "w_name_slash.toml": (sweep(top='name = "../evil"'), "name"),
+    "w_units_bad.toml": (sweep().replace('length_unit = "mm"', 'length_unit = "inch"'), "length_unit"),
+    "w_linkage_dh.toml": (
+        sweep(params='[[parameters]]\nfield = "dh.joints[0].a"\nvalues = [1]').replace(
+            "s_good.toml", "s_lissajous_good.toml"
+        ),
+        "parameters[0].values",
+    ),
+    "w_binary.toml": ("\x00\x01garbage", ""),
 }
 
 
@@ -347,6 +463,9 @@ def cases() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ...]]]:
             ("s_dup_name_b.toml", "name"),
         ),
     ]
+    for name, (_, field) in SWEEP_FILES.items():
+        argv = ("sweep", "{d}/" + name, "--out", "{logs}/sweep")
+        out.append(("sweep file", f"sweep-{name}", argv, 2, (name, field)))
     out += _special_files()
     out += _cli_arguments()
     out += _builds()
@@ -369,6 +488,9 @@ def _special_files() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ..
         out.append(("special file", f"fk-{tag}", ("fk", path, "--q", "0"), 2, (shown,)))
         out.append(("special file", f"run-{tag}", ("run", path, "--logs", "{logs}"), 2, (shown,)))
         out.append(("special file", f"view-{tag}", ("view", path, "--summary"), 2, (shown,)))
+        out.append(
+            ("special file", f"sweep-{tag}", ("sweep", path, "--out", "{logs}/sw"), 2, (shown,))
+        )
     return out
 
 
@@ -474,6 +596,23 @@ def _cli_arguments() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ..
             ("no_such_scenario",),
         ),
         ("view-text", ("view", "{d}/s_good.toml", "--summary"), ("s_good.toml",)),
+        ("run-jobs-zero", ("run", "{d}/s_good.toml", "-j", "0"), ("-j",)),
+        ("run-jobs-negative", ("run", "{d}/s_good.toml", "-j", "-2"), ("-j",)),
+        ("run-jobs-huge", ("run", "{d}/s_good.toml", "--jobs", "100000"), ("--jobs",)),
+        ("run-jobs-text", ("run", "{d}/s_good.toml", "-j", "all"), ("-j",)),
+        ("run-jobs-float", ("run", "{d}/s_good.toml", "-j", "1.5"), ("-j",)),
+        ("sweep-jobs-zero", ("sweep", "{d}/w_ok.toml", "-j", "0"), ("-j",)),
+        ("sweep-missing-file", ("sweep",), ("kinsim sweep",)),
+        (
+            "sweep-out-is-file",
+            ("sweep", "{d}/w_ok.toml", "--out", "{d}/s_good.toml"),
+            ("--out",),
+        ),
+        (
+            "sweep-out-under-file",
+            ("sweep", "{d}/w_ok.toml", "--out", "{d}/s_good.toml/sub"),
+            ("--out",),
+        ),
         ("view-garbage", ("view", "{d}/garbage.rrd", "--summary"), ("garbage.rrd",)),
         ("no-command", (), ("kinsim", "required")),
         ("unknown-command", ("fly",), ("kinsim", "fly")),
@@ -495,7 +634,8 @@ def _builds() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ...]]]:
 
 def write_files(folder: Path) -> None:
     """Write every file the cases name into ``folder`` (FIFOs, folders, links too)."""
-    for name, text in FILES.items():
+    files = {**FILES, **{k: v[0] for k, v in SWEEP_FILES.items()}, "w_ok.toml": sweep()}
+    for name, text in files.items():
         data = text.encode("utf-8") if not name.endswith("binary.toml") else text.encode("latin-1")
         (folder / name).write_bytes(data)
     os.mkfifo(folder / "fifo.toml")

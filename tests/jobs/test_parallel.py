@@ -1,0 +1,74 @@
+"""kinsim run on every core: the same tables, verdicts and recordings as a serial run."""
+
+from __future__ import annotations
+
+import io
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from kinsim.cli import main
+from kinsim.cli.progress import RunProgress
+from kinsim.jobs.parallel import AUTO_PARALLEL_STEPS, default_jobs
+from kinsim.jobs.preflight import prepare
+from kinsim.recording.read import read_recording
+from kinsim.scenario.load import load_scenario
+
+pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
+
+ROOT = Path(__file__).resolve().parents[2]
+NAMES = ("puma_leaves_workspace", "fivebar_figure_eight", "panda_line", "puma_obstacle")
+FILES = [str(ROOT / "scenarios" / f"{n}.toml") for n in NAMES]
+
+
+def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, object]:
+    code = main(["run", *FILES, "--json", *argv])
+    out = json.loads(capsys.readouterr().out)
+    for r in out["results"]:  # type: ignore[attr-defined]
+        for key in ("wall_time_s", "record_time_s", "recording"):
+            r.pop(key)
+    out["code"] = code
+    return out
+
+
+def test_parallel_run_equals_serial_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    serial = run_json(capsys, "-j", "1", "--logs", str(tmp_path / "a"), "--baseline")
+    parallel = run_json(capsys, "-j", "2", "--logs", str(tmp_path / "b"), "--baseline")
+    assert serial == parallel
+    assert serial["code"] == 0 and serial["baseline_differences"] == []
+    for name in NAMES:
+        a = read_recording(tmp_path / "a" / f"{name}.rrd")
+        b = read_recording(tmp_path / "b" / f"{name}.rrd")
+        assert a.summary == b.summary
+        assert a.series.keys() == b.series.keys()
+        for entity in a.series:
+            np.testing.assert_array_equal(a[entity].values, b[entity].values, err_msg=entity)
+
+
+def test_parallel_is_the_default_only_for_long_batches() -> None:
+    assert default_jobs(AUTO_PARALLEL_STEPS - 1, 8) == 1
+    assert default_jobs(AUTO_PARALLEL_STEPS, 8) >= 1
+    assert default_jobs(10**9, 1) == 1
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_shows_steps_rate_and_simulated_time() -> None:
+    prepared = prepare([load_scenario(f) for f in FILES[:2]], None)
+    term = Terminal()
+    with RunProgress(prepared, stream=term) as bar:
+        bar.report(NAMES[0], 1500, 3001)
+        bar.bar.refresh()
+        shown = term.getvalue()
+    assert "kinsim run 0/2" in shown
+    assert f"{NAMES[0]} 1.5/3.0 s" in shown
+    assert "step" in shown
+    quiet = io.StringIO()
+    with RunProgress(prepared, stream=quiet) as bar:
+        bar.report(NAMES[0], 1500, 3001)
+    assert quiet.getvalue() == ""  # not a terminal: silent
