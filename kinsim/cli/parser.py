@@ -131,8 +131,12 @@ def jobs_arg(p: argparse.ArgumentParser, what: str) -> None:
 def add_sweep(p: argparse.ArgumentParser) -> None:
     """Arguments of ``kinsim sweep``."""
     p.add_argument("sweep", help="a sweep .toml file (a base scenario and its parameters)")
-    p.add_argument("--logs", default="logs", help="results go to LOGS/sweeps/<name> (default: logs)")
-    p.add_argument("--out", default=None, help="folder of the results (default: LOGS/sweeps/<name>)")
+    p.add_argument(
+        "--logs", default="logs", help="results go to LOGS/sweeps/<name> (default: logs)"
+    )
+    p.add_argument(
+        "--out", default=None, help="folder of the results (default: LOGS/sweeps/<name>)"
+    )
     jobs_arg(p, "local worker processes (default: one per core)")
     p.add_argument(
         "--ray",
@@ -164,7 +168,13 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
     ("build", "regenerate the MuJoCo models (or --check them)", add_build, "models", "cmd_build"),
     ("check", "compare analytic kinematics with MuJoCo", add_check, "models", "cmd_check"),
     ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", add_run, "runs", "cmd_run"),
-    ("sweep", "run every variant of a sweep file (grid or random)", add_sweep, "sweeps", "cmd_sweep"),
+    (
+        "sweep",
+        "run every variant of a sweep file (grid or random)",
+        add_sweep,
+        "sweeps",
+        "cmd_sweep",
+    ),
     ("view", "open a recording in the Rerun viewer", add_view, "runs", "cmd_view"),
 ]
 

@@ -18,8 +18,13 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     """Run a sweep; exit 1 when a variant's verdict is not what its scenario expects."""
     sweep = load_sweep(args.sweep)
     out = Path(args.out) if args.out else Path(args.logs) / "sweeps" / sweep.name
-    bar = tqdm(desc=f"kinsim sweep {sweep.name}", unit="variant", disable=None, file=sys.stderr,
-               leave=False)
+    bar = tqdm(
+        desc=f"kinsim sweep {sweep.name}",
+        unit="variant",
+        disable=None,
+        file=sys.stderr,
+        leave=False,
+    )
 
     def progress(done: int, total: int) -> None:
         bar.total = total

@@ -144,7 +144,9 @@ def run_all(
                 if report is not None:
                     report(name, d, t)
 
-            res = run_scenario(item.scenario, logs, spawn=spawn, sim=item.sim, keep=keep, progress=each)
+            res = run_scenario(
+                item.scenario, logs, spawn=spawn, sim=item.sim, keep=keep, progress=each
+            )
             out.append(res)
             if done is not None:
                 done(res)

@@ -57,9 +57,7 @@ def run_scenario(
     data = None if holder is None else holder.data
     if recorder is None or recorder.written is None:
         return replace(result, data=data)
-    return replace(
-        result, data=data, recording=str(recorder.written), record_time=recorder.seconds
-    )
+    return replace(result, data=data, recording=str(recorder.written), record_time=recorder.seconds)
 
 
 TIMING_KEYS = ("wall_time", "record_time")

@@ -18,6 +18,7 @@ from __future__ import annotations
 import csv
 import io
 import json
+import logging
 import math
 import multiprocessing as mp
 import os
@@ -69,7 +70,9 @@ class SweepRun:
 _SIMS: dict[Any, Any] = {}
 
 
-def run_batch(sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str) -> list[Row]:
+def run_batch(
+    sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str
+) -> list[Row]:
     """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
     import logging
     import time
@@ -286,8 +289,9 @@ def _batches(
         yield from _on_ray(sweep, _split(todo, cores()), record, ray_address)
         return
     ctx = mp.get_context("spawn")
-    pool = ProcessPoolExecutor(min(workers, len(todo)), mp_context=ctx, initializer=init_worker,
-                               initargs=(None,))
+    pool = ProcessPoolExecutor(
+        min(workers, len(todo)), mp_context=ctx, initializer=init_worker, initargs=(None,)
+    )
     try:
         pending: set[Future[list[Row]]] = {
             pool.submit(run_batch, sweep, b, record) for b in _split(todo, workers)
@@ -311,7 +315,11 @@ def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iter
         import ray  # type: ignore[import-not-found,unused-ignore]
     except ImportError:
         raise UsageError("--ray: Ray is not installed; pip install 'kinsim[ray]'") from None
-    env = {"NUMBA_NUM_THREADS": "1", "RUST_LOG": "off", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    env = {
+        "NUMBA_NUM_THREADS": "1",
+        "RUST_LOG": "off",
+        "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+    }
     started = not ray.is_initialized()
     if started:
         try:
@@ -319,7 +327,7 @@ def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iter
                 address=address or None,
                 include_dashboard=False,
                 log_to_driver=False,
-                logging_level="ERROR",
+                logging_level=logging.ERROR,
                 runtime_env={"env_vars": env},
             )
         except (ConnectionError, RuntimeError, ValueError) as exc:
@@ -353,8 +361,13 @@ def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
     os.replace(tmp, out / "variants.parquet")
     summary = summarize(sweep, rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
-    write_sweep_recording(out / "sweep.rrd", sweep.name, [p.field for p in sweep.parameters],
-                          rows, json.dumps(summary, default=str))
+    write_sweep_recording(
+        out / "sweep.rrd",
+        sweep.name,
+        [p.field for p in sweep.parameters],
+        rows,
+        json.dumps(summary, default=str),
+    )
 
 
 FIGURES = ("max_consistency", "max_tracking", "rms_tracking", "max_tracking_rot", "max_task")

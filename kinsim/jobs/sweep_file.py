@@ -63,11 +63,6 @@ class Parameter:
     range: tuple[float, float] | None = None
     steps: int = 0
 
-    @property
-    def dh(self) -> bool:
-        """A perturbation of the simulated robot's DH table (an offset, SI units)."""
-        return self.field.startswith("dh.")
-
     def grid(self) -> list[Value]:
         """The grid points: the values, or ``steps`` points spanning the range."""
         if self.range is None:
@@ -208,9 +203,13 @@ def _scenario_file(f: Fields, text: str, here: Path) -> Path:
     builtin = {p.stem: p for p in scenario_files()}
     if text in builtin:
         return builtin[text]
-    raise f.fail("scenario", f"expected a scenario file (relative to this file) or a built-in "
-                 f"scenario name, got {text!r}" if text.isprintable() else
-                 f"expected a scenario file or a built-in scenario name, got {text!a}")
+    raise f.fail(
+        "scenario",
+        f"expected a scenario file (relative to this file) or a built-in "
+        f"scenario name, got {text!r}"
+        if text.isprintable()
+        else f"expected a scenario file or a built-in scenario name, got {text!a}",
+    )
 
 
 def _parameter(f: Fields, t: dict[str, Any], at: str, mode: str) -> Parameter:
@@ -230,8 +229,8 @@ def _parameter(f: Fields, t: dict[str, Any], at: str, mode: str) -> Parameter:
             raise f.fail(f"{at}.values", f"expected at most {MAX_VARIANTS} values")
         values = tuple(_value(f, v, f"{at}.values[{j}]", field) for j, v in enumerate(raw))
         return Parameter(field, values=values)
-    lo, hi = f.interval(t["range"], f"{at}.range")
-    lo, hi = (_value(f, v, f"{at}.range", field) for v in (lo, hi))
+    ends = f.interval(t["range"], f"{at}.range")
+    lo, hi = (float(_value(f, v, f"{at}.range", field)) for v in ends)
     steps = 0
     if mode == "grid":
         if "steps" not in t:
@@ -239,7 +238,7 @@ def _parameter(f: Fields, t: dict[str, Any], at: str, mode: str) -> Parameter:
         steps = _count(f, t["steps"], f"{at}.steps")
     elif "steps" in t:
         raise f.fail(f"{at}.steps", "only used on a grid (random sweeps draw from the range)")
-    return Parameter(field, range=(float(lo), float(hi)), steps=steps)
+    return Parameter(field, range=(lo, hi), steps=steps)
 
 
 def _value(f: Fields, value: Any, at: str, field: str) -> Value:
@@ -273,13 +272,16 @@ def _check_field(f: Fields, field: str, at: str) -> None:
         raise f.fail(at, f"expected a dotted field such as 'path.radius', got {field!a}")
     if parts[0] == "dh":
         if not (
-            len(parts) == 4 and parts[1] == "joints" and isinstance(parts[2], int)
+            len(parts) == 4
+            and parts[1] == "joints"
+            and isinstance(parts[2], int)
             and parts[3] in DH_FIELDS
         ):
             raise f.fail(at, f"expected dh.joints[<i>].<{'|'.join(DH_FIELDS)}>, got {field!a}")
     elif parts[0] not in SCENARIO_TABLES:
         raise f.fail(
-            at, f"expected a field of [{'], ['.join(SCENARIO_TABLES)}] or dh.joints[i], got {field!a}"
+            at,
+            f"expected a field of [{'], ['.join(SCENARIO_TABLES)}] or dh.joints[i], got {field!a}",
         )
 
 
@@ -320,7 +322,9 @@ def _copy(data: Any) -> Any:
     return data
 
 
-def _put(sweep: Sweep, data: dict[str, Any], parts: list[str | int], value: Value, field: str) -> None:
+def _put(
+    sweep: Sweep, data: dict[str, Any], parts: list[str | int], value: Value, field: str
+) -> None:
     node: Any = data
     for i, key in enumerate(parts[:-1]):
         nxt = parts[i + 1]

@@ -59,7 +59,9 @@ class WindowMax:
         self._nan = math.inf if nan_is_worst else -math.inf
         self._open: tuple[int, float, float, float] | None = None  # window, key, time, value
 
-    def add(self, start: int, time: FloatArray, values: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def add(
+        self, start: int, time: FloatArray, values: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
         """The intervals these samples complete: their times and values."""
         n = len(values)
         if not n:
@@ -146,7 +148,9 @@ class RecordingSink:
         self._seen = 0
         self._markers: dict[str, list[FloatArray]] = {}
         self._last: dict[str, FloatArray] = {}
-        names = ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
+        names = (
+            ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
+        )
         blueprint = default_blueprint()
         self._file = RecordingFile(self.path, blueprint)
         if self.spawn:
@@ -321,7 +325,9 @@ class BaselineTap:
                 "target_path": cat("target_path") if h.has_target else None,
                 "tool_cmd": cat("tool_cmd"),
                 "tool_sim": cat("tool_sim"),
-                "errors": {n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]},
+                "errors": {
+                    n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]
+                },
                 "manipulability": cat("manipulability"),
                 "events": result.events,
                 "summary": result.record(),

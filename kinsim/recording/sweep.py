@@ -63,7 +63,9 @@ def write_sweep_recording(
         seq = [rr.TimeColumn(TIMELINE, sequence=index)]
         for fig in FIGURES:
             y = np.array([float(r[fig]) for r in rows])
-            rec.send_columns(f"sweep/figures/{fig}", indexes=seq, columns=rr.Scalars.columns(scalars=y))
+            rec.send_columns(
+                f"sweep/figures/{fig}", indexes=seq, columns=rr.Scalars.columns(scalars=y)
+            )
         for f in numeric:
             x = np.array([float(r[f]) for r in rows])
             rec.send_columns(

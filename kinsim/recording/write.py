@@ -17,8 +17,8 @@ import math
 import os
 import shutil
 import uuid
-from pathlib import Path
 from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -432,7 +432,9 @@ def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
 def _log_world(rec: Any, data: RunData) -> None:
     """The 3D part: body poses over time, target and tool paths, event markers."""
     points = point_paths(data)
-    log_samples(rec, data.time, body_names=data.body_names, body_poses=data.body_poses, points=points)
+    log_samples(
+        rec, data.time, body_names=data.body_names, body_poses=data.body_poses, points=points
+    )
     markers = {}
     for kind in EVENT_KINDS:
         events = tuple(e for e in data.events if e.kind == kind)

@@ -129,9 +129,7 @@ def follow_chunk(
         if prev_label and label != prev_label and not after_gap:
             events.append(Event(float(time[k]), "branch_switch", f"{prev_label} -> {label}"))
         elif (
-            (k or state.started)
-            and not after_gap
-            and float(np.max(np.abs(q[k, j] - prev))) > JUMP
+            (k or state.started) and not after_gap and float(np.max(np.abs(q[k, j] - prev))) > JUMP
         ):
             events.append(Event(float(time[k]), "branch_switch", f"joint jump on {label}"))
         # Stay on j until it is invalid or another admissible column is strictly nearer.

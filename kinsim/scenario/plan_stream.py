@@ -103,7 +103,11 @@ class NumericTrack:
     """:func:`kinsim.ik.track.numeric_track`, piece by piece, after its keyframes."""
 
     def __init__(
-        self, robot: Robot, ref: FloatArray, n_samples: int, goal_at: Callable[[FloatArray], FloatArray]
+        self,
+        robot: Robot,
+        ref: FloatArray,
+        n_samples: int,
+        goal_at: Callable[[FloatArray], FloatArray],
     ) -> None:
         self.robot = robot
         keys = np.unique(np.r_[np.arange(0, n_samples, KEY_STRIDE), n_samples - 1])

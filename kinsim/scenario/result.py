@@ -113,7 +113,6 @@ class RunData:
                     "RunData.events", f"expected kind in {EVENT_KINDS}, got {e.kind!r}"
                 )
 
-
     def __getstate__(self) -> dict[str, Any]:
         # Read-only mappings do not pickle: a run crosses processes (parallel runs) as dicts.
         state = dict(self.__dict__)

@@ -217,16 +217,15 @@ class _Pipeline:
             # qd on [k0 - 1, k1 + 1) is exact there; its derivative then on [k0, k1).
             lo, hi = max(k0 - 1, 0) - w0, min(k1 + 1, n_t) - w0
             qd_x = qd_w[lo:hi]
-            _, ff_x = sim.feedforward(np.arange(len(qd_x)), qd_x[None], qd_x[None])
+            steps_x = np.arange(len(qd_x), dtype=np.float64)  # only its length is used
+            _, ff_x = sim.feedforward(steps_x, qd_x[None], qd_x[None])
             a = k0 - (w0 + lo)
             qd = qd_x[a : a + len(cur.time)]
             ff = ff_x[0, a : a + len(cur.time)]
             if stepper is None:
                 stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
             final = nxt is None
-            out = stepper.advance(
-                cur.time, cur.commands[None], sim.applied(ff[None]), final=final
-            )
+            out = stepper.advance(cur.time, cur.commands[None], sim.applied(ff[None]), final=final)
             trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
             if final:
                 sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])

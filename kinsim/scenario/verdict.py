@@ -133,7 +133,9 @@ def _max(x: FloatArray) -> float:
     return float(np.max(x)) if len(x) else 0.0
 
 
-def _first_not_finite(series: FloatArray, mask: np.ndarray, time: FloatArray) -> tuple[float, float]:
+def _first_not_finite(
+    series: FloatArray, mask: np.ndarray, time: FloatArray
+) -> tuple[float, float]:
     """``(time, value)`` of the first judged non-finite value; NaN time if there is none."""
     bad = mask & ~np.isfinite(series)
     if not bad.any():

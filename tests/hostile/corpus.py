@@ -334,14 +334,18 @@ SWEEP_FILES: dict[str, tuple[str, str]] = {
     # name: (text, the field its one line must name)
     "w_no_scenario.toml": ('angle_unit = "deg"\nlength_unit = "mm"\n' + RADIUS, "scenario"),
     "w_scenario_missing.toml": (sweep().replace("s_good.toml", "nothing.toml"), "scenario"),
-    "w_scenario_bad.toml": (sweep().replace("s_good.toml", "s_record_rate_nan.toml"), "record.rate"),
+    "w_scenario_bad.toml": (
+        sweep().replace("s_good.toml", "s_record_rate_nan.toml"),
+        "record.rate",
+    ),
     "w_mode_bad.toml": (sweep(top='mode = "everything"'), "mode"),
     "w_unknown_key.toml": (sweep(top='mode = "grid"\nworkers = 8'), "workers"),
     "w_no_parameters.toml": (sweep(params=""), "parameters"),
     "w_parameters_not_tables.toml": (sweep(params="parameters = [1, 2]"), "parameters"),
     "w_field_missing.toml": (sweep(params="[[parameters]]\nvalues = [1]"), "parameters[0].field"),
     "w_field_root.toml": (
-        sweep(params='[[parameters]]\nfield = "robot"\nvalues = ["ur5e"]'), "parameters[0].field"
+        sweep(params='[[parameters]]\nfield = "robot"\nvalues = ["ur5e"]'),
+        "parameters[0].field",
     ),
     "w_field_table.toml": (
         sweep(params='[[parameters]]\nfield = "obstacles.pos"\nvalues = [1]'),
@@ -409,7 +413,10 @@ SWEEP_FILES: dict[str, tuple[str, str]] = {
     "w_seed_float.toml": (sweep(top='mode = "random"\nsamples = 5\nseed = 1.5'), "seed"),
     "w_record_text.toml": (sweep(top='mode = "grid"\nrecord = "yes"'), "record"),
     "w_name_slash.toml": (sweep(top='name = "../evil"'), "name"),
-    "w_units_bad.toml": (sweep().replace('length_unit = "mm"', 'length_unit = "inch"'), "length_unit"),
+    "w_units_bad.toml": (
+        sweep().replace('length_unit = "mm"', 'length_unit = "inch"'),
+        "length_unit",
+    ),
     "w_linkage_dh.toml": (
         sweep(params='[[parameters]]\nfield = "dh.joints[0].a"\nvalues = [1]').replace(
             "s_good.toml", "s_lissajous_good.toml"

@@ -37,7 +37,8 @@ def test_parallel_run_equals_serial_run(capsys: pytest.CaptureFixture[str], tmp_
     serial = run_json(capsys, "-j", "1", "--logs", str(tmp_path / "a"), "--baseline")
     parallel = run_json(capsys, "-j", "2", "--logs", str(tmp_path / "b"), "--baseline")
     assert serial == parallel
-    assert serial["code"] == 0 and serial["baseline_differences"] == []
+    assert serial["code"] == 0
+    assert serial["baseline_differences"] == []
     for name in NAMES:
         a = read_recording(tmp_path / "a" / f"{name}.rrd")
         b = read_recording(tmp_path / "b" / f"{name}.rrd")

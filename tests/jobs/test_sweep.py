@@ -39,9 +39,7 @@ settle = 0.1
 def write_sweep(folder: Path, body: str, base: str = BASE) -> Path:
     (folder / "base.toml").write_text(base)
     path = folder / "s.toml"
-    path.write_text(
-        'scenario = "base.toml"\nangle_unit = "deg"\nlength_unit = "mm"\n' + body
-    )
+    path.write_text('scenario = "base.toml"\nangle_unit = "deg"\nlength_unit = "mm"\n' + body)
     return path
 
 
@@ -78,7 +76,9 @@ values = ["implicitfast", "Euler"]
     c = load_sweep(write_sweep(tmp_path, body.format(seed=5))).variants()
     assert a == b != c
     radii = np.array([v["path.radius"] for v in a])
-    assert 0.03 <= radii.min() and radii.max() <= 0.06 and len(set(radii)) == 50
+    assert radii.min() >= 0.03
+    assert radii.max() <= 0.06
+    assert len(set(radii)) == 50
     assert {v["sim.integrator"] for v in a} == {"implicitfast", "Euler"}
 
 
@@ -168,20 +168,21 @@ def test_outputs_table_summary_and_recording(tmp_path: Path) -> None:
     import pyarrow.parquet as pq
 
     out = tmp_path / "out"
-    code = main([
-        "sweep", str(write_sweep(tmp_path, GRID)), "--out", str(out), "-j", "2", "--json"
-    ])
+    code = main(["sweep", str(write_sweep(tmp_path, GRID)), "--out", str(out), "-j", "2", "--json"])
     assert code == 1  # the 1 mm variants fail their 1 mm task tolerance
     table = pq.read_table(out / "variants.parquet").to_pylist()
     assert [r["variant"] for r in table] == list(range(6))
-    assert table[0]["path.radius"] == 0.03 and table[0]["dh.joints[2].a"] == -1e-3
+    assert table[0]["path.radius"] == 0.03
+    assert table[0]["dh.joints[2].a"] == -1e-3
     summary = json.loads((out / "summary.json").read_text())
     assert summary["variants"] == 6
     worst = summary["figures"]["max_task"]
     assert abs(worst["worst_parameters"]["dh.joints[2].a"]) == pytest.approx(1e-3)
     import rerun.chunk
 
-    entities = {c.entity_path.lstrip("/") for c in rerun.chunk.RrdReader(out / "sweep.rrd").stream()}
+    entities = {
+        c.entity_path.lstrip("/") for c in rerun.chunk.RrdReader(out / "sweep.rrd").stream()
+    }
     assert "sweep/figures/max_task" in entities
     assert "sweep/vs/path.radius/max_task" in entities or any(
         e.startswith("sweep/vs/") and e.endswith("/max_task") for e in entities
@@ -195,8 +196,13 @@ def test_a_sweep_runs_on_a_local_ray_instance(tmp_path: Path) -> None:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         os.environ.setdefault("RAY_DEDUP_LOGS", "0")
-        ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False, logging_level="ERROR",
-                 runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1", "RUST_LOG": "off"}})
+        ray.init(
+            num_cpus=2,
+            include_dashboard=False,
+            log_to_driver=False,
+            logging_level="ERROR",
+            runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1", "RUST_LOG": "off"}},
+        )
         try:
             on_ray = run_sweep(sw, tmp_path / "ray", ray_address="")
         finally:

@@ -3,6 +3,7 @@ compared with the run's full arrays (kept by the same stream)."""
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import replace
 from pathlib import Path
 
@@ -47,7 +48,7 @@ def test_window_maxima_in_any_pieces(nan_is_worst: bool) -> None:
         cuts = np.unique(np.r_[0, rng.integers(0, n, int(rng.integers(0, 12))), n])
         w = WindowMax(stride, n, nan_is_worst)
         got_t, got_v = [], []
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        for a, b in itertools.pairwise(cuts):
             t, v = w.add(int(a), time[a:b], values[a:b])
             got_t += list(t)
             got_v += list(v)
@@ -61,8 +62,11 @@ def record_and_keep(name: str, settings: RecordSettings, tmp: Path, chunk: int =
     sc = replace(sc, record=settings)
     keep = Collect()
     sink = RecordingSink(tmp / f"{name}.rrd")
-    result = stream_run(sc, Simulation(sc.simulated, sc.sim, sc.obstacles), [sink, keep], chunk=chunk)
-    assert keep.data is not None and sink.written is not None
+    result = stream_run(
+        sc, Simulation(sc.simulated, sc.sim, sc.obstacles), [sink, keep], chunk=chunk
+    )
+    assert keep.data is not None
+    assert sink.written is not None
     return sc, result, keep.data, read_recording(sink.written)
 
 
@@ -72,7 +76,8 @@ def test_decimated_recording_keeps_every_worst_case(name: str, tmp_path: Path) -
     stride = sc.record.stride(sc.sim.timestep)
     assert stride == round(1 / (37.0 * sc.sim.timestep))
     k = recorded(0, result.steps, stride, result.steps)
-    assert k[-1] == result.steps - 1 and np.all(np.diff(k[:-1]) == stride)
+    assert k[-1] == result.steps - 1
+    assert np.all(np.diff(k[:-1]) == stride)
     np.testing.assert_allclose(rec["joints/q_sim"].time, data.time[k], atol=1e-9)
     np.testing.assert_array_equal(rec["joints/q_sim"].values, data.q_sim[k])
     np.testing.assert_array_equal(rec["singularity/manipulability"].values, data.manipulability[k])
@@ -98,7 +103,7 @@ def test_decimated_recording_keeps_every_worst_case(name: str, tmp_path: Path) -
 
 
 def test_full_rate_recording_is_every_step(tmp_path: Path) -> None:
-    _, result, data, rec = record_and_keep(
+    _, _, data, rec = record_and_keep(
         "puma_circle", RecordSettings(rate=1e5, errors="full"), tmp_path
     )
     np.testing.assert_array_equal(rec["joints/q_cmd"].values, data.q_cmd)

@@ -9,6 +9,7 @@ other piece sizes; exact rational arithmetic for the sums behind the RMS figures
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import replace
 from fractions import Fraction
@@ -63,7 +64,8 @@ def test_pieces_of_any_size_give_the_same_run(name: str) -> None:
     for chunk in (997, 4096):
         cut = simulate(sc, sim, chunk=chunk)
         assert figures(cut) == figures(whole), chunk
-        assert cut.data is not None and whole.data is not None
+        assert cut.data is not None
+        assert whole.data is not None
         same_data(cut.data, whole.data)
 
 
@@ -78,7 +80,8 @@ def test_tiny_pieces_give_the_same_run(name: str) -> None:
     for chunk in (3, 7):
         cut = simulate(sc, sim, chunk=chunk)
         assert figures(cut) == figures(whole)
-        assert cut.data is not None and whole.data is not None
+        assert cut.data is not None
+        assert whole.data is not None
         same_data(cut.data, whole.data)
 
 
@@ -115,7 +118,7 @@ def test_plan_stream_equals_plan(name: str) -> None:
     whole = plan(sc, time, sim.collisions)
     stream = PlanStream(sc, len(time), sim.collisions)
     cuts = np.unique(np.r_[0, np.random.default_rng(7).integers(1, len(time), 12), len(time)])
-    parts = [stream(time[a:b]) for a, b in zip(cuts[:-1], cuts[1:], strict=True)]
+    parts = [stream(time[a:b]) for a, b in itertools.pairwise(cuts)]
     np.testing.assert_array_equal(np.concatenate([p.commands for p in parts]), whole.commands)
     np.testing.assert_array_equal(np.concatenate([p.unreachable for p in parts]), whole.unreachable)
     assert sum((p.branch for p in parts), ()) == whole.branch
@@ -134,15 +137,11 @@ def test_simulation_in_pieces_equals_one_rollout() -> None:
     stepper = sim.stepper(0.0, q[0], qd[0], None)
     cuts = [0, 1, 5, 300, 301, 700, len(time)]
     outs = [
-        stepper.advance(
-            time[a:b], q[None, a:b], sim.applied(ff[:, a:b]), final=b == len(time)
-        )
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True)
+        stepper.advance(time[a:b], q[None, a:b], sim.applied(ff[:, a:b]), final=b == len(time))
+        for a, b in itertools.pairwise(cuts)
     ]
     np.testing.assert_array_equal(np.concatenate([o.qpos[0] for o in outs])[:, :6], whole.qpos)
-    np.testing.assert_array_equal(
-        np.concatenate([o.site_poses[0] for o in outs]), whole.site_poses
-    )
+    np.testing.assert_array_equal(np.concatenate([o.site_poses[0] for o in outs]), whole.site_poses)
 
 
 def test_follow_in_pieces_equals_follow() -> None:
@@ -163,13 +162,13 @@ def test_follow_in_pieces_equals_follow() -> None:
         cuts = np.unique(np.r_[0, rng.integers(0, n_t, int(rng.integers(1, 30))), n_t])
         state = FollowState(ref)
         got: list[tuple[np.ndarray, np.ndarray, list[str], list[object]]] = []
-        for a, b in zip(cuts[:-1], cuts[1:], strict=True):
+        for a, b in itertools.pairwise(cuts):
             o, u, br, ev, state = follow_chunk(time[a:b], q[a:b], valid[a:b], labels, state)
             got.append((o, u, br, ev))
         np.testing.assert_array_equal(np.concatenate([g[0] for g in got]), out, err_msg=trial)
         np.testing.assert_array_equal(np.concatenate([g[1] for g in got]), unr)
-        assert sum((g[2] for g in got), []) == branch, trial
-        assert sum((g[3] for g in got), []) == events, trial
+        assert list(itertools.chain.from_iterable(g[2] for g in got)) == branch, trial
+        assert list(itertools.chain.from_iterable(g[3] for g in got)) == events, trial
 
 
 def test_exact_sum_is_exact_in_any_pieces() -> None:
