@@ -41,6 +41,9 @@ from kinsim.scenario.stream import RunChunk, RunHeader
 
 MAX_PATH_POINTS = 100_000
 """Most points of each whole-path line strip (a coarser stride beyond it)."""
+FLUSH_SAMPLES = 4096
+"""Recorded samples buffered before they are logged (a few hundred kB)."""
+_SERIES = ("time", "q_cmd", "q_sim", "manipulability", "body_poses")
 
 
 def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
@@ -148,6 +151,9 @@ class RecordingSink:
         self._seen = 0
         self._markers: dict[str, list[FloatArray]] = {}
         self._last: dict[str, FloatArray] = {}
+        self._buffer: dict[str, list[FloatArray]] = {k: [] for k in _SERIES}
+        self._error_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
+        self._buffered = 0
         names = (
             ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
         )
@@ -175,25 +181,19 @@ class RecordingSink:
         points = {"tool_cmd": chunk.tool_cmd, "tool_sim": chunk.tool_sim}
         if chunk.target_path is not None:
             points = {"target": chunk.target_path, **points}
-        picked = {k: v[keep] for k, v in points.items()}
-        manip = chunk.singularity(keep)
-        series = {"errors": self._errors(chunk)}
-
-        def log(rec: Any) -> None:
-            log_samples(
-                rec,
-                chunk.time[keep],
-                chunk.q_cmd[keep],
-                chunk.q_sim[keep],
-                manip,
-                h.body_names,
-                chunk.body_poses[keep],
-                picked,
-            )
-            for name, (t, v) in series["errors"].items():
-                log_errors(rec, name, t, v)
-
-        self._log(log)
+        buf = self._buffer
+        buf["time"].append(chunk.time[keep])
+        buf["q_cmd"].append(chunk.q_cmd[keep])
+        buf["q_sim"].append(chunk.q_sim[keep])
+        buf["manipulability"].append(chunk.singularity(keep))
+        buf["body_poses"].append(chunk.body_poses[keep])
+        for name, xyz in points.items():
+            buf.setdefault(name, []).append(xyz[keep])
+        for name, (t, v) in self._errors(chunk).items():
+            self._error_buffer.setdefault(name, []).append((t, v))
+        self._buffered += len(keep) + (n if self._full_errors else 0)
+        if self._buffered >= FLUSH_SAMPLES:
+            self._flush()
         on_path = recorded(chunk.start, n, self._path_stride, h.steps)
         for name, xyz in points.items():
             self._paths.setdefault(name, []).append(np.array(xyz[on_path]))
@@ -201,8 +201,43 @@ class RecordingSink:
         self._place_markers(chunk, points)
         self.seconds += _time.perf_counter() - t0
 
+    def _flush(self) -> None:
+        """Log what was buffered: few, long columns cost Rerun far less than many short."""
+        buf, errs = self._buffer, self._error_buffer
+        self._buffer = {k: [] for k in _SERIES}
+        self._error_buffer = {}
+        self._buffered = 0
+        if not buf["time"]:
+            return
+        cat = {k: np.concatenate(v) for k, v in buf.items() if v}
+        points: dict[str, FloatArray] = {
+            k: cat[k] for k in ("target", "tool_cmd", "tool_sim") if k in cat
+        }
+        errors = {
+            k: (np.concatenate([t for t, _ in v]), np.concatenate([x for _, x in v]))
+            for k, v in errs.items()
+        }
+        names = self._header.body_names
+
+        def log(rec: Any) -> None:
+            log_samples(
+                rec,
+                cat["time"],
+                cat["q_cmd"],
+                cat["q_sim"],
+                cat["manipulability"],
+                names,
+                cat["body_poses"],
+                points,
+            )
+            for name, (t, v) in errors.items():
+                log_errors(rec, name, t, v)
+
+        self._log(log)
+
     def end(self, result: ScenarioResult) -> None:
         t0 = _time.perf_counter()
+        self._flush()
         errors = {}
         for name, window in self._windows.items():
             if window._open is not None:

@@ -74,9 +74,12 @@ class ClosedFormTrack:
             # The previous piece's last filled row stands in for the samples before.
             q_ext = np.concatenate([self._filled[None], q])
             ex_ext = np.concatenate([np.ones((1, q.shape[1]), bool), exists])
-        index = np.where(ex_ext, np.arange(len(q_ext))[:, None], 0)
-        last = np.maximum.accumulate(index, axis=0)
-        filled = np.take_along_axis(q_ext, last[..., None], axis=0)
+        if ex_ext.all():
+            filled = q_ext  # nothing to carry over (the usual case): the same values
+        else:
+            index = np.where(ex_ext, np.arange(len(q_ext))[:, None], 0)
+            last = np.maximum.accumulate(index, axis=0)
+            filled = np.take_along_axis(q_ext, last[..., None], axis=0)
         step = np.diff(filled, axis=0)
         turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
         if self._turns is None:
@@ -93,9 +96,14 @@ class ClosedFormTrack:
             self._turns = np.zeros(q.shape[1:])
         self._filled = filled[-1]
         shifted = q + shift
-        keep = robot.within_limits(shifted) | ~robot.within_limits(q)
-        q = np.where((keep & exists)[..., None], shifted, q)
-        valid = exists & robot.within_limits(q)
+        lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+        in_shifted = np.all((shifted >= lo) & (shifted <= hi), axis=-1)
+        in_q = np.all((q >= lo) & (q <= hi), axis=-1)
+        take = in_shifted | ~in_q
+        take &= exists
+        q = np.where(take[..., None], shifted, q)
+        # The limits of what was kept, without testing it again.
+        valid = exists & np.where(take, in_shifted, in_q)
         return PathSolutions(q, valid, batch.branches, ordered=True)
 
 

@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import math
 import time as _time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -26,14 +27,15 @@ from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import Geom, geoms_from_model
 from kinsim.physics.harness import Simulation
-from kinsim.physics.rig import world_points
+from kinsim.physics.rig import SimTrace, world_points
+from kinsim.physics.rollout import Stepper
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
-from kinsim.scenario.verdict import Tally, Verdict
+from kinsim.scenario.verdict import Measured, Tally, Verdict
 
 CHUNK_STEPS = 2048
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
@@ -193,68 +195,113 @@ class _Pipeline:
         k1 = min(k0 + self.chunk, self.n_t)
         return self.plans(np.arange(k0, k1, dtype=np.float64) * self.scenario.sim.timestep)
 
-    def __iter__(self):  # type: ignore[no-untyped-def]
-        sc, sim, n_t = self.scenario, self.sim, self.n_t
-        mech = sim.mechanism
-        dt = sc.sim.timestep
+    def __iter__(self) -> Iterator[RunChunk]:
+        """The pieces in order. MuJoCo steps piece ``c`` on a second thread (it releases
+        the GIL) while this one measures and hands out piece ``c - 1`` and plans ahead."""
+        sim = self.sim
         cur = self._plan(0)
         assert cur is not None
         self.start_branch = cur.branch[0] if cur.branch else ""
         first = None if cur.targets is None else cur.targets[0]
+        nxt = self._plan(len(cur.time))
         tail = np.zeros((0, cur.commands.shape[1]))
-        stepper = None
+        stepper: Stepper | None = None
+        done: tuple[Plan, Future[Simulated], int] | None = None
         k0 = 0
-        while cur is not None:
-            k1 = k0 + len(cur.time)
-            nxt = self._plan(k1)
-            ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:HALO]
-            window = np.concatenate([tail, cur.commands, ahead])
-            w0 = k0 - len(tail)
-            bad = ~np.all(np.isfinite(cur.commands), axis=1)
-            if bad.any():
-                raise SimulationError("commands are not finite", float(cur.time[np.argmax(bad)]))
-            qd_w = velocities(window, dt)
-            # qd on [k0 - 1, k1 + 1) is exact there; its derivative then on [k0, k1).
-            lo, hi = max(k0 - 1, 0) - w0, min(k1 + 1, n_t) - w0
-            qd_x = qd_w[lo:hi]
-            steps_x = np.arange(len(qd_x), dtype=np.float64)  # only its length is used
-            _, ff_x = sim.feedforward(steps_x, qd_x[None], qd_x[None])
-            a = k0 - (w0 + lo)
-            qd = qd_x[a : a + len(cur.time)]
-            ff = ff_x[0, a : a + len(cur.time)]
-            if stepper is None:
-                stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
-            final = nxt is None
-            out = stepper.advance(cur.time, cur.commands[None], sim.applied(ff[None]), final=final)
-            trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
-            if final:
-                sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])
-            events = tuple(self.plans.events)
-            measured, out_cmd, out_sim = measure(sim, sc, replace(cur, events=events), trace)
-            self.tally.add(measured, cur.unreachable, cur.time)
-            errors = {
-                "consistency": measured.consistency,
-                "tracking": measured.tracking,
-                "tracking_rot": measured.tracking_rot,
-            }
-            if measured.task is not None:
-                errors["task"] = measured.task
-            yield RunChunk(
-                start=k0,
-                time=cur.time,
-                q_cmd=cur.commands,
-                q_sim=trace.actuated,
-                body_poses=trace.body_poses,
-                target_path=None if cur.targets is None else world_points(mech, cur.targets),
-                tool_cmd=world_points(mech, out_cmd),
-                tool_sim=world_points(mech, out_sim),
-                errors=errors,
-                config=sim.rig.config(trace),
-                mechanism=mech,
-                events=events,
-            )
-            tail = np.concatenate([tail, cur.commands])[-HALO:]
-            cur, k0 = nxt, k1
+        with ThreadPoolExecutor(max_workers=1) as physics:
+            while cur is not None:
+                k1 = k0 + len(cur.time)
+                bad = ~np.all(np.isfinite(cur.commands), axis=1)
+                if bad.any():
+                    raise SimulationError(
+                        "commands are not finite", float(cur.time[np.argmax(bad)])
+                    )
+                qd, ff = self._drive(cur, nxt, tail, k0, k1)
+                if stepper is None:
+                    stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
+                final = nxt is None
+                # One thread, so the pieces are stepped in order, each from the last state.
+                events = tuple(self.plans.events)  # all that can touch this piece
+                job = physics.submit(self._simulate, stepper, cur, ff, final, events)
+                if done is not None:
+                    yield self._finish(*done)
+                done = (cur, job, k0)
+                tail = np.concatenate([tail, cur.commands])[-HALO:]
+                after = None if nxt is None else self._plan(k1 + len(nxt.time))
+                cur, nxt, k0 = nxt, after, k1
+            if done is not None:
+                yield self._finish(*done)
+
+    def _drive(
+        self, cur: Plan, nxt: Plan | None, tail: FloatArray, k0: int, k1: int
+    ) -> tuple[FloatArray, FloatArray]:
+        """Velocity setpoints and feed-forward of a piece, from its commands and
+        :data:`HALO` samples either side (exact as if the path were differentiated whole)."""
+        sim, n_t, dt = self.sim, self.n_t, self.scenario.sim.timestep
+        ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:HALO]
+        window = np.concatenate([tail, cur.commands, ahead])
+        w0 = k0 - len(tail)
+        qd_w = velocities(window, dt)
+        # qd on [k0 - 1, k1 + 1) is exact there; its derivative then on [k0, k1).
+        lo, hi = max(k0 - 1, 0) - w0, min(k1 + 1, n_t) - w0
+        qd_x = qd_w[lo:hi]
+        steps_x = np.arange(len(qd_x), dtype=np.float64)  # only its length is used
+        _, ff_x = sim.feedforward(steps_x, qd_x[None], qd_x[None])
+        a = k0 - (w0 + lo)
+        n = len(cur.time)
+        return qd_x[a : a + n], ff_x[0, a : a + n]
+
+    def _simulate(
+        self, stepper: Stepper, cur: Plan, ff: FloatArray, final: bool, events: tuple[Event, ...]
+    ) -> Simulated:
+        """Step a piece and measure it (on the physics thread: MuJoCo and numpy's loops
+        run there without the GIL while planning goes on)."""
+        sim = self.sim
+        out = stepper.advance(cur.time, cur.commands[None], sim.applied(ff[None]), final)
+        trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
+        if final:
+            sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])
+        measured, out_cmd, out_sim = measure(sim, self.scenario, replace(cur, events=events), trace)
+        return Simulated(trace, measured, out_cmd, out_sim, events)
+
+    def _finish(self, cur: Plan, job: Future[Simulated], k0: int) -> RunChunk:
+        """Judge a simulated piece and hand it out."""
+        mech = self.sim.mechanism
+        done = job.result()
+        measured, trace = done.measured, done.trace
+        self.tally.add(measured, cur.unreachable, cur.time)
+        errors = {
+            "consistency": measured.consistency,
+            "tracking": measured.tracking,
+            "tracking_rot": measured.tracking_rot,
+        }
+        if measured.task is not None:
+            errors["task"] = measured.task
+        return RunChunk(
+            start=k0,
+            time=cur.time,
+            q_cmd=cur.commands,
+            q_sim=trace.actuated,
+            body_poses=trace.body_poses,
+            target_path=None if cur.targets is None else world_points(mech, cur.targets),
+            tool_cmd=world_points(mech, done.out_cmd),
+            tool_sim=world_points(mech, done.out_sim),
+            errors=errors,
+            config=self.sim.rig.config(trace),
+            mechanism=mech,
+            events=done.events,
+        )
+
+
+@dataclass(frozen=True)
+class Simulated:
+    """A piece stepped and measured: its trace, errors and outputs."""
+
+    trace: SimTrace
+    measured: Measured
+    out_cmd: FloatArray
+    out_sim: FloatArray
+    events: tuple[Event, ...]
 
 
 def _diverged(
