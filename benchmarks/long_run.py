@@ -33,6 +33,7 @@ def child(scenario: str, logs: str) -> None:
     """One run in this (fresh) process; prints its figures as JSON."""
     import resource
 
+    import numpy as np
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
 
     from kinsim.cli.progress import RunProgress
@@ -40,6 +41,8 @@ def child(scenario: str, logs: str) -> None:
     from kinsim.jobs.run import run_scenario
     from kinsim.physics.engine import mujoco
     from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.plan import plan
+    from kinsim.scenario.trajectory import sample_times
 
     class Terminal(io.StringIO):
         def isatty(self) -> bool:
@@ -57,7 +60,13 @@ def child(scenario: str, logs: str) -> None:
 
         r = run_scenario(sc, Path(logs), sim=item.sim, keep="none", progress=report)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
-    model, data = item.sim.model, mujoco.MjData(item.sim.model)
+    # The bare loop steps the same model holding the path's first command (the servos
+    # hold the arm there: the same dynamics as the run, without planning or measuring).
+    sim = item.sim
+    model, data = sim.model, mujoco.MjData(sim.model)
+    q0 = plan(sc, sample_times(sc.sim.timestep, sc.sim.timestep)).commands[0]
+    qpos, qvel = sim.rig.initial_state(model, q0[None], np.zeros((1, len(q0))), None)
+    data.qpos[:], data.qvel[:], data.ctrl[:] = qpos[0], qvel[0], q0
     n = min(BARE_STEPS, r.steps)
     t0 = time.perf_counter()
     for _ in range(n):

@@ -140,6 +140,15 @@ class Stepper:
                     body[:, start:stop], rec["xpos"][:, :, bodies], rec["xmat"][:, :, bodies]
                 )
 
+            if steps <= CHUNK:
+                # One call (a streamed run's piece): no second thread to start.
+                rec = b.rollout(steps, control=control, control_spec=spec, record=fields)
+                for i in range(nsim):
+                    _raise_on_warning(b, i, rec[_TIME][i, :, 0], t, self._dt)
+                qpos[:, 1 : steps + 1] = rec["qpos"]
+                qvel[:, 1 : steps + 1] = rec["qvel"]
+                fill(0, steps, rec)
+                steps = 0
             # Step in chunks: while MuJoCo steps one chunk (without the GIL), a second
             # thread turns the previous chunk's records into 4x4 poses.
             with ThreadPoolExecutor(max_workers=1) as pool:

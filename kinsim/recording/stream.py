@@ -39,8 +39,9 @@ from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import RecordSettings
 from kinsim.scenario.stream import RunChunk, RunHeader
 
-MAX_PATH_POINTS = 100_000
-"""Most points of each whole-path line strip (a coarser stride beyond it)."""
+MAX_PATH_POINTS = 20_000
+"""Most points of each whole-path line strip, an overview (the recorded points hold every
+recorded sample); a coarser stride beyond it."""
 FLUSH_SAMPLES = 4096
 """Recorded samples buffered before they are logged (a few hundred kB)."""
 _SERIES = ("time", "q_cmd", "q_sim", "manipulability", "body_poses")
@@ -196,7 +197,8 @@ class RecordingSink:
             self._flush()
         on_path = recorded(chunk.start, n, self._path_stride, h.steps)
         for name, xyz in points.items():
-            self._paths.setdefault(name, []).append(np.array(xyz[on_path]))
+            # float32, as Rerun stores points anyway.
+            self._paths.setdefault(name, []).append(xyz[on_path].astype(np.float32))
             self._last[name] = xyz[-1]
         self._place_markers(chunk, points)
         self.seconds += _time.perf_counter() - t0

@@ -37,7 +37,7 @@ from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.verdict import Measured, Tally, Verdict
 
-CHUNK_STEPS = 2048
+CHUNK_STEPS = 1024
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
 HALO = 2
 """Samples of commands beyond each end of a piece that its feed-forward needs."""

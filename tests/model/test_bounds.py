@@ -9,6 +9,7 @@ import pytest
 
 from kinsim.model import bounds
 from kinsim.model.bounds import name_problem
+from kinsim.scenario.spec import MAX_SAMPLES
 
 README = (Path(__file__).resolve().parents[2] / "README.md").read_text()
 
@@ -22,7 +23,10 @@ STATED = {
     "MAX_JOINTS": ("at most 64", bounds.MAX_JOINTS == 64),
     "MIN_LINK": ("at least 1 mm", bounds.MIN_LINK == 1e-3),
     "MAX_NAME": ("1–64 of", bounds.MAX_NAME == 64),
-    "MAX_DURATION": ("up to 1e6 s", bounds.MAX_DURATION == 1e6),
+    "MAX_DURATION": (
+        "up to 1e6 s and 20,000,000 steps",
+        bounds.MAX_DURATION == 1e6 and MAX_SAMPLES == 20_000_000,
+    ),
     "MIN_JUDGED_SAMPLES": ("at least 10 steps", bounds.MIN_JUDGED_SAMPLES == 10),
     "TIMESTEP": ("1e-05 to 0.05 s", bounds.TIMESTEP == (1e-5, 0.05)),
     "BANDWIDTH": ("0.1 to 10000 rad/s", bounds.BANDWIDTH == (0.1, 1e4)),
@@ -34,6 +38,10 @@ STATED = {
     "MAX_OBSTACLES": ("at most 256", bounds.MAX_OBSTACLES == 256),
     "MAX_CHECK_SAMPLES": ("1 to 10,000,000", bounds.MAX_CHECK_SAMPLES == 10_000_000),
     "MAX_SEED": ("seed 0 to 4294967295", bounds.MAX_SEED == 4294967295),
+    "RECORD_RATE": ("0.01 to 100000 Hz", bounds.RECORD_RATE == (0.01, 1e5)),
+    "MAX_JOBS": ("1 to 256 processes", bounds.MAX_JOBS == 256),
+    "MAX_VARIANTS": ("at most 100,000 variants", bounds.MAX_VARIANTS == 100_000),
+    "MAX_PARAMETERS": ("at most 16 parameters", bounds.MAX_PARAMETERS == 16),
 }
 
 
