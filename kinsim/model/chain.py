@@ -255,6 +255,30 @@ class SerialChain:
                 self._write(out[s : s + _BLOCK, k], frame)
         return out.reshape(batch + (self.dof + 1, 4, 4))
 
+    def frame_offsets(self) -> list[FloatArray]:
+        """``frame k of the table = modified frame k @ offset_k``, ``k = 0..n`` (identity
+        for a modified table; ``Dx(a_k) Rx(alpha_k)`` for a standard one)."""
+        return [np.eye(4) if p is None else p for p in self._frame_post]
+
+    def accelerations(self, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
+        """Classical acceleration of every DH frame and of the tool, world frame.
+
+        Rows ``[ax ay az dwx dwy dwz]``: the origin's linear acceleration [m/s^2] and the
+        angular acceleration [rad/s^2]; for the tool (last) ``J qdd + Jdot qd``.
+
+        Args:
+            q: Joint variables ``(..., dof)`` [rad, m].
+            qd: Joint rates ``(..., dof)`` [rad/s, m/s].
+            qdd: Joint accelerations ``(..., dof)`` [rad/s^2, m/s^2].
+
+        Returns:
+            ``(..., dof + 2, 6)``: frames ``0..n`` as :meth:`fk_all`, then the tool.
+        """
+        # Imported here: the kernel loads numba (about half a second), which FK never needs.
+        from kinsim.model.acceleration import accelerations
+
+        return accelerations(self, q, qd, qdd)
+
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """Geometric Jacobian at the tool point, in the world frame.
 
