@@ -1,0 +1,82 @@
+"""A serial model file's text from a :class:`~kinsim.model.dh.DHTable`: what ``kinsim
+import`` writes, read back by :func:`kinsim.model.modelfile.parse_model` to the same table.
+
+Angles are written in degrees (``angle_unit = "deg"``) and lengths in metres, every number
+as the shortest decimal that reads back as the same double; the trip through degrees
+costs at most a unit in the last place.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+
+from kinsim.model.dh import DHTable, Frame
+
+
+def _num(value: float) -> str:
+    """Shortest exact decimal, never ``-0.0``; TOML needs a digit after the point."""
+    text = repr(float(value) + 0.0)
+    return text if ("." in text or "e" in text or "inf" in text or "nan" in text) else text + ".0"
+
+
+def _deg(value: float) -> str:
+    return _num(math.degrees(value))
+
+
+def _string(text: str) -> str:
+    """A TOML basic string (JSON's escaping is valid TOML for printable text)."""
+    return json.dumps(text, ensure_ascii=False)
+
+
+def _frame_lines(key: str, frame: Frame) -> list[str]:
+    if frame.is_identity:
+        return []
+    xyz = ", ".join(_num(v) for v in frame.translation)
+    rpy = ", ".join(_deg(v) for v in frame.rpy)
+    return ["", f"[{key}]", f"xyz = [{xyz}]", f"rpy = [{rpy}]"]
+
+
+def model_text(table: DHTable, *, comments: Sequence[str] = (), sources: Sequence[str] = ()) -> str:
+    """The model file of ``table`` (``kind = "serial"``, degrees and metres).
+
+    Args:
+        table: The robot.
+        comments: Lines written as ``#`` comments at the top (where it came from).
+        sources: The file's ``sources`` entries.
+    """
+    lines = [f"# {c}".rstrip() for c in comments]
+    lines += [
+        'kind = "serial"',
+        f"name = {_string(table.name)}",
+    ]
+    if table.description:
+        lines.append(f"description = {_string(table.description)}")
+    if sources:
+        lines.append(f"sources = [{', '.join(_string(s) for s in sources)}]")
+    lines += [
+        f'convention = "{table.convention.value}"',
+        'angle_unit = "deg"',
+        'length_unit = "m"',
+    ]
+    for row, name in zip(table.rows, table.joint_names, strict=True):
+        limits = (
+            f"[{_num(row.lower)}, {_num(row.upper)}]"
+            if row.is_prismatic
+            else f"[{_deg(row.lower)}, {_deg(row.upper)}]"
+        )
+        lines += [
+            "",
+            "[[joints]]",
+            f"name = {_string(name)}",
+            f'type = "{row.joint_type.value}"',
+            f"alpha = {_deg(row.alpha)}",
+            f"a = {_num(row.a)}",
+            f"d = {_num(row.d)}",
+            f"theta = {_deg(row.theta)}",
+            f"limits = {limits}",
+        ]
+    lines += _frame_lines("base", table.base)
+    lines += _frame_lines("tool", table.tool)
+    return "\n".join(lines) + "\n"
