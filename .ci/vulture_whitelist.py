@@ -7,6 +7,7 @@ attributes set for the MJCF writer or the compiled model, command handlers that
 
 # ruff: noqa
 from kinsim import __dir__, __getattr__
+from kinsim.cli.describe import cmd_export, cmd_import
 from kinsim.cli.kinematics import cmd_fk, cmd_ik, cmd_list
 from kinsim.cli.models import cmd_build, cmd_check
 from kinsim.cli.runs import cmd_run, cmd_view
@@ -15,12 +16,14 @@ from kinsim.physics.rig import SimTrace
 # PEP 562 hooks of the package, and the handlers kinsim.cli.main imports by name
 __dir__, __getattr__
 _.error  # argparse calls ArgumentParser.error, which kinsim.cli.parser.Parser overrides
-cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view
+cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view, cmd_import, cmd_export
 
 # dm_control.mjcf element attributes and MuJoCo model options, set to be written or used
 _ = object()
 _.autolimits, _.contype, _.conaffinity, _.density, _.armature, _.solref
 _.disableflags, _.writeable
+# MjSpec attributes set before a kinematics-only compile (kinsim.physics.description)
+_.material, _.fusestatic, _.boundmass, _.boundinertia
 
 # the feed-forward force a run applied: a record field for users of a trace
 SimTrace.qfrc_feedforward

@@ -11,7 +11,7 @@ import argparse
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED
+from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED, MIN_CERTIFICATE_SAMPLES
 from kinsim.version import __version__
 
 
@@ -130,6 +130,52 @@ def add_view(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_import(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim import``."""
+    p.add_argument("file", help="a URDF (.urdf) or MJCF (.xml) file")
+    p.add_argument("--base", help="base link or body (default: the world, the file's root)")
+    p.add_argument(
+        "--tip",
+        help="tip link, body or site (default: the end of the chain of joints; required "
+        "where the tree branches)",
+    )
+    p.add_argument(
+        "--convention",
+        choices=["modified", "standard"],
+        default="modified",
+        help="DH convention of the table (default: modified)",
+    )
+    p.add_argument("--name", help="model name (default: the file's robot or model name)")
+    p.add_argument(
+        "--models",
+        help="folder of models to write <name>/ into (default: $KINSIM_MODELS or models/)",
+    )
+    p.add_argument("--force", action="store_true", help="replace a model of the same name")
+    p.add_argument(
+        "--samples",
+        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
+        default=MIN_CERTIFICATE_SAMPLES,
+        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_export(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim export``."""
+    robot_arg(p)
+    p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
+    p.add_argument("--output", "-o", help="file or folder to write (default: ./<robot>.urdf)")
+    p.add_argument(
+        "--samples",
+        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
+        default=MIN_CERTIFICATE_SAMPLES,
+        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
 # (name, help, add-arguments function, handler module, handler function)
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, str]] = [
     ("list", "list the built-in robots", add_list, "kinematics", "cmd_list"),
@@ -139,6 +185,14 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
     ("check", "compare analytic kinematics with MuJoCo", add_check, "models", "cmd_check"),
     ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", add_run, "runs", "cmd_run"),
     ("view", "open a recording in the Rerun viewer", add_view, "runs", "cmd_view"),
+    (
+        "import",
+        "a URDF or MJCF serial chain as a kinsim model, proven by MuJoCo",
+        add_import,
+        "describe",
+        "cmd_import",
+    ),
+    ("export", "a kinsim model as a URDF, proven by MuJoCo", add_export, "describe", "cmd_export"),
 ]
 
 

@@ -50,6 +50,11 @@ MAX_CHECK_SAMPLES = 10_000_000
 """Most random samples of ``kinsim check`` (run in blocks, so memory stays bounded)."""
 MAX_SEED = 2**32 - 1
 """Largest random seed."""
+MIN_CERTIFICATE_SAMPLES = 10_000
+"""Fewest random configurations an import or export certificate compares (at most
+``MAX_CHECK_SAMPLES``)."""
+MAX_DESCRIPTION_BYTES = 64 << 20
+"""Largest URDF or MJCF file ``kinsim import`` reads [bytes]."""
 
 
 def name_problem(name: str) -> str:

@@ -1,0 +1,400 @@
+"""A robot description (URDF or MJCF) as MuJoCo loads it: its serial chains, their FK.
+
+MuJoCo compiles both formats, so the file as MuJoCo loads it is the reference for what
+the file means. For kinematics only, :func:`load_description` removes what would stop a
+compile without changing a single frame: mesh, height-field and SDF geoms with their
+assets, textures, materials, skins, flexes, sensors and contact pairs; bodies stay
+separate (``fusestatic`` off) so that every link can be a base or a tip, and massless
+links get a tiny mass (``boundmass``), which no pose depends on.
+
+:func:`find_chain` picks the joints from a base body to a tip body or site, and refuses
+what a DH table cannot be: a branched tree without a chosen tip, ball and free joints,
+a URDF joint of several degrees of freedom (``planar``: MuJoCo makes it three joints),
+joints coupled to others (URDF ``mimic``, MJCF joint equalities) and closed loops
+(connect and weld equalities). :func:`chain_fk` is MuJoCo's own forward kinematics of
+the chain, the reference every certificate compares with (:func:`certify`).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import stat
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from kinsim.errors import ModelFileError
+from kinsim.model.bounds import MAX_DESCRIPTION_BYTES
+from kinsim.model.chain import SerialChain
+from kinsim.model.transforms import FloatArray, homogeneous, inverse, pose_error
+from kinsim.physics.engine import batch, mujoco
+
+CERTIFICATE_TOLERANCE = 1e-9
+"""A certificate passes when position [m] and rotation [rad] errors are at most this."""
+_BLOCK = 20_000
+
+_MESHY = {mujoco.mjtGeom.mjGEOM_MESH, mujoco.mjtGeom.mjGEOM_HFIELD, mujoco.mjtGeom.mjGEOM_SDF}
+
+
+@dataclass(frozen=True)
+class Description:
+    """A compiled robot description.
+
+    Attributes:
+        path: The file.
+        kind: ``"urdf"`` or ``"mjcf"``.
+        model: The compiled ``mujoco.MjModel`` (kinematics only, see the module).
+        name: The model's own name (URDF ``robot name``, MJCF ``model``), maybe empty.
+    """
+
+    path: Path
+    kind: str
+    model: Any
+    name: str
+
+    def fail(self, field: str, reason: str) -> ModelFileError:
+        """An error naming this file."""
+        return ModelFileError(self.path, field, reason)
+
+
+@dataclass(frozen=True)
+class Chain:
+    """The joints from a base body to a tip (a body or a site) of a description.
+
+    Attributes:
+        base: Base body name; ``base_id`` its id.
+        tip: Tip name; ``tip_site`` True when it is a site; ``tip_id`` its id.
+        joints: MuJoCo joint ids, base to tip.
+    """
+
+    base: str
+    base_id: int
+    tip: str
+    tip_site: bool
+    tip_id: int
+    joints: tuple[int, ...]
+
+
+def _root_tag(text: str) -> str:
+    body = re.sub(r"<\?.*?\?>|<!--.*?-->|<!DOCTYPE[^>]*>", "", text, flags=re.S)
+    found = re.search(r"<\s*([A-Za-z_][\w.-]*)", body)
+    return found.group(1) if found else ""
+
+
+def _check_file(path: Path) -> str:
+    """The file's root element; a missing, special, huge or non-XML file is one line."""
+    try:
+        info = path.stat()
+    except FileNotFoundError:
+        raise ModelFileError(path, "", "file not found") from None
+    except (OSError, ValueError) as exc:
+        raise ModelFileError(path, "", f"cannot be read ({type(exc).__name__})") from None
+    if not stat.S_ISREG(info.st_mode):
+        raise ModelFileError(path, "", "expected a regular file (a URDF or MJCF file)")
+    if info.st_size > MAX_DESCRIPTION_BYTES:
+        raise ModelFileError(
+            path, "", f"expected at most {MAX_DESCRIPTION_BYTES:,} bytes, got {info.st_size:,}"
+        )
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(1 << 16).decode("utf-8", errors="replace")
+    except OSError as exc:
+        raise ModelFileError(path, "", f"cannot be read ({exc.strerror or exc})") from None
+    tag = _root_tag(head)
+    if tag not in ("robot", "mujoco"):
+        got = f"<{tag}>" if tag else "no XML element"
+        raise ModelFileError(
+            path, "", f"expected a URDF (<robot>) or MJCF (<mujoco>) file, got {got}"
+        )
+    return "urdf" if tag == "robot" else "mjcf"
+
+
+def _strip(spec: Any) -> None:
+    """Remove what a kinematic compile does not need and what would stop it."""
+    for geom in list(spec.geoms):
+        if geom.type in _MESHY:
+            spec.delete(geom)
+    for element in spec.geoms + spec.sites + spec.tendons:
+        element.material = ""
+    for group in ("meshes", "hfields", "skins", "flexes", "sensors", "pairs"):
+        for element in list(getattr(spec, group)):
+            spec.delete(element)
+    for group in ("materials", "textures"):
+        for element in list(getattr(spec, group)):
+            spec.delete(element)
+    spec.compiler.fusestatic = False
+    spec.compiler.boundmass = 1e-6
+    spec.compiler.boundinertia = 1e-9
+
+
+def load_description(path: str | Path) -> Description:
+    """Compile a URDF or MJCF file with MuJoCo, kinematics only (see the module).
+
+    Raises:
+        ModelFileError: the file is missing, not a regular file, too big, not URDF or
+            MJCF, or MuJoCo cannot compile it (its own words).
+    """
+    p = Path(path)
+    kind = _check_file(p)
+    try:
+        spec = mujoco.MjSpec.from_file(str(p))
+        _strip(spec)
+        model = spec.compile()
+    except Exception as exc:  # MuJoCo raises ValueError, or a bare Exception from its parser
+        reason = " ".join(str(exc).split())
+        raise ModelFileError(p, "", f"MuJoCo cannot compile it: {reason}") from None
+    return Description(p, kind, model, str(spec.modelname or ""))
+
+
+def _children(model: Any) -> dict[int, list[int]]:
+    out: dict[int, list[int]] = {b: [] for b in range(model.nbody)}
+    for b in range(1, model.nbody):
+        out[int(model.body_parentid[b])].append(b)
+    return out
+
+
+def _body_joints(model: Any, body: int) -> list[int]:
+    return [j for j in range(model.njnt) if int(model.jnt_bodyid[j]) == body]
+
+
+def _name(model: Any, obj: Any, i: int) -> str:
+    return str(mujoco.mj_id2name(model, obj, i) or f"#{i}")
+
+
+def _body_id(desc: Description, name: str, option: str) -> int:
+    i = int(mujoco.mj_name2id(desc.model, mujoco.mjtObj.mjOBJ_BODY, name))
+    if i < 0 and name in ("world", "worldbody"):
+        i = 0
+    if i < 0:
+        raise desc.fail(option, f"no link or body named {name!r}")
+    return i
+
+
+def _default_tip(desc: Description, base: int) -> int:
+    """Down from the base while one child subtree holds joints, then along a single
+    chain of fixed links; a second subtree with joints is a branch, refused."""
+    model = desc.model
+    kids = _children(model)
+    memo: dict[int, bool] = {}
+
+    def moves(b: int) -> bool:
+        if b not in memo:
+            memo[b] = bool(_body_joints(model, b)) or any(moves(c) for c in kids[b])
+        return memo[b]
+
+    cur = base
+    while True:
+        moving = [c for c in kids[cur] if moves(c)]
+        if len(moving) > 1:
+            names = ", ".join(_name(model, mujoco.mjtObj.mjOBJ_BODY, c) for c in moving)
+            raise desc.fail(
+                "--tip",
+                f"the tree branches at {_name(model, mujoco.mjtObj.mjOBJ_BODY, cur)!r} into "
+                f"{names} (each with joints): choose the tip link with --tip",
+            )
+        if not moving:
+            break
+        cur = moving[0]
+    while len(kids[cur]) == 1:
+        cur = kids[cur][0]
+    return cur
+
+
+def find_chain(desc: Description, base: str | None = None, tip: str | None = None) -> Chain:
+    """The chain from ``base`` (default: the world) to ``tip`` (a body or site; default:
+    see :func:`_default_tip`), checked to be a serial chain of 1-DOF joints.
+
+    Raises:
+        ModelFileError: an unknown name, a base that is not above the tip, a branched tree
+            without ``tip``, no joints, or a joint a DH table cannot hold (see the module).
+    """
+    model = desc.model
+    base_id = 0 if base is None else _body_id(desc, base, "--base")
+    tip_site = False
+    if tip is None:
+        tip_id = _default_tip(desc, base_id)
+    else:
+        tip_id = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, tip))
+        if tip_id < 0:
+            tip_id = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, tip))
+            tip_site = tip_id >= 0
+        if tip_id < 0:
+            raise desc.fail("--tip", f"no link, body or site named {tip!r}")
+    body = int(model.site_bodyid[tip_id]) if tip_site else tip_id
+    path = []
+    while body != base_id:
+        if body == 0:
+            raise desc.fail(
+                "--base",
+                f"{_name(model, mujoco.mjtObj.mjOBJ_BODY, base_id)!r} is not on the way from "
+                "the world to the tip: expected a link above the tip",
+            )
+        path.append(body)
+        body = int(model.body_parentid[body])
+    joints: list[int] = []
+    for b in reversed(path):
+        own = _body_joints(model, b)
+        if desc.kind == "urdf" and len(own) > 1:
+            first = _name(model, mujoco.mjtObj.mjOBJ_JOINT, own[0])
+            raise desc.fail(
+                f"joint {first.rsplit('_', 1)[0]!r}",
+                f"a joint of {len(own)} degrees of freedom (URDF planar); expected 1-DOF "
+                "revolute, continuous or prismatic joints",
+            )
+        joints += own
+    tip_kind = mujoco.mjtObj.mjOBJ_SITE if tip_site else mujoco.mjtObj.mjOBJ_BODY
+    tip_name = _name(model, tip_kind, tip_id)
+    chain = Chain(
+        base=_name(model, mujoco.mjtObj.mjOBJ_BODY, base_id),
+        base_id=base_id,
+        tip=tip_name,
+        tip_site=tip_site,
+        tip_id=tip_id,
+        joints=tuple(joints),
+    )
+    _check_joints(desc, chain, set(path))
+    return chain
+
+
+def _check_joints(desc: Description, chain: Chain, bodies: set[int]) -> None:
+    model = desc.model
+    if not chain.joints:
+        raise desc.fail(
+            "--tip", f"no joints between {chain.base!r} and {chain.tip!r}: expected at least one"
+        )
+    kinds = {
+        int(mujoco.mjtJoint.mjJNT_FREE): "free (floating)",
+        int(mujoco.mjtJoint.mjJNT_BALL): "ball",
+    }
+    joint_set = set(chain.joints)
+    for j in chain.joints:
+        kind = kinds.get(int(model.jnt_type[j]))
+        if kind:
+            raise desc.fail(
+                f"joint {_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)!r}",
+                f"a {kind} joint; expected 1-DOF revolute (hinge) or prismatic (slide) joints",
+            )
+    for e in range(model.neq):
+        eq = int(model.eq_type[e])
+        a, b = int(model.eq_obj1id[e]), int(model.eq_obj2id[e])
+        if eq == int(mujoco.mjtEq.mjEQ_JOINT) and ({a, b} & joint_set):
+            j = a if a in joint_set else b
+            what = (
+                "mimics another joint (URDF mimic)"
+                if desc.kind == "urdf"
+                else "is coupled to another joint by an equality constraint"
+            )
+            raise desc.fail(
+                f"joint {_name(model, mujoco.mjtObj.mjOBJ_JOINT, j)!r}",
+                f"{what}; kinsim's DH tables have independent joints",
+            )
+        if eq in (int(mujoco.mjtEq.mjEQ_CONNECT), int(mujoco.mjtEq.mjEQ_WELD)):
+            objtype = int(model.eq_objtype[e])
+            ends = {a, b}
+            if objtype == int(mujoco.mjtObj.mjOBJ_SITE):
+                ends = {int(model.site_bodyid[s]) for s in (a, b) if s >= 0}
+            if ends & bodies:
+                raise desc.fail(
+                    f"equality {_name(model, mujoco.mjtObj.mjOBJ_EQUALITY, e)!r}",
+                    "closes a loop through the chain; expected a serial chain (open tree)",
+                )
+
+
+def chain_fk(desc: Description, chain: Chain, q: FloatArray) -> FloatArray:
+    """MuJoCo's ``base_T_tip`` ``(N, 4, 4)`` at chain joint values ``q`` ``(N, n)``
+    (every other joint at its reference position)."""
+    model = desc.model
+    qadr = np.array([model.jnt_qposadr[j] for j in chain.joints], dtype=int)
+    n = q.shape[0]
+    out = np.empty((n, 4, 4))
+    for lo in range(0, n, _BLOCK):
+        block = q[lo : lo + _BLOCK]
+        b = batch.Batch(model, nsim=block.shape[0], nthread=0)
+        qpos = b.bind("qpos")
+        xpos, xmat = b.bind("xpos"), b.bind("xmat")
+        spos, smat = b.bind("site_xpos"), b.bind("site_xmat")
+        qpos[:] = model.qpos0
+        qpos[:, qadr] = block
+        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+        k = block.shape[0]
+        world_T_base = homogeneous(xmat[:, chain.base_id].reshape(k, 3, 3), xpos[:, chain.base_id])
+        pos, mat = (spos, smat) if chain.tip_site else (xpos, xmat)
+        world_T_tip = homogeneous(mat[:, chain.tip_id].reshape(k, 3, 3), pos[:, chain.tip_id])
+        out[lo : lo + k] = inverse(world_T_base) @ world_T_tip
+    return out
+
+
+def zero_axes(desc: Description, chain: Chain) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """At chain joint values 0: anchors ``(n, 3)`` and axes ``(n, 3)`` of the joints and
+    ``base_T_tip`` (4x4), all in the base frame."""
+    model = desc.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0
+    for j in chain.joints:
+        data.qpos[model.jnt_qposadr[j]] = 0.0
+    mujoco.mj_kinematics(model, data)
+    world_T_base = homogeneous(data.xmat[chain.base_id].reshape(3, 3), data.xpos[chain.base_id])
+    base_T_world = inverse(world_T_base)
+    rot, off = base_T_world[:3, :3], base_T_world[:3, 3]
+    idx = list(chain.joints)
+    anchors = data.xanchor[idx] @ rot.T + off
+    axes = data.xaxis[idx] @ rot.T
+    pos, mat = (data.site_xpos, data.site_xmat) if chain.tip_site else (data.xpos, data.xmat)
+    world_T_tip = homogeneous(mat[chain.tip_id].reshape(3, 3), pos[chain.tip_id])
+    return anchors, axes, base_T_world @ world_T_tip
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """FK of a DH table against MuJoCo's FK of a description, at random configurations.
+
+    Attributes:
+        samples: Configurations compared (drawn within the table's limits).
+        position_error: Largest tool position difference [m].
+        rotation_error: Largest tool rotation difference [rad].
+        tolerance: The bound both must meet.
+        seconds: Wall time [s].
+    """
+
+    samples: int
+    position_error: float
+    rotation_error: float
+    tolerance: float = CERTIFICATE_TOLERANCE
+    seconds: float = 0.0
+
+    @property
+    def passed(self) -> bool:
+        """Both errors finite and within the tolerance (a NaN never passes)."""
+        figures = (self.position_error, self.rotation_error)
+        return all(math.isfinite(v) and v <= self.tolerance for v in figures)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain dictionary, for JSON."""
+        return {
+            "samples": self.samples,
+            "position_error_m": self.position_error,
+            "rotation_error_rad": self.rotation_error,
+            "tolerance": self.tolerance,
+            "passed": self.passed,
+            "seconds": self.seconds,
+        }
+
+
+def certify(
+    desc: Description, chain: Chain, robot: SerialChain, samples: int, seed: int = 0
+) -> Certificate:
+    """Compare ``robot.fk`` with MuJoCo's FK of ``chain`` at random in-limit configurations
+    (plus the zero configuration, clipped into the limits)."""
+    start = time.perf_counter()
+    rng = np.random.default_rng(seed)
+    q = robot.random_q(samples, rng)
+    q[0] = np.clip(0.0, robot.limits[:, 0], robot.limits[:, 1])
+    err = pose_error(robot.fk(q), chain_fk(desc, chain, q))
+    pos, rot = float(np.max(err.position)), float(np.max(err.rotation))
+    if not (np.all(np.isfinite(err.position)) and np.all(np.isfinite(err.rotation))):
+        pos = rot = math.nan
+    return Certificate(samples, pos, rot, seconds=time.perf_counter() - start)
