@@ -20,7 +20,8 @@ LIMIT_SNAP = 1e-10
 def wrap_into_limits(robot: SerialChain, q: FloatArray, q_ref: FloatArray | None) -> FloatArray:
     """Move revolute angles of ``q`` ``(M, K, dof)`` by multiples of 2 pi into their range.
 
-    Among the in-range values the one nearest to ``q_ref`` ``(M, dof)`` is taken (without
+    Among the in-range values the one nearest to ``q_ref`` ``(M, dof)`` (clipped into the
+    range: the same choice, see below) is taken (without
     ``q_ref``: an in-range angle stays put, an out-of-range one takes the in-range value
     nearest to it); an angle that fits nowhere takes the value with the smallest limit
     violation. Values within :data:`LIMIT_SNAP` outside a limit (revolute or prismatic)
@@ -29,6 +30,11 @@ def wrap_into_limits(robot: SerialChain, q: FloatArray, q_ref: FloatArray | None
     two_pi = 2.0 * np.pi
     lo, hi = robot.limits[:, 0], robot.limits[:, 1]
     revolute = ~robot.prismatic
+    if q_ref is not None:
+        # The in-range value nearest a reference outside the range is the one nearest the
+        # range's end on that side: clipping the reference changes no choice, and keeps a
+        # wild reference (degrees given for radians) from pushing every solution out.
+        q_ref = np.clip(q_ref, lo, hi)
     if q_ref is None:
         b = q.copy()
     else:
