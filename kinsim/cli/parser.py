@@ -8,10 +8,17 @@ that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED, MIN_CERTIFICATE_SAMPLES
+from kinsim.model.bounds import (
+    MAX_CHECK_SAMPLES,
+    MAX_GRADE_SAMPLES,
+    MAX_SEED,
+    MIN_CERTIFICATE_SAMPLES,
+    USER_CALL_TIMEOUT,
+)
 from kinsim.version import __version__
 
 
@@ -120,6 +127,12 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
     )
+    p.add_argument(
+        "--ik",
+        metavar="MODULE:FUNCTION",
+        help="solve every path with your own IK function ik(robot, target, q_ref) -> q or "
+        "None (module:function or path/to/file.py:function)",
+    )
 
 
 def add_view(p: argparse.ArgumentParser) -> None:
@@ -176,6 +189,64 @@ def add_export(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
+def float_in(lo: float, hi: float, *, open_low: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        low_ok = value > lo if open_low else value >= lo
+        if not (math.isfinite(value) and low_ok and value <= hi):
+            bracket = "(" if open_low else "["
+            raise argparse.ArgumentTypeError(
+                f"expected a number in {bracket}{lo:g}, {hi:g}], got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+def add_grade(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim grade``."""
+    p.add_argument("kind", choices=["fk", "ik"], help="what the function computes")
+    p.add_argument(
+        "function",
+        metavar="MODULE:FUNCTION",
+        help="fk(robot, q) -> 4x4, or ik(robot, target, q_ref) -> q or None "
+        "(module:function or path/to/file.py:function)",
+    )
+    p.add_argument("--robot", required=True, help="built-in robot name or a model .toml path")
+    p.add_argument(
+        "--samples",
+        type=int_in(1, MAX_GRADE_SAMPLES),
+        default=1000,
+        help="random configurations or targets (default 1000), besides the hard cases",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument(
+        "--tol",
+        type=float_in(0.0, 1.0, open_low=True),
+        default=None,
+        help="accuracy in m and rad (default 1e-9 for fk, 1e-6 for ik)",
+    )
+    p.add_argument(
+        "--min-solved",
+        type=float_in(0.0, 1.0),
+        default=None,
+        help="share of reachable targets an IK function must solve (default 0.99)",
+    )
+    lo, hi = USER_CALL_TIMEOUT
+    p.add_argument(
+        "--timeout",
+        type=float_in(lo, hi),
+        default=2.0,
+        help="time limit of one call [s] (default 2)",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
 # (name, help, add-arguments function, handler module, handler function)
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, str]] = [
     ("list", "list the built-in robots", add_list, "kinematics", "cmd_list"),
@@ -193,6 +264,13 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
         "cmd_import",
     ),
     ("export", "a kinsim model as a URDF, proven by MuJoCo", add_export, "describe", "cmd_export"),
+    (
+        "grade",
+        "grade your own FK or IK function against kinsim's FK and MuJoCo",
+        add_grade,
+        "grade",
+        "cmd_grade",
+    ),
 ]
 
 

@@ -20,6 +20,7 @@ from kinsim.recording.read import read_recording
 from kinsim.recording.write import sweep_stale, viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
+from kinsim.scenario.tables import with_solver
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -33,6 +34,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not files:
         raise UsageError("run: no scenario files given and none found in scenarios/")
     scenarios = [load_scenario(f) for f in files]
+    if args.ik is not None:
+        scenarios = [with_solver(sc, args.ik) for sc in scenarios]
     logs = None if args.no_record else Path(args.logs)
     prepared = prepare(scenarios, logs)
     if logs is not None:
@@ -58,8 +61,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print(summary_table(results))
         for r in results:
-            for reason in r.reasons:
-                print(f"{r.name}: {reason}")
+            for line in (*r.notes, *r.reasons):
+                print(f"{r.name}: {line}")
         for line in problems:
             print(f"baseline: {line}")
         if args.baseline and not problems:

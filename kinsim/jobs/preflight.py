@@ -17,7 +17,7 @@ import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from kinsim.errors import RecordingError, ScenarioError
+from kinsim.errors import ParameterError, RecordingError, ScenarioError
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.spec import Scenario
 
@@ -95,6 +95,13 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
     memory = available_bytes()
     need_disk = 0.0
     for sc in scenarios:
+        # A mechanism may have its own check (a user's IK function must import).
+        early = getattr(sc.mechanism, "preflight", None)
+        if early is not None:
+            try:
+                early()
+            except ParameterError as exc:
+                raise ScenarioError(sc.path, exc.field, exc.reason) from None
         sim = Simulation(sc.mechanism, sc.sim, sc.obstacles)
         _check_stability(sc, sim)
         steps = round(sc.motion.duration / sc.sim.timestep) + 1

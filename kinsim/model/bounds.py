@@ -53,6 +53,10 @@ MAX_SEED = 2**32 - 1
 MIN_CERTIFICATE_SAMPLES = 10_000
 """Fewest random configurations an import or export certificate compares (at most
 ``MAX_CHECK_SAMPLES``)."""
+USER_CALL_TIMEOUT = (0.001, 3600.0)
+"""Time limit of one call of a user's FK or IK function [s]."""
+MAX_GRADE_SAMPLES = 1_000_000
+"""Most random configurations or targets of ``kinsim grade``."""
 MAX_DESCRIPTION_BYTES = 64 << 20
 """Largest URDF or MJCF file ``kinsim import`` reads [bytes]."""
 

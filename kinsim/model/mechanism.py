@@ -51,12 +51,15 @@ class PathSolutions:
             at every sample.
         ordered: True when the columns are branches (closed forms); False for one numeric
             track.
+        notes: What the solver has to say about the path, in words (a user's solver: its
+            failures, limit violations, accuracy and speed).
     """
 
     q: FloatArray
     valid: np.ndarray
     labels: tuple[str, ...]
     ordered: bool
+    notes: tuple[str, ...] = ()
 
 
 class Mechanism(Protocol):

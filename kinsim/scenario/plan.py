@@ -112,7 +112,7 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
     goal = targets(scenario, time)
     sol = mech.solve_path(goal, ref)
     q, valid, labels = sol.q, sol.valid, sol.labels
-    notes: list[str] = []
+    notes: list[str] = list(sol.notes)
     if scenario.ik_policy == "branch":
         if not sol.ordered or scenario.ik_branch not in labels:
             raise ScenarioError(

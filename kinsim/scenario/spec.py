@@ -91,6 +91,9 @@ class Scenario:
     expect: str = "pass"
     ik_policy: str = "continuous"
     ik_branch: str = ""
+    ik_solver: str = ""
+    """A user's IK function (``module:function``, ``file.py:function``), or ``""``: then
+    ``mechanism`` is a :class:`~kinsim.ik.user.UserIK` that calls it."""
     q_start: tuple[float, ...] | None = None
     sim: SimSettings = field(default_factory=SimSettings)
     """Physics settings (the mechanism's defaults where the file gives none)."""

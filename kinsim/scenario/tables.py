@@ -17,8 +17,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-from kinsim.errors import KinsimError, ScenarioError
-from kinsim.ik.robot import load_mechanism
+from kinsim.errors import KinsimError, ParameterError, ScenarioError
+from kinsim.ik.robot import Robot, load_mechanism
+from kinsim.ik.sandbox import CALL_TIMEOUT, UserFunction
+from kinsim.ik.user import UserIK
 from kinsim.model.bounds import (
     BANDWIDTH,
     DAMPRATIO,
@@ -26,6 +28,7 @@ from kinsim.model.bounds import (
     MAX_POSITION_TOLERANCE,
     MIN_JUDGED_SAMPLES,
     TIMESTEP,
+    USER_CALL_TIMEOUT,
 )
 from kinsim.model.catalog import builtin_linkage_names, builtin_models, builtin_robot_names
 from kinsim.model.fields import Fields, probe
@@ -63,7 +66,12 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
     ctx = Context(f, mechanism)
     motion = parse_path(ctx, f.table(data["path"], "path"))
     expect = f.string(data.get("expect", "pass"), "expect", EXPECTATIONS)
-    policy, branch, q_start = parse_ik(ctx, f.table(data.get("ik", {}), "ik"))
+    policy, branch, q_start, solver, timeout = parse_ik(ctx, f.table(data.get("ik", {}), "ik"))
+    if solver:
+        try:
+            mechanism = user_solver(mechanism, solver, path.parent, "ik.solver", policy, timeout)
+        except ParameterError as exc:
+            raise f.fail("ik.solver", exc.reason) from None
     sim = parse_sim(ctx, f.table(data.get("sim", {}), "sim"))
     tol_table = f.table(data.get("tolerances", {}), "tolerances")
     tolerances = parse_tolerances(ctx, tol_table)
@@ -82,6 +90,7 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
         expect=expect,
         ik_policy=policy,
         ik_branch=branch,
+        ik_solver=solver,
         q_start=q_start,
         sim=sim,
         tolerances=tolerances,
@@ -153,10 +162,13 @@ def parse_robot(f: Fields, name: str, path: Path) -> tuple[str, Mechanism]:
         raise f.fail("robot", f"the model does not load: {exc}") from None
 
 
-def parse_ik(ctx: Context, ik: dict[str, Any]) -> tuple[str, str, tuple[float, ...] | None]:
-    """``[ik]``: the policy, the branch it holds, the start configuration."""
+def parse_ik(
+    ctx: Context, ik: dict[str, Any]
+) -> tuple[str, str, tuple[float, ...] | None, str, float]:
+    """``[ik]``: the policy, the branch it holds, the start configuration, a user's solver
+    and its time limit per call."""
     f, mech = ctx.f, ctx.mechanism
-    f.keys(ik, "ik", (), ("policy", "branch", "q_start"))
+    f.keys(ik, "ik", (), ("policy", "branch", "q_start", "solver", "timeout"))
     policy = f.string(ik.get("policy", "continuous"), "ik.policy", IK_POLICIES)
     branch = ""
     if policy == "branch":
@@ -181,7 +193,57 @@ def parse_ik(ctx: Context, ik: dict[str, Any]) -> tuple[str, str, tuple[float, .
         if mech.task is not Task.POSE:
             raise f.fail("ik.q_start", "not used by linkage scenarios; remove it")
         q_start = ctx.config(ik["q_start"], "ik.q_start")
-    return policy, branch, q_start
+    solver = f.string(ik["solver"], "ik.solver") if "solver" in ik else ""
+    timeout = CALL_TIMEOUT
+    if "timeout" in ik:
+        if not solver:
+            raise f.fail("ik.timeout", "only allowed with ik.solver (a user's IK function)")
+        timeout = f.number(ik["timeout"], "ik.timeout", positive=True, within=USER_CALL_TIMEOUT)
+    return policy, branch, q_start, solver, timeout
+
+
+def user_solver(
+    mechanism: Mechanism, spec: str, base: Path, field: str, policy: str, timeout: float
+) -> UserIK:
+    """``mechanism`` solved by a user's IK function ``spec`` (a file resolved from ``base``).
+
+    The rules: a serial robot only, and the ``continuous`` policy (``branch`` and
+    ``collision_free`` choose among every IK branch; a user's function gives one answer).
+
+    Raises:
+        ParameterError: naming ``field``.
+    """
+    if not isinstance(mechanism, Robot):
+        raise ParameterError(
+            field,
+            f"a user's IK solver needs a serial robot; {mechanism.name} is a "
+            f"{mechanism.kind} linkage",
+        )
+    if policy != "continuous":
+        raise ParameterError(
+            field,
+            f"ik.policy = {policy!r} chooses among every IK branch; a user's solver gives one "
+            "answer per target: use policy = 'continuous'",
+        )
+    function = UserFunction.parse(spec, base, field)
+    robot = Robot(mechanism.table, mechanism.source)
+    return UserIK.wrap(robot, function, field, timeout)
+
+
+def with_solver(scenario: Scenario, spec: str, field: str = "--ik") -> Scenario:
+    """``scenario`` with its paths solved by a user's IK function (``kinsim run --ik``);
+    a file is resolved from the current folder.
+
+    Raises:
+        ScenarioError: the scenario cannot take one (see :func:`user_solver`).
+    """
+    try:
+        mech = user_solver(
+            scenario.mechanism, spec, Path.cwd(), field, scenario.ik_policy, CALL_TIMEOUT
+        )
+    except ParameterError as exc:
+        raise ScenarioError(scenario.path, field, exc.reason) from None
+    return dataclasses.replace(scenario, mechanism=mech, ik_solver=spec)
 
 
 def parse_sim(ctx: Context, table: dict[str, Any]) -> SimSettings:

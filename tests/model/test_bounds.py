@@ -34,6 +34,13 @@ STATED = {
     "MAX_OBSTACLES": ("at most 256", bounds.MAX_OBSTACLES == 256),
     "MAX_CHECK_SAMPLES": ("1 to 10,000,000", bounds.MAX_CHECK_SAMPLES == 10_000_000),
     "MAX_SEED": ("seed 0 to 4294967295", bounds.MAX_SEED == 4294967295),
+    "MIN_CERTIFICATE_SAMPLES": (
+        "10,000 to 10,000,000",
+        bounds.MIN_CERTIFICATE_SAMPLES == 10_000 and bounds.MAX_CHECK_SAMPLES == 10_000_000,
+    ),
+    "MAX_DESCRIPTION_BYTES": ("at most 64 MiB", bounds.MAX_DESCRIPTION_BYTES == 64 << 20),
+    "MAX_GRADE_SAMPLES": ("1 to 1,000,000", bounds.MAX_GRADE_SAMPLES == 1_000_000),
+    "USER_CALL_TIMEOUT": ("0.001 to 3600 s", bounds.USER_CALL_TIMEOUT == (0.001, 3600.0)),
 }
 
 

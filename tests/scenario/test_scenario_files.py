@@ -124,7 +124,10 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "ik.policy",
         "expected one of 'continuous', 'branch', 'collision_free', got 'nearest'",
     ),
-    "unknown_ik_key": ("ik.seed", "unknown key; expected one of branch, policy, q_start"),
+    "unknown_ik_key": (
+        "ik.seed",
+        "unknown key; expected one of branch, policy, q_start, solver, timeout",
+    ),
     "branch_without_label": (
         "ik.branch",
         "missing; policy = 'branch' needs the branch label to follow",

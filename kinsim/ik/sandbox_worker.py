@@ -1,0 +1,121 @@
+"""The child process of :class:`kinsim.ik.sandbox.Sandbox`: imports a user's function and
+calls it, answering over a pipe. Run as ``python -m kinsim.ik.sandbox_worker IN OUT MEM``
+(pipe descriptors, an address-space limit in bytes); its own stdout and stderr are
+``/dev/null``, so nothing the function prints reaches the user's terminal.
+
+Messages in: ``("load", module, path, attribute, search, table)``, then
+``("call", [args, ...])``. Messages out: ``("ready",)`` or ``("error", reason)``, then
+one ``(status, value, seconds, detail)`` per call (see :class:`kinsim.ik.sandbox.Outcome`).
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import importlib.util
+import resource
+import sys
+import time
+import traceback
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+MAX_NUMBERS = 4096
+"""A function returning more numbers than this returned garbage."""
+_KINSIM = str(Path(__file__).resolve().parents[1]) + "/"
+
+
+def describe_exception(exc: BaseException) -> str:
+    """``Type: message (file line N)``, one line, at the deepest frame outside kinsim."""
+    message = " ".join(str(exc).split())[:300]
+    text = f"{type(exc).__name__}: {message}" if message else type(exc).__name__
+    tb = traceback.extract_tb(exc.__traceback__)
+    frames = [f for f in tb if not f.filename.startswith(_KINSIM)]
+    if frames:
+        last = frames[-1]
+        text += f" ({Path(last.filename).name} line {last.lineno})"
+    return text
+
+
+def to_numbers(value: Any) -> tuple[str, np.ndarray | None, str]:
+    """``(status, numbers, detail)`` of what a function returned: ``"none"`` for None,
+    ``"garbage"`` for anything that is not real numbers, else ``"ok"`` and an array."""
+    if value is None:
+        return "none", None, ""
+    kind = type(value).__name__
+    try:
+        raw = np.asarray(value)
+        if np.iscomplexobj(raw):
+            return "garbage", None, f"returned complex numbers ({kind})"
+        arr = np.array(raw, dtype=float)
+    except Exception:
+        return "garbage", None, f"returned {kind}, not numbers"
+    if arr.size > MAX_NUMBERS:
+        return "garbage", None, f"returned {arr.size:,} numbers ({kind})"
+    return "ok", arr, ""
+
+
+def _load(module: str, path: str, attribute: str, search: list[str]) -> Any:
+    for folder in reversed(search):
+        if folder not in sys.path:
+            sys.path.insert(0, folder)
+    if path:
+        name = f"kinsim_user_{Path(path).stem}"
+        spec = importlib.util.spec_from_file_location(name, path)
+        if spec is None or spec.loader is None:
+            raise ImportError(f"cannot import {path}")
+        mod = importlib.util.module_from_spec(spec)
+        sys.modules[name] = mod
+        spec.loader.exec_module(mod)
+    else:
+        mod = importlib.import_module(module)
+    try:
+        fn = functools.reduce(getattr, attribute.split("."), mod)
+    except AttributeError:
+        where = Path(path).name if path else module
+        raise AttributeError(f"{where} has no {attribute!r}") from None
+    if not callable(fn):
+        raise TypeError(f"{attribute!r} is a {type(fn).__name__}, not a function")
+    return fn
+
+
+def main(argv: list[str]) -> int:
+    """Serve calls until the parent closes the pipe."""
+    inp = Connection(int(argv[1]), writable=False)
+    out = Connection(int(argv[2]), readable=False)
+    limit = int(argv[3])
+    soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    if soft == resource.RLIM_INFINITY or soft > limit:
+        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    _, module, path, attribute, search, table = inp.recv()
+    try:
+        from kinsim.ik.robot import Robot  # the parent's kinsim, in this process
+
+        robot = Robot(table)
+        fn = _load(module, path, attribute, list(search))
+    except BaseException as exc:  # the user's module may raise anything, even SystemExit
+        out.send(("error", describe_exception(exc)))
+        return 0
+    out.send(("ready",))
+    while True:
+        try:
+            message = inp.recv()
+        except (EOFError, OSError):
+            return 0
+        for args in message[1]:
+            start = time.perf_counter()
+            try:
+                value = fn(robot, *args)
+            except BaseException as exc:  # a user's function may raise anything
+                out.send(("raised", None, time.perf_counter() - start, describe_exception(exc)))
+                continue
+            seconds = time.perf_counter() - start
+            status, numbers, detail = to_numbers(value)
+            out.send((status, numbers, seconds, detail))
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv))
