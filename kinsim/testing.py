@@ -1,0 +1,157 @@
+"""``kinsim.testing``: regression tests against physics in your own test suite (a pytest
+plugin, loaded by pytest through kinsim's ``pytest11`` entry point).
+
+Fixtures:
+
+* ``kinsim_robot``: a :class:`kinsim.Robot`; which one: the ``kinsim_robot`` marker
+  (``@pytest.mark.kinsim_robot("ur5e")``, a built-in name or a model ``.toml`` path), else
+  the ``kinsim_robot`` ini option, else ``puma560``;
+* ``kinsim_simulation``: a :class:`kinsim.Simulation` of that robot (MuJoCo).
+
+Assertions (each raises ``AssertionError`` naming every failed check and its worst case,
+and returns what it measured when all pass):
+
+* :func:`assert_fk_matches` ``(fk, robot)``: your ``fk(robot, q) -> 4x4`` against kinsim's
+  FK and MuJoCo (``kinsim grade fk``);
+* :func:`assert_ik_valid` ``(ik, robot)``: your ``ik(robot, target, q_ref) -> q | None``
+  (``kinsim grade ik``);
+* :func:`assert_tracks` ``(scenario)``: a scenario file runs in physics with the verdict it
+  expects, optionally with your IK solving its path.
+
+``fk`` and ``ik`` are callables (called in this process) or ``"module:function"`` names
+(called in a child process with a time limit). Importing this module is light: MuJoCo
+loads when a fixture or an assertion first needs it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import pytest
+
+if TYPE_CHECKING:
+    from kinsim.ik.robot import Robot
+    from kinsim.jobs.grade import GradeReport
+    from kinsim.physics.harness import Simulation
+    from kinsim.scenario.result import ScenarioResult
+    from kinsim.scenario.spec import Scenario
+
+DEFAULT_ROBOT = "puma560"
+"""The robot of the ``kinsim_robot`` fixture when neither marker nor ini option names one."""
+
+UserCode = Callable[..., Any] | str
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    """The ``kinsim_robot`` ini option."""
+    parser.addini("kinsim_robot", "robot of the kinsim_robot fixture", default=DEFAULT_ROBOT)
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """The ``kinsim_robot`` marker."""
+    config.addinivalue_line(
+        "markers", "kinsim_robot(name): the robot the kinsim_robot fixture loads"
+    )
+
+
+def _robot(robot: Robot | str | Path) -> Robot:
+    from kinsim.ik.robot import Robot, load_robot  # kinsim loads when first asked for
+
+    return robot if isinstance(robot, Robot) else load_robot(robot)
+
+
+@pytest.fixture
+def kinsim_robot(request: pytest.FixtureRequest) -> Robot:
+    """The robot under test (see the module)."""
+    marker = request.node.get_closest_marker("kinsim_robot")
+    name = marker.args[0] if marker and marker.args else request.config.getini("kinsim_robot")
+    return _robot(str(name))
+
+
+@pytest.fixture
+def kinsim_simulation(kinsim_robot: Robot) -> Simulation:
+    """A MuJoCo simulation of ``kinsim_robot`` (its generated model, default settings)."""
+    from kinsim.physics.harness import Simulation  # MuJoCo loads here, not at plugin load
+
+    return Simulation(kinsim_robot)
+
+
+def _report(kind: str, function: UserCode, robot: Robot, **options: Any) -> GradeReport:
+    from kinsim.ik.sandbox import InProcess, Sandbox, UserFunction
+    from kinsim.jobs.grade import grade_fk, grade_ik
+
+    run = grade_fk if kind == "fk" else grade_ik
+    if isinstance(function, str):
+        with Sandbox(UserFunction.parse(function, None, kind), robot.table) as box:
+            return run(box, robot, **options)
+    return run(InProcess(function, robot.table), robot, **options)
+
+
+def _check(report: GradeReport) -> GradeReport:
+    if not report.passed:
+        failed = [line for line in report.lines() if not line.startswith("  PASS")]
+        raise AssertionError("\n".join(failed))
+    return report
+
+
+def assert_fk_matches(
+    fk: UserCode,
+    robot: Robot | str | Path = DEFAULT_ROBOT,
+    *,
+    samples: int = 200,
+    seed: int = 0,
+    tol: float = 1e-9,
+) -> GradeReport:
+    """``fk(robot, q) -> (4, 4)`` equals kinsim's FK and MuJoCo's within ``tol`` [m, rad]
+    at ``samples`` random configurations and the hard cases (``kinsim grade fk``)."""
+    return _check(_report("fk", fk, _robot(robot), samples=samples, seed=seed, tol=tol))
+
+
+def assert_ik_valid(
+    ik: UserCode,
+    robot: Robot | str | Path = DEFAULT_ROBOT,
+    *,
+    samples: int = 200,
+    seed: int = 0,
+    tol: float = 1e-6,
+    min_solved: float = 0.99,
+) -> GradeReport:
+    """``ik(robot, target, q_ref) -> q | None`` passes every check of ``kinsim grade ik``:
+    answers within the limits reach their targets within ``tol`` [m, rad] (kinsim's FK and
+    MuJoCo's), at least ``min_solved`` of the reachable targets are solved, unreachable
+    ones get None, nothing raises or hangs."""
+    report = _report(
+        "ik", ik, _robot(robot), samples=samples, seed=seed, tol=tol, min_solved=min_solved
+    )
+    return _check(report)
+
+
+def assert_tracks(scenario: Scenario | str | Path, *, ik: str | None = None) -> ScenarioResult:
+    """The scenario runs in MuJoCo with the verdict it expects (no recording is written).
+
+    Args:
+        scenario: A scenario file (or a loaded :class:`kinsim.Scenario`).
+        ik: Your IK function as ``"module:function"`` or ``"file.py:function"`` (from the
+            current folder), solving the path instead of kinsim's IK.
+    """
+    from kinsim.jobs.run import run_scenario
+    from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.spec import Scenario
+    from kinsim.scenario.tables import with_solver
+
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    if ik is not None:
+        sc = with_solver(sc, ik)
+    result = run_scenario(sc, None)
+    if not result.ok:
+        figures = (
+            f"max tracking {result.max_tracking * 1e3:.3f} mm, task {result.max_task * 1e3:.3f} "
+            f"mm, consistency {result.max_consistency:.3g} m, {result.ik_failures} IK failures"
+        )
+        lines = [f"{sc.name}: verdict {result.verdict}, expected {result.expected} ({figures})"]
+        raise AssertionError(
+            "\n".join(lines + [f"  {r}" for r in (*result.reasons, *result.notes)])
+        )
+    return result

@@ -1,0 +1,135 @@
+"""``kinsim.testing``, the pytest plugin: the README's example test file runs in a fresh
+pytest session (pytester) and passes; a wrong function fails with the check that caught
+it; the plugin is registered by its entry point and loads no MuJoCo."""
+
+from __future__ import annotations
+
+import importlib
+import importlib.metadata
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest_plugins = ["pytester"]
+pytestmark = pytest.mark.slow  # a pytest session running MuJoCo
+
+REPO = Path(__file__).resolve().parents[1]
+USER = REPO / "tests" / "data" / "user"
+README = (REPO / "README.md").read_text()
+
+KINEMATICS = (
+    (USER / "lecture_fk.py").read_text()
+    + '''
+
+def ik(robot, target, q_ref):
+    """kinsim's own IK, nearest the reference (a stand-in for the user's)."""
+    sol = robot.ik(target, q_ref=q_ref)
+    return sol.q[0] if sol.reachable else None
+'''
+)
+CIRCLE = """robot = "puma560"
+angle_unit = "deg"
+length_unit = "m"
+[path]
+kind = "circle"
+duration = 1.0
+center = [0.5, 0.1, 0.3]
+radius = 0.02
+rpy = [180.0, 0.0, 0.0]
+[sim]
+timestep = 0.004
+"""
+
+
+@pytest.fixture(autouse=True)
+def _loaded_before_pytester() -> None:
+    """pytester restores sys.modules after each inner run: a C extension (numpy, MuJoCo)
+    first imported inside one would be dropped and cannot be loaded again, so load kinsim's
+    heavy layers out here first."""
+    importlib.import_module("kinsim.jobs.grade")
+    importlib.import_module("kinsim.jobs.run")
+
+
+def readme_example() -> str:
+    """The README's example test file (the Python block that imports kinsim.testing)."""
+    blocks = re.findall(r"```python\n(.*?)```", README, flags=re.S)
+    return next(b for b in blocks if "from kinsim.testing import" in b)
+
+
+def test_the_plugin_is_registered_and_its_import_is_light() -> None:
+    points = importlib.metadata.entry_points(group="pytest11")
+    assert any(p.value == "kinsim.testing" for p in points)
+    code = (
+        "import sys, kinsim.testing\n"
+        "print(sorted(m for m in ('mujoco', 'dm_control', 'rerun', 'kinsim.physics') "
+        "if m in sys.modules))"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
+
+
+def test_the_readme_example_passes(pytester: pytest.Pytester) -> None:
+    pytester.makepyfile(my_kinematics=KINEMATICS, test_my_arm=readme_example())
+    (pytester.path / "circle.toml").write_text(CIRCLE)
+    result = pytester.runpytest("-p", "no:cacheprovider")
+    result.assert_outcomes(passed=4)
+
+
+def test_a_wrong_fk_fails_with_the_check_that_caught_it(pytester: pytest.Pytester) -> None:
+    pytester.makepyfile(
+        my_kinematics=KINEMATICS,
+        test_wrong="""
+from kinsim.testing import assert_fk_matches
+from my_kinematics import fk_degrees
+
+def test_degrees(kinsim_robot):
+    assert_fk_matches(fk_degrees, kinsim_robot, samples=20)
+""",
+    )
+    result = pytester.runpytest("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(
+        [
+            "*FAIL  20 random configurations against kinsim FK*",
+            "*hint = it reads the joint values as degrees*",
+        ]
+    )
+
+
+def test_the_robot_marker_and_ini_option_choose_the_robot(pytester: pytest.Pytester) -> None:
+    pytester.makeini("[pytest]\nkinsim_robot = stanford\n")
+    pytester.makepyfile(
+        """
+import pytest
+
+def test_ini(kinsim_robot):
+    assert kinsim_robot.name == "stanford"
+
+@pytest.mark.kinsim_robot("ur5e")
+def test_marker(kinsim_robot, kinsim_simulation):
+    assert kinsim_robot.name == "ur5e"
+    assert kinsim_simulation.mechanism is kinsim_robot
+"""
+    )
+    result = pytester.runpytest("-p", "no:cacheprovider")
+    result.assert_outcomes(passed=2)
+
+
+def test_assert_tracks_reports_a_failed_verdict(pytester: pytest.Pytester) -> None:
+    (pytester.path / "fast.toml").write_text(
+        CIRCLE.replace("radius = 0.02", "radius = 0.2").replace("duration = 1.0", "duration = 0.3")
+    )
+    pytester.makepyfile(
+        """
+from kinsim.testing import assert_tracks
+
+def test_fast():
+    assert_tracks("fast.toml")
+"""
+    )
+    result = pytester.runpytest("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=1)
+    result.stdout.fnmatch_lines(["*fast: verdict *, expected pass*"])
