@@ -8,6 +8,7 @@ attributes set for the MJCF writer or the compiled model, command handlers that
 # ruff: noqa
 from kinsim import __dir__, __getattr__
 from kinsim.cli.describe import cmd_export, cmd_import
+from kinsim.cli.grade import cmd_grade
 from kinsim.cli.kinematics import cmd_fk, cmd_ik, cmd_list
 from kinsim.cli.models import cmd_build, cmd_check
 from kinsim.cli.runs import cmd_run, cmd_view
@@ -17,6 +18,7 @@ from kinsim.physics.rig import SimTrace
 __dir__, __getattr__
 _.error  # argparse calls ArgumentParser.error, which kinsim.cli.parser.Parser overrides
 cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view, cmd_import, cmd_export
+cmd_grade
 
 # dm_control.mjcf element attributes and MuJoCo model options, set to be written or used
 _ = object()
@@ -30,3 +32,14 @@ SimTrace.qfrc_feedforward
 
 # pytest reads the module-level marks of the physics tests
 pytestmark  # type: ignore[name-defined]
+
+# kinsim.testing is a pytest plugin: pytest calls its hooks and fixtures by name, users
+# call its assertions; pytest reads pytest_plugins of a test module
+_.pytest_addoption, _.pytest_configure, _.kinsim_simulation
+_.assert_fk_matches, _.assert_ik_valid, _.assert_tracks
+_.pytest_plugins, _._loaded_before_pytester
+
+# tests/data/user: users' functions, called by name ("mistakes.py:fk_raises") from the tests
+_.fk_degrees, _.fk_without_tool, _.fk_raises, _.fk_hangs, _.fk_text, _.fk_3x4, _.fk_nan
+_.fk_exits, _.ik_degrees, _.ik_always_zero, _.ik_wrapped_out, _.ik_wrong_length
+_.NOT_A_FUNCTION

@@ -162,7 +162,9 @@ def _body_joints(model: Any, body: int) -> list[int]:
 
 
 def _name(model: Any, obj: Any, i: int) -> str:
-    return str(mujoco.mj_id2name(model, obj, i) or f"#{i}")
+    """An element's name, printable (as ``ascii`` when it is not), or ``#<id>``."""
+    name = str(mujoco.mj_id2name(model, obj, i) or f"#{i}")
+    return name if name.isprintable() else ascii(name)
 
 
 def _body_id(desc: Description, name: str, option: str) -> int:

@@ -122,13 +122,14 @@ def _axis_lines(
     lines, used = [], set()
     for k, j in enumerate(chain.joints):
         raw = str(mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_JOINT, j) or f"joint{k + 1}")
+        shown = raw if raw.isprintable() else ascii(raw)
         prismatic = int(model.jnt_type[j]) == int(mujoco.mjtJoint.mjJNT_SLIDE)
-        lo, hi = _limits(desc, j, raw, prismatic, notes)
+        lo, hi = _limits(desc, j, shown, prismatic, notes)
         name = safe_name(raw, f"joint{k + 1}")
         while name in used:
             name = safe_name(f"{name[: MAX_NAME - 3]}_{k + 1}")
         if name != raw:
-            notes.append(f"joint {raw!a} named {name}")
+            notes.append(f"joint {shown} named {name}")
         used.add(name)
         lines.append(
             AxisLine(
@@ -188,14 +189,14 @@ def import_robot(
     notes: list[str] = []
     lines, base_T_tip = _axis_lines(desc, chain, notes)
     model_name = name or safe_name(desc.name or desc.path.stem)
-    src = desc.path.name
+    src = desc.path.name if desc.path.name.isprintable() else ascii(desc.path.name)
     description = f"imported from {src} ({desc.kind.upper()}): {chain.base} -> {chain.tip}"
     try:
         table = dh_from_axes(model_name, lines, base_T_tip, convention, description[:2000])
     except ParameterError as exc:
         raise desc.fail("", f"the chain does not fit a kinsim model: {exc}") from None
     comments = [
-        f"Imported by `kinsim import` (kinsim {__version__}) from {src!a}",
+        f"Imported by `kinsim import` (kinsim {__version__}) from {desc.path.name!a}",
         f"(sha256 {_digest(desc.path)}), {desc.kind.upper()}: base {chain.base!a}, tip "
         f"{chain.tip!a}.",
         "DH rows from the joint axes at the file's zero configuration; the file's zero is",

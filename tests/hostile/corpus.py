@@ -11,6 +11,8 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import corpus_open
+
 MODEL = """name = "{name}"
 convention = "modified"
 angle_unit = "deg"
@@ -350,6 +352,7 @@ def cases() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ...]]]:
     out += _special_files()
     out += _cli_arguments()
     out += _builds()
+    out += corpus_open.cases()
     return out
 
 
@@ -502,3 +505,4 @@ def write_files(folder: Path) -> None:
     (folder / "folder.toml").mkdir()
     (folder / "zero_link.toml").symlink_to("/dev/zero")
     (folder / "garbage.rrd").write_bytes(b"RRF2" + os.urandom(256))
+    corpus_open.write_files(folder)

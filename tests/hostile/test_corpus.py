@@ -49,6 +49,7 @@ def test_corpus_size_and_classes() -> None:
     counts = Counter(c[0] for c in CASES)
     assert len(CASES) >= 200, counts
     assert {"model file", "scenario file", "CLI argument", "special file", "build"} <= set(counts)
+    assert {"import", "export", "grade", "run --ik"} <= set(counts)
     assert len({c[1] for c in CASES}) == len(CASES), "case ids are unique"
 
 
@@ -65,7 +66,10 @@ def test_hostile_input_gets_one_line(
     code: int,
     fragments: tuple[str, ...],
 ) -> None:
-    args = [a.replace("{d}", str(files)).replace("{logs}", str(logs)) for a in argv]
+    args = [
+        a.replace("{d}", str(files)).replace("{logs}", str(logs)).replace("{repo}", str(REPO))
+        for a in argv
+    ]
     before = snapshot(REPO / "models", REPO / "logs", logs)
     got = main(args)
     out, err = capsys.readouterr()

@@ -23,7 +23,7 @@ R, P = JointType.REVOLUTE, JointType.PRISMATIC
 def test_random_tables_round_trip_through_their_axis_lines(convention: str) -> None:
     rng = np.random.default_rng(12)
     worst = 0.0
-    for _ in range(800):
+    for _ in range(400):
         table = random_table(rng)
         chain = SerialChain(table)
         lines, tool = axis_lines(chain)

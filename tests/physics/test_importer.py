@@ -154,11 +154,21 @@ def test_fixed_joints_fold_into_the_tool_and_names_are_made_safe(tmp_path: Path)
         '<joint name="flange fix" type="fixed"><parent link="l1"/><child link="flange"/>'
         '<origin xyz="0 0 0.1" rpy="0 1.57079632679 0"/></joint><link name="flange"/>\n'
     )
-    path = urdf(tmp_path, joint("my joint/1", "base", "l1") + fixed)
+    path = urdf(
+        tmp_path,
+        joint("my joint/1", "base", "l1")
+        + joint("ärm\x07", "l1", "l2")
+        + fixed.replace('"l1"', '"l2"'),
+        name="ärm",
+    )
     got = import_robot(path)
     assert got.chain.tip == "flange"
-    assert got.table.joint_names == ("my_joint_1",)
+    assert got.table.joint_names == ("my_joint_1", "_rm_")
+    assert got.table.name == "_rm"
+    assert "joint my joint/1 named my_joint_1" in got.notes
+    assert "joint '\\xe4rm\\x07' named _rm_" in got.notes
     assert got.certificate.passed
+    parse_model(tomllib.loads(got.text), "back.toml")
 
 
 def test_write_import_writes_what_kinsim_build_would(tmp_path: Path) -> None:
