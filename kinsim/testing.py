@@ -33,7 +33,7 @@ import pytest
 
 if TYPE_CHECKING:
     from kinsim.ik.robot import Robot
-    from kinsim.jobs.grade import GradeReport
+    from kinsim.jobs.grade_report import GradeReport
     from kinsim.physics.harness import Simulation
     from kinsim.scenario.result import ScenarioResult
     from kinsim.scenario.spec import Scenario

@@ -14,7 +14,7 @@ from kinsim.errors import UsageError
 from kinsim.ik.robot import load_robot
 from kinsim.model.catalog import models_root
 from kinsim.model.fields import probe
-from kinsim.physics.description import Certificate
+from kinsim.physics.certificate import Certificate
 from kinsim.physics.importer import Imported, import_robot, write_import
 from kinsim.physics.urdf_export import export_urdf
 

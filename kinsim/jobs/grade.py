@@ -14,8 +14,6 @@ crash, return garbage) stops the grade: it is a failed call, reported in one lin
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -25,6 +23,7 @@ from kinsim.ik.robot import Robot
 from kinsim.ik.sandbox import CALL_TIMEOUT, Calls, Sandbox, UserFunction
 from kinsim.ik.user import Answers, ik_answers, numbers_of, problem_lines, within
 from kinsim.jobs import grade_cases as gc
+from kinsim.jobs.grade_report import GradeCheck, GradeReport, floats
 from kinsim.model.bounds import MAX_GRADE_SAMPLES
 
 FK_TOLERANCE = 1e-9
@@ -36,98 +35,6 @@ MIN_SOLVED = 0.99
 _HARD = 100  # configurations of the degrees and continuity cases (at most)
 _FOLLOW_STEP = 0.01  # the target's distance from the reference [rad or m]
 _FAILED = ("raised", "garbage", "timeout", "crashed", "skipped")
-
-
-@dataclass(frozen=True)
-class GradeCheck:
-    """One check: its verdict, a one-line summary and its worst case (JSON-ready)."""
-
-    name: str
-    passed: bool
-    summary: str
-    worst: Mapping[str, Any] | None = None
-
-
-@dataclass(frozen=True)
-class GradeReport:
-    """Every check of one grade, the problems the calls ran into and the function's speed."""
-
-    kind: str
-    function: str
-    robot: str
-    calls: int
-    checks: tuple[GradeCheck, ...]
-    problems: tuple[str, ...] = ()
-    speed_us: Mapping[str, float] = field(default_factory=dict)
-
-    @property
-    def passed(self) -> bool:
-        """Every check passed (and there was at least one)."""
-        return bool(self.checks) and all(c.passed for c in self.checks)
-
-    def lines(self) -> list[str]:
-        """The report as text: a line per check, its worst case when it failed, the
-        problems, the verdict."""
-        speed = self.speed_us
-        timing = (
-            f"{speed['median']:.0f} us median, {speed['max']:.0f} us max a call"
-            if speed
-            else "no call finished"
-        )
-        out = [
-            f"kinsim grade {self.kind} {self.function} --robot {self.robot}: "
-            f"{self.calls} calls, {timing}"
-        ]
-        for check in self.checks:
-            out.append(f"  {'PASS' if check.passed else 'FAIL'}  {check.name}: {check.summary}")
-            worst = check.worst or {}
-            if not check.passed and worst:
-                shown = ", ".join(
-                    f"{k} = {_short(v)}" for k, v in worst.items() if k not in ("got", "want")
-                )
-                out.append(f"        worst: {shown}")
-        out += [f"  problem: {p}" for p in self.problems]
-        failed = sum(not c.passed for c in self.checks)
-        verdict = "PASS" if self.passed else f"FAIL ({failed} of {len(self.checks)} checks)"
-        return [*out, f"verdict: {verdict}"]
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain dictionary, for JSON."""
-        return {
-            "kind": self.kind,
-            "function": self.function,
-            "robot": self.robot,
-            "calls": self.calls,
-            "passed": self.passed,
-            "checks": [
-                {"name": c.name, "passed": c.passed, "summary": c.summary, "worst": c.worst}
-                for c in self.checks
-            ],
-            "problems": list(self.problems),
-            "speed_us": dict(self.speed_us),
-        }
-
-
-def _short(value: object) -> str:
-    """A worst-case figure, short: numbers to 6 digits, a pose as its position."""
-    if isinstance(value, list) and value and isinstance(value[0], list):
-        return "pose at [" + ", ".join(_num(row[3]) for row in value[:3]) + "]"
-    if isinstance(value, list):
-        return "[" + ", ".join(_num(v) for v in value) + "]"
-    return _num(value)
-
-
-def _num(v: object) -> str:
-    return f"{v:.6g}" if isinstance(v, float) else str(v)
-
-
-def _floats(a: Any) -> Any:
-    """JSON-ready numbers: lists of floats, NaN as None."""
-    arr = np.asarray(a, dtype=float)
-    if arr.ndim == 0:
-        v = float(arr)
-        return v if math.isfinite(v) else None
-    return [_floats(x) for x in arr]
 
 
 def _speed(ans: Answers) -> dict[str, float]:
@@ -198,11 +105,11 @@ def grade_fk(
 
     def worst(err: gc.Errors) -> Any:
         def of(k: int) -> dict[str, Any]:
-            out: dict[str, Any] = {"q": _floats(q[k])}
+            out: dict[str, Any] = {"q": floats(q[k])}
             if not ans.ok[k]:
                 return {**out, "call": _failure(ans, k)}
-            out |= {"got": _floats(ans.q[k]), "want": _floats(want[k])}
-            out |= {"error_m": _floats(err.position[k]), "error_rad": _floats(err.rotation[k])}
+            out |= {"got": floats(ans.q[k]), "want": floats(want[k])}
+            out |= {"error_m": floats(err.position[k]), "error_rad": floats(err.rotation[k])}
             hint = gc.fk_hint(robot, q[k], ans.q[k]) if err.worst[k] > tol else ""
             return out | ({"hint": hint} if hint else {})
 
@@ -251,7 +158,7 @@ def grade_fk(
             "every answer a rigid transform (orthonormal rotation, bottom row 0 0 0 1)",
             not len(not_rigid) and bool(ans.ok.any()),
             f"{int((ans.ok & rigid).sum())}/{int(ans.ok.sum())} rigid",
-            {"q": _floats(q[not_rigid[0]]), "got": _floats(ans.q[not_rigid[0]])}
+            {"q": floats(q[not_rigid[0]]), "got": floats(ans.q[not_rigid[0]])}
             if len(not_rigid)
             else None,
         )
@@ -332,13 +239,13 @@ def grade_ik(
 
     def worst(err: gc.Errors) -> Any:
         def of(k: int) -> dict[str, Any]:
-            out: dict[str, Any] = {"target": _floats(targets[k]), "q_ref": _floats(refs[k])}
+            out: dict[str, Any] = {"target": floats(targets[k]), "q_ref": floats(refs[k])}
             if reach[k]:
-                out["target_from_q"] = _floats(src[k])
+                out["target_from_q"] = floats(src[k])
             if not ok[k]:
                 return {**out, "call": _failure(ans, k) if ans.status[k] != "none" else "None"}
-            out |= {"answer": _floats(ans.q[k]), "within_limits": bool(inside[k])}
-            out |= {"error_m": _floats(err.position[k]), "error_rad": _floats(err.rotation[k])}
+            out |= {"answer": floats(ans.q[k]), "within_limits": bool(inside[k])}
+            out |= {"error_m": floats(err.position[k]), "error_rad": floats(err.rotation[k])}
             hint = gc.ik_hint(robot, ans.q[k], targets[k]) if err.worst[k] > tol else ""
             return out | ({"hint": hint} if hint else {})
 

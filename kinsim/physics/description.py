@@ -12,15 +12,14 @@ what a DH table cannot be: a branched tree without a chosen tip, ball and free j
 a URDF joint of several degrees of freedom (``planar``: MuJoCo makes it three joints),
 joints coupled to others (URDF ``mimic``, MJCF joint equalities) and closed loops
 (connect and weld equalities). :func:`chain_fk` is MuJoCo's own forward kinematics of
-the chain, the reference every certificate compares with (:func:`certify`).
+the chain, the reference every certificate compares with
+(:func:`kinsim.physics.certificate.certify`).
 """
 
 from __future__ import annotations
 
-import math
 import re
 import stat
-import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -29,13 +28,10 @@ import numpy as np
 
 from kinsim.errors import ModelFileError
 from kinsim.model.bounds import MAX_DESCRIPTION_BYTES
-from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray, homogeneous, inverse, pose_error
+from kinsim.model.transforms import FloatArray, homogeneous, inverse
 from kinsim.physics.engine import batch, mujoco
 
-CERTIFICATE_TOLERANCE = 1e-9
-"""A certificate passes when position [m] and rotation [rad] errors are at most this."""
-_BLOCK = 20_000
+_BLOCK = 10_000  # configurations per batch: memory stays bounded for any sample count
 
 _MESHY = {mujoco.mjtGeom.mjGEOM_MESH, mujoco.mjtGeom.mjGEOM_HFIELD, mujoco.mjtGeom.mjGEOM_SDF}
 
@@ -348,55 +344,3 @@ def zero_axes(desc: Description, chain: Chain) -> tuple[FloatArray, FloatArray, 
     pos, mat = (data.site_xpos, data.site_xmat) if chain.tip_site else (data.xpos, data.xmat)
     world_T_tip = homogeneous(mat[chain.tip_id].reshape(3, 3), pos[chain.tip_id])
     return anchors, axes, base_T_world @ world_T_tip
-
-
-@dataclass(frozen=True)
-class Certificate:
-    """FK of a DH table against MuJoCo's FK of a description, at random configurations.
-
-    Attributes:
-        samples: Configurations compared (drawn within the table's limits).
-        position_error: Largest tool position difference [m].
-        rotation_error: Largest tool rotation difference [rad].
-        tolerance: The bound both must meet.
-        seconds: Wall time [s].
-    """
-
-    samples: int
-    position_error: float
-    rotation_error: float
-    tolerance: float = CERTIFICATE_TOLERANCE
-    seconds: float = 0.0
-
-    @property
-    def passed(self) -> bool:
-        """Both errors finite and within the tolerance (a NaN never passes)."""
-        figures = (self.position_error, self.rotation_error)
-        return all(math.isfinite(v) and v <= self.tolerance for v in figures)
-
-    def to_dict(self) -> dict[str, Any]:
-        """Plain dictionary, for JSON."""
-        return {
-            "samples": self.samples,
-            "position_error_m": self.position_error,
-            "rotation_error_rad": self.rotation_error,
-            "tolerance": self.tolerance,
-            "passed": self.passed,
-            "seconds": self.seconds,
-        }
-
-
-def certify(
-    desc: Description, chain: Chain, robot: SerialChain, samples: int, seed: int = 0
-) -> Certificate:
-    """Compare ``robot.fk`` with MuJoCo's FK of ``chain`` at random in-limit configurations
-    (plus the zero configuration, clipped into the limits)."""
-    start = time.perf_counter()
-    rng = np.random.default_rng(seed)
-    q = robot.random_q(samples, rng)
-    q[0] = np.clip(0.0, robot.limits[:, 0], robot.limits[:, 1])
-    err = pose_error(robot.fk(q), chain_fk(desc, chain, q))
-    pos, rot = float(np.max(err.position)), float(np.max(err.rotation))
-    if not (np.all(np.isfinite(err.position)) and np.all(np.isfinite(err.rotation))):
-        pos = rot = math.nan
-    return Certificate(samples, pos, rot, seconds=time.perf_counter() - start)

@@ -40,11 +40,10 @@ from kinsim.model.from_axes import AxisLine, dh_from_axes
 from kinsim.model.model_text import model_text
 from kinsim.model.modelfile import parse_model
 from kinsim.model.transforms import FloatArray
+from kinsim.physics.certificate import Certificate, certify
 from kinsim.physics.description import (
-    Certificate,
     Chain,
     Description,
-    certify,
     find_chain,
     load_description,
     zero_axes,

@@ -26,12 +26,8 @@ import numpy as np
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import MIN_CERTIFICATE_SAMPLES
 from kinsim.model.transforms import FloatArray, matrix_to_rpy, quat_to_matrix, x_screw, z_screw
-from kinsim.physics.description import (
-    Certificate,
-    certify,
-    find_chain,
-    load_description,
-)
+from kinsim.physics.certificate import Certificate, certify
+from kinsim.physics.description import find_chain, load_description
 from kinsim.physics.engine import compile_model
 from kinsim.physics.serial_model import robot_model
 from kinsim.physics.xml import to_xml

@@ -289,3 +289,32 @@ def test_files_mujoco_cannot_read_are_one_line(tmp_path: Path, text: str, fragme
     with pytest.raises(ModelFileError, match=fragment) as info:
         import_robot(path)
     assert "\n" not in str(info.value)
+
+
+def test_an_mjcf_with_missing_assets_includes_and_sensors_imports(tmp_path: Path) -> None:
+    # Meshes, textures and materials whose files do not exist, an included file, a sensor
+    # and a contact pair on the mesh geom: kinematics only, none of it blocks the import.
+    (tmp_path / "parts.xml").write_text(
+        '<mujoco><worldbody><geom name="box" type="box" size="0.1 0.1 0.1" pos="1 1 0"/>'
+        "</worldbody></mujoco>"
+    )
+    (tmp_path / "arm.xml").write_text(
+        '<mujoco model="meshy"><compiler meshdir="nowhere" texturedir="nowhere" '
+        'angle="radian"/><asset><mesh name="m1" file="link1.stl"/>'
+        '<texture name="t" type="2d" file="wood.png"/><material name="mat" texture="t"/>'
+        '</asset><include file="parts.xml"/><worldbody><body name="l1" pos="0 0 0.2">'
+        '<joint name="j1" axis="0 0 1" range="-2 2"/><geom type="mesh" mesh="m1" '
+        'material="mat" name="g1"/><body name="l2" pos="0.3 0 0"><joint name="j2" '
+        'axis="0 1 0" range="-2 2"/><site name="tcp" pos="0.3 0 0" '
+        'quat="0.7071067811865476 0 0.7071067811865476 0"/></body></body></worldbody>'
+        '<sensor><framepos objtype="geom" objname="g1"/></sensor>'
+        '<contact><pair geom1="g1" geom2="box"/></contact></mujoco>'
+    )
+    got = import_robot(tmp_path / "arm.xml", tip="tcp")
+    assert got.certificate.passed
+    assert got.table.dof == 2
+    # Hand-derived: at q = 0 the site is 0.3 + 0.3 m along x at 0.2 m height, its z axis
+    # turned onto x (90 deg about y).
+    pose = Robot(got.table).fk(np.zeros(2))
+    assert pose[:3, 3] == pytest.approx([0.6, 0.0, 0.2], abs=1e-15)
+    assert pose[:3, 2] == pytest.approx([1.0, 0.0, 0.0], abs=1e-15)
