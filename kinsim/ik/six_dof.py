@@ -331,7 +331,10 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _wrap(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
-    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules."""
+    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
+    reference outside the range is clipped into it first: the same choice)."""
+    if has_ref:
+        ref = min(max(ref, lo), hi)
     if revolute and has_ref:
         x = x + float(round((ref - x) / _TWO_PI)) * _TWO_PI
     if lo <= x <= hi:

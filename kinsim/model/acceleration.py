@@ -10,56 +10,49 @@ For the tool ``[a; dw] = J qdd + Jdot qd`` with the geometric Jacobian ``J`` of
 from __future__ import annotations
 
 import math
-import weakref
-from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ShapeError
 from kinsim.model import accel_kernels
+from kinsim.model.dh import DHTable
 from kinsim.model.transforms import FloatArray
 
-if TYPE_CHECKING:
-    from kinsim.model.chain import SerialChain
-
-_Constants = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
-_CONSTANTS: weakref.WeakKeyDictionary[SerialChain, _Constants] = weakref.WeakKeyDictionary()
+Constants = tuple[FloatArray, FloatArray, FloatArray, FloatArray]
+"""``params (n, 6)``, base, per-frame offsets ``(n + 1, 4, 4)`` and tool."""
 
 
-def _constants(chain: SerialChain) -> _Constants:
-    """``params (n, 6)``, base, per-frame offsets ``(n + 1, 4, 4)`` and tool."""
-    got = _CONSTANTS.get(chain)
-    if got is None:
-        table = chain.table.to_modified()
-        params = np.array(
-            [
-                [math.cos(r.alpha), math.sin(r.alpha), r.a, r.d, r.theta, float(r.is_prismatic)]
-                for r in table.rows
-            ]
-        )
-        post = np.stack(chain.frame_offsets())
-        got = (params, table.base.matrix, post, table.tool.matrix)
-        _CONSTANTS[chain] = got
-    return got
+def constants(modified: DHTable, offsets: list[FloatArray]) -> Constants:
+    """The kernel's constants of a table in the modified convention and the offsets of
+    the table's own frames (:meth:`SerialChain.frame_offsets`)."""
+    params = np.array(
+        [
+            [math.cos(r.alpha), math.sin(r.alpha), r.a, r.d, r.theta, float(r.is_prismatic)]
+            for r in modified.rows
+        ]
+    )
+    return params, modified.base.matrix, np.stack(offsets), modified.tool.matrix
 
 
-def accelerations(chain: SerialChain, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike) -> FloatArray:
+def accelerations(
+    consts: Constants, name: str, q: ArrayLike, qd: ArrayLike, qdd: ArrayLike
+) -> FloatArray:
     """``(..., dof + 2, 6)``: ``[a; dw]`` of frames ``0..n`` (the table's own convention,
     as :meth:`SerialChain.fk_all`) and, last, the tool."""
+    params, base, post, tool = consts
+    dof = params.shape[0]
     arrays = []
-    for name, value in (("q", q), ("qd", qd), ("qdd", qdd)):
+    for label, value in (("q", q), ("qd", qd), ("qdd", qdd)):
         a = np.asarray(value, dtype=float)
-        if a.ndim == 0 or a.shape[-1] != chain.dof:
-            raise ShapeError(name, f"(..., {chain.dof}) for {chain.name}", a.shape)
+        if a.ndim == 0 or a.shape[-1] != dof:
+            raise ShapeError(label, f"(..., {dof}) for {name}", a.shape)
         arrays.append(a)
     shape = arrays[0].shape
-    for name, a in zip(("qd", "qdd"), arrays[1:], strict=True):
+    for label, a in zip(("qd", "qdd"), arrays[1:], strict=True):
         if a.shape != shape:
-            raise ShapeError(name, f"the shape of q, {shape}", a.shape)
-    flat = [np.ascontiguousarray(a.reshape(-1, chain.dof)) for a in arrays]
-    params, base, post, tool = _constants(chain)
-    out = np.empty((flat[0].shape[0], chain.dof + 2, 6))
-    q_f, qd_f, qdd_f = flat
+            raise ShapeError(label, f"the shape of q, {shape}", a.shape)
+    q_f, qd_f, qdd_f = (np.ascontiguousarray(a.reshape(-1, dof)) for a in arrays)
+    out = np.empty((q_f.shape[0], dof + 2, 6))
     accel_kernels.accelerations(params, base, post, tool, q_f, qd_f, qdd_f, out)
-    return out.reshape(shape[:-1] + (chain.dof + 2, 6))
+    return out.reshape(shape[:-1] + (dof + 2, 6))

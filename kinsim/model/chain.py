@@ -141,6 +141,7 @@ class SerialChain:
         self._base = self._modified.base.matrix
         self._tool = self._modified.tool.matrix
         self._tool_identity = self._modified.tool.is_identity
+        self._accel: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
         if table.convention is Convention.STANDARD:
@@ -275,9 +276,11 @@ class SerialChain:
             ``(..., dof + 2, 6)``: frames ``0..n`` as :meth:`fk_all`, then the tool.
         """
         # Imported here: the kernel loads numba (about half a second), which FK never needs.
-        from kinsim.model.acceleration import accelerations
+        from kinsim.model import acceleration
 
-        return accelerations(self, q, qd, qdd)
+        if self._accel is None:
+            self._accel = acceleration.constants(self._modified, self.frame_offsets())
+        return acceleration.accelerations(self._accel, self.name, q, qd, qdd)
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """Geometric Jacobian at the tool point, in the world frame.
