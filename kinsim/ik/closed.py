@@ -13,7 +13,7 @@ import weakref
 
 from kinsim.ik import planar
 from kinsim.ik.families import ClosedForm
-from kinsim.ik.poe import axes_of, classify
+from kinsim.ik.poe import axes_of, fits
 from kinsim.model.chain import SerialChain
 
 _CACHE: weakref.WeakKeyDictionary[SerialChain, ClosedForm | None] = weakref.WeakKeyDictionary()
@@ -24,7 +24,7 @@ def closed_form(chain: SerialChain) -> ClosedForm | None:
     if chain in _CACHE:
         return _CACHE[chain]
     found = planar.match(chain.table.to_modified())
-    if found is None and chain.dof == 6 and classify(axes_of(chain)).family:
+    if found is None and chain.dof == 6 and fits(axes_of(chain)):
         # Imported here: the compiled solver loads numba (about half a second), which a
         # forward-kinematics command or a planar arm never needs.
         from kinsim.ik import geometric

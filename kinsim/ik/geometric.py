@@ -23,13 +23,16 @@ tests compare them with its closed forms).
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from dataclasses import dataclass
+
 import numpy as np
 
 from kinsim.ik import six_dof
 from kinsim.ik.families import ClosedForm, Verified
-from kinsim.ik.poe import Axes, axes_of, classify, offsets
+from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray
+from kinsim.model.transforms import FloatArray, inverse, pose_error
 
 _PARALLEL_MIN = 64
 """Batches of at least this many targets use every core."""
@@ -81,27 +84,132 @@ def _words(family: str, axes: Axes, points: FloatArray, q: FloatArray) -> tuple[
     return shoulder, middle, wrist
 
 
-class Kernel:
-    """The compiled solver of one arm: its family and packed geometry."""
+@dataclass(frozen=True)
+class Binding:
+    """A 6-axis chain bound to its family's kernel, read base to tool or reversed.
 
-    def __init__(self, family: int, geometry: FloatArray) -> None:
-        self.family = family
-        self.geometry = geometry
+    A chain whose axes fit no family read from the base may fit one read from the tool
+    (axes 1-3 meeting: a spherical shoulder, as the Panda's with ``q7`` fixed): ``T M^-1 =
+    exp(xi_1 q_1) ... exp(xi_6 q_6)`` gives ``M T^-1 = exp(-xi_6 q_6) ... exp(-xi_1 q_1)``,
+    the same lines in reverse order with reversed directions, and the target ``M T^-1``.
+    """
 
-    def batch(self, targets: FloatArray, q_ref: FloatArray | None) -> Verified:
-        """Every branch of ``targets (M, 4, 4)``, wrapped and verified (arrays are views
-        into one buffer)."""
+    family: str
+    geometry: FloatArray
+    """Packed for :mod:`kinsim.ik.six_dof` (columns in label order)."""
+    labels: tuple[str, ...]
+    reversed: bool
+    zero: FloatArray
+    """The chain's tool pose at ``q = 0`` (``M``)."""
+
+    @property
+    def index(self) -> int:
+        """The family's index in :data:`kinsim.ik.six_dof.FAMILIES`."""
+        return six_dof.FAMILIES.index(self.family)
+
+    def solve(
+        self, targets: FloatArray, q_ref: FloatArray | None
+    ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
+        """``(out (M, 8, WIDTH), singular, rigid)`` for ``targets (M, 4, 4)`` of the chain,
+        joints in the chain's order. A reversed binding's status and residuals are those
+        of the reversed target: the caller verifies again."""
         m = targets.shape[0]
         t = np.ascontiguousarray(targets, dtype=float)
         refs = np.zeros((m, 6)) if q_ref is None else np.ascontiguousarray(q_ref, dtype=float)
+        if self.reversed:
+            t = np.ascontiguousarray(self.zero @ inverse(t))
+            refs = np.ascontiguousarray(refs[:, ::-1])
         out = np.zeros((m, 8, six_dof.WIDTH))
         singular = np.zeros(m, dtype=bool)
         rigid = np.empty(m, dtype=bool)
         run = six_dof.solve_targets_parallel if m >= _PARALLEL_MIN else six_dof.solve_targets
-        run(self.family, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
+        run(self.index, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
+        if self.reversed:
+            out[..., :6] = out[..., 5::-1].copy()
+        return out, singular, rigid
+
+
+def bind(
+    axes: Axes, limits: FloatArray, target_of: Callable[[FloatArray], FloatArray]
+) -> Binding | None:
+    """The binding of a 6-axis chain, forward or reversed, or None if neither fits.
+
+    ``target_of(q (6,))`` is the chain's tool pose at ``q`` (for the calibration of the
+    branch labels on a generic pose)."""
+    if len(axes.h) != 6:
+        return None
+    for rev in (False, True):
+        view = reversed_axes(axes) if rev else axes
+        shape = classify(view)
+        if not shape.family:
+            continue
+        lim = np.ascontiguousarray(limits[::-1] if rev else limits)
+        p = offsets(view, shape.points)
+        raw = Binding(
+            shape.family, six_dof.pack(view.h, p, view.tool[:3, :3], lim), (), rev, axes.tool
+        )
+        words = _labels(raw, view, shape.points, limits, target_of)
+        # Columns in reading order: left before right, up (boom+) before down, noflip first.
+        labels = tuple(sorted(words, key=lambda w: [_ORDER.get(x, 9) for x in w.split("/")]))
+        columns = tuple(labels.index(label) for label in words)
+        geometry = six_dof.pack(view.h, p, view.tool[:3, :3], lim, columns)
+        return Binding(shape.family, geometry, labels, rev, axes.tool)
+    return None
+
+
+def _labels(
+    raw: Binding,
+    view: Axes,
+    points: FloatArray,
+    limits: FloatArray,
+    target_of: Callable[[FloatArray], FloatArray],
+) -> tuple[str, ...]:
+    """Each column's words, read from a generic pose where all eight branches exist."""
+    rng = np.random.default_rng(0)
+    prismatic = view.prismatic[::-1] if raw.reversed else view.prismatic
+    span = np.where(prismatic, 1.0, np.pi)
+    for _ in range(_CALIBRATION_SEEDS):
+        q = rng.uniform(-span, span)
+        q = np.where(prismatic, np.clip(q, limits[:, 0], limits[:, 1]), q)
+        out, singular, _ = raw.solve(target_of(q)[None], None)
+        candidates = out[0, :, :6]
+        if not (out[0, :, 8] == six_dof.VERIFIED).all() or singular[0]:
+            continue
+        if raw.reversed:
+            candidates = candidates[:, ::-1]
+        labels = tuple("/".join(_words(raw.family, view, points, c)) for c in candidates)
+        if len(set(labels)) == 8:
+            return labels
+    # No pose told the branches apart (a degenerate arm): name them by their roots.
+    return tuple(f"root{a}{b}{c}" for a in "ab" for b in "ab" for c in "ab")
+
+
+class Kernel:
+    """The compiled closed form of a 6-joint chain: a :class:`Binding` and the chain
+    (which verifies a reversed binding's solutions by its own FK)."""
+
+    def __init__(self, binding: Binding, chain: SerialChain) -> None:
+        self.binding = binding
+        self.chain = chain
+
+    def batch(self, targets: FloatArray, q_ref: FloatArray | None) -> Verified:
+        """Every branch of ``targets (M, 4, 4)``, wrapped and verified (arrays are views
+        into one buffer)."""
+        out, singular, rigid = self.binding.solve(targets, q_ref)
+        q = out[..., :6]
+        if self.binding.reversed:
+            m = targets.shape[0]
+            err = pose_error(self.chain.fk(q.reshape(-1, 6)).reshape(m, 8, 4, 4), targets[:, None])
+            out[..., 6], out[..., 7] = err.position, err.rotation
+            good = (err.position <= six_dof.TOL) & (err.rotation <= six_dof.TOL)
+            near = (err.position <= six_dof.POLISH) & (err.rotation <= six_dof.POLISH)
+            out[..., 8] = np.where(
+                good, six_dof.VERIFIED, np.where(near, six_dof.CLOSE, six_dof.FAILED)
+            )
+            out[~rigid] = 0.0
         status = out[..., 8]
         return Verified(
-            q=out[..., :6],
+            q=q,
             verified=status == six_dof.VERIFIED,
             close=status == six_dof.CLOSE,
             position_error=out[..., 6],
@@ -116,12 +224,15 @@ class Kernel:
     ) -> tuple[bool, int, int, FloatArray] | None:
         """One target ``(1, 4, 4)``: ``(singular, rows, within, out)`` with the rows of
         :func:`kinsim.ik.six_dof.solve_sorted`, or None where the general path must
-        answer (invalid input, a candidate to polish)."""
+        answer (invalid input, a candidate to polish, a reversed binding)."""
+        if self.binding.reversed:
+            return None
         out = np.empty((8, six_dof.WIDTH))
         has_ref = q_ref is not None
         refs = q_ref if q_ref is not None else _ZERO_REF
+        b = self.binding
         code, singular, rows, inside = six_dof.solve_sorted(
-            self.family, self.geometry, target, refs, has_ref, out
+            b.index, b.geometry, target, refs, has_ref, out
         )
         if code:
             return None
@@ -135,48 +246,15 @@ def match(chain: SerialChain) -> ClosedForm | None:
     """The subproblem closed form of a 6-joint ``chain``, or None if its axes fit none."""
     if chain.dof != 6:
         return None
-    axes = axes_of(chain)
-    shape = classify(axes)
-    if not shape.family:
+    binding = bind(axes_of(chain), np.asarray(chain.limits), chain.fk)
+    if binding is None:
         return None
-    family = six_dof.FAMILIES.index(shape.family)
-    geometry = six_dof.pack(
-        axes.h, offsets(axes, shape.points), axes.tool[:3, :3], np.asarray(chain.limits)
-    )
-    raw = _labels(shape.family, axes, shape.points, chain, Kernel(family, geometry))
-    # Columns in reading order: left before right, up (boom+) before down, noflip first.
-    labels = tuple(sorted(raw, key=lambda label: [_ORDER.get(w, 9) for w in label.split("/")]))
-    geometry = six_dof.pack(
-        axes.h,
-        offsets(axes, shape.points),
-        axes.tool[:3, :3],
-        np.asarray(chain.limits),
-        tuple(labels.index(label) for label in raw),
-    )
-    kernel = Kernel(family, geometry)
+    kernel = Kernel(binding, chain)
+    suffix = "-reversed" if binding.reversed else ""
     return ClosedForm(
-        method=f"closed-form:{shape.family}",
-        branches=labels,
+        method=f"closed-form:{binding.family}{suffix}",
+        branches=binding.labels,
         solve=None,
         verified=kernel.batch,
         one=kernel.one,
     )
-
-
-def _labels(
-    family: str, axes: Axes, points: FloatArray, chain: SerialChain, kernel: Kernel
-) -> tuple[str, ...]:
-    """Each column's words, read from a generic pose where all eight branches exist."""
-    rng = np.random.default_rng(0)
-    span = np.where(chain.prismatic, 1.0, np.pi)
-    for _ in range(_CALIBRATION_SEEDS):
-        q = rng.uniform(-span, span)
-        q = np.where(chain.prismatic, np.clip(q, *chain.limits.T), q)
-        b = kernel.batch(chain.fk(q)[None], None)
-        if not b.verified.all() or b.singular[0]:
-            continue
-        labels = tuple("/".join(_words(family, axes, points, b.q[0, k])) for k in range(8))
-        if len(set(labels)) == 8:
-            return labels
-    # No pose told the branches apart (a degenerate arm): name them by their roots.
-    return tuple(f"root{a}{b}{c}" for a in "ab" for b in "ab" for c in "ab")

@@ -35,7 +35,7 @@ _TWO_PI = 2.0 * math.pi
 
 
 @njit(cache=True, error_model="numpy")
-def _walk(
+def walk(
     params: FloatArray, ends: FloatArray, q: FloatArray, jac: FloatArray, axes: FloatArray
 ) -> tuple[float, float, float, float, float, float, float, float, float, float, float, float]:
     """Tool pose ``(r00, r01, ..., r22, px, py, pz)`` at ``q``; ``jac (6, n)`` filled.
@@ -204,7 +204,7 @@ def run(
     if clamp:
         for i in range(n):
             q[i] = min(max(q[i], limits[i, 0]), limits[i, 1])
-    energy = _residual(target, _walk(params, ends, q, jac, axes), e)
+    energy = _residual(target, walk(params, ends, q, jac, axes), e)
     mu = MU_MIN
     for _ in range(max_iter):
         if _converged(e) or mu >= MU_MAX:
@@ -214,7 +214,7 @@ def run(
             qn[i] = q[i] + dq[i]
             if clamp:
                 qn[i] = min(max(qn[i], limits[i, 0]), limits[i, 1])
-        energy_n = _residual(target, _walk(params, ends, qn, jac_n, axes), en)
+        energy_n = _residual(target, walk(params, ends, qn, jac_n, axes), en)
         if energy_n < energy:
             q[:] = qn
             e[:] = en
@@ -241,7 +241,7 @@ def within_after_wrap(params: FloatArray, limits: FloatArray, q: FloatArray) -> 
     return True
 
 
-@njit(cache=True, error_model="numpy", parallel=True)
+@njit(cache=True, error_model="numpy")
 def run_many(
     params: FloatArray,
     ends: FloatArray,
@@ -252,12 +252,54 @@ def run_many(
     clamp: bool,
     ok: np.ndarray,
 ) -> None:
-    """:func:`run` for every row of ``q (N, n)`` towards ``targets (N, 4, 4)``."""
-    for s in prange(q.shape[0]):
+    """:func:`run` for every row of ``q (N, n)`` towards ``targets (N, 4, 4)``, one core."""
+    for s in range(q.shape[0]):
         ok[s] = run(params, ends, limits, targets[s], q[s], max_iter, clamp)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
+def run_many_parallel(
+    params: FloatArray,
+    ends: FloatArray,
+    limits: FloatArray,
+    targets: FloatArray,
+    q: FloatArray,
+    max_iter: int,
+    clamp: bool,
+    ok: np.ndarray,
+) -> None:
+    """:func:`run_many` on every core (worth it from tens of samples: a parallel launch
+    costs far more than one LM run)."""
+    for s in prange(q.shape[0]):
+        ok[s] = run(params, ends, limits, targets[s], q[s], max_iter, clamp)
+
+
+@njit(cache=True, error_model="numpy")
+def _first(
+    params: FloatArray,
+    ends: FloatArray,
+    limits: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    pool: FloatArray,
+    iters: np.ndarray,
+    q: FloatArray,
+    ok: np.ndarray,
+    m: int,
+) -> None:
+    trial = np.empty(params.shape[0])
+    for k in range(0 if has_ref else 1, pool.shape[0] + 1):
+        trial[:] = refs[m] if k == 0 else pool[k - 1]
+        if run(params, ends, limits, targets[m], trial, iters[k], False) and (
+            within_after_wrap(params, limits, trial)
+        ):
+            q[m] = trial
+            ok[m] = True
+            return
+
+
+@njit(cache=True, error_model="numpy")
 def first_solution(
     params: FloatArray,
     ends: FloatArray,
@@ -272,16 +314,24 @@ def first_solution(
 ) -> None:
     """Per target ``targets[m]`` the seeds in turn -- ``refs[m]`` (with ``has_ref``), then
     the rows of ``pool`` -- seed ``k`` for ``iters[k]`` iterations, until one converges
-    within the limits: into ``q (M, n)`` and ``ok (M,)``."""
-    n = params.shape[0]
-    first = 0 if has_ref else 1
+    within the limits: into ``q (M, n)`` and ``ok (M,)``. One core."""
+    for m in range(targets.shape[0]):
+        _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def first_solution_parallel(
+    params: FloatArray,
+    ends: FloatArray,
+    limits: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    pool: FloatArray,
+    iters: np.ndarray,
+    q: FloatArray,
+    ok: np.ndarray,
+) -> None:
+    """:func:`first_solution` on every core."""
     for m in prange(targets.shape[0]):
-        trial = np.empty(n)
-        for k in range(first, pool.shape[0] + 1):
-            trial[:] = refs[m] if k == 0 else pool[k - 1]
-            if run(params, ends, limits, targets[m], trial, iters[k], False) and (
-                within_after_wrap(params, limits, trial)
-            ):
-                q[m] = trial
-                ok[m] = True
-                break
+        _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)

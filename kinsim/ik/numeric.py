@@ -34,9 +34,11 @@ MAX_ITER = 60
 SHORT_SEEDS = 9
 SHORT_ITER = 20
 """The first :data:`SHORT_SEEDS` seeds of a target get this many iterations."""
+# Batches of at least this many samples use every core (a parallel launch costs ~ms).
+_PARALLEL_MIN = 16
 
 
-def _kernel_chain(robot: SerialChain) -> tuple[FloatArray, FloatArray, FloatArray]:
+def kernel_chain(robot: SerialChain) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``(params, ends, limits)`` of ``robot`` for :mod:`kinsim.ik.lm` (cached)."""
     got = _CHAINS.get(robot)
     if got is None:
@@ -76,11 +78,12 @@ def levenberg_marquardt(
     # Imported here: numba loads in about half a second, which FK alone never needs.
     from kinsim.ik import lm
 
-    params, ends, limits = _kernel_chain(robot)
+    params, ends, limits = kernel_chain(robot)
     q = np.array(q0, dtype=float, order="C")
     ok = np.zeros(q.shape[0], dtype=bool)
     t = np.ascontiguousarray(targets, dtype=float)
-    lm.run_many(params, ends, limits, t, q, max_iter, clamp, ok)
+    run = lm.run_many_parallel if q.shape[0] >= _PARALLEL_MIN else lm.run_many
+    run(params, ends, limits, t, q, max_iter, clamp, ok)
     return q, ok
 
 
@@ -125,7 +128,7 @@ def solve_numeric(
         q0 = np.stack(starts, axis=1).reshape(m * k, dof)
         q, ok = levenberg_marquardt(robot, np.repeat(targets, k, axis=0), q0, clamp=False)
         return q.reshape(m, k, dof), ok.reshape(m, k)
-    params, ends, limits = _kernel_chain(robot)
+    params, ends, limits = kernel_chain(robot)
     # iters[k] for seed k (0: q_ref, then the pool), by position among the seeds tried.
     order = np.arange(restarts + 1) - (0 if q_ref is not None else 1)
     iters = np.where(order < SHORT_SEEDS, SHORT_ITER, MAX_ITER).astype(np.int64)
@@ -133,5 +136,6 @@ def solve_numeric(
     q = np.zeros((m, dof))
     ok = np.zeros(m, dtype=bool)
     t = np.ascontiguousarray(targets, dtype=float)
-    lm.first_solution(params, ends, limits, t, refs, q_ref is not None, pool, iters, q, ok)
+    run = lm.first_solution_parallel if m >= _PARALLEL_MIN else lm.first_solution
+    run(params, ends, limits, t, refs, q_ref is not None, pool, iters, q, ok)
     return q[:, None, :], ok[:, None]

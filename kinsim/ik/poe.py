@@ -102,6 +102,20 @@ def offsets(axes: Axes, points: FloatArray) -> FloatArray:
     return np.ascontiguousarray(np.diff(chain, axis=0))
 
 
+def reversed_axes(axes: Axes) -> Axes:
+    """The chain read from the tool to the base, for the target ``M T^-1`` (``M`` the tool
+    pose at zero): the same lines in reverse order, directions reversed (a joint turning
+    by ``q`` about ``-h`` is the inverse of one turning by ``q`` about ``h``), tool at the
+    identity. Joint ``k`` of the reversed chain is joint ``n - 1 - k``, at the same value."""
+    return Axes(
+        h=np.ascontiguousarray(-axes.h[::-1]),
+        points=np.ascontiguousarray(axes.points[::-1]),
+        prismatic=axes.prismatic[::-1].copy(),
+        tool=np.eye(4),
+        scale=axes.scale,
+    )
+
+
 @dataclass(frozen=True)
 class Shape:
     """What :func:`classify` found: the family of a 6-DOF arm, and its reference points."""
@@ -160,3 +174,8 @@ def classify(axes: Axes) -> Shape:
         pts[4] = pts[5] = axes.meeting_point(4, 5)
         return Shape("three_parallel", pts)
     return none
+
+
+def fits(axes: Axes) -> bool:
+    """The chain has a closed-form family, read from the base or from the tool."""
+    return bool(classify(axes).family or classify(reversed_axes(axes)).family)

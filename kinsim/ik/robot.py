@@ -9,6 +9,7 @@ its commands are the joint vector, its output the tool pose.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -22,6 +23,9 @@ from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import Mechanism, PathSolutions, Task
 from kinsim.model.transforms import FloatArray
+
+if TYPE_CHECKING:
+    from kinsim.ik.redundant import SelfMotion
 
 
 class Robot(SerialChain):
@@ -43,6 +47,24 @@ class Robot(SerialChain):
     def ik_batch(self, targets: ArrayLike, q_ref: ArrayLike | None = None) -> IKBatch:
         """Solutions for many target poses ``(m, 4, 4)`` at once, as fixed-shape arrays."""
         return solve_batch(self, targets, q_ref)
+
+    def ik_redundant(
+        self, target: ArrayLike, values: ArrayLike, q_ref: ArrayLike | None = None
+    ) -> SelfMotion:
+        """Every branch of one target at given values of the redundant joint: a 7-joint
+        arm whose last (or first) joint, held, leaves a closed form (the Panda's ``q7``);
+        see :mod:`kinsim.ik.redundant`."""
+        # Imported here: the compiled solver loads numba, which FK alone never needs.
+        from kinsim.ik import redundant
+
+        return redundant.solve_at(self, target, values, q_ref)
+
+    def self_motion(self, target: ArrayLike, samples: int = 181) -> SelfMotion:
+        """The self-motion of one target: every branch over ``samples`` values of the
+        redundant joint spread over its range (:meth:`ik_redundant`)."""
+        from kinsim.ik import redundant  # see ik_redundant
+
+        return redundant.self_motion(self, target, samples)
 
     # -- the Mechanism protocol (kinsim.model.mechanism) ------------------------------------
 

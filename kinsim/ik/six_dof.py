@@ -453,7 +453,7 @@ def solve_target(
 
 
 @njit(cache=True, error_model="numpy")
-def _rigid(t: FloatArray, tol: float) -> bool:
+def is_rigid(t: FloatArray, tol: float) -> bool:
     """``t`` is a rigid transform (:func:`kinsim.model.transforms.rigid_problem`)."""
     for i in range(4):
         for j in range(4):
@@ -489,7 +489,7 @@ def solve_sorted(
     polish, or a singular target has no verified branch (the caller takes the general
     path).
     """
-    if not _rigid(targets[0], RIGID_TOLERANCE):
+    if not is_rigid(targets[0], RIGID_TOLERANCE):
         return 1, False, 0, 0
     ref = refs[0]
     for j in range(6):
@@ -562,7 +562,7 @@ def solve_targets(
     WIDTH)`` and ``singular (M,)``, one core; ``rigid (M,)`` False where a target is not a
     rigid transform (its rows are then left unsolved)."""
     for m in range(targets.shape[0]):
-        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
             singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
 
@@ -580,6 +580,6 @@ def solve_targets_parallel(
 ) -> None:
     """:func:`solve_targets` on every core."""
     for m in prange(targets.shape[0]):
-        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
             singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)

@@ -19,6 +19,7 @@ import pytest
 from kinsim.ik import closed, six_dof, solve, solve_batch
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.dh import DHRow, DHTable, Frame, JointType
+from kinsim.model.from_axes import AxisLine, axis_lines, dh_from_axes
 from kinsim.model.transforms import pose_error
 
 ARMS = ("puma560", "stanford", "ur5e")
@@ -366,3 +367,40 @@ def test_rtb_standard_dh_puma_is_recognised_and_complete() -> None:
     mi, ki = np.nonzero(batch.exists)
     err = pose_error(robot.fk(batch.q[mi, ki]), targets[mi])
     assert max(err.position.max(), err.rotation.max()) <= 1e-9
+
+
+def _reversed_arm(robot: Robot, rng: np.random.Generator) -> Robot:
+    """The arm read from its tool to its base, as a DH table of its own (from its axis
+    lines in reverse order, directions reversed, a random tip pose at zero)."""
+    lines, _ = axis_lines(robot)
+    rev = [
+        AxisLine(
+            line.joint_type,
+            line.point,
+            tuple(-np.asarray(line.direction)),
+            -line.upper if line.joint_type is JointType.PRISMATIC else line.lower,
+            -line.lower if line.joint_type is JointType.PRISMATIC else line.upper,
+        )
+        for line in reversed(lines)
+    ]
+    return Robot(dh_from_axes("reversed", rev, _random_frame(rng).matrix))
+
+
+@pytest.mark.parametrize("family", six_dof.FAMILIES)
+def test_arms_read_from_the_tool_get_the_reversed_closed_form(family: str) -> None:
+    # Spherical shoulder instead of a spherical wrist, 4 || 5 || 6 instead of 2 || 3 || 4...
+    rng = np.random.default_rng(six_dof.FAMILIES.index(family) + 200)
+    found = total = 0
+    for _ in range(40):
+        robot = _reversed_arm(_random_arm(family, rng), rng)
+        q = robot.random_q(25, rng)
+        targets = robot.fk(q)
+        batch = solve_batch(robot, targets)
+        assert batch.method == f"closed-form:{family}-reversed"
+        mi, ki = np.nonzero(batch.exists)
+        err = pose_error(robot.fk(batch.q[mi, ki]), targets[mi])
+        assert max(err.position.max(), err.rotation.max()) <= 1e-9
+        gap = _angle_gap(robot, np.asarray(batch.q), q[:, None, :])
+        found += int(((gap < 1e-6) & batch.valid).any(axis=1).sum())
+        total += len(q)
+    assert found / total >= 0.999, f"{total - found} of {total} originals missing"
