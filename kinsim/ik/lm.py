@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from kinsim.ik.subproblems import dot, mat, mm
+from kinsim.ik.subproblems import dot, mat, mm, transpose
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.transforms import FloatArray
 
@@ -335,3 +335,76 @@ def first_solution_parallel(
     """:func:`first_solution` on every core."""
     for m in prange(targets.shape[0]):
         _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
+
+
+@njit(cache=True, error_model="numpy")
+def _errors_of(
+    params: FloatArray,
+    ends: FloatArray,
+    targets: FloatArray,
+    q: FloatArray,
+    position: FloatArray,
+    rotation: FloatArray,
+    m: int,
+    jac: FloatArray,
+    axes: FloatArray,
+) -> None:
+    t = targets[m]
+    rt = mat(t)
+    for k in range(q.shape[1]):
+        s00, s01, s02, s10, s11, s12, s20, s21, s22, px, py, pz = walk(
+            params, ends, q[m, k], jac, axes
+        )
+        dx, dy, dz = px - t[0, 3], py - t[1, 3], pz - t[2, 3]
+        position[m, k] = math.sqrt(dx * dx + dy * dy + dz * dz)
+        d = mm(transpose(((s00, s01, s02), (s10, s11, s12), (s20, s21, s22))), rt)
+        sx, sy, sz = d[2][1] - d[1][2], d[0][2] - d[2][0], d[1][0] - d[0][1]
+        rotation[m, k] = math.atan2(
+            math.sqrt(sx * sx + sy * sy + sz * sz), d[0][0] + d[1][1] + d[2][2] - 1.0
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def pose_errors(
+    params: FloatArray,
+    ends: FloatArray,
+    targets: FloatArray,
+    q: FloatArray,
+    position: FloatArray,
+    rotation: FloatArray,
+) -> None:
+    """Position [m] and rotation [rad] errors ``(M, K)`` of the chain's FK at ``q (M, K,
+    n)`` to ``targets (M, 4, 4)``, one core (the rotation angle as
+    :func:`kinsim.model.transforms.rotation_angle`)."""
+    n = params.shape[0]
+    jac = np.empty((6, n))
+    axes = np.empty((n, 6))
+    for m in range(q.shape[0]):
+        _errors_of(params, ends, targets, q, position, rotation, m, jac, axes)
+
+
+@njit(cache=True, error_model="numpy", parallel=True)
+def pose_errors_parallel(
+    params: FloatArray,
+    ends: FloatArray,
+    targets: FloatArray,
+    q: FloatArray,
+    position: FloatArray,
+    rotation: FloatArray,
+) -> None:
+    """:func:`pose_errors` on every core."""
+    n = params.shape[0]
+    for m in prange(q.shape[0]):
+        _errors_of(
+            params, ends, targets, q, position, rotation, m, np.empty((6, n)), np.empty((n, 6))
+        )
+
+
+@njit(cache=True, error_model="numpy")
+def jacobians(params: FloatArray, ends: FloatArray, q: FloatArray, out: FloatArray) -> None:
+    """Geometric Jacobians ``out (N, 6, n)`` at the tool point (rows ``[v; w]``, world
+    frame) for ``q (N, n)``, one core."""
+    n = params.shape[0]
+    axes = np.empty((n, 6))
+    for s in range(q.shape[0]):
+        walk(params, ends, q[s], out[s], axes)

@@ -88,10 +88,19 @@ def levenberg_marquardt(
 
 
 def seeds(robot: SerialChain, count: int) -> FloatArray:
-    """``(count, dof)`` deterministic seeds: the middle of the limits, then random draws."""
-    rng = np.random.default_rng(SEED)
-    mid = 0.5 * (robot.limits[:, 0] + robot.limits[:, 1])
-    return np.vstack([mid[None], robot.random_q(max(count - 1, 0), rng)])[:count]
+    """``(count, dof)`` deterministic seeds: the middle of the limits, then random draws
+    (cached per robot: read-only)."""
+    pools = _SEEDS.setdefault(robot, {})
+    if count not in pools:
+        rng = np.random.default_rng(SEED)
+        mid = 0.5 * (robot.limits[:, 0] + robot.limits[:, 1])
+        pool = np.vstack([mid[None], robot.random_q(max(count - 1, 0), rng)])[:count]
+        pool.setflags(write=False)
+        pools[count] = pool
+    return pools[count]
+
+
+_SEEDS: weakref.WeakKeyDictionary[SerialChain, dict[int, FloatArray]] = weakref.WeakKeyDictionary()
 
 
 def solve_numeric(
@@ -139,3 +148,30 @@ def solve_numeric(
     run = lm.first_solution_parallel if m >= _PARALLEL_MIN else lm.first_solution
     run(params, ends, limits, t, refs, q_ref is not None, pool, iters, q, ok)
     return q[:, None, :], ok[:, None]
+
+
+def pose_errors(
+    robot: SerialChain, q: FloatArray, targets: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q (M, K, dof))`` to
+    ``targets (M, 4, 4)``, by the compiled DH walk."""
+    from kinsim.ik import lm  # see levenberg_marquardt
+
+    params, ends, _ = kernel_chain(robot)
+    m, k, _ = q.shape
+    pos = np.empty((m, k))
+    rot = np.empty((m, k))
+    run = lm.pose_errors_parallel if m * k >= 8 * _PARALLEL_MIN else lm.pose_errors
+    qc = np.ascontiguousarray(q, dtype=float)
+    run(params, ends, np.ascontiguousarray(targets, dtype=float), qc, pos, rot)
+    return pos, rot
+
+
+def jacobians(robot: SerialChain, q: FloatArray) -> FloatArray:
+    """Geometric Jacobians ``(N, 6, dof)`` at ``q (N, dof)``, by the compiled DH walk."""
+    from kinsim.ik import lm  # see levenberg_marquardt
+
+    params, ends, _ = kernel_chain(robot)
+    out = np.empty((q.shape[0], 6, robot.dof))
+    lm.jacobians(params, ends, np.ascontiguousarray(q, dtype=float), out)
+    return out

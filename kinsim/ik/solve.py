@@ -33,10 +33,10 @@ from numpy.typing import ArrayLike
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.families import ClosedForm, Verified
-from kinsim.ik.numeric import levenberg_marquardt, solve_numeric
+from kinsim.ik.numeric import jacobians, levenberg_marquardt, pose_errors, solve_numeric
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray, rigid_problem, rotation_angle
+from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, rigid_problem, rotation_angle
 
 POSITION_TOL = 1e-9
 """A solution's tool position must be within this of the target [m]."""
@@ -136,6 +136,20 @@ def _targets(targets: ArrayLike, name: str = "targets", rigid: bool = True) -> F
     return t
 
 
+def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
+    """True when ``targets`` are a few rigid transforms of an arm whose IK is compiled
+    (six joints or more), checked here by the compiled test; False means: check them with
+    :func:`rigid_problem` (which names the first bad one)."""
+    t = targets if isinstance(targets, np.ndarray) else None
+    if robot.dof < 6 or t is None or t.dtype != np.float64 or t.ndim != 3 or len(t) > 16:
+        return False
+    from kinsim.ik.six_dof import is_rigid  # numba is loaded for these arms anyway
+
+    return t.shape[1:] == (4, 4) and all(
+        is_rigid(np.ascontiguousarray(x), RIGID_TOLERANCE) for x in t
+    )
+
+
 def _q_ref(robot: SerialChain, q_ref: ArrayLike | None, m: int) -> FloatArray | None:
     if q_ref is None:
         return None
@@ -152,8 +166,12 @@ def _q_ref(robot: SerialChain, q_ref: ArrayLike | None, m: int) -> FloatArray | 
 def _verify(
     robot: SerialChain, q: FloatArray, targets: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
-    """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q)`` to ``targets``."""
+    """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q)`` to ``targets``
+    (arms of six joints and more, whose IK is compiled anyway, by the compiled DH walk:
+    the same table, without numpy's per-call cost)."""
     m, k, dof = q.shape
+    if dof >= 6:
+        return pose_errors(robot, q, targets)
     t = robot.fk(q.reshape(m * k, dof)).reshape(m, k, 4, 4)
     d = t[..., :3, 3] - targets[:, None, :3, 3]
     pos = np.sqrt(np.einsum("mki,mki->mk", d, d))
@@ -184,8 +202,10 @@ def solve_batch(
         An :class:`IKBatch`. A numeric batch has a single column ``"numeric"``.
     """
     form = _form(robot, method)
-    # A compiled closed form checks the targets itself, in the same pass.
-    t = _targets(targets, rigid=form is None or form.verified is None)
+    # A compiled closed form checks the targets itself, in the same pass; a few targets of
+    # a compiled arm are checked compiled (numpy's check costs ~50 us a call).
+    compiled = form is not None and form.verified is not None
+    t = _targets(targets, rigid=not compiled and not _few_compiled(robot, targets))
     m = t.shape[0]
     ref = _q_ref(robot, q_ref, m)
     return _solve(robot, t, ref, method, restarts, every_seed=False)
@@ -315,7 +335,7 @@ def _polish(
 def singular_configurations(robot: SerialChain, q: FloatArray) -> np.ndarray:
     """``(N,)`` bool: the Jacobian at ``q`` ``(N, dof)`` is singular (scale-aware, see
     :data:`SINGULAR_CONDITION`)."""
-    jac = robot.jacobian(q)
+    jac = jacobians(robot, q) if robot.dof >= 6 else robot.jacobian(q)
     jac[..., :3, :] /= robot.reach
     sigma = np.linalg.svd(jac, compute_uv=False)
     out: np.ndarray = sigma[:, -1] < SINGULAR_CONDITION * sigma[:, 0]
