@@ -19,6 +19,9 @@ MAX_TWIST = 2.0 * math.pi
 """Largest magnitude of a constant angle [rad]: DH twists and offsets, rpy, phases."""
 MAX_JOINT_ANGLE = 4.0 * math.pi
 """Largest magnitude of a revolute joint value or limit [rad] (two turns each way)."""
+MAX_JOINT_RATES = (1e3, 1e6, 1e9)
+"""Largest joint velocity, acceleration and jerk limit a model file may state [rad/s,
+rad/s^2, rad/s^3 or m/s, m/s^2, m/s^3]."""
 MAX_JOINTS = 64
 """Most joints of a serial model."""
 MAX_NAME = 64

@@ -256,6 +256,12 @@ class SerialChain:
                 self._write(out[s : s + _BLOCK, k], frame)
         return out.reshape(batch + (self.dof + 1, 4, 4))
 
+    @property
+    def rate_limits(self) -> FloatArray:
+        """``(dof, 3)`` the joints' published velocity, acceleration and jerk limits
+        [rad/s, rad/s^2, rad/s^3 or m/s, ...]; ``inf`` where the model file gives none."""
+        return np.array([[r.velocity, r.acceleration, r.jerk] for r in self.table.rows])
+
     def frame_offsets(self) -> list[FloatArray]:
         """``frame k of the table = modified frame k @ offset_k``, ``k = 0..n`` (identity
         for a modified table; ``Dx(a_k) Rx(alpha_k)`` for a standard one)."""

@@ -22,7 +22,13 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS, MAX_LENGTH, name_problem
+from kinsim.model.bounds import (
+    MAX_JOINT_ANGLE,
+    MAX_JOINT_RATES,
+    MAX_JOINTS,
+    MAX_LENGTH,
+    name_problem,
+)
 from kinsim.model.transforms import FloatArray, matrix_to_rpy, rpy_to_matrix, x_screw
 
 
@@ -105,6 +111,12 @@ class DHRow:
     """Upper joint limit [rad] (R) or stroke [m] (P)."""
     name: str = ""
     """Joint name; ``""`` means ``joint<i>`` (1-based)."""
+    velocity: float = math.inf
+    """Largest joint speed [rad/s | m/s]; ``inf`` where none is published."""
+    acceleration: float = math.inf
+    """Largest joint acceleration [rad/s^2 | m/s^2]; ``inf`` where none is published."""
+    jerk: float = math.inf
+    """Largest joint jerk [rad/s^3 | m/s^3]; ``inf`` where none is published."""
 
     def __post_init__(self) -> None:
         try:
@@ -116,6 +128,14 @@ class DHRow:
         limit = MAX_LENGTH if self.is_prismatic else MAX_JOINT_ANGLE
         bounds = {"alpha": MAX_JOINT_ANGLE, "a": MAX_LENGTH, "d": MAX_LENGTH}
         bounds |= {"theta": MAX_JOINT_ANGLE, "lower": limit, "upper": limit}
+        for key, bound in zip(("velocity", "acceleration", "jerk"), MAX_JOINT_RATES, strict=True):
+            value = getattr(self, key)
+            if not (value > 0.0 and (value <= bound or value == math.inf)):
+                raise ParameterError(
+                    f"DHRow.{key}",
+                    f"expected a positive number of at most {bound:.6g} (or inf: none), "
+                    f"got {value!r}",
+                )
         for key, bound in bounds.items():
             value = getattr(self, key)
             if not math.isfinite(value):

@@ -77,6 +77,10 @@ def model_text(table: DHTable, *, comments: Sequence[str] = (), sources: Sequenc
             f"theta = {_deg(row.theta)}",
             f"limits = {limits}",
         ]
+        for key in ("velocity", "acceleration", "jerk"):
+            value = getattr(row, key)
+            if value != math.inf:
+                lines.append(f"{key} = {_num(value) if row.is_prismatic else _deg(value)}")
     lines += _frame_lines("base", table.base)
     lines += _frame_lines("tool", table.tool)
     return "\n".join(lines) + "\n"

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import ModelFileError, ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINTS, MIN_LINK
+from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINT_RATES, MAX_JOINTS, MIN_LINK
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 from kinsim.model.fields import Fields
 from kinsim.model.fivebar import FiveBar
@@ -28,7 +28,9 @@ Model = DHTable | FiveBar | Quadruped
 _TOP_REQUIRED = ("name", "convention", "angle_unit", "length_unit", "joints")
 _TOP_OPTIONAL = ("kind", "base", "tool", "description", "sources")
 _JOINT_REQUIRED = ("type", "alpha", "a", "d", "theta")
-_JOINT_OPTIONAL = ("limits", "name")
+_JOINT_OPTIONAL = ("limits", "name", "velocity", "acceleration", "jerk")
+# Published rate limits: key, per-second power in its unit.
+_RATES = (("velocity", "/s"), ("acceleration", "/s^2"), ("jerk", "/s^3"))
 
 
 def parse_any(data: dict[str, Any], path: str | Path) -> Model:
@@ -101,7 +103,13 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
                 f"expected a unique name; {jname!r} is already the name of joints[{names[jname]}]",
             )
         names[jname] = i
-        rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname))
+        rates = {}
+        for (key, per), bound in zip(_RATES, MAX_JOINT_RATES, strict=True):
+            if key in joint:
+                factor = f.length_factor if jtype is JointType.PRISMATIC else f.angle_factor
+                unit = f.length_unit if jtype is JointType.PRISMATIC else f.angle_unit
+                rates[key] = f.ranged(joint[key], f"{at}.{key}", bound, factor, unit + per, True)
+        rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname, **rates))
 
     frames = {}
     for key in ("base", "tool"):

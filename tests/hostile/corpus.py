@@ -115,6 +115,12 @@ FILES: dict[str, str] = {
     "m_binary.toml": "\x00\x01\x02garbage\xff",
     "m_empty.toml": "",
     "m_only_comment.toml": "# nothing\n",
+    "m_velocity_negative.toml": model(extra="velocity = -10"),
+    "m_velocity_zero.toml": model(extra="velocity = 0"),
+    "m_velocity_nan.toml": model(extra="velocity = nan"),
+    "m_acceleration_huge.toml": model(extra="acceleration = 1e300"),
+    "m_jerk_string.toml": model(extra='jerk = "fast"'),
+    "m_jerk_inf.toml": model(extra="jerk = inf"),
     # scenario files ---------------------------------------------------------------------
     "s_waypoint_huge.toml": scenario(path="waypoints = [[0,0,0,0,0,0],[1e300,10,10,10,10,10]]"),
     "s_waypoint_outside.toml": scenario(path="waypoints = [[0,0,0,0,0,0],[175,0,0,0,0,0]]"),
@@ -246,6 +252,12 @@ MODEL_FIELDS = {
     "m_binary.toml": "",
     "m_empty.toml": "name",
     "m_only_comment.toml": "name",
+    "m_velocity_negative.toml": "joints[0].velocity",
+    "m_velocity_zero.toml": "joints[0].velocity",
+    "m_velocity_nan.toml": "joints[0].velocity",
+    "m_acceleration_huge.toml": "joints[0].acceleration",
+    "m_jerk_string.toml": "joints[0].jerk",
+    "m_jerk_inf.toml": "joints[0].jerk",
 }
 
 SCENARIO_FIELDS = {

@@ -20,6 +20,10 @@ STATED = {
         math.isclose(math.degrees(bounds.MAX_JOINT_ANGLE), 720.0),
     ),
     "MAX_JOINTS": ("at most 64", bounds.MAX_JOINTS == 64),
+    "MAX_JOINT_RATES": (
+        "up to 1000 rad/s, 1e6 rad/s², 1e9 rad/s³",
+        bounds.MAX_JOINT_RATES == (1e3, 1e6, 1e9),
+    ),
     "MIN_LINK": ("at least 1 mm", bounds.MIN_LINK == 1e-3),
     "MAX_NAME": ("1–64 of", bounds.MAX_NAME == 64),
     "MAX_DURATION": ("up to 1e6 s", bounds.MAX_DURATION == 1e6),

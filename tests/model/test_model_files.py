@@ -63,7 +63,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "joints_single_table": ("joints", "expected an array of tables ([[joints]]), got a table"),
     "unknown_joint_key": (
         "joints[1].offset",
-        "unknown key; expected one of a, alpha, d, limits, name, theta, type",
+        "unknown key; expected one of a, acceleration, alpha, d, jerk, limits, name, theta, "
+        "type, velocity",
     ),
     "missing_joint_key": ("joints[2].theta", "missing; this key is required"),
     "unknown_joint_type": ("joints[2].type", "expected one of 'R', 'P', got 'S'"),
@@ -331,3 +332,43 @@ def test_fuzz_edited_toml_text_never_crashes(data: st.DataObject) -> None:
         assert table.dof >= 1
         assert all(math.isfinite(v) for r in table.rows for v in (r.alpha, r.a, r.d, r.theta))
         assert all(r.lower <= r.upper for r in table.rows)
+
+
+def test_published_rate_limits_in_si_and_round_trip() -> None:
+    # Franka's q-dot, q-ddot, q-dddot max (rad/s, rad/s^2, rad/s^3), as the model file states.
+    panda = kinsim.load_robot("panda")
+    want = np.array(
+        [
+            [2.175, 15.0, 7500.0],
+            [2.175, 7.5, 3750.0],
+            [2.175, 10.0, 5000.0],
+            [2.175, 12.5, 6250.0],
+            [2.61, 15.0, 7500.0],
+            [2.61, 20.0, 10000.0],
+            [2.61, 20.0, 10000.0],
+        ]
+    )
+    np.testing.assert_array_equal(panda.rate_limits, want)
+    # The UR5e's speed is stated in deg/s: 180 deg/s is pi rad/s; no acceleration limit.
+    ur5e = kinsim.load_robot("ur5e")
+    np.testing.assert_allclose(ur5e.rate_limits[:, 0], math.pi, rtol=1e-15)
+    assert np.isinf(ur5e.rate_limits[:, 1:]).all()
+    # A model written back keeps them (mm for a prismatic joint: mm/s in the file).
+    from kinsim.model.model_text import model_text
+
+    text = model_text(panda.table)
+    again = parse_model(tomllib.loads(text), "panda_again.toml")
+    np.testing.assert_allclose(
+        [[r.velocity, r.acceleration, r.jerk] for r in again.rows], want, rtol=1e-12
+    )
+    data = tomllib.loads((models_root() / "stanford" / "stanford.toml").read_text())
+    data["length_unit"] = "mm"
+    for joint in data["joints"]:
+        for key in ("a", "d"):
+            joint[key] *= 1000.0
+        if joint["type"] == "P":
+            joint["limits"] = [x * 1000.0 for x in joint["limits"]]
+            joint["velocity"] = 500.0
+    table = parse_model(data, "stanford_mm.toml")
+    assert table.rows[2].velocity == pytest.approx(0.5)
+    assert math.isinf(table.rows[0].velocity)
