@@ -1,0 +1,141 @@
+"""Velocity, acceleration and jerk along a run: the joints', the tool's, and the joints'
+published limits.
+
+Commanded rates are differences of the commanded samples, the setpoints the servos
+receive at every step (second-order central differences, one-sided at the ends: exact
+for quadratics, O(dt^2) otherwise). Simulated joint rates come from MuJoCo's own state:
+``qvel`` as integrated, its first difference the acceleration the integrator applied
+(exact for MuJoCo's semi-implicit Euler), the next the jerk. The tool's rates follow from
+the joints' by the kinematics: ``v = J qd`` and ``a = J qdd + Jdot qd``
+(:meth:`SerialChain.accelerations`); the tool's jerk is the difference of ``a``.
+
+A command that jumps (a branch switch through the joints' limits, a step in a joint
+path) has no finite rate: its rates are ``inf`` there, which a limit never passes.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from kinsim.ik.track import JUMP
+from kinsim.model.chain import SerialChain
+from kinsim.model.transforms import FloatArray
+
+KINDS = ("velocity", "acceleration", "jerk")
+# Units of each kind, revolute and prismatic.
+_UNITS = {
+    "velocity": ("rad/s", "m/s"),
+    "acceleration": ("rad/s^2", "m/s^2"),
+    "jerk": ("rad/s^3", "m/s^3"),
+}
+
+
+def differences(x: FloatArray, timestep: float) -> FloatArray:
+    """``dx/dt`` of samples ``x (T, ...)`` taken every ``timestep`` [s] (central inside,
+    one-sided second order at the ends)."""
+    if len(x) < 3:
+        return np.zeros_like(x) if len(x) < 2 else np.repeat(np.diff(x, axis=0) / timestep, 2, 0)
+    return np.asarray(np.gradient(x, timestep, axis=0, edge_order=2))
+
+
+def commanded_joint_rates(commands: FloatArray, timestep: float) -> tuple[FloatArray, ...]:
+    """``(qd, qdd, qddd)`` of the commanded joint samples ``(T, n)``; ``inf`` where the
+    command jumps by more than :data:`kinsim.ik.track.JUMP` in one step."""
+    qd = differences(commands, timestep)
+    qdd = differences(qd, timestep)
+    qddd = differences(qdd, timestep)
+    if len(commands) >= 2:
+        step = np.abs(np.diff(commands, axis=0))
+        jump = np.zeros(commands.shape, dtype=bool)
+        jump[1:] |= step > JUMP
+        jump[:-1] |= step > JUMP
+        for x in (qd, qdd, qddd):
+            x[jump] = np.inf
+    return qd, qdd, qddd
+
+
+def simulated_joint_rates(qvel: FloatArray, timestep: float) -> tuple[FloatArray, ...]:
+    """``(qd, qdd, qddd)`` from MuJoCo's ``qvel (T, n)``: the velocities, the integrator's
+    accelerations ``(qvel_{k+1} - qvel_k) / dt`` (the last repeated), their difference."""
+    if len(qvel) < 2:
+        zero = np.zeros_like(qvel)
+        return qvel, zero, zero
+    qdd = np.empty_like(qvel)
+    qdd[:-1] = np.diff(qvel, axis=0) / timestep
+    qdd[-1] = qdd[-2]
+    return qvel, qdd, differences(qdd, timestep)
+
+
+def tool_rates(
+    chain: SerialChain, q: FloatArray, qd: FloatArray, qdd: FloatArray, timestep: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The tool point's speed, acceleration and jerk magnitudes ``(T,)`` [m/s, m/s^2,
+    m/s^3] at ``q, qd, qdd (T, n)`` (non-finite joint rates give ``inf``)."""
+    finite = np.isfinite(qd).all(axis=1) & np.isfinite(qdd).all(axis=1)
+    qd_f, qdd_f = np.where(finite[:, None], qd, 0.0), np.where(finite[:, None], qdd, 0.0)
+    v = np.einsum("tij,tj->ti", chain.jacobian(q)[:, :3], qd_f)
+    a = chain.accelerations(q, qd_f, qdd_f)[:, -1, :3]
+    j = differences(a, timestep)
+    speed, acc, jerk = (np.linalg.norm(x, axis=1) for x in (v, a, j))
+    bad = ~finite
+    # A jerk difference reaches one sample beyond a non-finite one on either side.
+    near = bad | np.r_[bad[1:], False] | np.r_[False, bad[:-1]]
+    return np.where(bad, np.inf, speed), np.where(bad, np.inf, acc), np.where(near, np.inf, jerk)
+
+
+@dataclass(frozen=True)
+class Breach:
+    """The first sample where a joint's commanded rate exceeds its limit."""
+
+    kind: str
+    """``velocity``, ``acceleration`` or ``jerk``."""
+    joint: str
+    time: float
+    """[s]"""
+    value: float
+    """The rate there (its magnitude) [SI]."""
+    limit: float
+    prismatic: bool
+
+    def reason(self) -> str:
+        """One line for the verdict."""
+        unit = _UNITS[self.kind][1 if self.prismatic else 0]
+        return (
+            f"joint {self.kind} limit broken by the command: {self.joint} at t = "
+            f"{self.time:.6g} s, |{self.kind}| {self.value:.6g} {unit} > {self.limit:.6g} {unit}"
+        )
+
+
+def breaches(
+    rates: tuple[FloatArray, ...],
+    limits: FloatArray,
+    time: FloatArray,
+    names: tuple[str, ...],
+    prismatic: np.ndarray,
+) -> list[Breach]:
+    """For each kind with a finite limit, the earliest breach ``|rate| > limit`` (one per
+    kind; a NaN rate is a breach: it was not judged within the limit)."""
+    out = []
+    for k, (kind, rate) in enumerate(zip(KINDS, rates, strict=True)):
+        lim = limits[:, k]
+        judged = np.isfinite(lim)
+        if not judged.any():
+            continue
+        over = ~(np.abs(rate[:, judged]) <= lim[judged])
+        if not over.any():
+            continue
+        t, j = np.unravel_index(int(np.argmax(over.reshape(-1))), over.shape)
+        joint = int(np.flatnonzero(judged)[j])
+        out.append(
+            Breach(
+                kind,
+                names[joint],
+                float(time[t]),
+                float(abs(rate[t, joint])),
+                float(lim[joint]),
+                bool(prismatic[joint]),
+            )
+        )
+    return out
