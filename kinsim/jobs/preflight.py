@@ -10,7 +10,6 @@ runs, so nothing is built twice.
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import uuid
@@ -18,6 +17,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kinsim.errors import RecordingError, ScenarioError
+from kinsim.model.memory import available_bytes
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.spec import Scenario
 
@@ -45,18 +45,6 @@ def run_bytes(sim: Simulation, steps: int) -> float:
     nsite, nbody = len(sim.site_names), len(sim.body_names)
     per_step = 400.0 * (nsite + nbody + len(sim.joint_names)) + 4000.0
     return steps * per_step + 200e6
-
-
-def available_bytes() -> float:
-    """Memory available to a new allocation [bytes] (``MemAvailable``), or inf if unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    return math.inf
 
 
 def check_logs(folder: Path) -> None:
