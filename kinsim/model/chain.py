@@ -8,7 +8,10 @@ Internally every table is brought to the modified convention (an exact regroupin
 :meth:`DHTable.to_modified`), so one kernel serves both; frames of a standard-convention
 table are recovered with a constant transform per frame. The kernel works on columns of
 rotation matrices as separate 1-D arrays over the batch ("structure of arrays"), which
-numpy evaluates far faster than stacks of small 4x4 matrix products.
+numpy evaluates far faster than stacks of small 4x4 matrix products. Large batches of
+:meth:`SerialChain.fk` go through the same walk compiled by numba
+(:mod:`kinsim.model.fastfk`: the same numbers, ~5x faster on two cores); this kernel is the
+fallback and serves small batches.
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ShapeError
+from kinsim.model import fastfk
 from kinsim.model.dh import Convention, DHTable
 from kinsim.model.transforms import FloatArray, exact_cos_sin, x_screw
 from kinsim.model.trig import cos_sin
@@ -120,6 +124,8 @@ class SerialChain:
         joint_types: e.g. ``"RRRRRR"``; ``"P"`` marks a prismatic joint.
         joint_names: Joint names base to tip.
         limits: ``(dof, 2)`` read-only array of joint limits [rad] or strokes [m].
+        kernel_tables: The chain's constants for the compiled kernels
+            (:class:`kinsim.model.fastfk.Tables`).
     """
 
     def __init__(self, table: DHTable, source: Path | None = None) -> None:
@@ -141,6 +147,7 @@ class SerialChain:
         self._base = self._modified.base.matrix
         self._tool = self._modified.tool.matrix
         self._tool_identity = self._modified.tool.is_identity
+        self.kernel_tables = fastfk.Tables.of(self._modified)
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
         if table.convention is Convention.STANDARD:
@@ -212,6 +219,9 @@ class SerialChain:
     def fk(self, q: ArrayLike) -> FloatArray:
         """Tool pose in the world frame, ``world_T_tool``.
 
+        A large batch goes through the compiled kernel (:func:`kinsim.model.fastfk.wanted`
+        says when); the numbers are the same.
+
         Args:
             q: Joint variables ``(..., dof)`` [rad for R, m for P].
 
@@ -220,6 +230,10 @@ class SerialChain:
         """
         flat, batch = self._q(q)
         n = flat.shape[0]
+        compiled = fastfk.wanted(n)
+        if compiled is not None:
+            out = fastfk.fk(compiled, self.kernel_tables, np.ascontiguousarray(flat))
+            return out.reshape(batch + (4, 4))
         out = np.empty((n, 4, 4))
         out[:, 3, :3] = 0.0
         out[:, 3, 3] = 1.0

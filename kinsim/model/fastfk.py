@@ -1,0 +1,181 @@
+"""Compiled forward kinematics: the numpy kernel of :mod:`kinsim.model.chain` as one numba
+loop over the batch, threaded over the machine's cores (the loops: :mod:`.fk_kernels`).
+
+The compiled kernel gives the numpy kernel's numbers (same operations in the same order,
+tested to 1e-15 on random tables of both conventions). numba is imported only when a
+kernel is first wanted (:func:`kernels`): ``import kinsim`` and small batches (``kinsim
+fk``) never load it. Compiled code is cached on disk by numba (``cache=True``), so a
+process pays the import (~0.4 s) and the cache load once; the first compilation on a
+machine takes a few seconds more. Without numba (or with :data:`DISABLE_ENV` set) every
+batch goes through the numpy kernel.
+
+:class:`~kinsim.model.chain.SerialChain` switches to the compiled kernel for a batch of at
+least :data:`LOAD_BATCH` configurations, or of :data:`USE_BATCH` once the kernels are
+loaded (by a large batch, or by :func:`kernels` from code that knows it will need them,
+such as the workspace maps).
+"""
+
+from __future__ import annotations
+
+import os
+import threading
+from dataclasses import dataclass
+from importlib import import_module
+from types import ModuleType
+
+import numpy as np
+
+from kinsim.model import trig
+from kinsim.model.dh import DHTable
+from kinsim.model.transforms import FloatArray, exact_cos_sin
+
+DISABLE_ENV = "KINSIM_NO_NUMBA"
+"""Set this environment variable (to anything but ``""`` or ``"0"``) to keep numba unloaded:
+every batch then goes through the numpy kernel."""
+USE_BATCH = 512
+"""Batches of at least this many configurations use the compiled kernel once it is loaded
+(below it, numba's dispatch and thread start-up cost more than they save)."""
+LOAD_BATCH = 2_000_000
+"""A batch this large loads the compiled kernel (its ~0.4 s import is then under the
+numpy kernel's time for that batch alone)."""
+
+_lock = threading.Lock()
+_loaded: list[ModuleType | None] = []
+
+
+def disabled() -> bool:
+    """True when :data:`DISABLE_ENV` asks for the numpy kernel only."""
+    return os.environ.get(DISABLE_ENV, "") not in ("", "0")
+
+
+def kernels() -> ModuleType | None:
+    """The compiled kernels (importing numba on the first call), or None without numba."""
+    if disabled():
+        return None
+    if not _loaded:
+        with _lock:
+            if not _loaded:
+                try:
+                    # numba is heavy: imported here, when a large batch first needs it.
+                    _loaded.append(import_module("kinsim.model.fk_kernels"))
+                except ImportError:
+                    _loaded.append(None)
+    return _loaded[0]
+
+
+def wanted(n: int) -> ModuleType | None:
+    """The kernels if a batch of ``n`` configurations should use them, else None."""
+    if n >= LOAD_BATCH or (n >= USE_BATCH and _loaded):
+        return kernels()
+    return None
+
+
+_CONSTS = np.array(
+    [trig._INV_H, trig._H_HI, trig._H_LO, float(trig._MASK), trig._S3, trig._C2, trig._C4]
+)
+_CONSTS.setflags(write=False)
+
+
+@dataclass(frozen=True, eq=False)
+class Tables:
+    """A chain's constants as the kernels take them (arrays are read-only).
+
+    Attributes:
+        links: ``(n, 6)`` rows ``[cos alpha, sin alpha, a, d, theta, prismatic]`` of the
+            table in the modified convention.
+        fixed: ``(n, 2)`` exact ``cos, sin`` of each prismatic row's constant theta.
+        base: ``(4, 4)`` world_T_frame0.
+        tool: ``(4, 4)`` frameN_T_tool.
+        tool_identity: The tool transform is the identity (skipped).
+    """
+
+    links: FloatArray
+    fixed: FloatArray
+    base: FloatArray
+    tool: FloatArray
+    tool_identity: bool
+
+    @classmethod
+    def of(cls, modified: DHTable) -> Tables:
+        """The tables of a DH table already in the modified convention."""
+        links = np.zeros((modified.dof, 6))
+        fixed = np.zeros((modified.dof, 2))
+        for j, r in enumerate(modified.rows):
+            ca, sa = exact_cos_sin(r.alpha)
+            links[j] = (ca, sa, r.a, r.d, r.theta, 1.0 if r.is_prismatic else 0.0)
+            if r.is_prismatic:
+                fixed[j] = exact_cos_sin(r.theta)
+        arrays = (links, fixed, modified.base.matrix.copy(), modified.tool.matrix.copy())
+        for a in arrays:
+            a.setflags(write=False)
+        return cls(*arrays, tool_identity=modified.tool.is_identity)
+
+    def args(self) -> tuple[object, ...]:
+        """The leading kernel arguments (chain constants, trig tables)."""
+        return (
+            self.links,
+            self.fixed,
+            self.base,
+            self.tool,
+            self.tool_identity,
+            _CONSTS,
+            trig._COS,
+            trig._SIN,
+        )
+
+
+def fk(k: ModuleType, tables: Tables, q: FloatArray) -> FloatArray:
+    """``(N, 4, 4)`` world_T_tool of ``q (N, n)`` (C-contiguous float64) by kernel module ``k``."""
+    out = np.empty((q.shape[0], 4, 4))
+    out[:, 3, :3] = 0.0
+    out[:, 3, 3] = 1.0
+    k.fk(q, *tables.args(), out)
+    return out
+
+
+def positions(k: ModuleType, tables: Tables, q: FloatArray) -> FloatArray:
+    """``(N, 3)`` tool positions [m] of ``q (N, n)``."""
+    out = np.empty((q.shape[0], 3))
+    k.positions(q, *tables.args(), out)
+    return out
+
+
+def positions_manipulability(
+    k: ModuleType, tables: Tables, q: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """``(N, 3)`` tool positions [m] and ``(N,)`` Yoshikawa manipulability of ``q (N, n)``."""
+    out = np.empty((q.shape[0], 3))
+    manip = np.empty(q.shape[0])
+    k.positions_manipulability(q, *tables.args(), out, manip)
+    return out, manip
+
+
+def cells_manipulability(
+    k: ModuleType,
+    tables: Tables,
+    q: FloatArray,
+    origin: FloatArray,
+    voxel: float,
+    shape: tuple[int, int, int],
+    centre: FloatArray,
+) -> tuple[np.ndarray, FloatArray, FloatArray]:
+    """For ``q (N, n)``: the flat index ``(N,)`` of the grid cell holding each tool point
+    (-1 outside the grid with corner ``origin`` [m], cubic cells of edge ``voxel`` [m],
+    ``shape`` cells), Yoshikawa's manipulability ``(N,)`` and the distance ``(N,)`` [m] of
+    the tool point from ``centre``."""
+    n = q.shape[0]
+    cell = np.empty(n, dtype=np.int64)
+    manip = np.empty(n)
+    dist = np.empty(n)
+    k.cells_manipulability(
+        q,
+        *tables.args(),
+        np.asarray(origin, dtype=float),
+        float(voxel),
+        np.asarray(shape, dtype=np.int64),
+        np.asarray(centre, dtype=float),
+        cell,
+        manip,
+        dist,
+    )
+    return cell, manip, dist

@@ -1,0 +1,139 @@
+"""The compiled FK kernels (numba) against the numpy kernel, and when numba is loaded.
+
+The numpy kernel is tested against independent references (hand products, the lecture's
+closed forms) in test_fk.py and test_dh.py; here the compiled kernel must give its numbers
+(to 1e-15) over random configurations of every built-in robot and of random DH tables of
+both conventions, with prismatic joints and base and tool transforms. The compiled
+manipulability is checked against the product of the Jacobian's singular values (SVD).
+"""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import kinsim
+from kinsim.model import fastfk
+from kinsim.model.chain import SerialChain, manipulability
+from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+
+BUILTINS = ["panda", "planar_3r", "planar_rpr", "puma560", "stanford", "ur5e"]
+N = 20_000
+
+pytestmark = pytest.mark.skipif(fastfk.kernels() is None, reason="numba is not installed")
+
+
+def numpy_fk(chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch) -> np.ndarray:
+    with monkeypatch.context() as m:
+        m.setenv(fastfk.DISABLE_ENV, "1")
+        return chain.fk(q)
+
+
+def random_frame(rng: np.random.Generator) -> Frame:
+    return Frame.from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-np.pi, np.pi, 3))
+
+
+def random_table(rng: np.random.Generator, convention: Convention) -> DHTable:
+    rows = []
+    for _ in range(int(rng.integers(1, 9))):
+        alpha = float(rng.choice([0.0, np.pi / 2, -np.pi / 2, rng.uniform(-np.pi, np.pi)]))
+        prismatic = rng.random() < 0.3
+        rows.append(
+            DHRow(
+                joint_type=JointType.PRISMATIC if prismatic else JointType.REVOLUTE,
+                alpha=alpha,
+                a=float(rng.choice([0.0, rng.uniform(-1, 1)])),
+                d=float(rng.choice([0.0, rng.uniform(-1, 1)])),
+                theta=float(rng.choice([0.0, rng.uniform(-np.pi, np.pi)])),
+                lower=-1.0 if prismatic else -np.pi,
+                upper=1.0 if prismatic else np.pi,
+            )
+        )
+    base = random_frame(rng) if rng.random() < 0.7 else Frame()
+    tool = random_frame(rng) if rng.random() < 0.7 else Frame()
+    return DHTable("random", convention, tuple(rows), base=base, tool=tool)
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_compiled_fk_equals_numpy_on_builtins(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    robot = kinsim.load_robot(name)
+    q = robot.random_q(N, np.random.default_rng(11))
+    k = fastfk.kernels()
+    assert k is not None
+    got = fastfk.fk(k, robot.kernel_tables, q)
+    want = numpy_fk(robot, q, monkeypatch)
+    assert np.max(np.abs(got - want)) <= 1e-15
+    pos = fastfk.positions(k, robot.kernel_tables, q)
+    assert np.max(np.abs(pos - want[:, :3, 3])) <= 1e-15
+
+
+@pytest.mark.parametrize("seed", range(40))
+def test_compiled_fk_equals_numpy_on_random_tables(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rng = np.random.default_rng(500 + seed)
+    convention = Convention.STANDARD if seed % 2 else Convention.MODIFIED
+    chain = SerialChain(random_table(rng, convention))
+    q = rng.uniform(chain.limits[:, 0], chain.limits[:, 1], size=(2000, chain.dof))
+    # Beyond the limits too: the kernels take any finite angle.
+    q[:500] *= 50.0
+    k = fastfk.kernels()
+    assert k is not None
+    got = fastfk.fk(k, chain.kernel_tables, q)
+    want = numpy_fk(chain, q, monkeypatch)
+    assert np.max(np.abs(got - want)) <= 1e-15
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_compiled_manipulability_equals_svd(name: str) -> None:
+    robot = kinsim.load_robot(name)
+    q = robot.random_q(5000, np.random.default_rng(12))
+    k = fastfk.kernels()
+    assert k is not None
+    pos, got = fastfk.positions_manipulability(k, robot.kernel_tables, q)
+    want = manipulability(robot.jacobian(q))
+    # |det J| (or a Gram determinant) against the product of singular values: the same
+    # number, computed differently, to rounding of the arm's scale.
+    scale = float(want.max())
+    assert np.max(np.abs(got - want)) <= 1e-9 * scale
+    assert np.max(np.abs(pos - robot.fk(q)[:, :3, 3])) <= 1e-15
+
+
+def test_nan_and_inf_give_nan() -> None:
+    robot = kinsim.load_robot("puma560")
+    q = np.zeros((4, 6))
+    q[1, 0], q[2, 3], q[3, 5] = np.nan, np.inf, -np.inf
+    k = fastfk.kernels()
+    assert k is not None
+    out = fastfk.fk(k, robot.kernel_tables, q)
+    assert np.all(np.isfinite(out[0]))
+    for i in (1, 2, 3):
+        assert np.isnan(out[i, :3]).any()
+
+
+def test_large_batches_use_the_compiled_kernel_and_agree(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    robot = kinsim.load_robot("ur5e")
+    q = robot.random_q(fastfk.USE_BATCH, np.random.default_rng(14))
+    assert fastfk.wanted(fastfk.USE_BATCH) is not None  # loaded by the tests above
+    assert fastfk.wanted(fastfk.USE_BATCH - 1) is None
+    assert np.max(np.abs(robot.fk(q) - numpy_fk(robot, q, monkeypatch))) <= 1e-15
+    monkeypatch.setenv(fastfk.DISABLE_ENV, "1")
+    assert fastfk.wanted(fastfk.LOAD_BATCH) is None
+
+
+def test_small_batches_and_import_load_no_numba() -> None:
+    code = (
+        "import sys, numpy as np, kinsim\n"
+        "r = kinsim.load_robot('puma560')\n"
+        "r.fk(np.zeros((1000, 6))); r.jacobian(np.zeros((1000, 6)))\n"
+        "print('numba' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
