@@ -4,7 +4,7 @@ A robot is written once, as a Denavit-Hartenberg table; kinsim derives its forwa
 kinematics, Jacobian, inverse kinematics and a MuJoCo model, and checks that they agree.
 
 The package is layered along the data flow, each layer importing only from those below
-it: :mod:`kinsim.model` -> :mod:`kinsim.ik` -> :mod:`kinsim.physics` ->
+it: :mod:`kinsim.model` -> :mod:`kinsim.ik` -> :mod:`kinsim.workspace` -> :mod:`kinsim.physics` ->
 :mod:`kinsim.scenario` -> :mod:`kinsim.recording` -> :mod:`kinsim.jobs` ->
 :mod:`kinsim.cli`. Importing kinsim does no work: no file is read, nothing is compiled,
 and every name below is imported from its layer when it is first used (PEP 562).
@@ -62,6 +62,8 @@ _LAZY = {
     "write_recording": "kinsim.recording.write",
     "compare_to_baseline": "kinsim.recording.baseline",
     "run_scenario": "kinsim.jobs.run",
+    "WorkspaceMap": "kinsim.workspace.map",
+    "workspace_map": "kinsim.workspace.build",
 }
 
 if TYPE_CHECKING:
@@ -94,6 +96,8 @@ if TYPE_CHECKING:
     from kinsim.scenario.load import load_scenario
     from kinsim.scenario.result import RunData, ScenarioResult
     from kinsim.scenario.spec import Scenario
+    from kinsim.workspace.build import workspace_map
+    from kinsim.workspace.map import WorkspaceMap
 
 
 def __getattr__(name: str) -> Any:
@@ -138,6 +142,7 @@ __all__ = [
     "TargetError",
     "UnknownRobotError",
     "UnreachableError",
+    "WorkspaceMap",
     "__version__",
     "builtin_linkage_names",
     "builtin_robot_names",
@@ -153,5 +158,6 @@ __all__ = [
     "quadruped_ik",
     "read_recording",
     "run_scenario",
+    "workspace_map",
     "write_recording",
 ]

@@ -50,6 +50,16 @@ MAX_CHECK_SAMPLES = 10_000_000
 """Most random samples of ``kinsim check`` (run in blocks, so memory stays bounded)."""
 MAX_SEED = 2**32 - 1
 """Largest random seed."""
+MAX_WORKSPACE_SAMPLES = 1_000_000_000
+"""Most joint-space samples of a workspace map (streamed in chunks: memory stays bounded)."""
+MIN_VOXEL = 1e-4
+"""Smallest voxel edge of a workspace map [m]."""
+MAX_VOXELS = 2**24
+"""Most voxels (grid cells) of a workspace map, ~16.8 million (about 240 MB of maps)."""
+MAX_ORIENTATIONS = 4096
+"""Most tool orientations of a dexterous workspace map."""
+MAX_IK_SOLVES = 20_000_000
+"""Most IK solves (voxels times orientations) of an orientation-aware workspace map."""
 
 
 def name_problem(name: str) -> str:

@@ -58,9 +58,7 @@ def random_table(rng: np.random.Generator, convention: Convention) -> DHTable:
 
 
 @pytest.mark.parametrize("name", BUILTINS)
-def test_compiled_fk_equals_numpy_on_builtins(
-    name: str, monkeypatch: pytest.MonkeyPatch
-) -> None:
+def test_compiled_fk_equals_numpy_on_builtins(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
     robot = kinsim.load_robot(name)
     q = robot.random_q(N, np.random.default_rng(11))
     k = fastfk.kernels()
@@ -102,6 +100,27 @@ def test_compiled_manipulability_equals_svd(name: str) -> None:
     scale = float(want.max())
     assert np.max(np.abs(got - want)) <= 1e-9 * scale
     assert np.max(np.abs(pos - robot.fk(q)[:, :3, 3])) <= 1e-15
+
+
+def test_cells_kernel_bins_like_the_grid() -> None:
+    from kinsim.workspace.grid import grid_for
+
+    robot = kinsim.load_robot("puma560")
+    q = robot.random_q(20_000, np.random.default_rng(13))
+    grid = grid_for(np.full(3, -0.6), np.full(3, 0.6), 0.05, np.zeros(3, dtype=bool))
+    k = fastfk.kernels()
+    assert k is not None
+    cell, manip, dist = fastfk.cells_manipulability(
+        k, robot.kernel_tables, q, np.array(grid.origin), grid.voxel, grid.shape, np.zeros(3)
+    )
+    pos = robot.fk(q)[:, :3, 3]
+    ijk, inside = grid.cells(pos)
+    want = np.where(inside, grid.flat_index(ijk), -1)
+    assert (~inside).any()
+    assert inside.any()
+    np.testing.assert_array_equal(cell, want)
+    np.testing.assert_allclose(dist, np.linalg.norm(pos, axis=1), rtol=0, atol=1e-15)
+    np.testing.assert_allclose(manip, manipulability(robot.jacobian(q)), rtol=0, atol=1e-10)
 
 
 def test_nan_and_inf_give_nan() -> None:
