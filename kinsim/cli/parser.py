@@ -1,8 +1,8 @@
 """The ``kinsim`` argument parser: every sub-command's arguments, and nothing heavy.
 
-Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models` and
-:mod:`kinsim.cli.runs`; :func:`kinsim.cli.main` imports only the one a command needs, so
-that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
+Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models`,
+:mod:`kinsim.cli.runs` and :mod:`kinsim.cli.workspace`; :func:`kinsim.cli.main` imports only
+the one a command needs, so that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
 """
 
 from __future__ import annotations
@@ -11,7 +11,12 @@ import argparse
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_SEED
+from kinsim.model.bounds import (
+    MAX_CHECK_SAMPLES,
+    MAX_ORIENTATIONS,
+    MAX_SEED,
+    MAX_WORKSPACE_SAMPLES,
+)
 from kinsim.version import __version__
 
 
@@ -108,6 +113,11 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
+    p.add_argument(
+        "--workspace",
+        action="store_true",
+        help="overlay the workspace cross-section through each path in its recording",
+    )
     which = p.add_mutually_exclusive_group()
     which.add_argument(
         "--baseline",
@@ -120,6 +130,51 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
     )
+
+
+def add_workspace(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim workspace``."""
+    robot_arg(p)
+    p.add_argument(
+        "--samples",
+        type=int_in(1, MAX_WORKSPACE_SAMPLES),
+        default=None,
+        help="joint-space samples (default 2000000); for a linkage, voxel centres solved",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument(
+        "--voxel", default=None, help="voxel edge [m] (default: about 10 samples per voxel)"
+    )
+    p.add_argument(
+        "--plane",
+        default=None,
+        help="cross-section: x=V, y=V or z=V [m], or px,py,pz,nx,ny,nz (a point and a normal); "
+        "default: a planar map's plane, else y through the base",
+    )
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
+        "--orientation",
+        default=None,
+        help="also map the voxels reachable with this tool orientation: roll,pitch,yaw "
+        "(rad; deg with --deg); a quadruped's body angle",
+    )
+    which.add_argument(
+        "--orientations",
+        type=int_in(1, MAX_ORIENTATIONS),
+        default=None,
+        help="also map the dexterous workspace: reachable with every one of N orientations",
+    )
+    p.add_argument("--deg", action="store_true", help="--orientation in degrees")
+    p.add_argument(
+        "--color",
+        choices=("branches", "manipulability", "orientations"),
+        default=None,
+        help="what the pictures are coloured by (default: orientations if asked for, else "
+        "branches where counted, else manipulability)",
+    )
+    p.add_argument("--png", default=None, help="write the cross-section to this PNG file")
+    p.add_argument("--rrd", default=None, help="write the map to this Rerun recording")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
 def add_view(p: argparse.ArgumentParser) -> None:
@@ -139,6 +194,13 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
     ("check", "compare analytic kinematics with MuJoCo", add_check, "models", "cmd_check"),
     ("run", "run scenarios: IK, MuJoCo, comparison, Rerun recording", add_run, "runs", "cmd_run"),
     ("view", "open a recording in the Rerun viewer", add_view, "runs", "cmd_view"),
+    (
+        "workspace",
+        "map where a robot reaches: volume, reach, IK branches, dexterity",
+        add_workspace,
+        "workspace",
+        "cmd_workspace",
+    ),
 ]
 
 

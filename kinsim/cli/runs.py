@@ -43,7 +43,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     bar = tqdm(prepared, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
     for item in bar:
         bar.set_postfix_str(item.scenario.name)
-        res = run_scenario(item.scenario, logs, spawn=args.spawn, sim=item.sim)
+        res = run_scenario(
+            item.scenario, logs, spawn=args.spawn, sim=item.sim, workspace=args.workspace
+        )
         results.append(res)
         if args.update_baseline and res.data is not None:
             update_baseline(res, base_dir)
@@ -60,6 +62,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         for r in results:
             for reason in r.reasons:
                 print(f"{r.name}: {reason}")
+            for line in r.workspace:
+                print(f"{r.name}: {line}")
         for line in problems:
             print(f"baseline: {line}")
         if args.baseline and not problems:

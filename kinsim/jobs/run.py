@@ -7,6 +7,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from kinsim.errors import RecordingError
+from kinsim.jobs.workspace import run_overlay
 from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
 from kinsim.recording.write import write_recording
@@ -21,6 +22,7 @@ def run_scenario(
     *,
     spawn: bool = False,
     sim: Simulation | None = None,
+    workspace: bool = False,
 ) -> ScenarioResult:
     """Run one scenario end to end and write ``logs/<name>.rrd`` (``logs=None``: no file).
 
@@ -31,6 +33,8 @@ def run_scenario(
         logs: Folder of the recording, or None.
         spawn: Stream the recording to a live viewer too.
         sim: The scenario's compiled simulation, if a preflight check built it.
+        workspace: Overlay the cross-section of the mechanism's workspace map through the
+            path in the recording (:func:`kinsim.jobs.workspace.run_overlay`).
 
     Raises:
         ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
@@ -41,7 +45,14 @@ def run_scenario(
     if logs is None or result.data is None:
         return result
     t0 = time.perf_counter()
-    path = write_recording(result.data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
+    overlay = None
+    if workspace:
+        data = result.data
+        points = data.target_path if data.target_path is not None else data.tool_cmd
+        overlay = run_overlay(scenario.mechanism, points)
+    path = write_recording(
+        result.data, Path(logs) / f"{scenario.name}.rrd", spawn=spawn, overlay=overlay
+    )
     now = time.perf_counter()
     return replace(result, recording=str(path), record_time=now - t0, wall_time=now - start)
 

@@ -27,6 +27,9 @@ Rerun's quaternions are ``xyzw``, kinsim's ``wxyz``: :func:`to_rerun_quat` and
 from __future__ import annotations
 
 import math
+import os
+import uuid
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -57,6 +60,16 @@ EVENTS = "events"
 META_RUN = "meta/run"
 META_SCENARIO = "meta/scenario"
 META_SUMMARY = "meta/summary"
+
+TEMP_SUFFIX = ".kinsim-tmp"
+"""Suffix of the temporary file an output is written to before it replaces the old one."""
+
+
+def temp_path(path: Path) -> Path:
+    """A fresh temporary file name next to ``path`` (same folder, so ``os.replace`` is
+    atomic); the process id in it lets a later run sweep what a killed one left."""
+    return path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}{TEMP_SUFFIX}"
+
 
 BASELINE_MAX_SAMPLES = 400
 """A baseline keeps at most this many time samples of each series."""

@@ -16,7 +16,6 @@ import json
 import math
 import os
 import shutil
-import uuid
 from pathlib import Path
 from typing import Any
 
@@ -40,6 +39,7 @@ from kinsim.recording.entities import (
     PATHS,
     Q_CMD,
     Q_SIM,
+    TEMP_SUFFIX,
     TIMELINE,
     WORLD,
     WORLD_GEOMS,
@@ -47,11 +47,14 @@ from kinsim.recording.entities import (
     body_entity,
     error_entity,
     event_entity,
+    temp_path,
     to_rerun_quat,
 )
+from kinsim.recording.workspace import log_overlay
 from kinsim.scenario.events import EVENT_KINDS
 from kinsim.scenario.result import RunData
 from kinsim.version import __version__
+from kinsim.workspace.view import WorkspaceView
 
 _PLANE_HALF_EXTENT = 2.0  # [m] drawn size of an infinite MuJoCo plane (size 0)
 
@@ -73,7 +76,12 @@ def default_blueprint(baseline: bool = False) -> Any:
 
 
 def write_recording(
-    data: RunData, path: str | Path, *, spawn: bool = False, baseline: bool = False
+    data: RunData,
+    path: str | Path,
+    *,
+    spawn: bool = False,
+    baseline: bool = False,
+    overlay: WorkspaceView | None = None,
 ) -> Path:
     """Write ``data`` to a Rerun ``.rrd`` file atomically (temp file + ``os.replace``).
 
@@ -82,6 +90,8 @@ def write_recording(
         path: Destination, e.g. ``logs/<scenario>.rrd``; its folder is created.
         spawn: Also stream the recording to a newly spawned Rerun viewer.
         baseline: Write a compact baseline (joints, errors, events, metadata; decimated).
+        overlay: A workspace cross-section to show with the run
+            (``world/workspace/section``; not in a baseline).
 
     Returns:
         The path written.
@@ -94,7 +104,7 @@ def write_recording(
         path.parent.mkdir(parents=True, exist_ok=True)
         # Same folder, so os.replace is atomic; mode 0o666 lets the umask decide, like open().
         # The process id in the name lets a later run sweep what a killed one left.
-        tmp = path.parent / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}{TEMP_SUFFIX}"
+        tmp = temp_path(path)
         os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     except OSError as exc:
         raise RecordingError(f"{path}: cannot write the recording: {_reason(exc)}") from None
@@ -103,6 +113,8 @@ def write_recording(
     try:
         rec.save(tmp, default_blueprint=blueprint)
         _log_run(rec, data, baseline)
+        if overlay is not None and not baseline:
+            log_overlay(rec, overlay)
         rec.flush()
         rec.disconnect()
         os.replace(tmp, path)
@@ -123,10 +135,6 @@ def write_recording(
     if spawn:
         _stream_to_viewer(data, baseline, rec.get_recording_id(), blueprint)
     return path
-
-
-TEMP_SUFFIX = ".kinsim-tmp"
-"""Suffix of the temporary file a recording is written to before it replaces the old one."""
 
 
 def _reason(exc: BaseException) -> str:

@@ -149,6 +149,10 @@ class ScenarioResult:
     """What IK decided, in words (e.g. which branches a collision ruled out)."""
     start_branch: str = ""
     """IK branch of the first command."""
+    workspace: tuple[str, ...] = ()
+    """Where the path crosses the workspace boundary, against the mechanism's workspace
+    map (:func:`kinsim.workspace.crossing.crossing_notes`); empty when every sample is
+    reached."""
     events: tuple[Event, ...] = field(default=(), repr=False)
     data: RunData | None = field(default=None, repr=False, compare=False)
     """The finished arrays of the run (for recordings and baselines), None if not kept."""
@@ -204,6 +208,7 @@ class ScenarioResult:
             "ik_failures": self.ik_failures,
             "branch_switches": self.branch_switches,
             "notes": " | ".join(self.notes),
+            "workspace": " | ".join(self.workspace),
         }
 
     def as_dict(self) -> dict[str, Any]:
@@ -229,6 +234,7 @@ class ScenarioResult:
             "recording": self.recording,
             "reasons": list(self.reasons),
             "notes": list(self.notes),
+            "workspace": list(self.workspace),
             "start_branch": self.start_branch,
             "events": [{"time": e.time, "kind": e.kind, "text": e.text} for e in self.events],
         }

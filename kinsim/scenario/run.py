@@ -26,6 +26,8 @@ from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.trajectory import sample_times
 from kinsim.scenario.verdict import Measured, Verdict, judge, settled_mask
+from kinsim.workspace.build import default_map
+from kinsim.workspace.crossing import crossing_notes
 
 
 def velocities(commands: FloatArray, timestep: float) -> FloatArray:
@@ -65,6 +67,10 @@ def simulate(scenario: Scenario, sim: Simulation | None = None) -> ScenarioResul
     except SimulationError as exc:
         return _diverged(scenario, len(time), exc, _time.perf_counter() - start)
     measured, out_cmd, out_sim = measure(sim, scenario, p, trace)
+    crossing: tuple[str, ...] = ()
+    if p.targets is not None and p.unreachable.any():
+        points = world_points(mech, p.targets)
+        crossing = crossing_notes(default_map(mech), time, points, p.unreachable)
     verdict = judge(measured, scenario.tolerances, scenario.expect, p.unreachable, p.events, time)
     result = ScenarioResult.of(
         scenario.name,
@@ -75,6 +81,7 @@ def simulate(scenario: Scenario, sim: Simulation | None = None) -> ScenarioResul
         notes=p.notes,
         start_branch=p.branch[0] if p.branch else "",
         events=p.events,
+        workspace=crossing,
     )
     errors = {
         "consistency": measured.consistency,
