@@ -28,6 +28,7 @@ branches; such samples have measure zero.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -52,11 +53,6 @@ class Classifier:
     """``q (N, dof) -> (N,)`` int column index."""
 
 
-def _sign(x: FloatArray) -> FloatArray:
-    """+1 for ``x >= 0``, -1 otherwise (a zero goes to +1, like the closed forms' choices)."""
-    return np.where(x >= 0.0, 1.0, -1.0)
-
-
 def _planar_3r(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
     r = t.rows
     n1 = np.pi if r[1].a < 0 else 0.0
@@ -64,8 +60,7 @@ def _planar_3r(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
     offset = r[1].theta + n2 - n1
 
     def classify(q: FloatArray) -> np.ndarray:
-        _, s2 = cos_sin(q[:, 1] + offset)
-        return np.where(s2 >= 0.0, 0, 1)
+        return np.where(_upper_half(q[:, 1] + offset), 0, 1)
 
     return classify
 
@@ -88,9 +83,15 @@ def _planar_rpr(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
     return classify
 
 
+def _upper_half(angle: FloatArray) -> np.ndarray:
+    """``sin(angle) >= 0``, from the angle reduced into ``[0, 2 pi)`` (no sine needed)."""
+    out: np.ndarray = np.remainder(angle, 2.0 * math.pi) <= math.pi
+    return out
+
+
 def _wrist_flip(q: FloatArray, theta5: float) -> np.ndarray:
-    _, s5 = cos_sin(q[:, 4] + theta5)
-    return np.where(s5 >= 0.0, 0, 1)
+    """0 (noflip) where ``sin(q5 + theta5) >= 0``, else 1 (flip)."""
+    return np.where(_upper_half(q[:, 4] + theta5), 0, 1)
 
 
 def _puma(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
@@ -100,14 +101,19 @@ def _puma(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
     sh_left = 1.0 if d3 >= 0.0 else -1.0
     sign_a2 = 1.0 if a2 > 0 else -1.0
 
+    # d4 c3 + a3 s3 = h sin(t3 + beta) and a3 c23 - d4 s23 = h cos(t23 + beta), with
+    # h = hypot(a3, d4), beta = atan2(d4, a3): one cosine and sign tests of reduced angles.
+    h, beta = math.hypot(a3, d4), math.atan2(d4, a3)
+
     def classify(q: FloatArray) -> np.ndarray:
-        c2, s2 = cos_sin(q[:, 1] + r[1].theta)
-        c3, s3 = cos_sin(q[:, 2] + r[2].theta)
-        c23, s23 = c2 * c3 - s2 * s3, s2 * c3 + c2 * s3
-        s_rho = _sign(a2 * c2 + a3 * c23 - d4 * s23)
-        s_el = _sign(d4 * c3 + a3 * s3)
-        shoulder = np.where(s_rho == sh_left, 0, 1)
-        elbow = np.where(s_el == sign_a2 * s_rho, 0, 1)
+        t2 = q[:, 1] + r[1].theta
+        t3 = q[:, 2] + r[2].theta
+        c2, _ = cos_sin(t2)
+        c, _ = cos_sin(t2 + t3 + beta)
+        u_pos = a2 * c2 + h * c >= 0.0
+        el_pos = _upper_half(t3 + beta)
+        shoulder = np.where(u_pos == (sh_left > 0), 0, 1)
+        elbow = np.where(el_pos == (u_pos == (sign_a2 > 0)), 0, 1)
         return 4 * shoulder + 2 * elbow + _wrist_flip(q, r[4].theta)
 
     return classify
@@ -119,9 +125,10 @@ def _stanford(t: DHTable) -> Callable[[FloatArray], np.ndarray]:
     boom_const = r[2].d + r[3].d
 
     def classify(q: FloatArray) -> np.ndarray:
-        _, s2 = cos_sin(q[:, 1] + r[1].theta)
         boom = q[:, 2] + boom_const
-        shoulder = np.where(_sign(s2 * boom) == sh_left, 0, 1)
+        # sign(s2 b) >= 0: sin t2 >= 0 and b >= 0, or both negative.
+        s_rho_pos = _upper_half(q[:, 1] + r[1].theta) == (boom >= 0.0)
+        shoulder = np.where(s_rho_pos == (sh_left > 0), 0, 1)
         sense = np.where(boom >= 0.0, 0, 1)
         return 4 * shoulder + 2 * sense + _wrist_flip(q, r[4].theta)
 

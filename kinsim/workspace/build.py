@@ -15,6 +15,7 @@ from dataclasses import replace
 import numpy as np
 
 from kinsim.errors import ParameterError
+from kinsim.ik.closed import closed_form
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import MAX_ORIENTATIONS, MAX_SEED, MAX_TWIST, MAX_WORKSPACE_SAMPLES
 from kinsim.model.fivebar import FiveBar
@@ -98,11 +99,20 @@ def workspace_map(
         raise ParameterError(
             "orientation", f"{mech.name} moves a point (its end point E): it has no orientation"
         )
+    angles = None
+    if orientation is not None:
+        angles = _angles(orientation, 1 if isinstance(mech, Quadruped) else 3, "orientation")
+    oriented = angles is not None or orientations is not None
+    if isinstance(mech, Robot) and oriented and closed_form(mech) is None:
+        raise ParameterError(
+            "orientation",
+            f"an orientation-aware map needs a closed-form IK, and {mech.name}'s is numeric",
+        )
     if isinstance(mech, Robot):
         n = DEFAULT_SAMPLES if samples is None else samples
         wmap = serial_map(mech, n, seed, serial_grid(mech, n, seed, voxel), progress)
-        if orientation is not None or orientations is not None:
-            rot, mode = _serial_rotations(mech, wmap, orientation, orientations, seed)
+        if angles is not None or orientations is not None:
+            rot, mode = _serial_rotations(mech, wmap, angles, orientations, seed)
             wmap = replace(wmap, oriented=oriented_serial(mech, wmap, rot, mode))
     elif isinstance(mech, FiveBar | Quadruped):
         if samples is not None and voxel is not None:
@@ -113,9 +123,9 @@ def workspace_map(
             )
         grid = linkage_grid(mech, DEFAULT_SAMPLES if samples is None else samples, voxel)
         wmap = linkage_map(mech, grid)
-        if isinstance(mech, Quadruped) and (orientation is not None or orientations is not None):
-            if orientation is not None:
-                phis, mode = _angles(orientation, 1, "orientation"), "given"
+        if isinstance(mech, Quadruped) and (angles is not None or orientations is not None):
+            if angles is not None:
+                phis, mode = angles, "given"
             else:
                 phis, mode = body_angles(orientations or DEFAULT_ORIENTATIONS), "dexterous"
             wmap = replace(wmap, oriented=oriented_linkage(mech, wmap, phis, mode))
@@ -138,12 +148,12 @@ def planned_grid(
 def _serial_rotations(
     robot: Robot,
     wmap: WorkspaceMap,
-    orientation: Orientation | None,
+    rpy: FloatArray | None,
     orientations: int | None,
     seed: int,
 ) -> tuple[FloatArray, str]:
-    if orientation is not None:
-        return rpy_to_matrix(_angles(orientation, 3, "orientation"))[None], "given"
+    if rpy is not None:
+        return rpy_to_matrix(rpy)[None], "given"
     count = orientations or DEFAULT_ORIENTATIONS
     if any(wmap.grid.flat):
         home = robot.fk(robot.home_config())[:3, :3]
