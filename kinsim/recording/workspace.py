@@ -122,11 +122,29 @@ def log_overlay(rec: Any, view: WorkspaceView) -> None:
     rec.log(META_WORKSPACE, rr.TextDocument(json.dumps(meta), media_type="text/plain"), static=True)
 
 
-def blueprint() -> Any:
-    """The layout: the 3D map beside the cross-section image."""
+def blueprint(field: str = "branches") -> Any:
+    """The layout: three 3D tabs (the voxels by the view's field, by manipulability, the
+    section with the envelope and the robot), beside the cross-section image. The clouds
+    share their points, so each tab shows one of them."""
+    robot = ["+ world/robot/**"]
+    views = rrb.Tabs(
+        rrb.Spatial3DView(
+            origin=WORLD, name=f"voxels: {field}", contents=[f"+ {VOXELS}/**", *robot]
+        ),
+        rrb.Spatial3DView(
+            origin=WORLD,
+            name="voxels: manipulability",
+            contents=[f"+ {MANIPULABILITY_CLOUD}/**", *robot],
+        ),
+        rrb.Spatial3DView(
+            origin=WORLD,
+            name="section and envelope",
+            contents=[f"+ {SECTION_POINTS}/**", f"+ {ENVELOPE}/**", *robot],
+        ),
+    )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(origin=WORLD, name="workspace"),
+            views,
             rrb.Spatial2DView(origin="section", name="cross-section"),
             column_shares=[3, 2],
         ),
@@ -148,7 +166,7 @@ def write_workspace(view: WorkspaceView, path: str | Path) -> Path:
         raise RecordingError(f"{path}: cannot write the recording: {exc.strerror}") from None
     rec = rr.RecordingStream(APP_ID)
     try:
-        rec.save(tmp, default_blueprint=blueprint())
+        rec.save(tmp, default_blueprint=blueprint(view.field))
         rec.send_recording_name(f"{view.robot} workspace")
         _log(rec, view)
         rec.flush()
