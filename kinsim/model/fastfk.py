@@ -6,7 +6,7 @@ tested to 1e-15 on random tables of both conventions). numba is imported only wh
 kernel is first wanted (:func:`kernels`): ``import kinsim`` and small batches (``kinsim
 fk``) never load it. Compiled code is cached on disk by numba (``cache=True``), so a
 process pays the import (~0.4 s) and the cache load once; the first compilation on a
-machine takes a few seconds more. Without numba (or with :data:`DISABLE_ENV` set) every
+machine takes a few seconds more (tens of seconds for all kernels). Without numba (or with :data:`DISABLE_ENV` set) every
 batch goes through the numpy kernel.
 
 :class:`~kinsim.model.chain.SerialChain` switches to the compiled kernel for a batch of at
@@ -35,9 +35,10 @@ every batch then goes through the numpy kernel."""
 USE_BATCH = 512
 """Batches of at least this many configurations use the compiled kernel once it is loaded
 (below it, numba's dispatch and thread start-up cost more than they save)."""
-LOAD_BATCH = 2_000_000
-"""A batch this large loads the compiled kernel (its ~0.4 s import is then under the
-numpy kernel's time for that batch alone)."""
+LOAD_BATCH = 4_000_000
+"""A batch this large loads the compiled kernel: loading costs about 0.65 s in a fresh
+process (numba's import ~0.25 s, then ~0.4 s to bring the cached machine code in on the
+first call), about what the numpy kernel takes for 4,000,000 PUMA configurations."""
 
 _lock = threading.Lock()
 _loaded: list[ModuleType | None] = []

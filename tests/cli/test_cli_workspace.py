@@ -60,3 +60,18 @@ def test_linkages(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["workspace", "doggy", "--voxel", "0.02", "--orientation", "0"]) == 0
     out = capsys.readouterr().out
     assert "reachable with the given orientation" in out
+
+
+@pytest.mark.slow
+def test_run_reports_the_crossing_and_overlays_the_section(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from kinsim.recording.read import read_recording
+
+    scenario = Path(__file__).resolve().parents[2] / "scenarios" / "planar_rpr_stroke.toml"
+    assert main(["run", str(scenario), "--workspace", "--logs", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "planar_rpr_stroke: workspace map of planar_rpr" in out
+    assert "leaves the workspace at t = " in out
+    rec = read_recording(tmp_path / "planar_rpr_stroke.rrd")
+    assert "world/workspace/section" in rec.entities
