@@ -5,9 +5,9 @@ The compiled kernel gives the numpy kernel's numbers (same operations in the sam
 tested to 1e-15 on random tables of both conventions). numba is imported only when a
 kernel is first wanted (:func:`kernels`): ``import kinsim`` and small batches (``kinsim
 fk``) never load it. Compiled code is cached on disk by numba (``cache=True``), so a
-process pays the import (~0.4 s) and the cache load once; the first compilation on a
-machine takes a few seconds more (tens of seconds for all kernels). Without numba (or with :data:`DISABLE_ENV` set) every
-batch goes through the numpy kernel.
+process pays the import and the cache load once (~0.65 s, :data:`LOAD_BATCH`); the first
+compilation on a machine takes tens of seconds for all kernels. Without numba (or with
+:data:`DISABLE_ENV` set) every batch goes through the numpy kernel.
 
 :class:`~kinsim.model.chain.SerialChain` switches to the compiled kernel for a batch of at
 least :data:`LOAD_BATCH` configurations, or of :data:`USE_BATCH` once the kernels are

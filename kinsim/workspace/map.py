@@ -8,7 +8,8 @@ and what is read from it. Arrays are ``Grid.shape`` voxel arrays in C order, rea
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -117,7 +118,6 @@ class WorkspaceMap:
     escaped: int = 0
     oriented: Oriented | None = None
     seconds: float = 0.0
-    _cache: dict[str, Any] = field(default_factory=dict, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("frame0", "hits", "branch_mask", "manipulability"):
@@ -125,37 +125,28 @@ class WorkspaceMap:
             if value is not None:
                 _readonly(value)
 
-    @property
+    # Derived voxel arrays, computed once (cached_property writes the instance's __dict__,
+    # which a frozen dataclass allows) and read-only like the rest.
+
+    @cached_property
     def reachable(self) -> np.ndarray:
         """Voxel mask: reached by at least one sample (or its centre by IK)."""
-        if "reachable" not in self._cache:
-            self._cache["reachable"] = _readonly(self.hits > 0)
-        out: np.ndarray = self._cache["reachable"]
-        return out
+        return _readonly(self.hits > 0)
 
-    @property
+    @cached_property
     def branch_count(self) -> np.ndarray | None:
         """Voxel array (uint8): distinct IK branches reaching each voxel, or None."""
-        if self.branch_mask is None:
-            return None
-        if "branch_count" not in self._cache:
-            self._cache["branch_count"] = _readonly(popcount(self.branch_mask))
-        out: np.ndarray = self._cache["branch_count"]
-        return out
+        return None if self.branch_mask is None else _readonly(popcount(self.branch_mask))
 
-    @property
+    @cached_property
     def envelope(self) -> np.ndarray:
         """Voxel mask: reachable voxels with an unreachable face neighbour (or on the box)."""
-        if "envelope" not in self._cache:
-            inside = self.reachable
-            border = np.zeros_like(inside)
-            for axis in range(3):
-                if self.grid.flat[axis]:
-                    continue
+        inside = self.reachable
+        border = np.zeros_like(inside)
+        for axis in range(3):
+            if not self.grid.flat[axis]:
                 border |= face_missing(inside, axis, 1) | face_missing(inside, axis, -1)
-            self._cache["envelope"] = _readonly(inside & border)
-        out: np.ndarray = self._cache["envelope"]
-        return out
+        return _readonly(inside & border)
 
     @property
     def measure(self) -> float:
