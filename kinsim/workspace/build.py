@@ -29,7 +29,9 @@ from kinsim.workspace.oriented import oriented_serial, plane_turns, random_rotat
 from kinsim.workspace.serial import Progress, serial_grid, serial_map
 
 DEFAULT_SAMPLES = 2_000_000
-"""Joint-space samples (serial arms) or IK evaluations (closed chains) of a map by default."""
+"""Joint-space samples of a serial arm's map by default."""
+DEFAULT_LINKAGE_SAMPLES = 250_000
+"""IK evaluations (voxel centres times body angles) of a closed chain's map by default."""
 DEFAULT_ORIENTATIONS = 24
 """Orientations of a dexterous map by default."""
 
@@ -71,7 +73,8 @@ def workspace_map(
     Args:
         mech: A serial robot or a closed chain.
         samples: Joint configurations drawn (serial arms; default
-            :data:`DEFAULT_SAMPLES`), or IK evaluations that size the grid (closed chains;
+            :data:`DEFAULT_SAMPLES`), or IK evaluations, voxel centres times body angles,
+            that size the grid (closed chains; default :data:`DEFAULT_LINKAGE_SAMPLES`;
             give this or ``voxel``).
         seed: Random seed of the samples.
         voxel: Voxel edge [m]; default: about 10 samples per voxel of the box (serial), or
@@ -121,7 +124,7 @@ def workspace_map(
                 f"{mech.name}'s map solves IK at every voxel centre: give the number of "
                 "samples or the voxel, not both",
             )
-        grid = linkage_grid(mech, DEFAULT_SAMPLES if samples is None else samples, voxel)
+        grid = linkage_grid(mech, DEFAULT_LINKAGE_SAMPLES if samples is None else samples, voxel)
         wmap = linkage_map(mech, grid)
         if isinstance(mech, Quadruped) and (angles is not None or orientations is not None):
             if angles is not None:
@@ -142,7 +145,7 @@ def planned_grid(
     if isinstance(mech, Robot):
         n = DEFAULT_SAMPLES if samples is None else samples
         return serial_grid(mech, n, seed, voxel)
-    return linkage_grid(mech, DEFAULT_SAMPLES if samples is None else samples, voxel)
+    return linkage_grid(mech, DEFAULT_LINKAGE_SAMPLES if samples is None else samples, voxel)
 
 
 def _serial_rotations(
@@ -163,12 +166,13 @@ def _serial_rotations(
 
 _CACHE: weakref.WeakKeyDictionary[object, WorkspaceMap] = weakref.WeakKeyDictionary()
 SCENARIO_SAMPLES = 1_000_000
-"""Samples of the map a scenario run measures its path against."""
+"""Samples of the map a scenario run measures a serial arm's path against."""
 
 
 def default_map(mech: Mechanism) -> WorkspaceMap:
-    """The map of ``mech`` with :data:`SCENARIO_SAMPLES` and seed 0, built once per
-    mechanism object (what scenario runs compare their paths with)."""
+    """The map of ``mech`` with seed 0 and :data:`SCENARIO_SAMPLES` (a closed chain: its
+    default), built once per mechanism object (what scenario runs compare paths with)."""
     if mech not in _CACHE:
-        _CACHE[mech] = workspace_map(mech, samples=SCENARIO_SAMPLES, seed=0)
+        samples = SCENARIO_SAMPLES if isinstance(mech, Robot) else None
+        _CACHE[mech] = workspace_map(mech, samples=samples, seed=0)
     return _CACHE[mech]
