@@ -1,10 +1,12 @@
 """FK and Jacobian speed of the PUMA 560 on a batch of 100,000 configurations.
 
-Prints nanoseconds per configuration for ``Robot.fk`` and ``Robot.jacobian`` and the ratio
+Prints nanoseconds per configuration for ``Robot.fk`` (numpy kernel, and the compiled
+numba kernel of kinsim.model.fastfk once loaded) and ``Robot.jacobian``, and the ratios
 against a straightforward numpy chain of 4x4 matrix products (``np.matmul`` over
-``(N, 4, 4)`` link matrices, the lecture's ``i-1_T_i``), measured in the same run on the
-same inputs. The baseline's results are checked against kinsim's before timing, so both
-compute the same thing.
+``(N, 4, 4)`` link matrices, the lecture's ``i-1_T_i``) and against the numpy kernel,
+measured in the same run on the same inputs. Every result is checked against the
+baseline's before timing, so all compute the same thing. Also the one-time cost of
+loading the compiled kernel (numba's import and its on-disk cache) in a fresh process.
 
     python benchmarks/fk.py [--n 100000] [--repeat 7]
 """
@@ -12,14 +14,18 @@ compute the same thing.
 from __future__ import annotations
 
 import argparse
+import os
+import subprocess
+import sys
 import time
 from collections.abc import Callable
 
 import numpy as np
 
 import kinsim
+from kinsim.model import fastfk
 
-FK_TARGET_NS = 300.0
+FK_TARGET_NS = 100.0
 JAC_TARGET_NS = 1000.0
 
 
@@ -85,6 +91,37 @@ def best_time(fn: Callable[[], object], repeat: int) -> float:
     return min(times)
 
 
+def numpy_kernel(fn: Callable[[], object]) -> Callable[[], object]:
+    """``fn`` run with the compiled kernel switched off (the numpy kernel)."""
+
+    def run() -> object:
+        os.environ[fastfk.DISABLE_ENV] = "1"
+        try:
+            return fn()
+        finally:
+            del os.environ[fastfk.DISABLE_ENV]
+
+    return run
+
+
+def load_seconds() -> tuple[float, float]:
+    """(import kinsim + load the compiled kernel, first 100,000-configuration fk) [s] in a
+    fresh process (numba's on-disk cache already filled by this run)."""
+    code = (
+        "import time, numpy as np\n"
+        "t0 = time.perf_counter()\n"
+        "import kinsim\n"
+        "from kinsim.model import fastfk\n"
+        "r = kinsim.load_robot('puma560'); fastfk.kernels()\n"
+        "t1 = time.perf_counter()\n"
+        "r.fk(np.zeros((100_000, 6)))\n"
+        "print(t1 - t0, time.perf_counter() - t1)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    load, first = (float(v) for v in out.stdout.split())
+    return load, first
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--n", type=int, default=100_000, help="batch size")
@@ -93,30 +130,45 @@ def main() -> None:
 
     robot = kinsim.load_robot("puma560")
     q = robot.random_q(args.n, np.random.default_rng(0))
+    if fastfk.kernels() is None:
+        raise SystemExit("numba is not installed: no compiled kernel to time")
 
     # Same numbers first, then speed.
-    fk_err = np.abs(baseline_fk(robot, q) - robot.fk(q)).max()
+    fk_np = numpy_kernel(lambda: robot.fk(q))()
+    fk_err = np.abs(baseline_fk(robot, q) - fk_np).max()
+    compiled_err = np.abs(robot.fk(q) - fk_np).max()
     jac_err = np.abs(baseline_jacobian(robot, q) - robot.jacobian(q)).max()
     assert fk_err < 1e-12, fk_err
+    assert compiled_err <= 1e-15, compiled_err
     assert jac_err < 1e-12, jac_err
 
-    rows = [
-        ("fk", lambda: robot.fk(q), lambda: baseline_fk(robot, q), FK_TARGET_NS),
-        ("jacobian", lambda: robot.jacobian(q), lambda: baseline_jacobian(robot, q), JAC_TARGET_NS),
-    ]
     print(f"PUMA 560, batch of {args.n:,} configurations, best of {args.repeat} runs")
+    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
     print(
         f"baseline: numpy np.matmul chain of (N, 4, 4) link matrices; |diff| fk {fk_err:.1e}, "
-        f"jacobian {jac_err:.1e}"
+        f"jacobian {jac_err:.1e}; compiled fk vs numpy kernel {compiled_err:.1e}"
     )
-    for name, fn, base, target in rows:
-        t_kinsim = best_time(fn, args.repeat) / args.n * 1e9
-        t_base = best_time(base, args.repeat) / args.n * 1e9
-        verdict = "PASS" if t_kinsim <= target else "MISS"
-        print(
-            f"{name:<9} kinsim {t_kinsim:8.1f} ns/config   baseline {t_base:8.1f} ns/config   "
-            f"speed-up x{t_base / t_kinsim:5.2f}   target <= {target:.0f} ns: {verdict}"
-        )
+    t_base = best_time(lambda: baseline_fk(robot, q), args.repeat) / args.n * 1e9
+    t_numpy = best_time(numpy_kernel(lambda: robot.fk(q)), args.repeat) / args.n * 1e9
+    t_comp = best_time(lambda: robot.fk(q), args.repeat) / args.n * 1e9
+    verdict = "PASS" if t_comp <= FK_TARGET_NS else "MISS"
+    print(
+        f"fk        compiled {t_comp:7.1f} ns/config   numpy kernel {t_numpy:7.1f}   "
+        f"matmul {t_base:7.1f}   x{t_numpy / t_comp:4.2f} vs numpy kernel, "
+        f"x{t_base / t_comp:5.2f} vs matmul   target <= {FK_TARGET_NS:.0f} ns: {verdict}"
+    )
+    t_jac = best_time(lambda: robot.jacobian(q), args.repeat) / args.n * 1e9
+    t_jbase = best_time(lambda: baseline_jacobian(robot, q), args.repeat) / args.n * 1e9
+    verdict = "PASS" if t_jac <= JAC_TARGET_NS else "MISS"
+    print(
+        f"jacobian  kinsim   {t_jac:7.1f} ns/config   matmul {t_jbase:7.1f}   "
+        f"x{t_jbase / t_jac:5.2f}   target <= {JAC_TARGET_NS:.0f} ns: {verdict}"
+    )
+    load, first = load_seconds()
+    print(
+        f"fresh process: import kinsim + load the compiled kernel {load:.2f} s, then the "
+        f"first fk of 100,000 {first * 1e3:.1f} ms"
+    )
 
 
 if __name__ == "__main__":

@@ -34,6 +34,14 @@ STATED = {
     "MAX_OBSTACLES": ("at most 256", bounds.MAX_OBSTACLES == 256),
     "MAX_CHECK_SAMPLES": ("1 to 10,000,000", bounds.MAX_CHECK_SAMPLES == 10_000_000),
     "MAX_SEED": ("seed 0 to 4294967295", bounds.MAX_SEED == 4294967295),
+    "MAX_WORKSPACE_SAMPLES": (
+        "1 to 1,000,000,000",
+        bounds.MAX_WORKSPACE_SAMPLES == 1_000_000_000,
+    ),
+    "MIN_VOXEL": ("0.0001 to 100 m", bounds.MIN_VOXEL == 1e-4),
+    "MAX_VOXELS": ("at most 16,777,216 voxels", bounds.MAX_VOXELS == 16_777_216),
+    "MAX_ORIENTATIONS": ("1 to 4096", bounds.MAX_ORIENTATIONS == 4096),
+    "MAX_IK_SOLVES": ("at most 20,000,000 IK solves", bounds.MAX_IK_SOLVES == 20_000_000),
 }
 
 
