@@ -139,12 +139,14 @@ def add_workspace(p: argparse.ArgumentParser) -> None:
         "--samples",
         type=int_in(1, MAX_WORKSPACE_SAMPLES),
         default=None,
-        help="joint-space samples (default 2000000); for a linkage, IK evaluations: voxel "
+        help="joint-space samples (default 4000000); for a linkage, IK evaluations: voxel "
         "centres times body angles (default 250000)",
     )
     p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
     p.add_argument(
-        "--voxel", default=None, help="voxel edge [m] (default: about 10 samples per voxel)"
+        "--voxel",
+        default=None,
+        help="voxel edge [m] (default: about 20 samples per voxel of the box)",
     )
     p.add_argument(
         "--plane",

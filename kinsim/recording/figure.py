@@ -1,6 +1,6 @@
 """A workspace cross-section as a PNG: axes in metres, a colour bar, the mechanism at home
-projected onto the plane, the envelope's edge outlined. matplotlib (Agg, no display) is
-imported only here, when a figure is drawn."""
+projected onto the plane, the envelope's edge outlined. matplotlib (its Agg canvas, no
+display) is imported only here, when a figure is drawn."""
 
 from __future__ import annotations
 
@@ -27,16 +27,16 @@ def _labels(view: WorkspaceView) -> str:
 
 
 def _draw(view: WorkspaceView) -> Any:
-    # matplotlib is heavy: imported when a figure is drawn; Agg needs no display.
-    import matplotlib
-
-    matplotlib.use("Agg")
+    # matplotlib is heavy: imported when a figure is drawn. The figure gets its own Agg
+    # canvas (no display needed), and the user's pyplot backend is left as it was.
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import BoundaryNorm, ListedColormap, Normalize
     from matplotlib.figure import Figure
 
     sec = view.section
     values = view.section_values()
     fig = Figure(figsize=(7.5, 6.0), dpi=DPI)
+    FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     ax.set_facecolor((UNREACHED[0] / 255.0, UNREACHED[1] / 255.0, UNREACHED[2] / 255.0))
     if view.field == "manipulability":

@@ -28,7 +28,7 @@ from kinsim.workspace.map import WorkspaceMap
 from kinsim.workspace.oriented import oriented_serial, plane_turns, random_rotations
 from kinsim.workspace.serial import Progress, serial_grid, serial_map
 
-DEFAULT_SAMPLES = 2_000_000
+DEFAULT_SAMPLES = 4_000_000
 """Joint-space samples of a serial arm's map by default."""
 DEFAULT_LINKAGE_SAMPLES = 250_000
 """IK evaluations (voxel centres times body angles) of a closed chain's map by default."""
@@ -77,7 +77,7 @@ def workspace_map(
             that size the grid (closed chains; default :data:`DEFAULT_LINKAGE_SAMPLES`;
             give this or ``voxel``).
         seed: Random seed of the samples.
-        voxel: Voxel edge [m]; default: about 10 samples per voxel of the box (serial), or
+        voxel: Voxel edge [m]; default: about 20 samples per voxel of the box (serial), or
             from ``samples`` (closed chains).
         orientation: Also map the voxels reachable with this tool orientation (roll,
             pitch, yaw [rad]; a quadruped's body angle [rad]), with their branches.

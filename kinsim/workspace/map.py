@@ -59,6 +59,11 @@ class Oriented:
     branch_mask: np.ndarray | None
     method: str
 
+    def __post_init__(self) -> None:
+        for a in (self.rotations, self.reached, self.branch_mask):
+            if a is not None:
+                _readonly(a)
+
     def shown(self) -> np.ndarray:
         """Voxel array a picture shows: the branches reaching the centre with the given
         orientation (``"given"`` with a closed form), else the orientations reached."""

@@ -35,7 +35,7 @@ PILOT = 4096
 """Samples that decide which axes are flat (a planar arm's)."""
 FLAT_TOL = 1e-9
 """An axis whose pilot positions spread less than this (times 1 + reach) is flat [-]."""
-SAMPLES_PER_VOXEL = 10
+SAMPLES_PER_VOXEL = 20
 """An automatic voxel gives this many samples per voxel of the box, on average."""
 MEASURE_NAME = "Yoshikawa manipulability (product of the Jacobian's singular values)"
 
