@@ -34,10 +34,11 @@ class Plane:
         p, n = np.array(self.point, dtype=float), np.array(self.normal, dtype=float)
         if p.shape != (3,) or not np.all(np.isfinite(p)) or np.any(np.abs(p) > MAX_LENGTH):
             raise ParameterError("plane", f"expected a finite point within {MAX_LENGTH:g} m")
-        norm = float(np.linalg.norm(n)) if n.shape == (3,) and np.all(np.isfinite(n)) else 0.0
-        if not norm > 1e-9:
+        big = float(np.max(np.abs(n))) if n.shape == (3,) and np.all(np.isfinite(n)) else 0.0
+        if not big > 0.0:
             raise ParameterError("plane", "expected a finite, non-zero normal")
-        unit = n / norm
+        unit = n / big  # scaled first, so that neither 1e308 nor 1e-300 over- or underflows
+        unit /= np.linalg.norm(unit)
         object.__setattr__(self, "point", (float(p[0]), float(p[1]), float(p[2])))
         object.__setattr__(self, "normal", (float(unit[0]), float(unit[1]), float(unit[2])))
 

@@ -1,13 +1,17 @@
 """`kinsim workspace` under hostile arguments: one stderr line naming the option, exit 2,
 no traceback, nothing printed on stdout, and no file written or changed (models/, logs/,
-and the folder the outputs would go to)."""
+and the folder the outputs would go to); and fuzzed numbers in --plane, --voxel and
+--orientation (huge, tiny, NaN, infinite, empty), answered or refused in one line."""
 
 from __future__ import annotations
 
+import json
 import os
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from test_corpus import REPO, snapshot
 
 from kinsim.cli import main
@@ -126,3 +130,31 @@ def test_hostile_workspace_argument(
     for fragment in fragments:
         assert fragment in err, f"{case}: {fragment!r} not in {err!r}"
     assert snapshot(REPO / "models", REPO / "logs", folder) == before, f"{case} changed files"
+
+
+NUMBERS = ["0", "-0.0", "1e308", "-1e308", "nan", "inf", "1e-320", "0.3", "-1", "1e9", ""]
+
+
+@settings(
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+@given(
+    option=st.sampled_from(["--plane", "--voxel", "--orientation"]),
+    parts=st.lists(st.sampled_from(NUMBERS), min_size=1, max_size=7),
+    prefix=st.sampled_from(["", "x=", "z=", "q="]),
+)
+def test_fuzzed_numbers_answer_or_refuse_in_one_line(
+    capsys: pytest.CaptureFixture[str], option: str, parts: list[str], prefix: str
+) -> None:
+    text = prefix + ",".join(parts)
+    got = main(["workspace", "planar_3r", "--samples", "2000", option, text, "--json"])
+    out, err = capsys.readouterr()
+    assert got in (0, 2), (option, text, got, err)
+    assert "Traceback" not in err
+    if got == 2:
+        assert err.count("\n") == 1
+        assert err.startswith("kinsim")
+        assert out == ""
+    else:
+        assert err == ""
+        assert json.loads(out)["robot"] == "planar_3r"

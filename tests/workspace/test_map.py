@@ -137,6 +137,16 @@ def test_section_normal_to_an_axis_is_a_layer_of_voxels() -> None:
         section(wmap, Plane.axis("z", 5.0))
 
 
+def test_plane_normals_of_any_finite_size() -> None:
+    assert Plane((0.0, 0.0, 0.0), (1e308, 0.0, 0.0)).normal == (1.0, 0.0, 0.0)
+    assert Plane((0.0, 0.0, 0.0), (0.0, -1e-300, 0.0)).normal == (0.0, -1.0, 0.0)
+    tilted = Plane((0.0, 0.0, 0.0), (1e308, 1e308, 0.0)).normal
+    assert tilted == pytest.approx((math.sqrt(0.5), math.sqrt(0.5), 0.0))
+    for bad in ((0.0, 0.0, 0.0), (math.inf, 0.0, 0.0), (math.nan, 1.0, 0.0)):
+        with pytest.raises(ParameterError, match="non-zero normal"):
+            Plane((0.0, 0.0, 0.0), bad)
+
+
 def test_grid_refuses_what_memory_cannot_hold(monkeypatch: pytest.MonkeyPatch) -> None:
     with pytest.raises(ParameterError, match=f"the most is {MAX_VOXELS:,}"):
         grid_for(np.full(3, -1.0), np.full(3, 1.0), 1e-3, np.zeros(3, dtype=bool))
