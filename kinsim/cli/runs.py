@@ -46,7 +46,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     bar = tqdm(prepared, desc="kinsim run", unit="scenario", disable=None, file=sys.stderr)
     for item in bar:
         bar.set_postfix_str(item.scenario.name)
-        res = run_scenario(item.scenario, logs, spawn=args.spawn, sim=item.sim)
+        res = run_scenario(
+            item.scenario, logs, spawn=args.spawn, sim=item.sim, workspace=args.workspace
+        )
         results.append(res)
         if args.update_baseline and res.data is not None:
             update_baseline(res, base_dir)
@@ -61,7 +63,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print(summary_table(results))
         for r in results:
-            for line in (*r.notes, *r.reasons):
+            for line in (*r.notes, *r.reasons, *r.workspace):
                 print(f"{r.name}: {line}")
         for line in problems:
             print(f"baseline: {line}")

@@ -258,3 +258,51 @@ def match(chain: SerialChain) -> ClosedForm | None:
         verified=kernel.batch,
         one=kernel.one,
     )
+
+
+def branch_classifier(chain: SerialChain) -> Callable[[FloatArray], np.ndarray] | None:
+    """``q (N, 6) -> (N,)`` the closed-form column of each configuration (the words of
+    :func:`_words`, vectorised), or None when ``chain`` has no 6-joint closed form read
+    from its base (a reversed binding's words are those of the reversed chain)."""
+    axes = axes_of(chain)
+    shape = classify(axes)
+    binding = bind(axes, np.asarray(chain.limits), chain.fk) if shape.family else None
+    if binding is None or binding.reversed:
+        return None
+    modified = SerialChain(chain.table.to_modified())
+    zero = modified.fk_all(np.zeros(6))[1:7]
+    # Each reference point in the frame of its joint (it moves with that frame).
+    local = np.einsum("kji,kj->ki", zero[:, :3, :3], shape.points - zero[:, :3, 3])
+    column = {label: k for k, label in enumerate(binding.labels)}
+    family = binding.family
+
+    def branch(q: FloatArray) -> np.ndarray:
+        f = modified.fk_all(q)[:, 1:7]
+        h = f[..., :3, 2]
+        c = np.einsum("nkij,kj->nki", f[..., :3, :3], local) + f[..., :3, 3]
+        z1, z2 = h[:, 0], h[:, 1]
+        w = c[:, 5] - c[:, 0]
+        reach = np.einsum("ni,ni->n", w, np.cross(z2, z1))
+        offset = np.einsum("ni,ni->n", w, z2)
+        side = reach * np.where(np.abs(offset) > 1e-9 * axes.scale, offset, 1.0)
+        left = side > 0
+        if family == "spherical_wrist_prismatic":
+            first = np.einsum("ni,ni->n", c[:, 3] - c[:, 1], h[:, 2]) >= 0
+        else:
+            rows = np.stack([c[:, 2] - c[:, 1], z2, c[:, 3] - c[:, 1]], axis=1)
+            first = -np.sign(reach) * np.linalg.det(rows) > 0
+        noflip = np.einsum("ni,ni->n", np.cross(h[:, 3], h[:, 5]), h[:, 4]) >= 0
+        words = (
+            ("left", "right"),
+            ("boom+", "boom-") if family.endswith("prismatic") else ("up", "down"),
+            ("noflip", "flip"),
+        )
+        table = np.array(
+            [
+                [[column.get(f"{a}/{b}/{c_}", -1) for c_ in words[2]] for b in words[1]]
+                for a in words[0]
+            ]
+        )
+        return table[(~left).astype(int), (~first).astype(int), (~noflip).astype(int)]
+
+    return branch

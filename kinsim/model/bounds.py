@@ -62,6 +62,16 @@ MAX_GRADE_SAMPLES = 1_000_000
 """Most random configurations or targets of ``kinsim grade``."""
 MAX_DESCRIPTION_BYTES = 64 << 20
 """Largest URDF or MJCF file ``kinsim import`` reads [bytes]."""
+MAX_WORKSPACE_SAMPLES = 1_000_000_000
+"""Most joint-space samples of a workspace map (streamed in chunks: memory stays bounded)."""
+MIN_VOXEL = 1e-4
+"""Smallest voxel edge of a workspace map [m]."""
+MAX_VOXELS = 2**24
+"""Most voxels (grid cells) of a workspace map, ~16.8 million (about 240 MB of maps)."""
+MAX_ORIENTATIONS = 4096
+"""Most tool orientations of a dexterous workspace map."""
+MAX_IK_SOLVES = 20_000_000
+"""Most IK solves (voxels times orientations) of an orientation-aware workspace map."""
 
 
 def name_problem(name: str) -> str:

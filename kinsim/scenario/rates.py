@@ -73,7 +73,7 @@ def tool_rates(
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """The tool point's speed, acceleration and jerk magnitudes ``(T,)`` [m/s, m/s^2,
     m/s^3] at ``q, qd, qdd (T, n)`` (non-finite joint rates give ``inf``)."""
-    finite = np.isfinite(qd).all(axis=1) & np.isfinite(qdd).all(axis=1)
+    finite: np.ndarray = np.asarray(np.isfinite(qd).all(axis=1) & np.isfinite(qdd).all(axis=1))
     qd_f, qdd_f = np.where(finite[:, None], qd, 0.0), np.where(finite[:, None], qdd, 0.0)
     v = np.einsum("tij,tj->ti", chain.jacobian(q)[:, :3], qd_f)
     a = chain.accelerations(q, qd_f, qdd_f)[:, -1, :3]

@@ -45,6 +45,14 @@ STATED = {
     "MAX_DESCRIPTION_BYTES": ("at most 64 MiB", bounds.MAX_DESCRIPTION_BYTES == 64 << 20),
     "MAX_GRADE_SAMPLES": ("1 to 1,000,000", bounds.MAX_GRADE_SAMPLES == 1_000_000),
     "USER_CALL_TIMEOUT": ("0.001 to 3600 s", bounds.USER_CALL_TIMEOUT == (0.001, 3600.0)),
+    "MAX_WORKSPACE_SAMPLES": (
+        "1 to 1,000,000,000",
+        bounds.MAX_WORKSPACE_SAMPLES == 1_000_000_000,
+    ),
+    "MIN_VOXEL": ("0.0001 to 100 m", bounds.MIN_VOXEL == 1e-4),
+    "MAX_VOXELS": ("at most 16,777,216 voxels", bounds.MAX_VOXELS == 16_777_216),
+    "MAX_ORIENTATIONS": ("1 to 4096", bounds.MAX_ORIENTATIONS == 4096),
+    "MAX_IK_SOLVES": ("at most 20,000,000 IK solves", bounds.MAX_IK_SOLVES == 20_000_000),
 }
 
 
