@@ -18,7 +18,9 @@ solutions within 1e-9 m and 1e-9 rad of the target, "found" the poses whose gene
 configuration is among the solutions. Tolerances as the tools state them: kinsim verifies
 every returned solution to 1e-9 m / 1e-9 rad; EAIK and ik-geo return closed-form values
 without a residual check (least-squares flags only); RTB ``ikine_a`` and ``ik_LM`` accept a
-residual below ``tol = 1e-6`` (their default).
+residual below ``tol`` (default 1e-6, on ``E = e^T e / 2``: a position error up to
+~1.4e-3 m; also run at 1e-20, ~1.4e-10 m). RTB 1.5's ``ik_LM`` applies a table's tool
+transform twice, so it is given ``T @ tool`` (its answers then reach ``T``).
 
 Peers are benchmark-only extras (``pip install .[bench]``); a missing one is skipped.
 Run: ``python benchmarks/ik.py`` (``--quick`` for smaller sizes).
@@ -35,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.ik import solve, solve_batch
+from kinsim.ik import solve_batch
 from kinsim.ik.poe import axes_of, classify, offsets
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.dh import DHRow, DHTable, JointType
@@ -191,6 +193,10 @@ def rtb_model(robot: Robot) -> Any | None:
     q = robot.random_q(1, np.random.default_rng(0))[0]
     if not np.allclose(model.fkine(q).A, robot.fk(q), atol=1e-9):
         return None
+    if not table.base.is_identity:
+        return None  # ik_LM's handling of a base is not checked here
+    # RTB 1.5's C++ ik_LM applies a DHRobot's tool twice (measured: the solution of T lands
+    # one tool offset away); it is given T @ tool so that its answer reaches T.
     return model
 
 
@@ -225,20 +231,21 @@ def rtb_single(name: str, robot: Robot, targets: FloatArray, q0: FloatArray, per
         print("          RTB: model of this table disagrees with kinsim's FK: skipped")
         return
     model.ik_LM(targets[0])
+    for tol in (1e-6, 1e-20):
 
-    def lm() -> list[FloatArray]:
-        out = []
-        for t in targets:
-            sol = model.ik_LM(t)
-            out.append(np.asarray(sol.q) if sol.success else np.zeros((0, robot.dof)))
-        return out
+        def lm(tol: float = tol) -> list[FloatArray]:
+            out = []
+            for t in targets:
+                sol = model.ik_LM(t @ robot.table.tool.matrix, tol=tol)
+                out.append(np.asarray(sol.q) if sol.success else np.zeros((0, robot.dof)))
+            return out
 
-    t_l, qs = best_of(lm, 3)
-    print(
-        f"          RTB ik_LM (C++, one solution, tol 1e-6): {t_l / n * 1e6:6.1f} us/call, "
-        f"kinsim (all branches) / ik_LM x{per_k / (t_l / n):.2f}; "
-        f"{check(robot, qs, targets, q0)}"
-    )
+        t_l, qs = best_of(lm, 3 if tol > 1e-9 else 1)
+        print(
+            f"          RTB ik_LM (C++, one solution, tol {tol:g}): {t_l / n * 1e6:6.1f} "
+            f"us/call, kinsim (all branches) / ik_LM x{per_k / (t_l / n):.2f}; "
+            f"{check(robot, qs, targets, q0)}"
+        )
 
 
 def batched(name: str, robot: Robot, n: int, rng: np.random.Generator) -> None:
@@ -286,29 +293,64 @@ def numeric(name: str, n_batch: int, n_single: int) -> None:
         f"{b.valid[:, 0].mean() * 100:.1f}% within the limits"
     )
     sub = targets[:n_single]
-    t_all, _ = best_of(lambda: [solve(robot, t, method="numeric") for t in sub], 1)
+    t_all, _ = best_of(lambda: [robot.ik(t) for t in sub], 1)
     seeds = robot.random_q(n_single, rng)
     t_one, sols = best_of(
         lambda: [
-            solve(robot, t, q_ref=s, method="numeric", restarts=8)
+            solve_batch(robot, t[None], q_ref=s, method="numeric", restarts=8)
             for t, s in zip(sub, seeds, strict=True)
         ],
-        1,
+        3,
     )
-    rate = np.mean([s.reachable for s in sols])
+    rate = np.mean([bool(s.reachable[0]) for s in sols])
+    qs = [s.q[0][s.valid[0]] for s in sols]
     print(
-        f"          one pose per call: every seed (72 restarts, all distinct solutions) "
-        f"{t_all / n_single * 1e3:.1f} ms/call; from a random seed, up to 8 restarts "
-        f"{t_one / n_single * 1e6:.0f} us/call (solved {rate * 100:.0f}%; target <= 200 us)"
+        f"          one pose per call, first solution (a random seed, then up to 8 more): "
+        f"{t_one / n_single * 1e6:.0f} us/call (target <= 200 us), solved {rate * 100:.0f}%; "
+        f"{check(robot, qs, sub, q0[:n_single])}"
+    )
+    print(
+        f"          robot.ik (every seed: 73 runs, all distinct solutions): "
+        f"{t_all / n_single * 1e3:.1f} ms/call"
     )
     model = rtb_model(robot)
     if model is not None:
         model.ik_LM(sub[0])
-        t_l, out = best_of(lambda: [model.ik_LM(t) for t in sub], 3)
-        ok = np.mean([bool(o.success) for o in out])
+        tool = robot.table.tool.matrix
+        for tol in (1e-6, 1e-20):
+            t_l, out = best_of(
+                lambda tol=tol, tool=tool: [model.ik_LM(t @ tool, tol=tol) for t in sub], 1
+            )
+            ok = np.mean([bool(o.success) for o in out])
+            qs = [np.asarray(o.q) if o.success else np.zeros((0, robot.dof)) for o in out]
+            print(
+                f"          RTB ik_LM (C++, tol {tol:g}): {t_l / n_single * 1e6:.0f} us/call "
+                f"(success {ok * 100:.0f}%); kinsim / ik_LM x{t_one / t_l:.2f}; "
+                f"{check(robot, qs, sub, q0[:n_single])}"
+            )
+    if name == "panda":
+        robot.ik_redundant(sub[0], q0[0, 6])
+        t_r, sms = best_of(
+            lambda: [robot.ik_redundant(t, q[6]) for t, q in zip(sub, q0, strict=False)], 3
+        )
+        found = np.mean(
+            [
+                bool(
+                    (
+                        (
+                            np.abs(np.remainder(sm.q[0] - q + np.pi, 2 * np.pi) - np.pi).max(-1)
+                            < 1e-6
+                        )
+                        & sm.valid[0]
+                    ).any()
+                )
+                for sm, q in zip(sms, q0, strict=False)
+            ]
+        )
         print(
-            f"          RTB ik_LM (C++): {t_l / n_single * 1e6:.0f} us/call (solved "
-            f"{ok * 100:.0f}%, tol 1e-6)"
+            f"          closed form at the pose's own q7 (robot.ik_redundant, 8 branches): "
+            f"{t_r / n_single * 1e6:.0f} us/call (target <= 50 us), original found "
+            f"{found * 100:.1f}%"
         )
 
 
