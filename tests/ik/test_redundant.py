@@ -128,3 +128,32 @@ def test_bad_input() -> None:
         panda.ik_redundant(target, 0.0, q_ref=np.zeros(6))
     outside = panda.ik_redundant(target, panda.limits[6, 1] + 0.5)
     assert not outside.valid.any()  # a value beyond the joint's range is never valid
+
+
+def test_paths_over_the_self_motion() -> None:
+    from kinsim.ik.redundant_path import RedundantRobot, sweep
+
+    panda = load_robot("panda")
+    q = np.array([0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8])
+    target = panda.fk(q)
+    values = np.linspace(-2.5, 2.5, 200)
+    ps = sweep(panda, target, values)
+    assert ps.q.shape == (200, 8, 7)
+    t, k = np.nonzero(ps.valid)
+    np.testing.assert_allclose(ps.q[t, k, 6], values[t])
+    err = pose_error(panda.fk(ps.q[t, k]), target)
+    assert max(err.position.max(), err.rotation.max()) <= 1e-9
+    grid = np.radians(np.arange(-160.0, 161.0, 20.0))
+    arm = RedundantRobot(panda.table, grid)
+    line = np.repeat(target[None], 50, axis=0)
+    line[:, 0, 3] += np.linspace(0.0, 0.1, 50)
+    sol = arm.solve_path(line, q)
+    assert sol.q.shape == (50, len(grid) * 8, 7)
+    assert sol.valid.any(axis=1).all()
+    assert len(sol.labels) == len(grid) * 8
+    assert sol.labels[0].startswith("joint7=-160deg/")
+    t, k = np.nonzero(sol.valid)
+    err = pose_error(panda.fk(sol.q[t, k]), line[t])
+    assert max(err.position.max(), err.rotation.max()) <= 1e-9
+    with pytest.raises(ParameterError):
+        RedundantRobot(load_robot("puma560").table, grid)
