@@ -1,17 +1,27 @@
 """The ``kinsim`` argument parser: every sub-command's arguments, and nothing heavy.
 
-Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models` and
-:mod:`kinsim.cli.runs`; :func:`kinsim.cli.main` imports only the one a command needs, so
-that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
+Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models`,
+:mod:`kinsim.cli.runs` and :mod:`kinsim.cli.workspace`; :func:`kinsim.cli.main` imports only
+the one a command needs, so that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.model.bounds import MAX_CHECK_SAMPLES, MAX_JOBS, MAX_SEED
+from kinsim.model.bounds import (
+    MAX_CHECK_SAMPLES,
+    MAX_GRADE_SAMPLES,
+    MAX_JOBS,
+    MAX_ORIENTATIONS,
+    MAX_SEED,
+    MAX_WORKSPACE_SAMPLES,
+    MIN_CERTIFICATE_SAMPLES,
+    USER_CALL_TIMEOUT,
+)
 from kinsim.version import __version__
 
 
@@ -108,6 +118,11 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
     p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
+    p.add_argument(
+        "--workspace",
+        action="store_true",
+        help="overlay the workspace cross-section through each path in its recording",
+    )
     which = p.add_mutually_exclusive_group()
     which.add_argument(
         "--baseline",
@@ -119,6 +134,12 @@ def add_run(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--baselines", default=None, help="baseline folder (default: scenarios/baselines)"
+    )
+    p.add_argument(
+        "--ik",
+        metavar="MODULE:FUNCTION",
+        help="solve every path with your own IK function ik(robot, target, q_ref) -> q or "
+        "None (module:function or path/to/file.py:function)",
     )
     jobs_arg(p, "scenarios run at once, one process each (default: one per core)")
 
@@ -152,12 +173,164 @@ def add_sweep(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
 
 
+def add_workspace(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim workspace``."""
+    robot_arg(p)
+    p.add_argument(
+        "--samples",
+        type=int_in(1, MAX_WORKSPACE_SAMPLES),
+        default=None,
+        help="joint-space samples (default 4000000); for a linkage, IK evaluations: voxel "
+        "centres times body angles (default 250000)",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument(
+        "--voxel",
+        default=None,
+        help="voxel edge [m] (default: about 20 samples per voxel of the box)",
+    )
+    p.add_argument(
+        "--plane",
+        default=None,
+        help="cross-section: x=V, y=V or z=V [m], or px,py,pz,nx,ny,nz (a point and a normal); "
+        "default: a planar map's plane, else y through the base",
+    )
+    which = p.add_mutually_exclusive_group()
+    which.add_argument(
+        "--orientation",
+        default=None,
+        help="also map the voxels reachable with this tool orientation: roll,pitch,yaw "
+        "(rad; deg with --deg); a quadruped's body angle",
+    )
+    which.add_argument(
+        "--orientations",
+        type=int_in(1, MAX_ORIENTATIONS),
+        default=None,
+        help="also map the dexterous workspace: reachable with every one of N orientations",
+    )
+    p.add_argument("--deg", action="store_true", help="--orientation in degrees")
+    p.add_argument(
+        "--color",
+        choices=("branches", "manipulability", "orientations"),
+        default=None,
+        help="what the pictures are coloured by (default: orientations if asked for, else "
+        "branches where counted, else manipulability)",
+    )
+    p.add_argument("--png", default=None, help="write the cross-section to this PNG file")
+    p.add_argument("--rrd", default=None, help="write the map to this Rerun recording")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON")
+
+
 def add_view(p: argparse.ArgumentParser) -> None:
     """Arguments of ``kinsim view``."""
     p.add_argument("recording", help="a Rerun recording, e.g. logs/<scenario>.rrd")
     p.add_argument(
         "--summary", action="store_true", help="print the recorded summary instead of viewing"
     )
+
+
+def add_import(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim import``."""
+    p.add_argument("file", help="a URDF (.urdf) or MJCF (.xml) file")
+    p.add_argument("--base", help="base link or body (default: the world, the file's root)")
+    p.add_argument(
+        "--tip",
+        help="tip link, body or site (default: the end of the chain of joints; required "
+        "where the tree branches)",
+    )
+    p.add_argument(
+        "--convention",
+        choices=["modified", "standard"],
+        default="modified",
+        help="DH convention of the table (default: modified)",
+    )
+    p.add_argument("--name", help="model name (default: the file's robot or model name)")
+    p.add_argument(
+        "--models",
+        help="folder of models to write <name>/ into (default: $KINSIM_MODELS or models/)",
+    )
+    p.add_argument("--force", action="store_true", help="replace a model of the same name")
+    p.add_argument(
+        "--samples",
+        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
+        default=MIN_CERTIFICATE_SAMPLES,
+        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_export(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim export``."""
+    robot_arg(p)
+    p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
+    p.add_argument("--output", "-o", help="file or folder to write (default: ./<robot>.urdf)")
+    p.add_argument(
+        "--samples",
+        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
+        default=MIN_CERTIFICATE_SAMPLES,
+        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def float_in(lo: float, hi: float, *, open_low: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        low_ok = value > lo if open_low else value >= lo
+        if not (math.isfinite(value) and low_ok and value <= hi):
+            bracket = "(" if open_low else "["
+            raise argparse.ArgumentTypeError(
+                f"expected a number in {bracket}{lo:g}, {hi:g}], got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+def add_grade(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim grade``."""
+    p.add_argument("kind", choices=["fk", "ik"], help="what the function computes")
+    p.add_argument(
+        "function",
+        metavar="MODULE:FUNCTION",
+        help="fk(robot, q) -> 4x4, or ik(robot, target, q_ref) -> q or None "
+        "(module:function or path/to/file.py:function)",
+    )
+    p.add_argument("--robot", required=True, help="built-in robot name or a model .toml path")
+    p.add_argument(
+        "--samples",
+        type=int_in(1, MAX_GRADE_SAMPLES),
+        default=1000,
+        help="random configurations or targets (default 1000), besides the hard cases",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument(
+        "--tol",
+        type=float_in(0.0, 1.0, open_low=True),
+        default=None,
+        help="accuracy in m and rad (default 1e-9 for fk, 1e-6 for ik)",
+    )
+    p.add_argument(
+        "--min-solved",
+        type=float_in(0.0, 1.0),
+        default=None,
+        help="share of reachable targets an IK function must solve (default 0.99)",
+    )
+    lo, hi = USER_CALL_TIMEOUT
+    p.add_argument(
+        "--timeout",
+        type=float_in(lo, hi),
+        default=2.0,
+        help="time limit of one call [s] (default 2)",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
 
 
 # (name, help, add-arguments function, handler module, handler function)
@@ -176,6 +349,28 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
         "cmd_sweep",
     ),
     ("view", "open a recording in the Rerun viewer", add_view, "runs", "cmd_view"),
+    (
+        "import",
+        "a URDF or MJCF serial chain as a kinsim model, proven by MuJoCo",
+        add_import,
+        "describe",
+        "cmd_import",
+    ),
+    ("export", "a kinsim model as a URDF, proven by MuJoCo", add_export, "describe", "cmd_export"),
+    (
+        "grade",
+        "grade your own FK or IK function against kinsim's FK and MuJoCo",
+        add_grade,
+        "grade",
+        "cmd_grade",
+    ),
+    (
+        "workspace",
+        "map where a robot reaches: volume, reach, IK branches, dexterity",
+        add_workspace,
+        "workspace",
+        "cmd_workspace",
+    ),
 ]
 
 

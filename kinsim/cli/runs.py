@@ -15,10 +15,12 @@ from kinsim.jobs.parallel import default_jobs, run_all
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model.fields import probe
+from kinsim.recording.files import sweep_stale
 from kinsim.recording.read import read_recording
-from kinsim.recording.write import sweep_stale, viewer_executable
+from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
+from kinsim.scenario.tables import with_solver
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -32,6 +34,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     if not files:
         raise UsageError("run: no scenario files given and none found in scenarios/")
     scenarios = [load_scenario(f) for f in files]
+    if args.ik is not None:
+        scenarios = [with_solver(sc, args.ik) for sc in scenarios]
     logs = None if args.no_record else Path(args.logs)
     prepared = prepare(scenarios, logs)
     if logs is not None:
@@ -55,6 +59,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             jobs=jobs,
             keep=keep,
             spawn=args.spawn,
+            workspace=args.workspace,
+            ik=args.ik,
             report=bar.report,
             done=finished,
         )
@@ -66,8 +72,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     else:
         print(summary_table(results))
         for r in results:
-            for reason in r.reasons:
-                print(f"{r.name}: {reason}")
+            for line in (*r.notes, *r.reasons, *r.workspace):
+                print(f"{r.name}: {line}")
         for line in problems:
             print(f"baseline: {line}")
         if args.baseline and not problems:

@@ -331,7 +331,10 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
 
 @njit(cache=True, error_model="numpy")
 def _wrap(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
-    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules."""
+    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
+    reference outside the range is clipped into it first: the same choice)."""
+    if has_ref:
+        ref = min(max(ref, lo), hi)
     if revolute and has_ref:
         x = x + float(round((ref - x) / _TWO_PI)) * _TWO_PI
     if lo <= x <= hi:
@@ -450,7 +453,7 @@ def solve_target(
 
 
 @njit(cache=True, error_model="numpy")
-def _rigid(t: FloatArray, tol: float) -> bool:
+def is_rigid(t: FloatArray, tol: float) -> bool:
     """``t`` is a rigid transform (:func:`kinsim.model.transforms.rigid_problem`)."""
     for i in range(4):
         for j in range(4):
@@ -486,7 +489,7 @@ def solve_sorted(
     polish, or a singular target has no verified branch (the caller takes the general
     path).
     """
-    if not _rigid(targets[0], RIGID_TOLERANCE):
+    if not is_rigid(targets[0], RIGID_TOLERANCE):
         return 1, False, 0, 0
     ref = refs[0]
     for j in range(6):
@@ -559,7 +562,7 @@ def solve_targets(
     WIDTH)`` and ``singular (M,)``, one core; ``rigid (M,)`` False where a target is not a
     rigid transform (its rows are then left unsolved)."""
     for m in range(targets.shape[0]):
-        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
             singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
 
@@ -577,6 +580,6 @@ def solve_targets_parallel(
 ) -> None:
     """:func:`solve_targets` on every core."""
     for m in prange(targets.shape[0]):
-        rigid[m] = _rigid(targets[m], RIGID_TOLERANCE)
+        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
             singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)

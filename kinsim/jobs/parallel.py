@@ -62,6 +62,9 @@ class Task:
     name: str
     logs: str | None
     keep: str
+    workspace: bool = False
+    ik: str | None = None
+    """A user's IK function to solve with (``kinsim run --ik``), or None."""
 
 
 class WorkerStop(BaseException):
@@ -91,10 +94,13 @@ def run_task(task: Task) -> ScenarioResult:
 
     from kinsim.jobs.run import run_scenario
     from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.tables import with_solver
 
     logging.getLogger("absl").setLevel(logging.CRITICAL)
     try:
         scenario = load_scenario(task.path)
+        if task.ik is not None:
+            scenario = with_solver(scenario, task.ik)
     except KinsimError as exc:
         raise RemoteError(str(exc)) from None
 
@@ -106,7 +112,9 @@ def run_task(task: Task) -> ScenarioResult:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             logs = None if task.logs is None else Path(task.logs)
-            return run_scenario(scenario, logs, keep=task.keep, progress=report)
+            return run_scenario(
+                scenario, logs, keep=task.keep, progress=report, workspace=task.workspace
+            )
     except KinsimError as exc:
         # Errors with fields do not unpickle; the message is what the user sees.
         raise RemoteError(str(exc)) from None
@@ -119,6 +127,8 @@ def run_all(
     jobs: int,
     keep: str = "none",
     spawn: bool = False,
+    workspace: bool = False,
+    ik: str | None = None,
     report: Report | None = None,
     done: Callable[[ScenarioResult], None] | None = None,
 ) -> list[ScenarioResult]:
@@ -130,6 +140,9 @@ def run_all(
         jobs: Processes to run on; 1 runs here, one scenario after the other.
         keep: What each result keeps of its arrays (see :func:`kinsim.jobs.run.run_scenario`).
         spawn: Stream each recording to a live viewer too (runs here, one at a time).
+        workspace: Overlay each mechanism's workspace section in its recording.
+        ik: The user's IK function the scenarios were given (``--ik``): workers reload
+            each scenario from its file and give it again.
         report: Progress of the runs, piece by piece.
         done: Called with each result as it finishes (in the order given).
     """
@@ -145,20 +158,35 @@ def run_all(
                     report(name, d, t)
 
             res = run_scenario(
-                item.scenario, logs, spawn=spawn, sim=item.sim, keep=keep, progress=each
+                item.scenario,
+                logs,
+                spawn=spawn,
+                sim=item.sim,
+                keep=keep,
+                progress=each,
+                workspace=workspace,
             )
             out.append(res)
             if done is not None:
                 done(res)
         return out
-    return _pool(prepared, logs, min(jobs, len(prepared)), keep, report, done)
+    tasks = [
+        Task(
+            str(p.scenario.path),
+            p.scenario.name,
+            None if logs is None else str(logs),
+            keep,
+            workspace,
+            ik,
+        )
+        for p in prepared
+    ]
+    return _pool(tasks, min(jobs, len(prepared)), report, done)
 
 
 def _pool(
-    prepared: Sequence[Prepared],
-    logs: Path | None,
+    tasks: list[Task],
     jobs: int,
-    keep: str,
     report: Report | None,
     done: Callable[[ScenarioResult], None] | None,
 ) -> list[ScenarioResult]:
@@ -179,10 +207,6 @@ def _pool(
 
     listener = threading.Thread(target=relay, daemon=True)
     listener.start()
-    tasks = [
-        Task(str(p.scenario.path), p.scenario.name, None if logs is None else str(logs), keep)
-        for p in prepared
-    ]
     pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=init_worker, initargs=(progress,))
     try:
         futures: list[Future[ScenarioResult]] = [pool.submit(run_task, t) for t in tasks]

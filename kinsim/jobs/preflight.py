@@ -10,14 +10,14 @@ runs, so nothing is built twice.
 
 from __future__ import annotations
 
-import math
 import os
 import shutil
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
 
-from kinsim.errors import RecordingError, ScenarioError
+from kinsim.errors import ParameterError, RecordingError, ScenarioError
+from kinsim.model.memory import available_bytes
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.stream import CHUNK_STEPS
@@ -69,18 +69,6 @@ def recording_bytes(sc: Scenario, sim: Simulation, steps: int) -> float:
     return 2e6 + kept * entities * RECORDED_SAMPLE_BYTES + errors
 
 
-def available_bytes() -> float:
-    """Memory available to a new allocation [bytes] (``MemAvailable``), or inf if unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as fh:
-            for line in fh:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:
-        pass
-    return math.inf
-
-
 def check_logs(folder: Path) -> None:
     """The log folder exists (or is created) and takes a new file; else one line."""
     try:
@@ -117,6 +105,13 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
     memory = available_bytes()
     need_disk = 0.0
     for sc in scenarios:
+        # A mechanism may have its own check (a user's IK function must import).
+        early = getattr(sc.mechanism, "preflight", None)
+        if early is not None:
+            try:
+                early()
+            except ParameterError as exc:
+                raise ScenarioError(sc.path, exc.field, exc.reason) from None
         sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
         _check_stability(sc, sim)
         steps = round(sc.motion.duration / sc.sim.timestep) + 1

@@ -6,6 +6,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from kinsim.errors import RecordingError
+from kinsim.jobs.workspace import run_overlay
 from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
 from kinsim.recording.stream import BaselineTap, RecordingSink
@@ -23,6 +24,7 @@ def run_scenario(
     sim: Simulation | None = None,
     keep: str = "full",
     progress: Progress | None = None,
+    workspace: bool = False,
 ) -> ScenarioResult:
     """Run one scenario end to end and write ``logs/<name>.rrd`` (``logs=None``: no file).
 
@@ -38,6 +40,8 @@ def run_scenario(
         keep: What :attr:`ScenarioResult.data` keeps: ``"full"`` every sample (memory
             grows with the run), ``"baseline"`` a baseline's samples, ``"none"`` nothing.
         progress: Called after each piece with the samples done and the run's samples.
+        workspace: Overlay the cross-section of the mechanism's workspace map through the
+            path in the recording (:func:`kinsim.jobs.workspace.run_overlay`).
 
     Raises:
         ScenarioError: the scenario cannot be run as written (e.g. an unknown branch).
@@ -46,7 +50,9 @@ def run_scenario(
     sinks: list[Sink] = []
     recorder = None
     if logs is not None:
-        recorder = RecordingSink(Path(logs) / f"{scenario.name}.rrd", spawn=spawn)
+        # The overlay is cut through the path as the recording kept it (an overview).
+        overlay = (lambda points: run_overlay(scenario.mechanism, points)) if workspace else None
+        recorder = RecordingSink(Path(logs) / f"{scenario.name}.rrd", spawn=spawn, overlay=overlay)
         sinks.append(recorder)
     holder: Collect | BaselineTap | None = (
         Collect() if keep == "full" else BaselineTap() if keep == "baseline" else None

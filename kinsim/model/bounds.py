@@ -19,6 +19,9 @@ MAX_TWIST = 2.0 * math.pi
 """Largest magnitude of a constant angle [rad]: DH twists and offsets, rpy, phases."""
 MAX_JOINT_ANGLE = 4.0 * math.pi
 """Largest magnitude of a revolute joint value or limit [rad] (two turns each way)."""
+MAX_JOINT_RATES = (1e3, 1e6, 1e9)
+"""Largest joint velocity, acceleration and jerk limit a model file may state [rad/s,
+rad/s^2, rad/s^3 or m/s, m/s^2, m/s^3]."""
 MAX_JOINTS = 64
 """Most joints of a serial model."""
 MAX_NAME = 64
@@ -58,6 +61,25 @@ MAX_PARAMETERS = 16
 """Most parameters a sweep varies."""
 MAX_JOBS = 256
 """Most worker processes of ``kinsim run -j`` and ``kinsim sweep -j``."""
+MIN_CERTIFICATE_SAMPLES = 10_000
+"""Fewest random configurations an import or export certificate compares (at most
+``MAX_CHECK_SAMPLES``)."""
+USER_CALL_TIMEOUT = (0.001, 3600.0)
+"""Time limit of one call of a user's FK or IK function [s]."""
+MAX_GRADE_SAMPLES = 1_000_000
+"""Most random configurations or targets of ``kinsim grade``."""
+MAX_DESCRIPTION_BYTES = 64 << 20
+"""Largest URDF or MJCF file ``kinsim import`` reads [bytes]."""
+MAX_WORKSPACE_SAMPLES = 1_000_000_000
+"""Most joint-space samples of a workspace map (streamed in chunks: memory stays bounded)."""
+MIN_VOXEL = 1e-4
+"""Smallest voxel edge of a workspace map [m]."""
+MAX_VOXELS = 2**24
+"""Most voxels (grid cells) of a workspace map, ~16.8 million (about 240 MB of maps)."""
+MAX_ORIENTATIONS = 4096
+"""Most tool orientations of a dexterous workspace map."""
+MAX_IK_SOLVES = 20_000_000
+"""Most IK solves (voxels times orientations) of an orientation-aware workspace map."""
 
 
 def name_problem(name: str) -> str:

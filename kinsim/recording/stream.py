@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 import time as _time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,8 +24,9 @@ import rerun as rr
 from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID, baseline_indices
+from kinsim.recording.files import RecordingFile
+from kinsim.recording.workspace import log_overlay
 from kinsim.recording.write import (
-    RecordingFile,
     default_blueprint,
     log_errors,
     log_footer,
@@ -38,6 +40,7 @@ from kinsim.scenario.events import Event
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import RecordSettings
 from kinsim.scenario.stream import RunChunk, RunHeader
+from kinsim.workspace.view import WorkspaceView
 
 MAX_PATH_POINTS = 20_000
 """Most points of each whole-path line strip, an overview (the recorded points hold every
@@ -115,12 +118,14 @@ def _empty(header: RunHeader) -> RunData:
 
 
 class RecordingSink:
-    """Writes a streamed run to ``path`` atomically (see :class:`~.write.RecordingFile`).
+    """Writes a streamed run to ``path`` atomically (see :class:`~.files.RecordingFile`).
 
     Args:
         path: Destination, e.g. ``logs/<scenario>.rrd``.
         settings: What to keep; the scenario's ``[record]`` table when None.
         spawn: Stream the same recording to a newly spawned Rerun viewer too.
+        overlay: Makes a workspace cross-section through the run's path (its points
+            ``(k, 3)`` as the overview keeps them) to show with the run.
 
     Attributes:
         seconds: Wall time spent recording [s].
@@ -128,9 +133,14 @@ class RecordingSink:
     """
 
     def __init__(
-        self, path: Path, settings: RecordSettings | None = None, spawn: bool = False
+        self,
+        path: Path,
+        settings: RecordSettings | None = None,
+        spawn: bool = False,
+        overlay: Callable[[FloatArray], WorkspaceView] | None = None,
     ) -> None:
         self.path, self.settings, self.spawn = Path(path), settings, spawn
+        self.overlay = overlay
         self.seconds = 0.0
         self.written: Path | None = None
         self._file: RecordingFile | None = None
@@ -250,12 +260,18 @@ class RecordingSink:
         markers = {k: np.asarray(v) for k, v in self._markers.items()}
         paths = {k: np.concatenate(v) for k, v in self._paths.items()}
         summary = result.record()
+        view = None
+        if self.overlay is not None:
+            through = paths["target"] if "target" in paths else paths["tool_cmd"]
+            view = self.overlay(through.astype(np.float64))
 
         def log(rec: Any) -> None:
             for name, (t, v) in errors.items():
                 log_errors(rec, name, t, v)
             log_overview(rec, result.events, markers, paths)
             log_footer(rec, summary, result.events)
+            if view is not None:
+                log_overlay(rec, view)
 
         self._log(log)
         assert self._file is not None

@@ -23,7 +23,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from kinsim.recording.write import RecordingFile
+from kinsim.recording.files import RecordingFile
 
 TIMELINE = "variant"
 FIGURES = ("max_tracking", "rms_tracking", "max_task", "max_consistency", "max_tracking_rot")

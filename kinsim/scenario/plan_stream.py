@@ -27,6 +27,7 @@ from kinsim.ik.closed import closed_form
 from kinsim.ik.robot import Robot
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.track import JUMP, KEY_STRIDE
+from kinsim.ik.user import UserIK
 from kinsim.model.mechanism import Mechanism, PathSolutions
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
@@ -170,6 +171,8 @@ def path_solver(scenario: Scenario, n_samples: int, dt: float) -> PathSolver:
     """The piecewise solver of a scenario's mechanism (its targets, from its reference)."""
     mech = scenario.mechanism
     ref = reference(scenario)
+    if isinstance(mech, UserIK):
+        return _Whole(scenario, mech, ref, n_samples, dt)
     if isinstance(mech, Robot):
         if closed_form(mech) is not None:
             return ClosedFormTrack(mech, ref)
@@ -187,6 +190,26 @@ class _Direct:
 
     def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
         return self.mech.solve_path(goal, self.ref)
+
+
+class _Whole:
+    """A user's IK function: the whole path at the first call (its notes sum up every
+    call, and each call follows the previous answer), then handed out piece by piece.
+    Its memory grows with the path (a user's function runs ~100 us a call anyway)."""
+
+    def __init__(
+        self, scenario: Scenario, mech: Mechanism, ref: FloatArray, n_samples: int, dt: float
+    ) -> None:
+        self.scenario, self.mech, self.ref, self.n, self.dt = scenario, mech, ref, n_samples, dt
+        self._sol: PathSolutions | None = None
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        if self._sol is None:
+            time = np.arange(self.n, dtype=np.float64) * self.dt
+            self._sol = self.mech.solve_path(targets(self.scenario, time), self.ref)
+        sol, part = self._sol, slice(start, start + len(goal))
+        notes = sol.notes if start == 0 else ()
+        return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
 
 
 class PlanStream:
@@ -227,6 +250,8 @@ class PlanStream:
         goal = targets(sc, time)
         sol = self._solver(goal, start)
         q, valid, labels = sol.q, sol.valid, sol.labels
+        if not start:
+            self.notes += sol.notes
         if sc.ik_policy == "branch":
             if not sol.ordered or sc.ik_branch not in labels:
                 raise ScenarioError(

@@ -35,6 +35,7 @@ from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
+from kinsim.scenario.unreached import Unreached
 from kinsim.scenario.verdict import Measured, Tally, Verdict
 
 CHUNK_STEPS = 1024
@@ -173,6 +174,7 @@ def stream_run(
         notes=tuple(run.plans.notes),
         start_branch=run.start_branch,
         events=tuple(run.plans.events),
+        workspace=run.unreached.notes(scenario.mechanism),
         wall_time=_time.perf_counter() - start,
     )
     for s in sinks:
@@ -187,6 +189,7 @@ class _Pipeline:
         self.scenario, self.sim, self.n_t, self.chunk = scenario, sim, n_t, chunk
         self.plans = PlanStream(scenario, n_t, sim.collisions)
         self.tally = Tally()
+        self.unreached = Unreached()
         self.start_branch = ""
 
     def _plan(self, k0: int) -> Plan | None:
@@ -270,6 +273,9 @@ class _Pipeline:
         done = job.result()
         measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
+        target_path = None if cur.targets is None else world_points(mech, cur.targets)
+        if target_path is not None:
+            self.unreached.add(cur.time, target_path, cur.unreachable)
         errors = {
             "consistency": measured.consistency,
             "tracking": measured.tracking,
@@ -283,7 +289,7 @@ class _Pipeline:
             q_cmd=cur.commands,
             q_sim=trace.actuated,
             body_poses=trace.body_poses,
-            target_path=None if cur.targets is None else world_points(mech, cur.targets),
+            target_path=target_path,
             tool_cmd=world_points(mech, done.out_cmd),
             tool_sim=world_points(mech, done.out_sim),
             errors=errors,

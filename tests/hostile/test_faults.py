@@ -16,8 +16,9 @@ import pytest
 from kinsim.cli import main
 from kinsim.errors import SimulationError
 from kinsim.physics.rollout import Stepper
+from kinsim.recording.entities import TEMP_SUFFIX
+from kinsim.recording.files import sweep_stale
 from kinsim.recording.read import read_recording
-from kinsim.recording.write import TEMP_SUFFIX, sweep_stale
 
 pytestmark = pytest.mark.slow  # MuJoCo physics and subprocesses: seconds, and still run in CI
 

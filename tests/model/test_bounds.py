@@ -21,6 +21,10 @@ STATED = {
         math.isclose(math.degrees(bounds.MAX_JOINT_ANGLE), 720.0),
     ),
     "MAX_JOINTS": ("at most 64", bounds.MAX_JOINTS == 64),
+    "MAX_JOINT_RATES": (
+        "up to 1000 rad/s, 1e6 rad/s², 1e9 rad/s³",
+        bounds.MAX_JOINT_RATES == (1e3, 1e6, 1e9),
+    ),
     "MIN_LINK": ("at least 1 mm", bounds.MIN_LINK == 1e-3),
     "MAX_NAME": ("1–64 of", bounds.MAX_NAME == 64),
     "MAX_DURATION": (
@@ -42,6 +46,21 @@ STATED = {
     "MAX_JOBS": ("1 to 256 processes", bounds.MAX_JOBS == 256),
     "MAX_VARIANTS": ("at most 100,000 variants", bounds.MAX_VARIANTS == 100_000),
     "MAX_PARAMETERS": ("at most 16 parameters", bounds.MAX_PARAMETERS == 16),
+    "MIN_CERTIFICATE_SAMPLES": (
+        "10,000 to 10,000,000",
+        bounds.MIN_CERTIFICATE_SAMPLES == 10_000 and bounds.MAX_CHECK_SAMPLES == 10_000_000,
+    ),
+    "MAX_DESCRIPTION_BYTES": ("at most 64 MiB", bounds.MAX_DESCRIPTION_BYTES == 64 << 20),
+    "MAX_GRADE_SAMPLES": ("1 to 1,000,000", bounds.MAX_GRADE_SAMPLES == 1_000_000),
+    "USER_CALL_TIMEOUT": ("0.001 to 3600 s", bounds.USER_CALL_TIMEOUT == (0.001, 3600.0)),
+    "MAX_WORKSPACE_SAMPLES": (
+        "1 to 1,000,000,000",
+        bounds.MAX_WORKSPACE_SAMPLES == 1_000_000_000,
+    ),
+    "MIN_VOXEL": ("0.0001 to 100 m", bounds.MIN_VOXEL == 1e-4),
+    "MAX_VOXELS": ("at most 16,777,216 voxels", bounds.MAX_VOXELS == 16_777_216),
+    "MAX_ORIENTATIONS": ("1 to 4096", bounds.MAX_ORIENTATIONS == 4096),
+    "MAX_IK_SOLVES": ("at most 20,000,000 IK solves", bounds.MAX_IK_SOLVES == 20_000_000),
 }
 
 
