@@ -108,6 +108,15 @@ def test_stream_equals_the_whole_path_functions(name: str) -> None:
     assert r.events == p.events
     assert r.notes == p.notes
     assert r.start_branch == (p.branch[0] if p.branch else "")
+    if p.targets is not None and p.unreachable.any():
+        # The crossing report from the samples the stream kept = from the whole path.
+        from kinsim.physics.rig import world_points
+        from kinsim.workspace.build import default_map
+        from kinsim.workspace.crossing import crossing_notes
+
+        points = world_points(sc.mechanism, p.targets)
+        assert r.workspace == crossing_notes(default_map(sc.mechanism), time, points, p.unreachable)
+        assert r.workspace
 
 
 @pytest.mark.parametrize("name", ["puma_circle", "panda_line", "puma_obstacle", "doggy_sway"])
