@@ -14,9 +14,12 @@ A run's figures, series and verdict are the same, bit for bit, whatever the piec
 from __future__ import annotations
 
 import math
+import sys
+import threading
 import time as _time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
+from contextlib import AbstractContextManager, nullcontext
 from dataclasses import dataclass, field, replace
 from typing import Protocol
 
@@ -191,12 +194,27 @@ class _Pipeline:
         self.tally = Tally()
         self.unreached = Unreached()
         self.start_branch = ""
+        self._numba = threading.Lock()
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
             return None
         k1 = min(k0 + self.chunk, self.n_t)
-        return self.plans(np.arange(k0, k1, dtype=np.float64) * self.scenario.sim.timestep)
+        with self._compiled():
+            return self.plans(np.arange(k0, k1, dtype=np.float64) * self.scenario.sim.timestep)
+
+    def _compiled(self) -> AbstractContextManager[object]:
+        """Held around work that may run numba's threaded kernels (IK here, compiled FK in
+        the measures): two threads may launch them at once only under a thread-safe
+        threading layer (OpenMP, TBB); numba's own fallback (workqueue) aborts on it."""
+        numba = sys.modules.get("numba")
+        if numba is None:
+            return nullcontext()
+        try:
+            layer = numba.threading_layer()
+        except ValueError:  # no threaded kernel has run yet
+            return self._numba
+        return nullcontext() if layer in ("omp", "tbb") else self._numba
 
     def __iter__(self) -> Iterator[RunChunk]:
         """The pieces in order. MuJoCo steps piece ``c`` on a second thread (it releases
@@ -264,7 +282,10 @@ class _Pipeline:
         trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
         if final:
             sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])
-        measured, out_cmd, out_sim = measure(sim, self.scenario, replace(cur, events=events), trace)
+        with self._compiled():
+            measured, out_cmd, out_sim = measure(
+                sim, self.scenario, replace(cur, events=events), trace
+            )
         return Simulated(trace, measured, out_cmd, out_sim, events)
 
     def _finish(self, cur: Plan, job: Future[Simulated], k0: int) -> RunChunk:
