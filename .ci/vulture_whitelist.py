@@ -12,6 +12,7 @@ from kinsim.cli.grade import cmd_grade
 from kinsim.cli.kinematics import cmd_fk, cmd_ik, cmd_list
 from kinsim.cli.models import cmd_build, cmd_check
 from kinsim.cli.runs import cmd_run, cmd_view
+from kinsim.cli.sweeps import cmd_sweep
 from kinsim.cli.workspace import cmd_workspace
 from kinsim.physics.rig import SimTrace
 
@@ -19,7 +20,7 @@ from kinsim.physics.rig import SimTrace
 __dir__, __getattr__
 _.error  # argparse calls ArgumentParser.error, which kinsim.cli.parser.Parser overrides
 cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view, cmd_import, cmd_export
-cmd_grade, cmd_workspace
+cmd_grade, cmd_workspace, cmd_sweep
 
 # dm_control.mjcf element attributes and MuJoCo model options, set to be written or used
 _ = object()
@@ -30,6 +31,9 @@ _.material, _.fusestatic, _.boundmass, _.boundinertia
 
 # the feed-forward force a run applied: a record field for users of a trace
 SimTrace.qfrc_feedforward
+
+# tqdm asks a stream whether it is a terminal (the progress tests' fake one)
+_.isatty
 
 # pytest reads the module-level marks of the physics tests
 pytestmark  # type: ignore[name-defined]

@@ -41,6 +41,10 @@ class ScenarioError(FileFieldError):
     """A scenario file (TOML) is malformed or inconsistent."""
 
 
+class SweepError(FileFieldError):
+    """A sweep file (TOML) is malformed, or one of its variants is not a valid scenario."""
+
+
 class ParameterError(KinsimError, ValueError):
     """An argument or field of a kinsim object is out of range or of the wrong kind.
 
@@ -136,3 +140,8 @@ class BuildCheckError(KinsimError):
 
 class RecordingError(KinsimError):
     """A recording cannot be written, read or shown (missing file, not an .rrd, no viewer)."""
+
+
+class RemoteError(KinsimError):
+    """A run in a worker process (a parallel ``kinsim run``, a sweep) stopped on one of
+    the errors above; the message is that error's (which may not cross processes)."""

@@ -37,6 +37,8 @@ BANDWIDTH = (0.1, 1e4)
 """Servo natural frequency [rad/s] (stability is checked against the timestep too)."""
 DAMPRATIO = (0.05, 10.0)
 """Servo damping ratio [-]."""
+RECORD_RATE = (0.01, 1e5)
+"""Recording rate of poses, points and joints [Hz] (``record.rate``)."""
 MAX_POSITION_TOLERANCE = 1.0
 """Largest consistency, tracking or task tolerance [m]."""
 MAX_FREQUENCY = 100.0
@@ -53,6 +55,12 @@ MAX_CHECK_SAMPLES = 10_000_000
 """Most random samples of ``kinsim check`` (run in blocks, so memory stays bounded)."""
 MAX_SEED = 2**32 - 1
 """Largest random seed."""
+MAX_VARIANTS = 100_000
+"""Most variants of a sweep (grid combinations or random samples)."""
+MAX_PARAMETERS = 16
+"""Most parameters a sweep varies."""
+MAX_JOBS = 256
+"""Most worker processes of ``kinsim run -j`` and ``kinsim sweep -j``."""
 MIN_CERTIFICATE_SAMPLES = 10_000
 """Fewest random configurations an import or export certificate compares (at most
 ``MAX_CHECK_SAMPLES``)."""

@@ -48,6 +48,8 @@ class RunData:
         manipulability: ``(T,)`` manipulability measure.
         events: Branch switches and unreachable samples.
         summary: The reported figures (max errors, verdict, ...).
+        samples: The number of samples of the run when the arrays hold only some of them
+            (a baseline's); None when they hold every sample.
     """
 
     scenario: str
@@ -67,6 +69,7 @@ class RunData:
     manipulability: FloatArray
     events: tuple[Event, ...] = ()
     summary: Mapping[str, float | int | str] = field(default_factory=dict)
+    samples: int | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -109,6 +112,18 @@ class RunData:
                 raise ParameterError(
                     "RunData.events", f"expected kind in {EVENT_KINDS}, got {e.kind!r}"
                 )
+
+    def __getstate__(self) -> dict[str, Any]:
+        # Read-only mappings do not pickle: a run crosses processes (parallel runs) as dicts.
+        state = dict(self.__dict__)
+        state["errors"], state["summary"] = dict(self.errors), dict(self.summary)
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        for key, value in state.items():
+            object.__setattr__(self, key, value)
+        object.__setattr__(self, "errors", MappingProxyType(dict(state["errors"])))
+        object.__setattr__(self, "summary", MappingProxyType(dict(state["summary"])))
 
 
 def _check(argument: str, expected: str, arr: FloatArray, shape: tuple[int, ...]) -> None:
