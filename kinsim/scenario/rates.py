@@ -139,3 +139,118 @@ def breaches(
             )
         )
     return out
+
+
+WINDOW = 3
+"""Samples of commands beyond each end of a piece that its rates need: the jerk is a
+third nested central difference, exact there as if the path were differentiated whole."""
+
+
+def commanded_window(
+    window: FloatArray, first: int, n: int, timestep: float
+) -> tuple[FloatArray, ...]:
+    """``(qd, qdd, qddd)`` of ``n`` samples starting at ``window[first]``, differentiated
+    over the whole ``window`` (commands with up to :data:`WINDOW` more on each side)."""
+    qd, qdd, qddd = commanded_joint_rates(window, timestep)
+    return qd[first : first + n], qdd[first : first + n], qddd[first : first + n]
+
+
+class SimulatedRates:
+    """Simulated joint and tool rates piece by piece, the same whatever the cuts.
+
+    Causal differences of MuJoCo's ``qvel``: the acceleration at sample ``k`` is
+    ``(qvel_k - qvel_(k-1)) / dt`` (what the integrator applied over the step into ``k``),
+    the jerk its difference; the tool's jerk the difference of its acceleration. Before
+    there is a previous sample, both are 0. The last samples of a piece are carried.
+    """
+
+    def __init__(self, chain: SerialChain, timestep: float) -> None:
+        self.chain, self.timestep = chain, timestep
+        self._qvel: FloatArray | None = None
+        self._qdd: FloatArray | None = None
+        self._acc: FloatArray | None = None
+
+    def add(
+        self, q: FloatArray, qvel: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+        """``(qd, qdd, qddd, tool speed, tool acceleration, tool jerk)`` of one piece."""
+        dt = self.timestep
+        prev = qvel[:1] if self._qvel is None else self._qvel
+        qdd = (qvel - np.concatenate([prev, qvel[:-1]])) / dt
+        prev_qdd = qdd[:1] if self._qdd is None else self._qdd
+        qddd = (qdd - np.concatenate([prev_qdd, qdd[:-1]])) / dt
+        if self._qdd is None:
+            qddd[:2] = 0.0
+        v = np.einsum("tij,tj->ti", self.chain.jacobian(q)[:, :3], qvel)
+        a = self.chain.accelerations(q, qvel, qdd)[:, -1, :3]
+        prev_a = a[:1] if self._acc is None else self._acc
+        j = (a - np.concatenate([prev_a, a[:-1]])) / dt
+        if self._acc is None:
+            j[:2] = 0.0
+        self._qvel, self._qdd, self._acc = qvel[-1:], qdd[-1:], a[-1:]
+        speed, acc, jerk = (np.linalg.norm(x, axis=1) for x in (v, a, j))
+        return qvel, qdd, qddd, speed, acc, jerk
+
+
+FIGURES = (
+    "max_tool_speed_cmd",
+    "max_tool_acc_cmd",
+    "max_tool_jerk_cmd",
+    "max_tool_speed_sim",
+    "max_tool_acc_sim",
+    "max_tool_jerk_sim",
+)
+"""The summary's rate figures [m/s, m/s^2, m/s^3]: the tool point's largest commanded and
+simulated speed, acceleration and jerk (``inf`` where the command jumps)."""
+
+
+class RateTally:
+    """Rates gathered piece by piece: the tool's maxima, and against the scenario's limits
+    the largest fraction of each limit used and the first breach of each kind."""
+
+    def __init__(
+        self, limits: FloatArray | None, names: tuple[str, ...], prismatic: np.ndarray
+    ) -> None:
+        self.limits, self.names, self.prismatic = limits, names, prismatic
+        self._max = dict.fromkeys(FIGURES, 0.0)
+        self._fraction = [0.0, 0.0, 0.0]
+        self._breach: dict[str, Breach] = {}
+
+    def add(
+        self,
+        time: FloatArray,
+        joints_cmd: tuple[FloatArray, ...],
+        tool_cmd: tuple[FloatArray, ...],
+        tool_sim: tuple[FloatArray, ...],
+    ) -> None:
+        """The next piece: commanded joint rates, the tool's commanded and simulated
+        speed, acceleration and jerk."""
+        if not len(time):
+            return
+        for key, series in zip(FIGURES, (*tool_cmd, *tool_sim), strict=True):
+            # np.maximum, not max(): a NaN is kept whichever piece it is in.
+            self._max[key] = float(np.maximum(self._max[key], np.max(series)))
+        if self.limits is None:
+            return
+        for k, rate in enumerate(joints_cmd):
+            lim = self.limits[:, k]
+            judged = np.isfinite(lim)
+            if judged.any():
+                used = np.abs(rate[:, judged]) / lim[judged]
+                self._fraction[k] = float(np.maximum(self._fraction[k], np.max(used)))
+        for b in breaches(joints_cmd, self.limits, time, self.names, self.prismatic):
+            self._breach.setdefault(b.kind, b)  # pieces come in order: the first stays
+
+    def figures(self) -> dict[str, float]:
+        """The summary's figures: :data:`FIGURES`, and ``max_<kind>_fraction`` of each
+        judged kind (the commanded rate over its limit, at its largest)."""
+        out = dict(self._max)
+        if self.limits is not None:
+            for k, kind in enumerate(KINDS):
+                if np.isfinite(self.limits[:, k]).any():
+                    out[f"max_{kind}_fraction"] = self._fraction[k]
+        return out
+
+    def reasons(self) -> list[str]:
+        """One line per kind whose limit a command broke (the first time and joint)."""
+        return [self._breach[k].reason() for k in KINDS if k in self._breach]

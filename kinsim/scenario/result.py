@@ -168,6 +168,10 @@ class ScenarioResult:
     """Where the path crosses the workspace boundary, against the mechanism's workspace
     map (:func:`kinsim.workspace.crossing.crossing_notes`); empty when every sample is
     reached."""
+    motion: Mapping[str, float] = field(default_factory=dict)
+    """The tool's largest commanded and simulated speed, acceleration and jerk [m/s,
+    m/s^2, m/s^3], and with ``[limits]`` the largest fraction of each limit the commands
+    use (:data:`kinsim.scenario.rates.FIGURES`); empty for closed chains."""
     events: tuple[Event, ...] = field(default=(), repr=False)
     data: RunData | None = field(default=None, repr=False, compare=False)
     """The finished arrays of the run (for recordings and baselines), None if not kept."""
@@ -224,6 +228,7 @@ class ScenarioResult:
             "branch_switches": self.branch_switches,
             "notes": " | ".join(self.notes),
             "workspace": " | ".join(self.workspace),
+            **dict(self.motion),
         }
 
     def as_dict(self) -> dict[str, Any]:
@@ -252,4 +257,18 @@ class ScenarioResult:
             "workspace": list(self.workspace),
             "start_branch": self.start_branch,
             "events": [{"time": e.time, "kind": e.kind, "text": e.text} for e in self.events],
+            "motion": {
+                _unit_key(k): (v if math.isfinite(v) else None) for k, v in self.motion.items()
+            },
         }
+
+
+_UNIT_SUFFIX = {"speed": "_m_s", "acc": "_m_s2", "jerk": "_m_s3"}
+
+
+def _unit_key(key: str) -> str:
+    """``max_tool_speed_cmd`` -> ``max_tool_speed_cmd_m_s``; fractions have no unit."""
+    for word, suffix in _UNIT_SUFFIX.items():
+        if key.startswith(f"max_tool_{word}_"):
+            return key + suffix
+    return key

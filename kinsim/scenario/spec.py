@@ -123,6 +123,9 @@ class Scenario:
     tolerances: Tolerances = field(default_factory=Tolerances)
     obstacles: tuple[Obstacle, ...] = ()
     record: RecordSettings = field(default_factory=RecordSettings)
+    rate_limits: tuple[tuple[float, ...], ...] | None = None
+    """``(dof, 3)`` joint speed, acceleration and jerk limits the commands must keep to
+    [SI]; ``inf`` where a kind is not judged; None: none judged (``[limits]``)."""
     plant: Mechanism | None = field(default=None, repr=False, compare=False)
     """The mechanism MuJoCo simulates when it is not the one IK plans for (a robot with
     a perturbed DH table, in a tolerance study); None: the same."""

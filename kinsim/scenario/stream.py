@@ -26,6 +26,7 @@ from typing import Protocol
 import numpy as np
 
 from kinsim.errors import SimulationError
+from kinsim.model.chain import SerialChain
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import Geom, geoms_from_model
@@ -36,6 +37,13 @@ from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
+from kinsim.scenario.rates import (
+    WINDOW,
+    RateTally,
+    SimulatedRates,
+    commanded_window,
+    tool_rates,
+)
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
@@ -43,8 +51,9 @@ from kinsim.scenario.verdict import Measured, Tally, Verdict
 
 CHUNK_STEPS = 1024
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
-HALO = 2
-"""Samples of commands beyond each end of a piece that its feed-forward needs."""
+HALO = WINDOW
+"""Samples of commands beyond each end of a piece that its feed-forward (two) and its
+rates (three: the jerk) need."""
 
 Progress = Callable[[int, int], None]
 """Called after each piece with the samples done and the samples of the run."""
@@ -96,6 +105,9 @@ class RunChunk:
     config: FloatArray
     mechanism: Mechanism = field(repr=False)
     events: tuple[Event, ...] = ()
+    rates: dict[str, FloatArray] = field(default_factory=dict)
+    """``(n,)`` the tool's speed, acceleration and jerk, commanded and simulated, by
+    :data:`kinsim.scenario.rates.FIGURES` name without ``max_`` (serial robots only)."""
 
     def singularity(self, index: np.ndarray | slice = slice(None)) -> FloatArray:
         """The singularity measure at some samples of the piece (local indices)."""
@@ -168,6 +180,12 @@ def stream_run(
             s.abort()
         raise
     verdict = run.tally.verdict(scenario.tolerances, scenario.expect, tuple(run.plans.events))
+    motion: dict[str, float] = {}
+    if run.rates is not None:
+        motion = run.rates.figures()
+        broken = run.rates.reasons()
+        if broken:
+            verdict = replace(verdict, verdict="fail", reasons=(*verdict.reasons, *broken))
     result = ScenarioResult.of(
         scenario.name,
         sim.mechanism.name,
@@ -178,6 +196,7 @@ def stream_run(
         start_branch=run.start_branch,
         events=tuple(run.plans.events),
         workspace=run.unreached.notes(scenario.mechanism),
+        motion=motion,
         wall_time=_time.perf_counter() - start,
     )
     for s in sinks:
@@ -195,6 +214,15 @@ class _Pipeline:
         self.unreached = Unreached()
         self.start_branch = ""
         self._numba = threading.Lock()
+        # Rates of serial robots: commanded through the planning model, simulated through
+        # the plant (they differ in a sweep's perturbed table).
+        self.rates: RateTally | None = None
+        self._sim_rates: SimulatedRates | None = None
+        planned, plant = scenario.mechanism, sim.mechanism
+        if isinstance(planned, SerialChain) and isinstance(plant, SerialChain):
+            limits = None if scenario.rate_limits is None else np.array(scenario.rate_limits)
+            self.rates = RateTally(limits, planned.joint_names, planned.prismatic)
+            self._sim_rates = SimulatedRates(plant, scenario.sim.timestep)
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
@@ -227,7 +255,7 @@ class _Pipeline:
         nxt = self._plan(len(cur.time))
         tail = np.zeros((0, cur.commands.shape[1]))
         stepper: Stepper | None = None
-        done: tuple[Plan, Future[Simulated], int] | None = None
+        done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
         k0 = 0
         with ThreadPoolExecutor(max_workers=1) as physics:
             while cur is not None:
@@ -238,6 +266,7 @@ class _Pipeline:
                         "commands are not finite", float(cur.time[np.argmax(bad)])
                     )
                 qd, ff = self._drive(cur, nxt, tail, k0, k1)
+                rates = self._commanded_rates(cur, nxt, tail)
                 if stepper is None:
                     stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
                 final = nxt is None
@@ -246,7 +275,7 @@ class _Pipeline:
                 job = physics.submit(self._simulate, stepper, cur, ff, final, events)
                 if done is not None:
                     yield self._finish(*done)
-                done = (cur, job, k0)
+                done = (cur, job, k0, rates)
                 tail = np.concatenate([tail, cur.commands])[-HALO:]
                 after = None if nxt is None else self._plan(k1 + len(nxt.time))
                 cur, nxt, k0 = nxt, after, k1
@@ -272,6 +301,21 @@ class _Pipeline:
         n = len(cur.time)
         return qd_x[a : a + n], ff_x[0, a : a + n]
 
+    def _commanded_rates(self, cur: Plan, nxt: Plan | None, tail: FloatArray) -> _CmdRates:
+        """Commanded joint rates and the tool's speed, acceleration and jerk of a piece,
+        differentiated over :data:`WINDOW` samples either side (as if the path were
+        differentiated whole); None for a closed chain."""
+        chain = self.scenario.mechanism
+        if self.rates is None or not isinstance(chain, SerialChain):
+            return None
+        ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:WINDOW]
+        window = np.concatenate([tail, cur.commands, ahead])
+        n, first, dt = len(cur.time), len(tail), self.scenario.sim.timestep
+        qd, qdd, qddd = commanded_window(window, 0, len(window), dt)
+        speed, acc, jerk = tool_rates(chain, window, qd, qdd, dt)
+        piece = slice(first, first + n)
+        return (qd[piece], qdd[piece], qddd[piece]), (speed[piece], acc[piece], jerk[piece])
+
     def _simulate(
         self, stepper: Stepper, cur: Plan, ff: FloatArray, final: bool, events: tuple[Event, ...]
     ) -> Simulated:
@@ -288,12 +332,26 @@ class _Pipeline:
             )
         return Simulated(trace, measured, out_cmd, out_sim, events)
 
-    def _finish(self, cur: Plan, job: Future[Simulated], k0: int) -> RunChunk:
+    def _finish(
+        self,
+        cur: Plan,
+        job: Future[Simulated],
+        k0: int,
+        rates: _CmdRates,
+    ) -> RunChunk:
         """Judge a simulated piece and hand it out."""
         mech = self.sim.mechanism
         done = job.result()
         measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
+        series: dict[str, FloatArray] = {}
+        if rates is not None and self.rates is not None and self._sim_rates is not None:
+            joints, tool = rates
+            sim_tool = self._sim_rates.add(trace.actuated, trace.qvel)[3:]
+            self.rates.add(cur.time, joints, tool, sim_tool)
+            names = ("tool_speed", "tool_acc", "tool_jerk")
+            series = {f"{k}_cmd": v for k, v in zip(names, tool, strict=True)}
+            series |= {f"{k}_sim": v for k, v in zip(names, sim_tool, strict=True)}
         target_path = None if cur.targets is None else world_points(mech, cur.targets)
         if target_path is not None:
             self.unreached.add(cur.time, target_path, cur.unreachable)
@@ -317,7 +375,12 @@ class _Pipeline:
             config=self.sim.rig.config(trace),
             mechanism=mech,
             events=done.events,
+            rates=series,
         )
+
+
+_CmdRates = tuple[tuple[FloatArray, ...], tuple[FloatArray, ...]] | None
+"""A piece's commanded joint rates and tool rates (None for a closed chain)."""
 
 
 @dataclass(frozen=True)

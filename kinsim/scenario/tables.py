@@ -42,6 +42,7 @@ from kinsim.physics.settings import (
     default_settings,
 )
 from kinsim.scenario.context import Context
+from kinsim.scenario.limits_table import parse_limits
 from kinsim.scenario.path_table import parse_path
 from kinsim.scenario.spec import (
     EXPECTATIONS,
@@ -55,7 +56,17 @@ from kinsim.scenario.spec import (
 )
 
 _TOP_REQ = ("robot", "angle_unit", "length_unit", "path")
-_TOP_OPT = ("name", "description", "expect", "ik", "sim", "tolerances", "obstacles", "record")
+_TOP_OPT = (
+    "name",
+    "description",
+    "expect",
+    "ik",
+    "sim",
+    "tolerances",
+    "obstacles",
+    "record",
+    "limits",
+)
 _SIM_RANGES = {"timestep": TIMESTEP, "bandwidth": BANDWIDTH, "dampratio": DAMPRATIO}
 
 
@@ -83,6 +94,7 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
     if policy == "collision_free" and not obstacles:
         raise f.fail("ik.policy", "collision_free needs at least one [[obstacles]] entry")
     record = parse_record(ctx, f.table(data.get("record", {}), "record"))
+    rate_limits = parse_limits(ctx, f.table(data.get("limits", {}), "limits"))
     return Scenario(
         name=name,
         path=path,
@@ -100,6 +112,7 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
         tolerances=tolerances,
         obstacles=obstacles,
         record=record,
+        rate_limits=rate_limits,
     )
 
 

@@ -51,8 +51,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "missing_length_unit": ("length_unit", "missing; this key is required"),
     "unknown_top_key": (
         "speed",
-        "unknown key; expected one of angle_unit, description, expect, ik, length_unit, name, "
-        "obstacles, path, record, robot, sim, tolerances",
+        "unknown key; expected one of angle_unit, description, expect, ik, length_unit, limits, "
+        "name, obstacles, path, record, robot, sim, tolerances",
     ),
     "unknown_robot": (
         "robot",
