@@ -49,6 +49,8 @@ MAX_WAYPOINTS = 10_000
 """Most waypoints of a path."""
 MAX_OBSTACLES = 256
 """Most obstacles of a scenario."""
+MAX_REDUNDANCY_VALUES = 361
+"""Most values of a 7-joint arm's redundant joint a path is solved at (``ik.redundancy``)."""
 MIN_JUDGED_SAMPLES = 10
 """Fewest samples a run's tracking verdict must look at (after the settle time)."""
 MAX_CHECK_SAMPLES = 10_000_000

@@ -124,6 +124,12 @@ def _servos(
     return Servos(tuple(joints), np.array(inertias))
 
 
+def _key(values: FloatArray) -> list[float]:
+    """Keyframe values rounded to 1e-12: the home pose comes from a solver whose last bit
+    differs between numpy builds, and a committed model must not depend on it."""
+    return [round(float(v), 12) for v in values]
+
+
 def fivebar_home_qpos(fb: FiveBar) -> FloatArray:
     """qpos ``(t1, t2 - t1, t3, t4 - t3)`` [rad] of the home pose."""
     return np.asarray(fivebar_joint_angles(fb.home_angles())[:4], dtype=float)
@@ -161,7 +167,7 @@ def fivebar_model(fb: FiveBar, settings: SimSettings = LINKAGE_SETTINGS) -> Buil
     root.equality.add("connect", name="loop_A", site1="A", site2="A_right")
     home = fivebar_home_qpos(fb)
     servos = _servos(root, ["t1", "t3"], settings, home, [("A", "A_right")])
-    root.keyframe.add("key", name="home", qpos=[float(v) for v in home], ctrl=[home[0], home[2]])
+    root.keyframe.add("key", name="home", qpos=_key(home), ctrl=_key(home[[0, 2]]))
     return Built(root, servos)
 
 
@@ -210,7 +216,5 @@ def quadruped_model(qd: Quadruped, settings: SimSettings = LINKAGE_SETTINGS) -> 
     home = quadruped_home_qpos(qd)
     loops = [(f"{tag}_foot", f"{tag}_ground") for tag in ("rear", "front")]
     servos = _servos(root, joints, settings, home, loops)
-    root.keyframe.add(
-        "key", name="home", qpos=[float(v) for v in home], ctrl=[float(v) for v in home[3:]]
-    )
+    root.keyframe.add("key", name="home", qpos=_key(home), ctrl=_key(home[3:]))
     return Built(root, servos)

@@ -18,6 +18,7 @@ from kinsim.model.catalog import builtin_linkage_names
 from kinsim.model.mechanism import Task
 from kinsim.model.transforms import pose_from_xyz_rpy
 from kinsim.scenario.context import Context, as_tuple
+from kinsim.scenario.redundancy_table import parse_self_motion
 from kinsim.scenario.spec import PATH_KINDS, PathSpec
 from kinsim.scenario.trajectory import TimeScaling
 
@@ -28,11 +29,15 @@ _PATH_KEYS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
     "poses": (("waypoints",), ()),
     "branch_tour": (("pose",), ()),
     "lissajous": (("center", "amplitude", "frequency"), ("phase",)),
+    "self_motion": (("pose", "range"), ()),
 }
 _PATH_COMMON = ("time_scaling", "orientation")
 # The path kinds of each task, and how the message names a mechanism of that task.
 _TASK_PATHS = {
-    Task.POSE: (("joint", "line", "circle", "poses", "branch_tour"), "a serial robot"),
+    Task.POSE: (
+        ("joint", "line", "circle", "poses", "branch_tour", "self_motion"),
+        "a serial robot",
+    ),
     Task.POINT: (("lissajous",), "a linkage robot"),
     Task.PLANAR_POSE: (("lissajous",), "a linkage robot"),
 }
@@ -176,4 +181,5 @@ _PATH_PARSERS = {
     "branch_tour": _branch_tour,
     "circle": _circle,
     "lissajous": _lissajous,
+    "self_motion": parse_self_motion,
 }

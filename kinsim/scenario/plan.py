@@ -16,7 +16,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinsim.errors import ScenarioError
-from kinsim.model.mechanism import Task, planar_poses
+from kinsim.ik.redundant_path import sweep
+from kinsim.ik.robot import Robot
+from kinsim.model.mechanism import PathSolutions, Task, planar_poses
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
 from kinsim.scenario.follow import distance, follow
@@ -58,6 +60,8 @@ class Plan:
 def targets(scenario: Scenario, time: FloatArray) -> FloatArray:
     """The path's targets ``(T, 4, 4)`` in the mechanism's task frame."""
     m = scenario.motion
+    if m.kind == "self_motion":
+        return np.repeat(m.pose_array()[:1], len(time), axis=0)
     if m.kind == "circle":
         return circle_path(
             time,
@@ -110,7 +114,7 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
         return _branch_tour(scenario, time, ref)
 
     goal = targets(scenario, time)
-    sol = mech.solve_path(goal, ref)
+    sol = self_motion(scenario, time) if m.kind == "self_motion" else mech.solve_path(goal, ref)
     q, valid, labels = sol.q, sol.valid, sol.labels
     notes: list[str] = list(sol.notes)
     if scenario.ik_policy == "branch":
@@ -140,6 +144,17 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
         tuple(events),
         tuple(notes),
     )
+
+
+def self_motion(scenario: Scenario, time: FloatArray) -> PathSolutions:
+    """A ``self_motion`` path's solutions at ``time``: the redundant joint from
+    ``sweep[0]`` to ``sweep[1]`` with the path's time scaling, every branch a column."""
+    m = scenario.motion
+    a, b = m.sweep
+    values = a + (b - a) * time_scale(time / m.duration, m.time_scaling)
+    robot = scenario.mechanism
+    assert isinstance(robot, Robot)
+    return sweep(robot, m.pose_array()[0], values)
 
 
 def _collisions(q: FloatArray, valid: np.ndarray, collides: Collides) -> np.ndarray:

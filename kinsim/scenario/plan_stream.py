@@ -24,6 +24,7 @@ import numpy as np
 
 from kinsim.errors import ScenarioError
 from kinsim.ik.closed import closed_form
+from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.ik.robot import Robot
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.track import JUMP, KEY_STRIDE
@@ -39,6 +40,7 @@ from kinsim.scenario.plan import (
     _collisions,
     plan,
     reference,
+    self_motion,
     targets,
 )
 from kinsim.scenario.spec import Scenario
@@ -171,6 +173,10 @@ def path_solver(scenario: Scenario, n_samples: int, dt: float) -> PathSolver:
     """The piecewise solver of a scenario's mechanism (its targets, from its reference)."""
     mech = scenario.mechanism
     ref = reference(scenario)
+    if scenario.motion.kind == "self_motion":
+        return _SelfMotion(scenario, dt)
+    if isinstance(mech, RedundantRobot):
+        return _Direct(mech, ref)  # every sample on its own: the grid covers the branches
     if isinstance(mech, UserIK):
         return _Whole(scenario, mech, ref, n_samples, dt)
     if isinstance(mech, Robot):
@@ -180,6 +186,17 @@ def path_solver(scenario: Scenario, n_samples: int, dt: float) -> PathSolver:
             mech, ref, n_samples, lambda keys: targets(scenario, keys.astype(np.float64) * dt)
         )
     return _Direct(mech, ref)
+
+
+class _SelfMotion:
+    """A ``self_motion`` path: the redundant joint's value is a function of time alone."""
+
+    def __init__(self, scenario: Scenario, dt: float) -> None:
+        self.scenario, self.dt = scenario, dt
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        time = np.arange(start, start + len(goal), dtype=np.float64) * self.dt
+        return self_motion(self.scenario, time)
 
 
 class _Direct:

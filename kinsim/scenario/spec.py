@@ -19,7 +19,7 @@ from kinsim.model.transforms import FloatArray
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.scenario.trajectory import TimeScaling
 
-PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous")
+PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous", "self_motion")
 IK_POLICIES = ("continuous", "branch", "collision_free")
 EXPECTATIONS = ("pass", "unreachable")
 MAX_SAMPLES = 20_000_000
@@ -51,6 +51,8 @@ class PathSpec:
     normal: tuple[float, float, float] = (0.0, 0.0, 1.0)
     turns: float = 1.0
     start_angle: float = 0.0
+    sweep: tuple[float, ...] = ()
+    """``self_motion``: the redundant joint's first and last value [rad | m]."""
     amplitude: tuple[float, ...] = ()
     frequency: tuple[float, ...] = ()
     phase: tuple[float, ...] = ()

@@ -44,6 +44,7 @@ from kinsim.physics.settings import (
 from kinsim.scenario.context import Context
 from kinsim.scenario.limits_table import parse_limits
 from kinsim.scenario.path_table import parse_path
+from kinsim.scenario.redundancy_table import parse_redundancy
 from kinsim.scenario.spec import (
     EXPECTATIONS,
     IK_POLICIES,
@@ -80,7 +81,9 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
     ctx = Context(f, mechanism)
     motion = parse_path(ctx, f.table(data["path"], "path"))
     expect = f.string(data.get("expect", "pass"), "expect", EXPECTATIONS)
-    policy, branch, q_start, solver, timeout = parse_ik(ctx, f.table(data.get("ik", {}), "ik"))
+    ik_table = f.table(data.get("ik", {}), "ik")
+    policy, branch, q_start, solver, timeout = parse_ik(ctx, ik_table)
+    mechanism = parse_redundancy(ctx, ik_table)
     if solver:
         try:
             mechanism = user_solver(mechanism, solver, path.parent, "ik.solver", policy, timeout)
@@ -198,7 +201,7 @@ def parse_ik(
     """``[ik]``: the policy, the branch it holds, the start configuration, a user's solver
     and its time limit per call."""
     f, mech = ctx.f, ctx.mechanism
-    f.keys(ik, "ik", (), ("policy", "branch", "q_start", "solver", "timeout"))
+    f.keys(ik, "ik", (), ("policy", "branch", "q_start", "solver", "timeout", "redundancy"))
     policy = f.string(ik.get("policy", "continuous"), "ik.policy", IK_POLICIES)
     branch = ""
     if policy == "branch":

@@ -82,6 +82,8 @@ def scenario(**changes: str) -> str:
 LINE = "start = { xyz = [0.5, 0.15, 0.3], rpy = [180, 0, 0] }\nend = { xyz = [0.55, 0.1, 0.3] }"
 TOUR = "pose = { xyz = [0.5, 0.15, 0.3], rpy = [180, 0, 0] }"
 CIRCLE = "center = [0.5, 0.1, 0.3]\nradius = {r}\nrpy = [180, 0, 0]\nturns = {turns}"
+PANDA_JOINT = "waypoints = [[0, 0, 0, -90, 0, 90, 0], [10, 0, 0, -90, 0, 90, 0]]"
+PANDA_POSE = "pose = { xyz = [0.45, 0.0, 0.566], rpy = [180, 0, -45] }"
 LISSA = "center = [0.161, 0.516]\namplitude = {amp}\nfrequency = {freq}"
 
 FILES: dict[str, str] = {
@@ -239,6 +241,28 @@ FILES: dict[str, str] = {
         path=LISSA.format(amp="[0.01, 0.01]", freq="[0.5, 1.0]"),
         rest="[limits]\nvelocity = 10",
     ),
+    "s_redundancy_puma.toml": scenario(rest="[ik]\nredundancy = 9"),
+    "s_redundancy_one.toml": scenario(robot="panda", path=PANDA_JOINT, rest="[ik]\nredundancy = 1"),
+    "s_redundancy_huge.toml": scenario(
+        robot="panda", path=PANDA_JOINT, rest="[ik]\nredundancy = 1000"
+    ),
+    "s_redundancy_word.toml": scenario(
+        robot="panda", path=PANDA_JOINT, rest='[ik]\nredundancy = "many"'
+    ),
+    "s_redundancy_fraction.toml": scenario(
+        robot="panda", path=PANDA_JOINT, rest="[ik]\nredundancy = 2.5"
+    ),
+    "s_self_motion_puma.toml": scenario(kind="self_motion", path=PANDA_POSE + "\nrange = [0, 10]"),
+    "s_self_motion_outside.toml": scenario(
+        robot="panda", kind="self_motion", path=PANDA_POSE + "\nrange = [0, 200]"
+    ),
+    "s_self_motion_no_range.toml": scenario(robot="panda", kind="self_motion", path=PANDA_POSE),
+    "s_self_motion_range_short.toml": scenario(
+        robot="panda", kind="self_motion", path=PANDA_POSE + "\nrange = [0]"
+    ),
+    "s_self_motion_range_nan.toml": scenario(
+        robot="panda", kind="self_motion", path=PANDA_POSE + "\nrange = [0, nan]"
+    ),
     "s_dup_name_a.toml": scenario(top='name = "twin"'),
     "s_dup_name_b.toml": scenario(top='name = "twin"'),
     "s_good.toml": scenario(),
@@ -284,6 +308,16 @@ MODEL_FIELDS = {
 }
 
 SCENARIO_FIELDS = {
+    "s_redundancy_puma.toml": "ik.redundancy",
+    "s_redundancy_one.toml": "ik.redundancy",
+    "s_redundancy_huge.toml": "ik.redundancy",
+    "s_redundancy_word.toml": "ik.redundancy",
+    "s_redundancy_fraction.toml": "ik.redundancy",
+    "s_self_motion_puma.toml": "path.kind",
+    "s_self_motion_outside.toml": "path.range[1]",
+    "s_self_motion_no_range.toml": "path.range",
+    "s_self_motion_range_short.toml": "path.range",
+    "s_self_motion_range_nan.toml": "path.range[1]",
     "s_waypoint_huge.toml": "path.waypoints[1][0]",
     "s_waypoint_outside.toml": "path.waypoints[1][0]",
     "s_waypoint_nan.toml": "path.waypoints[1][0]",

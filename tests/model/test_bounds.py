@@ -40,6 +40,7 @@ STATED = {
     "MAX_FREQUENCY": ("up to 100 Hz", bounds.MAX_FREQUENCY == 100.0),
     "MAX_WAYPOINTS": ("at most 10000", bounds.MAX_WAYPOINTS == 10_000),
     "MAX_OBSTACLES": ("at most 256", bounds.MAX_OBSTACLES == 256),
+    "MAX_REDUNDANCY_VALUES": ("2 to 361 values", bounds.MAX_REDUNDANCY_VALUES == 361),
     "MAX_CHECK_SAMPLES": ("1 to 10,000,000", bounds.MAX_CHECK_SAMPLES == 10_000_000),
     "MAX_SEED": ("seed 0 to 4294967295", bounds.MAX_SEED == 4294967295),
     "RECORD_RATE": ("0.01 to 100000 Hz", bounds.RECORD_RATE == (0.01, 1e5)),

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
+import mujoco
 import numpy as np
 import pytest
 
@@ -213,3 +215,72 @@ def test_fivebar_end_point_follows_the_figure_eight(runs: dict[str, ScenarioResu
     # The commanded cranks put E on the path (the lecture's IK, checked by its forward).
     home = fivebar_points(fb, fb.home_angles())["E"]
     assert np.linalg.norm(home - expected[0]) <= 1e-3
+
+
+def _panda_with_box(sc_name: str) -> tuple[Any, Any, int]:
+    """MuJoCo's own model of the committed Panda with the scenario's box added, and its id."""
+    sc = load_scenario(ROOT / "scenarios" / f"{sc_name}.toml")
+    (box,) = sc.obstacles
+    spec = mujoco.MjSpec.from_file(str(ROOT / "models" / "panda" / "panda.xml"))
+    g = spec.worldbody.add_geom()
+    g.name, g.type = "test_box", mujoco.mjtGeom.mjGEOM_BOX
+    g.pos, g.size = list(box.pos), list(box.size)
+    g.contype, g.conaffinity = 3, 3
+    model = spec.compile()
+    return (
+        model,
+        mujoco.MjData(model),
+        mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "test_box"),
+    )
+
+
+def _touches_box(q: np.ndarray, model: Any, data: Any, box: int) -> np.ndarray:
+    hits = np.zeros(len(q), bool)
+    for i, qi in enumerate(q):
+        data.qpos[:] = qi
+        mujoco.mj_forward(model, data)
+        con = data.contact[: data.ncon]
+        hits[i] = bool(np.any((con.geom1 == box) | (con.geom2 == box)))
+    return hits
+
+
+def test_redundancy_takes_the_elbow_around_the_box(runs: dict[str, ScenarioResult]) -> None:
+    """panda_line's own solution runs its elbow through the box (MuJoCo's collision, not
+    kinsim's); on the same line, solving over joint 7 finds a path clear of it all the way."""
+    model, data, box = _panda_with_box("panda_redundant_obstacle")
+    line, around = runs["panda_line"].data, runs["panda_redundant_obstacle"].data
+    assert np.mean(_touches_box(np.asarray(line.q_cmd), model, data, box)) >= 0.9
+    assert not np.any(_touches_box(np.asarray(around.q_cmd), model, data, box))
+    assert not np.any(_touches_box(np.asarray(around.q_sim), model, data, box))
+    # The same straight line: the targets agree, and the simulated tool keeps to them.
+    assert np.allclose(np.asarray(line.target_path), np.asarray(around.target_path), atol=1e-12)
+    tool = np.asarray(around.tool_sim)[around.time >= 0.2]
+    assert (
+        np.max(np.linalg.norm(tool - np.asarray(around.target_path)[around.time >= 0.2], axis=1))
+        <= 1e-4
+    )
+    # ...with a different joint 7 from panda_line's.
+    assert np.min(np.abs(np.asarray(around.q_cmd)[:, 6] - np.asarray(line.q_cmd)[:, 6])) > 0.05
+
+
+def test_self_motion_moves_the_arm_and_holds_the_tool(runs: dict[str, ScenarioResult]) -> None:
+    """Joint 7 sweeps 0 -> 100 deg; MuJoCo's own FK of every command puts the tool on the
+    pose (to 1e-9 m), the simulated tool stays within 0.1 mm, the elbow moves."""
+    sc = load_scenario(ROOT / "scenarios" / "panda_self_motion.toml")
+    r = runs["panda_self_motion"]
+    q = np.asarray(r.data.q_cmd)
+    assert q[0, 6] == pytest.approx(0.0, abs=1e-12)
+    assert q[-1, 6] == pytest.approx(math.radians(100.0), abs=1e-12)
+    assert np.all(np.diff(q[:, 6]) >= -1e-15)
+    model = mujoco.MjModel.from_xml_path(str(ROOT / "models" / "panda" / "panda.xml"))
+    data = mujoco.MjData(model)
+    tool = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "tool")
+    pose = sc.motion.pose_array()[0]
+    for qi in q[:: max(1, len(q) // 400)]:
+        data.qpos[:] = qi
+        mujoco.mj_kinematics(model, data)
+        assert np.linalg.norm(data.site_xpos[tool] - pose[:3, 3]) <= 1e-9
+        assert np.allclose(data.site_xmat[tool].reshape(3, 3), pose[:3, :3], atol=1e-9)
+    held = np.asarray(r.data.tool_sim)[r.data.time >= 0.2]
+    assert np.max(np.linalg.norm(held - pose[:3, 3], axis=1)) <= 1e-4
+    assert np.ptp(q[:, :6], axis=0).max() > math.radians(20.0)
