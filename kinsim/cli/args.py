@@ -57,6 +57,7 @@ def pose_dict(t: np.ndarray, deg: bool) -> dict[str, Any]:
         "position": t[:3, 3].tolist(),
         "rpy": (np.degrees(rpy) if deg else rpy).tolist(),
         "rpy_unit": "deg" if deg else "rad",
+        "position_unit": "m",
         "quat_wxyz": matrix_to_quat(t[:3, :3]).tolist(),
     }
 
@@ -69,6 +70,17 @@ def print_pose(label: str, pose: dict[str, Any]) -> None:
     print("  position [m]      : " + "  ".join(fmt(v) for v in pose["position"]))
     print(f"  roll-pitch-yaw [{unit}]: " + "  ".join(fmt(v, 6) for v in pose["rpy"]))
     print("  quaternion (wxyz) : " + "  ".join(fmt(v) for v in pose["quat_wxyz"]))
+
+
+def shown_joints(robot: Any, q: np.ndarray, deg: bool) -> np.ndarray:
+    """Joint values as shown: revolute ones in degrees with ``--deg``, prismatic in m."""
+    return np.where(robot.prismatic, q, np.degrees(q)) if deg else q
+
+
+def joint_units(robot: Any, deg: bool) -> list[str]:
+    """The unit of each joint value as shown (``rad``/``deg`` revolute, ``m`` prismatic)."""
+    angle = "deg" if deg else "rad"
+    return ["m" if p else angle for p in robot.prismatic]
 
 
 def joint_values(robot: Any, text: str, deg: bool, what: str = "--q") -> np.ndarray:

@@ -8,7 +8,15 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.cli.args import joint_values, parse_numbers, pose_dict, print_pose, within
+from kinsim.cli.args import (
+    joint_units,
+    joint_values,
+    parse_numbers,
+    pose_dict,
+    print_pose,
+    shown_joints,
+    within,
+)
 from kinsim.errors import UsageError
 from kinsim.ik.robot import load_mechanism, load_robot
 from kinsim.model.bounds import MAX_LENGTH, MAX_TWIST
@@ -45,9 +53,11 @@ def cmd_list(args: argparse.Namespace) -> int:
 def cmd_fk(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     q = joint_values(robot, args.q, args.deg)
+    shown = shown_joints(robot, q, args.deg)
     result: dict[str, Any] = {
         "robot": robot.name,
-        "q": q.tolist(),
+        "q": shown.tolist(),
+        "q_units": joint_units(robot, args.deg),
         "tool": pose_dict(robot.fk(q), args.deg),
     }
     if args.all_frames:
@@ -55,7 +65,9 @@ def cmd_fk(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(result, indent=2))
         return 0
-    print(f"{robot.name}: q = [{', '.join(f'{v:.6g}' for v in q)}] (SI: rad, m)")
+    units = result["q_units"]
+    values = ", ".join(f"{v:.6g} {u}" for v, u in zip(shown, units, strict=True))
+    print(f"{robot.name}: q = [{values}]")
     for k, pose in enumerate(result.get("frames", [])):
         print_pose(f"frame {k}", pose)
     print_pose("tool (world_T_tool)", result["tool"])
@@ -86,7 +98,7 @@ def cmd_ik(args: argparse.Namespace) -> int:
     labels = sol.all_branches if args.all else sol.branches
     within = sol.within_limits if args.all else np.ones(len(sol.q), dtype=bool)
     err = pose_error(robot.fk(q), target) if len(q) else None
-    shown = np.where(robot.prismatic, q, np.degrees(q)) if args.deg else q
+    shown = shown_joints(robot, q, args.deg)
     rows = [
         {
             "branch": labels[i],
@@ -109,6 +121,12 @@ def cmd_ik(args: argparse.Namespace) -> int:
                     "reason": sol.reason,
                     "angle_unit": "deg" if args.deg else "rad",
                     "length_unit": "m",
+                    "units": {
+                        "q": joint_units(robot, args.deg),
+                        "position_error": "m",
+                        "rotation_error": "rad",
+                        "target": "m (4x4 homogeneous, world_T_tool)",
+                    },
                     "target": target.tolist(),
                     "solutions": rows,
                 },

@@ -39,7 +39,8 @@ def cmd_check(args: argparse.Namespace) -> int:
         return 0 if result.passed else 1
     verdict = "PASS" if result.passed else "FAIL"
     print(f"{result.robot}: {result.samples} {result.method}")
+    width = max(len(label) for label in result.labels.values())
     for name, value in result.figures.items():
-        print(f"  {result.labels[name]:<28}: {value:.3e}")
+        print(f"  {result.labels[name]:<{width}}: {value:.3e}")
     print(f"  verdict (<= {result.tolerance:g}): {verdict}  ({result.seconds:.3f} s)")
     return 0 if result.passed else 1

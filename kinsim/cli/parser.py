@@ -112,7 +112,10 @@ def add_check(p: argparse.ArgumentParser) -> None:
 def add_run(p: argparse.ArgumentParser) -> None:
     """Arguments of ``kinsim run``."""
     p.add_argument(
-        "scenarios", nargs="*", help="scenario .toml files (default: every file in scenarios/)"
+        "scenarios",
+        nargs="*",
+        help="scenario .toml files or built-in scenario names, e.g. puma_circle "
+        "(default: every file in scenarios/)",
     )
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")

@@ -89,6 +89,10 @@ def _scenario_path(text: str) -> Path:
         builtin = {f.stem: f for f in scenario_files()}
         if text in builtin:
             return builtin[text]
+        raise UsageError(
+            f"{text}: expected a scenario .toml file or a built-in scenario's name "
+            f"({', '.join(sorted(builtin))})"
+        )
     return path
 
 

@@ -110,7 +110,14 @@ class CheckResult:
             "tolerance": self.tolerance,
             "seconds": self.seconds,
             "passed": self.passed,
+            "units": {**{k: _unit(v) for k, v in self.labels.items()}, "seconds": "s"},
         }
+
+
+def _unit(label: str) -> str:
+    """The unit a figure's label states in brackets (``"max position error [m]"`` -> m)."""
+    start, end = label.rfind("["), label.rfind("]")
+    return label[start + 1 : end] if 0 <= start < end else ""
 
 
 class Runner(Protocol):

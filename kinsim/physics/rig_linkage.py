@@ -23,7 +23,7 @@ LABELS = {
     "closure_error": "max loop gap [m]",
     "position_error": "max position error [m]",
     "angle_error": "max joint angle error [rad]",
-    "tracking_error": "max tracking error (not judged)",
+    "tracking_error": "max tracking error [rad, m] (not judged)",
 }
 JUDGED = ("closure_error", "position_error", "angle_error")
 MOVE = 0.4

@@ -38,7 +38,7 @@ TOLERANCE = 1e-9
 _LABELS = {
     "position_error": "max position error [m]",
     "rotation_error": "max rotation error [rad]",
-    "jacobian_error": "max Jacobian error",
+    "jacobian_error": "max Jacobian error [m/rad, 1]",
     "twist_error": "max twist error [m/s, rad/s]",
 }
 

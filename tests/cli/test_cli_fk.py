@@ -144,8 +144,11 @@ def test_fk_puma_assignment_json(capsys: pytest.CaptureFixture[str]) -> None:
     result = json.loads(out)
     ref = puma_hand(ASSIGNMENT_Q_DEG)
     assert result["robot"] == "puma560"
-    np.testing.assert_allclose(result["q"], np.radians(ASSIGNMENT_Q_DEG), rtol=0, atol=1e-15)
+    # --deg shows the configuration as given, in degrees, and says so.
+    np.testing.assert_allclose(result["q"], ASSIGNMENT_Q_DEG, rtol=0, atol=1e-12)
+    assert result["q_units"] == ["deg"] * 6
     tool = result["tool"]
+    assert tool["position_unit"] == "m"
     np.testing.assert_allclose(tool["matrix"], ref, rtol=0, atol=1e-14)
     np.testing.assert_allclose(tool["position"], ref[:3, 3], rtol=0, atol=1e-14)
     assert tool["rpy_unit"] == "deg"
@@ -187,12 +190,14 @@ def test_fk_radians_and_prismatic_stays_in_metres(capsys: pytest.CaptureFixture[
     code, out, _ = run(capsys, "fk", "stanford", "--q", "30,-60,0.5,10,20,30", "--deg", "--json")
     assert code == 0
     q = json.loads(out)["q"]
-    np.testing.assert_allclose(
-        q, [math.radians(30), math.radians(-60), 0.5, *list(np.radians([10, 20, 30]))]
-    )
+    assert json.loads(out)["q_units"] == ["deg", "deg", "m", "deg", "deg", "deg"]
+    np.testing.assert_allclose(q, [30, -60, 0.5, 10, 20, 30], atol=1e-12)
+    code, out, _ = run(capsys, "fk", "stanford", "--q", "30,-60,0.5,10,20,30", "--deg")
+    assert out.splitlines()[0] == ("stanford: q = [30 deg, -60 deg, 0.5 m, 10 deg, 20 deg, 30 deg]")
     code, out, _ = run(capsys, "fk", "planar_rpr", "--q", "0.5, 0.4, -0.5", "--json")
     assert code == 0
     result = json.loads(out)
+    assert result["q_units"] == ["rad", "m", "rad"]
     # Lecture: x_e = d c1 + l3 c13, y_e = d s1 + l3 s13 with l3 = 0.2.
     np.testing.assert_allclose(
         result["tool"]["position"],
@@ -225,7 +230,7 @@ def test_fk_negative_first_value(capsys: pytest.CaptureFixture[str]) -> None:
     assert out_eq == out
     code, out, _ = run(capsys, "fk", "planar_3r", "--q", "-.5,0,0")
     assert code == 0
-    assert out.startswith("planar_3r: q = [-0.5, 0, 0]")
+    assert out.startswith("planar_3r: q = [-0.5 rad, 0 rad, 0 rad]")
 
 
 def test_fk_text_prints_no_negative_zero(capsys: pytest.CaptureFixture[str]) -> None:

@@ -24,6 +24,8 @@ def test_ik_json_solutions_reproduce_the_pose(capsys: pytest.CaptureFixture[str]
     out = json.loads(capsys.readouterr().out)
     assert out["method"] == "closed-form:spherical_wrist_parallel"
     assert out["reachable"] is True
+    assert out["units"]["q"] == ["rad"] * 6
+    assert (out["units"]["position_error"], out["units"]["rotation_error"]) == ("m", "rad")
     robot = load_robot("puma560")
     qs = np.array([s["q"] for s in out["solutions"]])
     assert all(s["within_limits"] for s in out["solutions"])

@@ -56,6 +56,10 @@ def test_cli_check_text_and_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert data["samples"] == 300
     assert data["position_error"] <= 1e-9
     assert data["tolerance"] == 1e-9
+    # Every figure carries its unit (from the label the text output prints).
+    assert data["units"]["position_error"] == "m"
+    assert data["units"]["rotation_error"] == "rad"
+    assert set(data["units"]) == {*data["judged"], "seconds"}
 
 
 def test_cli_check_fails_with_exit_1(
