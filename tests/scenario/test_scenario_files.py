@@ -76,7 +76,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "unknown_path_kind": (
         "path.kind",
         "expected one of 'joint', 'line', 'circle', 'poses', 'branch_tour', 'lissajous', "
-        "got 'spline'",
+        "'self_motion', got 'spline'",
     ),
     "unknown_path_key": (
         "path.speed",
@@ -112,7 +112,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "lissajous_on_serial_robot": (
         "path.kind",
         "kind = 'lissajous' is for linkages (doggy, fivebar); a serial robot takes joint, line, "
-        "circle, poses or branch_tour",
+        "circle, poses, branch_tour or self_motion",
     ),
     "linkage_with_line": ("path.kind", "a linkage robot takes kind = 'lissajous'"),
     "lissajous_center_four_values": (
@@ -126,7 +126,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "unknown_ik_key": (
         "ik.seed",
-        "unknown key; expected one of branch, policy, q_start, solver, timeout",
+        "unknown key; expected one of branch, policy, q_start, redundancy, solver, timeout",
     ),
     "branch_without_label": (
         "ik.branch",
