@@ -118,14 +118,7 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
     q, valid, labels = sol.q, sol.valid, sol.labels
     notes: list[str] = list(sol.notes)
     if scenario.ik_policy == "branch":
-        if not sol.ordered or scenario.ik_branch not in labels:
-            raise ScenarioError(
-                scenario.path,
-                "ik.branch",
-                f"expected one of the robot's IK branches ({', '.join(labels)}), "
-                f"got {scenario.ik_branch!r}",
-            )
-        valid = valid & np.array([lab == scenario.ik_branch for lab in labels])
+        valid = valid & branch_mask(scenario, sol)
     elif scenario.ik_policy == "collision_free" and collides is not None:
         hits = _collisions(q, valid, collides)
         notes += _collision_note(q, valid, hits, labels, ref)
@@ -144,6 +137,24 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
         tuple(events),
         tuple(notes),
     )
+
+
+def branch_mask(scenario: Scenario, sol: PathSolutions) -> np.ndarray:
+    """The columns of ``sol`` on the scenario's ``ik.branch``: its label, or, over a
+    7-joint arm's self-motion (``<joint>=<value>/<branch>``), that branch at any value.
+
+    Raises:
+        ScenarioError: The solutions have no such branch (or no ordered branches).
+    """
+    want = scenario.ik_branch
+    mask = np.array([lab == want or lab.endswith(f"deg/{want}") for lab in sol.labels], bool)
+    if not sol.ordered or not mask.any():
+        raise ScenarioError(
+            scenario.path,
+            "ik.branch",
+            f"expected one of the robot's IK branches ({', '.join(sol.labels)}), got {want!r}",
+        )
+    return mask
 
 
 def self_motion(scenario: Scenario, time: FloatArray) -> PathSolutions:

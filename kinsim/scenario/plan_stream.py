@@ -22,7 +22,6 @@ from typing import Protocol
 
 import numpy as np
 
-from kinsim.errors import ScenarioError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.ik.robot import Robot
@@ -38,6 +37,7 @@ from kinsim.scenario.plan import (
     Plan,
     _collision_note,
     _collisions,
+    branch_mask,
     plan,
     reference,
     self_motion,
@@ -270,14 +270,7 @@ class PlanStream:
         if not start:
             self.notes += sol.notes
         if sc.ik_policy == "branch":
-            if not sol.ordered or sc.ik_branch not in labels:
-                raise ScenarioError(
-                    sc.path,
-                    "ik.branch",
-                    f"expected one of the robot's IK branches ({', '.join(labels)}), "
-                    f"got {sc.ik_branch!r}",
-                )
-            valid = valid & np.array([lab == sc.ik_branch for lab in labels])
+            valid = valid & branch_mask(sc, sol)
         elif sc.ik_policy == "collision_free" and self.collides is not None:
             hits = _collisions(q, valid, self.collides)
             if not start:

@@ -34,6 +34,13 @@ def _needs(ctx: Context, field: str) -> Robot:
     return mech
 
 
+def self_motion_branches(ctx: Context) -> tuple[str, ...]:
+    """The branches of the six joints solved at each value of the redundant one."""
+    red = redundancy(_needs(ctx, "ik.branch"))
+    assert red is not None
+    return tuple(red.binding.labels)
+
+
 def parse_redundancy(ctx: Context, ik: dict[str, Any]) -> Mechanism:
     """The mechanism, solved over its self-motion with ``ik.redundancy``."""
     if "redundancy" not in ik:

@@ -44,7 +44,7 @@ from kinsim.physics.settings import (
 from kinsim.scenario.context import Context
 from kinsim.scenario.limits_table import parse_limits
 from kinsim.scenario.path_table import parse_path
-from kinsim.scenario.redundancy_table import parse_redundancy
+from kinsim.scenario.redundancy_table import parse_redundancy, self_motion_branches
 from kinsim.scenario.spec import (
     EXPECTATIONS,
     IK_POLICIES,
@@ -82,8 +82,9 @@ def parse_tables(data: dict[str, Any], path: Path, source: str = "") -> Scenario
     motion = parse_path(ctx, f.table(data["path"], "path"))
     expect = f.string(data.get("expect", "pass"), "expect", EXPECTATIONS)
     ik_table = f.table(data.get("ik", {}), "ik")
-    policy, branch, q_start, solver, timeout = parse_ik(ctx, ik_table)
     mechanism = parse_redundancy(ctx, ik_table)
+    over_self_motion = "redundancy" in ik_table or motion.kind == "self_motion"
+    policy, branch, q_start, solver, timeout = parse_ik(ctx, ik_table, over_self_motion)
     if solver:
         try:
             mechanism = user_solver(mechanism, solver, path.parent, "ik.solver", policy, timeout)
@@ -196,10 +197,11 @@ def parse_robot(f: Fields, name: str, path: Path) -> tuple[str, Mechanism]:
 
 
 def parse_ik(
-    ctx: Context, ik: dict[str, Any]
+    ctx: Context, ik: dict[str, Any], over_self_motion: bool = False
 ) -> tuple[str, str, tuple[float, ...] | None, str, float]:
     """``[ik]``: the policy, the branch it holds, the start configuration, a user's solver
-    and its time limit per call."""
+    and its time limit per call. ``over_self_motion``: the path is solved over a 7-joint
+    arm's redundant joint, whose branches (at every value of it) a policy may hold."""
     f, mech = ctx.f, ctx.mechanism
     f.keys(ik, "ik", (), ("policy", "branch", "q_start", "solver", "timeout", "redundancy"))
     policy = f.string(ik.get("policy", "continuous"), "ik.policy", IK_POLICIES)
@@ -208,7 +210,7 @@ def parse_ik(
         if "branch" not in ik:
             raise f.fail("ik.branch", "missing; policy = 'branch' needs the branch label to follow")
         branch = f.string(ik["branch"], "ik.branch")
-        labels = mech.branch_labels
+        labels = self_motion_branches(ctx) if over_self_motion else mech.branch_labels
         if branch not in labels:
             raise f.fail(
                 "ik.branch",
