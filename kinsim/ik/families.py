@@ -80,7 +80,7 @@ class ClosedForm:
     one: OneFn | None = None
     """``one(target (1, 4, 4), q_ref (1, dof) | None)``: ``(singular, rows, within,
     out)``, rows sorted as :func:`kinsim.ik.solve.solve` returns them (see
-    :func:`kinsim.ik.six_dof.solve_sorted`), or None: take the general path."""
+    :func:`kinsim.ik.six_dof_verify.solve_sorted`), or None: take the general path."""
 
 
 def length_scale(table: DHTable) -> float:

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from kinsim.ik import six_dof
+from kinsim.ik import six_dof, six_dof_verify
 from kinsim.ik.families import ClosedForm, Verified
 from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
@@ -122,7 +122,8 @@ class Binding:
         out = np.zeros((m, 8, six_dof.WIDTH))
         singular = np.zeros(m, dtype=bool)
         rigid = np.empty(m, dtype=bool)
-        run = six_dof.solve_targets_parallel if m >= _PARALLEL_MIN else six_dof.solve_targets
+        verify = six_dof_verify
+        run = verify.solve_targets_parallel if m >= _PARALLEL_MIN else verify.solve_targets
         run(self.index, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
         if self.reversed:
             out[..., :6] = out[..., 5::-1].copy()
@@ -223,7 +224,7 @@ class Kernel:
         self, target: FloatArray, q_ref: FloatArray | None
     ) -> tuple[bool, int, int, FloatArray] | None:
         """One target ``(1, 4, 4)``: ``(singular, rows, within, out)`` with the rows of
-        :func:`kinsim.ik.six_dof.solve_sorted`, or None where the general path must
+        :func:`kinsim.ik.six_dof_verify.solve_sorted`, or None where the general path must
         answer (invalid input, a candidate to polish, a reversed binding)."""
         if self.binding.reversed:
             return None
@@ -231,7 +232,7 @@ class Kernel:
         has_ref = q_ref is not None
         refs = q_ref if q_ref is not None else _ZERO_REF
         b = self.binding
-        code, singular, rows, inside = six_dof.solve_sorted(
+        code, singular, rows, inside = six_dof_verify.solve_sorted(
             b.index, b.geometry, target, refs, has_ref, out
         )
         if code:

@@ -29,7 +29,7 @@ from numba import njit
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik import lm, six_dof
+from kinsim.ik import lm, six_dof, six_dof_verify
 from kinsim.ik.geometric import Binding, bind
 from kinsim.ik.numeric import kernel_chain
 from kinsim.ik.poe import Axes, axes_of
@@ -193,7 +193,7 @@ def _solve_values(
                     sub[v, i, j] = r[j, i]
                 sub[v, i, 3] = -(r[0, i] * p[0] + r[1, i] * p[1] + r[2, i] * p[2])
             refs[v] = refs[v, ::-1].copy()
-        singular[v] = six_dof.solve_target(family, g, sub, refs, has_ref, v, out)
+        singular[v] = six_dof_verify.solve_target(family, g, sub, refs, has_ref, v, out)
         for k in range(8):
             m = 0
             for j in range(7):
@@ -238,7 +238,7 @@ def solve_at(
     t = np.ascontiguousarray(target, dtype=float)
     if t.shape != (4, 4):
         raise ShapeError("target", "(4, 4)", t.shape)
-    if not six_dof.is_rigid(t, RIGID_TOLERANCE):
+    if not six_dof_verify.is_rigid(t, RIGID_TOLERANCE):
         problem = rigid_problem(t[None])
         raise TargetError(f"target: {problem[1] if problem else 'expected a rigid transform'}")
     v = np.atleast_1d(np.asarray(values, dtype=float))

@@ -24,11 +24,11 @@ verification rejects it, or, near a tangent where round-off hid the root, Newton
 polish it (:mod:`kinsim.ik.solve`).
 
 Every candidate then goes through the steps of :mod:`kinsim.ik.solve` without leaving
-compiled code: revolute angles move by multiples of 2 pi into the joint range (the rules
-of :func:`kinsim.ik.wrap.wrap_into_limits`), the tool pose is recomputed from the axis
-lines (product of exponentials, independent of the subproblems) and compared with the
-target. The geometry travels as one array (:func:`pack`), so that a call costs one
-dispatch.
+compiled code (:mod:`kinsim.ik.six_dof_verify`): revolute angles move by multiples of
+2 pi into the joint range (the rules of :func:`kinsim.ik.wrap.wrap_into_limits`), the
+tool pose is recomputed from the axis lines (product of exponentials, independent of the
+subproblems) and compared with the target. The geometry travels as one array
+(:func:`pack`), so that a call costs one dispatch.
 
 Output rows ``(8, WIDTH)``: ``q`` (6), position error [m], rotation error [rad], status
 (:data:`VERIFIED`, :data:`CLOSE`, :data:`FAILED`), within the limits (1/0).
@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from kinsim.ik.subproblems import (
     EYE,
@@ -47,15 +47,12 @@ from kinsim.ik.subproblems import (
     Mat,
     Vec,
     add,
-    cross,
     dot,
-    mat,
     mm,
     mtv,
     mv,
     neg,
     of,
-    rot,
     rot_a,
     row,
     scale,
@@ -66,8 +63,7 @@ from kinsim.ik.subproblems import (
     sub,
     transpose,
 )
-from kinsim.ik.wrap import LIMIT_SNAP
-from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
+from kinsim.model.transforms import FloatArray
 
 FAMILIES = (
     "spherical_wrist_parallel",
@@ -88,9 +84,8 @@ DUPLICATE = 1e-7
 """Two solutions closer than this (max abs joint difference) are one [rad or m]."""
 # Rows of the packed geometry (pack): axes, offsets, tool rotation at zero, limits, the
 # output column of each branch.
-_H, _P, _RT, _LO, _HI, _COL = 0, 6, 13, 16, 18, 20
-_ROWS = 23
-_TWO_PI = 2.0 * math.pi
+ROW_H, ROW_P, ROW_RT, ROW_LO, ROW_HI, ROW_COL = 0, 6, 13, 16, 18, 20
+ROWS = 23
 
 
 def pack(
@@ -103,23 +98,23 @@ def pack(
     """The geometry of one arm as a ``(23, 3)`` array: axes ``h (6, 3)``, offsets
     ``p (7, 3)``, the tool's rotation at ``q = 0``, lower then upper limits ``(6, 2)``,
     and the output column of branch ``k = 4 a + 2 b + c``."""
-    g = np.zeros((_ROWS, 3))
-    g[_COL:].reshape(-1)[:8] = columns
-    g[_H : _H + 6] = h
-    g[_P : _P + 7] = p
-    g[_RT : _RT + 3] = r_tool0
-    g[_LO : _LO + 2] = limits[:, 0].reshape(2, 3)
-    g[_HI : _HI + 2] = limits[:, 1].reshape(2, 3)
+    g = np.zeros((ROWS, 3))
+    g[ROW_COL:].reshape(-1)[:8] = columns
+    g[ROW_H : ROW_H + 6] = h
+    g[ROW_P : ROW_P + 7] = p
+    g[ROW_RT : ROW_RT + 3] = r_tool0
+    g[ROW_LO : ROW_LO + 2] = limits[:, 0].reshape(2, 3)
+    g[ROW_HI : ROW_HI + 2] = limits[:, 1].reshape(2, 3)
     return g
 
 
 @njit(cache=True, error_model="numpy")
-def _limit(g: FloatArray, base: int, j: int) -> float:
+def joint_limit(g: FloatArray, base: int, j: int) -> float:
     return float(g[base + j // 3, j % 3])
 
 
 @njit(cache=True, error_model="numpy")
-def _prismatic(family: int, j: int) -> bool:
+def is_prismatic(family: int, j: int) -> bool:
     return family == 2 and j == 2
 
 
@@ -157,7 +152,7 @@ def _wrist(
 
 @njit(cache=True, error_model="numpy")
 def _put(out: FloatArray, g: FloatArray, m: int, k: int, q: tuple[float, ...]) -> None:
-    col = int(g[_COL + k // 3, k % 3])
+    col = int(g[ROW_COL + k // 3, k % 3])
     for j in range(6):
         out[m, col, j] = q[j]
     # A branch without an exact root is still verified: at a tangent round-off may hide
@@ -179,11 +174,11 @@ def candidates(
     :data:`FAILED`: to be verified; least squares where a subproblem has no exact root).
     True at a singular or boundary pose (a representative set: a subproblem at a
     tangent, or an angle free)."""
-    h0, h1, h2 = row(g, _H), row(g, _H + 1), row(g, _H + 2)
-    h3, h4, h5 = row(g, _H + 3), row(g, _H + 4), row(g, _H + 5)
-    p0, p1, p2 = row(g, _P), row(g, _P + 1), row(g, _P + 2)
-    p3, p4, p6 = row(g, _P + 3), row(g, _P + 4), row(g, _P + 6)
-    rt = (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))
+    h0, h1, h2 = row(g, ROW_H), row(g, ROW_H + 1), row(g, ROW_H + 2)
+    h3, h4, h5 = row(g, ROW_H + 3), row(g, ROW_H + 4), row(g, ROW_H + 5)
+    p0, p1, p2 = row(g, ROW_P), row(g, ROW_P + 1), row(g, ROW_P + 2)
+    p3, p4, p6 = row(g, ROW_P + 3), row(g, ROW_P + 4), row(g, ROW_P + 6)
+    rt = (row(g, ROW_RT), row(g, ROW_RT + 1), row(g, ROW_RT + 2))
     t = (
         (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
         (targets[m, 1, 0], targets[m, 1, 1], targets[m, 1, 2]),
@@ -286,300 +281,3 @@ def candidates(
                     q = (q1[0], q2[0], q3[0], q4, q5[0], q6[0])
                     _put(out, g, m, 4 * a + 2 * b + c, q)
     return singular
-
-
-# -- wrapping, verification -------------------------------------------------------------
-
-
-@njit(cache=True, error_model="numpy")
-def _nearest_in_range(b: float, lo: float, hi: float) -> float:
-    """The ``b + 2 pi k`` in ``[lo, hi]`` nearest to ``b``, else the representative next
-    to the range with the smaller violation (:func:`kinsim.ik.wrap._nearest_in_range`)."""
-    if lo <= b <= hi:
-        return b
-    below = b < lo
-    k = math.ceil(((lo - b) if below else (b - hi)) / _TWO_PI)
-    near = b + _TWO_PI * k if below else b - _TWO_PI * k
-    if lo <= near <= hi:
-        return near
-    back = near - _TWO_PI if below else near + _TWO_PI
-    viol_near = near - hi if below else lo - near
-    viol_back = lo - back if below else back - hi
-    return near if viol_near <= viol_back else back
-
-
-@njit(cache=True, error_model="numpy")
-def _violation(x: float, lo: float, hi: float) -> float:
-    return max(lo - x, 0.0) + max(x - hi, 0.0)
-
-
-@njit(cache=True, error_model="numpy")
-def _fit(b: float, centre: float, lo: float, hi: float) -> float:
-    """In-range neighbour ``b +- 2 pi`` nearest to ``centre``, else the least violation
-    (:func:`kinsim.ik.wrap._fit`)."""
-    if lo <= b <= hi:
-        return b
-    up, dn = b + _TWO_PI, b - _TWO_PI
-    in_up, in_dn = lo <= up <= hi, lo <= dn <= hi
-    if in_up or in_dn:
-        nearer_up = abs(up - centre) <= abs(dn - centre)
-        return up if in_up and (nearer_up or not in_dn) else dn
-    v_b, v_up, v_dn = _violation(b, lo, hi), _violation(up, lo, hi), _violation(dn, lo, hi)
-    least = up if v_up < v_b else b
-    return dn if v_dn < min(v_b, v_up) else least
-
-
-@njit(cache=True, error_model="numpy")
-def _wrap(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
-    """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
-    reference outside the range is clipped into it first: the same choice)."""
-    if has_ref:
-        ref = min(max(ref, lo), hi)
-    if revolute and has_ref:
-        x = x + float(round((ref - x) / _TWO_PI)) * _TWO_PI
-    if lo <= x <= hi:
-        return x
-    if revolute:
-        lo_s, hi_s = lo - LIMIT_SNAP, hi + LIMIT_SNAP
-        x = _fit(x, ref, lo_s, hi_s) if has_ref else _nearest_in_range(x, lo_s, hi_s)
-    if lo - LIMIT_SNAP <= x <= hi + LIMIT_SNAP:
-        x = min(max(x, lo), hi)
-    return x
-
-
-@njit(cache=True, error_model="numpy")
-def _joint(family: int, g: FloatArray, j: int, x: float, r: Mat, pos: Vec) -> tuple[Mat, Vec]:
-    """Joint ``j`` at value ``x`` and the offset after it, applied to ``(r, pos)``."""
-    h = row(g, _H + j)
-    if _prismatic(family, j):
-        pos = add(pos, mv(r, scale(x, h)))
-    else:
-        r = mm(r, rot(h, x))
-    return r, add(pos, mv(r, row(g, _P + j + 1)))
-
-
-@njit(cache=True, error_model="numpy")
-def fk(family: int, g: FloatArray, q: FloatArray) -> tuple[Mat, Vec]:
-    """``world_T_tool`` of ``q (6,)`` as ``(R, p)`` from the axis lines (product of
-    exponentials: ``p = p0 + R1 (p1 + R2 (p2 + ... + R6 p6))``)."""
-    r, pos = EYE, row(g, _P)
-    for j in range(6):
-        r, pos = _joint(family, g, j, q[j], r, pos)
-    return mm(r, (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))), pos
-
-
-@njit(cache=True, error_model="numpy")
-def _rotation_angle(a: Mat, b: Mat) -> float:
-    """Angle of ``a^T b`` (:func:`kinsim.model.transforms.rotation_angle`)."""
-    at = transpose(a)
-    bt = transpose(b)
-    d00, d11, d22 = dot(at[0], bt[0]), dot(at[1], bt[1]), dot(at[2], bt[2])
-    sx = dot(at[2], bt[1]) - dot(at[1], bt[2])
-    sy = dot(at[0], bt[2]) - dot(at[2], bt[0])
-    sz = dot(at[1], bt[0]) - dot(at[0], bt[1])
-    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
-
-
-@njit(cache=True, error_model="numpy")
-def _store(cache: FloatArray, j: int, r: Mat, pos: Vec) -> None:
-    for i in range(3):
-        cache[j, 3 * i], cache[j, 3 * i + 1], cache[j, 3 * i + 2] = r[i]
-    cache[j, 9], cache[j, 10], cache[j, 11] = pos
-
-
-@njit(cache=True, error_model="numpy")
-def _load(cache: FloatArray, j: int) -> tuple[Mat, Vec]:
-    c = cache[j]
-    r = ((c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]))
-    return r, (c[9], c[10], c[11])
-
-
-@njit(cache=True, error_model="numpy")
-def solve_target(
-    family: int,
-    g: FloatArray,
-    targets: FloatArray,
-    refs: FloatArray,
-    has_ref: bool,
-    m: int,
-    out: FloatArray,
-) -> bool:
-    """Candidates of ``targets[m]``, wrapped and verified, into ``out[m] (8, WIDTH)``;
-    True at a singular or boundary pose.
-
-    The FK of each candidate is the product of its six joint motions; where a candidate's
-    leading joint values equal the previous one's (branches share ``q1``, often ``q2,
-    q3``) the product of those factors is reused, not recomputed.
-    """
-    singular = candidates(family, g, targets, refs, has_ref, m, out)
-    rt = (
-        (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
-        (targets[m, 1, 0], targets[m, 1, 1], targets[m, 1, 2]),
-        (targets[m, 2, 0], targets[m, 2, 1], targets[m, 2, 2]),
-    )
-    pt = (targets[m, 0, 3], targets[m, 1, 3], targets[m, 2, 3])
-    tool = (row(g, _RT), row(g, _RT + 1), row(g, _RT + 2))
-    cache = np.empty((6, 12))
-    prev = np.empty(6)
-    have = 0
-    for k in range(8):
-        within = True
-        for j in range(6):
-            lo, hi = _limit(g, _LO, j), _limit(g, _HI, j)
-            ref = refs[m, j] if has_ref else 0.0
-            x = _wrap(out[m, k, j], lo, hi, not _prismatic(family, j), ref, has_ref)
-            out[m, k, j] = x
-            within = within and lo <= x <= hi
-        start = 0
-        while start < have and out[m, k, start] == prev[start]:
-            start += 1
-        r, pos = (EYE, row(g, _P)) if start == 0 else _load(cache, start - 1)
-        for j in range(start, 6):
-            r, pos = _joint(family, g, j, out[m, k, j], r, pos)
-            _store(cache, j, r, pos)
-            prev[j] = out[m, k, j]
-        have = 6
-        d = sub(pos, pt)
-        err = math.sqrt(dot(d, d))
-        angle = _rotation_angle(mm(r, tool), rt)
-        out[m, k, 6], out[m, k, 7], out[m, k, 9] = err, angle, 1.0 if within else 0.0
-        if err <= TOL and angle <= TOL:
-            out[m, k, 8] = VERIFIED
-        elif err <= POLISH and angle <= POLISH:
-            out[m, k, 8] = CLOSE
-        else:
-            out[m, k, 8] = FAILED
-    return singular
-
-
-@njit(cache=True, error_model="numpy")
-def is_rigid(t: FloatArray, tol: float) -> bool:
-    """``t`` is a rigid transform (:func:`kinsim.model.transforms.rigid_problem`)."""
-    for i in range(4):
-        for j in range(4):
-            if not math.isfinite(t[i, j]):
-                return False
-    if t[3, 0] != 0.0 or t[3, 1] != 0.0 or t[3, 2] != 0.0 or t[3, 3] != 1.0:
-        return False
-    r = mat(t)
-    rt = transpose(r)
-    for i in range(3):
-        for j in range(3):
-            if abs(dot(rt[i], rt[j]) - (1.0 if i == j else 0.0)) > tol:
-                return False
-    return dot(r[0], cross(r[1], r[2])) > 0.0
-
-
-@njit(cache=True, error_model="numpy")
-def solve_sorted(
-    family: int,
-    g: FloatArray,
-    targets: FloatArray,
-    refs: FloatArray,
-    has_ref: bool,
-    out: FloatArray,
-) -> tuple[int, bool, int, int]:
-    """One target ``targets (1, 4, 4)`` (``refs (1, 6)``), all the way to
-    :class:`kinsim.ik.solve.IKSolution`'s rows.
-
-    ``out (8, WIDTH)`` receives the distinct verified solutions, within the limits first,
-    then by distance to ``ref`` (branch order without one); column 8 holds each row's
-    branch index instead of its status. Returns ``(code, singular, rows, within)``:
-    code 0 done, 1 the target or ``ref`` is not valid input, 2 a candidate needs Newton
-    polish, or a singular target has no verified branch (the caller takes the general
-    path).
-    """
-    if not is_rigid(targets[0], RIGID_TOLERANCE):
-        return 1, False, 0, 0
-    ref = refs[0]
-    for j in range(6):
-        if not math.isfinite(ref[j]):
-            return 1, False, 0, 0
-    buffer = np.empty((1, 8, WIDTH))
-    singular = solve_target(family, g, targets, refs, has_ref, 0, buffer)
-    raw = buffer[0]
-    # Verified rows, within the limits first, then nearest to ref (an insertion sort on
-    # the key, stable: ties keep the branch order).
-    order = np.empty(8, dtype=np.int64)
-    key = np.empty(8)
-    outside = np.empty(8, dtype=np.bool_)
-    n = 0
-    for k in range(8):
-        if raw[k, 8] == CLOSE:
-            return 2, False, 0, 0
-        if raw[k, 8] != VERIFIED:
-            continue
-        dist = 0.0
-        if has_ref:
-            for j in range(6):
-                dist += (raw[k, j] - ref[j]) ** 2
-        kk, ko = math.sqrt(dist), raw[k, 9] == 0.0
-        i = n
-        while i > 0 and (outside[i - 1] > ko or (outside[i - 1] == ko and key[i - 1] > kk)):
-            key[i], order[i], outside[i] = key[i - 1], order[i - 1], outside[i - 1]
-            i -= 1
-        key[i], order[i], outside[i] = kk, k, ko
-        n += 1
-    if n == 0 and singular:
-        return 2, False, 0, 0
-    rows = 0
-    inside = 0
-    for i in range(n):
-        k = order[i]
-        duplicate = False
-        for r in range(rows):
-            gap = 0.0
-            for j in range(6):
-                diff = raw[k, j] - out[r, j]
-                if not _prismatic(family, j):
-                    diff = (diff + math.pi) % _TWO_PI - math.pi
-                gap = max(gap, abs(diff))
-            if gap <= DUPLICATE:
-                duplicate = True
-                break
-        if duplicate:
-            continue
-        for j in range(WIDTH):
-            out[rows, j] = raw[k, j]
-        out[rows, 8] = k
-        inside += 1 if raw[k, 9] > 0 else 0
-        rows += 1
-    return 0, singular, rows, inside
-
-
-@njit(cache=True, error_model="numpy")
-def solve_targets(
-    family: int,
-    g: FloatArray,
-    targets: FloatArray,
-    refs: FloatArray,
-    has_ref: bool,
-    out: FloatArray,
-    singular: np.ndarray,
-    rigid: np.ndarray,
-) -> None:
-    """:func:`solve_target` for ``targets (M, 4, 4)``, ``refs (M, 6)`` into ``out (M, 8,
-    WIDTH)`` and ``singular (M,)``, one core; ``rigid (M,)`` False where a target is not a
-    rigid transform (its rows are then left unsolved)."""
-    for m in range(targets.shape[0]):
-        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
-        if rigid[m]:
-            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
-
-
-@njit(cache=True, error_model="numpy", parallel=True)
-def solve_targets_parallel(
-    family: int,
-    g: FloatArray,
-    targets: FloatArray,
-    refs: FloatArray,
-    has_ref: bool,
-    out: FloatArray,
-    singular: np.ndarray,
-    rigid: np.ndarray,
-) -> None:
-    """:func:`solve_targets` on every core."""
-    for m in prange(targets.shape[0]):
-        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
-        if rigid[m]:
-            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)

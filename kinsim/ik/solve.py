@@ -143,7 +143,7 @@ def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
     t = targets if isinstance(targets, np.ndarray) else None
     if robot.dof < 6 or t is None or t.dtype != np.float64 or t.ndim != 3 or len(t) > 16:
         return False
-    from kinsim.ik.six_dof import is_rigid  # numba is loaded for these arms anyway
+    from kinsim.ik.six_dof_verify import is_rigid  # numba is loaded for these arms anyway
 
     return t.shape[1:] == (4, 4) and all(
         is_rigid(np.ascontiguousarray(x), RIGID_TOLERANCE) for x in t
@@ -436,7 +436,7 @@ def solve(
 def _solve_compiled(
     robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
 ) -> IKSolution | None:
-    """:func:`solve` in one compiled call (:func:`kinsim.ik.six_dof.solve_sorted`); None
+    """:func:`solve` in one compiled call (:func:`kinsim.ik.six_dof_verify.solve_sorted`); None
     where the general path must answer (invalid input, a candidate to polish)."""
     assert form.one is not None
     ref = None
