@@ -46,8 +46,8 @@ _LAZY = {
     "Leg": "kinsim.model.quadruped",
     "Quadruped": "kinsim.model.quadruped",
     "quadruped_ik": "kinsim.model.quadruped",
-    "IKBatch": "kinsim.ik.solve",
-    "IKSolution": "kinsim.ik.solve",
+    "IKBatch": "kinsim.ik.solution",
+    "IKSolution": "kinsim.ik.solution",
     "Robot": "kinsim.ik.robot",
     "load_robot": "kinsim.ik.robot",
     "load_mechanism": "kinsim.ik.robot",
@@ -79,7 +79,7 @@ if TYPE_CHECKING:
         UnreachableError,
     )
     from kinsim.ik.robot import Robot, load_mechanism, load_robot
-    from kinsim.ik.solve import IKBatch, IKSolution
+    from kinsim.ik.solution import IKBatch, IKSolution
     from kinsim.jobs.run import run_scenario
     from kinsim.model.catalog import builtin_linkage_names, builtin_robot_names, load_linkage
     from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType

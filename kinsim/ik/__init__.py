@@ -8,6 +8,7 @@ Imports only from :mod:`kinsim.model` below it.
 """
 
 from kinsim.errors import TargetError
-from kinsim.ik.solve import IKBatch, IKSolution, solve, solve_batch
+from kinsim.ik.solution import IKBatch, IKSolution
+from kinsim.ik.solve import solve, solve_batch
 
 __all__ = ["IKBatch", "IKSolution", "TargetError", "solve", "solve_batch"]

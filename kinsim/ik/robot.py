@@ -16,7 +16,8 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ModelFileError
 from kinsim.ik.closed import closed_form
-from kinsim.ik.solve import IKBatch, IKSolution, solve, solve_batch
+from kinsim.ik.solution import IKBatch, IKSolution
+from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.track import closed_form_track, numeric_track
 from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain

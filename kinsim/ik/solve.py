@@ -24,7 +24,6 @@ family) and ``singular`` is True.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
@@ -34,6 +33,7 @@ from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.families import ClosedForm, Verified
 from kinsim.ik.numeric import jacobians, levenberg_marquardt, pose_errors, solve_numeric
+from kinsim.ik.solution import IKBatch, IKSolution, readonly
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, rigid_problem, rotation_angle
@@ -58,68 +58,6 @@ _POLISH_STEPS = 10
 _RESCUE_STEPS = 60
 
 Method = Literal["auto", "closed-form", "numeric"]
-
-
-def _readonly(a: np.ndarray) -> np.ndarray:
-    a.setflags(write=False)
-    return a
-
-
-@dataclass(frozen=True)
-class IKSolution:
-    """Every verified solution of one target pose (arrays are read-only)."""
-
-    q: FloatArray
-    """``(m, dof)`` solutions within the joint limits, nearest to ``q_ref`` first."""
-    branches: tuple[str, ...]
-    """Branch label of each row of ``q`` (e.g. ``"left/up/noflip"``, ``"numeric"``)."""
-    reachable: bool
-    """False when no verified solution lies within the joint limits (the pose is outside the
-    workspace); exactly when ``q`` is empty. ``all_q`` may still hold solutions outside the
-    limits. For the numeric method False means that no seed converged."""
-    singular: bool
-    """True at a singular or workspace-boundary pose (a representative set is returned)."""
-    all_q: FloatArray
-    """``(k, dof)`` every verified solution, within limits or not."""
-    all_branches: tuple[str, ...]
-    """Branch label of each row of ``all_q``."""
-    within_limits: np.ndarray
-    """``(k,)`` bool mask over ``all_q``."""
-    position_error: FloatArray
-    """``(m,)`` tool position residual of each row of ``q`` [m]."""
-    rotation_error: FloatArray
-    """``(m,)`` tool rotation residual of each row of ``q`` [rad]."""
-    method: str
-    """``"closed-form:<family>"`` or ``"numeric"``."""
-    reason: str = ""
-    """Why there is no solution within the limits (``""`` when ``reachable``): outside the
-    workspace (farther than the arm reaches, or no real solution of the closed form's
-    equations), outside the joint limits (solutions exist, all beyond them), or not
-    found by the numeric seeds; prefixed with "singular pose" at a singular target."""
-
-
-@dataclass(frozen=True)
-class IKBatch:
-    """Solutions of ``M`` targets as fixed-shape arrays over ``K`` branch columns."""
-
-    q: FloatArray
-    """``(M, K, dof)``; 0.0 where no verified solution exists (never NaN)."""
-    valid: np.ndarray
-    """``(M, K)`` bool: verified solution within the joint limits."""
-    exists: np.ndarray
-    """``(M, K)`` bool: verified solution, limits ignored."""
-    branches: tuple[str, ...]
-    """``K`` labels; for a closed form column ``k`` is one branch for every target."""
-    reachable: np.ndarray
-    """``(M,)`` bool: at least one valid solution (verified and within the limits)."""
-    singular: np.ndarray
-    """``(M,)`` bool: singular or workspace-boundary pose."""
-    position_error: FloatArray
-    """``(M, K)`` tool position residual [m] (0.0 where no solution exists)."""
-    rotation_error: FloatArray
-    """``(M, K)`` tool rotation residual [rad] (0.0 where no solution exists)."""
-    method: str
-    """``"closed-form:<family>"`` or ``"numeric"``."""
 
 
 def _targets(targets: ArrayLike, name: str = "targets", rigid: bool = True) -> FloatArray:
@@ -246,14 +184,14 @@ def _solve(
     else:
         branches, name = form.branches, form.method
     return IKBatch(
-        q=_readonly(q),
-        valid=_readonly(verified & within),
-        exists=_readonly(verified),
+        q=readonly(q),
+        valid=readonly(verified & within),
+        exists=readonly(verified),
         branches=tuple(branches),
-        reachable=_readonly(np.asarray((verified & within).any(axis=1))),
-        singular=_readonly(np.asarray(singular)),
-        position_error=_readonly(np.where(verified, pos, 0.0)),
-        rotation_error=_readonly(np.where(verified, rot, 0.0)),
+        reachable=readonly(np.asarray((verified & within).any(axis=1))),
+        singular=readonly(np.asarray(singular)),
+        position_error=readonly(np.where(verified, pos, 0.0)),
+        rotation_error=readonly(np.where(verified, rot, 0.0)),
         method=name,
     )
 
@@ -289,14 +227,14 @@ def _solve_verified(
     rot[unverified] = 0.0
     valid = verified & within
     return IKBatch(
-        q=_readonly(q),
-        valid=_readonly(valid),
-        exists=_readonly(verified),
+        q=readonly(q),
+        valid=readonly(valid),
+        exists=readonly(verified),
         branches=form.branches,
-        reachable=_readonly(valid.any(axis=1)),
-        singular=_readonly(v.singular),
-        position_error=_readonly(pos),
-        rotation_error=_readonly(rot),
+        reachable=readonly(valid.any(axis=1)),
+        singular=readonly(v.singular),
+        position_error=readonly(pos),
+        rotation_error=readonly(rot),
         method=form.method,
     )
 
@@ -419,15 +357,15 @@ def solve(
     if reason and b.singular[0]:
         reason = f"singular pose: {reason}"
     return IKSolution(
-        q=_readonly(q_all[inside].reshape(-1, robot.dof)),
+        q=readonly(q_all[inside].reshape(-1, robot.dof)),
         branches=tuple(labels[i] for i in inside),
         reachable=reachable,
         singular=bool(b.singular[0]),
-        all_q=_readonly(q_all.reshape(-1, robot.dof)),
+        all_q=readonly(q_all.reshape(-1, robot.dof)),
         all_branches=tuple(labels),
-        within_limits=_readonly(within),
-        position_error=_readonly(pos[inside]),
-        rotation_error=_readonly(rot[inside]),
+        within_limits=readonly(within),
+        position_error=readonly(pos[inside]),
+        rotation_error=readonly(rot[inside]),
         method=b.method,
         reason=reason,
     )
@@ -463,7 +401,7 @@ def _solve_compiled(
         singular=singular,
         all_q=rows[:, :6],
         all_branches=labels,
-        within_limits=_readonly(rows[:, 9] > 0.0),
+        within_limits=readonly(rows[:, 9] > 0.0),
         position_error=rows[:inside, 6],
         rotation_error=rows[:inside, 7],
         method=form.method,
