@@ -79,6 +79,8 @@ def kinsim_simulation(kinsim_robot: Robot) -> Simulation:
 
 
 def _report(kind: str, function: UserCode, robot: Robot, **options: Any) -> GradeReport:
+    # Imported here, as every kinsim import of the plugin: loading it must cost a user's
+    # pytest session nothing until a fixture or helper is used.
     from kinsim.ik.sandbox import InProcess, Sandbox, UserFunction
     from kinsim.jobs.grade import grade_fk, grade_ik
 
@@ -136,6 +138,7 @@ def assert_tracks(scenario: Scenario | str | Path, *, ik: str | None = None) -> 
         ik: Your IK function as ``"module:function"`` or ``"file.py:function"`` (from the
             current folder), solving the path instead of kinsim's IK.
     """
+    # Imported here: MuJoCo and Rerun load when a scenario runs, not at plugin load.
     from kinsim.jobs.run import run_scenario
     from kinsim.scenario.load import load_scenario
     from kinsim.scenario.spec import Scenario

@@ -11,17 +11,21 @@ same figures and verdicts as a serial run. Each worker's numba runs one thread
 
 from __future__ import annotations
 
+import logging
 import multiprocessing as mp
 import os
 import queue
 import signal
 import threading
+import warnings
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
 from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError
 
@@ -87,11 +91,8 @@ def init_worker(progress: Any) -> None:
 
 def run_task(task: Task) -> ScenarioResult:
     """Run one task in a worker (see the module docstring)."""
-    import logging
-    import warnings
-
-    import numpy as np
-
+    # Imported here: a worker imports this module before NUMBA_NUM_THREADS is set, and
+    # these load numba (and MuJoCo), which read it once.
     from kinsim.jobs.run import run_scenario
     from kinsim.scenario.load import load_scenario
     from kinsim.scenario.tables import with_solver
@@ -146,7 +147,7 @@ def run_all(
         report: Progress of the runs, piece by piece.
         done: Called with each result as it finishes (in the order given).
     """
-    from kinsim.jobs.run import run_scenario
+    from kinsim.jobs.run import run_scenario  # see run_task: numba loads after the pool
 
     if jobs <= 1 or len(prepared) <= 1 or spawn:
         out = []

@@ -22,11 +22,15 @@ import logging
 import math
 import multiprocessing as mp
 import os
+import time
+import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
+
+import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
 from kinsim.jobs.parallel import cores, init_worker
@@ -74,12 +78,8 @@ def run_batch(
     sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str
 ) -> list[Row]:
     """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
-    import logging
-    import time
-    import warnings
-
-    import numpy as np
-
+    # Imported here: MuJoCo, Rerun and numba load in the workers that run variants, not
+    # in the parent that only schedules them (and validates the sweep file).
     from kinsim.physics.harness import Simulation
     from kinsim.recording.stream import RecordingSink
     from kinsim.scenario.stream import stream_run
@@ -232,8 +232,6 @@ def run_sweep(
         UsageError: ``out`` holds another sweep's results, or Ray is not installed.
         RecordingError: a file cannot be written.
     """
-    import time
-
     start = time.perf_counter()
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -349,6 +347,7 @@ def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iter
 
 def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
     """The typed table (Parquet), the summary (JSON) and the recording of a finished sweep."""
+    # Imported here: pyarrow and Rerun are needed once a sweep is finished, not before.
     import pyarrow as pa  # type: ignore[import-untyped]
     import pyarrow.parquet as pq  # type: ignore[import-untyped]
 
