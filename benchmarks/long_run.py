@@ -8,7 +8,7 @@ process (target >= 0.5), the recording's share of the run (target <= 10%), the
 recording's size and bytes a step, and the cost of the progress line (target <= 1%).
 Targets: peak RSS <= 400 MB and flat, an hour's recording <= 200 MB.
 
-    python benchmarks/long_run.py [--durations 4 40 400 3600]
+    python benchmarks/long_run.py [--durations 4 40 400 3600] [--omp-active]
 """
 
 from __future__ import annotations
@@ -92,6 +92,11 @@ def child(scenario: str, logs: str) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--durations", type=float, nargs="+", default=[4, 40, 400, 3600])
+    parser.add_argument(
+        "--omp-active",
+        action="store_true",
+        help="also run each duration with OpenMP's idle threads spinning (its default)",
+    )
     parser.add_argument("--child", nargs=2, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -107,24 +112,34 @@ def main() -> None:
             text = re.sub(r"duration = [0-9.]+", f"duration = {duration}", base)
             path = Path(tmp) / f"puma_{duration:g}s.toml"
             path.write_text(text)
-            env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-            out = subprocess.run(
-                [sys.executable, __file__, "--child", str(path), tmp],
-                capture_output=True,
-                text=True,
-                env=env,
-                check=True,
-            )
-            f = json.loads(out.stdout.strip().splitlines()[-1])
-            rate = f["steps"] / f["wall"]
-            print(
-                f"{duration:>8g}s {f['steps']:>10,} {f['peak'] / 1e6:>6.0f} MB {f['wall']:>7.1f}s "
-                f"{rate:>9,.0f} {rate / f['bare_rate']:>7.2f} "
-                f"{100 * f['record'] / f['wall']:>6.1f}% {f['size'] / 1e6:>6.1f} MB "
-                f"{f['size'] / f['steps']:>7.1f} {100 * f['progress'] / f['wall']:>7.3f}%",
-                flush=True,
-            )
-            assert f["verdict"] == "pass", f
+            # As `kinsim run` (kinsim.cli) runs it: OpenMP's idle threads wait passively;
+            # --omp-active measures OpenMP's default (spinning) for comparison.
+            waits = ("PASSIVE", "ACTIVE") if args.omp_active else ("PASSIVE",)
+            for wait in waits:
+                env = {
+                    **os.environ,
+                    "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl"),
+                    "OMP_WAIT_POLICY": wait,
+                }
+                out = subprocess.run(
+                    [sys.executable, __file__, "--child", str(path), tmp],
+                    capture_output=True,
+                    text=True,
+                    env=env,
+                    check=True,
+                )
+                f = json.loads(out.stdout.strip().splitlines()[-1])
+                rate = f["steps"] / f["wall"]
+                tag = "" if len(waits) == 1 else f"  OpenMP {wait.lower()}"
+                print(
+                    f"{duration:>8g}s {f['steps']:>10,} {f['peak'] / 1e6:>6.0f} MB "
+                    f"{f['wall']:>7.1f}s {rate:>9,.0f} {rate / f['bare_rate']:>7.2f} "
+                    f"{100 * f['record'] / f['wall']:>6.1f}% {f['size'] / 1e6:>6.1f} MB "
+                    f"{f['size'] / f['steps']:>7.1f} {100 * f['progress'] / f['wall']:>7.3f}%"
+                    + tag,
+                    flush=True,
+                )
+                assert f["verdict"] == "pass", f
 
 
 if __name__ == "__main__":
