@@ -11,9 +11,10 @@ from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
 from kinsim.recording.stream import BaselineTap, RecordingSink
 from kinsim.recording.write import write_recording
+from kinsim.scenario.pieces import Collect, Sink
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
-from kinsim.scenario.stream import Collect, Progress, Sink, stream_run
+from kinsim.scenario.stream import Progress, stream_run
 
 
 def run_scenario(

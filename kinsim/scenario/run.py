@@ -15,9 +15,10 @@ from dataclasses import replace
 
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.measure import measure, velocities
+from kinsim.scenario.pieces import Collect
 from kinsim.scenario.result import ScenarioResult
 from kinsim.scenario.spec import Scenario
-from kinsim.scenario.stream import CHUNK_STEPS, Collect, stream_run
+from kinsim.scenario.stream import CHUNK_STEPS, stream_run
 
 __all__ = ["measure", "simulate", "velocities"]
 

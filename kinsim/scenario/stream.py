@@ -20,21 +20,20 @@ import time as _time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
 from contextlib import AbstractContextManager, nullcontext
-from dataclasses import dataclass, field, replace
-from typing import Protocol
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from kinsim.errors import SimulationError
 from kinsim.model.chain import SerialChain
-from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.geoms import Geom, geoms_from_model
+from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
 from kinsim.physics.rig import SimTrace, world_points
 from kinsim.physics.rollout import Stepper
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
+from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
 from kinsim.scenario.rates import (
@@ -44,7 +43,7 @@ from kinsim.scenario.rates import (
     commanded_window,
     tool_rates,
 )
-from kinsim.scenario.result import RunData, ScenarioResult
+from kinsim.scenario.result import ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
 from kinsim.scenario.verdict import Measured, Tally, Verdict
@@ -55,79 +54,10 @@ HALO = WINDOW
 """Samples of commands beyond each end of a piece that its feed-forward (two) and its
 rates (three: the jerk) need."""
 
+__all__ = ["CHUNK_STEPS", "Collect", "Progress", "RunChunk", "RunHeader", "Sink", "stream_run"]
+
 Progress = Callable[[int, int], None]
 """Called after each piece with the samples done and the samples of the run."""
-
-
-@dataclass(frozen=True)
-class RunHeader:
-    """What a sink knows before the first piece of a run.
-
-    Attributes:
-        scenario: The scenario.
-        mechanism: The simulated mechanism (its singularity measure, its task frame).
-        steps: Samples of the whole run.
-        timestep: [s] between samples.
-        joint_names: The actuated joints (columns of the joint series).
-        body_names: Bodies whose poses are recorded.
-        geoms: Static geometry.
-        has_target: The path has Cartesian targets.
-    """
-
-    scenario: Scenario
-    mechanism: Mechanism
-    steps: int
-    timestep: float
-    joint_names: tuple[str, ...]
-    body_names: tuple[str, ...]
-    geoms: tuple[Geom, ...]
-    has_target: bool
-
-
-@dataclass(frozen=True, eq=False)
-class RunChunk:
-    """One piece of a run at full rate: samples ``start .. start + len(time) - 1``.
-
-    The arrays are as :class:`~kinsim.scenario.result.RunData` documents them; ``config``
-    ``(n, m)`` is the simulated configuration (for :meth:`singularity`), ``events`` every
-    event planning found so far (some may lie in later pieces).
-    """
-
-    start: int
-    time: FloatArray
-    q_cmd: FloatArray
-    q_sim: FloatArray
-    body_poses: FloatArray
-    target_path: FloatArray | None
-    tool_cmd: FloatArray
-    tool_sim: FloatArray
-    errors: dict[str, FloatArray]
-    config: FloatArray
-    mechanism: Mechanism = field(repr=False)
-    events: tuple[Event, ...] = ()
-    rates: dict[str, FloatArray] = field(default_factory=dict)
-    """``(n,)`` the tool's speed, acceleration and jerk, commanded and simulated, by
-    :data:`kinsim.scenario.rates.FIGURES` name without ``max_`` (serial robots only)."""
-
-    def singularity(self, index: np.ndarray | slice = slice(None)) -> FloatArray:
-        """The singularity measure at some samples of the piece (local indices)."""
-        return np.asarray(self.mechanism.singularity(self.config[index]), dtype=float)
-
-
-class Sink(Protocol):
-    """Takes a run piece by piece (a recording, a baseline, the arrays in memory)."""
-
-    def begin(self, header: RunHeader) -> None:
-        """Before the first piece."""
-
-    def add(self, chunk: RunChunk) -> None:
-        """One piece, in order."""
-
-    def end(self, result: ScenarioResult) -> None:
-        """After the last piece: the run's figures and verdict, its events."""
-
-    def abort(self) -> None:
-        """The run stopped (it diverged, or was interrupted): keep nothing of it."""
 
 
 def stream_run(
@@ -408,53 +338,3 @@ def _diverged(
     return ScenarioResult.of(
         scenario.name, scenario.mechanism.name, steps, scenario.expect, verdict, wall_time=seconds
     )
-
-
-class Collect:
-    """A sink that keeps every piece: the run's arrays in memory (:class:`RunData`).
-
-    For tests and the Python API; its memory grows with the run.
-    """
-
-    def __init__(self) -> None:
-        self.data: RunData | None = None
-        self._header: RunHeader | None = None
-        self._chunks: list[RunChunk] = []
-
-    def begin(self, header: RunHeader) -> None:
-        self._header, self._chunks = header, []
-
-    def add(self, chunk: RunChunk) -> None:
-        self._chunks.append(chunk)
-
-    def abort(self) -> None:
-        self._chunks = []
-
-    def end(self, result: ScenarioResult) -> None:
-        h, cs = self._header, self._chunks
-        assert h is not None
-
-        def cat(name: str) -> FloatArray:
-            return np.concatenate([getattr(c, name) for c in cs])
-
-        sc = h.scenario
-        self.data = RunData(
-            scenario=sc.name,
-            robot=h.mechanism.name,
-            scenario_source=sc.source,
-            time=cat("time"),
-            joint_names=h.joint_names,
-            q_cmd=cat("q_cmd"),
-            q_sim=cat("q_sim"),
-            body_names=h.body_names,
-            body_poses=cat("body_poses"),
-            geoms=h.geoms,
-            target_path=cat("target_path") if h.has_target else None,
-            tool_cmd=cat("tool_cmd"),
-            tool_sim=cat("tool_sim"),
-            errors={k: np.concatenate([c.errors[k] for c in cs]) for k in cs[0].errors},
-            manipulability=np.concatenate([c.singularity() for c in cs]),
-            events=result.events,
-            summary=result.record(),
-        )
-        self._chunks = []
