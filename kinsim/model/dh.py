@@ -161,7 +161,9 @@ class DHRow:
 class DHTable:
     """A robot as a DH table: joints base to tip, and fixed base and tool frames.
 
-    ``base`` is ``world_T_frame0``; ``tool`` is ``frameN_T_tool``.
+    ``base`` is ``world_T_frame0``; ``tool`` is ``frameN_T_tool``. ``ready`` is a
+    recognisable ready pose [rad, m] for pictures (the MuJoCo model's ``home`` keyframe);
+    empty when the file gives none. It is not the IK's reference (that is the zero pose).
     """
 
     name: str
@@ -170,6 +172,7 @@ class DHTable:
     base: Frame = field(default_factory=Frame)
     tool: Frame = field(default_factory=Frame)
     description: str = ""
+    ready: tuple[float, ...] = ()
 
     def __post_init__(self) -> None:
         try:
@@ -179,8 +182,16 @@ class DHTable:
                 "DHTable.convention", f"expected 'modified' or 'standard', got {self.convention!r}"
             ) from None
         object.__setattr__(self, "rows", tuple(self.rows))
+        object.__setattr__(self, "ready", tuple(float(v) for v in self.ready))
         if not self.rows:
             raise ParameterError("DHTable.rows", "expected at least one joint")
+        if self.ready and (
+            len(self.ready) != len(self.rows)
+            or not all(r.lower <= v <= r.upper for r, v in zip(self.rows, self.ready, strict=True))
+        ):
+            raise ParameterError(
+                "DHTable.ready", f"expected {len(self.rows)} values within the joint limits"
+            )
         if len(self.rows) > MAX_JOINTS:
             raise ParameterError(
                 "DHTable.rows", f"expected at most {MAX_JOINTS} joints, got {len(self.rows)}"

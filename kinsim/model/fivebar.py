@@ -43,7 +43,12 @@ from kinsim.errors import ParameterError
 from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH, name_problem
 from kinsim.model.mechanism import PathSolutions, Task, planar_coordinates, planar_poses
 from kinsim.model.planar import circles, two_link, unit, vector
-from kinsim.model.transforms import FloatArray
+from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
+
+PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
+"""``world_T_plane`` rotation ``wxyz``: ``Rx(90 deg)``, lecture ``(x, y)`` is world ``(x, z)``."""
+PIVOT_HEIGHT = 0.06
+"""Height of the ground pivots O and D above the floor [m] (the stand they sit on)."""
 
 MODES = ("+/+", "+/-", "-/+", "-/-")
 """Working-mode labels: ``<left elbow>/<right elbow>``, ``+`` for a positive elbow angle."""
@@ -123,8 +128,10 @@ class FiveBar:
 
     @property
     def task_frame(self) -> FloatArray:
-        """The lecture's x-y plane is the world's x-y plane."""
-        return np.eye(4)
+        """The lecture's plane stands vertically in the world, like the quadruped's:
+        ``Rx(90 deg)`` (lecture ``y`` up, world ``z``), the ground pivots
+        :data:`PIVOT_HEIGHT` above the floor."""
+        return homogeneous(quat_to_matrix(np.array(PLANE_QUAT)), np.array([0.0, 0.0, PIVOT_HEIGHT]))
 
     @property
     def config_prismatic(self) -> np.ndarray:

@@ -60,6 +60,12 @@ def model_text(table: DHTable, *, comments: Sequence[str] = (), sources: Sequenc
         'angle_unit = "deg"',
         'length_unit = "m"',
     ]
+    if table.ready:
+        values = (
+            _num(v) if row.is_prismatic else _deg(v)
+            for row, v in zip(table.rows, table.ready, strict=True)
+        )
+        lines.append(f"ready = [{', '.join(values)}]")
     for row, name in zip(table.rows, table.joint_names, strict=True):
         limits = (
             f"[{_num(row.lower)}, {_num(row.upper)}]"

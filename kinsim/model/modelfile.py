@@ -26,7 +26,7 @@ MODEL_KINDS = ("serial", "fivebar", "quadruped")
 Model = DHTable | FiveBar | Quadruped
 
 _TOP_REQUIRED = ("name", "convention", "angle_unit", "length_unit", "joints")
-_TOP_OPTIONAL = ("kind", "base", "tool", "description", "sources")
+_TOP_OPTIONAL = ("kind", "base", "tool", "description", "sources", "ready")
 _JOINT_REQUIRED = ("type", "alpha", "a", "d", "theta")
 _JOINT_OPTIONAL = ("limits", "name", "velocity", "acceleration", "jerk")
 # Published rate limits: key, per-second power in its unit.
@@ -127,7 +127,31 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
         base=frames["base"],
         tool=frames["tool"],
         description=str(data.get("description", "")),
+        ready=_ready(f, data, rows),
     )
+
+
+def _ready(f: Fields, data: dict[str, Any], rows: list[DHRow]) -> tuple[float, ...]:
+    """``ready``: one value per joint, in the file's units, within the joint's limits."""
+    if "ready" not in data:
+        return ()
+    values = data["ready"]
+    if not isinstance(values, list) or len(values) != len(rows):
+        raise f.fail("ready", f"expected an array of {len(rows)} numbers, one per joint")
+    out = []
+    for i, (row, value) in enumerate(zip(rows, values, strict=True)):
+        prismatic = row.joint_type is JointType.PRISMATIC
+        x = f.number(value, f"ready[{i}]") * (f.length_factor if prismatic else f.angle_factor)
+        if not row.lower <= x <= row.upper:
+            factor = f.length_factor if prismatic else f.angle_factor
+            unit = f.length_unit if prismatic else f.angle_unit
+            raise f.fail(
+                f"ready[{i}]",
+                f"expected a value within the joint's limits [{row.lower / factor:.6g}, "
+                f"{row.upper / factor:.6g}] {unit}, got {value!r}",
+            )
+        out.append(x)
+    return tuple(out)
 
 
 def load_model_file(path: str | Path) -> DHTable:

@@ -36,6 +36,8 @@ from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
 BRANCHES = ("+/+", "+/-", "-/+", "-/-")
 """Knee-branch labels ``<rear knee>/<front knee>``, ``+`` for a positive knee angle."""
 PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
+FOOT_HEIGHT = 0.03
+"""Height of the feet's pivots above the floor [m] (the pads they sit on)."""
 """``world_q_plane`` (wxyz): ``Rx(90 deg)`` maps the lecture's x-y plane onto world x-z."""
 
 
@@ -116,8 +118,9 @@ class Quadruped:
 
     @property
     def task_frame(self) -> FloatArray:
-        """The lecture's plane in the world: ``Rx(90 deg)``, lecture ``y`` up (world ``z``)."""
-        return homogeneous(quat_to_matrix(np.array(PLANE_QUAT)), np.zeros(3))
+        """The lecture's plane in the world: ``Rx(90 deg)``, lecture ``y`` up (world ``z``),
+        the feet's pivots :data:`FOOT_HEIGHT` above the floor."""
+        return homogeneous(quat_to_matrix(np.array(PLANE_QUAT)), np.array([0.0, 0.0, FOOT_HEIGHT]))
 
     @property
     def config_prismatic(self) -> np.ndarray:

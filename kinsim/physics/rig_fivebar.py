@@ -23,6 +23,7 @@ from kinsim.errors import SimulationError
 from kinsim.model.fivebar import FiveBar, fivebar_forward, fivebar_joint_angles
 from kinsim.model.mechanism import planar_poses
 from kinsim.model.transforms import FloatArray, pose_error
+from kinsim.physics import scene
 from kinsim.physics.linkage_model import fivebar_model
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
 from kinsim.physics.rig_linkage import (
@@ -33,10 +34,11 @@ from kinsim.physics.rig_linkage import (
     check_time,
     final_states,
     loop_gap,
+    task_xy,
     wrap,
 )
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
-from kinsim.physics.xml import Built, scene_text, to_xml
+from kinsim.physics.xml import Built, to_xml
 
 _LOOPS = (("A", "A_right"),)
 _CHECK_SPREAD = math.radians(25.0)
@@ -70,9 +72,7 @@ class FiveBarRig:
 
     def scene_xml(self) -> str:
         """The committed scene text."""
-        fb = self.mechanism
-        size = fb.l1 + max(fb.l2, fb.l5) + abs(fb.d)
-        return scene_text(fb.name, [fb.d / 2, 0.2, 0.0], size, -0.05, "coupler_left")
+        return scene.scene_xml(self.mechanism.name, self.model_xml(), scene.PLANE_AZIMUTH)
 
     def recorded(self, model: Any) -> tuple[list[str], list[str]]:
         """Every site and body."""
@@ -96,7 +96,7 @@ class FiveBarRig:
 
     def output(self, trace: SimTrace) -> FloatArray:
         """The end point site ``E``."""
-        return planar_poses(trace.site("E")[:, :2, 3])
+        return planar_poses(task_xy(self.mechanism, trace.site("E")))
 
     def config(self, trace: SimTrace) -> FloatArray:
         """Absolute link angles from the simulated hinges at O, B, D, C."""
@@ -134,7 +134,7 @@ class FiveBarRig:
         final = np.array([self.config(tr)[-1] for tr in traces])
         sol = fivebar_forward(fb, final[:, 0], final[:, 2])
         k = sol.modes.index(fb.home_mode)
-        end = np.array([tr.site("E")[-1, :2, 3] for tr in traces])
+        end = np.array([task_xy(fb, tr.site("E")[-1]) for tr in traces])
         figures = {
             "closure_error": max(float(loop_gap(tr, _LOOPS)[-1]) for tr in traces),
             "position_error": float(np.linalg.norm(end - sol.end[:, k], axis=-1).max()),

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.rig import Runner, SimTrace
 
@@ -88,6 +89,14 @@ def final_states(
                 )
             )
     return out
+
+
+def task_xy(mechanism: Mechanism, world_T: FloatArray) -> FloatArray:
+    """``(..., 2)`` points in the mechanism's plane of world poses ``(..., 4, 4)`` (the
+    inverse of its ``task_frame``)."""
+    frame = mechanism.task_frame
+    local = (world_T[..., :3, 3] - frame[:3, 3]) @ frame[:3, :3]
+    return np.asarray(local[..., :2], dtype=float)
 
 
 def wrap(a: FloatArray) -> FloatArray:

@@ -24,7 +24,8 @@ from kinsim.model.mechanism import planar_coordinates, planar_poses
 from kinsim.model.planar import unit
 from kinsim.model.quadruped import BRANCHES, Quadruped, quadruped_ik
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.linkage_model import RADIUS, quadruped_model
+from kinsim.physics import scene
+from kinsim.physics.linkage_model import quadruped_model
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
 from kinsim.physics.rig_linkage import (
     JUDGED,
@@ -34,10 +35,11 @@ from kinsim.physics.rig_linkage import (
     check_time,
     final_states,
     loop_gap,
+    task_xy,
     wrap,
 )
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
-from kinsim.physics.xml import Built, scene_text, to_xml
+from kinsim.physics.xml import Built, to_xml
 
 _LOOPS = (("rear_foot", "rear_ground"), ("front_foot", "front_ground"))
 _BODY = ("x_B", "y_B", "phi_B")
@@ -72,9 +74,7 @@ class QuadrupedRig:
 
     def scene_xml(self) -> str:
         """The committed scene text."""
-        qd = self.mechanism
-        size = float(np.linalg.norm(np.subtract(qd.front.hip, qd.rear.hip)))
-        return scene_text(qd.name, [0.0, 0.0, qd.home[1]], size, -RADIUS, "torso")
+        return scene.scene_xml(self.mechanism.name, self.model_xml(), scene.PLANE_AZIMUTH)
 
     def recorded(self, model: Any) -> tuple[list[str], list[str]]:
         """Every site and body."""
@@ -141,7 +141,7 @@ class QuadrupedRig:
         legs = np.array([tr.actuated[-1] for tr in traces])
         sol = quadruped_ik(qd, body)
         hips = np.array(
-            [[tr.site(h)[-1, [0, 2], 3] for h in ("rear_hip", "front_hip")] for tr in traces]
+            [[task_xy(qd, tr.site(h)[-1]) for h in ("rear_hip", "front_hip")] for tr in traces]
         )
         figures = {
             "closure_error": max(float(loop_gap(tr, _LOOPS)[-1]) for tr in traces),

@@ -25,6 +25,17 @@ self-contact separately.
 Pairs of links joined only through bodies without collision geometry (intersecting wrist
 axes) get a ``<contact><exclude>``, like parent and child.
 
+What a person recognises, all visual (group 2, no contacts, no mass), so that no result
+depends on it: a floor (a plane named ``floor``, :func:`kinsim.physics.xml.add_floor`); a
+pedestal from the floor to frame 0 (:func:`stand`: an arm whose first link rises from
+frame 0, a Panda or a UR arm, stands on its own base with frame 0 on the floor; one whose
+frame 0 is its shoulder, the PUMA, stands on a column of about two thirds of its reach);
+a flange at the tool frame and a two-finger tool along its z axis. World coordinates stay
+those of the scenario files (frame 0 where the table puts it), so the floor lies at
+``z = -height`` under a pedestal. The ``home`` keyframe is the model file's ready pose
+(``ready``), else zero; the servos are tuned at zero and random poses, and the IK's
+reference stays zero, so no scenario's result depends on the ready pose either.
+
 Public functions: :func:`robot_model` (an ``mjcf.RootElement`` and its servos),
 :func:`robot_xml` and :func:`scene_xml` (the committed file texts).
 """
@@ -40,9 +51,10 @@ import numpy as np
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import Convention
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
+from kinsim.physics import scene
 from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import SimSettings
-from kinsim.physics.xml import Built, Servos, round_gain, scene_text, to_xml
+from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
 
 # Linear mass density of a link [kg/m] and the motor mass at each joint [kg]: a light
 # aluminium arm; the numbers only have to make the dynamics plausible.
@@ -135,9 +147,41 @@ def _body_chain(robot: SerialChain) -> tuple[list[FloatArray], list[FloatArray],
     return parent_T_body, body_T_site, mod.tool.matrix
 
 
-def home_q(robot: SerialChain) -> FloatArray:
-    """The home keyframe: zero, clipped into the joint limits."""
+def zero_q(robot: SerialChain) -> FloatArray:
+    """Zero, clipped into the joint limits: the IK's reference and the pose the servos are
+    tuned at (with random ones)."""
     return np.clip(np.zeros(robot.dof), robot.limits[:, 0], robot.limits[:, 1])
+
+
+def home_q(robot: SerialChain) -> FloatArray:
+    """The ``home`` keyframe: the model file's ready pose, else :func:`zero_q`."""
+    if robot.table.ready:
+        return np.array(robot.table.ready, dtype=float)
+    return zero_q(robot)
+
+
+@dataclass(frozen=True)
+class Stand:
+    """Where a serial arm stands: the floor and what holds frame 0 above it.
+
+    Attributes:
+        height: Frame 0's height above the floor [m].
+        own_base: The first link rises from frame 0 along its z axis (a Panda, a UR
+            arm): frame 0 is the mounting face and stands on the floor. Otherwise
+            (frame 0 at the shoulder, a PUMA) a pedestal carries it.
+    """
+
+    height: float
+    own_base: bool
+
+
+def stand(robot: SerialChain) -> Stand:
+    """Frame 0's mounting: on the floor when the arm has its own base, else on a pedestal
+    of about two thirds of the arm's reach (the PUMA 560's is 0.66 m)."""
+    radius = _link_radius(robot)
+    first = robot.table.to_modified().rows[0]
+    own = first.alpha == 0.0 and first.a == 0.0 and first.d >= 2.0 * radius
+    return Stand(0.0 if own else max(round(0.65 * robot.reach, 2), round(4.0 * radius, 3)), own)
 
 
 def robot_model(robot: SerialChain, settings: SimSettings | None = None) -> Built:
@@ -188,8 +232,10 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
 
     d = root.default
     d.geom.rgba = [0.75, 0.76, 0.8, 1.0]
+    add_materials(root)
     vis = root.default.add("default", dclass="visual")
     vis.geom.group = 2
+    vis.geom.material = "robot"
     vis.geom.contype = 0
     vis.geom.conaffinity = 0
     vis.geom.density = 0
@@ -199,6 +245,17 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     col.geom.conaffinity = 1
     col.geom.rgba = [0.9, 0.4, 0.2, 0.4]
     col.geom.density = 0
+    ped = root.default.add("default", dclass="pedestal")
+    for cls, rgba in (
+        (ped, [0.36, 0.38, 0.42, 1.0]),
+        (root.default.add("default", dclass="tool"), [0.25, 0.26, 0.28, 1.0]),
+    ):
+        cls.geom.group = 2
+        cls.geom.contype = 0
+        cls.geom.conaffinity = 0
+        cls.geom.density = 0
+        cls.geom.material = "robot"
+        cls.geom.rgba = rgba
     frames = root.default.add("default", dclass="frame")
     frames.site.size = [round(radius * 0.3, 4)]
     frames.site.group = 4
@@ -207,7 +264,11 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     parent_T_body, body_T_site, tool = _body_chain(robot)
     mod = robot.table.to_modified()
     body = root.worldbody.add("body", name="base", **_pose_attrs(mod.base.matrix))
-    solid = [_fill_body(body, 0, robot, parent_T_body, body_T_site, tool, radius)]
+    mount = stand(robot)
+    floor_z = float(mod.base.matrix[2, 3]) - mount.height
+    add_floor(root, floor_z, max(1.0, 1.5 * robot.reach))
+    _add_pedestal(body, mod.base.matrix, floor_z, mount, parent_T_body[0], radius)
+    solid = [_fill_body(body, 0, robot, parent_T_body, body_T_site, tool, radius, mount)]
     for k, row in enumerate(mod.rows, start=1):
         # Each body is filled before its child is added, so the file reads base to tip.
         body = body.add("body", name=f"link{k}", gravcomp=1, **_pose_attrs(parent_T_body[k - 1]))
@@ -223,7 +284,7 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
             ),
             armature=_ARMATURE_P if row.is_prismatic else _ARMATURE_R,
         )
-        solid.append(_fill_body(body, k, robot, parent_T_body, body_T_site, tool, radius))
+        solid.append(_fill_body(body, k, robot, parent_T_body, body_T_site, tool, radius, mount))
     # Links joined only through bodies without collision geometry (e.g. a wrist whose
     # axes intersect) meet at a joint like parent and child: exclude those pairs too.
     names = ["base"] + [f"link{k}" for k in range(1, robot.dof + 1)]
@@ -246,6 +307,7 @@ def _fill_body(
     body_T_site: list[FloatArray],
     tool: FloatArray,
     radius: float,
+    mount: Stand,
 ) -> bool:
     """Inertial, visual and collision geoms, and sites of body ``k``; True if it collides."""
     mod = robot.table.to_modified()
@@ -276,14 +338,21 @@ def _fill_body(
                 inertia[1, 2],
             ],
         )
-    body.add(
-        "geom", dclass="visual", type="sphere", size=[round(radius * 1.3, 4)], name=f"motor{k}"
-    )
+    # An arm on its own base has no motor sphere at frame 0 (it would sink into the floor):
+    # its base housing (the pedestal) stands there, and its first link is a flat cylinder.
+    on_floor = k == 0 and mount.own_base
+    # A body whose origin is its parent's (intersecting axes) shares the parent's sphere:
+    # two coincident spheres would flicker (z-fighting) in every renderer.
+    shared = k >= 1 and not np.any(parent_T_body[k - 1][:3, 3])
+    if not (on_floor or shared):
+        body.add(
+            "geom", dclass="visual", type="sphere", size=[round(radius * 1.3, 4)], name=f"motor{k}"
+        )
     for i, seg in enumerate(segs):
         body.add(
             "geom",
             dclass="visual",
-            type="capsule",
+            type="cylinder" if on_floor and i == 0 else "capsule",
             size=[radius],
             fromto=[*seg.start, *seg.end],
             name=f"link{k}_visual{i}",
@@ -304,7 +373,68 @@ def _fill_body(
     _add_site(body, f"frame{k}", body_T_site[k])
     if k == robot.dof:
         _add_site(body, "tool", tool, rgba=[1.0, 0.3, 0.3, 1.0])
+        _add_flange(body, tool, radius)
     return any(seg.length > 2.5 * radius for seg in segs)
+
+
+def _add_pedestal(
+    base: Any, world_T_base: FloatArray, floor_z: float, mount: Stand, first: FloatArray, r: float
+) -> None:
+    """Visual geoms in the base body: a column from the floor to frame 0 (or the base
+    housing of an arm on its own base) and a foot plate on the floor."""
+    base_T_world = np.linalg.inv(world_T_base)
+    origin = world_T_base[:3, 3]
+
+    def local(z: float) -> list[float]:
+        p = base_T_world @ np.array([origin[0], origin[1], z, 1.0])
+        return [round(float(v), 9) + 0.0 for v in p[:3]]
+
+    top = (
+        floor_z + mount.height if not mount.own_base else floor_z + min(float(first[2, 3]), 3.0 * r)
+    )
+    base.add(
+        "geom",
+        dclass="pedestal",
+        type="cylinder",
+        size=[round(1.6 * r, 4)],
+        fromto=[*local(floor_z), *local(top)],
+        name="pedestal",
+    )
+    base.add(
+        "geom",
+        dclass="pedestal",
+        type="cylinder",
+        size=[round(3.0 * r, 4)],
+        fromto=[*local(floor_z), *local(floor_z + round(0.4 * r, 4))],
+        name="pedestal_foot",
+    )
+
+
+def _add_flange(body: Any, body_T_tool: FloatArray, r: float) -> None:
+    """A flange at the tool frame (a disc across its z axis) and a two-finger tool."""
+
+    def at(p: list[float]) -> list[float]:
+        q = body_T_tool @ np.array([*p, 1.0])
+        return [round(float(v), 9) + 0.0 for v in q[:3]]
+
+    t = round(0.3 * r, 4)
+    body.add(
+        "geom",
+        dclass="tool",
+        type="cylinder",
+        size=[round(1.2 * r, 4)],
+        fromto=[*at([0.0, 0.0, -0.5 * t]), *at([0.0, 0.0, 0.5 * t])],
+        name="flange",
+    )
+    for side, y in (("left", 0.6 * r), ("right", -0.6 * r)):
+        body.add(
+            "geom",
+            dclass="tool",
+            type="capsule",
+            size=[round(0.22 * r, 4)],
+            fromto=[*at([0.0, y, 0.5 * t]), *at([0.0, y, 2.2 * r])],
+            name=f"finger_{side}",
+        )
 
 
 # MuJoCo treats a site whose offset from its body is within about 1e-6 of zero (or whose
@@ -337,7 +467,7 @@ def _joint_inertia(root: Any, robot: SerialChain) -> FloatArray:
     model = compile_model(root.to_xml_string(precision=17), robot.name)
     data = mujoco.MjData(model)
     rng = np.random.default_rng(0)
-    qs = np.vstack([home_q(robot)[None], robot.random_q(_INERTIA_SAMPLES, rng)])
+    qs = np.vstack([zero_q(robot)[None], robot.random_q(_INERTIA_SAMPLES, rng)])
     diag = np.empty(qs.shape)
     full = np.zeros((model.nv, model.nv))
     for i, q in enumerate(qs):
@@ -358,8 +488,10 @@ def robot_xml(robot: SerialChain, settings: SimSettings | None = None) -> str:
 
 
 def scene_xml(robot: SerialChain) -> str:
-    """The text of ``models/<robot>/scene.xml``: floor, light, camera, and the robot."""
-    r = robot.reach
-    base = robot.table.base.matrix[:3, 3]
-    floor_z = float(min(0.0, base[2] - r - 0.05))
-    return scene_text(robot.name, base, r, floor_z, "base")
+    """The text of ``models/<robot>/scene.xml``: the robot, camera and light
+    (:mod:`kinsim.physics.scene`)."""
+    q = robot.random_q(16, np.random.default_rng(0))
+    heights = robot.fk_all(q)[..., 2, 3]
+    flat = float(np.ptp(heights)) < 1e-9 * max(1.0, robot.reach)
+    elevation = scene.FLAT_ELEVATION if flat else scene.ELEVATION
+    return scene.scene_xml(robot.name, robot_xml(robot), elevation=elevation)

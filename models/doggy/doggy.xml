@@ -5,13 +5,19 @@
   <default>
     <default class="/">
       <joint armature="0.002" damping="0.01"/>
-      <geom contype="0" conaffinity="0" group="2" rgba="0.75 0.76 0.8 1"/>
+      <geom contype="0" conaffinity="0" group="2" material="robot" rgba="0.75 0.76 0.8 1"/>
       <site group="4" size="0.0072" rgba="1 0.3 0.3 1"/>
       <equality solref="0.001 1"/>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
-    <body name="plane" quat="0.7071067811865476 0.7071067811865476 0 0">
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1 1 0.05" material="groundplane" pos="0 0 0" rgba="0.5 0.5 0.5 1"/>
+    <body name="plane" pos="0 0 0.03" quat="0.7071067811865476 0.7071067811865476 0 0">
       <body name="torso" gravcomp="1">
         <joint name="x_B" class="/" type="slide" axis="1 0 0"/>
         <joint name="y_B" class="/" type="slide" axis="0 1 0"/>
@@ -24,11 +30,13 @@
           <inertial pos="0.056249999999999994 0 0" mass="0.4" diaginertia="2.7360000000000002e-05 0.0009951749999999998 0.0009951749999999998"/>
           <geom name="rear_thigh_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.15 0 0"/>
           <site name="rear_hip" class="/" pos="0 0 0"/>
+          <geom name="rear_hip_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
           <body name="rear_shank" pos="0.15 0 0" gravcomp="1">
             <joint name="theta_2" class="/" type="hinge" axis="0 0 1"/>
             <inertial pos="0.056249999999999994 0 0" mass="0.4" diaginertia="2.7360000000000002e-05 0.0009951749999999998 0.0009951749999999998"/>
             <geom name="rear_shank_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.15 0 0"/>
             <site name="rear_knee" class="/" pos="0 0 0"/>
+            <geom name="rear_knee_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
             <site name="rear_foot" class="/" pos="0.15 0 0"/>
           </body>
         </body>
@@ -37,17 +45,23 @@
           <inertial pos="0.056249999999999994 0 0" mass="0.4" diaginertia="2.7360000000000002e-05 0.0009951749999999998 0.0009951749999999998"/>
           <geom name="front_thigh_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.15 0 0"/>
           <site name="front_hip" class="/" pos="0 0 0"/>
+          <geom name="front_hip_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
           <body name="front_shank" pos="0.15 0 0" gravcomp="1">
             <joint name="theta_4" class="/" type="hinge" axis="0 0 1"/>
             <inertial pos="0.056249999999999994 0 0" mass="0.4" diaginertia="2.7360000000000002e-05 0.0009951749999999998 0.0009951749999999998"/>
             <geom name="front_shank_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.15 0 0"/>
             <site name="front_knee" class="/" pos="0 0 0"/>
+            <geom name="front_knee_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
             <site name="front_foot" class="/" pos="0.15 0 0"/>
           </body>
         </body>
       </body>
       <site name="rear_ground" class="/" pos="-0.2 0 0" rgba="0.2 0.6 1 1"/>
+      <geom name="rear_foot_pivot" class="/" type="cylinder" size="0.0216" fromto="-0.2 0 -0.018000000000000002 -0.2 0 0.03" rgba="0.25 0.26 0.28 1"/>
+      <geom name="rear_pad" class="/" type="box" size="0.035 0.015 0.012" pos="-0.2 -0.015 0.03" rgba="0.36 0.38 0.42 1"/>
       <site name="front_ground" class="/" pos="0.2 0 0" rgba="0.2 0.6 1 1"/>
+      <geom name="front_foot_pivot" class="/" type="cylinder" size="0.0216" fromto="0.2 0 -0.018000000000000002 0.2 0 0.03" rgba="0.25 0.26 0.28 1"/>
+      <geom name="front_pad" class="/" type="box" size="0.035 0.015 0.012" pos="0.2 -0.015 0.03" rgba="0.36 0.38 0.42 1"/>
     </body>
   </worldbody>
   <equality>

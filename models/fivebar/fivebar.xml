@@ -5,37 +5,52 @@
   <default>
     <default class="/">
       <joint armature="0.002" damping="0.01"/>
-      <geom contype="0" conaffinity="0" group="2" rgba="0.75 0.76 0.8 1"/>
+      <geom contype="0" conaffinity="0" group="2" material="robot" rgba="0.75 0.76 0.8 1"/>
       <site group="4" size="0.0072" rgba="1 0.3 0.3 1"/>
       <equality solref="0.001 1"/>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
-    <site name="O" class="/" pos="0 0 0"/>
-    <site name="D" class="/" pos="0.15 0 0"/>
-    <body name="crank_left">
-      <joint name="t1" class="/" type="hinge" axis="0 0 1"/>
-      <inertial pos="0.08000000000000002 0 0" mass="0.5" diaginertia="3.456e-05 0.002147733333333334 0.002147733333333334"/>
-      <geom name="crank_left_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.2 0 0"/>
-      <body name="coupler_left" pos="0.2 0 0">
-        <joint name="b" class="/" type="hinge" axis="0 0 1"/>
-        <inertial pos="0.1777777777777778 0 0" mass="0.9" diaginertia="6.336e-05 0.014251022222222225 0.014251022222222225"/>
-        <geom name="coupler_left_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.4 0 0"/>
-        <site name="B" class="/" pos="0 0 0"/>
-        <site name="A" class="/" pos="0.25 0 0"/>
-        <site name="E" class="/" pos="0.4 0 0" rgba="0.2 0.6 1 1"/>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1 1 0.05" material="groundplane" pos="0 0 0" rgba="0.5 0.5 0.5 1"/>
+    <body name="plane" pos="0 0 0.06" quat="0.7071067811865476 0.7071067811865476 0 0">
+      <site name="O" class="/" pos="0 0 0"/>
+      <site name="D" class="/" pos="0.15 0 0"/>
+      <geom name="ground_link" class="/" type="box" size="0.111 0.041999999999999996 0.012" pos="0.075 -0.018 0.03" rgba="0.36 0.38 0.42 1"/>
+      <geom name="O_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.03" rgba="0.25 0.26 0.28 1"/>
+      <geom name="D_pivot" class="/" type="cylinder" size="0.0216" fromto="0.15 0 -0.018000000000000002 0.15 0 0.03" rgba="0.25 0.26 0.28 1"/>
+      <body name="crank_left" gravcomp="1">
+        <joint name="t1" class="/" type="hinge" axis="0 0 1"/>
+        <inertial pos="0.08000000000000002 0 0" mass="0.5" diaginertia="3.456e-05 0.002147733333333334 0.002147733333333334"/>
+        <geom name="crank_left_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.2 0 0"/>
+        <body name="coupler_left" pos="0.2 0 0" gravcomp="1">
+          <joint name="b" class="/" type="hinge" axis="0 0 1"/>
+          <inertial pos="0.1777777777777778 0 0" mass="0.9" diaginertia="6.336e-05 0.014251022222222225 0.014251022222222225"/>
+          <geom name="coupler_left_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.4 0 0"/>
+          <site name="B" class="/" pos="0 0 0"/>
+          <site name="A" class="/" pos="0.25 0 0"/>
+          <site name="E" class="/" pos="0.4 0 0" rgba="0.2 0.6 1 1"/>
+          <geom name="B_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
+          <geom name="A_pivot" class="/" type="cylinder" size="0.0216" fromto="0.25 0 -0.018000000000000002 0.25 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
+          <geom name="E_point" class="/" type="sphere" size="0.019200000000000002" pos="0.4 0 0" rgba="0.85 0.3 0.25 1"/>
+        </body>
       </body>
-    </body>
-    <body name="crank_right" pos="0.15 0 0">
-      <joint name="t3" class="/" type="hinge" axis="0 0 1"/>
-      <inertial pos="0.08000000000000002 0 0" mass="0.5" diaginertia="3.456e-05 0.002147733333333334 0.002147733333333334"/>
-      <geom name="crank_right_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.2 0 0"/>
-      <body name="coupler_right" pos="0.2 0 0">
-        <joint name="c" class="/" type="hinge" axis="0 0 1"/>
-        <inertial pos="0.10416666666666667 0 0" mass="0.6" diaginertia="4.176e-05 0.003924250000000001 0.003924250000000001"/>
-        <geom name="coupler_right_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.25 0 0"/>
-        <site name="C" class="/" pos="0 0 0"/>
-        <site name="A_right" class="/" pos="0.25 0 0"/>
+      <body name="crank_right" pos="0.15 0 0" gravcomp="1">
+        <joint name="t3" class="/" type="hinge" axis="0 0 1"/>
+        <inertial pos="0.08000000000000002 0 0" mass="0.5" diaginertia="3.456e-05 0.002147733333333334 0.002147733333333334"/>
+        <geom name="crank_right_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.2 0 0"/>
+        <body name="coupler_right" pos="0.2 0 0" gravcomp="1">
+          <joint name="c" class="/" type="hinge" axis="0 0 1"/>
+          <inertial pos="0.10416666666666667 0 0" mass="0.6" diaginertia="4.176e-05 0.003924250000000001 0.003924250000000001"/>
+          <geom name="coupler_right_geom" class="/" type="capsule" size="0.012" fromto="0 0 0 0.25 0 0"/>
+          <site name="C" class="/" pos="0 0 0"/>
+          <site name="A_right" class="/" pos="0.25 0 0"/>
+          <geom name="C_pivot" class="/" type="cylinder" size="0.0216" fromto="0 0 -0.018000000000000002 0 0 0.018000000000000002" rgba="0.25 0.26 0.28 1"/>
+        </body>
       </body>
     </body>
   </worldbody>

@@ -6,20 +6,32 @@
     <default class="/">
       <geom rgba="0.75 0.76 0.8 1"/>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0"/>
       </default>
       <default class="collision">
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
+      </default>
+      <default class="pedestal">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.36 0.38 0.42 1"/>
+      </default>
+      <default class="tool">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.25 0.26 0.28 1"/>
       </default>
       <default class="frame">
         <site group="4" size="0.015" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
     <body name="base">
-      <geom name="motor0" class="visual" type="sphere" size="0.065"/>
-      <geom name="link0_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 0.333"/>
+      <geom name="pedestal" class="pedestal" type="cylinder" size="0.08" fromto="0 0 0 0 0 0.15"/>
+      <geom name="pedestal_foot" class="pedestal" type="cylinder" size="0.15" fromto="0 0 0 0 0 0.02"/>
+      <geom name="link0_visual0" class="visual" type="cylinder" size="0.05" fromto="0 0 0 0 0 0.333"/>
       <geom name="link0_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 0.05 0 0 0.28300000000000003"/>
       <site name="frame0" class="frame"/>
       <body name="link1" pos="0 0 0.333" gravcomp="1">
@@ -30,7 +42,6 @@
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-1.7628 1.7628" armature="0.01"/>
           <inertial pos="0 -0.10344198895027625 0" mass="2.896" fullinertia="0.034306082254143645 0.0033700000000000006 0.034306082254143645 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.065"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 -0.316 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.04" fromto="0 -0.05 0 0 -0.266 0"/>
           <site name="frame2" class="frame"/>
@@ -56,7 +67,6 @@
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-0.0175 3.7525" armature="0.01"/>
                   <inertial pos="0.015204188481675393 0 0" mass="1.528" fullinertia="0.0016600000000000005 0.0023397202931937176 0.0023397202931937176 0 0 0"/>
-                  <geom name="motor6" class="visual" type="sphere" size="0.065"/>
                   <geom name="link6_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.088 0 0"/>
                   <site name="frame6" class="frame"/>
                   <body name="link7" pos="0.088 0 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
@@ -66,6 +76,9 @@
                     <geom name="link7_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 0.107"/>
                     <site name="frame7" class="frame"/>
                     <site name="tool" class="frame" pos="0 0 0.107" rgba="1 0.3 0.3 1"/>
+                    <geom name="flange" class="tool" type="cylinder" size="0.06" fromto="0 0 0.0995 0 0 0.1145"/>
+                    <geom name="finger_left" class="tool" type="capsule" size="0.011" fromto="0 0.03 0.1145 0 0.03 0.217"/>
+                    <geom name="finger_right" class="tool" type="capsule" size="0.011" fromto="0 -0.03 0.1145 0 -0.03 0.217"/>
                   </body>
                 </body>
               </body>
@@ -74,6 +87,7 @@
         </body>
       </body>
     </body>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="2.09 2.09 0.05" material="groundplane" pos="0 0 0" rgba="0.5 0.5 0.5 1"/>
   </worldbody>
   <contact>
     <exclude name="base_link2" body1="base" body2="link2"/>
@@ -89,6 +103,6 @@
     <position name="joint7" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint7" kp="186.378" kv="2.96629"/>
   </actuator>
   <keyframe>
-    <key name="home" qpos="0 0 0 -0.0698 0 0 0" ctrl="0 0 0 -0.0698 0 0 0"/>
+    <key name="home" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483" ctrl="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483"/>
   </keyframe>
 </mujoco>

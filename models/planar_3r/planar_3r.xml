@@ -6,24 +6,36 @@
     <default class="/">
       <geom rgba="0.75 0.76 0.8 1"/>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0"/>
       </default>
       <default class="collision">
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
+      </default>
+      <default class="pedestal">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.36 0.38 0.42 1"/>
+      </default>
+      <default class="tool">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.25 0.26 0.28 1"/>
       </default>
       <default class="frame">
         <site group="4" size="0.0132" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
     <body name="base">
+      <geom name="pedestal" class="pedestal" type="cylinder" size="0.0704" fromto="0 0 -0.72 0 0 0"/>
+      <geom name="pedestal_foot" class="pedestal" type="cylinder" size="0.132" fromto="0 0 -0.72 0 0 -0.7024"/>
       <geom name="motor0" class="visual" type="sphere" size="0.0572"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
         <inertial pos="0.1875 0 0" mass="4" fullinertia="0.003678399999999999 0.11160139999999999 0.11160139999999999 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.0572"/>
         <geom name="link1_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.5 0 0"/>
         <geom name="link1_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.456 0 0"/>
         <site name="frame1" class="frame"/>
@@ -42,10 +54,14 @@
             <geom name="link3_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.15600000000000003 0 0"/>
             <site name="frame3" class="frame"/>
             <site name="tool" class="frame" pos="0.2 0 0" rgba="1 0.3 0.3 1"/>
+            <geom name="flange" class="tool" type="cylinder" size="0.0528" fromto="0.2 0 -0.0066 0.2 0 0.0066"/>
+            <geom name="finger_left" class="tool" type="capsule" size="0.0097" fromto="0.2 0.0264 0.0066 0.2 0.0264 0.0968"/>
+            <geom name="finger_right" class="tool" type="capsule" size="0.0097" fromto="0.2 -0.0264 0.0066 0.2 -0.0264 0.0968"/>
           </body>
         </body>
       </body>
     </body>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.65 1.65 0.05" material="groundplane" pos="0 0 -0.72" rgba="0.5 0.5 0.5 1"/>
   </worldbody>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="59020.5" kv="939.341"/>
@@ -53,6 +69,6 @@
     <position name="joint3" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint3" kp="431.976" kv="6.87511"/>
   </actuator>
   <keyframe>
-    <key name="home" qpos="0 0 0" ctrl="0 0 0"/>
+    <key name="home" qpos="0.5235987755982988 0.8726646259971648 0.6981317007977318" ctrl="0.5235987755982988 0.8726646259971648 0.6981317007977318"/>
   </keyframe>
 </mujoco>

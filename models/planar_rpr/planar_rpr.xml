@@ -6,44 +6,58 @@
     <default class="/">
       <geom rgba="0.75 0.76 0.8 1"/>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0"/>
       </default>
       <default class="collision">
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
+      </default>
+      <default class="pedestal">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.36 0.38 0.42 1"/>
+      </default>
+      <default class="tool">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.25 0.26 0.28 1"/>
       </default>
       <default class="frame">
         <site group="4" size="0.012" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
     <body name="base">
+      <geom name="pedestal" class="pedestal" type="cylinder" size="0.064" fromto="0 0 -0.65 0 0 0"/>
+      <geom name="pedestal_foot" class="pedestal" type="cylinder" size="0.12" fromto="0 0 -0.65 0 0 -0.634"/>
       <geom name="motor0" class="visual" type="sphere" size="0.052"/>
       <site name="frame0" class="frame"/>
       <body name="link1" quat="0.7071067811865476 0 0 0.7071067811865475" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
         <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.052"/>
         <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="slide" axis="0 0 1" range="0.2 0.8" armature="0.5"/>
           <inertial pos="0 0 -0.2347826086956522" mass="4.6000000000000005" fullinertia="0.18051478260869575 0.18051478260869575 0.0035200000000000006 0 0 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.052"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 -0.6000000000000001 0 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0 0 -0.56 0 0 -0.04"/>
           <site name="frame2" class="frame"/>
           <body name="link3" quat="0.5 -0.5 -0.5 -0.5" gravcomp="1">
             <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.6179938779914944 2.6179938779914944" armature="0.01"/>
             <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.0016000000000000003 0.010574545454545456 0.010574545454545456 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.052"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.2 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.16 0 0"/>
             <site name="frame3" class="frame"/>
             <site name="tool" class="frame" pos="0.2 0 0" rgba="1 0.3 0.3 1"/>
+            <geom name="flange" class="tool" type="cylinder" size="0.048" fromto="0.2 0 -0.006 0.2 0 0.006"/>
+            <geom name="finger_left" class="tool" type="capsule" size="0.0088" fromto="0.2 0.024 0.006 0.2 0.024 0.088"/>
+            <geom name="finger_right" class="tool" type="capsule" size="0.0088" fromto="0.2 -0.024 0.006 0.2 -0.024 0.088"/>
           </body>
         </body>
       </body>
     </body>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.5 1.5 0.05" material="groundplane" pos="0 0 -0.65" rgba="0.5 0.5 0.5 1"/>
   </worldbody>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="47986.3" kv="763.725"/>
@@ -51,6 +65,6 @@
     <position name="joint3" class="/" ctrlrange="-2.6179938779914944 2.6179938779914944" ctrllimited="true" joint="joint3" kp="428.262" kv="6.816"/>
   </actuator>
   <keyframe>
-    <key name="home" qpos="0 0.2 0" ctrl="0 0.2 0"/>
+    <key name="home" qpos="0.5235987755982988 0.5 1.0471975511965976" ctrl="0.5235987755982988 0.5 1.0471975511965976"/>
   </keyframe>
 </mujoco>

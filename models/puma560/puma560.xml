@@ -6,29 +6,40 @@
     <default class="/">
       <geom rgba="0.75 0.76 0.8 1"/>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0"/>
       </default>
       <default class="collision">
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
+      </default>
+      <default class="pedestal">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.36 0.38 0.42 1"/>
+      </default>
+      <default class="tool">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.25 0.26 0.28 1"/>
       </default>
       <default class="frame">
         <site group="4" size="0.012" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
     <body name="base">
+      <geom name="pedestal" class="pedestal" type="cylinder" size="0.064" fromto="0 0 -0.66 0 0 0"/>
+      <geom name="pedestal_foot" class="pedestal" type="cylinder" size="0.12" fromto="0 0 -0.66 0 0 -0.644"/>
       <geom name="motor0" class="visual" type="sphere" size="0.052"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
         <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.052"/>
         <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
           <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-3.9269908169872414 0.7853981633974483" armature="0.01"/>
           <inertial pos="0.2032950986268778 0 0.0107135981519564" mass="4.33756" fullinertia="0.006369317106694921 0.12632004493649174 0.12326077582979682 0 -0.010618822662896711 0"/>
-          <geom name="motor2" class="visual" type="sphere" size="0.052"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.4318 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.39180000000000004 0 0"/>
           <geom name="link2_visual1" class="visual" type="capsule" size="0.04" fromto="0.4318 0 0 0.4318 0 0.12446"/>
@@ -50,14 +61,15 @@
               <body name="link5" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                 <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.7453292519943295 1.7453292519943295" armature="0.01"/>
                 <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
-                <geom name="motor5" class="visual" type="sphere" size="0.052"/>
                 <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
                   <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
-                  <geom name="motor6" class="visual" type="sphere" size="0.052"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
+                  <geom name="flange" class="tool" type="cylinder" size="0.048" fromto="0 0 -0.006 0 0 0.006"/>
+                  <geom name="finger_left" class="tool" type="capsule" size="0.0088" fromto="0 0.024 0.006 0 0.024 0.088"/>
+                  <geom name="finger_right" class="tool" type="capsule" size="0.0088" fromto="0 -0.024 0.006 0 -0.024 0.088"/>
                 </body>
               </body>
             </body>
@@ -65,6 +77,7 @@
         </body>
       </body>
     </body>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.513 1.513 0.05" material="groundplane" pos="0 0 -0.66" rgba="0.5 0.5 0.5 1"/>
   </worldbody>
   <actuator>
     <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="61305.7" kv="975.71"/>
@@ -75,6 +88,6 @@
     <position name="joint6" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint6" kp="168.02" kv="2.67412"/>
   </actuator>
   <keyframe>
-    <key name="home" qpos="0 0 0 0 0 0" ctrl="0 0 0 0 0 0"/>
+    <key name="home" qpos="0 -0.7853981633974483 -0.7853981633974483 0 1.5707963267948966 0" ctrl="0 -0.7853981633974483 -0.7853981633974483 0 1.5707963267948966 0"/>
   </keyframe>
 </mujoco>

@@ -6,24 +6,36 @@
     <default class="/">
       <geom rgba="0.75 0.76 0.8 1"/>
       <default class="visual">
-        <geom contype="0" conaffinity="0" group="2" density="0"/>
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0"/>
       </default>
       <default class="collision">
         <geom contype="2" conaffinity="1" group="3" density="0" rgba="0.9 0.4 0.2 0.4"/>
+      </default>
+      <default class="pedestal">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.36 0.38 0.42 1"/>
+      </default>
+      <default class="tool">
+        <geom contype="0" conaffinity="0" group="2" material="robot" density="0" rgba="0.25 0.26 0.28 1"/>
       </default>
       <default class="frame">
         <site group="4" size="0.015" rgba="0.2 0.6 1 0.8"/>
       </default>
     </default>
   </default>
+  <asset>
+    <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
+  </asset>
   <worldbody>
     <body name="base">
+      <geom name="pedestal" class="pedestal" type="cylinder" size="0.08" fromto="0 0 -0.93 0 0 0"/>
+      <geom name="pedestal_foot" class="pedestal" type="cylinder" size="0.15" fromto="0 0 -0.93 0 0 -0.91"/>
       <geom name="motor0" class="visual" type="sphere" size="0.065"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
         <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
         <inertial pos="0 0.036979209979209976 0" mass="1.924" fullinertia="0.0062510311683991685 0.0021550000000000007 0.0062510311683991685 0 0 0"/>
-        <geom name="motor1" class="visual" type="sphere" size="0.065"/>
         <geom name="link1_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0.154 0"/>
         <geom name="link1_collision0" class="collision" type="capsule" size="0.04" fromto="0 0.05 0 0 0.104 0"/>
         <site name="frame1" class="frame"/>
@@ -35,26 +47,25 @@
           <body name="link3" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
             <joint name="joint3" class="/" type="slide" axis="0 0 1" range="0.3048 1.27" armature="0.5"/>
             <inertial pos="0 0 -0.4115374484627165" mass="6.7912" fullinertia="0.652822960532107 0.652822960532107 0.008239000000000002 0 0 0"/>
-            <geom name="motor3" class="visual" type="sphere" size="0.065"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 -0.9652000000000001 0 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 -0.9152 0 0 -0.05"/>
             <site name="frame3" class="frame"/>
             <body name="link4" gravcomp="1">
               <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
               <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-              <geom name="motor4" class="visual" type="sphere" size="0.065"/>
               <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
                 <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.5707963267948966 1.5707963267948966" armature="0.01"/>
                 <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-                <geom name="motor5" class="visual" type="sphere" size="0.065"/>
                 <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
                   <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
                   <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
-                  <geom name="motor6" class="visual" type="sphere" size="0.065"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
+                  <geom name="flange" class="tool" type="cylinder" size="0.06" fromto="0 0 -0.0075 0 0 0.0075"/>
+                  <geom name="finger_left" class="tool" type="capsule" size="0.011" fromto="0 0.03 0.0075 0 0.03 0.11"/>
+                  <geom name="finger_right" class="tool" type="capsule" size="0.011" fromto="0 -0.03 0.0075 0 -0.03 0.11"/>
                 </body>
               </body>
             </body>
@@ -62,6 +73,7 @@
         </body>
       </body>
     </body>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="2.136 2.136 0.05" material="groundplane" pos="0 0 -0.93" rgba="0.5 0.5 0.5 1"/>
   </worldbody>
   <contact>
     <exclude name="link1_link3" body1="link1" body2="link3"/>
@@ -75,6 +87,6 @@
     <position name="joint6" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>
   </actuator>
   <keyframe>
-    <key name="home" qpos="0 0 0.3048 0 0 0" ctrl="0 0 0.3048 0 0 0"/>
+    <key name="home" qpos="0 1.5707963267948966 0.6 0 1.5707963267948966 0" ctrl="0 1.5707963267948966 0.6 0 1.5707963267948966 0"/>
   </keyframe>
 </mujoco>

@@ -49,7 +49,7 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "unknown_top_key": (
         "colour",
         "unknown key; expected one of angle_unit, base, convention, description, joints, "
-        "kind, length_unit, name, sources, tool",
+        "kind, length_unit, name, ready, sources, tool",
     ),
     "unknown_convention": ("convention", "expected one of 'modified', 'standard', got 'craig'"),
     "unknown_angle_unit": ("angle_unit", "expected one of 'deg', 'rad', got 'degrees'"),
@@ -92,6 +92,11 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "tool_rpy_inf": ("tool.rpy[1]", "expected a finite number, got inf"),
     "base_not_table": ("base", "expected a table, got a float"),
     "sources_not_strings": ("sources[1]", "expected a string, got an integer"),
+    "ready_too_short": ("ready", "expected an array of 4 numbers, one per joint"),
+    "ready_outside_limits": (
+        "ready[1]",
+        "expected a value within the joint's limits [0.2, 0.8] m, got 0.9",
+    ),
 }
 
 
@@ -369,6 +374,7 @@ def test_published_rate_limits_in_si_and_round_trip() -> None:
         if joint["type"] == "P":
             joint["limits"] = [x * 1000.0 for x in joint["limits"]]
             joint["velocity"] = 500.0
+    data["ready"][2] *= 1000.0  # the boom's stroke
     table = parse_model(data, "stanford_mm.toml")
     assert table.rows[2].velocity == pytest.approx(0.5)
     assert math.isinf(table.rows[0].velocity)

@@ -51,7 +51,9 @@ def test_fivebar_home_keyframe_is_assembled() -> None:
     assert gap <= 1e-12
     want = fivebar_forward(fb, [fb.home[0]], [fb.home[1]])
     k = want.modes.index(fb.home_mode)
-    np.testing.assert_allclose(d.site_xpos[m.site("E").id][:2], want.end[0, k], atol=1e-12)
+    # The lecture's plane stands in the world through the task frame (vertical, x-z).
+    world = fb.task_frame @ np.array([*want.end[0, k], 0.0, 1.0])
+    np.testing.assert_allclose(d.site_xpos[m.site("E").id], world[:3], atol=1e-12)
 
 
 def test_fivebar_loop_closes_while_moving() -> None:
@@ -71,8 +73,10 @@ def test_fivebar_loop_closes_while_moving() -> None:
     want = fivebar_joint_angles(pose.angles[:, k])[:, :4]
     err = np.abs(np.angle(np.exp(1j * (trace.qpos - want))))
     assert err[steady].max() <= 1e-4
-    end = trace.site("E")[:, :2, 3]
-    assert np.linalg.norm(end - pose.end[:, k], axis=1)[steady].max() <= 1e-5
+    # E in the world, against the solver's end point placed by the task frame (x-z plane).
+    want_end = np.c_[pose.end[:, k], np.zeros(len(t)), np.ones(len(t))] @ fb.task_frame.T
+    end = trace.site("E")[:, :3, 3]
+    assert np.linalg.norm(end - want_end[:, :3], axis=1)[steady].max() <= 1e-5
 
 
 def test_quadruped_body_follows_the_ik() -> None:

@@ -158,7 +158,9 @@ def test_model_settings_are_written() -> None:
     assert model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4
     np.testing.assert_array_equal(model.opt.gravity, 0.0)
     assert model.jnt_type[1] == mujoco.mjtJoint.mjJNT_SLIDE
-    np.testing.assert_array_equal(model.key_qpos[0], [0.0, 0.2, 0.0])  # home clipped in
+    # home is the model file's ready pose; the IK's reference is zero, clipped in.
+    np.testing.assert_array_equal(model.key_qpos[0], [math.radians(30.0), 0.5, math.radians(60.0)])
+    np.testing.assert_array_equal(robot.home_config(), [0.0, 0.2, 0.0])
     assert np.all(model.body_mass[2:] > 0)
     assert np.all(model.body_gravcomp[2:] == 1)
 

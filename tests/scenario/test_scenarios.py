@@ -195,20 +195,22 @@ def test_baseline_comparison_catches_a_perturbed_joint(runs: dict[str, ScenarioR
 
 def test_fivebar_end_point_follows_the_figure_eight(runs: dict[str, ScenarioResult]) -> None:
     from kinsim.model.catalog import load_linkage
-    from kinsim.model.fivebar import fivebar_points
+    from kinsim.model.fivebar import PIVOT_HEIGHT, fivebar_points
 
     r = runs["fivebar_figure_eight"]
     fb = load_linkage("fivebar")
     data: RunData = r.data
-    # The simulated end point (MuJoCo site E, world x-y plane) against the figure eight
-    # written out by hand: x = cx + ax sin(2 pi s), y = cy + ay sin(4 pi s), s quintic.
+    # The simulated end point (MuJoCo site E, in the world's vertical x-z plane: lecture
+    # y is world z above the pivots' stand) against the figure eight written out by hand:
+    # x = cx + ax sin(2 pi s), y = cy + ay sin(4 pi s), s quintic.
     sc = load_scenario(ROOT / "scenarios" / "fivebar_figure_eight.toml")
     tau = np.asarray(data.time) / sc.motion.duration
     s = tau**3 * (10 - 15 * tau + 6 * tau**2)
     cx, cy = sc.motion.center
     ax, ay = sc.motion.amplitude
     expected = np.c_[cx + ax * np.sin(2 * np.pi * s), cy + ay * np.sin(4 * np.pi * s)]
-    tool = np.asarray(data.tool_sim)
+    world = np.asarray(data.tool_sim)
+    tool = np.c_[world[:, 0], world[:, 2] - PIVOT_HEIGHT, world[:, 1]]
     settled = np.asarray(data.time) >= 0.2
     assert np.max(np.linalg.norm(tool[settled, :2] - expected[settled], axis=1)) <= 1e-3
     assert np.max(np.abs(tool[:, 2])) <= 1e-9
