@@ -1,9 +1,12 @@
 """Render the README picture: the PUMA 560 drawing its circle (scenarios/puma_circle.toml).
 
-The robot is the MuJoCo model that ``kinsim run`` simulates (``kinsim.Simulation``),
-with a floor and a light added for the picture only. It is posed at the IK command of one
-sample of the scenario's plan; the circle's target path is drawn as small spheres joined by
-a thin line, the current target as a larger sphere. Rendering is offscreen (EGL).
+The picture is the committed scene (``models/puma560/scene.xml``: the model ``kinsim run``
+simulates, on its pedestal and floor, lit, seen through its ``overview`` camera); nothing
+is added to the model. The arm is posed at the IK command of one sample of the scenario's
+plan; the circle's target path is drawn over it as small spheres joined by a thin line,
+with the tool frame's axes. The camera is framed as the scene's overview camera is
+(:func:`kinsim.physics.scene.fit_camera`), on the posed arm and the path, from above.
+Rendering is offscreen (EGL).
 
 Usage:
     python benchmarks/figure.py [--out benchmarks/figures/puma_circle.png] [--at 0.6]
@@ -23,6 +26,7 @@ from PIL import Image
 
 from kinsim.physics.engine import mujoco
 from kinsim.physics.harness import Simulation
+from kinsim.physics.scene import fit_camera, visible_points
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.plan import plan
 from kinsim.scenario.trajectory import sample_times
@@ -30,59 +34,11 @@ from kinsim.scenario.trajectory import sample_times
 ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = ROOT / "scenarios" / "puma_circle.toml"
 WIDTH, HEIGHT = 640, 480
-FLOOR_Z = -0.67
-"""Floor height [m] below the shoulder, about the PUMA 560's pedestal."""
-
-
-def _with_floor_and_light(xml: str) -> mujoco.MjModel:
-    """The simulated model plus a checker floor, a skybox and a light (picture only)."""
-    spec = mujoco.MjSpec.from_string(xml)
-    spec.add_texture(
-        name="sky",
-        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
-        rgb1=[0.3, 0.5, 0.7],
-        rgb2=[0.0, 0.0, 0.0],
-        width=512,
-        height=3072,
-    )
-    spec.add_texture(
-        name="ground",
-        type=mujoco.mjtTexture.mjTEXTURE_2D,
-        builtin=mujoco.mjtBuiltin.mjBUILTIN_CHECKER,
-        mark=mujoco.mjtMark.mjMARK_EDGE,
-        rgb1=[0.2, 0.3, 0.4],
-        rgb2=[0.1, 0.2, 0.3],
-        markrgb=[0.8, 0.8, 0.8],
-        width=300,
-        height=300,
-    )
-    mat = spec.add_material(name="ground", texuniform=True, texrepeat=[8, 8], reflectance=0.15)
-    mat.textures[mujoco.mjtTextureRole.mjTEXROLE_RGB] = "ground"
-    spec.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], castshadow=True)
-    spec.worldbody.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_PLANE,
-        size=[2.0, 2.0, 0.05],
-        pos=[0.0, 0.0, FLOOR_Z],
-        material="ground",
-        contype=0,
-        conaffinity=0,
-    )
-    # A pedestal under the shoulder (frame 0 is at the shoulder in the lecture's table),
-    # so that the arm does not float; it takes no part in any simulation.
-    spec.worldbody.add_geom(
-        type=mujoco.mjtGeom.mjGEOM_CYLINDER,
-        size=[0.07, (-FLOOR_Z - 0.06) / 2, 0.0],
-        pos=[0.0, 0.0, (FLOOR_Z - 0.06) / 2],
-        rgba=[0.35, 0.36, 0.4, 1.0],
-        contype=0,
-        conaffinity=0,
-    )
-    spec.visual.headlight.diffuse = [0.5, 0.5, 0.5]
-    spec.visual.headlight.ambient = [0.3, 0.3, 0.3]
-    spec.visual.global_.offwidth = WIDTH
-    spec.visual.global_.offheight = HEIGHT
-    return spec.compile()
+VIEW = (125.0, -34.0)
+"""Camera azimuth and elevation [deg]: from the front right and above, to see the circle
+open (the overview camera's -22 deg would show it nearly edge-on)."""
+SCENE = ROOT / "models" / "puma560" / "scene.xml"
+"""The committed scene: floor, pedestal, flange, light and the ``overview`` camera."""
 
 
 def _add_sphere(scene: mujoco.MjvScene, pos: np.ndarray, radius: float, rgba: list[float]) -> None:
@@ -131,24 +87,29 @@ def render(at: float, out: Path) -> tuple[float, int]:
     assert p.targets is not None
     k = round(at * (len(times) - 1))
 
-    model = _with_floor_and_light(sim.xml)
+    model = mujoco.MjModel.from_xml_path(str(SCENE))
+    model.vis.global_.offwidth = max(WIDTH, model.vis.global_.offwidth)
+    model.vis.global_.offheight = max(HEIGHT, model.vis.global_.offheight)
     data = mujoco.MjData(model)
     for name, q in zip(robot.actuated_names, p.commands[k], strict=True):
         data.qpos[model.jnt_qposadr[model.joint(name).id]] = q
     mujoco.mj_forward(model, data)
 
+    # The overview camera is framed at home; here the arm is posed elsewhere, so the same
+    # framing (kinsim.physics.scene.fit_camera) is applied to the posed arm and its path.
+    path = p.targets[::50, :3, 3]
+    fit = fit_camera(np.vstack([visible_points(model, data), path]), VIEW[0], VIEW[1])
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
-    cam.lookat[:] = [0.3, 0.06, 0.07]
-    cam.distance = 1.5
-    cam.azimuth = 125.0
-    cam.elevation = -34.0
+    cam.lookat[:] = fit.center
+    cam.distance = fit.distance
+    cam.azimuth = VIEW[0]
+    cam.elevation = VIEW[1]
 
     start = time.perf_counter()
     with mujoco.Renderer(model, HEIGHT, WIDTH) as renderer:
         renderer.update_scene(data, camera=cam)
         scene = renderer.scene
-        path = p.targets[::50, :3, 3]
         for a, b in itertools.pairwise(path):
             _add_segment(scene, a, b, 0.002, [1.0, 0.85, 0.1, 1.0])
         for point in path[::2]:

@@ -19,13 +19,14 @@ at A. Position actuators drive ``t1`` and ``t3`` (the actuated angles).
 
 **Quadruped** (``models/doggy/doggy.xml``): the lecture's x-y plane (y up) is mapped onto
 the world x-z plane by the body ``plane`` (``Rx(90 deg)``, the feet ``FOOT_HEIGHT`` above
-the floor), so gravity acts along the lecture's -y. The ``torso`` is a planar floating body (slides ``x_B``, ``y_B``, hinge
-``phi_B``: qpos is the lecture's body pose). Each leg is a thigh (hip hinge, relative to
-the body) and a shank (knee hinge, relative to the thigh) whose tip site ``*_foot`` is
-pinned by a ``connect`` equality to a ground site ``*_ground`` at the fixed foot point.
-Position actuators drive ``theta_1 .. theta_4`` (hips and knees), the joints the lecture
-solves for. Every moving body is gravity-compensated, as in the serial robots (without it
-the torso's 2 kg sag about 8 mm against the servos).
+the floor), so gravity acts along the lecture's -y. The ``torso`` is a planar floating
+body (slides ``x_B``, ``y_B``, hinge ``phi_B``: qpos is the lecture's body pose). Each leg
+is a thigh (hip hinge, relative to the body) and a shank (knee hinge, relative to the
+thigh) whose tip site ``*_foot`` is pinned by a ``connect`` equality to a ground site
+``*_ground`` at the fixed foot point. Position actuators drive ``theta_1 .. theta_4``
+(hips and knees), the joints the lecture solves for. Every moving body is
+gravity-compensated, as in the serial robots (without it the torso's 2 kg sag about 8 mm
+against the servos).
 
 Equality constraints use ``solref = (2 timestep, 1)`` (FIELD-NOTES: the default leaves a
 0.2 mm gap) and the default timestep is 0.5 ms.
