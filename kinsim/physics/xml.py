@@ -74,9 +74,11 @@ def add_materials(root: Any) -> None:
         name="groundplane",
         builtin="checker",
         mark="edge",
-        rgb1=[0.2, 0.3, 0.4],
-        rgb2=[0.1, 0.2, 0.3],
-        markrgb=[0.8, 0.8, 0.8],
+        # MuJoCo multiplies the texture by the floor's rgba (the colour the recordings
+        # draw it in): checker 0.2 0.3 0.4 / 0.1 0.2 0.3 as drawn, grid lines in the rgba.
+        rgb1=[0.5, 0.666667, 0.8],
+        rgb2=[0.25, 0.444444, 0.6],
+        markrgb=[1.0, 1.0, 1.0],
         width=300,
         height=300,
     )
@@ -100,7 +102,7 @@ def add_floor(root: Any, z: float, half: float) -> None:
         pos=[0.0, 0.0, z],
         size=[round(half, 3), round(half, 3), 0.05],
         material="groundplane",
-        rgba=[0.5, 0.5, 0.5, 1.0],
+        rgba=[0.4, 0.45, 0.5, 1.0],
         contype=0,
         conaffinity=0,
         group=0,

@@ -12,11 +12,11 @@
   </default>
   <asset>
     <material name="robot" class="/" specular="0.15" shininess="0.2" reflectance="0"/>
-    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.2 0.3 0.4" rgb2="0.1 0.2 0.3" mark="edge" markrgb="0.8 0.8 0.8" width="300" height="300"/>
+    <texture name="groundplane" class="/" type="2d" builtin="checker" rgb1="0.5 0.666667 0.8" rgb2="0.25 0.444444 0.6" mark="edge" markrgb="1 1 1" width="300" height="300"/>
     <material name="groundplane" class="/" texture="groundplane" texrepeat="5 5" texuniform="true" reflectance="0.05"/>
   </asset>
   <worldbody>
-    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1 1 0.05" material="groundplane" pos="0 0 0" rgba="0.5 0.5 0.5 1"/>
+    <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1 1 0.05" material="groundplane" pos="0 0 0" rgba="0.4 0.45 0.5 1"/>
     <body name="plane" pos="0 0 0.06" quat="0.7071067811865476 0.7071067811865476 0 0">
       <site name="O" class="/" pos="0 0 0"/>
       <site name="D" class="/" pos="0.15 0 0"/>
