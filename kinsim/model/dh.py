@@ -185,13 +185,11 @@ class DHTable:
         object.__setattr__(self, "ready", tuple(float(v) for v in self.ready))
         if not self.rows:
             raise ParameterError("DHTable.rows", "expected at least one joint")
-        if self.ready and (
-            len(self.ready) != len(self.rows)
-            or not all(r.lower <= v <= r.upper for r, v in zip(self.rows, self.ready, strict=True))
-        ):
-            raise ParameterError(
-                "DHTable.ready", f"expected {len(self.rows)} values within the joint limits"
-            )
+        # ``ready`` is checked against the joints where a file gives it (a mistake there is
+        # the user's); a table derived from another (new limits, fewer rows) may leave it
+        # stale: the MuJoCo model then falls back to zero (serial_model.home_q).
+        if not all(math.isfinite(v) for v in self.ready):
+            raise ParameterError("DHTable.ready", "expected finite numbers")
         if len(self.rows) > MAX_JOINTS:
             raise ParameterError(
                 "DHTable.rows", f"expected at most {MAX_JOINTS} joints, got {len(self.rows)}"

@@ -24,8 +24,8 @@ the left of ``B -> C``.
 
 The five-bar implements :class:`kinsim.model.mechanism.Mechanism`: its configuration is
 the four absolute angles, its commands the cranks ``(t1, t3)``, its output the end point
-``E`` (in the world x-y plane), the forward map the assembly of :func:`fivebar_forward` in
-the home mode.
+``E`` (in the lecture's x-y plane, world x-z: :attr:`FiveBar.task_frame`), the forward
+map the assembly of :func:`fivebar_forward` in the home mode.
 
 Unreachable targets give masks (``valid``/``reachable`` False, angles 0.0), never an
 exception or NaN.

@@ -154,9 +154,12 @@ def zero_q(robot: SerialChain) -> FloatArray:
 
 
 def home_q(robot: SerialChain) -> FloatArray:
-    """The ``home`` keyframe: the model file's ready pose, else :func:`zero_q`."""
-    if robot.table.ready:
-        return np.array(robot.table.ready, dtype=float)
+    """The ``home`` keyframe: the model file's ready pose, else (none, or one that does not
+    fit the table's joints) :func:`zero_q`."""
+    ready = np.array(robot.table.ready, dtype=float)
+    lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+    if ready.shape == (robot.dof,) and np.all((ready >= lo) & (ready <= hi)):
+        return ready
     return zero_q(robot)
 
 

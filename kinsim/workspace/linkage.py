@@ -7,7 +7,7 @@ is admissible at its centre (for the five-bar: in the assembly mode the model is
 in); its branches are those modes, its measure the mechanism's
 :meth:`~kinsim.model.mechanism.Mechanism.singularity` (best over the admissible modes).
 
-* **five-bar**: the end point ``E`` in the world x-y plane; the box is the disc
+* **five-bar**: the end point ``E`` in the lecture's plane (world x-z); the box is the disc
   ``|E| <= l1 + l2`` of step 1.
 * **quadruped** (the body workspace): the body origin ``(x_B, y_B)`` in the lecture's plane,
   reached when some body angle of a set of :data:`BODY_ANGLES` evenly spaced angles puts

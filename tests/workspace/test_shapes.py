@@ -246,7 +246,9 @@ def test_fivebar_working_region() -> None:
     fb = kinsim.load_mechanism("fivebar")
     wmap = workspace_map(fb, voxel=0.004)
     links = {k: getattr(fb, k) for k in ("l1", "l2", "l3", "l4", "l5", "d")}
-    c = centres(wmap)
+    # The map's voxels are in the world; the lecture's plane is the five-bar's task frame.
+    frame = fb.task_frame
+    c = (centres(wmap) - frame[:3, 3]) @ frame[:3, :3]
     modes = fivebar_modes(c[:, 0], c[:, 1], links, 1.0)
     np.testing.assert_array_equal(wmap.reachable.ravel(), modes.any(axis=1))
     counts = wmap.branch_count
@@ -264,11 +266,12 @@ def test_fivebar_working_region() -> None:
     ok = np.abs(cos_e) <= 1.0
     t2 = np.arctan2(bc[:, 1], bc[:, 0]) + np.arccos(np.clip(cos_e, -1, 1))  # A left of B->C
     e = b + fb.l2 * np.stack([np.cos(t2), np.sin(t2)], -1)
-    e = np.column_stack([e[ok], np.zeros(ok.sum())])
+    e = np.column_stack([e[ok], np.zeros(ok.sum())]) @ frame[:3, :3].T + frame[:3, 3]
     ijk, inside = wmap.grid.cells(e)
     assert inside.all()
     near = wmap.reachable.copy()
-    for axis in (0, 1):
+    assert wmap.grid.flat == (False, True, False)  # the lecture's plane is world x-z
+    for axis in (0, 2):
         for step in (1, -1):
             near |= np.roll(wmap.reachable, step, axis=axis)
     assert near.ravel()[wmap.grid.flat_index(ijk)].all()
@@ -287,7 +290,7 @@ def test_quadruped_body_workspace_is_the_disc_of_both_legs() -> None:
     for kwargs in ({"orientation": 0.0}, {}):
         wmap = workspace_map(dog, voxel=0.006, **kwargs)  # type: ignore[arg-type]
         assert wmap.grid.flat == (False, True, False)  # the lecture's plane is world x-z
-        c = centres(wmap)
+        c = centres(wmap) - dog.task_frame[:3, 3]  # the feet's pivots above the floor
         r = np.hypot(c[:, 0], c[:, 2])
         inside = r <= 0.3
         mask = wmap.reachable if wmap.oriented is None else wmap.oriented.complete
