@@ -53,6 +53,7 @@ from kinsim.model.dh import Convention
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
 from kinsim.physics import scene
 from kinsim.physics.engine import compile_model, mjcf, mujoco
+from kinsim.physics.serial_dress import Stand, add_flange, add_pedestal, link_radius, stand
 from kinsim.physics.settings import SimSettings
 from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
 
@@ -77,12 +78,6 @@ def _pose_attrs(t: FloatArray) -> dict[str, Any]:
     if not np.array_equal(t[:3, :3], np.eye(3)):
         out["quat"] = [float(v) + 0.0 for v in matrix_to_quat(t[:3, :3])]
     return out
-
-
-def _link_radius(robot: SerialChain) -> float:
-    """Capsule radius [m] scaled to the robot's size."""
-    # Rounded: the geometry need not be exact, and short numbers keep the files readable.
-    return round(float(np.clip(0.04 * robot.reach, 0.01, 0.05)), 3)
 
 
 @dataclass(frozen=True)
@@ -163,30 +158,6 @@ def home_q(robot: SerialChain) -> FloatArray:
     return zero_q(robot)
 
 
-@dataclass(frozen=True)
-class Stand:
-    """Where a serial arm stands: the floor and what holds frame 0 above it.
-
-    Attributes:
-        height: Frame 0's height above the floor [m].
-        own_base: The first link rises from frame 0 along its z axis (a Panda, a UR
-            arm): frame 0 is the mounting face and stands on the floor. Otherwise
-            (frame 0 at the shoulder, a PUMA) a pedestal carries it.
-    """
-
-    height: float
-    own_base: bool
-
-
-def stand(robot: SerialChain) -> Stand:
-    """Frame 0's mounting: on the floor when the arm has its own base, else on a pedestal
-    of about two thirds of the arm's reach (the PUMA 560's is 0.66 m)."""
-    radius = _link_radius(robot)
-    first = robot.table.to_modified().rows[0]
-    own = first.alpha == 0.0 and first.a == 0.0 and first.d >= 2.0 * radius
-    return Stand(0.0 if own else max(round(0.65 * robot.reach, 2), round(4.0 * radius, 3)), own)
-
-
 def robot_model(robot: SerialChain, settings: SimSettings | None = None) -> Built:
     """The robot's MJCF (``dm_control.mjcf.RootElement``) and the servos it holds.
 
@@ -231,7 +202,7 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     root.option.timestep = settings.timestep
     root.option.integrator = settings.integrator
     root.option.gravity = [0.0, 0.0, -9.81 if settings.gravity else 0.0]
-    radius = _link_radius(robot)
+    radius = link_radius(robot)
 
     d = root.default
     d.geom.rgba = [0.75, 0.76, 0.8, 1.0]
@@ -270,7 +241,7 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     mount = stand(robot)
     floor_z = float(mod.base.matrix[2, 3]) - mount.height
     add_floor(root, floor_z, max(1.0, 1.5 * robot.reach))
-    _add_pedestal(body, mod.base.matrix, floor_z, mount, parent_T_body[0], radius)
+    add_pedestal(body, mod.base.matrix, floor_z, mount, parent_T_body[0], radius)
     solid = [_fill_body(body, 0, robot, parent_T_body, body_T_site, tool, radius, mount)]
     for k, row in enumerate(mod.rows, start=1):
         # Each body is filled before its child is added, so the file reads base to tip.
@@ -376,68 +347,8 @@ def _fill_body(
     _add_site(body, f"frame{k}", body_T_site[k])
     if k == robot.dof:
         _add_site(body, "tool", tool, rgba=[1.0, 0.3, 0.3, 1.0])
-        _add_flange(body, tool, radius)
+        add_flange(body, tool, radius)
     return any(seg.length > 2.5 * radius for seg in segs)
-
-
-def _add_pedestal(
-    base: Any, world_T_base: FloatArray, floor_z: float, mount: Stand, first: FloatArray, r: float
-) -> None:
-    """Visual geoms in the base body: a column from the floor to frame 0 (or the base
-    housing of an arm on its own base) and a foot plate on the floor."""
-    base_T_world = np.linalg.inv(world_T_base)
-    origin = world_T_base[:3, 3]
-
-    def local(z: float) -> list[float]:
-        p = base_T_world @ np.array([origin[0], origin[1], z, 1.0])
-        return [round(float(v), 9) + 0.0 for v in p[:3]]
-
-    top = (
-        floor_z + mount.height if not mount.own_base else floor_z + min(float(first[2, 3]), 3.0 * r)
-    )
-    base.add(
-        "geom",
-        dclass="pedestal",
-        type="cylinder",
-        size=[round(1.6 * r, 4)],
-        fromto=[*local(floor_z), *local(top)],
-        name="pedestal",
-    )
-    base.add(
-        "geom",
-        dclass="pedestal",
-        type="cylinder",
-        size=[round(3.0 * r, 4)],
-        fromto=[*local(floor_z), *local(floor_z + round(0.4 * r, 4))],
-        name="pedestal_foot",
-    )
-
-
-def _add_flange(body: Any, body_T_tool: FloatArray, r: float) -> None:
-    """A flange at the tool frame (a disc across its z axis) and a two-finger tool."""
-
-    def at(p: list[float]) -> list[float]:
-        q = body_T_tool @ np.array([*p, 1.0])
-        return [round(float(v), 9) + 0.0 for v in q[:3]]
-
-    t = round(0.3 * r, 4)
-    body.add(
-        "geom",
-        dclass="tool",
-        type="cylinder",
-        size=[round(1.2 * r, 4)],
-        fromto=[*at([0.0, 0.0, -0.5 * t]), *at([0.0, 0.0, 0.5 * t])],
-        name="flange",
-    )
-    for side, y in (("left", 0.6 * r), ("right", -0.6 * r)):
-        body.add(
-            "geom",
-            dclass="tool",
-            type="capsule",
-            size=[round(0.22 * r, 4)],
-            fromto=[*at([0.0, y, 0.5 * t]), *at([0.0, y, 2.2 * r])],
-            name=f"finger_{side}",
-        )
 
 
 # MuJoCo treats a site whose offset from its body is within about 1e-6 of zero (or whose

@@ -18,7 +18,8 @@ from kinsim.ik.robot import Robot, load_mechanism
 from kinsim.model.catalog import builtin_models, models_root
 from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
-from kinsim.physics.serial_model import stand, zero_q
+from kinsim.physics.serial_dress import stand
+from kinsim.physics.serial_model import zero_q
 from kinsim.physics.xml import FLOOR
 
 pytestmark = pytest.mark.slow
