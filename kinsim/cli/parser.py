@@ -117,7 +117,18 @@ def add_run(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.add_argument("--logs", default="logs", help="folder for the .rrd recordings (default: logs)")
     p.add_argument("--no-record", action="store_true", help="write no recording")
-    p.add_argument("--spawn", action="store_true", help="stream to a live Rerun viewer too")
+    p.add_argument(
+        "--spawn",
+        action="store_true",
+        help="stream each run to a live Rerun viewer while it runs (one listening on "
+        "--viewer-port is used, else one is started)",
+    )
+    p.add_argument(
+        "--viewer-port",
+        type=int,
+        default=9876,
+        help="port of the live viewer of --spawn (default: 9876, Rerun's)",
+    )
     p.add_argument(
         "--workspace",
         action="store_true",
@@ -225,7 +236,22 @@ def add_view(p: argparse.ArgumentParser) -> None:
     """Arguments of ``kinsim view``."""
     p.add_argument("recording", help="a Rerun recording, e.g. logs/<scenario>.rrd")
     p.add_argument(
-        "--summary", action="store_true", help="print the recorded summary instead of viewing"
+        "--summary",
+        action="store_true",
+        help="print the recorded summary (in mm and deg, as the run table) instead of viewing",
+    )
+    p.add_argument(
+        "--web",
+        action="store_true",
+        help="serve Rerun's web viewer for the recording (no display needed) and print its "
+        "address; Ctrl-C stops it",
+    )
+    p.add_argument("--web-port", type=int, default=9090, help="HTTP port of --web (default: 9090)")
+    p.add_argument(
+        "--grpc-port",
+        type=int,
+        default=9877,
+        help="port the --web viewer reads the recording from (default: 9877)",
     )
 
 

@@ -5,7 +5,15 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import signal
+import socket
 import subprocess
+import sys
+import tempfile
+import time
+import urllib.parse
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
@@ -16,6 +24,7 @@ from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model.fields import probe
 from kinsim.recording.files import sweep_stale
+from kinsim.recording.layout import summary_figures
 from kinsim.recording.read import read_recording
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
@@ -42,6 +51,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
     keep = "baseline" if args.baseline or args.update_baseline else "none"
+    if args.spawn and logs is not None and not has_display() and not _listening(args.viewer_port):
+        raise UsageError(
+            "run --spawn: no display to open the Rerun viewer on (DISPLAY and WAYLAND_DISPLAY "
+            f"are unset) and no viewer listening on port {args.viewer_port}; run without "
+            "--spawn and look with `kinsim view logs/<scenario>.rrd --web`"
+        )
     jobs = args.jobs or default_jobs(sum(p.steps for p in prepared), len(prepared))
     problems: list[str] = []
     with RunProgress(prepared) as bar:
@@ -59,6 +74,7 @@ def cmd_run(args: argparse.Namespace) -> int:
             jobs=jobs,
             keep=keep,
             spawn=args.spawn,
+            viewer_port=args.viewer_port,
             workspace=args.workspace,
             ik=args.ik,
             report=bar.report,
@@ -97,7 +113,8 @@ def _baseline_dir(first: Path) -> Path:
 
 
 def cmd_view(args: argparse.Namespace) -> int:
-    """Open a recording in the Rerun viewer, or print its summary."""
+    """Open a recording in the Rerun viewer, serve it to a browser (``--web``), or print
+    its summary in the run table's units (``--summary``)."""
     # Reading first turns a missing or foreign file into one line, before any window opens.
     rec = read_recording(args.recording)
     if args.summary:
@@ -105,12 +122,85 @@ def cmd_view(args: argparse.Namespace) -> int:
             f"{rec.scenario} ({rec.robot}, kinsim {rec.kinsim_version}"
             f"{', baseline' if rec.baseline else ''}): {args.recording}"
         )
-        for key, value in rec.summary.items():
-            print(f"  {key:<24} {value}")
+        for name, text in summary_figures(rec.summary):
+            print(f"  {name:<28} {text}")
         for event in rec.events:
             print(f"  t = {event.time:.6g} s  {event.kind}: {event.text}")
         return 0
+    if args.web:
+        return _serve_web(Path(args.recording), args.web_port, args.grpc_port)
+    if not has_display():
+        raise UsageError(
+            "view: no display to open the Rerun viewer on (DISPLAY and WAYLAND_DISPLAY are "
+            f"unset); serve it to a browser with `kinsim view {args.recording} --web`"
+        )
     return subprocess.call([viewer_executable(), str(args.recording)])
+
+
+def has_display(env: Mapping[str, str] | None = None) -> bool:
+    """Whether a native window can open: on Linux (and other X11/Wayland systems) only
+    with ``DISPLAY`` or ``WAYLAND_DISPLAY`` set; macOS and Windows always have one."""
+    env = os.environ if env is None else env
+    if sys.platform in ("darwin", "win32"):
+        return True
+    return bool(env.get("DISPLAY") or env.get("WAYLAND_DISPLAY"))
+
+
+_READY_S = 30.0  # [s] the most a starting web viewer may take to answer
+
+
+def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
+    """Serve ``recording`` in Rerun's web viewer on 127.0.0.1 until Ctrl-C."""
+    cmd = [
+        viewer_executable(),
+        str(recording),
+        "--serve-web",
+        "--bind",
+        "127.0.0.1",
+        "--web-viewer-port",
+        str(web_port),
+        "--port",
+        str(grpc_port),
+    ]
+    with tempfile.TemporaryFile() as log:
+        proc = subprocess.Popen(cmd, stdout=log, stderr=log, stdin=subprocess.DEVNULL)
+        try:
+            deadline = time.monotonic() + _READY_S
+            while not _listening(web_port):
+                if proc.poll() is not None or time.monotonic() > deadline:
+                    log.seek(0)
+                    lines = log.read().decode(errors="replace").strip().splitlines()
+                    why = lines[-1] if lines else f"exit status {proc.returncode}"
+                    raise UsageError(
+                        f"view --web: the Rerun web viewer did not start on port {web_port} "
+                        f"({why}); choose free ports with --web-port and --grpc-port"
+                    )
+                time.sleep(0.1)
+            proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
+            print(
+                f"serving {recording} in Rerun's web viewer at "
+                f"http://127.0.0.1:{web_port}/?url={proxy} (Ctrl-C to stop)",
+                flush=True,
+            )
+            return 0 if proc.wait() in (0, -signal.SIGTERM) else 1
+        except KeyboardInterrupt:
+            return 0
+        finally:
+            if proc.poll() is None:
+                proc.terminate()
+                try:
+                    proc.wait(timeout=5)
+                except subprocess.TimeoutExpired:
+                    proc.kill()
+                    proc.wait()
+
+
+def _listening(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.5):
+            return True
+    except OSError:
+        return False
 
 
 def summary_table(results: list[ScenarioResult]) -> str:

@@ -127,6 +127,7 @@ def run_all(
     jobs: int,
     keep: str = "none",
     spawn: bool = False,
+    viewer_port: int = 9876,  # Rerun's default (kinsim.recording.stream.VIEWER_PORT)
     workspace: bool = False,
     ik: str | None = None,
     report: Report | None = None,
@@ -140,6 +141,7 @@ def run_all(
         jobs: Processes to run on; 1 runs here, one scenario after the other.
         keep: What each result keeps of its arrays (see :func:`kinsim.jobs.run.run_scenario`).
         spawn: Stream each recording to a live viewer too (runs here, one at a time).
+        viewer_port: The live viewer's port (one already listening there is used).
         workspace: Overlay each mechanism's workspace section in its recording.
         ik: The user's IK function the scenarios were given (``--ik``): workers reload
             each scenario from its file and give it again.
@@ -161,6 +163,7 @@ def run_all(
                 item.scenario,
                 logs,
                 spawn=spawn,
+                viewer_port=viewer_port,
                 sim=item.sim,
                 keep=keep,
                 progress=each,

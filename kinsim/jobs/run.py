@@ -9,7 +9,7 @@ from kinsim.errors import RecordingError
 from kinsim.jobs.workspace import run_overlay
 from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
-from kinsim.recording.stream import BaselineTap, RecordingSink
+from kinsim.recording.stream import VIEWER_PORT, BaselineTap, RecordingSink
 from kinsim.recording.write import write_recording
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
@@ -21,6 +21,7 @@ def run_scenario(
     logs: Path | None = Path("logs"),
     *,
     spawn: bool = False,
+    viewer_port: int = VIEWER_PORT,
     sim: Simulation | None = None,
     keep: str = "full",
     progress: Progress | None = None,
@@ -35,7 +36,8 @@ def run_scenario(
     Args:
         scenario: The scenario.
         logs: Folder of the recording, or None.
-        spawn: Stream the recording to a live viewer too.
+        spawn: Stream the recording to a live viewer too, while it runs.
+        viewer_port: The live viewer's port (one already listening there is used).
         sim: The scenario's compiled simulation, if a preflight check built it.
         keep: What :attr:`ScenarioResult.data` keeps: ``"full"`` every sample (memory
             grows with the run), ``"baseline"`` a baseline's samples, ``"none"`` nothing.
@@ -52,7 +54,12 @@ def run_scenario(
     if logs is not None:
         # The overlay is cut through the path as the recording kept it (an overview).
         overlay = (lambda points: run_overlay(scenario.mechanism, points)) if workspace else None
-        recorder = RecordingSink(Path(logs) / f"{scenario.name}.rrd", spawn=spawn, overlay=overlay)
+        recorder = RecordingSink(
+            Path(logs) / f"{scenario.name}.rrd",
+            spawn=spawn,
+            overlay=overlay,
+            viewer_port=viewer_port,
+        )
         sinks.append(recorder)
     holder: Collect | BaselineTap | None = (
         Collect() if keep == "full" else BaselineTap() if keep == "baseline" else None

@@ -20,6 +20,19 @@ Entity paths (no leading slash; the timeline is ``sim_time``, a duration in seco
 - ``meta/scenario``: static text: the scenario's TOML source
 - ``meta/summary``: static JSON: the reported figures (max errors, verdict, ...)
 
+For a person (full recordings only; not read back by kinsim, see :mod:`.layout`):
+
+- ``world/bodies/<body>/label``: static ``Points3D`` naming the frame at its z axis' tip
+- ``world/unreachable/<i>``: static ``LineStrips3D``, the target path of unreachable stretch i
+- ``plots/position_error/{tracking,task}``: ``Scalars`` [mm]
+- ``plots/rotation_error/tracking_rot``: ``Scalars`` [deg]
+- ``plots/consistency/consistency``: ``Scalars``, log10 of the consistency [m]
+- ``plots/events/<event kind>``: ``Scalars`` 0 at each event's time (markers on the time axes)
+- ``plots/unreachable/<i>``: ``Scalars`` 0 from the start to the end of stretch i
+- ``motion/{speed,acc,jerk}/{cmd,sim}``: ``Scalars``: the tool's speed [m/s], acceleration
+  [m/s^2] and jerk [m/s^3], commanded and simulated (serial robots)
+- ``meta/report``: static Markdown: the verdict and the summary in the run table's units
+
 Rerun's quaternions are ``xyzw``, kinsim's ``wxyz``: :func:`to_rerun_quat` and
 :func:`from_rerun_quat` are the only reordering in kinsim.
 """
@@ -50,7 +63,6 @@ TOOL_SIM = "world/tool_sim"
 PATHS = "world/paths"
 PATH_NAMES = ("target", "tool_cmd", "tool_sim")
 MARKERS = "world/markers"
-BODY_AXIS_LENGTH = 0.05  # [m] drawn length of each body frame's axes
 Q_CMD = "joints/q_cmd"
 Q_SIM = "joints/q_sim"
 ERRORS = "errors"
@@ -60,6 +72,15 @@ EVENTS = "events"
 META_RUN = "meta/run"
 META_SCENARIO = "meta/scenario"
 META_SUMMARY = "meta/summary"
+META_REPORT = "meta/report"
+UNREACHABLE_PATHS = "world/unreachable"
+PLOT_POSITION = "plots/position_error"
+PLOT_ROTATION = "plots/rotation_error"
+PLOT_CONSISTENCY = "plots/consistency"
+PLOT_EVENTS = "plots/events"
+PLOT_UNREACHABLE = "plots/unreachable"
+MOTION = "motion"
+MOTION_KINDS = ("speed", "acc", "jerk")
 
 TEMP_SUFFIX = ".kinsim-tmp"
 """Suffix of the temporary file an output is written to before it replaces the old one."""

@@ -38,6 +38,7 @@ class RecordingFile:
         self.rec = rr.RecordingStream(APP_ID)
         self.recording_id = self.rec.get_recording_id()
         self._open = True
+        # A None blueprint is sent later (rec.send_blueprint), once the run shows what to frame.
         self.run(lambda rec: rec.save(self._tmp, default_blueprint=blueprint), finish=False)
 
     def run(self, log: Callable[[Any], None], finish: bool = True) -> None:

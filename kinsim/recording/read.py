@@ -241,3 +241,72 @@ def run_series(data: RunData) -> dict[str, Series]:
     if data.target_path is not None:
         out[TARGET] = Series(t, data.target_path)
     return out
+
+
+@dataclass(frozen=True)
+class ViewSpec:
+    """One view of a recording's layout, as stored in its blueprint.
+
+    Attributes:
+        kind: Rerun's view class, e.g. ``3D``, ``TimeSeries``, ``TextDocument``.
+        name: The title the viewer shows.
+        origin: The entity the view is rooted at.
+        contents: The view's entity queries (``$origin/**``, ``+ /plots/events/**``).
+        eye: ``(position, look_target)`` [m] of a 3D view's camera, if set.
+    """
+
+    kind: str
+    name: str
+    origin: str
+    contents: tuple[str, ...]
+    eye: tuple[tuple[float, ...], tuple[float, ...]] | None
+
+
+def read_layout(path: str | Path) -> tuple[ViewSpec, ...]:
+    """The views of the default blueprint stored in a recording file (the last one sent).
+
+    Raises:
+        RecordingError: The file is missing, unreadable or holds no blueprint.
+    """
+    path = Path(path)
+    if not probe(path, "is_file"):
+        raise RecordingError(f"{path}: no such recording file")
+    try:
+        reader = RrdReader(path)
+        stores = reader.blueprints()
+        if not stores:
+            raise RecordingError(f"{path}: holds no blueprint (viewer layout)")
+        fields: dict[str, dict[str, Any]] = {}
+        for chunk in reader.stream(store=stores[-1]):
+            batch = chunk.to_record_batch()
+            comps = fields.setdefault(chunk.entity_path.lstrip("/"), {})
+            for name in batch.schema.names:
+                if ":" in name:
+                    rows = [r for r in batch.column(name).to_pylist() if r is not None]
+                    if rows:
+                        comps[name] = rows[-1]
+    except (ValueError, OSError, RuntimeError) as exc:
+        raise RecordingError(f"{path}: not a readable Rerun recording ({exc})") from None
+    views = []
+    for entity, comps in sorted(fields.items()):
+        if "ViewBlueprint:class_identifier" not in comps:
+            continue
+        eye_fields = fields.get(f"{entity}/EyeControls3D", {})
+        eye = None
+        if "EyeControls3D:position" in eye_fields and "EyeControls3D:look_target" in eye_fields:
+            eye = (
+                tuple(eye_fields["EyeControls3D:position"][0]),
+                tuple(eye_fields["EyeControls3D:look_target"][0]),
+            )
+        views.append(
+            ViewSpec(
+                kind=str(comps["ViewBlueprint:class_identifier"][0]),
+                name=str(comps.get("ViewBlueprint:display_name", [""])[0]),
+                origin=str(comps.get("ViewBlueprint:space_origin", ["/"])[0]),
+                contents=tuple(
+                    fields.get(f"{entity}/ViewContents", {}).get("ViewContents:query", [])
+                ),
+                eye=eye,
+            )
+        )
+    return tuple(views)

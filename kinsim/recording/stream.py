@@ -25,15 +25,17 @@ from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID, baseline_indices
 from kinsim.recording.files import RecordingFile
+from kinsim.recording.layout import default_blueprint, drawing_scale
 from kinsim.recording.workspace import log_overlay
 from kinsim.recording.write import (
-    default_blueprint,
+    joint_radius,
     log_errors,
     log_footer,
     log_header,
     log_overview,
     log_samples,
     marker_source,
+    scene_camera,
     viewer_executable,
 )
 from kinsim.scenario.events import Event
@@ -45,9 +47,12 @@ from kinsim.workspace.view import WorkspaceView
 MAX_PATH_POINTS = 20_000
 """Most points of each whole-path line strip, an overview (the recorded points hold every
 recorded sample); a coarser stride beyond it."""
+VIEWER_PORT = 9876
+"""The port a live viewer listens on (Rerun's default); one already there is used."""
 FLUSH_SAMPLES = 4096
 """Recorded samples buffered before they are logged (a few hundred kB)."""
 _SERIES = ("time", "q_cmd", "q_sim", "manipulability", "body_poses")
+_RATES = tuple(f"tool_{k}_{s}" for s in ("cmd", "sim") for k in ("speed", "acc", "jerk"))
 
 
 def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
@@ -126,6 +131,8 @@ class RecordingSink:
         spawn: Stream the same recording to a newly spawned Rerun viewer too.
         overlay: Makes a workspace cross-section through the run's path (its points
             ``(k, 3)`` as the overview keeps them) to show with the run.
+        viewer_port: The live viewer's port: a viewer (or ``rerun --save``) already
+            listening there receives the run, else one is spawned on it.
 
     Attributes:
         seconds: Wall time spent recording [s].
@@ -138,8 +145,10 @@ class RecordingSink:
         settings: RecordSettings | None = None,
         spawn: bool = False,
         overlay: Callable[[FloatArray], WorkspaceView] | None = None,
+        viewer_port: int = VIEWER_PORT,
     ) -> None:
         self.path, self.settings, self.spawn = Path(path), settings, spawn
+        self.viewer_port = viewer_port
         self.overlay = overlay
         self.seconds = 0.0
         self.written: Path | None = None
@@ -158,6 +167,8 @@ class RecordingSink:
         self._full_errors = settings.errors == "full"
         self._windows: dict[str, WindowMax] = {}
         self._paths: dict[str, list[FloatArray]] = {}
+        self._path_time: list[FloatArray] = []
+        self._lo, self._hi = np.full(3, np.inf), np.full(3, -np.inf)
         self._pending: list[Event] = []
         self._seen = 0
         self._markers: dict[str, list[FloatArray]] = {}
@@ -168,12 +179,22 @@ class RecordingSink:
         names = (
             ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
         )
-        blueprint = default_blueprint()
-        self._file = RecordingFile(self.path, blueprint)
+        mech = header.mechanism
+        serial = mech.kind == "serial"
+        reach = getattr(mech, "reach", None)
+        self._scale = drawing_scale(
+            reach if isinstance(reach, float) else None, joint_radius(header.geoms)
+        )
+        self._motion = serial
+        # The camera frames what the run shows: the layout goes in at the end (it is the
+        # file's default and active blueprint wherever it stands in the file).
+        self._file = RecordingFile(self.path, None)
         if self.spawn:
+            blueprint = default_blueprint(motion=serial)
             self._live = rr.RecordingStream(APP_ID, recording_id=self._file.recording_id)
             try:
                 rr.spawn(
+                    port=self.viewer_port,
                     executable_path=viewer_executable(),
                     default_blueprint=blueprint,
                     recording=self._live,
@@ -182,7 +203,26 @@ class RecordingSink:
                 self.abort()
                 raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
         empty = _empty(header)
-        self._log(lambda rec: log_header(rec, empty, baseline=False, samples=n_t, paths=names))
+        joints = mech.joint_types
+        prismatic = (
+            tuple(t == "P" for t in joints)
+            if serial and len(joints) == len(header.joint_names)
+            else tuple(False for _ in header.joint_names)
+            if not serial
+            else None
+        )
+        self._log(
+            lambda rec: log_header(
+                rec,
+                empty,
+                baseline=False,
+                samples=n_t,
+                paths=names,
+                scale=self._scale,
+                prismatic=prismatic,
+                motion=serial,
+            )
+        )
         self.seconds += _time.perf_counter() - t0
 
     def add(self, chunk: RunChunk) -> None:
@@ -197,7 +237,17 @@ class RecordingSink:
         buf["q_cmd"].append(chunk.q_cmd[keep])
         buf["q_sim"].append(chunk.q_sim[keep])
         buf["manipulability"].append(chunk.singularity(keep))
-        buf["body_poses"].append(chunk.body_poses[keep])
+        poses = chunk.body_poses[keep]
+        buf["body_poses"].append(poses)
+        if poses.size:
+            xyz = poses[..., :3, 3].reshape(-1, 3)
+            xyz = xyz[np.isfinite(xyz).all(axis=1)]
+            if len(xyz):
+                self._lo = np.minimum(self._lo, xyz.min(axis=0))
+                self._hi = np.maximum(self._hi, xyz.max(axis=0))
+        for name in _RATES:
+            if name in chunk.rates:
+                buf.setdefault(name, []).append(chunk.rates[name][keep])
         for name, xyz in points.items():
             buf.setdefault(name, []).append(xyz[keep])
         for name, (t, v) in self._errors(chunk).items():
@@ -210,6 +260,7 @@ class RecordingSink:
             # float32, as Rerun stores points anyway.
             self._paths.setdefault(name, []).append(xyz[on_path].astype(np.float32))
             self._last[name] = xyz[-1]
+        self._path_time.append(chunk.time[on_path])
         self._place_markers(chunk, points)
         self.seconds += _time.perf_counter() - t0
 
@@ -230,6 +281,7 @@ class RecordingSink:
             for k, v in errs.items()
         }
         names = self._header.body_names
+        rates = {k: cat[k] for k in _RATES if k in cat}
 
         def log(rec: Any) -> None:
             log_samples(
@@ -241,9 +293,10 @@ class RecordingSink:
                 names,
                 cat["body_poses"],
                 points,
+                rates,
             )
             for name, (t, v) in errors.items():
-                log_errors(rec, name, t, v)
+                log_errors(rec, name, t, v, display=True)
 
         self._log(log)
 
@@ -259,7 +312,12 @@ class RecordingSink:
             self._markers.setdefault(e.kind, []).append(self._where(e.kind, self._last))
         markers = {k: np.asarray(v) for k, v in self._markers.items()}
         paths = {k: np.concatenate(v) for k, v in self._paths.items()}
+        path_time = np.concatenate(self._path_time) if self._path_time else np.zeros(0)
         summary = result.record()
+        lo, hi = (self._lo, self._hi) if np.all(self._lo <= self._hi) else (np.zeros(3),) * 2
+        camera = scene_camera(lo, hi, paths, 2 * joint_radius(self._header.geoms))
+        blueprint = default_blueprint(camera=camera, motion=self._motion)
+        t_end = float(path_time[-1]) if len(path_time) else 0.0
         view = None
         if self.overlay is not None:
             through = paths["target"] if "target" in paths else paths["tool_cmd"]
@@ -267,11 +325,12 @@ class RecordingSink:
 
         def log(rec: Any) -> None:
             for name, (t, v) in errors.items():
-                log_errors(rec, name, t, v)
-            log_overview(rec, result.events, markers, paths)
-            log_footer(rec, summary, result.events)
+                log_errors(rec, name, t, v, display=True)
+            log_overview(rec, result.events, markers, paths, path_time=path_time, scale=self._scale)
+            log_footer(rec, summary, result.events, t_end=t_end)
             if view is not None:
                 log_overlay(rec, view)
+            rec.send_blueprint(blueprint, make_active=True, make_default=True)
 
         self._log(log)
         assert self._file is not None

@@ -19,25 +19,27 @@ from typing import Any
 
 import numpy as np
 import rerun as rr
-import rerun.blueprint as rrb
 
 from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray, matrix_to_quat
 from kinsim.physics.geoms import Geom
 from kinsim.recording.entities import (
     APP_ID,
-    BODY_AXIS_LENGTH,
-    ERRORS,
-    EVENTS,
     MANIPULABILITY,
     MARKERS,
+    META_REPORT,
     META_RUN,
     META_SCENARIO,
     META_SUMMARY,
+    MOTION,
+    MOTION_KINDS,
     PATHS,
+    PLOT_EVENTS,
+    PLOT_UNREACHABLE,
     Q_CMD,
     Q_SIM,
     TIMELINE,
+    UNREACHABLE_PATHS,
     WORLD,
     WORLD_GEOMS,
     baseline_indices,
@@ -47,6 +49,22 @@ from kinsim.recording.entities import (
     to_rerun_quat,
 )
 from kinsim.recording.files import RecordingFile
+from kinsim.recording.layout import (
+    DISPLAY,
+    MARKER_COLORS,
+    MOTION_UNITS,
+    PATH_COLORS,
+    Camera,
+    Scale,
+    default_blueprint,
+    display_values,
+    drawing_scale,
+    frame_camera,
+    joint_colors,
+    joint_unit,
+    report_markdown,
+    unreachable_stretches,
+)
 from kinsim.recording.workspace import log_overlay
 from kinsim.scenario.events import EVENT_KINDS, Event
 from kinsim.scenario.result import RunData
@@ -54,22 +72,6 @@ from kinsim.version import __version__
 from kinsim.workspace.view import WorkspaceView
 
 _PLANE_HALF_EXTENT = 2.0  # [m] drawn size of an infinite MuJoCo plane (size 0)
-
-
-def default_blueprint(baseline: bool = False) -> Any:
-    """The default Rerun layout: 3D view beside joints, errors, singularity and events."""
-    plots = rrb.Vertical(
-        rrb.TimeSeriesView(origin="joints", name="joints"),
-        rrb.TimeSeriesView(origin=ERRORS, name="errors"),
-        rrb.TimeSeriesView(origin="singularity", name="manipulability"),
-        rrb.TextLogView(origin=EVENTS, name="events"),
-    )
-    if baseline:
-        return rrb.Blueprint(plots, collapse_panels=True)
-    return rrb.Blueprint(
-        rrb.Horizontal(rrb.Spatial3DView(origin=WORLD, name="robot"), plots, column_shares=[3, 2]),
-        collapse_panels=True,
-    )
 
 
 def write_recording(
@@ -97,7 +99,8 @@ def write_recording(
         RecordingError: The file cannot be written, or the viewer cannot be started.
     """
     path = Path(path)
-    blueprint = default_blueprint(baseline)
+    camera = None if baseline else run_camera(data)
+    blueprint = default_blueprint(baseline, camera, motion=False)
     out = RecordingFile(path, blueprint)
 
     def log(rec: Any) -> None:
@@ -109,6 +112,37 @@ def write_recording(
     if spawn:
         _stream_to_viewer(data, baseline, out.recording_id, blueprint)
     return path
+
+
+def joint_radius(geoms: tuple[Geom, ...]) -> float:
+    """The largest radius [m] of the spheres, capsules and cylinders on moving bodies."""
+    radii = [g.size[0] for g in geoms if g.body and g.kind in ("sphere", "capsule", "cylinder")]
+    return float(max(radii, default=0.0))
+
+
+def scene_camera(
+    lo: FloatArray, hi: FloatArray, paths: dict[str, FloatArray], margin: float
+) -> Camera:
+    """The camera framing the bodies' origins (box ``lo .. hi``), every path, and
+    ``margin`` [m] of geometry around them."""
+    pts = [np.asarray(lo, dtype=float)[None], np.asarray(hi, dtype=float)[None]]
+    pts += [np.asarray(p, dtype=float) for p in paths.values() if len(p)]
+    allp = np.concatenate(pts)
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return frame_camera((-0.5, -0.5, 0.0), (0.5, 0.5, 1.0))
+    return frame_camera(allp.min(axis=0) - margin, allp.max(axis=0) + margin)
+
+
+def run_camera(data: RunData) -> Camera:
+    """The camera framing a finished run's bodies and paths."""
+    xyz = data.body_poses[..., :3, 3].reshape(-1, 3)
+    finite = xyz[np.isfinite(xyz).all(axis=1)]
+    if len(finite):
+        lo, hi = finite.min(axis=0), finite.max(axis=0)
+    else:
+        lo = hi = np.zeros(3)
+    return scene_camera(lo, hi, point_paths(data), 2 * joint_radius(data.geoms))
 
 
 def viewer_executable() -> str:
@@ -149,10 +183,6 @@ def _stream_to_viewer(data: RunData, baseline: bool, recording_id: str, blueprin
         live.disconnect()
 
 
-_COLORS = {"target": (230, 60, 60), "tool_cmd": (60, 120, 230), "tool_sim": (60, 190, 90)}
-_MARKER_COLORS = {"branch_switch": (255, 165, 0), "unreachable": (220, 20, 60)}
-
-
 def log_header(
     rec: Any,
     data: RunData,
@@ -160,12 +190,17 @@ def log_header(
     baseline: bool,
     samples: int,
     paths: tuple[str, ...] = (),
+    scale: Scale | None = None,
+    prismatic: tuple[bool, ...] | None = None,
+    motion: bool = False,
 ) -> None:
     """What a recording states once, before its series: metadata, names, geometry, styles.
 
     ``data`` gives the names, the geometry and the source (its arrays are not logged
     here); ``samples`` is the number of samples of the run; ``paths`` the points that
-    will be logged (``target``, ``tool_cmd``, ``tool_sim``).
+    will be logged (``target``, ``tool_cmd``, ``tool_sim``); ``scale`` the drawing sizes
+    (from the geometry when None); ``prismatic`` which joints are lengths (their units);
+    ``motion`` whether the tool's speed, acceleration and jerk will be logged.
     """
     meta = {
         "scenario": data.scenario,
@@ -190,16 +225,37 @@ def log_header(
     rec.log(
         META_SCENARIO, rr.TextDocument(data.scenario_source, media_type="text/plain"), static=True
     )
-    for entity in (Q_CMD, Q_SIM):
-        label = entity.rsplit("/", 1)[1]
+    n = len(data.joint_names)
+    units = [joint_unit(None if prismatic is None else prismatic[j]) for j in range(n)]
+    # Same colour and name per joint (one legend entry): the command a thin line inside
+    # the simulated, wide and pale.
+    names = [f"{j} {u}" for j, u in zip(data.joint_names, units, strict=True)]
+    for entity, alpha, width in ((Q_CMD, 255, 1.2), (Q_SIM, 110, 5.0)):
         rec.log(
-            entity, rr.SeriesLines(names=[f"{label} {j}" for j in data.joint_names]), static=True
+            entity,
+            rr.SeriesLines(names=names, colors=joint_colors(n, alpha), widths=[width] * n),
+            static=True,
         )
     if baseline:
         return
+    scale = scale or drawing_scale(None, joint_radius(data.geoms))
+    _log_styles(rec, "target" in paths, motion)
     rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for body in data.body_names:
-        rec.log(body_entity(body), rr.TransformAxes3D(BODY_AXIS_LENGTH), static=True)
+        entity = body_entity(body)
+        rec.log(entity, rr.TransformAxes3D(scale.axes), static=True)
+        # The frame's name at the tip of its z axis, outside the joint geometry.
+        rec.log(
+            f"{entity}/label",
+            rr.Points3D(
+                [(0.0, 0.0, scale.axes)],
+                radii=[scale.line],
+                colors=[(60, 60, 200)],
+                labels=[body],
+                show_labels=True,
+            ),
+            static=True,
+        )
     for i, g in enumerate(data.geoms):
         parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
         entity = f"{parent}/{i}"
@@ -207,11 +263,45 @@ def log_header(
         rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
         rec.log(entity, _shape(g), static=True)
     for name in paths:
+        # The simulated tool is named: its label shows where the wrist geometry hides it.
+        radius = scale.point * {"target": 1.0, "tool_cmd": 1.3, "tool_sim": 1.6}[name]
+        label: dict[str, Any] = (
+            {"labels": ["tool"], "show_labels": True} if name == "tool_sim" else {}
+        )
         rec.log(
             f"{WORLD}/{name}",
-            rr.Points3D.from_fields(colors=[_COLORS[name]], radii=[0.01]),
+            rr.Points3D.from_fields(colors=[PATH_COLORS[name]], radii=[radius], **label),
             static=True,
         )
+
+
+def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
+    """Names (with units), colours and widths of the display series."""
+    for name, spec in DISPLAY.items():
+        if name != "task" or has_target:
+            rec.log(
+                spec.entity,
+                rr.SeriesLines(names=[spec.name], colors=[spec.color], widths=[1.5]),
+                static=True,
+            )
+    for kind, color in MARKER_COLORS.items():
+        rec.log(
+            f"{PLOT_EVENTS}/{kind}",
+            rr.SeriesPoints(names=[kind.replace("_", " ")], colors=[color], marker_sizes=[5.0]),
+            static=True,
+        )
+    if motion:
+        for kind in MOTION_KINDS:
+            for source, color, width in (("cmd", (30, 100, 230), 1.2), ("sim", (20, 170, 70), 3.0)):
+                rec.log(
+                    f"{MOTION}/{kind}/{source}",
+                    rr.SeriesLines(
+                        names=[f"{kind} {source} [{MOTION_UNITS[kind]}]"],
+                        colors=[color],
+                        widths=[width],
+                    ),
+                    static=True,
+                )
 
 
 def log_samples(
@@ -223,10 +313,11 @@ def log_samples(
     body_names: tuple[str, ...] = (),
     body_poses: FloatArray | None = None,
     points: dict[str, FloatArray] | None = None,
+    rates: dict[str, FloatArray] | None = None,
 ) -> None:
     """Series at the samples ``time`` ``(k,)``, as columns: joints ``(k, n)``,
-    manipulability ``(k,)``, body poses ``(k, nb, 4, 4)`` and points ``(k, 3)`` by name
-    (each only when given)."""
+    manipulability ``(k,)``, body poses ``(k, nb, 4, 4)``, points ``(k, 3)`` by name and
+    the tool's rates ``(k,)`` by name (``tool_speed_cmd``, ...; each only when given)."""
     if not len(time):
         return
     index = [rr.TimeColumn(TIMELINE, duration=time)]
@@ -252,20 +343,43 @@ def log_samples(
         rec.send_columns(
             f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
         )
-
-
-def log_errors(rec: Any, name: str, time: FloatArray, values: FloatArray) -> None:
-    """One error series (``errors/<name>``) at the samples ``time``."""
-    if len(time):
+    for name, values in (rates or {}).items():
+        kind, source = name.removeprefix("tool_").rsplit("_", 1)
+        # A command that jumps has no finite rate (inf): a gap in the plot, not its scale.
+        shown = np.where(np.isfinite(values), values, np.nan)
         rec.send_columns(
-            error_entity(name),
-            indexes=[rr.TimeColumn(TIMELINE, duration=time)],
-            columns=rr.Scalars.columns(scalars=values),
+            f"{MOTION}/{kind}/{source}", indexes=index, columns=rr.Scalars.columns(scalars=shown)
         )
 
 
-def log_footer(rec: Any, summary: dict[str, Any], events: tuple[Event, ...]) -> None:
-    """What a recording states once its run is over: the summary and the events."""
+def log_errors(
+    rec: Any, name: str, time: FloatArray, values: FloatArray, display: bool = False
+) -> None:
+    """One error series (``errors/<name>``, SI) at the samples ``time``; with ``display``
+    also its plot in the run table's units (:data:`~kinsim.recording.layout.DISPLAY`)."""
+    if not len(time):
+        return
+    index = [rr.TimeColumn(TIMELINE, duration=time)]
+    rec.send_columns(error_entity(name), indexes=index, columns=rr.Scalars.columns(scalars=values))
+    if display and name in DISPLAY:
+        rec.send_columns(
+            DISPLAY[name].entity,
+            indexes=index,
+            columns=rr.Scalars.columns(scalars=display_values(name, values)),
+        )
+
+
+def log_footer(
+    rec: Any,
+    summary: dict[str, Any],
+    events: tuple[Event, ...],
+    *,
+    baseline: bool = False,
+    t_end: float = 0.0,
+) -> None:
+    """What a recording states once its run is over: the summary and the events; in a
+    full recording also the report, and the events on the plots' time axes (unreachable
+    stretches from start to end, ``t_end`` [s] the run's last sample)."""
     rec.log(
         META_SUMMARY, rr.TextDocument(json.dumps(summary), media_type="text/plain"), static=True
     )
@@ -279,6 +393,36 @@ def log_footer(rec: Any, summary: dict[str, Any], events: tuple[Event, ...]) -> 
                     text=[e.text or kind for e in of_kind], level=["WARN"] * len(of_kind)
                 ),
             )
+    if baseline:
+        return
+    rec.log(
+        META_REPORT,
+        rr.TextDocument(report_markdown(summary), media_type="text/markdown"),
+        static=True,
+    )
+    switches = [e.time for e in events if e.kind == "branch_switch"]
+    if switches:
+        rec.send_columns(
+            f"{PLOT_EVENTS}/branch_switch",
+            indexes=[rr.TimeColumn(TIMELINE, duration=switches)],
+            columns=rr.Scalars.columns(scalars=np.zeros(len(switches))),
+        )
+    for i, (t0, t1) in enumerate(unreachable_stretches(events, t_end)):
+        entity = f"{PLOT_UNREACHABLE}/{i}"
+        rec.log(
+            entity,
+            rr.SeriesLines(
+                names=["unreachable" if i == 0 else ""],
+                colors=[MARKER_COLORS["unreachable"]],
+                widths=[6.0],
+            ),
+            static=True,
+        )
+        rec.send_columns(
+            entity,
+            indexes=[rr.TimeColumn(TIMELINE, duration=[t0, t1])],
+            columns=rr.Scalars.columns(scalars=np.zeros(2)),
+        )
 
 
 def log_overview(
@@ -286,23 +430,63 @@ def log_overview(
     events: tuple[Event, ...],
     markers: dict[str, FloatArray],
     paths: dict[str, FloatArray],
+    *,
+    path_time: FloatArray | None = None,
+    scale: Scale | None = None,
 ) -> None:
     """The 3D overview of a finished run: a marker ``(n, 3)`` for each event of a kind
-    (in event order), and each whole path ``(k, 3)`` as one line strip."""
+    (in event order), each whole path ``(k, 3)`` as one line strip (the target dotted,
+    the command a thin line, the simulated a wide pale one) and, with ``path_time``
+    ``(k,)`` [s], each unreachable stretch of the target path in its marker colour."""
+    scale = scale or drawing_scale(None, 0.0)
     for kind, where in markers.items():
         of_kind = [e for e in events if e.kind == kind]
         rec.log(
             f"{MARKERS}/{kind}",
             rr.Points3D(
                 where,
-                colors=[_MARKER_COLORS[kind]],
-                radii=[0.015],
+                colors=[MARKER_COLORS[kind]],
+                radii=[2.0 * scale.point],
                 labels=[e.text or kind for e in of_kind],
+                show_labels=False,
             ),
             static=True,
         )
     for name, xyz in paths.items():
-        rec.log(f"{PATHS}/{name}", rr.LineStrips3D([xyz], colors=[_COLORS[name]]), static=True)
+        rec.log(f"{PATHS}/{name}", _path_style(name, xyz, scale), static=True)
+    target = paths.get("target")
+    if target is None or path_time is None or not len(path_time):
+        return
+    stretches = unreachable_stretches(events, float(path_time[-1]))
+    for i, (t0, t1) in enumerate(stretches):
+        inside = (path_time >= t0) & (path_time <= t1)
+        rec.log(
+            f"{UNREACHABLE_PATHS}/{i}",
+            rr.LineStrips3D(
+                [target[inside]], colors=[MARKER_COLORS["unreachable"]], radii=[3.0 * scale.line]
+            ),
+            static=True,
+        )
+
+
+def _path_style(name: str, xyz: FloatArray, scale: Scale) -> Any:
+    """A whole path drawn so the three tell apart where they coincide: the target as
+    sparse red dots, the command as a wide blue dashed line, the simulated as a thin solid
+    green line that shows through the dashes."""
+    finite = xyz[np.isfinite(xyz).all(axis=1)]
+    length = float(np.linalg.norm(np.diff(finite, axis=0), axis=1).sum()) if len(finite) else 0.0
+    if name == "target":
+        # Dots six radii apart along the path, so the lines show between them.
+        radius = 1.5 * scale.line
+        step = max(1, round(len(xyz) * 6 * radius / length)) if length > 0 else 1
+        return rr.Points3D(xyz[::step], colors=[PATH_COLORS[name]], radii=[radius])
+    if name == "tool_sim":
+        return rr.LineStrips3D([xyz], colors=[PATH_COLORS[name]], radii=[0.8 * scale.line])
+    # Dashes and gaps of ~8 line widths along the path.
+    dash = max(1, round(len(xyz) * 16 * scale.line / length) if length > 0 else len(xyz))
+    starts = range(0, max(len(xyz) - 1, 1), 2 * dash)
+    strips = [xyz[i : i + dash + 1] for i in starts]
+    return rr.LineStrips3D(strips, colors=[PATH_COLORS[name]], radii=[1.6 * scale.line])
 
 
 def point_paths(data: RunData) -> dict[str, FloatArray]:
@@ -331,10 +515,11 @@ def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
     time = data.time[keep]
     log_samples(rec, time, data.q_cmd[keep], data.q_sim[keep], data.manipulability[keep])
     for name, series in data.errors.items():
-        log_errors(rec, name, time, series[keep])
+        log_errors(rec, name, time, series[keep], display=not baseline)
     if not baseline:
         _log_world(rec, data)
-    log_footer(rec, dict(data.summary), data.events)
+    t_end = float(data.time[-1]) if len(data.time) else 0.0
+    log_footer(rec, dict(data.summary), data.events, baseline=baseline, t_end=t_end)
 
 
 def _log_world(rec: Any, data: RunData) -> None:
@@ -349,13 +534,15 @@ def _log_world(rec: Any, data: RunData) -> None:
         if events and len(data.time):
             source = points[marker_source(kind, data.target_path is not None)]
             markers[kind] = source[marker_index(data.time, events)]
-    log_overview(rec, data.events, markers, points)
+    scale = drawing_scale(None, joint_radius(data.geoms))
+    log_overview(rec, data.events, markers, points, path_time=data.time, scale=scale)
 
 
 def _shape(g: Geom) -> Any:
-    """The Rerun archetype drawing one geom in its own frame."""
+    """The Rerun archetype drawing one geom in its own frame (no label: the frames carry
+    the names)."""
     rgba = [round(255 * c) for c in g.rgba]
-    style: dict[str, Any] = {"colors": [rgba], "fill_mode": "solid", "labels": [g.name or g.kind]}
+    style: dict[str, Any] = {"colors": [rgba], "fill_mode": "solid"}
     s = g.size
     if g.kind == "box":
         return rr.Boxes3D(half_sizes=[s], **style)

@@ -167,13 +167,12 @@ def test_every_documented_entity_is_recorded(written: Path, run: RunData) -> Non
         "world/bodies/link2/geoms/3",
         "world/bodies/link3/geoms/4",
     }
-    assert views_in_blueprint(written) == {
-        ("3D", "world"),
-        ("TimeSeries", "joints"),
-        ("TimeSeries", "errors"),
-        ("TimeSeries", "singularity"),
-        ("TextLog", "events"),
-    }
+    # The layout (tests/recording/test_layout.py): every view shows a recorded entity.
+    for kind, origin in views_in_blueprint(written):
+        assert origin in rec.entities or any(e.startswith(origin + "/") for e in rec.entities), (
+            kind,
+            origin,
+        )
 
 
 def views_in_blueprint(path: Path) -> set[tuple[str, str]]:
@@ -435,6 +434,7 @@ def test_view_launches_rerun_on_the_file(
 ) -> None:
     calls: list[list[str]] = []
     monkeypatch.setattr(subprocess, "call", lambda argv: calls.append(argv) or 0)
+    monkeypatch.setenv("DISPLAY", ":0")  # a display, so the native viewer is started
     assert cli.main(["view", str(written)]) == 0
     assert len(calls) == 1
     assert Path(calls[0][0]).name == "rerun"

@@ -1,0 +1,291 @@
+"""What a person sees of a recording: the viewer layout (blueprint), its 3D camera, the
+display series' units and styles, and the report shown beside the robot.
+
+The figures kinsim reads back (``errors/*``, ``joints/*``) stay in SI units; the plots a
+person reads (``plots/*``, ``motion/*``) are the same numbers in the run table's units:
+position error [mm], rotation error [deg], consistency as ``log10`` of metres (Rerun 0.41
+has no logarithmic axis), the tool's speed, acceleration and jerk [m/s, m/s^2, m/s^3].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import rerun.blueprint as rrb
+
+from kinsim.model.transforms import FloatArray
+from kinsim.recording.entities import (
+    EVENTS,
+    MANIPULABILITY,
+    META_REPORT,
+    META_SCENARIO,
+    MOTION,
+    MOTION_KINDS,
+    PLOT_CONSISTENCY,
+    PLOT_EVENTS,
+    PLOT_POSITION,
+    PLOT_ROTATION,
+    PLOT_UNREACHABLE,
+    WORLD,
+)
+
+CONSISTENCY_FLOOR = 1e-18
+"""[m] consistency below this (exact zeros) is plotted at ``log10`` of it."""
+
+
+@dataclass(frozen=True)
+class DisplaySeries:
+    """How one error series is shown: its entity, legend name and conversion from SI."""
+
+    entity: str
+    name: str
+    scale: float  # SI value * scale; 0 means log10 of the value in metres
+    color: tuple[int, int, int]
+
+
+DISPLAY: dict[str, DisplaySeries] = {
+    "tracking": DisplaySeries(f"{PLOT_POSITION}/tracking", "tracking [mm]", 1e3, (40, 110, 220)),
+    "task": DisplaySeries(f"{PLOT_POSITION}/task", "task [mm]", 1e3, (230, 120, 20)),
+    "tracking_rot": DisplaySeries(
+        f"{PLOT_ROTATION}/tracking_rot", "tracking rotation [deg]", 180.0 / math.pi, (150, 60, 200)
+    ),
+    "consistency": DisplaySeries(
+        f"{PLOT_CONSISTENCY}/consistency", "consistency log10 [m]", 0.0, (90, 90, 90)
+    ),
+}
+"""The display series of each error name (``errors/<name>`` in SI stays the reference)."""
+
+
+def display_values(name: str, values: FloatArray) -> FloatArray:
+    """``values`` [SI] of error ``name`` in the units its plot shows."""
+    spec = DISPLAY[name]
+    if spec.scale:
+        return np.asarray(values, dtype=float) * spec.scale
+    with np.errstate(invalid="ignore"):
+        return np.log10(np.maximum(np.asarray(values, dtype=float), CONSISTENCY_FLOOR))
+
+
+MOTION_UNITS = {"speed": "m/s", "acc": "m/s²", "jerk": "m/s³"}
+MOTION_TITLES = {"speed": "tool speed", "acc": "tool acceleration", "jerk": "tool jerk"}
+
+PATH_COLORS = {"target": (220, 40, 40), "tool_cmd": (30, 100, 230), "tool_sim": (20, 170, 70)}
+"""Target red (dots), commanded blue (wide dashes), simulated green (thin solid line)."""
+MARKER_COLORS = {"branch_switch": (255, 150, 0), "unreachable": (200, 0, 60)}
+
+_JOINT_PALETTE = (
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (214, 39, 40),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (127, 127, 127),
+    (188, 189, 34),
+    (23, 190, 207),
+)
+
+
+def joint_colors(n: int, alpha: int = 255) -> list[tuple[int, int, int, int]]:
+    """One colour per joint, the same in the command and the simulated series."""
+    return [(*_JOINT_PALETTE[j % len(_JOINT_PALETTE)], alpha) for j in range(n)]
+
+
+def joint_unit(prismatic: bool | None) -> str:
+    """The unit of a joint's series: [rad], [m], or [rad | m] when not known."""
+    return "[rad | m]" if prismatic is None else ("[m]" if prismatic else "[rad]")
+
+
+@dataclass(frozen=True)
+class Scale:
+    """Drawing sizes of a mechanism, from its reach and geometry.
+
+    Attributes:
+        axes: Length of each DH frame's axes [m], longer than the joint geometry's radius.
+        point: Radius of the moving points and markers [m], larger than the joint geometry.
+        line: Radius of the commanded path's line [m].
+    """
+
+    axes: float
+    point: float
+    line: float
+
+
+def drawing_scale(reach: float | None, joint_radius: float) -> Scale:
+    """Sizes for a mechanism of ``reach`` [m] (None: unknown) whose largest joint geom has
+    radius ``joint_radius`` [m]."""
+    length = max(reach or 0.0, 4 * joint_radius, 0.2)
+    axes = max(0.15 * length, 2.2 * joint_radius, 0.05)
+    return Scale(axes=axes, point=max(0.012 * length, 0.004), line=max(0.003 * length, 0.001))
+
+
+@dataclass(frozen=True)
+class Camera:
+    """An orbital 3D eye: where it is and what it looks at [m, world frame], z up."""
+
+    position: tuple[float, float, float]
+    look_target: tuple[float, float, float]
+
+
+_VIEW_DIRECTION = np.array([1.0, -1.35, 0.75]) / np.linalg.norm([1.0, -1.35, 0.75])
+
+
+HALF_FIELD_OF_VIEW = math.radians(25.0)
+"""Half the vertical field of view the camera fits a box in (the viewer's is ~27.5 deg)."""
+
+
+def frame_camera(lo: Sequence[float], hi: Sequence[float]) -> Camera:
+    """A camera that shows the box ``lo .. hi`` [m] whole: looking at its centre from the
+    front right, above, at the least distance at which every corner lies within
+    :data:`HALF_FIELD_OF_VIEW` of the line of sight."""
+    lo_a, hi_a = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+    centre = (lo_a + hi_a) / 2
+    half = np.maximum((hi_a - lo_a) / 2, 0.1)  # at least a 0.2 m box: never a speck
+    signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    corners = signs * half
+    sight = -_VIEW_DIRECTION  # from the eye towards the centre
+    along = corners @ sight
+    lateral = np.linalg.norm(corners - along[:, None] * sight, axis=1)
+    distance = float(np.max(lateral / math.tan(HALF_FIELD_OF_VIEW) - along))
+    eye = centre + distance * _VIEW_DIRECTION
+    return Camera(
+        position=(float(eye[0]), float(eye[1]), float(eye[2])),
+        look_target=(float(centre[0]), float(centre[1]), float(centre[2])),
+    )
+
+
+def unreachable_stretches(events: Sequence[Any], t_end: float) -> list[tuple[float, float]]:
+    """``(start, end)`` [s] of each unreachable stretch: the run's unreachable events
+    alternate between a stretch's start and its end ("reachable again"); a stretch still
+    open at the end of the run ends at ``t_end``."""
+    times = [float(e.time) for e in events if e.kind == "unreachable"]
+    starts, ends = times[0::2], times[1::2]
+    return [(t0, ends[i] if i < len(ends) else t_end) for i, t0 in enumerate(starts)]
+
+
+def default_blueprint(
+    baseline: bool = False, camera: Camera | None = None, motion: bool = True
+) -> Any:
+    """The layout: the 3D robot with the report and the scenario below it; beside them the
+    joints, position and rotation error, consistency, manipulability, the tool's motion
+    (``motion``) and the event log. A baseline shows its SI series only."""
+    if baseline:
+        return rrb.Blueprint(
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="joints", name="joints [rad | m]"),
+                rrb.TimeSeriesView(origin="errors", name="errors [m | rad]"),
+                rrb.TimeSeriesView(origin="singularity", name="manipulability"),
+                rrb.TextLogView(origin=EVENTS, name="events"),
+            ),
+            collapse_panels=True,
+        )
+    marks = [f"+ /{PLOT_EVENTS}/**", f"+ /{PLOT_UNREACHABLE}/**"]
+    eye = (
+        None
+        if camera is None
+        else rrb.EyeControls3D(
+            position=camera.position, look_target=camera.look_target, eye_up=(0.0, 0.0, 1.0)
+        )
+    )
+    robot = rrb.Spatial3DView(origin=WORLD, name="robot", eye_controls=eye)
+    texts = rrb.Horizontal(
+        rrb.TextDocumentView(origin=META_REPORT, name="verdict and summary"),
+        rrb.TextDocumentView(origin=META_SCENARIO, name="scenario"),
+    )
+    errors = rrb.Horizontal(
+        rrb.TimeSeriesView(
+            origin=PLOT_POSITION,
+            contents=["$origin/**", *marks],
+            name="position error [mm]",
+        ),
+        rrb.TimeSeriesView(
+            origin=PLOT_ROTATION,
+            contents=["$origin/**", *marks],
+            name="rotation error [deg]",
+        ),
+    )
+    quality = rrb.Horizontal(
+        rrb.TimeSeriesView(origin=PLOT_CONSISTENCY, name="consistency log10 [m]"),
+        rrb.TimeSeriesView(origin=MANIPULABILITY, name="manipulability"),
+    )
+    plots: list[Any] = [
+        rrb.TimeSeriesView(
+            origin="joints",
+            name="joints: command thin, simulated wide",
+            plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop),
+        ),
+        errors,
+        quality,
+    ]
+    shares = [3.0, 2.0, 2.0]
+    if motion:
+        plots.append(
+            rrb.Tabs(
+                *(
+                    rrb.TimeSeriesView(
+                        origin=f"{MOTION}/{k}", name=f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]"
+                    )
+                    for k in MOTION_KINDS
+                )
+            )
+        )
+        shares.append(2.0)
+    plots.append(rrb.TextLogView(origin=EVENTS, name="events"))
+    shares.append(1.0)
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(robot, texts, row_shares=[3, 1]),
+            rrb.Vertical(*plots, row_shares=shares),
+            column_shares=[3, 2],
+        ),
+        collapse_panels=True,
+    )
+
+
+_FIGURES: dict[str, tuple[float, str, str]] = {
+    "max_consistency": (1.0, "m", ".2e"),
+    "max_tracking": (1e3, "mm", ".3f"),
+    "rms_tracking": (1e3, "mm", ".3f"),
+    "max_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
+    "rms_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
+    "max_task": (1e3, "mm", ".3f"),
+    "max_tool_speed_cmd": (1.0, "m/s", ".4g"),
+    "max_tool_acc_cmd": (1.0, "m/s²", ".4g"),
+    "max_tool_jerk_cmd": (1.0, "m/s³", ".4g"),
+    "max_tool_speed_sim": (1.0, "m/s", ".4g"),
+    "max_tool_acc_sim": (1.0, "m/s²", ".4g"),
+    "max_tool_jerk_sim": (1.0, "m/s³", ".4g"),
+}
+"""Summary figures stored in SI, shown in the run table's units: scale, unit, format."""
+
+
+def summary_figures(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
+    """Every summary entry as ``(name with unit, value text)``: lengths in mm, angles in
+    deg, as the run table prints them (the stored summary is SI)."""
+    out = []
+    for key, value in summary.items():
+        spec = _FIGURES.get(key)
+        if spec is None or isinstance(value, bool) or not isinstance(value, int | float):
+            out.append((key, str(value)))
+            continue
+        scale, unit, fmt = spec
+        out.append((f"{key} [{unit}]", "-" if math.isnan(value) else f"{value * scale:{fmt}}"))
+    return out
+
+
+def report_markdown(summary: Mapping[str, Any]) -> str:
+    """The verdict and the summary's figures, in the run table's units, as Markdown."""
+    verdict = summary.get("verdict", "?")
+    head = f"## verdict: **{verdict}**"
+    if "expected" in summary:
+        head += f" (expected {summary['expected']})"
+    lines = [head, "", "| figure | value |", "|---|---|"]
+    skip = {"scenario", "robot", "verdict", "expected"}
+    for name, text in summary_figures(summary):
+        if name not in skip and text:
+            lines.append(f"| {name} | {text} |")
+    return "\n".join(lines)
