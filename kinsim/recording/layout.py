@@ -135,22 +135,29 @@ _VIEW_DIRECTION = np.array([1.0, -1.35, 0.75]) / np.linalg.norm([1.0, -1.35, 0.7
 
 
 HALF_FIELD_OF_VIEW = math.radians(25.0)
-"""Half the vertical field of view the camera fits a box in (the viewer's is ~27.5 deg)."""
+"""Half the vertical field of view the camera fits a box in (the viewer's is 27.5 deg)."""
+VIEW_ASPECT = 1.3
+"""Width over height the box is fitted to (the layout's 3D view is about 1.4)."""
 
 
 def frame_camera(lo: Sequence[float], hi: Sequence[float]) -> Camera:
     """A camera that shows the box ``lo .. hi`` [m] whole: looking at its centre from the
     front right, above, at the least distance at which every corner lies within
-    :data:`HALF_FIELD_OF_VIEW` of the line of sight."""
+    :data:`HALF_FIELD_OF_VIEW` of the line of sight vertically and within a view
+    :data:`VIEW_ASPECT` times as wide horizontally."""
     lo_a, hi_a = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
     centre = (lo_a + hi_a) / 2
     half = np.maximum((hi_a - lo_a) / 2, 0.1)  # at least a 0.2 m box: never a speck
     signs = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
     corners = signs * half
     sight = -_VIEW_DIRECTION  # from the eye towards the centre
+    right = np.cross(sight, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, sight)
     along = corners @ sight
-    lateral = np.linalg.norm(corners - along[:, None] * sight, axis=1)
-    distance = float(np.max(lateral / math.tan(HALF_FIELD_OF_VIEW) - along))
+    tan_v = math.tan(HALF_FIELD_OF_VIEW)
+    need = np.maximum(np.abs(corners @ up) / tan_v, np.abs(corners @ right) / (VIEW_ASPECT * tan_v))
+    distance = float(np.max(need - along))
     eye = centre + distance * _VIEW_DIRECTION
     return Camera(
         position=(float(eye[0]), float(eye[1]), float(eye[2])),

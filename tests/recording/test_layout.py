@@ -23,8 +23,25 @@ from kinsim.scenario.events import Event
 from kinsim.scenario.result import RunData
 from tests.recording.test_record import make_run
 
-# The viewer's vertical field of view is about 55 degrees; the view is wider than tall.
+# The viewer's vertical field of view is 55 degrees; the 3D view is ~1.4 times as wide.
 HALF_FOV = math.radians(27.5)
+ASPECT = 1.3
+
+
+def view_angles(eye: np.ndarray, target: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``(N, 2)`` the angles [rad] of points off the line of sight, (vertical, horizontal
+    scaled to the vertical field of view), for a z-up camera at ``eye`` looking at
+    ``target``."""
+    sight = (target - eye) / np.linalg.norm(target - eye)
+    right = np.cross(sight, [0.0, 0.0, 1.0])
+    right /= np.linalg.norm(right)
+    up = np.cross(right, sight)
+    to = points - eye
+    depth = to @ sight
+    assert np.all(depth > 0)  # everything in front of the eye
+    vertical = np.arctan(np.abs(to @ up) / depth)
+    horizontal = np.arctan(np.abs(to @ right) / depth / ASPECT)
+    return np.stack([vertical, horizontal], axis=1)
 
 
 @pytest.fixture(scope="module")
@@ -120,13 +137,12 @@ def test_frame_camera_fits_boxes_of_any_size() -> None:
         hi = lo + rng.uniform(0.05, 3, 3)
         cam = frame_camera(lo, hi)
         eye, target = np.array(cam.position), np.array(cam.look_target)
-        axis = (target - eye) / np.linalg.norm(target - eye)
         corners = np.array(
             [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
         )
-        to = corners - eye
-        angles = np.arccos(np.clip(to @ axis / np.linalg.norm(to, axis=1), -1, 1))
+        angles = view_angles(eye, target, corners)
         assert angles.max() < HALF_FOV
+        assert angles.max() > 0.8 * HALF_FOV  # as close as fits: the box fills the view
         assert cam.position[2] > cam.look_target[2]  # from above
 
 

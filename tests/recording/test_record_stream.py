@@ -11,11 +11,12 @@ import numpy as np
 import pytest
 
 from kinsim.physics.harness import Simulation
-from kinsim.recording.read import read_recording
+from kinsim.recording.read import read_layout, read_recording
 from kinsim.recording.stream import RecordingSink, WindowMax, recorded
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.spec import RecordSettings
 from kinsim.scenario.stream import Collect, stream_run
+from tests.recording.test_layout import view_angles
 
 pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
 
@@ -132,3 +133,24 @@ def test_default_recording_grows_by_tens_of_bytes_a_step(tmp_path: Path) -> None
     # 50 Hz of a 1 kHz run: about 30 bytes a step (benchmarks/long_run.py measures it),
     # i.e. about 110 MB an hour.
     assert 5 < per_step < 55, per_step
+
+
+def test_streamed_recording_holds_the_tools_motion_and_a_framed_layout(tmp_path: Path) -> None:
+    # Every step recorded (rate above the step rate): the series are the run's own.
+    _, result, data, rec = record_and_keep("puma_circle", RecordSettings(rate=1e6), tmp_path)
+    for kind, unit in (("speed", "[m/s]"), ("acc", "[m/s²]"), ("jerk", "[m/s³]")):
+        for source in ("cmd", "sim"):
+            entity = f"motion/{kind}/{source}"
+            series = rec[entity]
+            np.testing.assert_allclose(series.time, data.time, atol=1e-9)
+            # The summary's maximum is the maximum of the recorded series, exactly.
+            assert float(np.nanmax(series.values)) == result.motion[f"max_tool_{kind}_{source}"]
+            (name,) = rec.static[entity]["SeriesLines:names"][0]
+            assert unit in str(name)
+    (robot,) = [v for v in read_layout(tmp_path / "puma_circle.rrd") if v.kind == "3D"]
+    assert robot.eye is not None
+    eye, target = np.array(robot.eye[0]), np.array(robot.eye[1])
+    points = data.body_poses[..., :3, 3].reshape(-1, 3)
+    angles = view_angles(eye, target, points)
+    assert np.degrees(angles.max()) < 27.5
+    assert rec.static["meta/report"]["TextDocument:text"][0][0].startswith("## verdict: **pass**")
