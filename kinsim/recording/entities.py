@@ -29,8 +29,8 @@ For a person (full recordings only; not read back by kinsim, see :mod:`.layout`)
 - ``plots/consistency/consistency``: ``Scalars``, log10 of the consistency [m]
 - ``plots/events/<event kind>``: ``Scalars`` 0 at each event's time (markers on the time axes)
 - ``plots/unreachable/<i>``: ``Scalars`` 0 from the start to the end of stretch i
-- ``motion/{speed,acc,jerk}/{cmd,sim}``: ``Scalars``: the tool's speed [m/s], acceleration
-  [m/s^2] and jerk [m/s^3], commanded and simulated (serial robots)
+- ``motion/{speed,acc,jerk}``: ``Scalars`` (T, 2): the tool's speed [m/s], acceleration
+  [m/s^2] and jerk [m/s^3], commanded and simulated (columns; serial robots)
 - ``meta/report``: static Markdown: the verdict and the summary in the run table's units
 
 Rerun's quaternions are ``xyzw``, kinsim's ``wxyz``: :func:`to_rerun_quat` and

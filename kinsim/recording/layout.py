@@ -165,6 +165,20 @@ def frame_camera(lo: Sequence[float], hi: Sequence[float]) -> Camera:
     )
 
 
+def scene_camera(
+    lo: FloatArray, hi: FloatArray, paths: dict[str, FloatArray], margin: float
+) -> Camera:
+    """The camera framing the bodies' origins (box ``lo .. hi``), every path, and
+    ``margin`` [m] of geometry around them."""
+    pts = [np.asarray(lo, dtype=float)[None], np.asarray(hi, dtype=float)[None]]
+    pts += [np.asarray(p, dtype=float) for p in paths.values() if len(p)]
+    allp = np.concatenate(pts)
+    allp = allp[np.isfinite(allp).all(axis=1)]
+    if not len(allp):
+        return frame_camera((-0.5, -0.5, 0.0), (0.5, 0.5, 1.0))
+    return frame_camera(allp.min(axis=0) - margin, allp.max(axis=0) + margin)
+
+
 def unreachable_stretches(events: Sequence[Any], t_end: float) -> list[tuple[float, float]]:
     """``(start, end)`` [s] of each unreachable stretch: the run's unreachable events
     alternate between a stretch's start and its end ("reachable again"); a stretch still

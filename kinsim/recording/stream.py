@@ -25,17 +25,16 @@ from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID, baseline_indices
 from kinsim.recording.files import RecordingFile
-from kinsim.recording.layout import default_blueprint, drawing_scale
+from kinsim.recording.layout import default_blueprint, drawing_scale, scene_camera
+from kinsim.recording.shapes import joint_radius
 from kinsim.recording.workspace import log_overlay
 from kinsim.recording.write import (
-    joint_radius,
     log_errors,
     log_footer,
     log_header,
     log_overview,
     log_samples,
     marker_source,
-    scene_camera,
     viewer_executable,
 )
 from kinsim.scenario.events import Event
@@ -203,13 +202,10 @@ class RecordingSink:
                 self.abort()
                 raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
         empty = _empty(header)
-        joints = mech.joint_types
+        # A serial chain's joints are its DH joints; a linkage drives revolute cranks.
+        types = mech.joint_types if serial else "R" * len(header.joint_names)
         prismatic = (
-            tuple(t == "P" for t in joints)
-            if serial and len(joints) == len(header.joint_names)
-            else tuple(False for _ in header.joint_names)
-            if not serial
-            else None
+            tuple(t == "P" for t in types) if len(types) == len(header.joint_names) else None
         )
         self._log(
             lambda rec: log_header(

@@ -22,7 +22,6 @@ import rerun as rr
 
 from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray, matrix_to_quat
-from kinsim.physics.geoms import Geom
 from kinsim.recording.entities import (
     APP_ID,
     MANIPULABILITY,
@@ -59,19 +58,18 @@ from kinsim.recording.layout import (
     default_blueprint,
     display_values,
     drawing_scale,
-    frame_camera,
     joint_colors,
     joint_unit,
     report_markdown,
+    scene_camera,
     unreachable_stretches,
 )
+from kinsim.recording.shapes import joint_radius, path_style, shape
 from kinsim.recording.workspace import log_overlay
 from kinsim.scenario.events import EVENT_KINDS, Event
 from kinsim.scenario.result import RunData
 from kinsim.version import __version__
 from kinsim.workspace.view import WorkspaceView
-
-_PLANE_HALF_EXTENT = 2.0  # [m] drawn size of an infinite MuJoCo plane (size 0)
 
 
 def write_recording(
@@ -112,26 +110,6 @@ def write_recording(
     if spawn:
         _stream_to_viewer(data, baseline, out.recording_id, blueprint)
     return path
-
-
-def joint_radius(geoms: tuple[Geom, ...]) -> float:
-    """The largest radius [m] of the spheres, capsules and cylinders on moving bodies."""
-    radii = [g.size[0] for g in geoms if g.body and g.kind in ("sphere", "capsule", "cylinder")]
-    return float(max(radii, default=0.0))
-
-
-def scene_camera(
-    lo: FloatArray, hi: FloatArray, paths: dict[str, FloatArray], margin: float
-) -> Camera:
-    """The camera framing the bodies' origins (box ``lo .. hi``), every path, and
-    ``margin`` [m] of geometry around them."""
-    pts = [np.asarray(lo, dtype=float)[None], np.asarray(hi, dtype=float)[None]]
-    pts += [np.asarray(p, dtype=float) for p in paths.values() if len(p)]
-    allp = np.concatenate(pts)
-    allp = allp[np.isfinite(allp).all(axis=1)]
-    if not len(allp):
-        return frame_camera((-0.5, -0.5, 0.0), (0.5, 0.5, 1.0))
-    return frame_camera(allp.min(axis=0) - margin, allp.max(axis=0) + margin)
 
 
 def run_camera(data: RunData) -> Camera:
@@ -261,7 +239,7 @@ def log_header(
         entity = f"{parent}/{i}"
         quat = rr.Quaternion(xyzw=to_rerun_quat(np.array(g.quat)))
         rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
-        rec.log(entity, _shape(g), static=True)
+        rec.log(entity, shape(g), static=True)
     for name in paths:
         # The simulated tool is named: its label shows where the wrist geometry hides it.
         radius = scale.point * {"target": 1.0, "tool_cmd": 1.3, "tool_sim": 1.6}[name]
@@ -292,16 +270,16 @@ def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
         )
     if motion:
         for kind in MOTION_KINDS:
-            for source, color, width in (("cmd", (30, 100, 230), 1.2), ("sim", (20, 170, 70), 3.0)):
-                rec.log(
-                    f"{MOTION}/{kind}/{source}",
-                    rr.SeriesLines(
-                        names=[f"{kind} {source} [{MOTION_UNITS[kind]}]"],
-                        colors=[color],
-                        widths=[width],
-                    ),
-                    static=True,
-                )
+            # One entity per kind, columns (cmd, sim): one time column for both.
+            rec.log(
+                f"{MOTION}/{kind}",
+                rr.SeriesLines(
+                    names=[f"{kind} {s} [{MOTION_UNITS[kind]}]" for s in ("cmd", "sim")],
+                    colors=[PATH_COLORS["tool_cmd"], PATH_COLORS["tool_sim"]],
+                    widths=[1.2, 3.0],
+                ),
+                static=True,
+            )
 
 
 def log_samples(
@@ -317,7 +295,8 @@ def log_samples(
 ) -> None:
     """Series at the samples ``time`` ``(k,)``, as columns: joints ``(k, n)``,
     manipulability ``(k,)``, body poses ``(k, nb, 4, 4)``, points ``(k, 3)`` by name and
-    the tool's rates ``(k,)`` by name (``tool_speed_cmd``, ...; each only when given)."""
+    the tool's rates ``(k,)`` by name (all six of ``tool_speed_cmd``, ...; each only when
+    given)."""
     if not len(time):
         return
     index = [rr.TimeColumn(TIMELINE, duration=time)]
@@ -343,12 +322,13 @@ def log_samples(
         rec.send_columns(
             f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
         )
-    for name, values in (rates or {}).items():
-        kind, source = name.removeprefix("tool_").rsplit("_", 1)
+    rates = rates or {}
+    for kind in MOTION_KINDS if rates else ():
+        both = np.stack([rates[f"tool_{kind}_cmd"], rates[f"tool_{kind}_sim"]], axis=1)
         # A command that jumps has no finite rate (inf): a gap in the plot, not its scale.
-        shown = np.where(np.isfinite(values), values, np.nan)
+        shown = np.where(np.isfinite(both), both, np.nan)
         rec.send_columns(
-            f"{MOTION}/{kind}/{source}", indexes=index, columns=rr.Scalars.columns(scalars=shown)
+            f"{MOTION}/{kind}", indexes=index, columns=rr.Scalars.columns(scalars=shown)
         )
 
 
@@ -453,7 +433,7 @@ def log_overview(
             static=True,
         )
     for name, xyz in paths.items():
-        rec.log(f"{PATHS}/{name}", _path_style(name, xyz, scale), static=True)
+        rec.log(f"{PATHS}/{name}", path_style(name, xyz, scale), static=True)
     target = paths.get("target")
     if target is None or path_time is None or not len(path_time):
         return
@@ -467,26 +447,6 @@ def log_overview(
             ),
             static=True,
         )
-
-
-def _path_style(name: str, xyz: FloatArray, scale: Scale) -> Any:
-    """A whole path drawn so the three tell apart where they coincide: the target as
-    sparse red dots, the command as a wide blue dashed line, the simulated as a thin solid
-    green line that shows through the dashes."""
-    finite = xyz[np.isfinite(xyz).all(axis=1)]
-    length = float(np.linalg.norm(np.diff(finite, axis=0), axis=1).sum()) if len(finite) else 0.0
-    if name == "target":
-        # Dots six radii apart along the path, so the lines show between them.
-        radius = 1.5 * scale.line
-        step = max(1, round(len(xyz) * 6 * radius / length)) if length > 0 else 1
-        return rr.Points3D(xyz[::step], colors=[PATH_COLORS[name]], radii=[radius])
-    if name == "tool_sim":
-        return rr.LineStrips3D([xyz], colors=[PATH_COLORS[name]], radii=[0.8 * scale.line])
-    # Dashes and gaps of ~8 line widths along the path.
-    dash = max(1, round(len(xyz) * 16 * scale.line / length) if length > 0 else len(xyz))
-    starts = range(0, max(len(xyz) - 1, 1), 2 * dash)
-    strips = [xyz[i : i + dash + 1] for i in starts]
-    return rr.LineStrips3D(strips, colors=[PATH_COLORS[name]], radii=[1.6 * scale.line])
 
 
 def point_paths(data: RunData) -> dict[str, FloatArray]:
@@ -536,27 +496,3 @@ def _log_world(rec: Any, data: RunData) -> None:
             markers[kind] = source[marker_index(data.time, events)]
     scale = drawing_scale(None, joint_radius(data.geoms))
     log_overview(rec, data.events, markers, points, path_time=data.time, scale=scale)
-
-
-def _shape(g: Geom) -> Any:
-    """The Rerun archetype drawing one geom in its own frame (no label: the frames carry
-    the names)."""
-    rgba = [round(255 * c) for c in g.rgba]
-    style: dict[str, Any] = {"colors": [rgba], "fill_mode": "solid"}
-    s = g.size
-    if g.kind == "box":
-        return rr.Boxes3D(half_sizes=[s], **style)
-    if g.kind == "plane":
-        hx = s[0] or _PLANE_HALF_EXTENT
-        hy = s[1] or _PLANE_HALF_EXTENT
-        return rr.Boxes3D(half_sizes=[(hx, hy, 0.0)], **style)
-    if g.kind == "sphere":
-        return rr.Ellipsoids3D(half_sizes=[(s[0], s[0], s[0])], **style)
-    if g.kind == "ellipsoid":
-        return rr.Ellipsoids3D(half_sizes=[s], **style)
-    if g.kind == "cylinder":
-        return rr.Cylinders3D(lengths=[2 * s[1]], radii=[s[0]], **style)
-    # Rerun's capsule runs from z = 0 to z = length; MuJoCo's is centred on the frame.
-    return rr.Capsules3D(
-        lengths=[2 * s[1]], radii=[s[0]], translations=[(0.0, 0.0, -s[1])], **style
-    )

@@ -93,6 +93,16 @@ def test_series_names_carry_units(written: Path, run: RunData) -> None:
         assert unit in str(label), label
 
 
+def test_branch_switches_are_points_on_the_time_axes(written: Path, run: RunData) -> None:
+    rec = read_recording(written)
+    switches = [e.time for e in run.events if e.kind == "branch_switch"]
+    assert switches
+    np.testing.assert_allclose(rec["plots/events/branch_switch"].time, switches, atol=1e-9)
+    assert "SeriesPoints:markers" in rec.static["plots/events/branch_switch"] or (
+        "SeriesPoints:names" in rec.static["plots/events/branch_switch"]
+    )
+
+
 def test_command_and_simulated_joints_share_colours_not_widths(written: Path) -> None:
     rec = read_recording(written)
     cmd, sim = rec.static["joints/q_cmd"], rec.static["joints/q_sim"]

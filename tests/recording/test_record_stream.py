@@ -139,14 +139,15 @@ def test_streamed_recording_holds_the_tools_motion_and_a_framed_layout(tmp_path:
     # Every step recorded (rate above the step rate): the series are the run's own.
     _, result, data, rec = record_and_keep("puma_circle", RecordSettings(rate=1e6), tmp_path)
     for kind, unit in (("speed", "[m/s]"), ("acc", "[m/s²]"), ("jerk", "[m/s³]")):
-        for source in ("cmd", "sim"):
-            entity = f"motion/{kind}/{source}"
-            series = rec[entity]
-            np.testing.assert_allclose(series.time, data.time, atol=1e-9)
+        series = rec[f"motion/{kind}"]
+        np.testing.assert_allclose(series.time, data.time, atol=1e-9)
+        names = rec.static[f"motion/{kind}"]["SeriesLines:names"][0]
+        for col, source in enumerate(("cmd", "sim")):
             # The summary's maximum is the maximum of the recorded series, exactly.
-            assert float(np.nanmax(series.values)) == result.motion[f"max_tool_{kind}_{source}"]
-            (name,) = rec.static[entity]["SeriesLines:names"][0]
-            assert unit in str(name)
+            got = float(np.nanmax(series.values[:, col]))
+            assert got == result.motion[f"max_tool_{kind}_{source}"]
+            assert source in str(names[col])
+            assert unit in str(names[col])
     (robot,) = [v for v in read_layout(tmp_path / "puma_circle.rrd") if v.kind == "3D"]
     assert robot.eye is not None
     eye, target = np.array(robot.eye[0]), np.array(robot.eye[1])
