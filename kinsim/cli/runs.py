@@ -151,6 +151,12 @@ _READY_S = 30.0  # [s] the most a starting web viewer may take to answer
 
 def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
     """Serve ``recording`` in Rerun's web viewer on 127.0.0.1 until Ctrl-C."""
+    for name, port in (("--web-port", web_port), ("--grpc-port", grpc_port)):
+        if not 0 < port < 65536:
+            raise UsageError(f"view {name}: expected a port number 1..65535, got {port}")
+        # Something else answering there would pass for the viewer starting.
+        if _listening(port):
+            raise UsageError(f"view {name}: port {port} is in use; choose a free one")
     cmd = [
         viewer_executable(),
         str(recording),

@@ -96,23 +96,17 @@ def test_view_web_serves_the_viewer_until_stopped(recording: Path) -> None:
         socket.create_connection(("127.0.0.1", web), timeout=1).close()
 
 
-def test_view_web_on_a_taken_port_is_one_line(recording: Path) -> None:
+@pytest.mark.parametrize("which", ["--web-port", "--grpc-port"])
+def test_view_web_on_a_taken_port_is_one_line(recording: Path, which: str) -> None:
     with socket.socket() as taken:
         taken.bind(("127.0.0.1", 0))
         taken.listen()
         port = taken.getsockname()[1]
-        # A port someone else listens on is not Rerun's viewer, but it answers: kinsim
-        # cannot tell, so it is a busy gRPC port that must fail in one line.
+        # Someone else answers there: it must not pass for the viewer.
+        ports = {"--web-port": str(free_port()), "--grpc-port": str(free_port())}
+        ports[which] = str(port)
         out = subprocess.run(
-            kinsim(
-                "view",
-                str(recording),
-                "--web",
-                "--web-port",
-                str(free_port()),
-                "--grpc-port",
-                str(port),
-            ),
+            kinsim("view", str(recording), "--web", *(x for kv in ports.items() for x in kv)),
             env=headless_env(),
             capture_output=True,
             text=True,
@@ -121,7 +115,7 @@ def test_view_web_on_a_taken_port_is_one_line(recording: Path) -> None:
     assert out.returncode == 2, out
     lines = out.stderr.strip().splitlines()
     assert len(lines) == 1, out.stderr
-    assert lines[0].startswith("kinsim: error: view --web"), out.stderr
+    assert lines[0] == f"kinsim: error: view {which}: port {port} is in use; choose a free one"
 
 
 def test_view_summary_in_the_run_tables_units(
