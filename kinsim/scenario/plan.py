@@ -188,10 +188,21 @@ def _collision_note(
     blocked = [labels[j] for j in order if hits[0, j]]
     free = [labels[j] for j in order if not hits[0, j]]
     return [
-        f"first sample: branches by distance {', '.join(labels[j] for j in order)}; "
-        f"in collision: {', '.join(blocked) or 'none'}; "
+        f"first sample: branches by distance {_listed([labels[j] for j in order])}; "
+        f"in collision: {_listed(blocked) or 'none'}; "
         f"taken: {free[0] if free else 'none'}"
     ]
+
+
+_LISTED = 8
+"""Branches a note names before it counts the rest (a 7-joint arm has hundreds)."""
+
+
+def _listed(names: list[str]) -> str:
+    """``a, b, c`` or, past :data:`_LISTED` names, the first ones and how many more."""
+    if len(names) <= _LISTED:
+        return ", ".join(names)
+    return f"{', '.join(names[:_LISTED])} and {len(names) - _LISTED} more"
 
 
 def _branch_tour(scenario: Scenario, time: FloatArray, ref: FloatArray) -> Plan:

@@ -261,6 +261,10 @@ def test_redundancy_takes_the_elbow_around_the_box(runs: dict[str, ScenarioResul
         np.max(np.linalg.norm(tool - np.asarray(around.target_path)[around.time >= 0.2], axis=1))
         <= 1e-4
     )
+    # The note names the nearest branches and counts the rest (22 at the first sample).
+    (note,) = [n for n in runs["panda_redundant_obstacle"].notes if "first sample" in n]
+    assert "and 14 more; in collision: " in note
+    assert note.endswith("taken: joint7=9.222deg/left/up/flip")
     # ...with a different joint 7 from panda_line's.
     assert np.min(np.abs(np.asarray(around.q_cmd)[:, 6] - np.asarray(line.q_cmd)[:, 6])) > 0.05
 
