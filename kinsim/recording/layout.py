@@ -15,6 +15,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import rerun as rr
 import rerun.blueprint as rrb
 
 from kinsim.model.transforms import FloatArray
@@ -188,12 +189,25 @@ def unreachable_stretches(events: Sequence[Any], t_end: float) -> list[tuple[flo
     return [(t0, ends[i] if i < len(ends) else t_end) for i, t0 in enumerate(starts)]
 
 
+def floor_height(geoms: Sequence[Any]) -> float | None:
+    """The height [m] of the model's floor (the world plane named ``floor``), if any."""
+    for g in geoms:
+        if g.kind == "plane" and g.name == "floor" and not g.body:
+            return float(g.pos[2])
+    return None
+
+
 def default_blueprint(
-    baseline: bool = False, camera: Camera | None = None, motion: bool = True
+    baseline: bool = False,
+    camera: Camera | None = None,
+    motion: bool = True,
+    floor: float | None = None,
 ) -> Any:
     """The layout: the 3D robot with the report and the scenario below it; beside them the
     joints, position and rotation error, consistency, manipulability, the tool's motion
-    (``motion``) and the event log. A baseline shows its SI series only."""
+    (``motion``) and the event log; the 3D view's grid lies on the ``floor`` (its height
+    [m]; the viewer's default is z = 0, the shoulder of an arm on a pedestal). A baseline
+    shows its SI series only."""
     if baseline:
         return rrb.Blueprint(
             rrb.Vertical(
@@ -212,7 +226,12 @@ def default_blueprint(
             position=camera.position, look_target=camera.look_target, eye_up=(0.0, 0.0, 1.0)
         )
     )
-    robot = rrb.Spatial3DView(origin=WORLD, name="robot", eye_controls=eye)
+    grid = (
+        None
+        if floor is None
+        else rrb.LineGrid3D(plane=rr.components.Plane3D.XY.with_distance(floor))
+    )
+    robot = rrb.Spatial3DView(origin=WORLD, name="robot", eye_controls=eye, line_grid=grid)
     texts = rrb.Horizontal(
         rrb.TextDocumentView(origin=META_REPORT, name="verdict and summary"),
         rrb.TextDocumentView(origin=META_SCENARIO, name="scenario"),

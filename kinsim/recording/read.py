@@ -253,6 +253,7 @@ class ViewSpec:
         origin: The entity the view is rooted at.
         contents: The view's entity queries (``$origin/**``, ``+ /plots/events/**``).
         eye: ``(position, look_target)`` [m] of a 3D view's camera, if set.
+        grid: ``(nx, ny, nz, d)`` of a 3D view's grid plane (``n . p = d``), if set.
     """
 
     kind: str
@@ -260,6 +261,7 @@ class ViewSpec:
     origin: str
     contents: tuple[str, ...]
     eye: tuple[tuple[float, ...], tuple[float, ...]] | None
+    grid: tuple[float, ...] | None = None
 
 
 def read_layout(path: str | Path) -> tuple[ViewSpec, ...]:
@@ -298,6 +300,7 @@ def read_layout(path: str | Path) -> tuple[ViewSpec, ...]:
                 tuple(eye_fields["EyeControls3D:position"][0]),
                 tuple(eye_fields["EyeControls3D:look_target"][0]),
             )
+        plane = fields.get(f"{entity}/LineGrid3D", {}).get("LineGrid3D:plane")
         views.append(
             ViewSpec(
                 kind=str(comps["ViewBlueprint:class_identifier"][0]),
@@ -307,6 +310,7 @@ def read_layout(path: str | Path) -> tuple[ViewSpec, ...]:
                     fields.get(f"{entity}/ViewContents", {}).get("ViewContents:query", [])
                 ),
                 eye=eye,
+                grid=None if plane is None else tuple(float(v) for v in plane[0]),
             )
         )
     return tuple(views)

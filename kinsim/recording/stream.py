@@ -25,7 +25,7 @@ from kinsim.errors import RecordingError
 from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID, baseline_indices
 from kinsim.recording.files import RecordingFile
-from kinsim.recording.layout import default_blueprint, drawing_scale, scene_camera
+from kinsim.recording.layout import default_blueprint, drawing_scale, floor_height, scene_camera
 from kinsim.recording.shapes import joint_radius
 from kinsim.recording.workspace import log_overlay
 from kinsim.recording.write import (
@@ -312,7 +312,8 @@ class RecordingSink:
         summary = result.record()
         lo, hi = (self._lo, self._hi) if np.all(self._lo <= self._hi) else (np.zeros(3),) * 2
         camera = scene_camera(lo, hi, paths, 2 * joint_radius(self._header.geoms))
-        blueprint = default_blueprint(camera=camera, motion=self._motion)
+        floor = floor_height(self._header.geoms)
+        blueprint = default_blueprint(camera=camera, motion=self._motion, floor=floor)
         t_end = float(path_time[-1]) if len(path_time) else 0.0
         view = None
         if self.overlay is not None:

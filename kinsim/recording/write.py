@@ -58,6 +58,7 @@ from kinsim.recording.layout import (
     default_blueprint,
     display_values,
     drawing_scale,
+    floor_height,
     joint_colors,
     joint_unit,
     report_markdown,
@@ -98,7 +99,7 @@ def write_recording(
     """
     path = Path(path)
     camera = None if baseline else run_camera(data)
-    blueprint = default_blueprint(baseline, camera, motion=False)
+    blueprint = default_blueprint(baseline, camera, motion=False, floor=floor_height(data.geoms))
     out = RecordingFile(path, blueprint)
 
     def log(rec: Any) -> None:

@@ -220,3 +220,29 @@ def test_baseline_layout_names_its_units(run: RunData, tmp_path: Path) -> None:
 
 def test_motion_kinds_named() -> None:
     assert MOTION_KINDS == ("speed", "acc", "jerk")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    ("scenario", "robot"), [("stanford_joint_waypoints", "stanford"), ("ur5e_poses", "ur5e")]
+)
+def test_the_grid_lies_on_the_models_floor(scenario: str, robot: str, tmp_path: Path) -> None:
+    """The 3D view's grid is the floor of the committed MuJoCo model (MuJoCo's own geom
+    position): under the pedestal of an arm whose frame 0 is its shoulder, at z = 0 for
+    an arm on its own base."""
+    import mujoco
+
+    from kinsim.cli import main
+
+    root = Path(__file__).resolve().parents[2]
+    assert main(["run", scenario, "--logs", str(tmp_path)]) == 0
+    (view,) = [v for v in read_layout(tmp_path / f"{scenario}.rrd") if v.kind == "3D"]
+    model = mujoco.MjModel.from_xml_path(str(root / "models" / robot / f"{robot}.xml"))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    floor = data.geom_xpos[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, "floor")]
+    assert view.grid is not None
+    assert view.grid[:3] == (0.0, 0.0, 1.0)
+    assert view.grid[3] == pytest.approx(floor[2], abs=1e-6)
+    # The Stanford arm stands on a pedestal (its floor below z = 0); the UR5e on its base.
+    assert (floor[2] < -0.1) == (robot == "stanford")
