@@ -26,21 +26,21 @@ from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID, baseline_indices
 from kinsim.recording.files import RecordingFile
 from kinsim.recording.layout import default_blueprint, drawing_scale, floor_height, scene_camera
-from kinsim.recording.shapes import joint_radius
-from kinsim.recording.workspace import log_overlay
-from kinsim.recording.write import (
+from kinsim.recording.series import (
     log_errors,
     log_footer,
     log_header,
     log_overview,
     log_samples,
     marker_source,
-    viewer_executable,
 )
+from kinsim.recording.shapes import joint_radius
+from kinsim.recording.workspace import log_overlay
+from kinsim.recording.write import viewer_executable
 from kinsim.scenario.events import Event
+from kinsim.scenario.pieces import RunChunk, RunHeader
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import RecordSettings
-from kinsim.scenario.stream import RunChunk, RunHeader
 from kinsim.workspace.view import WorkspaceView
 
 MAX_PATH_POINTS = 20_000

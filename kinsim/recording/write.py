@@ -2,7 +2,8 @@
 
 This module holds no kinematics: it receives the finished arrays of a run
 (:class:`~kinsim.scenario.result.RunData`) and writes them, one ``send_columns`` call per
-entity, to ``logs/<scenario>.rrd``; the layout is :mod:`kinsim.recording.entities`. The
+entity (the parts: :mod:`.series`), to ``logs/<scenario>.rrd``; the entities are
+:mod:`kinsim.recording.entities`, the viewer's layout :mod:`.layout`. The
 one conversion it does is representational: rotation matrices to quaternions, in Rerun's
 order. A baseline recording (``baseline=True``) keeps only ``joints/*``, ``errors/*``,
 ``singularity/*``, ``events/*`` and ``meta/*``, decimated to at most
@@ -12,7 +13,6 @@ kept); scalars stay float64.
 
 from __future__ import annotations
 
-import json
 import shutil
 from pathlib import Path
 from typing import Any
@@ -21,55 +21,32 @@ import numpy as np
 import rerun as rr
 
 from kinsim.errors import RecordingError
-from kinsim.model.transforms import FloatArray, matrix_to_quat
 from kinsim.recording.entities import (
     APP_ID,
-    MANIPULABILITY,
-    MARKERS,
-    META_REPORT,
-    META_RUN,
-    META_SCENARIO,
-    META_SUMMARY,
-    MOTION,
-    MOTION_KINDS,
-    PATHS,
-    PLOT_EVENTS,
-    PLOT_UNREACHABLE,
-    Q_CMD,
-    Q_SIM,
-    TIMELINE,
-    UNREACHABLE_PATHS,
-    WORLD,
-    WORLD_GEOMS,
     baseline_indices,
-    body_entity,
-    error_entity,
-    event_entity,
-    to_rerun_quat,
 )
 from kinsim.recording.files import RecordingFile
 from kinsim.recording.layout import (
-    DISPLAY,
-    MARKER_COLORS,
-    MOTION_UNITS,
-    PATH_COLORS,
     Camera,
-    Scale,
     default_blueprint,
-    display_values,
     drawing_scale,
     floor_height,
-    joint_colors,
-    joint_unit,
-    report_markdown,
     scene_camera,
-    unreachable_stretches,
 )
-from kinsim.recording.shapes import joint_radius, path_style, shape
+from kinsim.recording.series import (
+    log_errors,
+    log_footer,
+    log_header,
+    log_overview,
+    log_samples,
+    marker_index,
+    marker_source,
+    point_paths,
+)
+from kinsim.recording.shapes import joint_radius
 from kinsim.recording.workspace import log_overlay
-from kinsim.scenario.events import EVENT_KINDS, Event
+from kinsim.scenario.events import EVENT_KINDS
 from kinsim.scenario.result import RunData
-from kinsim.version import __version__
 from kinsim.workspace.view import WorkspaceView
 
 
@@ -160,310 +137,6 @@ def _stream_to_viewer(data: RunData, baseline: bool, recording_id: str, blueprin
         raise RecordingError(f"cannot stream to the Rerun viewer: {exc}") from None
     finally:
         live.disconnect()
-
-
-def log_header(
-    rec: Any,
-    data: RunData,
-    *,
-    baseline: bool,
-    samples: int,
-    paths: tuple[str, ...] = (),
-    scale: Scale | None = None,
-    prismatic: tuple[bool, ...] | None = None,
-    motion: bool = False,
-) -> None:
-    """What a recording states once, before its series: metadata, names, geometry, styles.
-
-    ``data`` gives the names, the geometry and the source (its arrays are not logged
-    here); ``samples`` is the number of samples of the run; ``paths`` the points that
-    will be logged (``target``, ``tool_cmd``, ``tool_sim``); ``scale`` the drawing sizes
-    (from the geometry when None); ``prismatic`` which joints are lengths (their units);
-    ``motion`` whether the tool's speed, acceleration and jerk will be logged.
-    """
-    meta = {
-        "scenario": data.scenario,
-        "robot": data.robot,
-        "kinsim_version": __version__,
-        "joint_names": list(data.joint_names),
-        "body_names": list(data.body_names),
-        "baseline": baseline,
-        "samples": samples,
-    }
-    rec.send_recording_name(data.scenario)
-    rec.send_property(
-        "kinsim",
-        rr.AnyValues(
-            scenario=data.scenario,
-            robot=data.robot,
-            kinsim_version=meta["kinsim_version"],
-            mode="baseline" if baseline else "full",
-        ),
-    )
-    rec.log(META_RUN, rr.TextDocument(json.dumps(meta), media_type="text/plain"), static=True)
-    rec.log(
-        META_SCENARIO, rr.TextDocument(data.scenario_source, media_type="text/plain"), static=True
-    )
-    n = len(data.joint_names)
-    units = [joint_unit(None if prismatic is None else prismatic[j]) for j in range(n)]
-    # Same colour and name per joint (one legend entry): the command a thin line inside
-    # the simulated, wide and pale.
-    names = [f"{j} {u}" for j, u in zip(data.joint_names, units, strict=True)]
-    for entity, alpha, width in ((Q_CMD, 255, 1.2), (Q_SIM, 110, 5.0)):
-        rec.log(
-            entity,
-            rr.SeriesLines(names=names, colors=joint_colors(n, alpha), widths=[width] * n),
-            static=True,
-        )
-    if baseline:
-        return
-    scale = scale or drawing_scale(None, joint_radius(data.geoms))
-    _log_styles(rec, "target" in paths, motion)
-    rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    for body in data.body_names:
-        entity = body_entity(body)
-        rec.log(entity, rr.TransformAxes3D(scale.axes), static=True)
-        # The frame's name at the tip of its z axis, outside the joint geometry.
-        rec.log(
-            f"{entity}/label",
-            rr.Points3D(
-                [(0.0, 0.0, scale.axes)],
-                radii=[scale.line],
-                colors=[(60, 60, 200)],
-                labels=[body],
-                show_labels=True,
-            ),
-            static=True,
-        )
-    for i, g in enumerate(data.geoms):
-        parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
-        entity = f"{parent}/{i}"
-        quat = rr.Quaternion(xyzw=to_rerun_quat(np.array(g.quat)))
-        rec.log(entity, rr.Transform3D(translation=g.pos, quaternion=quat), static=True)
-        rec.log(entity, shape(g), static=True)
-    for name in paths:
-        # The simulated tool is named: its label shows where the wrist geometry hides it.
-        radius = scale.point * {"target": 1.0, "tool_cmd": 1.3, "tool_sim": 1.6}[name]
-        label: dict[str, Any] = (
-            {"labels": ["tool"], "show_labels": True} if name == "tool_sim" else {}
-        )
-        rec.log(
-            f"{WORLD}/{name}",
-            rr.Points3D.from_fields(colors=[PATH_COLORS[name]], radii=[radius], **label),
-            static=True,
-        )
-
-
-def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
-    """Names (with units), colours and widths of the display series."""
-    for name, spec in DISPLAY.items():
-        if name != "task" or has_target:
-            rec.log(
-                spec.entity,
-                rr.SeriesLines(names=[spec.name], colors=[spec.color], widths=[1.5]),
-                static=True,
-            )
-    for kind, color in MARKER_COLORS.items():
-        rec.log(
-            f"{PLOT_EVENTS}/{kind}",
-            rr.SeriesPoints(names=[kind.replace("_", " ")], colors=[color], marker_sizes=[5.0]),
-            static=True,
-        )
-    if motion:
-        for kind in MOTION_KINDS:
-            # One entity per kind, columns (cmd, sim): one time column for both.
-            rec.log(
-                f"{MOTION}/{kind}",
-                rr.SeriesLines(
-                    names=[f"{kind} {s} [{MOTION_UNITS[kind]}]" for s in ("cmd", "sim")],
-                    colors=[PATH_COLORS["tool_cmd"], PATH_COLORS["tool_sim"]],
-                    widths=[1.2, 3.0],
-                ),
-                static=True,
-            )
-
-
-def log_samples(
-    rec: Any,
-    time: FloatArray,
-    q_cmd: FloatArray | None = None,
-    q_sim: FloatArray | None = None,
-    manipulability: FloatArray | None = None,
-    body_names: tuple[str, ...] = (),
-    body_poses: FloatArray | None = None,
-    points: dict[str, FloatArray] | None = None,
-    rates: dict[str, FloatArray] | None = None,
-) -> None:
-    """Series at the samples ``time`` ``(k,)``, as columns: joints ``(k, n)``,
-    manipulability ``(k,)``, body poses ``(k, nb, 4, 4)``, points ``(k, 3)`` by name and
-    the tool's rates ``(k,)`` by name (all six of ``tool_speed_cmd``, ...; each only when
-    given)."""
-    if not len(time):
-        return
-    index = [rr.TimeColumn(TIMELINE, duration=time)]
-    for entity, q in ((Q_CMD, q_cmd), (Q_SIM, q_sim)):
-        if q is not None and q.shape[1]:
-            rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=q))
-    if manipulability is not None:
-        rec.send_columns(
-            MANIPULABILITY, indexes=index, columns=rr.Scalars.columns(scalars=manipulability)
-        )
-    if body_poses is not None:
-        quats = to_rerun_quat(matrix_to_quat(body_poses[..., :3, :3]))
-        for b, body in enumerate(body_names):
-            rec.send_columns(
-                body_entity(body),
-                indexes=index,
-                columns=rr.Transform3D.columns(
-                    translation=np.ascontiguousarray(body_poses[:, b, :3, 3]),
-                    quaternion=np.ascontiguousarray(quats[:, b]),
-                ),
-            )
-    for name, xyz in (points or {}).items():
-        rec.send_columns(
-            f"{WORLD}/{name}", indexes=index, columns=rr.Points3D.columns(positions=xyz)
-        )
-    rates = rates or {}
-    for kind in MOTION_KINDS if rates else ():
-        both = np.stack([rates[f"tool_{kind}_cmd"], rates[f"tool_{kind}_sim"]], axis=1)
-        # A command that jumps has no finite rate (inf): a gap in the plot, not its scale.
-        shown = np.where(np.isfinite(both), both, np.nan)
-        rec.send_columns(
-            f"{MOTION}/{kind}", indexes=index, columns=rr.Scalars.columns(scalars=shown)
-        )
-
-
-def log_errors(
-    rec: Any, name: str, time: FloatArray, values: FloatArray, display: bool = False
-) -> None:
-    """One error series (``errors/<name>``, SI) at the samples ``time``; with ``display``
-    also its plot in the run table's units (:data:`~kinsim.recording.layout.DISPLAY`)."""
-    if not len(time):
-        return
-    index = [rr.TimeColumn(TIMELINE, duration=time)]
-    rec.send_columns(error_entity(name), indexes=index, columns=rr.Scalars.columns(scalars=values))
-    if display and name in DISPLAY:
-        rec.send_columns(
-            DISPLAY[name].entity,
-            indexes=index,
-            columns=rr.Scalars.columns(scalars=display_values(name, values)),
-        )
-
-
-def log_footer(
-    rec: Any,
-    summary: dict[str, Any],
-    events: tuple[Event, ...],
-    *,
-    baseline: bool = False,
-    t_end: float = 0.0,
-) -> None:
-    """What a recording states once its run is over: the summary and the events; in a
-    full recording also the report, and the events on the plots' time axes (unreachable
-    stretches from start to end, ``t_end`` [s] the run's last sample)."""
-    rec.log(
-        META_SUMMARY, rr.TextDocument(json.dumps(summary), media_type="text/plain"), static=True
-    )
-    for kind in EVENT_KINDS:
-        of_kind = [e for e in events if e.kind == kind]
-        if of_kind:
-            rec.send_columns(
-                event_entity(kind),
-                indexes=[rr.TimeColumn(TIMELINE, duration=[e.time for e in of_kind])],
-                columns=rr.TextLog.columns(
-                    text=[e.text or kind for e in of_kind], level=["WARN"] * len(of_kind)
-                ),
-            )
-    if baseline:
-        return
-    rec.log(
-        META_REPORT,
-        rr.TextDocument(report_markdown(summary), media_type="text/markdown"),
-        static=True,
-    )
-    switches = [e.time for e in events if e.kind == "branch_switch"]
-    if switches:
-        rec.send_columns(
-            f"{PLOT_EVENTS}/branch_switch",
-            indexes=[rr.TimeColumn(TIMELINE, duration=switches)],
-            columns=rr.Scalars.columns(scalars=np.zeros(len(switches))),
-        )
-    for i, (t0, t1) in enumerate(unreachable_stretches(events, t_end)):
-        entity = f"{PLOT_UNREACHABLE}/{i}"
-        rec.log(
-            entity,
-            rr.SeriesLines(
-                names=["unreachable" if i == 0 else ""],
-                colors=[MARKER_COLORS["unreachable"]],
-                widths=[6.0],
-            ),
-            static=True,
-        )
-        rec.send_columns(
-            entity,
-            indexes=[rr.TimeColumn(TIMELINE, duration=[t0, t1])],
-            columns=rr.Scalars.columns(scalars=np.zeros(2)),
-        )
-
-
-def log_overview(
-    rec: Any,
-    events: tuple[Event, ...],
-    markers: dict[str, FloatArray],
-    paths: dict[str, FloatArray],
-    *,
-    path_time: FloatArray | None = None,
-    scale: Scale | None = None,
-) -> None:
-    """The 3D overview of a finished run: a marker ``(n, 3)`` for each event of a kind
-    (in event order), each whole path ``(k, 3)`` as one line strip (the target dotted,
-    the command a thin line, the simulated a wide pale one) and, with ``path_time``
-    ``(k,)`` [s], each unreachable stretch of the target path in its marker colour."""
-    scale = scale or drawing_scale(None, 0.0)
-    for kind, where in markers.items():
-        of_kind = [e for e in events if e.kind == kind]
-        rec.log(
-            f"{MARKERS}/{kind}",
-            rr.Points3D(
-                where,
-                colors=[MARKER_COLORS[kind]],
-                radii=[2.0 * scale.point],
-                labels=[e.text or kind for e in of_kind],
-                show_labels=False,
-            ),
-            static=True,
-        )
-    for name, xyz in paths.items():
-        rec.log(f"{PATHS}/{name}", path_style(name, xyz, scale), static=True)
-    target = paths.get("target")
-    if target is None or path_time is None or not len(path_time):
-        return
-    stretches = unreachable_stretches(events, float(path_time[-1]))
-    for i, (t0, t1) in enumerate(stretches):
-        inside = (path_time >= t0) & (path_time <= t1)
-        rec.log(
-            f"{UNREACHABLE_PATHS}/{i}",
-            rr.LineStrips3D(
-                [target[inside]], colors=[MARKER_COLORS["unreachable"]], radii=[3.0 * scale.line]
-            ),
-            static=True,
-        )
-
-
-def point_paths(data: RunData) -> dict[str, FloatArray]:
-    """The point series of ``data`` by name: target (if any), tool_cmd, tool_sim."""
-    paths = {"target": data.target_path, "tool_cmd": data.tool_cmd, "tool_sim": data.tool_sim}
-    return {k: v for k, v in paths.items() if v is not None}
-
-
-def marker_index(time: FloatArray, events: tuple[Event, ...]) -> np.ndarray:
-    """The sample at (or just after) each event time; no interpolation."""
-    return np.clip(np.searchsorted(time, [e.time for e in events]), 0, max(len(time) - 1, 0))
-
-
-def marker_source(kind: str, has_target: bool) -> str:
-    """Where an event of ``kind`` is drawn: the target (unreachable), else the command."""
-    return "target" if kind == "unreachable" and has_target else "tool_cmd"
 
 
 def _log_run(rec: Any, data: RunData, baseline: bool) -> None:
