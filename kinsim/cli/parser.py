@@ -8,19 +8,17 @@ the one a command needs, so that ``kinsim fk`` loads no MuJoCo, dm_control or Re
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
+from kinsim.cli.arg_types import int_in, robot_arg
+from kinsim.cli.parser_open import add_export, add_grade, add_import
 from kinsim.model.bounds import (
     MAX_CHECK_SAMPLES,
-    MAX_GRADE_SAMPLES,
     MAX_JOBS,
     MAX_ORIENTATIONS,
     MAX_SEED,
     MAX_WORKSPACE_SAMPLES,
-    MIN_CERTIFICATE_SAMPLES,
-    USER_CALL_TIMEOUT,
 )
 from kinsim.version import __version__
 
@@ -30,26 +28,6 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
-
-
-def int_in(lo: int, hi: int) -> Callable[[str], int]:
-    """An argparse type: an integer in ``[lo, hi]``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
-        return value
-
-    return parse
-
-
-def robot_arg(p: argparse.ArgumentParser) -> None:
-    """The positional ROBOT argument."""
-    p.add_argument("robot", help="built-in robot name (see `kinsim list`) or a model .toml path")
 
 
 def add_list(p: argparse.ArgumentParser) -> None:
@@ -256,110 +234,6 @@ def add_view(p: argparse.ArgumentParser) -> None:
         default=9877,
         help="port the --web viewer reads the recording from (default: 9877)",
     )
-
-
-def add_import(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``kinsim import``."""
-    p.add_argument("file", help="a URDF (.urdf) or MJCF (.xml) file")
-    p.add_argument("--base", help="base link or body (default: the world, the file's root)")
-    p.add_argument(
-        "--tip",
-        help="tip link, body or site (default: the end of the chain of joints; required "
-        "where the tree branches)",
-    )
-    p.add_argument(
-        "--convention",
-        choices=["modified", "standard"],
-        default="modified",
-        help="DH convention of the table (default: modified)",
-    )
-    p.add_argument("--name", help="model name (default: the file's robot or model name)")
-    p.add_argument(
-        "--models",
-        help="folder of models to write <name>/ into (default: $KINSIM_MODELS or models/)",
-    )
-    p.add_argument("--force", action="store_true", help="replace a model of the same name")
-    p.add_argument(
-        "--samples",
-        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
-        default=MIN_CERTIFICATE_SAMPLES,
-        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
-    )
-    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
-    p.add_argument("--json", action="store_true", help="print JSON")
-
-
-def add_export(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``kinsim export``."""
-    robot_arg(p)
-    p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
-    p.add_argument("--output", "-o", help="file or folder to write (default: ./<robot>.urdf)")
-    p.add_argument(
-        "--samples",
-        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
-        default=MIN_CERTIFICATE_SAMPLES,
-        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
-    )
-    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
-    p.add_argument("--json", action="store_true", help="print JSON")
-
-
-def float_in(lo: float, hi: float, *, open_low: bool = False) -> Callable[[str], float]:
-    """An argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_low``)."""
-
-    def parse(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
-        low_ok = value > lo if open_low else value >= lo
-        if not (math.isfinite(value) and low_ok and value <= hi):
-            bracket = "(" if open_low else "["
-            raise argparse.ArgumentTypeError(
-                f"expected a number in {bracket}{lo:g}, {hi:g}], got {text!r}"
-            )
-        return value
-
-    return parse
-
-
-def add_grade(p: argparse.ArgumentParser) -> None:
-    """Arguments of ``kinsim grade``."""
-    p.add_argument("kind", choices=["fk", "ik"], help="what the function computes")
-    p.add_argument(
-        "function",
-        metavar="MODULE:FUNCTION",
-        help="fk(robot, q) -> 4x4, or ik(robot, target, q_ref) -> q or None "
-        "(module:function or path/to/file.py:function)",
-    )
-    p.add_argument("--robot", required=True, help="built-in robot name or a model .toml path")
-    p.add_argument(
-        "--samples",
-        type=int_in(1, MAX_GRADE_SAMPLES),
-        default=1000,
-        help="random configurations or targets (default 1000), besides the hard cases",
-    )
-    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
-    p.add_argument(
-        "--tol",
-        type=float_in(0.0, 1.0, open_low=True),
-        default=None,
-        help="accuracy in m and rad (default 1e-9 for fk, 1e-6 for ik)",
-    )
-    p.add_argument(
-        "--min-solved",
-        type=float_in(0.0, 1.0),
-        default=None,
-        help="share of reachable targets an IK function must solve (default 0.99)",
-    )
-    lo, hi = USER_CALL_TIMEOUT
-    p.add_argument(
-        "--timeout",
-        type=float_in(lo, hi),
-        default=2.0,
-        help="time limit of one call [s] (default 2)",
-    )
-    p.add_argument("--json", action="store_true", help="print JSON")
 
 
 # (name, help, add-arguments function, handler module, handler function)
