@@ -68,6 +68,20 @@ def simulated_joint_rates(qvel: FloatArray, timestep: float) -> tuple[FloatArray
     return qvel, qdd, differences(qdd, timestep)
 
 
+def tool_velocity_acceleration(
+    chain: SerialChain, q: FloatArray, qd: FloatArray, qdd: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """The tool point's velocity ``J qd`` and acceleration ``J qdd + Jdot qd`` ``(T, 3)``
+    in one compiled call: the acceleration at rest (``qd = 0``, so ``Jdot = 0``) with
+    ``qdd = qd`` is the velocity, so both come from :meth:`SerialChain.accelerations`
+    (no Jacobian is formed)."""
+    n = len(q)
+    tool = chain.accelerations(
+        np.concatenate([q, q]), np.concatenate([np.zeros_like(qd), qd]), np.concatenate([qd, qdd])
+    )[:, -1, :3]
+    return tool[:n], tool[n:]
+
+
 def tool_rates(
     chain: SerialChain, q: FloatArray, qd: FloatArray, qdd: FloatArray, timestep: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -75,8 +89,7 @@ def tool_rates(
     m/s^3] at ``q, qd, qdd (T, n)`` (non-finite joint rates give ``inf``)."""
     finite: np.ndarray = np.asarray(np.isfinite(qd).all(axis=1) & np.isfinite(qdd).all(axis=1))
     qd_f, qdd_f = np.where(finite[:, None], qd, 0.0), np.where(finite[:, None], qdd, 0.0)
-    v = np.einsum("tij,tj->ti", chain.jacobian(q)[:, :3], qd_f)
-    a = chain.accelerations(q, qd_f, qdd_f)[:, -1, :3]
+    v, a = tool_velocity_acceleration(chain, q, qd_f, qdd_f)
     j = differences(a, timestep)
     speed, acc, jerk = (np.linalg.norm(x, axis=1) for x in (v, a, j))
     bad = ~finite
@@ -181,8 +194,7 @@ class SimulatedRates:
         qddd = (qdd - np.concatenate([prev_qdd, qdd[:-1]])) / dt
         if self._qdd is None:
             qddd[:2] = 0.0
-        v = np.einsum("tij,tj->ti", self.chain.jacobian(q)[:, :3], qvel)
-        a = self.chain.accelerations(q, qvel, qdd)[:, -1, :3]
+        v, a = tool_velocity_acceleration(self.chain, q, qvel, qdd)
         prev_a = a[:1] if self._acc is None else self._acc
         j = (a - np.concatenate([prev_a, a[:-1]])) / dt
         if self._acc is None:

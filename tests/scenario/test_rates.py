@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from kinsim.ik.robot import load_robot
 from kinsim.scenario.rates import (
@@ -103,3 +104,21 @@ def test_nan_rates_are_breaches_and_unlimited_kinds_are_not_judged() -> None:
     found = breaches(rates, np.array([[1.0, math.inf, 1.0]]), t, ("j",), np.array([True]))
     assert [(b.kind, b.time) for b in found] == [("velocity", 0.2)]
     assert "m/s" in found[0].reason()
+
+
+@pytest.mark.parametrize("name", ["puma560", "stanford", "ur5e", "panda", "planar_rpr"])
+def test_tool_velocity_is_the_derivative_of_the_tool_point(name: str) -> None:
+    """The velocity of the one-call helper (an acceleration at rest) against central
+    differences of FK along qd, and its acceleration against robot.accelerations."""
+    from kinsim.scenario.rates import tool_velocity_acceleration
+
+    robot = load_robot(name)
+    rng = np.random.default_rng(7)
+    lo, hi = np.asarray(robot.limits).T
+    q = rng.uniform(lo, hi, (1000, robot.dof))
+    qd, qdd = rng.normal(size=q.shape), rng.normal(size=q.shape)
+    v, a = tool_velocity_acceleration(robot, q, qd, qdd)
+    h = 1e-6
+    fd = (robot.fk(q + h * qd)[:, :3, 3] - robot.fk(q - h * qd)[:, :3, 3]) / (2 * h)
+    assert np.abs(v - fd).max() <= 1e-7
+    np.testing.assert_array_equal(a, robot.accelerations(q, qd, qdd)[:, -1, :3])
