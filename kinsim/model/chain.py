@@ -380,8 +380,24 @@ class SerialChain:
         return float(total + np.linalg.norm(m.tool.translation))
 
     def manipulability(self, q: ArrayLike) -> FloatArray:
-        """Yoshikawa's measure ``(...)``: the product of the Jacobian's singular values."""
-        return manipulability(self.jacobian(q))
+        """Yoshikawa's measure ``(...)``: the product of the Jacobian's singular values.
+
+        Once the compiled acceleration kernel is loaded (a run's rates load it), the
+        Jacobians come from it, a column per unit joint acceleration at rest (``J e_k``,
+        equal to :meth:`jacobian` to ~1e-16, ~4x faster for the few samples a recording
+        keeps); before, from :meth:`jacobian` (no numba loaded for it).
+        """
+        if self._accel is None:
+            return manipulability(self.jacobian(q))
+        flat, batch = self._q(q)
+        n, dof = flat.shape[0], self.dof
+        if n == 0:
+            return np.zeros(batch)
+        cols = self.accelerations(
+            np.repeat(flat, dof, axis=0), np.zeros((n * dof, dof)), np.tile(np.eye(dof), (n, 1))
+        )[:, -1, :]
+        jac = cols.reshape(n, dof, 6).transpose(0, 2, 1)
+        return manipulability(jac).reshape(batch)
 
 
 def manipulability(jac: FloatArray) -> FloatArray:

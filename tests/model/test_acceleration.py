@@ -72,3 +72,24 @@ def test_shapes_are_checked() -> None:
     with pytest.raises(ShapeError):
         robot.accelerations(np.zeros(6), np.zeros((2, 6)), np.zeros(6))
     assert isinstance(robot, Robot)
+
+
+@pytest.mark.parametrize(
+    "name", ["puma560", "stanford", "ur5e", "panda", "planar_3r", "planar_rpr"]
+)
+def test_manipulability_from_the_acceleration_kernel(name: str) -> None:
+    """Once the kernel is loaded, manipulability takes its Jacobian columns from it; the
+    measure equals the product of the singular values of the (finite-difference tested)
+    geometric Jacobian."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(11)
+    lo, hi = np.asarray(robot.limits).T
+    q = rng.uniform(lo, hi, (2, 250, robot.dof))
+    before = robot.manipulability(q)  # numpy Jacobian: the kernel is not loaded yet
+    robot.accelerations(q[0, :1], q[0, :1], q[0, :1])
+    after = robot.manipulability(q)
+    reference = np.prod(np.linalg.svd(robot.jacobian(q), compute_uv=False), axis=-1)
+    assert after.shape == before.shape == (2, 250)
+    np.testing.assert_allclose(before, reference, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(after, reference, rtol=1e-12, atol=1e-15)
+    assert robot.manipulability(np.zeros((0, robot.dof))).shape == (0,)
