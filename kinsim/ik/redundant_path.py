@@ -22,6 +22,15 @@ from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import PathSolutions
 from kinsim.model.transforms import FloatArray
 
+_AT = "deg/"
+"""Between the redundant joint's value and the six joints' branch in a label."""
+
+
+def holds_branch(label: str, branch: str) -> bool:
+    """``label`` is ``branch``, or ``branch`` at some value of the redundant joint
+    (``<joint>=<value>deg/<branch>``, :attr:`RedundantRobot.branch_labels`)."""
+    return label == branch or label.endswith(_AT + branch)
+
 
 class RedundantRobot(Robot):
     """A 7-joint arm whose paths are solved at ``values`` of its redundant joint."""
@@ -41,7 +50,7 @@ class RedundantRobot(Robot):
         """``<joint>=<deg>/<branch>`` for every value and branch."""
         name = self.redundant.name
         return tuple(
-            f"{name}={math.degrees(v):.4g}deg/{b}"
+            f"{name}={math.degrees(v):.4g}{_AT}{b}"
             for v in self.values
             for b in self.redundant.binding.labels
         )

@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.recording.entities import baseline_indices
-from kinsim.scenario.pieces import RunChunk, RunHeader
+from kinsim.scenario.pieces import RunChunk, RunHeader, run_data
 from kinsim.scenario.result import RunData, ScenarioResult
 
 
@@ -45,24 +45,12 @@ class BaselineTap:
         def cat(name: str) -> Any:
             return np.concatenate([p[name] for p in parts])
 
-        self.data = RunData(
-            scenario=h.scenario.name,
-            robot=h.mechanism.name,
-            scenario_source=h.scenario.source,
-            time=cat("time"),
-            joint_names=h.joint_names,
-            q_cmd=cat("q_cmd"),
-            q_sim=cat("q_sim"),
-            body_names=h.body_names,
-            body_poses=cat("body_poses"),
-            geoms=h.geoms,
-            target_path=cat("target_path") if h.has_target else None,
-            tool_cmd=cat("tool_cmd"),
-            tool_sim=cat("tool_sim"),
-            errors={n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]},
-            manipulability=cat("manipulability"),
-            events=result.events,
-            summary=result.record(),
+        self.data = run_data(
+            h,
+            result,
+            cat,
+            {n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]},
+            cat("manipulability"),
             samples=h.steps,
         )
         self._parts = []

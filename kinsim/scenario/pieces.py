@@ -6,6 +6,7 @@ that keeps every piece (:mod:`kinsim.scenario.stream` makes the pieces).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -117,24 +118,44 @@ class Collect:
         def cat(name: str) -> FloatArray:
             return np.concatenate([getattr(c, name) for c in cs])
 
-        sc = h.scenario
-        self.data = RunData(
-            scenario=sc.name,
-            robot=h.mechanism.name,
-            scenario_source=sc.source,
-            time=cat("time"),
-            joint_names=h.joint_names,
-            q_cmd=cat("q_cmd"),
-            q_sim=cat("q_sim"),
-            body_names=h.body_names,
-            body_poses=cat("body_poses"),
-            geoms=h.geoms,
-            target_path=cat("target_path") if h.has_target else None,
-            tool_cmd=cat("tool_cmd"),
-            tool_sim=cat("tool_sim"),
-            errors={k: np.concatenate([c.errors[k] for c in cs]) for k in cs[0].errors},
-            manipulability=np.concatenate([c.singularity() for c in cs]),
-            events=result.events,
-            summary=result.record(),
+        self.data = run_data(
+            h,
+            result,
+            cat,
+            {k: np.concatenate([c.errors[k] for c in cs]) for k in cs[0].errors},
+            np.concatenate([c.singularity() for c in cs]),
         )
         self._chunks = []
+
+
+def run_data(
+    header: RunHeader,
+    result: ScenarioResult,
+    cat: Callable[[str], FloatArray],
+    errors: dict[str, FloatArray],
+    manipulability: FloatArray,
+    samples: int | None = None,
+) -> RunData:
+    """A run's arrays gathered from its pieces (``cat(name)``: a series, joined) and the
+    header's names, geometry and source (what :class:`Collect` and a baseline keep)."""
+    sc = header.scenario
+    return RunData(
+        scenario=sc.name,
+        robot=header.mechanism.name,
+        scenario_source=sc.source,
+        time=cat("time"),
+        joint_names=header.joint_names,
+        q_cmd=cat("q_cmd"),
+        q_sim=cat("q_sim"),
+        body_names=header.body_names,
+        body_poses=cat("body_poses"),
+        geoms=header.geoms,
+        target_path=cat("target_path") if header.has_target else None,
+        tool_cmd=cat("tool_cmd"),
+        tool_sim=cat("tool_sim"),
+        errors=errors,
+        manipulability=manipulability,
+        events=result.events,
+        summary=result.record(),
+        samples=samples,
+    )

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinsim.errors import ScenarioError
-from kinsim.ik.redundant_path import sweep
+from kinsim.ik.redundant_path import holds_branch, sweep
 from kinsim.ik.robot import Robot
 from kinsim.model.mechanism import PathSolutions, Task, planar_poses
 from kinsim.model.transforms import FloatArray
@@ -147,7 +147,7 @@ def branch_mask(scenario: Scenario, sol: PathSolutions) -> np.ndarray:
         ScenarioError: The solutions have no such branch (or no ordered branches).
     """
     want = scenario.ik_branch
-    mask = np.array([lab == want or lab.endswith(f"deg/{want}") for lab in sol.labels], bool)
+    mask = np.array([holds_branch(lab, want) for lab in sol.labels], bool)
     if not sol.ordered or not mask.any():
         raise ScenarioError(
             scenario.path,
