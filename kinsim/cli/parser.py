@@ -106,7 +106,7 @@ def add_run(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument(
         "--viewer-port",
-        type=int,
+        type=int_in(1, 65535),
         default=9876,
         help="port of the live viewer of --spawn (default: 9876, Rerun's)",
     )

@@ -575,6 +575,16 @@ def _cli_arguments() -> list[tuple[str, str, tuple[str, ...], int, tuple[str, ..
     q = "--q"
     argvs: list[tuple[str, tuple[str, ...], tuple[str, ...]]] = [
         ("fk-empty-field", ("fk", "puma560", q, "0,,30,0,0,0"), ("--q", "empty")),
+        (
+            "run-viewer-port-negative",
+            ("run", "puma_circle", "--spawn", "--viewer-port", "-1"),
+            ("--viewer-port", "[1, 65535]"),
+        ),
+        (
+            "run-viewer-port-huge",
+            ("run", "puma_circle", "--spawn", "--viewer-port", "70000"),
+            ("--viewer-port", "[1, 65535]"),
+        ),
         ("fk-trailing-comma", ("fk", "puma560", q, "0,0,0,0,0,0,"), ("--q", "empty")),
         ("fk-huge", ("fk", "puma560", q, "1e308,0,0,0,0,0"), ("--q",)),
         ("fk-huge-deg", ("fk", "puma560", q, "1e5,0,0,0,0,0", "--deg"), ("--q",)),
