@@ -32,3 +32,15 @@ def closed_form(chain: SerialChain) -> ClosedForm | None:
         found = geometric.match(chain)
     _CACHE[chain] = found
     return found
+
+
+def complete_form(chain: SerialChain) -> ClosedForm | None:
+    """The complete algebraic solver of a 6R arm outside the families
+    (:mod:`kinsim.ik.general_6r`: every solution, up to 16), or None (then IK is numeric).
+    Not a closed form: path tracking and branch maps keep to :func:`closed_form`."""
+    if chain.dof != 6 or any(chain.prismatic) or closed_form(chain) is not None:
+        return None
+    # Imported here: see closed_form (the solver polishes with the compiled LM).
+    from kinsim.ik import general_6r
+
+    return general_6r.match(chain)

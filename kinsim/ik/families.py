@@ -81,6 +81,9 @@ class ClosedForm:
     """``one(target (1, 4, 4), q_ref (1, dof) | None)``: ``(singular, rows, within,
     out)``, rows sorted as :func:`kinsim.ik.solve.solve` returns them (see
     :func:`kinsim.ik.six_dof_verify.solve_sorted`), or None: take the general path."""
+    singular_check: bool = False
+    """The solver does not flag singular targets: the Jacobian of each solution is
+    tested instead (as for numeric results)."""
 
 
 def length_scale(table: DHTable) -> float:

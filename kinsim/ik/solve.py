@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik.closed import closed_form
+from kinsim.ik.closed import closed_form, complete_form
 from kinsim.ik.families import ClosedForm, Verified
 from kinsim.ik.numeric import jacobians, levenberg_marquardt, pose_errors, solve_numeric
 from kinsim.ik.solution import IKBatch, IKSolution, readonly
@@ -174,7 +174,7 @@ def _solve(
     singular = singular & ok.any(axis=1)
     if np.any(close):
         _polish(robot, t, ref, q, close, verified, pos, rot, _POLISH_STEPS)
-    if form is None and np.any(verified):
+    if (form is None or form.singular_check) and np.any(verified):
         mi, ki = np.nonzero(verified)
         np.logical_or.at(singular, mi, singular_configurations(robot, q[mi, ki]))
     within = robot.within_limits(q)
@@ -245,6 +245,8 @@ def _form(robot: SerialChain, method: Method) -> ClosedForm | None:
         raise ParameterError(
             "method", f"{robot.name} has no closed-form IK for its geometry; use 'numeric'"
         )
+    if form is None and method == "auto":
+        form = complete_form(robot)
     return form
 
 
@@ -295,6 +297,8 @@ def _reason(
             f"outside the workspace: {distance:.4g} m from frame 0, beyond the arm's reach "
             f"of {robot.reach:.4g} m"
         )
+    if method.startswith("algebraic"):
+        return "outside the workspace: the elimination's polynomial has no real root"
     if method != "numeric":
         return "outside the workspace: the closed form's equations have no real solution"
     return "no solution found by the numeric seeds (outside the workspace, or missed)"

@@ -1,0 +1,177 @@
+"""General 6R IK benchmark: the complete method's completeness, counts and speed.
+
+Prints, for figures measured in this run on this machine:
+
+* completeness: ``--arms`` (10,000) random general 6R tables (random twists, lengths and
+  offsets, both conventions, random base and tool), one random configuration each, solved
+  in one batched call through the production constants (``chain_constants`` of each
+  table) with targets from kinsim's FK: the share whose configuration is among the
+  solutions, the count of solutions per target, the worst residual;
+* an independent count: on ``--count-arms`` (200) of them, 1,000 Levenberg-Marquardt seeds
+  per target; the share of targets where the distinct numeric solutions number the same,
+  and the solutions the numeric search found that the elimination did not (must be 0);
+* one pose per call on five arms: ``robot.ik(T)`` (every solution, verified to 1e-9 m /
+  1e-9 rad) against kinsim's numeric ``method="numeric"`` (72 seeds, every seed run) and
+  ik-geo's ``gen_six_dof`` (2D search; benchmark-only extra, skipped if missing), each
+  checked by kinsim's FK; and ``robot.ik_batch`` per pose.
+
+Run: ``python benchmarks/general_6r.py`` (``--quick`` for smaller sizes).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+from ik import best_of, check, hp_model, optional, to_peer
+
+from kinsim.ik import general_6r, solve
+from kinsim.ik.numeric import pose_errors, solve_numeric
+from kinsim.ik.robot import Robot
+from kinsim.model.dh import DHRow, DHTable, Frame
+from kinsim.model.transforms import FloatArray
+
+
+def random_arm(rng: np.random.Generator, k: int) -> Robot:
+    """A random general 6R arm (``k`` odd: standard convention)."""
+    rows = [
+        DHRow(
+            "R",
+            rng.uniform(-math.pi, math.pi),
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(-0.5, 0.5),
+            rng.uniform(-math.pi, math.pi),
+        )
+        for _ in range(6)
+    ]
+    base = Frame.from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3))
+    tool = Frame.from_xyz_rpy(rng.uniform(-0.2, 0.2, 3), rng.uniform(-3, 3, 3))
+    convention = "standard" if k % 2 else "modified"
+    return Robot(DHTable(f"general{k}", convention, tuple(rows), base, tool))
+
+
+def gap(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Largest joint difference modulo 2 pi over the last axis."""
+    return np.abs(np.remainder(a - b + math.pi, 2 * math.pi) - math.pi).max(axis=-1)
+
+
+def completeness(arms: list[Robot], rng: np.random.Generator) -> None:
+    q0 = np.stack([r.random_q(1, rng)[0] for r in arms])
+    targets = np.stack([r.fk(q) for r, q in zip(arms, q0, strict=True)])
+    g = np.stack([general_6r.chain_constants(r) for r in arms])
+    t0 = time.perf_counter()
+    q, ok, degenerate = general_6r.complete(general_6r.Elimination(g), targets)
+    dt = time.perf_counter() - t0
+    found = ((gap(q, q0[:, None]) <= 1e-6) & ok).any(axis=1)
+    counts = ok.sum(axis=1)
+    # Every solution checked by its own arm's FK.
+    res = np.concatenate(
+        [
+            np.abs(r.fk(qs[o]) - t).max(axis=(1, 2))
+            for r, qs, o, t in zip(arms, q, ok, targets, strict=True)
+        ]
+    )
+    worst = float(res.max())
+    hist = np.bincount(counts, minlength=17)
+    print(
+        f"completeness, {len(arms)} random general 6R arms, one configuration each: original "
+        f"found {found.sum()}/{len(arms)} ({found.mean():.4%}); degenerate {degenerate.sum()}; "
+        f"worst residual of {len(res)} solutions {worst:.1e} (entries of T)"
+    )
+    print(
+        "  solutions per target: "
+        + ", ".join(f"{k}: {hist[k]}" for k in range(17) if hist[k])
+        + f"; odd counts {(counts % 2).sum()}; batched {dt / len(arms) * 1e6:.0f} us a target"
+    )
+
+
+def independent_count(arms: list[Robot], rng: np.random.Generator, seeds: int) -> None:
+    equal = missed = more = 0
+    t_alg = t_num = 0.0
+    for robot in arms:
+        q0 = robot.random_q(1, rng)
+        target = robot.fk(q0)
+        solver = general_6r.General6R(robot)
+        t0 = time.perf_counter()
+        q, ok, _ = solver.complete(target)
+        t_alg += time.perf_counter() - t0
+        algebraic = q[0, ok[0]]
+        t0 = time.perf_counter()
+        qn, okn = solve_numeric(robot, target, None, restarts=seeds, every_seed=True)
+        t_num += time.perf_counter() - t0
+        pos, rot = pose_errors(robot, qn, target)
+        numeric = qn[0, okn[0] & (pos[0] <= 1e-9) & (rot[0] <= 1e-9)]
+        distinct: list[FloatArray] = []
+        for x in numeric:
+            if all(gap(x, y) > 1e-6 for y in distinct):
+                distinct.append(x)
+        if len(distinct):
+            miss = gap(np.array(distinct)[:, None], algebraic[None]).min(axis=1) > 1e-6
+            missed += int(miss.sum())
+        equal += len(distinct) == len(algebraic)
+        more += len(distinct) < len(algebraic)
+    n = len(arms)
+    print(
+        f"independent count, {n} arms, {seeds} LM seeds a target: counts equal on {equal}/{n}, "
+        f"elimination found more on {more}, numeric found {missed} solution(s) the "
+        f"elimination missed; {t_alg / n * 1e3:.2f} ms (elimination, one target a call) vs "
+        f"{t_num / n * 1e3:.1f} ms (numeric search) a target"
+    )
+
+
+def single_calls(arms: list[Robot], rng: np.random.Generator, n: int) -> None:
+    ikg = optional("ik_geo")
+    for k, robot in enumerate(arms):
+        q0 = robot.random_q(n, rng)
+        targets = robot.fk(q0)
+        robot.ik(targets[0])  # calibration and caches
+        t_k, sols = best_of(lambda: [robot.ik(t) for t in targets], 3)  # noqa: B023
+        solve(robot, targets[0], method="numeric")
+        t_n, nums = best_of(lambda: [solve(robot, t, method="numeric") for t in targets], 1)  # noqa: B023
+        robot.ik_batch(targets)
+        t_b, _ = best_of(lambda: robot.ik_batch(targets), 3)  # noqa: B023
+        n_k = sum(len(s.all_q) for s in sols)
+        n_n = sum(len(s.all_q) for s in nums)
+        print(
+            f"arm {k}: robot.ik {t_k / n * 1e3:.2f} ms/call ({sols[0].method}, {n_k} solutions; "
+            f"{check(robot, [s.all_q for s in sols], targets, q0)}); ik_batch "
+            f"{t_b / n * 1e6:.0f} us a pose"
+        )
+        print(
+            f"       numeric robot.ik {t_n / n * 1e3:.2f} ms/call (x{t_n / t_k:.2f}), "
+            f"{n_n} solutions ({n_k - n_n} fewer)"
+        )
+        if ikg is None:
+            continue
+        h, p, r0 = hp_model(robot)
+        model = ikg.Robot.gen_six_dof(h.tolist(), p.tolist())
+        args = [(t[:3, :3].T.tolist(), t[:3, 3].tolist()) for t in to_peer(targets, r0)]
+        t_g, out = best_of(lambda: [model.get_ik(r, x) for r, x in args], 1)  # noqa: B023
+        qs = [np.array([s[0] for s in o]).reshape(-1, 6) for o in out]
+        print(
+            f"       ik-geo gen_six_dof {t_g / n * 1e3:.2f} ms/call (x{t_g / t_k:.2f}); "
+            f"{check(robot, qs, targets, q0)}"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--quick", action="store_true", help="smaller sizes")
+    parser.add_argument("--arms", type=int, default=10_000)
+    parser.add_argument("--count-arms", type=int, default=200)
+    args = parser.parse_args()
+    arms_n = 500 if args.quick else args.arms
+    count_n = 20 if args.quick else args.count_arms
+    rng = np.random.default_rng(20261218)
+    t0 = time.perf_counter()
+    arms = [random_arm(rng, k) for k in range(arms_n)]
+    print(f"{arms_n} tables built in {time.perf_counter() - t0:.1f} s")
+    completeness(arms, rng)
+    independent_count(arms[:count_n], rng, 1000)
+    single_calls(arms[:5], rng, 20 if args.quick else 100)
+
+
+if __name__ == "__main__":
+    main()
