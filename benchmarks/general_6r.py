@@ -134,6 +134,15 @@ def single_calls(arms: list[Robot], rng: np.random.Generator, n: int) -> None:
         t_b, _ = best_of(lambda: robot.ik_batch(targets), 3)  # noqa: B023
         n_k = sum(len(s.all_q) for s in sols)
         n_n = sum(len(s.all_q) for s in nums)
+        # Solutions one method has and the other has not (further than 1e-6 rad from all).
+        only_n = only_k = 0
+        for a, b in zip(sols, nums, strict=True):
+            if len(a.all_q) and len(b.all_q):
+                d = gap(b.all_q[:, None], a.all_q[None])
+                only_n += int((d.min(axis=1) > 1e-6).sum())
+                only_k += int((d.min(axis=0) > 1e-6).sum())
+            else:
+                only_n, only_k = only_n + len(b.all_q), only_k + len(a.all_q)
         print(
             f"arm {k}: robot.ik {t_k / n * 1e3:.2f} ms/call ({sols[0].method}, {n_k} solutions; "
             f"{check(robot, [s.all_q for s in sols], targets, q0)}); ik_batch "
@@ -141,7 +150,8 @@ def single_calls(arms: list[Robot], rng: np.random.Generator, n: int) -> None:
         )
         print(
             f"       numeric robot.ik {t_n / n * 1e3:.2f} ms/call (x{t_n / t_k:.2f}), "
-            f"{n_n} solutions ({n_k - n_n} fewer)"
+            f"{n_n} solutions; {only_k} of the elimination's not among them, {only_n} of "
+            "them not among the elimination's"
         )
         if ikg is None:
             continue

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from kinsim.ik.closed import closed_form
+from kinsim.ik.closed import closed_form, complete_form
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.sandbox import InProcess, Sandbox, UserFunction
 from kinsim.jobs.grade import grade
@@ -45,18 +45,19 @@ def main() -> None:
     print("kinsim import, vendor URDFs (example-robot-data 6.0.0), 10,000 configurations:")
     print(
         f"  {'file':<16} {'tip':<22} {'joints':<8} {'pos err [m]':>11} {'rot err [rad]':>13}"
-        f" {'IK':<12} {'time [s]':>8}"
+        f" {'IK':<36} {'time [s]':>8}"
     )
     for file, tip in ARMS:
         start = time.perf_counter()
         got = import_robot(TESTS / "data" / "urdf" / file, tip=tip)
         seconds = time.perf_counter() - start
-        form = closed_form(Robot(got.table))
+        arm = Robot(got.table)
+        form = closed_form(arm) or complete_form(arm)
         cert = got.certificate
         print(
             f"  {file:<16} {got.chain.tip:<22} {got.table.joint_types:<8} "
             f"{cert.position_error:>11.2e} {cert.rotation_error:>13.2e} "
-            f"{form.method if form else 'numeric':<12} {seconds:>8.3f}"
+            f"{form.method if form else 'numeric':<36} {seconds:>8.3f}"
         )
     print("kinsim export --urdf, built-in robots, proven by MuJoCo loading the URDF back:")
     for name in builtin_robot_names():

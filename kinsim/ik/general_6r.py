@@ -271,14 +271,14 @@ def _ratio_angle(den: FloatArray, num: FloatArray) -> FloatArray:
 
 
 def _distinct(q: FloatArray, ok: np.ndarray) -> np.ndarray:
-    """``ok`` without the later duplicates (modulo 2 pi) of a target's columns."""
-    keep = ok.copy()
+    """``ok`` without the columns that repeat (modulo 2 pi) an earlier ``ok`` column of
+    their target."""
     gap = q[:, :, None, :] - q[:, None, :, :]
     same = np.abs(np.remainder(gap + math.pi, 2.0 * math.pi) - math.pi).max(axis=-1)
-    same = same <= _DUPLICATE_TOL
-    for k in range(1, q.shape[1]):
-        keep[:, k] &= ~(same[:, k, :k] & keep[:, :k]).any(axis=1)
-    return keep
+    earlier = np.tril(np.ones((q.shape[1], q.shape[1]), dtype=bool), -1)
+    repeat = (same <= _DUPLICATE_TOL) & earlier & ok[:, None, :]
+    out: np.ndarray = ok & ~repeat.any(axis=2)
+    return out
 
 
 def _pack(q: FloatArray, ok: np.ndarray) -> tuple[FloatArray, np.ndarray]:

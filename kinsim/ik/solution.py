@@ -41,7 +41,8 @@ class IKSolution:
     rotation_error: FloatArray
     """``(m,)`` tool rotation residual of each row of ``q`` [rad]."""
     method: str
-    """``"closed-form:<family>"`` or ``"numeric"``."""
+    """``"closed-form:<family>"``, ``"algebraic:general_6r"`` (the complete method of a
+    general 6R arm) or ``"numeric"``."""
     reason: str = ""
     """Why there is no solution within the limits (``""`` when ``reachable``): outside the
     workspace (farther than the arm reaches, or no real solution of the closed form's
@@ -60,7 +61,8 @@ class IKBatch:
     exists: np.ndarray
     """``(M, K)`` bool: verified solution, limits ignored."""
     branches: tuple[str, ...]
-    """``K`` labels; for a closed form column ``k`` is one branch for every target."""
+    """``K`` labels; for a closed form column ``k`` is one branch for every target (the
+    general 6R method's ``root1 ... root16`` are its solutions in order of ``q3``)."""
     reachable: np.ndarray
     """``(M,)`` bool: at least one valid solution (verified and within the limits)."""
     singular: np.ndarray
@@ -70,4 +72,5 @@ class IKBatch:
     rotation_error: FloatArray
     """``(M, K)`` tool rotation residual [rad] (0.0 where no solution exists)."""
     method: str
-    """``"closed-form:<family>"`` or ``"numeric"``."""
+    """``"closed-form:<family>"``, ``"algebraic:general_6r"`` (the complete method of a
+    general 6R arm) or ``"numeric"``."""

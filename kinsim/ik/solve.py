@@ -5,9 +5,10 @@
 Targets are ``world_T_tool`` (the table's base and tool transforms included).
 
 Method: a closed form where the robot's geometry belongs to a known family
-(:mod:`kinsim.ik.families`: planar 3R and RPR, PUMA-like, Stanford-like), else numeric
-Levenberg-Marquardt (:mod:`kinsim.ik.numeric`). Every candidate then goes through the same
-steps:
+(:mod:`kinsim.ik.families`: planar 3R and RPR, PUMA-like, Stanford-like, UR-like), for
+``method="auto"`` the complete elimination of any other 6R arm it holds for
+(:mod:`kinsim.ik.general_6r`), else numeric Levenberg-Marquardt
+(:mod:`kinsim.ik.numeric`). Every candidate then goes through the same steps:
 
 1. revolute angles move by multiples of 2 pi into the joint range where that fits (towards
    ``q_ref`` when given, else as little as possible);
@@ -132,8 +133,9 @@ def solve_batch(
         targets: Target poses.
         q_ref: None, ``(dof,)`` or ``(M, dof)`` reference configurations (first numeric
             seed; 2 pi wrapping and singular representatives follow it).
-        method: ``"auto"`` (closed form when the geometry has one, else numeric),
-            ``"closed-form"`` (an error when there is none) or ``"numeric"``.
+        method: ``"auto"`` (closed form when the geometry has one, else the general 6R
+            elimination where it holds, else numeric), ``"closed-form"`` (an error when
+            there is none) or ``"numeric"``.
         restarts: Numeric seeds tried after ``q_ref``.
 
     Returns:
@@ -375,6 +377,10 @@ def solve(
     )
 
 
+_LABELS: dict[tuple[tuple[str, ...], bytes], tuple[str, ...]] = {}
+_LABELS_MAX = 4_096
+
+
 def _solve_compiled(
     robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
 ) -> IKSolution | None:
@@ -393,7 +399,14 @@ def _solve_compiled(
     singular, n, inside, out = got
     out.setflags(write=False)  # every view below is read-only with it
     rows = out[:n]
-    labels = tuple(map(form.branches.__getitem__, rows[:, 8].astype(int).tolist()))
+    # Branch labels by the rows' branch indices, cached per order seen (about 3 us a
+    # call to build; a single-pose call costs ~35 us in all).
+    key = (form.branches, rows[:, 8].tobytes())
+    labels = _LABELS.get(key)
+    if labels is None:
+        labels = tuple(map(form.branches.__getitem__, rows[:, 8].astype(int).tolist()))
+        if len(_LABELS) < _LABELS_MAX:
+            _LABELS[key] = labels
     reachable = inside > 0
     reason = "" if reachable else _reason(robot, form.method, t, False, n)
     if reason and singular:

@@ -258,3 +258,36 @@ def test_a_reversed_reading_takes_an_arm_its_base_reading_cannot() -> None:
     batch = robot.ik_batch(robot.fk(q0))
     assert batch.method == general_6r.METHOD
     assert ((_gap(batch.q, q0[:, None]) <= 1e-7) & batch.exists).any(axis=1).all()
+
+
+# A general arm (standard DH rows alpha, a, d; theta = 0) and a configuration whose pose
+# has the full 16 real solutions: found by a hill climb on the solution count over random
+# arms and configurations (`kinsim.ik.general_6r.complete` as the count), rounded to 1e-6.
+SIXTEEN = (
+    (2.167041, 0.351262, -0.2514),
+    (1.397584, -0.314272, -0.261572),
+    (1.93648, 0.092424, -0.335357),
+    (-0.667254, -0.420368, -0.460109),
+    (1.656705, -0.283887, 0.508667),
+    (-0.243959, -0.268129, 0.213498),
+)
+SIXTEEN_Q = (0.148821, -2.433645, 1.946803, -0.689171, -1.87561, -0.131757)
+
+
+def test_a_pose_with_sixteen_real_solutions_gets_all_sixteen() -> None:
+    robot = Robot(DHTable("sixteen", "standard", tuple(DHRow("R", *r, 0.0) for r in SIXTEEN)))
+    target = robot.fk(np.array(SIXTEEN_Q))
+    sol = robot.ik(target)
+    assert sol.method == general_6r.METHOD
+    assert len(sol.all_q) == 16
+    assert np.abs(robot.fk(sol.all_q) - target).max() <= 1e-9
+    # Well apart and away from singularities: 16 distinct solutions, not a cluster.
+    gaps = _gap(sol.all_q[:, None], sol.all_q[None]) + 10.0 * np.eye(16)
+    assert gaps.min() > 0.1
+    # The independent count: 2,000 LM seeds find these 16 and no other.
+    qn, okn = solve_numeric(robot, target[None], None, restarts=2000, every_seed=True)
+    pos, rot = pose_errors(robot, qn, target[None])
+    numeric = qn[0, okn[0] & (pos[0] <= 1e-9) & (rot[0] <= 1e-9)]
+    near = _gap(numeric[:, None], sol.all_q[None])
+    assert (near.min(axis=1) < 1e-6).all()
+    assert (near.min(axis=0) < 1e-6).all()
