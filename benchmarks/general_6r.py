@@ -121,6 +121,35 @@ def independent_count(arms: list[Robot], rng: np.random.Generator, seeds: int) -
     )
 
 
+# The arm and configuration of tests/ik/test_general_6r.py with all 16 solutions real.
+SIXTEEN = (
+    (2.167041, 0.351262, -0.2514),
+    (1.397584, -0.314272, -0.261572),
+    (1.93648, 0.092424, -0.335357),
+    (-0.667254, -0.420368, -0.460109),
+    (1.656705, -0.283887, 0.508667),
+    (-0.243959, -0.268129, 0.213498),
+)
+SIXTEEN_Q = (0.148821, -2.433645, 1.946803, -0.689171, -1.87561, -0.131757)
+
+
+def sixteen() -> None:
+    robot = Robot(DHTable("sixteen", "standard", tuple(DHRow("R", *r, 0.0) for r in SIXTEEN)))
+    target = robot.fk(np.array(SIXTEEN_Q))
+    robot.ik(target)
+    t, sol = best_of(lambda: robot.ik(target), 20)
+    res = float(np.abs(robot.fk(sol.all_q) - target).max())
+    qn, okn = solve_numeric(robot, target[None], None, restarts=2000, every_seed=True)
+    pos, rot = pose_errors(robot, qn, target[None])
+    numeric = qn[0, okn[0] & (pos[0] <= 1e-9) & (rot[0] <= 1e-9)]
+    near = gap(numeric[:, None], sol.all_q[None])
+    print(
+        f"the 16-solution pose: robot.ik {len(sol.all_q)} solutions in {t * 1e3:.2f} ms "
+        f"(worst residual {res:.1e}); 2,000 LM seeds reach {int((near.min(axis=0) < 1e-6).sum())}"
+        f" of them and {int((near.min(axis=1) >= 1e-6).sum())} other"
+    )
+
+
 def single_calls(arms: list[Robot], rng: np.random.Generator, n: int) -> None:
     ikg = optional("ik_geo")
     for k, robot in enumerate(arms):
@@ -179,6 +208,7 @@ def main() -> None:
     arms = [random_arm(rng, k) for k in range(arms_n)]
     print(f"{arms_n} tables built in {time.perf_counter() - t0:.1f} s")
     completeness(arms, rng)
+    sixteen()
     independent_count(arms[:count_n], rng, 1000)
     single_calls(arms[:5], rng, 20 if args.quick else 100)
 
