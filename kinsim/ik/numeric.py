@@ -138,9 +138,7 @@ def solve_numeric(
         q, ok = levenberg_marquardt(robot, np.repeat(targets, k, axis=0), q0, clamp=False)
         return q.reshape(m, k, dof), ok.reshape(m, k)
     params, ends, limits = kernel_chain(robot)
-    # iters[k] for seed k (0: q_ref, then the pool), by position among the seeds tried.
-    order = np.arange(restarts + 1) - (0 if q_ref is not None else 1)
-    iters = np.where(order < SHORT_SEEDS, SHORT_ITER, MAX_ITER).astype(np.int64)
+    iters = _iterations(restarts, q_ref is not None)
     refs = np.zeros((m, dof)) if q_ref is None else np.ascontiguousarray(q_ref, dtype=float)
     q = np.zeros((m, dof))
     ok = np.zeros(m, dtype=bool)
@@ -148,6 +146,52 @@ def solve_numeric(
     run = lm.first_solution_parallel if m >= _PARALLEL_MIN else lm.first_solution
     run(params, ends, limits, t, refs, q_ref is not None, pool, iters, q, ok)
     return q[:, None, :], ok[:, None]
+
+
+def _iterations(restarts: int, has_ref: bool) -> np.ndarray:
+    """``iters[k]`` for seed ``k`` (0: ``q_ref``, then the pool), by position among the
+    seeds tried."""
+    order = np.arange(restarts + 1) - (0 if has_ref else 1)
+    return np.where(order < SHORT_SEEDS, SHORT_ITER, MAX_ITER).astype(np.int64)
+
+
+def first_one(
+    robot: SerialChain,
+    target: FloatArray,
+    q_ref: FloatArray | None,
+    restarts: int,
+    condition: float,
+    tolerances: tuple[float, float],
+) -> tuple[int, FloatArray]:
+    """:func:`solve_numeric` of one target ``(1, 4, 4)`` (``q_ref (1, dof)`` or None)
+    with its wrapping, verification and singularity test in one compiled call
+    (:func:`kinsim.ik.lm_one.solve_one`): ``(code, out)``."""
+    from kinsim.ik import lm_one  # see levenberg_marquardt
+
+    params, ends, limits = kernel_chain(robot)
+    pool = np.ascontiguousarray(seeds(robot, restarts))
+    refs = _ZERO_REFS.get(robot.dof) if q_ref is None else np.ascontiguousarray(q_ref, float)
+    if refs is None:
+        refs = _ZERO_REFS.setdefault(robot.dof, np.zeros((1, robot.dof)))
+    out = np.empty(robot.dof + 4)
+    code = lm_one.solve_one(
+        params,
+        ends,
+        limits,
+        np.ascontiguousarray(target, dtype=float),
+        refs,
+        q_ref is not None,
+        pool,
+        _iterations(restarts, q_ref is not None),
+        robot.reach,
+        condition,
+        tolerances,
+        out,
+    )
+    return int(code), out
+
+
+_ZERO_REFS: dict[int, FloatArray] = {}
 
 
 def pose_errors(

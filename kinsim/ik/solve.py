@@ -25,6 +25,7 @@ family) and ``singular`` is True.
 
 from __future__ import annotations
 
+import math
 from typing import Literal
 
 import numpy as np
@@ -33,7 +34,13 @@ from numpy.typing import ArrayLike
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form, complete_form
 from kinsim.ik.families import ClosedForm, Verified
-from kinsim.ik.numeric import jacobians, levenberg_marquardt, pose_errors, solve_numeric
+from kinsim.ik.numeric import (
+    first_one,
+    jacobians,
+    levenberg_marquardt,
+    pose_errors,
+    solve_numeric,
+)
 from kinsim.ik.solution import IKBatch, IKSolution, readonly
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.chain import SerialChain
@@ -93,6 +100,10 @@ def _q_ref(robot: SerialChain, q_ref: ArrayLike | None, m: int) -> FloatArray | 
     if q_ref is None:
         return None
     r = np.asarray(q_ref, dtype=float)
+    if m == 1 and r.shape == (robot.dof,):
+        if not all(map(math.isfinite, r.tolist())):
+            raise TargetError("q_ref: expected finite joint values, got NaN or inf")
+        return r.reshape(1, robot.dof).copy()
     if r.shape == (robot.dof,):
         r = np.broadcast_to(r, (m, robot.dof))
     if r.shape != (m, robot.dof):
@@ -163,6 +174,10 @@ def _solve(
     form = _form(robot, method)
     if form is not None and form.verified is not None:
         return _solve_verified(robot, form, form.verified(t, ref), t, ref)
+    if form is None and m == 1 and not every_seed:
+        fast = _numeric_one(robot, t, ref, restarts)
+        if fast is not None:
+            return fast
     if form is not None and form.solve is not None:
         cand = form.solve(t, ref)
         q, ok, singular = cand.q, cand.ok, cand.singular.copy()
@@ -195,6 +210,34 @@ def _solve(
         position_error=readonly(np.where(verified, pos, 0.0)),
         rotation_error=readonly(np.where(verified, rot, 0.0)),
         method=name,
+    )
+
+
+def _numeric_one(
+    robot: SerialChain, t: FloatArray, ref: FloatArray | None, restarts: int
+) -> IKBatch | None:
+    """The numeric IKBatch of one target in one compiled call (the same result as the
+    numpy steps below), or None where a solution needs polishing."""
+    code, out = first_one(robot, t, ref, restarts, SINGULAR_CONDITION, (POSITION_TOL, ROTATION_TOL))
+    if code == 2:
+        return None
+    n = robot.dof
+    if code == 0:
+        out[:] = 0.0
+    # Flags: valid (= reachable), exists, singular; every array a read-only view.
+    flags = np.array([out[n + 2] > 0.0, code == 1, out[n + 3] > 0.0])
+    out.setflags(write=False)
+    flags.setflags(write=False)
+    return IKBatch(
+        q=out[:n].reshape(1, 1, n),
+        valid=flags[:1].reshape(1, 1),
+        exists=flags[1:2].reshape(1, 1),
+        branches=("numeric",),
+        reachable=flags[:1],
+        singular=flags[2:],
+        position_error=out[n : n + 1].reshape(1, 1),
+        rotation_error=out[n + 1 : n + 2].reshape(1, 1),
+        method="numeric",
     )
 
 

@@ -1,0 +1,131 @@
+"""One numeric target end to end, compiled: the first seed that converges within the
+limits (:func:`kinsim.ik.lm.first_solution`), its angles wrapped by 2 pi as
+:func:`kinsim.ik.wrap.wrap_into_limits` wraps them, its FK verified and its Jacobian's
+condition tested as :func:`kinsim.ik.solve.singular_configurations` tests it.
+
+It is what :mod:`kinsim.ik.solve` does for a batch in numpy, in one call: numpy's
+per-call cost there (~0.9 ms a target on a slow machine) is twenty times the
+Levenberg-Marquardt runs themselves. The tests compare both paths.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from kinsim.ik.lm import _errors_of, _first, walk
+from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.model.transforms import FloatArray
+
+_TWO_PI = 2.0 * math.pi
+
+
+@njit(cache=True, error_model="numpy")
+def _nearest_in_range(b: float, lo: float, hi: float) -> float:
+    """Scalar :func:`kinsim.ik.wrap._nearest_in_range`."""
+    if lo <= b <= hi:
+        return b
+    below = b < lo
+    k = math.ceil(((lo - b) if below else (b - hi)) / _TWO_PI)
+    near = b + _TWO_PI * k if below else b - _TWO_PI * k
+    fits = lo <= near <= hi
+    back = near - _TWO_PI if below else near + _TWO_PI
+    viol_near = (near - hi) if below else (lo - near)
+    viol_back = (lo - back) if below else (back - hi)
+    return near if (fits or viol_near <= viol_back) else back
+
+
+@njit(cache=True, error_model="numpy")
+def _violation(x: float, lo: float, hi: float) -> float:
+    return max(lo - x, 0.0) + max(x - hi, 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _fit(b: float, centre: float, lo: float, hi: float) -> float:
+    """Scalar :func:`kinsim.ik.wrap._fit`."""
+    up, dn = b + _TWO_PI, b - _TWO_PI
+    if lo <= b <= hi:
+        return b
+    in_up, in_dn = lo <= up <= hi, lo <= dn <= hi
+    if in_up or in_dn:
+        nearer_up = abs(up - centre) <= abs(dn - centre)
+        return up if (in_up and (nearer_up or not in_dn)) else dn
+    v_b, v_up, v_dn = _violation(b, lo, hi), _violation(up, lo, hi), _violation(dn, lo, hi)
+    least = up if v_up < v_b else b
+    return dn if v_dn < min(v_b, v_up) else least
+
+
+@njit(cache=True, error_model="numpy")
+def wrap(
+    params: FloatArray, limits: FloatArray, q: FloatArray, ref: FloatArray, has_ref: bool
+) -> None:
+    """:func:`kinsim.ik.wrap.wrap_into_limits` of one configuration ``q (n,)`` in place."""
+    for i in range(q.shape[0]):
+        lo, hi = limits[i, 0], limits[i, 1]
+        revolute = params[i, 4] < 0.5
+        b = q[i]
+        centre = 0.0
+        if has_ref:
+            centre = min(max(ref[i], lo), hi)
+            if revolute:
+                b = b + np.rint((centre - b) / _TWO_PI) * _TWO_PI
+        if lo <= b <= hi:
+            q[i] = b
+            continue
+        lo_s, hi_s = lo - LIMIT_SNAP, hi + LIMIT_SNAP
+        out = b
+        if revolute:
+            out = _fit(b, centre, lo_s, hi_s) if has_ref else _nearest_in_range(b, lo_s, hi_s)
+        q[i] = min(max(out, lo), hi) if lo_s <= out <= hi_s else out
+
+
+@njit(cache=True, error_model="numpy")
+def solve_one(
+    params: FloatArray,
+    ends: FloatArray,
+    limits: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    pool: FloatArray,
+    iters: np.ndarray,
+    reach: float,
+    condition: float,
+    tolerances: tuple[float, float],
+    out: FloatArray,
+) -> int:
+    """The first solution of ``targets[0]``: ``out (n + 4,)`` = ``q``, position error [m],
+    rotation error [rad], within the limits (1.0/0.0), singular (1.0/0.0). Returns 0 (no
+    seed converged within the limits), 1 (a solution within ``tolerances`` [m], [rad]) or
+    2 (a solution that fails them after wrapping: the caller takes the general path,
+    which polishes it)."""
+    n = params.shape[0]
+    q = np.zeros((1, n))
+    ok = np.zeros(1, dtype=np.bool_)
+    _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, 0)
+    if not ok[0]:
+        return 0
+    wrap(params, limits, q[0], refs[0], has_ref)
+    qk = q.reshape((1, 1, n))
+    pos = np.empty((1, 1))
+    rot = np.empty((1, 1))
+    jac = np.empty((6, n))
+    axes = np.empty((n, 6))
+    _errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)
+    if not (pos[0, 0] <= tolerances[0] and rot[0, 0] <= tolerances[1]):
+        return 2
+    within = True
+    for i in range(n):
+        within = within and limits[i, 0] <= q[0, i] <= limits[i, 1]
+    walk(params, ends, q[0], jac, axes)
+    for r in range(3):
+        for c in range(n):
+            jac[r, c] /= reach
+    sigma = np.linalg.svd(jac)[1]
+    out[:n] = q[0]
+    out[n], out[n + 1] = pos[0, 0], rot[0, 0]
+    out[n + 2] = 1.0 if within else 0.0
+    out[n + 3] = 1.0 if sigma[sigma.shape[0] - 1] < condition * sigma[0] else 0.0
+    return 1
