@@ -74,7 +74,8 @@ class Axes:
         pi, pj, hi, hj = self.points[i], self.points[j], self.h[i], self.h[j]
         w = pi - pj
         b = hi @ hj
-        denom = 1.0 - b * b
+        n = np.cross(hi, hj)
+        denom = float(n @ n)  # 1 - b^2, which rounds to 0 for axes ~1e-9 rad apart
         s = (b * (hj @ w) - (hi @ w)) / denom
         t = ((hj @ w) - b * (hi @ w)) / denom
         return np.asarray(0.5 * ((pi + s * hi) + (pj + t * hj)), dtype=float)

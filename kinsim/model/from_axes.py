@@ -224,8 +224,11 @@ def dh_from_axes(
             w = p2 - points[i]
             gap = float(np.dot(w, c))
             # Nearest points: solve (p_i + t z) - (p2 + u z2) normal to both directions.
+            # 1 - b^2 = |z x z2|^2, computed from the cross product: for axes just above
+            # the parallel threshold (1e-9) 1 - b * b rounds to 0.
             b = float(np.dot(z, z2))
-            t = (float(np.dot(w, z)) - b * float(np.dot(w, z2))) / (1.0 - b * b)
+            sin2 = float(np.dot(np.cross(z, z2), np.cross(z, z2)))
+            t = (float(np.dot(w, z)) - b * float(np.dot(w, z2))) / sin2
             origin = points[i] + t * z
             x = c if abs(gap) <= MEET else c * math.copysign(1.0, gap)
         else:

@@ -162,3 +162,21 @@ def test_bad_axes_are_refused() -> None:
     far = [AxisLine(R, (0, 0, 0), (0, 0, 1)), AxisLine(R, (0, 0, 1e4), (1, 0, 0))]
     with pytest.raises(ParameterError, match=r"DHRow\.d"):
         dh_from_axes("x", far, tip)
+
+
+@pytest.mark.parametrize("angle", [1.2e-9, 3e-9, 1e-8])
+def test_axes_just_above_the_parallel_threshold_give_a_table_or_a_clear_refusal(
+    angle: float,
+) -> None:
+    """Found by fuzzing ``kinsim import`` (an axis ``xyz="1e9 1 0"``): for directions
+    1e-9 to 1e-8 rad apart ``1 - cos^2`` rounds to 0, which divided the common normal's
+    foot by zero. Such axes meet ~1e8 m away: the table is refused by its bounds, or,
+    with the points on a common perpendicular, built; never an exception of Python."""
+    tip = np.eye(4)
+    near = (math.cos(angle), math.sin(angle), 0.0)
+    skew = [AxisLine(R, (0, 0, 0), (1, 0, 0)), AxisLine(R, (0, 0.1, 0.2), near)]
+    with pytest.raises(ParameterError, match=r"DHRow\."):
+        dh_from_axes("x", skew, tip)
+    meeting = [AxisLine(R, (0, 0, 0), (1, 0, 0)), AxisLine(R, (0, 0, 0.2), near)]
+    table = dh_from_axes("x", meeting, tip)
+    assert all(math.isfinite(v) for r in table.rows for v in (r.alpha, r.a, r.d, r.theta))
