@@ -27,7 +27,7 @@ import time
 import numpy as np
 from ik import best_of, check, hp_model, optional, to_peer
 
-from kinsim.ik import general_6r, solve
+from kinsim.ik import elimination, general_6r, solve
 from kinsim.ik.numeric import pose_errors, solve_numeric
 from kinsim.ik.robot import Robot
 from kinsim.model.dh import DHRow, DHTable, Frame
@@ -60,9 +60,9 @@ def gap(a: FloatArray, b: FloatArray) -> FloatArray:
 def completeness(arms: list[Robot], rng: np.random.Generator) -> None:
     q0 = np.stack([r.random_q(1, rng)[0] for r in arms])
     targets = np.stack([r.fk(q) for r, q in zip(arms, q0, strict=True)])
-    g = np.stack([general_6r.chain_constants(r) for r in arms])
+    g = np.stack([elimination.chain_constants(r) for r in arms])
     t0 = time.perf_counter()
-    q, ok, degenerate = general_6r.complete(general_6r.Elimination(g), targets)
+    q, ok, degenerate = elimination.complete(elimination.Elimination(g), targets)
     dt = time.perf_counter() - t0
     found = ((gap(q, q0[:, None]) <= 1e-6) & ok).any(axis=1)
     counts = ok.sum(axis=1)

@@ -8,6 +8,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
+from kinsim.errors import ParameterError
 from kinsim.ik import solve_batch
 from kinsim.ik.planar import lecture_3r
 from kinsim.ik.robot import Robot, load_robot
@@ -214,12 +215,23 @@ def test_families_survive_convention_base_and_tool(name: str, variant: str) -> N
     assert ((diff < 1e-7) & batch.valid).any(axis=1).all()
 
 
-def test_other_geometries_fall_back_to_numeric() -> None:
+def test_other_geometries_get_no_closed_form() -> None:
+    """The PUMA with a wrist offset: no family fits; the general 6R method (read round the
+    loop) or, on request, the numeric solver answers, and finds the configuration."""
     table = load_robot("puma560").table
     rows = list(table.rows)
     rows[4] = replace(rows[4], a=0.01)  # wrist axes no longer intersect
-    batch = solve_batch(Robot(replace(table, rows=tuple(rows))), np.eye(4)[None])
-    assert batch.method == "numeric"
+    robot = Robot(replace(table, rows=tuple(rows)))
+    q = robot.random_q(20, np.random.default_rng(13))
+    targets = robot.fk(q)
+    with pytest.raises(ParameterError, match="no closed-form IK"):
+        solve_batch(robot, targets, method="closed-form")
+    for method, name in (("auto", "algebraic:general_6r"), ("numeric", "numeric")):
+        batch = solve_batch(robot, targets, method=method)
+        assert batch.method == name
+    batch = solve_batch(robot, targets)
+    diff = np.abs(_angle_diff(robot, batch.q, q[:, None, :])).max(axis=-1)
+    assert ((diff < 1e-7) & batch.exists).any(axis=1).all()
 
 
 def test_planar_rpr_against_hand_solution() -> None:

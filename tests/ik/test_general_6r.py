@@ -12,7 +12,7 @@ import math
 import numpy as np
 import pytest
 
-from kinsim.ik import general_6r
+from kinsim.ik import elimination, general_6r
 from kinsim.ik.numeric import pose_errors, solve_numeric
 from kinsim.ik.robot import Robot
 from kinsim.model.dh import DHRow, DHTable, Frame
@@ -102,7 +102,7 @@ def test_the_fourteen_quantities_have_raghavan_and_roths_structure() -> None:
     q2 for a random target)."""
     rng = np.random.default_rng(61)
     _, g = _random_arms(rng, 20)
-    elim = general_6r.Elimination(g)
+    elim = elimination.Elimination(g)
     angles = rng.uniform(-math.pi, math.pi, (20, 50, 5))
     targets = _random_poses(rng, 20)
     ends = np.zeros((4, 2))
@@ -143,7 +143,7 @@ def test_ten_thousand_random_arms_the_original_is_among_the_solutions() -> None:
         _, g = _random_arms(rng, 2_500)
         q0 = rng.uniform(-math.pi, math.pi, (2_500, 6))
         targets = _dh_fk(g, q0[:, None])[:, 0]
-        q, ok, degenerate = general_6r.complete(general_6r.Elimination(g), targets)
+        q, ok, degenerate = elimination.complete(elimination.Elimination(g), targets)
         assert not degenerate.any()
         found[lo : lo + 2_500] = ((_gap(q, q0[:, None]) <= 1e-6) & ok).any(axis=1)
         counts[lo : lo + 2_500] = ok.sum(axis=1)
@@ -229,17 +229,55 @@ def test_a_target_out_of_reach_has_no_solution_and_says_why() -> None:
     assert "outside the workspace" in sol.reason
 
 
-def test_an_arm_whose_elimination_degenerates_stays_numeric() -> None:
-    """Every pair of consecutive axes meeting (all ``a = 0``): the six equations lose
-    rank; the calibration sees it and the arm keeps the numeric solver."""
-    h = math.pi / 2
-    rows = [DHRow("R", h if k else 0.0, 0.0, 0.1 + 0.1 * k, 0.0) for k in range(6)]
-    robot = Robot(DHTable("meeting", "modified", tuple(rows)))
+@pytest.mark.parametrize(
+    ("name", "geometry"),
+    [
+        # Every pair of consecutive axes meeting (all a = 0).
+        ("meeting", [(math.pi / 2 if k else 0.0, 0.0, 0.1 + 0.1 * k, 0.0) for k in range(6)]),
+        # A PUMA-like arm with an offset (non-spherical) wrist: axes 1-2 and 5-6 meet.
+        (
+            "offset_wrist",
+            [(0, 0, 0, 0), (-math.pi / 2, 0, 0.2, 0), (0, 0.43, 0, 0)]
+            + [(-math.pi / 2, 0.02, 0.43, 0), (math.pi / 2, 0.05, 0, 0), (-math.pi / 2, 0, 0, 0)],
+        ),
+    ],
+)
+def test_an_arm_whose_end_readings_degenerate_is_taken_round_the_loop(
+    name: str, geometry: list[tuple[float, float, float, float]]
+) -> None:
+    """Read from the base or the tool the six equations lose rank; a reading that starts
+    at another joint of the loop does not, and finds every configuration."""
+    robot = Robot(DHTable(name, "modified", tuple(DHRow("R", *x) for x in geometry)))
+    assert not general_6r.recovers(general_6r.General6R(robot))
+    assert not general_6r.recovers(general_6r.General6R(robot, reverse=True))
+    form = general_6r.match(robot)
+    assert form is not None
+    rng = np.random.default_rng(37)
+    q0 = robot.random_q(200, rng)
+    targets = robot.fk(q0)
+    batch = robot.ik_batch(targets)
+    assert batch.method == general_6r.METHOD
+    assert ((_gap(batch.q, q0[:, None]) <= 1e-7) & batch.exists).any(axis=1).all()
+    mi, ki = np.nonzero(batch.exists)
+    assert np.abs(robot.fk(batch.q[mi, ki]) - targets[mi]).max() <= 1e-9
+    # The independent count on a few targets.
+    for m in range(5):
+        qn, okn = solve_numeric(robot, targets[m : m + 1], None, restarts=400, every_seed=True)
+        pos, rot = pose_errors(robot, qn, targets[m : m + 1])
+        numeric = qn[0, okn[0] & (pos[0] <= 1e-9) & (rot[0] <= 1e-9)]
+        found = batch.q[m, batch.exists[m]]
+        assert (_gap(numeric[:, None], found[None]).min(axis=1) < 1e-6).all()
+
+
+def test_an_arm_without_six_degrees_of_freedom_stays_numeric() -> None:
+    """Six parallel axes (a planar 6R arm): every reading degenerates; the numeric solver
+    answers."""
+    rows = tuple(DHRow("R", 0.0, 0.1 * k, 0.0, 0.0) for k in range(6))
+    robot = Robot(DHTable("planar6", "modified", rows))
     assert general_6r.match(robot) is None
     q0 = robot.random_q(1, np.random.default_rng(3))[0]
     sol = robot.ik(robot.fk(q0))
     assert sol.method == "numeric"
-    assert (_gap(sol.all_q, q0) < 1e-6).any()
 
 
 def test_a_reversed_reading_takes_an_arm_its_base_reading_cannot() -> None:

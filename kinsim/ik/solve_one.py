@@ -1,0 +1,123 @@
+"""Single-target paths of :mod:`kinsim.ik.solve` that answer in one compiled call: a
+closed form's sorted rows (:func:`compiled_one`) and a numeric first solution
+(:func:`numeric_one`); and the words for a target without a solution
+(:func:`why_unreachable`).
+Each gives what the batch pipeline gives for the same target (the tests compare them).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from kinsim.ik.families import ClosedForm
+from kinsim.ik.numeric import first_one
+from kinsim.ik.solution import IKBatch, IKSolution, readonly
+from kinsim.model.chain import SerialChain
+from kinsim.model.transforms import FloatArray
+
+
+def why_unreachable(
+    robot: SerialChain, method: str, target: FloatArray, reachable: bool, outside: int
+) -> str:
+    """Why a target has no solution within the limits, in words (``""`` if it has one)."""
+    if reachable:
+        return ""
+    if outside:
+        return f"outside the joint limits: {outside} solution(s) exist beyond them"
+    origin = robot.fk_all(np.zeros(robot.dof))[0, :3, 3]
+    distance = float(np.linalg.norm(target[:3, 3] - origin))
+    if distance > robot.reach:
+        return (
+            f"outside the workspace: {distance:.4g} m from frame 0, beyond the arm's reach "
+            f"of {robot.reach:.4g} m"
+        )
+    if method.startswith("algebraic"):
+        return "outside the workspace: the elimination's polynomial has no real root"
+    if method != "numeric":
+        return "outside the workspace: the closed form's equations have no real solution"
+    return "no solution found by the numeric seeds (outside the workspace, or missed)"
+
+
+def numeric_one(
+    robot: SerialChain,
+    t: FloatArray,
+    ref: FloatArray | None,
+    restarts: int,
+    condition: float,
+    tolerances: tuple[float, float],
+) -> IKBatch | None:
+    """The numeric IKBatch of one target in one compiled call (the same result as the
+    numpy steps of :func:`kinsim.ik.solve.solve_batch`), or None where a solution needs
+    polishing. ``condition`` and ``tolerances`` are the singularity test's and the
+    verification's."""
+    code, out = first_one(robot, t, ref, restarts, condition, tolerances)
+    if code == 2:
+        return None
+    n = robot.dof
+    if code == 0:
+        out[:] = 0.0
+    # Flags: valid (= reachable), exists, singular; every array a read-only view.
+    flags = np.array([out[n + 2] > 0.0, code == 1, out[n + 3] > 0.0])
+    out.setflags(write=False)
+    flags.setflags(write=False)
+    return IKBatch(
+        q=out[:n].reshape(1, 1, n),
+        valid=flags[:1].reshape(1, 1),
+        exists=flags[1:2].reshape(1, 1),
+        branches=("numeric",),
+        reachable=flags[:1],
+        singular=flags[2:],
+        position_error=out[n : n + 1].reshape(1, 1),
+        rotation_error=out[n + 1 : n + 2].reshape(1, 1),
+        method="numeric",
+    )
+
+
+_LABELS: dict[tuple[tuple[str, ...], bytes], tuple[str, ...]] = {}
+_LABELS_MAX = 4_096
+
+
+def compiled_one(
+    robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
+) -> IKSolution | None:
+    """:func:`solve` in one compiled call (:func:`kinsim.ik.six_dof_verify.solve_sorted`); None
+    where the general path must answer (invalid input, a candidate to polish)."""
+    assert form.one is not None
+    ref = None
+    if q_ref is not None:
+        ref = np.asarray(q_ref, dtype=float)
+        if ref.shape != (robot.dof,):
+            return None
+        ref = np.ascontiguousarray(ref).reshape(1, robot.dof)
+    got = form.one(np.ascontiguousarray(t).reshape(1, 4, 4), ref)
+    if got is None:
+        return None
+    singular, n, inside, out = got
+    out.setflags(write=False)  # every view below is read-only with it
+    rows = out[:n]
+    # Branch labels by the rows' branch indices, cached per order seen (about 3 us a
+    # call to build; a single-pose call costs ~35 us in all).
+    key = (form.branches, rows[:, 8].tobytes())
+    labels = _LABELS.get(key)
+    if labels is None:
+        labels = tuple(map(form.branches.__getitem__, rows[:, 8].astype(int).tolist()))
+        if len(_LABELS) < _LABELS_MAX:
+            _LABELS[key] = labels
+    reachable = inside > 0
+    reason = "" if reachable else why_unreachable(robot, form.method, t, False, n)
+    if reason and singular:
+        reason = f"singular pose: {reason}"
+    return IKSolution(
+        q=rows[:inside, :6],
+        branches=labels[:inside],
+        reachable=reachable,
+        singular=singular,
+        all_q=rows[:, :6],
+        all_branches=labels,
+        within_limits=readonly(rows[:, 9] > 0.0),
+        position_error=rows[:inside, 6],
+        rotation_error=rows[:inside, 7],
+        method=form.method,
+        reason=reason,
+    )
