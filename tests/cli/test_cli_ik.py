@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -88,3 +89,22 @@ def test_ik_bad_input_exit_2(argv: list[str], capsys: pytest.CaptureFixture[str]
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert err[0].startswith("kinsim: error:")
+
+
+def test_ik_of_a_general_6r_model_file_lists_all_sixteen(
+    capsys: pytest.CaptureFixture[str],
+) -> None:
+    """A user's model file of a general 6R arm: `kinsim ik` answers with the complete
+    method and every one of the pose's 16 solutions, each reproducing the pose."""
+    path = str(Path(__file__).resolve().parents[1] / "data" / "models" / "general_6r_sixteen.toml")
+    q = np.array([0.148821, -2.433645, 1.946803, -0.689171, -1.87561, -0.131757])
+    robot = load_robot(path)
+    t = robot.fk(q)
+    pose = ",".join(repr(float(v)) for v in [*t[:3, 3], *matrix_to_rpy(t[:3, :3])])
+    assert main(["ik", path, "--pose", pose, "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["method"] == "algebraic:general_6r"
+    qs = np.array([s["q"] for s in out["solutions"]])
+    assert len(qs) == 16
+    np.testing.assert_allclose(robot.fk(qs), np.broadcast_to(robot.fk(q), (16, 4, 4)), atol=1e-9)
+    assert np.abs(np.remainder(qs - q + np.pi, 2 * np.pi) - np.pi).max(axis=1).min() < 1e-6
