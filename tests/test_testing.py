@@ -16,6 +16,7 @@ import pytest
 pytest_plugins = ["pytester"]
 pytestmark = pytest.mark.slow  # a pytest session running MuJoCo
 
+
 REPO = Path(__file__).resolve().parents[1]
 USER = REPO / "tests" / "data" / "user"
 README = (REPO / "README.md").read_text()
@@ -48,9 +49,14 @@ timestep = 0.004
 def _loaded_before_pytester() -> None:
     """pytester restores sys.modules after each inner run: a C extension (numpy, MuJoCo)
     first imported inside one would be dropped and cannot be loaded again, so load kinsim's
-    heavy layers out here first."""
+    heavy layers out here first. The same for numba's registrations of its polynomial
+    types, imported on the first load of a cached kernel: imported again in the next inner
+    run they raise "duplicate registration" (this file alone failed so; the suite passed)."""
     importlib.import_module("kinsim.jobs.grade")
     importlib.import_module("kinsim.jobs.run")
+    from numba.core.registry import cpu_target
+
+    cpu_target.target_context.refresh()
 
 
 def readme_example() -> str:
