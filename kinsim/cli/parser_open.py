@@ -35,6 +35,11 @@ def add_import(p: argparse.ArgumentParser) -> None:
         help="folder of models to write <name>/ into (default: $KINSIM_MODELS or models/)",
     )
     p.add_argument("--force", action="store_true", help="replace a model of the same name")
+    _certificate_args(p)
+
+
+def _certificate_args(p: argparse.ArgumentParser) -> None:
+    """``--samples``, ``--seed`` and ``--json`` of a command that proves a table."""
     p.add_argument(
         "--samples",
         type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
@@ -50,14 +55,7 @@ def add_export(p: argparse.ArgumentParser) -> None:
     robot_arg(p)
     p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
     p.add_argument("--output", "-o", help="file or folder to write (default: ./<robot>.urdf)")
-    p.add_argument(
-        "--samples",
-        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
-        default=MIN_CERTIFICATE_SAMPLES,
-        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
-    )
-    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
-    p.add_argument("--json", action="store_true", help="print JSON")
+    _certificate_args(p)
 
 
 def add_grade(p: argparse.ArgumentParser) -> None:

@@ -141,8 +141,8 @@ class Elimination:
         return np.swapaxes(coef.reshape(-1, 9, 14), 1, 2)
 
     def roots(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
-        """Raw candidates: ``(q (M, 16, 6), ok (M, 16), degenerate (M,))``, ``ok``
-        columns first in order of increasing ``q3`` wrapped to ``[-pi, pi)``."""
+        """Raw candidates: ``(q (M, 16, 6), ok (M, 16), degenerate (M,))``, columns in
+        order of their eigenvalue's distance from the real axis."""
         m = targets.shape[0]
         q_right = self.right(targets)
         q8 = q_right[:, :, 1:]
@@ -211,13 +211,7 @@ class Elimination:
         q = np.stack([q1, q2, q3, q4, q5, q6], axis=-1)
         ok &= np.isfinite(q).all(axis=-1)
         q = np.where(ok[..., None], q, 0.0)
-        wrapped = np.where(ok, np.remainder(q3 + math.pi, 2.0 * math.pi), np.inf)
-        sort = np.argsort(wrapped, axis=1, kind="stable")
-        return (
-            np.take_along_axis(q, sort[..., None], axis=1),
-            np.take_along_axis(ok, sort, axis=1),
-            degenerate,
-        )
+        return q, ok, degenerate
 
 
 def _ratio_angle(den: FloatArray, num: FloatArray) -> FloatArray:
@@ -298,7 +292,8 @@ def complete(
     elimination: Elimination, targets: FloatArray
 ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
     """Every solution the elimination finds, polished and distinct:
-    ``(q (M, 16, 6), ok (M, 16), degenerate (M,))`` (no numeric fallback)."""
+    ``(q (M, 16, 6), ok (M, 16), degenerate (M,))``, ``ok`` columns first (no numeric
+    fallback; :class:`kinsim.ik.general_6r.General6R` orders them by ``q3``)."""
     q, ok, degenerate = elimination.roots(targets)
     mi, ki = np.nonzero(ok)
     g = elimination.g if elimination.g.shape[0] == 1 else elimination.g[mi]

@@ -128,11 +128,12 @@ class General6R:
         return Candidates(q=q, ok=ok, singular=np.zeros(t.shape[0], dtype=bool))
 
 
-def recovers(solver: General6R, count: int = _CALIBRATION) -> bool:
-    """The elimination finds ``count`` random configurations of the arm among its
-    solutions."""
+def recovers(solver: General6R, q: FloatArray | None = None) -> bool:
+    """The elimination finds the configurations ``q (N, 6)`` (default: 24 random ones) of
+    the arm among its solutions."""
     chain = solver.chain
-    q = chain.random_q(count, np.random.default_rng(20261218))
+    if q is None:
+        q = chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
     got, ok, degenerate = solver.complete(chain.fk(q))
     gap = np.abs(np.remainder(got - q[:, None] + math.pi, 2.0 * math.pi) - math.pi).max(axis=-1)
     found = ((gap <= 1e-6) & ok).any(axis=1)
@@ -145,15 +146,17 @@ READINGS = ((False, 0), (True, 0)) + tuple((r, k) for k in range(1, 6) for r in 
 
 def match(chain: SerialChain) -> ClosedForm | None:
     """The complete solver for a 6R arm outside the families, or None (numeric): the
-    first reading of :data:`READINGS` that recovers 4, then 24, random configurations."""
+    first reading of :data:`READINGS` that recovers 4, then 20 more, random
+    configurations."""
     if chain.dof != 6 or any(chain.prismatic):
         return None
     got = _CACHE.get(chain)
     if got is None:
         got = (None,)
+        q = chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
         for reverse, shift in READINGS:
             solver = General6R(chain, reverse, shift)
-            if recovers(solver, 4) and recovers(solver):
+            if recovers(solver, q[:4]) and recovers(solver, q[4:]):
                 got = (ClosedForm(METHOD, BRANCHES, solver.solve, singular_check=True),)
                 break
         _CACHE[chain] = got

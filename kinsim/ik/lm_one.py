@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsim.ik.lm import _errors_of, _first, walk
+from kinsim.ik.lm import _errors_of, _first
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.transforms import FloatArray
 
@@ -113,13 +113,12 @@ def solve_one(
     rot = np.empty((1, 1))
     jac = np.empty((6, n))
     axes = np.empty((n, 6))
-    _errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)
+    _errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)  # fills jac at q too
     if not (pos[0, 0] <= tolerances[0] and rot[0, 0] <= tolerances[1]):
         return 2
     within = True
     for i in range(n):
         within = within and limits[i, 0] <= q[0, i] <= limits[i, 1]
-    walk(params, ends, q[0], jac, axes)
     for r in range(3):
         for c in range(n):
             jac[r, c] /= reach

@@ -170,9 +170,7 @@ def first_one(
 
     params, ends, limits = kernel_chain(robot)
     pool = np.ascontiguousarray(seeds(robot, restarts))
-    refs = _ZERO_REFS.get(robot.dof) if q_ref is None else np.ascontiguousarray(q_ref, float)
-    if refs is None:
-        refs = _ZERO_REFS.setdefault(robot.dof, np.zeros((1, robot.dof)))
+    refs = np.zeros((1, robot.dof)) if q_ref is None else np.ascontiguousarray(q_ref, float)
     out = np.empty(robot.dof + 4)
     code = lm_one.solve_one(
         params,
@@ -189,9 +187,6 @@ def first_one(
         out,
     )
     return int(code), out
-
-
-_ZERO_REFS: dict[int, FloatArray] = {}
 
 
 def pose_errors(
