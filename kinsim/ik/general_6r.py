@@ -92,7 +92,12 @@ class General6R:
         self.chain = chain
         self.reverse = reverse
         self.shift = shift
+        # Lengths in units of the arm's length scale: the 14 quantities mix p (a length),
+        # p.p (its square) and l (a direction), whose magnitudes part for a tiny or a huge
+        # arm; the Newton and acceptance tolerances are then relative to the arm too.
+        self.unit = float(max(chain.reach, 1e-12))
         self.g = chain_constants(chain, reverse)
+        self.g[:, :3, 3] /= self.unit
         self.elimination = Elimination(self.g) if shift == 0 else None
         order = list(range(shift, 6)) + list(range(shift))
         self._back = np.argsort(order)
@@ -100,7 +105,8 @@ class General6R:
     def complete(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
         """:func:`complete` for the chain's own targets and joint order, solutions first
         in order of increasing ``q3``."""
-        t = inverse(targets) if self.reverse else targets
+        t = inverse(targets) if self.reverse else targets.copy()
+        t[..., :3, 3] /= self.unit
         if self.elimination is not None:
             q, ok, degenerate = complete(self.elimination, t)
         else:

@@ -329,3 +329,25 @@ def test_a_pose_with_sixteen_real_solutions_gets_all_sixteen() -> None:
     near = _gap(numeric[:, None], sol.all_q[None])
     assert (near.min(axis=1) < 1e-6).all()
     assert (near.min(axis=0) < 1e-6).all()
+
+
+@pytest.mark.parametrize("scale", [1e-6, 1e-3, 60.0])
+def test_a_tiny_or_a_huge_arm_is_solved_like_a_metre_sized_one(scale: float) -> None:
+    """Lengths of micrometres or tens of metres: the elimination works in units of the
+    arm's length scale (p.p and l differ by 12 orders of magnitude for a 1 um arm)."""
+    rng = np.random.default_rng(53)
+    rows = tuple(
+        DHRow("R", rng.uniform(-3, 3), scale * rng.uniform(-0.9, 0.9), scale * rng.random(), 0.0)
+        for _ in range(6)
+    )
+    robot = Robot(DHTable("scaled", "modified", rows))
+    assert general_6r.match(robot) is not None
+    q0 = robot.random_q(30, rng)
+    targets = robot.fk(q0)
+    batch = robot.ik_batch(targets)
+    assert batch.method == general_6r.METHOD
+    assert ((_gap(batch.q, q0[:, None]) <= 1e-7) & batch.exists).any(axis=1).all()
+    mi, ki = np.nonzero(batch.exists)
+    d = robot.fk(batch.q[mi, ki]) - targets[mi]
+    assert np.abs(d[:, :3, :3]).max() <= 1e-9
+    assert np.abs(d[:, :3, 3]).max() <= 1e-9 * max(scale, 1.0)
