@@ -2,7 +2,8 @@
 
 Argument parsing and printing only; no domain rules. Every user mistake ends as one line
 on stderr and exit status 2, a run or check that fails its verdict exits 1; no traceback.
-SIGTERM is handled like Ctrl-C (one line, exit 143; no half-written file). Log lines of
+SIGTERM is handled like Ctrl-C (one line, exit 143; no half-written file), also when it
+lands inside a C callback (numba's compiler) that swallows exceptions. Log lines of
 the libraries underneath (absl from dm_control and MuJoCo, Rerun's Rust logger) and
 numpy's floating-point warnings never reach the terminal: kinsim reports what they mean
 (a diverged simulation, a recording that cannot be written, a non-finite figure) itself.
@@ -14,8 +15,10 @@ import logging
 import os
 import signal
 import sys
+import threading
 import warnings
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from importlib import import_module
 from types import FrameType
 
@@ -29,8 +32,70 @@ class Terminated(BaseException):
     """SIGTERM arrived: unwind like Ctrl-C, cleaning up what was being written."""
 
 
-def _on_sigterm(_signum: int, _frame: FrameType | None) -> None:
-    raise Terminated
+REDELIVER_S = 0.02
+"""Delay before a signal that could not be raised where it landed is sent again [s]."""
+
+_DEFERRED_IN = f"{os.sep}llvmlite{os.sep}"
+"""Code a signal's exception must not be raised in: llvmlite calls Python back from C."""
+
+
+def _send_again(sig: int, timers: list[threading.Timer]) -> None:
+    timer = threading.Timer(REDELIVER_S, os.kill, (os.getpid(), sig))
+    timer.daemon = True
+    timer.start()
+    timers.append(timer)
+
+
+@contextmanager
+def signals_handled() -> Iterator[None]:
+    """SIGTERM raises :class:`Terminated`, Ctrl-C KeyboardInterrupt, neither of them
+    inside numba's compiler, and neither is lost where Python runs as a C callback.
+
+    A signal's handler runs at the main thread's next bytecode, which may be inside a
+    ctypes callback: llvmlite's cache notifier while numba compiles a kernel (a first run
+    on a cold cache spends seconds there). ctypes cannot propagate an exception out of a
+    callback; it handed it to ``sys.unraisablehook``, which printed a traceback, and the
+    run went on to the end and exited 0, or numba, its object code never stored, failed
+    with a RuntimeError. A signal that lands while llvmlite is on the stack is therefore
+    sent again a moment later, from a timer thread (again and again until it lands
+    elsewhere); one that another callback swallowed reaches the hook and is sent again too.
+    A SIGINT that the parent ignores (a background job) stays ignored.
+    """
+    timers: list[threading.Timer] = []
+
+    def handler(exc: type[BaseException]) -> Callable[[int, FrameType | None], None]:
+        def on_signal(sig: int, frame: FrameType | None) -> None:
+            while frame is not None:
+                if _DEFERRED_IN in frame.f_code.co_filename:
+                    _send_again(sig, timers)
+                    return
+                frame = frame.f_back
+            raise exc
+
+        return on_signal
+
+    def on_unraisable(unraisable: sys.UnraisableHookArgs) -> None:
+        if isinstance(unraisable.exc_value, Terminated):
+            _send_again(signal.SIGTERM, timers)
+        elif isinstance(unraisable.exc_value, KeyboardInterrupt):
+            _send_again(signal.SIGINT, timers)
+        else:
+            previous_hook(unraisable)
+
+    previous_term = signal.signal(signal.SIGTERM, handler(Terminated))
+    previous_int = signal.getsignal(signal.SIGINT)
+    if previous_int is signal.default_int_handler:
+        signal.signal(signal.SIGINT, handler(KeyboardInterrupt))
+    previous_hook = sys.unraisablehook
+    sys.unraisablehook = on_unraisable
+    try:
+        yield
+    finally:
+        for timer in timers:  # a signal delivered twice is reported once
+            timer.cancel()
+        sys.unraisablehook = previous_hook
+        signal.signal(signal.SIGINT, previous_int)
+        signal.signal(signal.SIGTERM, previous_term)
 
 
 def _quiet_libraries() -> None:
@@ -56,9 +121,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SystemExit as exc:  # a usage error (one line, printed) or --help / --version
         return exc.code if isinstance(exc.code, int) else 2
     _quiet_libraries()
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        with warnings.catch_warnings(), np.errstate(all="ignore"):
+        with signals_handled(), warnings.catch_warnings(), np.errstate(all="ignore"):
             warnings.simplefilter("ignore")
             # Only the command's own module is imported: `kinsim fk` stays free of MuJoCo.
             handler = getattr(import_module(f"kinsim.cli.{args.module}"), args.handler)
@@ -77,5 +141,3 @@ def main(argv: Sequence[str] | None = None) -> int:
         # keep the interpreter's final flush from raising again.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
-    finally:
-        signal.signal(signal.SIGTERM, previous)

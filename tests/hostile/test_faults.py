@@ -79,6 +79,58 @@ def test_a_signal_mid_run_is_one_line_and_loses_nothing(
     assert (logs / "long_circle.rrd").read_bytes() == before
 
 
+SWALLOWED = """
+import ctypes, os, signal, sys, time
+from kinsim.cli import Terminated, signals_handled
+
+# Python code run as a C callback, like llvmlite's cache notifier (whose file is in
+# llvmlite: kinsim defers a signal there) or some other library's (the callback swallows
+# the signal's exception). Deferred, the callback runs to its end: it stores its object.
+SOURCE = '''
+def callback() -> None:
+    os.kill(os.getpid(), signal.{sig})
+    for _ in range(100_000):  # the handler runs in here
+        pass
+    print("stored")
+'''
+scope = dict(os=os, signal=signal)
+exec(compile(SOURCE, {file!r}, "exec"), scope)
+callback = ctypes.CFUNCTYPE(None)(scope["callback"])
+
+try:
+    with signals_handled():
+        callback()
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline:  # ordinary code after the callback
+            time.sleep(0.001)
+        print("ran to the end")
+except Terminated:
+    print("terminated")
+except KeyboardInterrupt:
+    print("interrupted")
+"""
+
+
+@pytest.mark.parametrize(("sig", "word"), [("SIGTERM", "terminated"), ("SIGINT", "interrupted")])
+@pytest.mark.parametrize(
+    ("file", "stored"),
+    [("/site-packages/llvmlite/binding/cache.py", "stored\n"), ("/elsewhere/callback.py", "")],
+)
+def test_a_signal_inside_a_c_callback_still_stops_the_command_quietly(
+    tmp_path: Path, sig: str, word: str, file: str, stored: str
+) -> None:
+    # A first run on a cold numba cache spends seconds inside llvmlite's ctypes callbacks:
+    # a SIGTERM landing there was printed as a traceback and lost (the run went on, exit
+    # 0), or numba failed on the object code the callback never stored (exit 1).
+    script = tmp_path / "swallowed.py"
+    script.write_text(SWALLOWED.format(sig=sig, file=file))
+    done = subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, cwd=REPO, timeout=60
+    )
+    assert done.stdout == f"{stored}{word}\n", done.stderr
+    assert done.stderr == ""
+
+
 def test_a_full_disk_is_one_line_and_keeps_the_old_recording(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
