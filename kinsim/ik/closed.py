@@ -21,8 +21,10 @@ _CACHE: weakref.WeakKeyDictionary[SerialChain, ClosedForm | None] = weakref.Weak
 
 def closed_form(chain: SerialChain) -> ClosedForm | None:
     """The closed form for ``chain``'s geometry, or None (then IK is numeric)."""
-    if chain in _CACHE:
+    try:  # one lookup: a single-pose IK call asks each time
         return _CACHE[chain]
+    except KeyError:
+        pass
     found = planar.match(chain.table.to_modified())
     if found is None and chain.dof == 6 and fits(axes_of(chain)):
         # Imported here: the compiled solver loads numba (about half a second), which a

@@ -5,6 +5,7 @@ batch as fixed-shape arrays with masks (:class:`IKBatch`). Built by :mod:`kinsim
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -14,6 +15,21 @@ from kinsim.model.transforms import FloatArray
 def readonly(a: np.ndarray) -> np.ndarray:
     a.setflags(write=False)
     return a
+
+
+_Frozen = TypeVar("_Frozen")
+
+
+def built(cls: type[_Frozen], **fields: Any) -> _Frozen:
+    """A frozen dataclass ``cls`` of every field, built without its ``__init__`` (one
+    ``object.__setattr__`` a field: ~10 us of a ~30 us single-pose IK call on 2 cores).
+    Still frozen: assigning a field afterwards raises."""
+    names = getattr(cls, "__dataclass_fields__").keys()  # noqa: B009 (not on type[T])
+    if fields.keys() != names:
+        raise TypeError(f"{cls.__name__} fields: expected {sorted(names)}, got {sorted(fields)}")
+    made = object.__new__(cls)
+    made.__dict__.update(fields)
+    return made
 
 
 @dataclass(frozen=True)

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.ik.families import ClosedForm
 from kinsim.ik.numeric import first_one
-from kinsim.ik.solution import IKBatch, IKSolution, readonly
+from kinsim.ik.solution import IKBatch, IKSolution, built, readonly
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
 
@@ -61,7 +61,8 @@ def numeric_one(
     flags = np.array([out[n + 2] > 0.0, code == 1, out[n + 3] > 0.0])
     out.setflags(write=False)
     flags.setflags(write=False)
-    return IKBatch(
+    return built(
+        IKBatch,
         q=out[:n].reshape(1, 1, n),
         valid=flags[:1].reshape(1, 1),
         exists=flags[1:2].reshape(1, 1),
@@ -73,6 +74,10 @@ def numeric_one(
         method="numeric",
     )
 
+
+_WITHIN = tuple(tuple(readonly(np.arange(n) < inside) for inside in range(n + 1)) for n in range(9))
+"""``_WITHIN[rows][inside]``: the rows' within-limits mask (they come within the limits
+first), shared read-only (a comparison on the rows cost ~5 us a call)."""
 
 _LABELS: dict[tuple[tuple[str, ...], bytes], tuple[str, ...]] = {}
 _LABELS_MAX = 4_096
@@ -97,7 +102,7 @@ def compiled_one(
     out.setflags(write=False)  # every view below is read-only with it
     rows = out[:n]
     # Branch labels by the rows' branch indices, cached per order seen (about 3 us a
-    # call to build; a single-pose call costs ~35 us in all).
+    # call to build; a single-pose call costs ~30 us in all on 2 cores).
     key = (form.branches, rows[:, 8].tobytes())
     labels = _LABELS.get(key)
     if labels is None:
@@ -108,14 +113,15 @@ def compiled_one(
     reason = "" if reachable else why_unreachable(robot, form.method, t, False, n)
     if reason and singular:
         reason = f"singular pose: {reason}"
-    return IKSolution(
+    return built(
+        IKSolution,
         q=rows[:inside, :6],
         branches=labels[:inside],
         reachable=reachable,
         singular=singular,
         all_q=rows[:, :6],
         all_branches=labels,
-        within_limits=readonly(rows[:, 9] > 0.0),
+        within_limits=_WITHIN[n][inside],
         position_error=rows[:inside, 6],
         rotation_error=rows[:inside, 7],
         method=form.method,
