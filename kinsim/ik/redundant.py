@@ -33,6 +33,7 @@ from kinsim.ik import lm, six_dof, six_dof_verify
 from kinsim.ik.geometric import Binding, bind
 from kinsim.ik.numeric import kernel_chain
 from kinsim.ik.poe import Axes, axes_of
+from kinsim.ik.solution import built
 from kinsim.ik.subproblems import mat, mm, rot_cs, transpose
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, inverse, rigid_problem
@@ -217,6 +218,66 @@ def _solve_values(
             report[v, k, 3] = out[v, k, 9]
 
 
+@njit(cache=True, error_model="numpy")
+def _all_finite(a: FloatArray) -> bool:
+    return bool(np.all(np.isfinite(a)))  # compiled: ~9 us a call in numpy on 2 cores
+
+
+@njit(cache=True, error_model="numpy")
+def _self_motion(
+    family: int,
+    g: FloatArray,
+    rev: bool,
+    target: FloatArray,
+    line: tuple[FloatArray, FloatArray, bool],
+    zero_inv: FloatArray,
+    values: FloatArray,
+    ref: FloatArray,
+    has_ref: bool,
+    joint: int,
+    params: FloatArray,
+    ends: FloatArray,
+    bounds: tuple[float, float],
+    out: tuple[FloatArray, np.ndarray, np.ndarray, FloatArray, FloatArray, np.ndarray],
+) -> None:
+    """:func:`solve_at`'s arrays in one compiled call (numpy's small operations cost
+    ~5-20 us each on 2 cores, ~7x the closed form itself): the six-joint targets, the
+    references of the six joints, every branch verified, then ``out = (q, valid, exists,
+    position_error, rotation_error, singular)`` as :class:`SelfMotion` holds them."""
+    q, valid, exists, pos, rot, singular = out
+    n_v = values.shape[0]
+    sub = np.empty((n_v, 4, 4))
+    h, c, prismatic = line
+    _sub_targets(target, h, c, prismatic, values, zero_inv, joint == 6, sub)
+    refs = np.zeros((n_v, 6))
+    if has_ref:
+        for v in range(n_v):
+            m = 0
+            for j in range(7):
+                if j != joint:
+                    refs[v, m] = ref[j]
+                    m += 1
+    report = np.empty((n_v, 8, 4))
+    _solve_values(
+        family, g, rev, sub, refs, has_ref, joint, values, params, ends, target, q, report, singular
+    )
+    lo, hi = bounds
+    for v in range(n_v):
+        inside = lo <= values[v] <= hi
+        for k in range(8):
+            e = report[v, k, 2] > 0.0
+            exists[v, k] = e
+            valid[v, k] = e and inside and report[v, k, 3] > 0.0
+            pos[v, k] = report[v, k, 0] if e else 0.0
+            rot[v, k] = report[v, k, 1] if e else 0.0
+            if not e:
+                for j in range(7):
+                    q[v, k, j] = 0.0
+
+
+_NO_REF = np.zeros(7)
+
+
 def solve_at(
     chain: SerialChain,
     target: ArrayLike,
@@ -241,54 +302,49 @@ def solve_at(
     if not six_dof_verify.is_rigid(t, RIGID_TOLERANCE):
         problem = rigid_problem(t[None])
         raise TargetError(f"target: {problem[1] if problem else 'expected a rigid transform'}")
-    v = np.atleast_1d(np.asarray(values, dtype=float))
-    if v.ndim != 1 or not np.all(np.isfinite(v)):
+    v = np.ascontiguousarray(values, dtype=float)
+    if v.ndim == 0:
+        v = v.reshape(1)
+    if v.ndim != 1 or not _all_finite(v):
         raise ParameterError("values", "expected finite values of the parameter joint")
-    n_v = len(v)
-    sub_targets = np.empty((n_v, 4, 4))
-    h, c, prismatic = red.line
-    _sub_targets(t, h, c, prismatic, v, red.zero_inv, red.joint == 6, sub_targets)
-    keep = [i for i in range(7) if i != red.joint]
-    refs = np.zeros((n_v, 6))
+    ref = _NO_REF
     if q_ref is not None:
-        r = np.asarray(q_ref, dtype=float)
-        if r.shape != (7,) or not np.all(np.isfinite(r)):
+        ref = np.ascontiguousarray(q_ref, dtype=float)
+        if ref.shape != (7,) or not _all_finite(ref):
             raise ParameterError("q_ref", "expected 7 finite joint values")
-        refs[:] = r[keep]
     params, ends, limits = kernel_chain(chain)
+    n_v = len(v)
     q = np.empty((n_v, 8, 7))
-    report = np.empty((n_v, 8, 4))
+    flags = np.empty((3, n_v, 8), dtype=bool)
+    errors = np.empty((2, n_v, 8))
     singular = np.empty(n_v, dtype=bool)
     b = red.binding
-    _solve_values(
+    _self_motion(
         b.index,
         b.geometry,
         b.reversed,
-        sub_targets,
-        refs,
+        t,
+        red.line,
+        red.zero_inv,
+        v,
+        ref,
         q_ref is not None,
         red.joint,
-        v,
         params,
         ends,
-        t,
-        q,
-        report,
-        singular,
+        (float(limits[red.joint, 0]), float(limits[red.joint, 1])),
+        (q, flags[0], flags[1], errors[0], errors[1], singular),
     )
-    exists = report[..., 2] > 0.0
-    lo, hi = limits[red.joint]
-    within = (report[..., 3] > 0.0) & ((v >= lo) & (v <= hi))[:, None]
-    q[~exists] = 0.0
-    return SelfMotion(
+    return built(
+        SelfMotion,
         values=v,
         q=q,
-        valid=exists & within,
-        exists=exists,
+        valid=flags[0],
+        exists=flags[1],
         branches=red.binding.labels,
         singular=singular,
-        position_error=np.where(exists, report[..., 0], 0.0),
-        rotation_error=np.where(exists, report[..., 1], 0.0),
+        position_error=errors[0],
+        rotation_error=errors[1],
         joint=red.joint,
         method=red.method,
     )
