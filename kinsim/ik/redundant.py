@@ -220,7 +220,7 @@ def _solve_values(
 
 @njit(cache=True, error_model="numpy")
 def _all_finite(a: FloatArray) -> bool:
-    return bool(np.all(np.isfinite(a)))  # compiled: ~9 us a call in numpy on 2 cores
+    return bool(np.all(np.isfinite(a)))  # the numpy call from Python costs ~9 us here
 
 
 @njit(cache=True, error_model="numpy")
@@ -315,7 +315,7 @@ def solve_at(
     params, ends, limits = kernel_chain(chain)
     n_v = len(v)
     q = np.empty((n_v, 8, 7))
-    flags = np.empty((3, n_v, 8), dtype=bool)
+    flags = np.empty((2, n_v, 8), dtype=bool)
     errors = np.empty((2, n_v, 8))
     singular = np.empty(n_v, dtype=bool)
     b = red.binding
