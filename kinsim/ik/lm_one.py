@@ -10,75 +10,23 @@ Levenberg-Marquardt runs themselves. The tests compare both paths.
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from kinsim.ik.lm import _errors_of, _first
-from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.ik.six_dof_verify import wrap_joint
 from kinsim.model.transforms import FloatArray
-
-_TWO_PI = 2.0 * math.pi
-
-
-@njit(cache=True, error_model="numpy")
-def _nearest_in_range(b: float, lo: float, hi: float) -> float:
-    """Scalar :func:`kinsim.ik.wrap._nearest_in_range`."""
-    if lo <= b <= hi:
-        return b
-    below = b < lo
-    k = math.ceil(((lo - b) if below else (b - hi)) / _TWO_PI)
-    near = b + _TWO_PI * k if below else b - _TWO_PI * k
-    fits = lo <= near <= hi
-    back = near - _TWO_PI if below else near + _TWO_PI
-    viol_near = (near - hi) if below else (lo - near)
-    viol_back = (lo - back) if below else (back - hi)
-    return near if (fits or viol_near <= viol_back) else back
-
-
-@njit(cache=True, error_model="numpy")
-def _violation(x: float, lo: float, hi: float) -> float:
-    return max(lo - x, 0.0) + max(x - hi, 0.0)
-
-
-@njit(cache=True, error_model="numpy")
-def _fit(b: float, centre: float, lo: float, hi: float) -> float:
-    """Scalar :func:`kinsim.ik.wrap._fit`."""
-    up, dn = b + _TWO_PI, b - _TWO_PI
-    if lo <= b <= hi:
-        return b
-    in_up, in_dn = lo <= up <= hi, lo <= dn <= hi
-    if in_up or in_dn:
-        nearer_up = abs(up - centre) <= abs(dn - centre)
-        return up if (in_up and (nearer_up or not in_dn)) else dn
-    v_b, v_up, v_dn = _violation(b, lo, hi), _violation(up, lo, hi), _violation(dn, lo, hi)
-    least = up if v_up < v_b else b
-    return dn if v_dn < min(v_b, v_up) else least
 
 
 @njit(cache=True, error_model="numpy")
 def wrap(
     params: FloatArray, limits: FloatArray, q: FloatArray, ref: FloatArray, has_ref: bool
 ) -> None:
-    """:func:`kinsim.ik.wrap.wrap_into_limits` of one configuration ``q (n,)`` in place."""
+    """:func:`kinsim.ik.wrap.wrap_into_limits` of one configuration ``q (n,)`` in place
+    (joint by joint, as the closed forms wrap theirs)."""
     for i in range(q.shape[0]):
         lo, hi = limits[i, 0], limits[i, 1]
-        revolute = params[i, 4] < 0.5
-        b = q[i]
-        centre = 0.0
-        if has_ref:
-            centre = min(max(ref[i], lo), hi)
-            if revolute:
-                b = b + np.rint((centre - b) / _TWO_PI) * _TWO_PI
-        if lo <= b <= hi:
-            q[i] = b
-            continue
-        lo_s, hi_s = lo - LIMIT_SNAP, hi + LIMIT_SNAP
-        out = b
-        if revolute:
-            out = _fit(b, centre, lo_s, hi_s) if has_ref else _nearest_in_range(b, lo_s, hi_s)
-        q[i] = min(max(out, lo), hi) if lo_s <= out <= hi_s else out
+        q[i] = wrap_joint(q[i], lo, hi, params[i, 4] < 0.5, ref[i], has_ref)
 
 
 @njit(cache=True, error_model="numpy")

@@ -91,7 +91,7 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def _wrap(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
+def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
     """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
     reference outside the range is clipped into it first: the same choice)."""
     if has_ref:
@@ -188,7 +188,7 @@ def solve_target(
         for j in range(6):
             lo, hi = joint_limit(g, ROW_LO, j), joint_limit(g, ROW_HI, j)
             ref = refs[m, j] if has_ref else 0.0
-            x = _wrap(out[m, k, j], lo, hi, not is_prismatic(family, j), ref, has_ref)
+            x = wrap_joint(out[m, k, j], lo, hi, not is_prismatic(family, j), ref, has_ref)
             out[m, k, j] = x
             within = within and lo <= x <= hi
         start = 0

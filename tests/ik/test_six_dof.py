@@ -336,9 +336,9 @@ def test_compiled_wrap_against_brute_force() -> None:
         hi = lo + rng.choice([rng.uniform(0.1, 2.0), rng.uniform(2.0, 13.0)])
         x, centre = rng.uniform(-12.0, 12.0), rng.uniform(lo, hi)
         for c in (None, centre):
-            got = six_dof_verify._wrap(x, lo, hi, True, 0.0 if c is None else c, c is not None)
+            got = six_dof_verify.wrap_joint(x, lo, hi, True, 0.0 if c is None else c, c is not None)
             assert got == pytest.approx(_wrap_reference(x, lo, hi, c), abs=1e-12)
-    assert six_dof_verify._wrap(7.0, -1.0, 1.0, False, 0.0, True) == 7.0  # prismatic: no wrap
+    assert six_dof_verify.wrap_joint(7.0, -1.0, 1.0, False, 0.0, True) == 7.0  # prismatic: no wrap
 
 
 def test_rtb_standard_dh_puma_is_recognised_and_complete() -> None:
