@@ -22,6 +22,12 @@ MAX_JOINT_ANGLE = 4.0 * math.pi
 MAX_JOINT_RATES = (1e3, 1e6, 1e9)
 """Largest joint velocity, acceleration and jerk limit a model file may state [rad/s,
 rad/s^2, rad/s^3 or m/s, m/s^2, m/s^3]."""
+MAX_MASS = 1e4
+"""Largest mass of one link [kg]; its inertia entries are at most ``MAX_MASS * MAX_LENGTH**2``
+[kg m^2] in magnitude."""
+MAX_JOINT_EFFORT = 1e6
+"""Largest joint torque limit, armature, damping and friction a model file may state (the
+same bound in each one's unit: N m, kg m^2, N m s/rad, N m; or N, kg, N s/m, N)."""
 MAX_JOINTS = 64
 """Most joints of a serial model."""
 MAX_NAME = 64

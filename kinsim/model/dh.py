@@ -24,11 +24,13 @@ import numpy as np
 from kinsim.errors import ParameterError
 from kinsim.model.bounds import (
     MAX_JOINT_ANGLE,
+    MAX_JOINT_EFFORT,
     MAX_JOINT_RATES,
     MAX_JOINTS,
     MAX_LENGTH,
     name_problem,
 )
+from kinsim.model.dynamics import LinkInertia
 from kinsim.model.transforms import FloatArray, matrix_to_rpy, rpy_to_matrix, x_screw
 
 
@@ -117,6 +119,20 @@ class DHRow:
     """Largest joint acceleration [rad/s^2 | m/s^2]; ``inf`` where none is published."""
     jerk: float = math.inf
     """Largest joint jerk [rad/s^3 | m/s^3]; ``inf`` where none is published."""
+    torque: float = math.inf
+    """The motor's joint torque limit [N m] (force [N] for P); ``inf`` where none is
+    published."""
+    armature: float | None = None
+    """Rotor inertia reflected to the joint [kg m^2] (P: [kg]), ``J_m G^2``; ``None``: kinsim's
+    default."""
+    damping: float = 0.0
+    """Viscous joint friction [N m s/rad] (P: [N s/m])."""
+    friction: float = 0.0
+    """Coulomb (dry) joint friction [N m] (P: [N])."""
+    link: LinkInertia | None = None
+    """The link after this joint: mass, centre of mass and inertia in modified-DH frame *k*
+    (:mod:`kinsim.model.dynamics`), the same whatever the table's convention; ``None`` where
+    none is given."""
 
     def __post_init__(self) -> None:
         try:
@@ -144,11 +160,33 @@ class DHRow:
                 raise ParameterError(
                     f"DHRow.{key}", f"expected a magnitude of at most {bound:.6g}, got {value!r}"
                 )
+        self._check_dynamics()
         if self.name and name_problem(self.name):
             raise ParameterError("DHRow.name", name_problem(self.name))
         if self.lower > self.upper:
             raise ParameterError(
                 "DHRow.lower", f"expected lower <= upper, got {self.lower} > {self.upper}"
+            )
+
+    def _check_dynamics(self) -> None:
+        bound = MAX_JOINT_EFFORT
+        torque = self.torque
+        if not (torque > 0.0 and (torque <= bound or torque == math.inf)):
+            raise ParameterError(
+                "DHRow.torque",
+                f"expected a positive number of at most {bound:.6g} (or inf: none), got {torque!r}",
+            )
+        keys = ("damping", "friction") + (() if self.armature is None else ("armature",))
+        for key in keys:
+            value = getattr(self, key)
+            if not (math.isfinite(value) and 0.0 <= value <= bound):
+                raise ParameterError(
+                    f"DHRow.{key}",
+                    f"expected a finite number in [0, {bound:.6g}], got {value!r}",
+                )
+        if self.link is not None and not isinstance(self.link, LinkInertia):
+            raise ParameterError(
+                "DHRow.link", f"expected a LinkInertia or None, got {type(self.link).__name__}"
             )
 
     @property
@@ -218,12 +256,35 @@ class DHTable:
         return "".join(r.joint_type.value for r in self.rows)
 
     @property
+    def torque_limits(self) -> FloatArray:
+        """``(dof,)`` joint torque limits [N m] (force [N] for P); ``inf`` where none."""
+        return np.array([r.torque for r in self.rows], dtype=float)
+
+    @property
+    def has_dynamics(self) -> bool:
+        """True when every row has a link inertia (:attr:`DHRow.link`)."""
+        return all(r.link is not None for r in self.rows)
+
+    @property
+    def links(self) -> tuple[LinkInertia | None, ...]:
+        """Each row's link inertia, in modified-DH frame *k* (``None`` where none)."""
+        return tuple(r.link for r in self.rows)
+
+    @property
+    def moving_mass(self) -> float:
+        """Sum of the link masses [kg] (the links that move: every row's ``link``)."""
+        return float(sum(r.link.mass for r in self.rows if r.link is not None))
+
+    @property
     def joint_names(self) -> tuple[str, ...]:
         """Joint names, ``joint1`` ... where the file gives none."""
         return tuple(r.name or f"joint{i + 1}" for i, r in enumerate(self.rows))
 
     def to_modified(self) -> DHTable:
         """The same robot in the modified convention; the tool pose is unchanged.
+
+        Link inertias are kept as they are: they are stored in modified-DH frame *k*, which
+        both conventions share.
 
         ``Rz Dz Dx Rx`` products regroup into ``Rx Dx Rz Dz`` products shifted by one row;
         the last link's ``Dx(a_n) Rx(alpha_n)`` moves into the tool frame.
@@ -239,7 +300,8 @@ class DHTable:
         return replace(self, convention=Convention.MODIFIED, rows=tuple(rows), tool=tool)
 
     def to_standard(self) -> DHTable:
-        """The same robot in the standard convention; the tool pose is unchanged.
+        """The same robot in the standard convention; the tool pose is unchanged (link
+        inertias too: see :meth:`to_modified`).
 
         The first row's ``Rx(alpha_0) Dx(a_0)`` moves into the base frame.
         """

@@ -3,7 +3,10 @@ import`` writes, read back by :func:`kinsim.model.modelfile.parse_model` to the 
 
 Angles are written in degrees (``angle_unit = "deg"``) and lengths in metres, every number
 as the shortest decimal that reads back as the same double; the trip through degrees
-costs at most a unit in the last place.
+costs at most a unit in the last place. The dynamics are written in SI (as the loader
+reads them); a link's inertia is written in the table's own convention's frame *k*
+(moved back from the modified frame kinsim keeps it in: exact for twists that are
+multiples of 90 deg, a unit in the last place otherwise).
 """
 
 from __future__ import annotations
@@ -12,7 +15,8 @@ import json
 import math
 from collections.abc import Sequence
 
-from kinsim.model.dh import DHTable, Frame
+from kinsim.model.dh import Convention, DHRow, DHTable, Frame
+from kinsim.model.dynamics import modified_to_standard
 
 
 def _num(value: float) -> str:
@@ -36,6 +40,30 @@ def _frame_lines(key: str, frame: Frame) -> list[str]:
     xyz = ", ".join(_num(v) for v in frame.translation)
     rpy = ", ".join(_deg(v) for v in frame.rpy)
     return ["", f"[{key}]", f"xyz = [{xyz}]", f"rpy = [{rpy}]"]
+
+
+def _dynamics_lines(row: DHRow, convention: Convention) -> list[str]:
+    lines = []
+    if row.torque != math.inf:
+        lines.append(f"torque = {_num(row.torque)}")
+    if row.armature is not None:
+        lines.append(f"armature = {_num(row.armature)}")
+    for key in ("damping", "friction"):
+        if getattr(row, key) != 0.0:
+            lines.append(f"{key} = {_num(getattr(row, key))}")
+    link = row.link
+    if link is None:
+        return lines
+    if convention is Convention.STANDARD:
+        link = modified_to_standard(link, row.alpha, row.a)
+    lines += [
+        "[joints.link]",
+        f"mass = {_num(link.mass)}",
+        f"com = [{', '.join(_num(v) for v in link.com)}]",
+        f"inertia = [{', '.join(_num(v) for v in link.inertia)}]",
+        f"source = {_string(link.source or 'not stated')}",
+    ]
+    return lines
 
 
 def model_text(table: DHTable, *, comments: Sequence[str] = (), sources: Sequence[str] = ()) -> str:
@@ -87,6 +115,7 @@ def model_text(table: DHTable, *, comments: Sequence[str] = (), sources: Sequenc
             value = getattr(row, key)
             if value != math.inf:
                 lines.append(f"{key} = {_num(value) if row.is_prismatic else _deg(value)}")
+        lines += _dynamics_lines(row, table.convention)
     lines += _frame_lines("base", table.base)
     lines += _frame_lines("tool", table.tool)
     return "\n".join(lines) + "\n"

@@ -5,6 +5,17 @@ a :class:`~kinsim.model.dh.DHTable`, ``"fivebar"`` a :class:`~kinsim.model.fiveb
 and ``"quadruped"`` a :class:`~kinsim.model.quadruped.Quadruped`. Units are converted here,
 once; every mistake raises :class:`~kinsim.errors.ModelFileError` naming the file, the
 field and what was expected.
+
+A serial joint may carry the makers' dynamics, always in SI whatever the file's
+``angle_unit`` and ``length_unit`` (except ``link.com``): ``torque`` [N m] (P: [N]), the
+motor's limit; ``armature`` [kg m^2] (P: [kg]), the rotor inertia reflected to the joint;
+``damping`` [N m s/rad] (P: [N s/m]); ``friction`` [N m] (P: [N]), Coulomb; and a sub-table
+``[joints.link]`` for the link after the joint: ``mass`` [kg], ``com`` (3 numbers in the
+file's ``length_unit``), ``inertia`` (``ixx iyy izz ixy ixz iyz`` about the centre of mass,
+**kg m^2 whatever the length unit**) and ``source`` (text, required). ``com`` and
+``inertia`` are given in the file's own convention's DH frame *k* (a standard file: the
+frame at the link's distal end, as UR and Corke publish them) and are moved once, here, to
+the modified-DH frame *k* kinsim keeps them in (:mod:`kinsim.model.dynamics`).
 """
 
 from __future__ import annotations
@@ -14,8 +25,16 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import ModelFileError, ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_JOINT_RATES, MAX_JOINTS, MIN_LINK
+from kinsim.model.bounds import (
+    MAX_JOINT_ANGLE,
+    MAX_JOINT_EFFORT,
+    MAX_JOINT_RATES,
+    MAX_JOINTS,
+    MAX_MASS,
+    MIN_LINK,
+)
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+from kinsim.model.dynamics import LinkInertia, inertia_problem, standard_to_modified
 from kinsim.model.fields import Fields
 from kinsim.model.fivebar import FiveBar
 from kinsim.model.quadruped import Leg, Quadruped
@@ -29,6 +48,13 @@ _TOP_REQUIRED = ("name", "convention", "angle_unit", "length_unit", "joints")
 _TOP_OPTIONAL = ("kind", "base", "tool", "description", "sources", "ready")
 _JOINT_REQUIRED = ("type", "alpha", "a", "d", "theta")
 _JOINT_OPTIONAL = ("limits", "name", "velocity", "acceleration", "jerk")
+_JOINT_DYNAMICS = ("torque", "armature", "damping", "friction", "link")
+_LINK_KEYS = ("mass", "com", "inertia", "source")
+# Per joint type: the SI unit of torque, armature, damping and friction.
+_EFFORT_UNITS = {
+    JointType.REVOLUTE: ("N m", "kg m^2", "N m s/rad", "N m"),
+    JointType.PRISMATIC: ("N", "kg", "N s/m", "N"),
+}
 # Published rate limits: key, per-second power in its unit.
 _RATES = (("velocity", "/s"), ("acceleration", "/s^2"), ("jerk", "/s^3"))
 
@@ -76,7 +102,7 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
         raise f.fail("joints", f"expected at most {MAX_JOINTS} joints, got {len(joints)}")
     for i, joint in enumerate(joints):
         at = f"joints[{i}]"
-        f.keys(joint, at, _JOINT_REQUIRED, _JOINT_OPTIONAL)
+        f.keys(joint, at, _JOINT_REQUIRED, (*_JOINT_OPTIONAL, *_JOINT_DYNAMICS))
         jtype = JointType(f.string(joint["type"], f"{at}.type", [t.value for t in JointType]))
         alpha = f.angle(joint["alpha"], f"{at}.alpha")
         a = f.length(joint["a"], f"{at}.a")
@@ -103,13 +129,14 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
                 f"expected a unique name; {jname!r} is already the name of joints[{names[jname]}]",
             )
         names[jname] = i
-        rates = {}
+        rates: dict[str, Any] = {}
         for (key, per), bound in zip(_RATES, MAX_JOINT_RATES, strict=True):
             if key in joint:
                 factor = f.length_factor if jtype is JointType.PRISMATIC else f.angle_factor
                 unit = f.length_unit if jtype is JointType.PRISMATIC else f.angle_unit
                 rates[key] = f.ranged(joint[key], f"{at}.{key}", bound, factor, unit + per, True)
-        rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname, **rates))
+        dynamics = _dynamics(f, joint, at, jtype, convention, alpha, a)
+        rows.append(DHRow(jtype, alpha, a, d, theta, lo, hi, jname, **rates, **dynamics))
 
     frames = {}
     for key in ("base", "tool"):
@@ -129,6 +156,69 @@ def parse_model(data: dict[str, Any], path: str | Path) -> DHTable:
         description=str(data.get("description", "")),
         ready=_ready(f, data, rows),
     )
+
+
+def _dynamics(
+    f: Fields,
+    joint: dict[str, Any],
+    at: str,
+    jtype: JointType,
+    convention: Convention,
+    alpha: float,
+    a: float,
+) -> dict[str, Any]:
+    """A joint's ``torque``, ``armature``, ``damping``, ``friction`` and ``link`` (SI; the
+    link moved to modified-DH frame *k*), as :class:`DHRow` keyword arguments."""
+    out: dict[str, Any] = {}
+    keys = ("torque", "armature", "damping", "friction")
+    units = dict(zip(keys, _EFFORT_UNITS[jtype], strict=True))
+    for key, unit in units.items():
+        if key not in joint:
+            continue
+        value = joint[key]
+        x = f.number(value, f"{at}.{key}")
+        if key == "torque" and not 0.0 < x <= MAX_JOINT_EFFORT:
+            raise f.fail(
+                f"{at}.{key}",
+                f"expected a number of {unit} in (0, {MAX_JOINT_EFFORT:.6g}], got {value!r}",
+            )
+        if not 0.0 <= x <= MAX_JOINT_EFFORT:
+            raise f.fail(
+                f"{at}.{key}",
+                f"expected a number of {unit} in [0, {MAX_JOINT_EFFORT:.6g}], got {value!r}",
+            )
+        out[key] = x
+    if "link" in joint:
+        out["link"] = _link(f, joint["link"], f"{at}.link", convention, alpha, a)
+    return out
+
+
+def _link(
+    f: Fields, value: Any, at: str, convention: Convention, alpha: float, a: float
+) -> LinkInertia:
+    """``[joints.link]``: mass [kg], com [length_unit], inertia [kg m^2], source."""
+    t = f.table(value, at)
+    f.keys(t, at, _LINK_KEYS, ())
+    mass = t["mass"]
+    if (
+        isinstance(mass, bool)
+        or not isinstance(mass, int | float)
+        or not (math.isfinite(mass) and 0.0 < mass <= MAX_MASS)
+    ):
+        raise f.fail(
+            f"{at}.mass",
+            f"expected a positive finite number of kg, at most {MAX_MASS:.6g}, got {mass!r}",
+        )
+    x, y, z = f.lengths(t["com"], f"{at}.com", 3)
+    inertia = f.vector(t["inertia"], f"{at}.inertia", 6)
+    problem = inertia_problem(inertia)
+    if problem:
+        raise f.fail(f"{at}.inertia", f"{problem} (ixx, iyy, izz, ixy, ixz, iyz in kg m^2)")
+    source = f.text(t["source"], f"{at}.source")
+    if not source.strip():
+        raise f.fail(f"{at}.source", "expected where the figures come from, got empty text")
+    link = LinkInertia(float(mass), (x, y, z), tuple(inertia), source)  # type: ignore[arg-type]
+    return standard_to_modified(link, alpha, a) if convention is Convention.STANDARD else link
 
 
 def _ready(f: Fields, data: dict[str, Any], rows: list[DHRow]) -> tuple[float, ...]:

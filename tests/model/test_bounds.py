@@ -25,6 +25,8 @@ STATED = {
         "up to 1000 rad/s, 1e6 rad/s², 1e9 rad/s³",
         bounds.MAX_JOINT_RATES == (1e3, 1e6, 1e9),
     ),
+    "MAX_MASS": ("up to 10000 kg", bounds.MAX_MASS == 1e4),
+    "MAX_JOINT_EFFORT": ("up to 1e6 N m", bounds.MAX_JOINT_EFFORT == 1e6),
     "MIN_LINK": ("at least 1 mm", bounds.MIN_LINK == 1e-3),
     "MAX_NAME": ("1–64 of", bounds.MAX_NAME == 64),
     "MAX_DURATION": (

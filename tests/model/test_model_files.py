@@ -63,8 +63,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "joints_single_table": ("joints", "expected an array of tables ([[joints]]), got a table"),
     "unknown_joint_key": (
         "joints[1].offset",
-        "unknown key; expected one of a, acceleration, alpha, d, jerk, limits, name, theta, "
-        "type, velocity",
+        "unknown key; expected one of a, acceleration, alpha, armature, d, damping, friction, "
+        "jerk, limits, link, name, theta, torque, type, velocity",
     ),
     "missing_joint_key": ("joints[2].theta", "missing; this key is required"),
     "unknown_joint_type": ("joints[2].type", "expected one of 'R', 'P', got 'S'"),
