@@ -45,9 +45,11 @@ from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import SimTrace
 from kinsim.physics.rigs import rig_for
 from kinsim.physics.rollout import Rollout, Stepper, rollout
+from kinsim.physics.serial_dress import PEDESTAL, PEDESTAL_RADIUS
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
-from kinsim.physics.xml import to_xml
+from kinsim.physics.world import World
+from kinsim.physics.xml import FLOOR, to_xml
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
@@ -175,8 +177,39 @@ class Simulation:
         if col_class is not None:
             col_class.geom.contype = 1
             col_class.geom.conaffinity = 1
+        for name in (FLOOR, *PEDESTAL):
+            geom = root.find("geom", name)
+            if geom is not None:
+                geom.contype = 1
+                geom.conaffinity = 1
+        column = root.find("geom", PEDESTAL[0])
+        if column is not None:
+            # The column stops two link radii under frame 0: the first link's housing
+            # stands there (it is the first link, not the pedestal, that the arm meets).
+            ends = np.reshape(np.asarray(column.fromto, dtype=float), (2, 3))
+            length = float(np.linalg.norm(ends[1] - ends[0]))
+            cut = min(2.0 * float(column.size[0]) / PEDESTAL_RADIUS, 0.5 * length)
+            ends[1] -= (ends[1] - ends[0]) / length * cut
+            column.fromto = [float(v) for v in ends.ravel()]
+        # The first moving link stands on the base (its pedestal): neighbours, like parent
+        # and child (MuJoCo's parent filter spares the base, which is welded to the world).
+        first = root.find("body", "link1")
+        if first is not None and root.find("body", "base") is not None:
+            root.contact.add("exclude", name="base_link1_world", body1="base", body2="link1")
         _add_obstacles(root, self.obstacles, box_meshes=True, self_contact=True)
         return to_xml(root)
+
+    def world(self) -> World | None:
+        """The world checks of this mechanism (:class:`~kinsim.physics.world.World`: the
+        floor, the pedestal, the obstacles and its own links), None where it carries no
+        collision geometry to judge."""
+        if "world" not in self._variants:
+            lev = self.rig.levers()
+            self._variants["world"] = (
+                None if lev is None else World(self._variant("col"), self._qadr, lev)
+            )
+        found: World | None = self._variants["world"]
+        return found
 
     def _batch(self, which: str, nsim: int) -> Any:
         key = (which, nsim)

@@ -205,6 +205,11 @@ class Rig(Protocol):
     def consistency(self, trace: SimTrace) -> Consistency:
         """MuJoCo against the analytic model at every sample of a run."""
 
+    def levers(self) -> FloatArray | None:
+        """``(njoint,)`` how far a point of the mechanism may move per unit of each joint
+        [m/rad, 1 for a slide] (:func:`kinsim.physics.world.levers`), for the world checks;
+        None where the mechanism carries no collision geometry to judge (the linkages)."""
+
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:
         """``kinsim check``: MuJoCo against the analytic model at random samples."""
 

@@ -112,6 +112,10 @@ class FiveBarRig:
         solver = pose_error(self.output(trace), predicted).position
         return Consistency(np.maximum(loop_gap(trace, _LOOPS), solver))
 
+    def levers(self) -> FloatArray | None:
+        """None: a planar linkage carries no collision geometry to judge."""
+        return None
+
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:
         """Settled runs to random crank angles near home against the forward solution."""
         start = time.perf_counter()

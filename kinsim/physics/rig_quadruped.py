@@ -114,6 +114,10 @@ class QuadrupedRig:
         solver = np.linalg.norm(feet - fixed, axis=-1).max(axis=1)
         return Consistency(np.maximum(loop_gap(trace, _LOOPS), solver))
 
+    def levers(self) -> FloatArray | None:
+        """None: a planar linkage carries no collision geometry to judge."""
+        return None
+
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:
         """Settled runs to random body poses near home against the IK of the settled body."""
         start = time.perf_counter()

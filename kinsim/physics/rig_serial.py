@@ -26,8 +26,10 @@ from kinsim.ik.robot import Robot
 from kinsim.model.transforms import FloatArray, homogeneous, pose_error
 from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
+from kinsim.physics.serial_dress import link_radius
 from kinsim.physics.serial_model import robot_model, robot_xml, scene_xml
 from kinsim.physics.settings import SERIAL_SETTINGS, SimSettings
+from kinsim.physics.world import levers
 from kinsim.physics.xml import Built, to_xml
 
 CHECK_BLOCK = 20_000
@@ -113,6 +115,23 @@ class SerialRig:
         return Consistency(
             position=np.maximum(frames.position.max(axis=1), tool.position),
             rotation=np.maximum(frames.rotation.max(axis=1), tool.rotation),
+        )
+
+    def levers(self) -> FloatArray | None:
+        """The arm's joint levers: the link offsets beyond each joint, a slide's stroke
+        included, plus the link radius (:func:`kinsim.physics.world.levers`)."""
+        mod = self.mechanism.table.to_modified()
+        rows = mod.rows
+        reach = [
+            abs(r.d) + (max(abs(r.lower), abs(r.upper)) if r.is_prismatic else 0.0) for r in rows
+        ]
+        offsets = [
+            abs(rows[j + 1].a) + reach[j + 1] + (reach[j] if rows[j].is_prismatic else 0.0)
+            for j in range(len(rows) - 1)
+        ]
+        offsets.append(float(np.linalg.norm(mod.tool.translation)))
+        return levers(
+            np.array(offsets), self.mechanism.prismatic, 2.0 * link_radius(self.mechanism)
         )
 
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:

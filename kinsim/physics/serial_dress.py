@@ -45,6 +45,12 @@ def stand(robot: SerialChain) -> Stand:
     return Stand(0.0 if own else max(round(0.65 * robot.reach, 2), round(4.0 * radius, 3)), own)
 
 
+PEDESTAL = ("pedestal", "pedestal_foot")
+"""The pedestal's geoms: its column and its foot plate (in the base body)."""
+PEDESTAL_RADIUS = 1.6
+"""The column's radius in link radii."""
+
+
 def add_pedestal(
     base: Any, world_T_base: FloatArray, floor_z: float, mount: Stand, first: FloatArray, r: float
 ) -> None:
@@ -64,9 +70,9 @@ def add_pedestal(
         "geom",
         dclass="pedestal",
         type="cylinder",
-        size=[round(1.6 * r, 4)],
+        size=[round(PEDESTAL_RADIUS * r, 4)],
         fromto=[*local(floor_z), *local(top)],
-        name="pedestal",
+        name=PEDESTAL[0],
     )
     base.add(
         "geom",
@@ -74,7 +80,7 @@ def add_pedestal(
         type="cylinder",
         size=[round(3.0 * r, 4)],
         fromto=[*local(floor_z), *local(floor_z + round(0.4 * r, 4))],
-        name="pedestal_foot",
+        name=PEDESTAL[1],
     )
 
 

@@ -229,6 +229,11 @@ class _Whole:
         return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
 
 
+WORLD_ROUNDS = 4
+"""Times a piece is followed again after the world ruled out a command (each round rules
+out more; what still collides then is left for the world check to fail)."""
+
+
 class PlanStream:
     """:func:`~kinsim.scenario.plan.plan`, one piece of the path after the other.
 
@@ -253,6 +258,58 @@ class PlanStream:
             else path_solver(scenario, n_samples, scenario.sim.timestep)
         )
 
+    def _clear_of_world(
+        self,
+        time: FloatArray,
+        q: FloatArray,
+        valid: np.ndarray,
+        labels: tuple[str, ...],
+        start: int,
+    ) -> tuple[FloatArray, np.ndarray, list[str], list[Event]]:
+        """Follow the solutions, never through the floor, the pedestal, an obstacle or
+        the robot itself where a clear solution exists.
+
+        ``collision_free`` tests every solution first (its note names what it ruled out);
+        the other policies test the commands followed, then every solution of a sample
+        whose command collides, and follow again (:data:`WORLD_ROUNDS` at most). A sample
+        all of whose solutions collide keeps them: the run then fails by the world check,
+        with the reason.
+        """
+        assert self.collides is not None
+        hits = np.zeros_like(valid)
+        tested = ~valid
+        if self.scenario.ik_policy == "collision_free":
+            hits = _collisions(q, valid, self.collides)
+            tested = np.ones_like(valid)
+            if not start:
+                self.notes += _collision_note(q, valid, hits, labels, self._ref)
+        first: list[str] = []
+        for _ in range(WORLD_ROUNDS):
+            free = valid & ~hits
+            stuck = ~free.any(axis=1) & tested.all(axis=1)
+            use = np.where(stuck[:, None], valid, free)
+            config, unreachable, branch, events, state = follow_chunk(
+                time, q, use, labels, self._state
+            )
+            if not first:
+                first = branch
+            meets = np.zeros(len(time), dtype=bool)
+            act = ~unreachable & ~stuck
+            if act.any():
+                meets[act] = self.collides(config[act])
+            fresh = meets & ~tested.all(axis=1)
+            if not fresh.any():
+                break
+            hits[fresh] = _collisions(q[fresh], valid[fresh], self.collides)
+            tested[fresh] = True
+        self._state = state
+        if not start and branch and first and branch[0] != first[0]:
+            self.notes.append(
+                f"first sample: the nearest branch {first[0]} meets the world "
+                f"(floor, pedestal, obstacles or itself); taken: {branch[0]}"
+            )
+        return config, unreachable, branch, events
+
     def __call__(self, time: FloatArray) -> Plan:
         sc, start = self.scenario, self._start
         self._start += len(time)
@@ -271,14 +328,17 @@ class PlanStream:
             self.notes += sol.notes
         if sc.ik_policy == "branch":
             valid = valid & branch_mask(sc, sol)
-        elif sc.ik_policy == "collision_free" and self.collides is not None:
-            hits = _collisions(q, valid, self.collides)
-            if not start:
-                self.notes += _collision_note(q, valid, hits, labels, self._ref)
-            valid = valid & ~hits
-        config, unreachable, branch, events, self._state = follow_chunk(
-            time, q, valid, labels, self._state
-        )
+            config, unreachable, branch, events, self._state = follow_chunk(
+                time, q, valid, labels, self._state
+            )
+        elif self.collides is not None:
+            config, unreachable, branch, events = self._clear_of_world(
+                time, q, valid, labels, start
+            )
+        else:
+            config, unreachable, branch, events, self._state = follow_chunk(
+                time, q, valid, labels, self._state
+            )
         if not start and mech.start_note and branch:
             self.notes.append(mech.start_note.format(branch[0]))
         self.events += events

@@ -172,6 +172,9 @@ class ScenarioResult:
     """The tool's largest commanded and simulated speed, acceleration and jerk [m/s,
     m/s^2, m/s^3], and with ``[limits]`` the largest fraction of each limit the commands
     use (:data:`kinsim.scenario.rates.FIGURES`); empty for closed chains."""
+    physical: Mapping[str, float | str] = field(default_factory=dict)
+    """The world and motor figures (:attr:`kinsim.scenario.verdict.Verdict.physical`):
+    ``min_clearance`` [m] and ``max_torque_ratio``, where and when; empty where not judged."""
     events: tuple[Event, ...] = field(default=(), repr=False)
     data: RunData | None = field(default=None, repr=False, compare=False)
     """The finished arrays of the run (for recordings and baselines), None if not kept."""
@@ -202,6 +205,7 @@ class ScenarioResult:
             ik_failures=verdict.ik_failures,
             branch_switches=verdict.branch_switches,
             reasons=verdict.reasons,
+            physical=verdict.physical,
             **rest,
         )
 
@@ -229,6 +233,7 @@ class ScenarioResult:
             "notes": " | ".join(self.notes),
             "workspace": " | ".join(self.workspace),
             **dict(self.motion),
+            **dict(self.physical),
         }
 
     def as_dict(self) -> dict[str, Any]:
@@ -260,7 +265,23 @@ class ScenarioResult:
             "motion": {
                 _unit_key(k): (v if math.isfinite(v) else None) for k, v in self.motion.items()
             },
+            "physical": {_physical_key(k): _json_figure(k, v) for k, v in self.physical.items()},
         }
+
+
+def _physical_key(key: str) -> str:
+    """``min_clearance`` -> ``min_clearance_mm``; times in s; ratios and names as they are."""
+    if key == "min_clearance":
+        return "min_clearance_mm"
+    return f"{key}_s" if key.endswith("_time") else key
+
+
+def _json_figure(key: str, value: float | str) -> float | str | None:
+    if isinstance(value, str):
+        return value
+    if not math.isfinite(value):
+        return None
+    return value * 1e3 if key == "min_clearance" else value
 
 
 _UNIT_SUFFIX = {"speed": "_m_s", "acc": "_m_s2", "jerk": "_m_s3"}

@@ -21,7 +21,7 @@ from kinsim.scenario.trajectory import TimeScaling
 
 PATH_KINDS = ("joint", "line", "circle", "poses", "branch_tour", "lissajous", "self_motion")
 IK_POLICIES = ("continuous", "branch", "collision_free")
-EXPECTATIONS = ("pass", "unreachable")
+EXPECTATIONS = ("pass", "unreachable", "collision", "torque")
 MAX_SAMPLES = 20_000_000
 """A run has at most this many time samples (one physics step each; 5.5 h at 1 kHz). A run
 is taken in pieces, so its memory does not grow with them; its time does."""
@@ -76,6 +76,9 @@ class Tolerances:
     """Simulated tool vs the Cartesian target, after ``settle`` [m]."""
     settle: float = 0.2
     """Start-up time excluded from tracking and task verdicts [s]."""
+    clearance: float = 0.0
+    """Smallest distance the robot keeps from the floor, its pedestal, the obstacles and
+    itself, at every sample [m]; 0: touching passes, any penetration fails."""
 
 
 @dataclass(frozen=True)

@@ -13,7 +13,6 @@ A run's figures, series and verdict are the same, bit for bit, whatever the piec
 
 from __future__ import annotations
 
-import math
 import sys
 import threading
 import time as _time
@@ -31,8 +30,10 @@ from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
 from kinsim.physics.rig import SimTrace, world_points
 from kinsim.physics.rollout import Stepper
+from kinsim.physics.world import Clearance
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
+from kinsim.scenario.physical import WorldTally
 from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
@@ -46,7 +47,7 @@ from kinsim.scenario.rates import (
 from kinsim.scenario.result import ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
-from kinsim.scenario.verdict import Measured, Tally, Verdict
+from kinsim.scenario.verdict import Findings, Measured, Tally, diverged
 
 CHUNK_STEPS = 1024
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
@@ -109,13 +110,12 @@ def stream_run(
         for s in begun:
             s.abort()
         raise
-    verdict = run.tally.verdict(scenario.tolerances, scenario.expect, tuple(run.plans.events))
     motion: dict[str, float] = {}
     if run.rates is not None:
         motion = run.rates.figures()
-        broken = run.rates.reasons()
-        if broken:
-            verdict = replace(verdict, verdict="fail", reasons=(*verdict.reasons, *broken))
+    verdict = run.tally.verdict(
+        scenario.tolerances, scenario.expect, tuple(run.plans.events), run.findings()
+    )
     result = ScenarioResult.of(
         scenario.name,
         sim.mechanism.name,
@@ -139,8 +139,14 @@ class _Pipeline:
 
     def __init__(self, scenario: Scenario, sim: Simulation, n_t: int, chunk: int) -> None:
         self.scenario, self.sim, self.n_t, self.chunk = scenario, sim, n_t, chunk
-        self.plans = PlanStream(scenario, n_t, sim.collisions)
+        self.world = sim.world()
+        self.plans = PlanStream(scenario, n_t, None if self.world is None else sim.collisions)
         self.tally = Tally()
+        self.world_tally = (
+            None
+            if self.world is None
+            else WorldTally(self.world.pair_names, scenario.tolerances.clearance)
+        )
         self.unreached = Unreached()
         self.start_branch = ""
         self._numba = threading.Lock()
@@ -153,6 +159,16 @@ class _Pipeline:
             limits = None if scenario.rate_limits is None else np.array(scenario.rate_limits)
             self.rates = RateTally(limits, planned.joint_names, planned.prismatic)
             self._sim_rates = SimulatedRates(plant, scenario.sim.timestep)
+
+    def findings(self) -> Findings:
+        """What the world and rate checks found, for the verdict."""
+        figures: dict[str, float | str] = {}
+        world: tuple[str, ...] = ()
+        if self.world_tally is not None:
+            figures |= self.world_tally.figures
+            world = self.world_tally.reasons()
+        rates = () if self.rates is None else self.rates.reasons()
+        return Findings(world=world, rates=rates, figures=figures)
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
@@ -260,7 +276,12 @@ class _Pipeline:
             measured, out_cmd, out_sim = measure(
                 sim, self.scenario, replace(cur, events=events), trace
             )
-        return Simulated(trace, measured, out_cmd, out_sim, events)
+        clear = (
+            None
+            if self.world is None
+            else self.world.clearance(trace.qpos, self.scenario.tolerances.clearance)
+        )
+        return Simulated(trace, measured, out_cmd, out_sim, events, clear)
 
     def _finish(
         self,
@@ -275,6 +296,9 @@ class _Pipeline:
         measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
+        if done.clearance is not None and self.world_tally is not None:
+            self.world_tally.add(cur.time, done.clearance.distance, done.clearance.pair)
+            series["clearance"] = done.clearance.distance
         if rates is not None and self.rates is not None and self._sim_rates is not None:
             joints, tool = rates
             sim_tool = self._sim_rates.add(trace.actuated, trace.qvel)[3:]
@@ -322,6 +346,7 @@ class Simulated:
     out_cmd: FloatArray
     out_sim: FloatArray
     events: tuple[Event, ...]
+    clearance: Clearance | None = None
 
 
 def _diverged(
@@ -333,8 +358,7 @@ def _diverged(
         f"{scenario.path}: the simulation diverged ({what}) at t = {exc.time:.6g} s{where}: "
         "lower sim.timestep or sim.bandwidth, or give the path more time"
     )
-    nan = math.nan
-    verdict = Verdict("fail", (reason,), nan, nan, nan, nan, nan, nan, 0, 0)
+    verdict = diverged(reason)
     return ScenarioResult.of(
         scenario.name, scenario.mechanism.name, steps, scenario.expect, verdict, wall_time=seconds
     )

@@ -312,6 +312,10 @@ def parse_tolerances(ctx: Context, table: dict[str, Any]) -> Tolerances:
         at = f"tolerances.{key}"
         if key == "settle":
             values[key] = f.number(value, at, nonnegative=True)
+        elif key == "clearance":
+            values[key] = f.length(value, at, bound=MAX_POSITION_TOLERANCE)
+            if values[key] < 0.0:
+                raise f.fail(at, f"expected a clearance >= 0 {f.length_unit}, got {value!r}")
         elif key == "tracking_rot":
             values[key] = f.angle(value, at, bound=math.pi, positive=True)
         else:

@@ -21,7 +21,8 @@ the time it first appears, and so does a tracking verdict that looked at fewer t
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
 from fractions import Fraction
 
 import numpy as np
@@ -69,6 +70,59 @@ class Verdict:
     """NaN where the path has no target."""
     ik_failures: int
     branch_switches: int
+    physical: Mapping[str, float | str] = field(default_factory=dict)
+    """The world and motor figures (:mod:`kinsim.scenario.physical`): ``min_clearance``
+    [m], ``max_torque_ratio``, where and when; empty where they were not judged."""
+
+
+@dataclass(frozen=True)
+class Findings:
+    """What a run found beside its error series, each a list of reasons (empty: none)."""
+
+    world: tuple[str, ...] = ()
+    """Collisions and clearances (:class:`~kinsim.scenario.physical.WorldTally`)."""
+    torque: tuple[str, ...] = ()
+    """Saturated motors, found in the run or before it (inverse dynamics)."""
+    rates: tuple[str, ...] = ()
+    """Joint or tool rates past their limits (:mod:`kinsim.scenario.rates`)."""
+    untrusted: tuple[str, ...] = ()
+    """Why nothing or too little could be judged (a divergence)."""
+    figures: Mapping[str, float | str] = field(default_factory=dict)
+    """The world and motor figures, for :attr:`Verdict.physical`."""
+
+
+def decide(
+    untrusted: Sequence[str],
+    world: Sequence[str],
+    torque: Sequence[str],
+    other: Sequence[str],
+    unreachable: int,
+) -> str:
+    """The one rule that names a run's verdict from its reasons, most telling first.
+
+    ``fail`` when the run could not be judged (non-finite figures, too few samples, a
+    divergence); ``collision`` when the robot met the world or itself; ``torque`` when a
+    motor could not give what the motion asks; ``fail`` for any other broken tolerance;
+    ``unreachable`` when IK found no solution somewhere; ``pass`` otherwise. A scenario
+    expects one of them (``expect``); a consequence (the tracking a saturated motor
+    loses) does not hide its cause.
+    """
+    if untrusted:
+        return "fail"
+    if world:
+        return "collision"
+    if torque:
+        return "torque"
+    if other:
+        return "fail"
+    return "unreachable" if unreachable else "pass"
+
+
+def diverged(reason: str) -> Verdict:
+    """The verdict of a run MuJoCo could not finish: nothing was judged."""
+    nan = math.nan
+    kind = decide((reason,), (), (), (), 0)
+    return Verdict(kind, (reason,), nan, nan, nan, nan, nan, nan, 0, 0)
 
 
 def settled_mask(time: FloatArray, events: tuple[Event, ...], settle: float) -> np.ndarray:
@@ -202,21 +256,30 @@ class Tally:
         self.unreachable += int(unreachable.sum())
         self.samples += len(time)
 
-    def verdict(self, tol: Tolerances, expect: str, events: tuple[Event, ...]) -> Verdict:
-        """The verdict against the tolerances and what the scenario expects."""
-        reasons: list[str] = []
+    def verdict(
+        self,
+        tol: Tolerances,
+        expect: str,
+        events: tuple[Event, ...],
+        findings: Findings | None = None,
+    ) -> Verdict:
+        """The verdict against the tolerances, what the run found beside its error series
+        (``findings``) and what the scenario expects (:func:`decide` names it)."""
+        found = findings if findings is not None else Findings()
+        untrusted: list[str] = list(found.untrusted)
         for name, key in _SERIES:
             if key in self._first:
                 when, value = self._first[key]
-                reasons.append(
+                untrusted.append(
                     f"{name} is not finite ({value}) at t = {when:.6g} s: nothing was judged there"
                 )
         n_judged = self.judged
         if n_judged < MIN_JUDGED_SAMPLES:
-            reasons.append(
+            untrusted.append(
                 f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are "
                 "needed): the settle time and the events leave too little of the run"
             )
+        reasons: list[str] = []
         cmax, crot = self._cmax, self._crot
         if max(cmax, crot) > tol.consistency:
             reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
@@ -230,13 +293,15 @@ class Tally:
         task_max = math.nan if self._task is None else self._task
         if task_max > tol.task:
             reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
+        reasons += found.rates
         n_fail = self.unreachable
-        verdict = "fail" if reasons else ("unreachable" if n_fail else "pass")
+        verdict = decide(untrusted, found.world, found.torque, reasons, n_fail)
+        every = [*untrusted, *found.world, *found.torque, *reasons]
         if n_fail and expect == "pass":
-            reasons.append(f"{n_fail} samples unreachable")
+            every.append(f"{n_fail} samples unreachable")
         return Verdict(
             verdict=verdict,
-            reasons=tuple(reasons),
+            reasons=tuple(every),
             max_consistency=cmax,
             max_tracking=tmax,
             rms_tracking=math.sqrt(self._rms.mean()),
@@ -245,6 +310,7 @@ class Tally:
             max_task=task_max,
             ik_failures=n_fail,
             branch_switches=sum(e.kind == "branch_switch" for e in events),
+            physical=dict(found.figures),
         )
 
 

@@ -1,0 +1,185 @@
+"""The world around a robot: clearance of its collision geometry from the floor, the
+pedestal, the obstacles and its own links, by MuJoCo's collision detection.
+
+:class:`World` holds the collision variant of a simulation's model (every collision
+capsule meets every other geom it may touch; see
+:meth:`kinsim.physics.harness.Simulation.collisions`) and the pairs of geoms MuJoCo's own
+filter lets meet there: not on one welded body, not parent and child, not excluded. The
+floor and the pedestal, drawn but never colliding in the dynamics (no result of the
+servos depends on them), collide in this variant; the pedestal is excluded against the
+arm's first moving link, which stands on it.
+
+:meth:`World.clearance` gives, for every sample of a path, the smallest signed distance
+over those pairs [m] (negative: penetration, its depth) and the pair, from
+``mujoco.mj_geomDistance``. It is exact at every sample that can matter, and evaluates
+few of them: the distances are evaluated at every :data:`STRIDE`-th sample, and a sample
+between two evaluated ones is evaluated too unless a bound proves it cannot be below the
+smallest distance found (nor below the limit the caller judges against). The bound: no
+point of the robot moves farther between two samples than ``sum_j L_j |dq_j|`` summed
+over the samples between them, ``L_j`` the longest lever of joint ``j`` (the lengths of
+every link beyond it, plus the capsule radius; 1 for a slide), so a pair's distance
+changes at most by twice that (both geoms move).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from kinsim.model.transforms import FloatArray
+from kinsim.physics.engine import mujoco
+
+STRIDE = 16
+"""Samples between two evaluated ones before the bound's refinement."""
+DIST_MAX = 1.0
+"""[m] distances beyond this are reported as this (nothing is judged that far apart)."""
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """The smallest distance of each sample of a piece of a path."""
+
+    distance: FloatArray
+    """``(T,)`` [m] the smallest signed distance over the pairs (negative: penetration);
+    at samples proven clear without an evaluation, a lower bound (see :attr:`exact`)."""
+    exact: np.ndarray
+    """``(T,)`` bool: the distance was evaluated (True wherever it can matter)."""
+    pair: np.ndarray
+    """``(T,)`` int: index into :attr:`World.pairs` of the closest pair (-1 where not
+    evaluated)."""
+
+
+class World:
+    """The robot's collision geometry against the world and itself (see module doc).
+
+    Attributes:
+        model: The collision variant (``mujoco.MjModel``).
+        pairs: ``(P, 2)`` geom ids of the pairs judged.
+        pair_names: ``(P,)`` ``"<body or geom> / <body or geom>"`` of each pair.
+        levers: ``(njoint,)`` ``L_j`` of the bound [m] (1 for a slide).
+    """
+
+    def __init__(self, model: Any, qpos_adr: np.ndarray, levers: FloatArray) -> None:
+        self.model = model
+        self._data = mujoco.MjData(model)
+        self._qadr = np.asarray(qpos_adr, dtype=int)
+        self.levers = np.asarray(levers, dtype=float)
+        self.pairs = candidate_pairs(model)
+        self.pair_names = tuple(
+            f"{part_name(model, int(a))} / {part_name(model, int(b))}" for a, b in self.pairs
+        )
+        self._fromto = np.zeros(6)
+
+    def distances(self, q: FloatArray) -> FloatArray:
+        """``(N, P)`` [m] the signed distance of every pair at joint vectors ``(N, njoint)``
+        (at most :data:`DIST_MAX`)."""
+        m, d = self.model, self._data
+        q = np.atleast_2d(np.asarray(q, dtype=float))
+        out = np.empty((len(q), len(self.pairs)))
+        dist, ft = mujoco.mj_geomDistance, self._fromto
+        pairs = [(int(a), int(b)) for a, b in self.pairs]
+        for i, row in enumerate(q):
+            d.qpos[self._qadr] = row
+            mujoco.mj_kinematics(m, d)
+            for p, (a, b) in enumerate(pairs):
+                out[i, p] = dist(m, d, a, b, DIST_MAX, ft)
+        return out
+
+    def clearance(self, q: FloatArray, limit: float = 0.0) -> Clearance:
+        """The smallest distance at every sample of ``q`` ``(T, njoint)`` (see module doc).
+
+        Args:
+            q: Joint vectors of consecutive samples of a path.
+            limit: [m] every sample whose distance may be below this is evaluated (the
+                caller's failing limit), as is every one that may be the smallest.
+        """
+        n = len(q)
+        distance = np.full(n, DIST_MAX)
+        exact = np.zeros(n, dtype=bool)
+        pair = np.full(n, -1, dtype=int)
+        if not n or not len(self.pairs):
+            return Clearance(distance, np.ones(n, dtype=bool), pair)
+
+        def evaluate(idx: np.ndarray) -> None:
+            idx = idx[~exact[idx]]
+            if not len(idx):
+                return
+            dists = self.distances(q[idx])
+            k = np.argmin(dists, axis=1)
+            distance[idx] = dists[np.arange(len(idx)), k]
+            pair[idx] = k
+            exact[idx] = True
+
+        evaluate(np.unique(np.r_[np.arange(0, n, STRIDE), n - 1]))
+        # How far any point may move from sample 0 to sample j (cumulative bound) [m].
+        step = np.abs(np.diff(q, axis=0)) @ self.levers if n > 1 else np.zeros(0)
+        reach = np.concatenate([[0.0], np.cumsum(2.0 * step)])
+        known = np.flatnonzero(exact)
+        # The lower bound at every sample from the evaluated samples before and after it.
+        before = np.maximum.accumulate(np.where(exact, np.arange(n), 0))
+        after = np.minimum.accumulate(np.where(exact, np.arange(n), n - 1)[::-1])[::-1]
+        bound = np.maximum(
+            distance[before] - (reach - reach[before]),
+            distance[after] - (reach[after] - reach),
+        )
+        floor = max(limit, float(distance[known].min()))
+        evaluate(np.flatnonzero(~exact & (bound <= floor)))
+        distance = np.where(exact, distance, bound)
+        return Clearance(distance, exact, pair)
+
+
+def candidate_pairs(model: Any) -> np.ndarray:
+    """``(P, 2)`` the geom pairs MuJoCo's collision filter lets meet: contype/conaffinity
+    compatible, on different welded bodies, not parent and child (the world excepted, as
+    MuJoCo does), not excluded by ``<contact><exclude>``."""
+    m = model
+    geoms = [g for g in range(m.ngeom) if m.geom_contype[g] or m.geom_conaffinity[g]]
+    weld = m.body_weldid
+    parent = m.body_parentid
+    excluded = {int(s) for s in np.asarray(m.exclude_signature).ravel()}
+    out = []
+    for a, b in itertools.combinations(geoms, 2):
+        if not (
+            (m.geom_contype[a] & m.geom_conaffinity[b])
+            or (m.geom_contype[b] & m.geom_conaffinity[a])
+        ):
+            continue
+        w1, w2 = int(weld[m.geom_bodyid[a]]), int(weld[m.geom_bodyid[b]])
+        if w1 == w2:
+            continue
+        p1, p2 = int(weld[parent[w1]]), int(weld[parent[w2]])
+        if w1 and w2 and (w1 == p2 or w2 == p1):
+            continue
+        b1, b2 = sorted((int(m.geom_bodyid[a]), int(m.geom_bodyid[b])))
+        if (b1 << 16) + b2 in excluded:
+            continue
+        out.append((a, b))
+    return np.array(out, dtype=int).reshape(-1, 2)
+
+
+def part_name(model: Any, geom: int) -> str:
+    """A geom's body name, or the geom's own name for a world geom (``floor``)."""
+    body = int(model.geom_bodyid[geom])
+    if body == 0:
+        return mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, geom) or f"geom {geom}"
+    name = mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, body) or f"body {body}"
+    if name == "base":
+        return "pedestal"
+    return name
+
+
+def levers(offsets: FloatArray, prismatic: np.ndarray, radius: float) -> FloatArray:
+    """``L_j`` of the bound: the longest lever of each joint [m] (1 for a slide).
+
+    Args:
+        offsets: ``(n,)`` [m] how far joint ``j + 1``'s origin can lie from joint ``j``'s
+            (``|a| + |d|`` of the next row, a slide's stroke included); the last, how far
+            the tool lies from the last joint.
+        prismatic: ``(n,)`` bool.
+        radius: The largest collision radius [m].
+    """
+    beyond = np.cumsum(np.asarray(offsets, dtype=float)[::-1])[::-1]
+    return np.where(prismatic, 1.0, beyond + radius)
