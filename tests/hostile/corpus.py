@@ -53,6 +53,11 @@ def model(**changes: str) -> str:
     return MODEL.format(**{**GOOD_MODEL, **changes})
 
 
+def link(mass: str, inertia: str = "[1, 1, 1, 0, 0, 0]") -> str:
+    """A ``[joints.link]`` sub-table for the first joint of :func:`model`."""
+    return f'[joints.link]\nmass = {mass}\ncom = [0, 0, 0]\ninertia = {inertia}\nsource = "s"'
+
+
 SCENARIO = """robot = "{robot}"
 angle_unit = "deg"
 length_unit = "m"
@@ -123,6 +128,15 @@ FILES: dict[str, str] = {
     "m_acceleration_huge.toml": model(extra="acceleration = 1e300"),
     "m_jerk_string.toml": model(extra='jerk = "fast"'),
     "m_jerk_inf.toml": model(extra="jerk = inf"),
+    "m_mass_negative.toml": model(extra=link("-1")),
+    "m_mass_zero.toml": model(extra=link("0")),
+    "m_mass_nan.toml": model(extra=link("nan")),
+    "m_mass_inf.toml": model(extra=link("inf")),
+    "m_inertia_not_pd.toml": model(extra=link("1", "[1, 1, -1, 0, 0, 0]")),
+    "m_inertia_singular.toml": model(extra=link("1", "[1, 1, 1, 1, 0, 0]")),
+    "m_torque_zero.toml": model(extra="torque = 0"),
+    "m_torque_negative.toml": model(extra="torque = -10"),
+    "m_link_unknown_key.toml": model(extra=link("1") + "\ncolour = 1"),
     # scenario files ---------------------------------------------------------------------
     "s_waypoint_huge.toml": scenario(path="waypoints = [[0,0,0,0,0,0],[1e300,10,10,10,10,10]]"),
     "s_waypoint_outside.toml": scenario(path="waypoints = [[0,0,0,0,0,0],[175,0,0,0,0,0]]"),
@@ -305,6 +319,15 @@ MODEL_FIELDS = {
     "m_acceleration_huge.toml": "joints[0].acceleration",
     "m_jerk_string.toml": "joints[0].jerk",
     "m_jerk_inf.toml": "joints[0].jerk",
+    "m_mass_negative.toml": "joints[0].link.mass",
+    "m_mass_zero.toml": "joints[0].link.mass",
+    "m_mass_nan.toml": "joints[0].link.mass",
+    "m_mass_inf.toml": "joints[0].link.mass",
+    "m_inertia_not_pd.toml": "joints[0].link.inertia",
+    "m_inertia_singular.toml": "joints[0].link.inertia",
+    "m_torque_zero.toml": "joints[0].torque",
+    "m_torque_negative.toml": "joints[0].torque",
+    "m_link_unknown_key.toml": "joints[0].link.colour",
 }
 
 SCENARIO_FIELDS = {

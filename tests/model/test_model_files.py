@@ -93,6 +93,16 @@ EXPECTED: dict[str, tuple[str, str]] = {
     "base_not_table": ("base", "expected a table, got a float"),
     "sources_not_strings": ("sources[1]", "expected a string, got an integer"),
     "ready_too_short": ("ready", "expected an array of 4 numbers, one per joint"),
+    "link_mass_negative": (
+        "joints[1].link.mass",
+        "expected a positive finite number of kg, at most 10000, got -1.0",
+    ),
+    "inertia_not_positive_definite": (
+        "joints[1].link.inertia",
+        "expected a positive definite inertia matrix, got one whose smallest principal moment "
+        "is -0.01 kg m^2 (ixx, iyy, izz, ixy, ixz, iyz in kg m^2)",
+    ),
+    "torque_zero": ("joints[1].torque", "expected a number of N m in (0, 1e+06], got 0.0"),
     "ready_outside_limits": (
         "ready[1]",
         "expected a value within the joint's limits [0.2, 0.8] m, got 0.9",
