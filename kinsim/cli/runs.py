@@ -219,11 +219,11 @@ def summary_table(results: list[ScenarioResult]) -> str:
     head = (
         f"{'scenario':<24} {'robot':<11} {'steps':>6} {'consist[m]':>10} {'trk max':>8} "
         f"{'trk rms':>8} {'trk max':>8} {'trk rms':>8} {'task':>8} {'IK':>4} "
-        f"{'expected':<11} {'verdict':<11} {'wall':>6}"
+        f"{'clear':>7} {'torque':>6} {'expected':<11} {'verdict':<11} {'wall':>6}"
     )
     units = (
         f"{'':<24} {'':<11} {'':>6} {'':>10} {'[mm]':>8} {'[mm]':>8} {'[deg]':>8} {'[deg]':>8} "
-        f"{'[mm]':>8} {'fail':>4} {'':<11} {'':<11} {'[s]':>6}"
+        f"{'[mm]':>8} {'fail':>4} {'[mm]':>7} {'[max]':>6} {'':<11} {'':<11} {'[s]':>6}"
     )
     lines = [head, units]
     mm, deg = 1e3, 180.0 / math.pi
@@ -237,7 +237,15 @@ def summary_table(results: list[ScenarioResult]) -> str:
             f"{r.name:<24} {r.robot:<11} {r.steps:>6} {num(r.max_consistency, 1.0, 10, '.2e')} "
             f"{num(r.max_tracking, mm, 8, '.3f')} {num(r.rms_tracking, mm, 8, '.3f')} "
             f"{num(r.max_tracking_rot, deg, 8, '.4f')} {num(r.rms_tracking_rot, deg, 8, '.4f')} "
-            f"{num(r.max_task, mm, 8, '.3f')} {r.ik_failures:>4} {r.expected:<11} "
+            f"{num(r.max_task, mm, 8, '.3f')} {r.ik_failures:>4} "
+            f"{num(_figure(r, 'min_clearance'), mm, 7, '.1f')} "
+            f"{num(_figure(r, 'max_torque_ratio'), 1.0, 6, '.2f')} {r.expected:<11} "
             f"{verdict:<11} {r.wall_time:>6.2f}"
         )
     return "\n".join(lines)
+
+
+def _figure(result: ScenarioResult, key: str) -> float:
+    """A world or motor figure of a run, NaN where it was not judged (printed ``-``)."""
+    value = result.physical.get(key, math.nan)
+    return float(value) if isinstance(value, float | int) else math.nan

@@ -49,7 +49,7 @@ from kinsim.physics.serial_dress import PEDESTAL, PEDESTAL_RADIUS
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
 from kinsim.physics.world import World
-from kinsim.physics.xml import FLOOR, to_xml
+from kinsim.physics.xml import FEEDFORWARD, FLOOR, to_xml
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
@@ -127,6 +127,12 @@ class Simulation:
         # The collision variant starts from the same root, without the dynamics obstacles.
         self._root = copy.deepcopy(built.root)
         _add_obstacles(built.root, self.obstacles)
+        # The feed-forward acts through a motor on each driven joint, beside its servo:
+        # the joint's torque limit (actuatorfrcrange) clamps their sum, gravity included.
+        for name in built.servos.joints:
+            built.root.actuator.add(
+                "motor", name=f"{name}{FEEDFORWARD}", joint=name, ctrllimited="false"
+            )
         self.xml = to_xml(built.root)
         self.model = compile_model(self.xml, mechanism.name)
         self.data = mujoco.MjData(self.model)
@@ -141,8 +147,17 @@ class Simulation:
         self._vadr = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.joint_names])
         self._act_q = np.array([m.jnt_qposadr[m.joint(n).id] for n in self.actuated_names])
         self._act_v = np.array([m.jnt_dofadr[m.joint(n).id] for n in self.actuated_names])
-        # kv per actuator as compiled: force = kp (ctrl - q) - kv qdot.
-        self.kv = -m.actuator_biasprm[:, 2].copy()
+        # kv per servo as compiled: force = kp (ctrl - q) - kv qdot.
+        nact = len(self.actuated_names)
+        self.kv = -m.actuator_biasprm[:nact, 2].copy()
+        jid = [m.joint(n).id for n in self.actuated_names]
+        limited = np.asarray(m.jnt_actfrclimited[jid], dtype=bool)
+        self.torque_limits = np.where(limited, m.jnt_actfrcrange[jid, 1], np.inf)
+        """``(nact,)`` each driven joint's motor limit [N m | N]; inf where none."""
+        slide = int(mujoco.mjtJoint.mjJNT_SLIDE)
+        self.force_units = tuple("N" if m.jnt_type[j] == slide else "N m" for j in jid)
+        """The unit of each driven joint's torque: ``N m``, or ``N`` for a slide."""
+        self._inverse: tuple[Any, Any] | None = None
         self.inertia = np.asarray(built.servos.inertia, dtype=float)
         self._variants: dict[str, Any] = {}
         self._batches: dict[tuple[str, int], Any] = {}
@@ -217,7 +232,17 @@ class Simulation:
         if b is None:
             b = batch.Batch(self._variant(which), nsim=nsim, nthread=0)
             # Outputs must be bound before a call to be filled by it.
-            for name in ("site_xpos", "site_xmat", "xpos", "xmat", "ncon"):
+            for name in (
+                "site_xpos",
+                "site_xmat",
+                "xpos",
+                "xmat",
+                "ncon",
+                "ctrl",
+                "actuator_force",
+                "qfrc_actuator",
+                "qfrc_gravcomp",
+            ):
                 b.bind(name)
             if len(self._batches) > 8:
                 self._batches.clear()
@@ -264,6 +289,23 @@ class Simulation:
         b.bind("qpos")[:, self._qadr] = flat
         b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
         return np.asarray(b.bind("ncon") > 0).reshape(shape)
+
+    def inverse_dynamics(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
+        """``(N, nact)`` the torque each driven joint's motor must give to move the
+        mechanism along ``q``, ``qd``, ``qdd`` ``(N, njoint)`` (MuJoCo's ``mj_inverse``
+        with contacts off: inertia, Coriolis, gravity and joint damping) [N m | N]."""
+        if self._inverse is None:
+            model = self._variant("kin")
+            self._inverse = (model, mujoco.MjData(model))
+        model, data = self._inverse
+        out = np.empty((len(q), len(self._act_v)))
+        for i in range(len(q)):
+            data.qpos[self._qadr] = q[i]
+            data.qvel[self._vadr] = qd[i]
+            data.qacc[self._vadr] = qdd[i]
+            mujoco.mj_inverse(model, data)
+            out[i] = data.qfrc_inverse[self._act_v]
+        return out
 
     def stability(self, states: int = STATES, seed: int = 0) -> Stability:
         """Whether the integrator keeps the servos stable (:mod:`kinsim.physics.stability`)."""
@@ -386,7 +428,7 @@ class Simulation:
         m = self.model
         b = self._batch("dyn", nsim)
         qpos0, qvel0 = self.rig.initial_state(m, q[:, 0], qd[:, 0], first)
-        out = rollout(b, t, dt, qpos0, qvel0, q, self.applied(ff), self._site_ids, self._body_ids)
+        out = rollout(b, t, dt, qpos0, qvel0, self.controls(q, ff), self._site_ids, self._body_ids)
         self.sync_data(b, q[0, -1], ff[0, -1])
         return self.traces(t, q, ff, out)
 
@@ -401,17 +443,20 @@ class Simulation:
         b = self._batch("dyn", 1)
         return Stepper(b, t0, self.settings.timestep, qpos0, qvel0, self._site_ids, self._body_ids)
 
-    def applied(self, ff: FloatArray) -> FloatArray:
-        """``(B, T, nv)`` generalised forces of a feed-forward ``(B, T, nact)``."""
-        qfrc = np.zeros((*ff.shape[:2], self.model.nv))
-        qfrc[:, :, self._act_v] = ff
-        return qfrc
+    def controls(self, q: FloatArray, ff: FloatArray) -> FloatArray:
+        """``(B, T, nu)`` MuJoCo's controls: servo setpoints ``q`` and feed-forward ``ff``,
+        both ``(B, T, nact)``."""
+        return np.concatenate([q, ff], axis=-1)
 
     def traces(self, t: FloatArray, q: FloatArray, ff: FloatArray, out: Rollout) -> list[SimTrace]:
         """One :class:`SimTrace` per trajectory of a rollout's records."""
         qpos = out.qpos[:, :, self._qadr]
         qvel = out.qvel[:, :, self._vadr]
         act = out.qpos[:, :, self._act_q]
+        nact = len(self.actuated_names)
+        servo, motor = out.actuator_force[..., :nact], out.actuator_force[..., nact:]
+        needed = servo + motor + out.qfrc_gravcomp[:, :, self._act_v]
+        applied = out.qfrc_actuator[:, :, self._act_v]
         return [
             SimTrace(
                 time=t.copy(),
@@ -426,6 +471,8 @@ class Simulation:
                 actuated_names=self.actuated_names,
                 site_names=self.site_names,
                 body_names=self.body_names,
+                torque=applied[i],
+                torque_needed=needed[i],
             )
             for i in range(len(q))
         ]
@@ -434,7 +481,5 @@ class Simulation:
         """Put the batch's final state into ``self.data``, with its last command, forward."""
         spec = int(mujoco.mjtState.mjSTATE_INTEGRATION)
         mujoco.mj_setState(self.model, self.data, np.asarray(b.state[0]), spec)
-        self.data.ctrl[:] = ctrl
-        self.data.qfrc_applied[:] = 0.0
-        self.data.qfrc_applied[self._act_v] = ff
+        self.data.ctrl[:] = np.concatenate([ctrl, ff])
         mujoco.mj_forward(self.model, self.data)

@@ -40,6 +40,9 @@ class SimTrace:
         qfrc_feedforward: ``(T, nact)`` the applied feed-forward [N m, N].
         site_poses: ``(T, nsite, 4, 4)`` ``world_T_site`` of ``site_names``.
         body_poses: ``(T, nbody, 4, 4)`` ``world_T_body`` of ``body_names``.
+        torque: ``(T, nact)`` the torque each driven joint's motor applies (servo,
+            feed-forward and gravity, after its limit) [N m, N]; None where not recorded.
+        torque_needed: ``(T, nact)`` what the motor is asked for, before its limit.
     """
 
     time: FloatArray
@@ -54,6 +57,8 @@ class SimTrace:
     actuated_names: tuple[str, ...] = ()
     site_names: tuple[str, ...] = ()
     body_names: tuple[str, ...] = ()
+    torque: FloatArray | None = None
+    torque_needed: FloatArray | None = None
 
     def site(self, name: str) -> FloatArray:
         """``(T, 4, 4)`` ``world_T_site`` of one site."""

@@ -21,6 +21,7 @@ from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import mujoco
 
 _TIME = int(mujoco.mjtState.mjSTATE_TIME)
+_FORCES = ("actuator_force", "qfrc_actuator", "qfrc_gravcomp")
 CHUNK = 2048
 """Steps per ``mujoco.batch`` rollout call."""
 
@@ -43,6 +44,13 @@ class Rollout:
     """``(B, T, nsite, 4, 4)`` of the requested sites."""
     body_poses: FloatArray
     """``(B, T, nbody, 4, 4)`` of the requested bodies."""
+    actuator_force: FloatArray
+    """``(B, T, nu)`` each actuator's force before the joints' limits clamp their sum."""
+    qfrc_actuator: FloatArray
+    """``(B, T, nv)`` the joint forces the actuators apply (gravity compensation routed
+    through them included), after the joints' limits."""
+    qfrc_gravcomp: FloatArray
+    """``(B, T, nv)`` the gravity compensation the actuators carry."""
 
 
 def rollout(
@@ -52,7 +60,6 @@ def rollout(
     qpos0: FloatArray,
     qvel0: FloatArray,
     ctrl: FloatArray,
-    qfrc: FloatArray,
     site_ids: np.ndarray,
     body_ids: np.ndarray,
 ) -> Rollout:
@@ -63,7 +70,7 @@ def rollout(
         t: ``(T,)`` sample times [s].
         dt: The model's timestep [s].
         qpos0: ``(B, nq)`` initial positions; ``qvel0``: ``(B, nv)`` initial velocities.
-        ctrl: ``(B, T, nu)`` controls; ``qfrc``: ``(B, T, nv)`` applied forces per sample.
+        ctrl: ``(B, T, nu)`` controls (servo setpoints, then feed-forward torques).
         site_ids: Sites to record; ``body_ids``: bodies to record.
 
     Returns:
@@ -73,7 +80,7 @@ def rollout(
         SimulationError: a simulation raised a MuJoCo warning.
     """
     stepper = Stepper(b, float(t[0]), dt, qpos0, qvel0, site_ids, body_ids)
-    return stepper.advance(t, ctrl, qfrc, final=True)
+    return stepper.advance(t, ctrl, final=True)
 
 
 class Stepper:
@@ -110,10 +117,10 @@ class Stepper:
         """The :class:`mujoco.batch.Batch` being stepped."""
         return self._b
 
-    def advance(self, t: FloatArray, ctrl: FloatArray, qfrc: FloatArray, final: bool) -> Rollout:
-        """Records of the samples ``t`` ``(n,)`` from their controls ``(B, n, nu)`` and
-        applied forces ``(B, n, nv)``: one step per sample, but none after the last
-        sample of the path (``final``), whose poses are computed without a step."""
+    def advance(self, t: FloatArray, ctrl: FloatArray, final: bool) -> Rollout:
+        """Records of the samples ``t`` ``(n,)`` from their controls ``(B, n, nu)``: one
+        step per sample, but none after the last sample of the path (``final``), whose
+        poses and forces are computed without a step."""
         b = self._b
         m = b.model
         nsim, n = ctrl.shape[0], t.size
@@ -123,14 +130,20 @@ class Stepper:
         # One row more than returned: the state after the last step is the next sample's.
         qpos = np.empty((nsim, n + 1, m.nq))
         qvel = np.empty((nsim, n + 1, m.nv))
+        force = np.empty((nsim, n, m.nu))
+        frc_act = np.empty((nsim, n, m.nv))
+        frc_grav = np.empty((nsim, n, m.nv))
         qpos[:, 0], qvel[:, 0] = self._qpos, self._qvel
         steps = n - 1 if final else n
         if steps > 0:
-            control = np.concatenate([ctrl[:, :steps], qfrc[:, :steps]], axis=2)
-            spec = int(mujoco.mjtState.mjSTATE_CTRL | mujoco.mjtState.mjSTATE_QFRC_APPLIED)
-            fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat")
+            control = ctrl[:, :steps]
+            spec = int(mujoco.mjtState.mjSTATE_CTRL)
+            fields = (_TIME, "qpos", "qvel", "site_xpos", "site_xmat", "xpos", "xmat", *_FORCES)
 
             def fill(start: int, stop: int, rec: dict[Any, FloatArray]) -> None:
+                force[:, start:stop] = rec["actuator_force"]
+                frc_act[:, start:stop] = rec["qfrc_actuator"]
+                frc_grav[:, start:stop] = rec["qfrc_gravcomp"]
                 _fill_poses(
                     site[:, start:stop],
                     rec["site_xpos"][:, :, sites],
@@ -172,12 +185,25 @@ class Stepper:
                 for job in jobs:
                     job.result()
         if final:
-            # The last sample's poses: bring kinematics up to date at the final states.
-            b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+            # The last sample's poses and forces: the whole forward pass at the final
+            # states, under the last sample's controls.
+            b.bind("ctrl")[:] = ctrl[:, -1]
+            b.forward()
             _fill_poses(site[:, -1], b.site_xpos[:, sites], b.site_xmat[:, sites])
             _fill_poses(body[:, -1], b.xpos[:, bodies], b.xmat[:, bodies])
+            force[:, -1] = b.actuator_force
+            frc_act[:, -1] = b.qfrc_actuator
+            frc_grav[:, -1] = b.qfrc_gravcomp
         self._qpos, self._qvel = qpos[:, n].copy(), qvel[:, n].copy()
-        return Rollout(qpos=qpos[:, :n], qvel=qvel[:, :n], site_poses=site, body_poses=body)
+        return Rollout(
+            qpos=qpos[:, :n],
+            qvel=qvel[:, :n],
+            site_poses=site,
+            body_poses=body,
+            actuator_force=force,
+            qfrc_actuator=frc_act,
+            qfrc_gravcomp=frc_grav,
+        )
 
 
 def _as_index(ids: np.ndarray) -> slice | np.ndarray:

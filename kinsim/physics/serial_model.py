@@ -43,13 +43,14 @@ Public functions: :func:`robot_model` (an ``mjcf.RootElement`` and its servos),
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from kinsim.model.chain import SerialChain
-from kinsim.model.dh import Convention
+from kinsim.model.dh import Convention, DHRow
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
 from kinsim.physics import scene
 from kinsim.physics.engine import compile_model, mjcf, mujoco
@@ -98,6 +99,13 @@ def _segments(points: list[FloatArray]) -> list[_Segment]:
         if np.linalg.norm(p1 - p0) > 1e-6:
             out.append(_Segment(tuple(float(v) for v in p0), tuple(float(v) for v in p1)))  # type: ignore[arg-type]
     return out
+
+
+def _armature(row: DHRow) -> float:
+    """The row's rotor inertia where its file gives one, else kinsim's default."""
+    if row.armature is not None:
+        return row.armature
+    return _ARMATURE_P if row.is_prismatic else _ARMATURE_R
 
 
 def _inertial(segments: list[_Segment], radius: float) -> tuple[FloatArray, float, FloatArray]:
@@ -256,7 +264,16 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
                 if row.lower < row.upper
                 else {"limited": "false"}
             ),
-            armature=_ARMATURE_P if row.is_prismatic else _ARMATURE_R,
+            armature=_armature(row),
+            damping=row.damping,
+            # Gravity compensation is the motor's work: routed through the actuators, it
+            # counts against the joint's torque limit.
+            actuatorgravcomp="true",
+            **(
+                {"actuatorfrclimited": "true", "actuatorfrcrange": [-row.torque, row.torque]}
+                if math.isfinite(row.torque)
+                else {}
+            ),
         )
         solid.append(_fill_body(body, k, robot, parent_T_body, body_T_site, tool, radius, mount))
     # Links joined only through bodies without collision geometry (e.g. a wrist whose
@@ -297,7 +314,11 @@ def _fill_body(
         stroke = max(row.upper - row.lower, 2 * radius)
         pts = [np.array([0.0, 0.0, -stroke]), *pts]
     segs = _segments(pts)
-    if k >= 1:
+    link = mod.rows[k - 1].link if k >= 1 else None
+    if link is not None:
+        # The maker's figures, already in modified-DH frame k: this body's frame.
+        body.add("inertial", pos=list(link.com), mass=link.mass, fullinertia=list(link.inertia))
+    elif k >= 1:
         com, mass, inertia = _inertial(segs, radius)
         body.add(
             "inertial",

@@ -113,7 +113,7 @@ def servo_stability(
     timestep: float,
 ) -> Stability:
     """Check the servos of a compiled model at the given states ``(K, nq)``."""
-    kp = model.actuator_gainprm[:, 0].copy()
+    kp = model.actuator_gainprm[: len(act_dofs), 0].copy()  # the servos come first
     w_max, joint = 0.0, joints[0]
     for qpos in states:
         w2, vectors = _modes(model, qpos, act_dofs, kp)

@@ -61,6 +61,8 @@ def to_xml(root: Any) -> str:
 
 
 FLOOR = "floor"
+FEEDFORWARD = "_feedforward"
+"""Suffix of the motor actuator that carries a driven joint's feed-forward torque."""
 """Name of the floor geom every generated model carries (drawn, never colliding)."""
 
 

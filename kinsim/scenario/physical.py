@@ -23,7 +23,10 @@ import math
 import numpy as np
 
 from kinsim.model.transforms import FloatArray
+from kinsim.physics.harness import Simulation
 
+PREFLIGHT_STRIDE = 10
+"""Samples between two inverse-dynamics evaluations of the commands before they run."""
 SATURATION = 1.0 + 1e-9
 """A motor is saturated when it is asked for more than this share of its limit."""
 
@@ -130,4 +133,47 @@ class TorqueTally:
             f"torque: {self.joint_names[j]} needs {abs(needed):.1f} {unit} at t = {when:.6g} s; "
             f"its motor has {self.limits[j]:.1f} {unit} (the largest demand: "
             f"{self.max_ratio:.2f}x its limit, {self.max_joint} at t = {self.max_time:.6g} s)",
+        )
+
+
+class Preflight:
+    """The torque the commands need, from inverse dynamics, before they are simulated.
+
+    Each piece of commands is evaluated at every :data:`PREFLIGHT_STRIDE`-th sample
+    (:meth:`~kinsim.physics.harness.Simulation.inverse_dynamics` of the commanded
+    positions, velocities and accelerations) before MuJoCo steps it: a path too fast for
+    its motors is named before its first step. A prediction, between samples; the run's
+    own :class:`TorqueTally` judges every step.
+    """
+
+    def __init__(self, sim: Simulation, unit: tuple[str, ...]) -> None:
+        self.sim, self.unit = sim, unit
+        self._first: tuple[float, int, float] | None = None
+        self._dt = sim.settings.timestep
+
+    def add(self, time: FloatArray, q: FloatArray, qd: FloatArray) -> None:
+        """Evaluate the next piece of commands ``q`` and velocity setpoints ``qd``
+        ``(T, nact)`` at times ``time``."""
+        if self._first is not None or len(time) < 3:
+            return
+        # Samples may be missing (an event's settle window): differences by the time.
+        qdd = np.gradient(qd, time, axis=0)
+        idx = np.arange(0, len(time), PREFLIGHT_STRIDE)
+        needed = self.sim.inverse_dynamics(q[idx], qd[idx], qdd[idx])
+        ratio = np.abs(needed) / self.sim.torque_limits
+        over = (ratio > SATURATION).any(axis=1)
+        if over.any():
+            k = int(np.argmax(over))
+            j = int(np.argmax(ratio[k]))
+            self._first = (float(time[idx[k]]), j, float(needed[k, j]))
+
+    def reasons(self) -> tuple[str, ...]:
+        """The first sample whose commands need more than a motor has, if any."""
+        if self._first is None:
+            return ()
+        when, j, needed = self._first
+        name, unit = self.sim.actuated_names[j], self.unit[j]
+        return (
+            f"preflight (inverse dynamics of the commands): {name} needs {abs(needed):.1f} "
+            f"{unit} at t = {when:.6g} s; its motor has {self.sim.torque_limits[j]:.1f} {unit}",
         )

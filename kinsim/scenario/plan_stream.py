@@ -251,6 +251,8 @@ class PlanStream:
         self._ref = reference(scenario)
         self._state = FollowState(self._ref)
         self._start = 0
+        self._samples = n_samples
+        self._clear: np.ndarray | None = None
         kind = scenario.motion.kind
         self._solver = (
             None
@@ -288,6 +290,8 @@ class PlanStream:
             free = valid & ~hits
             stuck = ~free.any(axis=1) & tested.all(axis=1)
             use = np.where(stuck[:, None], valid, free)
+            if not start and len(use) and (use[0] & self._clear_branches()).any():
+                use[0] &= self._clear_branches()
             config, unreachable, branch, events, state = follow_chunk(
                 time, q, use, labels, self._state
             )
@@ -309,6 +313,25 @@ class PlanStream:
                 f"(floor, pedestal, obstacles or itself); taken: {branch[0]}"
             )
         return config, unreachable, branch, events
+
+    def _clear_branches(self) -> np.ndarray:
+        """``(K,)`` the closed-form branches that stay clear of the world along the whole
+        path, seen at one sample in :data:`~kinsim.ik.track.KEY_STRIDE` (every branch
+        where the mechanism has no ordered branches): the start takes one of them where
+        one exists, so that no clear start is given up for a branch switch (a jump no
+        servo makes) further on."""
+        if self._clear is None:
+            sc, n = self.scenario, self._samples
+            clear: np.ndarray = np.ones(1, dtype=bool)
+            if isinstance(self._solver, ClosedFormTrack) and self.collides is not None:
+                keys = np.unique(np.r_[np.arange(0, n, KEY_STRIDE), n - 1])
+                sol = ClosedFormTrack(self._solver.robot, self._ref)(
+                    targets(sc, keys.astype(np.float64) * sc.sim.timestep), 0
+                )
+                hits = _collisions(sol.q, sol.valid, self.collides)
+                clear = np.asarray(~hits.any(axis=0), dtype=bool)
+            self._clear = clear
+        return self._clear
 
     def __call__(self, time: FloatArray) -> Plan:
         sc, start = self.scenario, self._start

@@ -33,7 +33,7 @@ from kinsim.physics.rollout import Stepper
 from kinsim.physics.world import Clearance
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
-from kinsim.scenario.physical import WorldTally
+from kinsim.scenario.physical import Preflight, TorqueTally, WorldTally
 from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
@@ -142,6 +142,15 @@ class _Pipeline:
         self.world = sim.world()
         self.plans = PlanStream(scenario, n_t, None if self.world is None else sim.collisions)
         self.tally = Tally()
+        motors = sim.torque_limits
+        self.torque_tally = (
+            TorqueTally(sim.actuated_names, motors, sim.force_units)
+            if np.isfinite(motors).any()
+            else None
+        )
+        self.preflight = (
+            None if self.torque_tally is None else Preflight(sim, self.torque_tally.unit)
+        )
         self.world_tally = (
             None
             if self.world is None
@@ -167,8 +176,14 @@ class _Pipeline:
         if self.world_tally is not None:
             figures |= self.world_tally.figures
             world = self.world_tally.reasons()
-        rates = () if self.rates is None else self.rates.reasons()
-        return Findings(world=world, rates=rates, figures=figures)
+        torque: tuple[str, ...] = ()
+        if self.torque_tally is not None:
+            figures |= self.torque_tally.figures
+            torque = self.torque_tally.reasons()
+            if self.preflight is not None:
+                torque = (*self.preflight.reasons(), *torque)
+        rates = () if self.rates is None else tuple(self.rates.reasons())
+        return Findings(world=world, torque=torque, rates=rates, figures=figures)
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
@@ -212,6 +227,10 @@ class _Pipeline:
                         "commands are not finite", float(cur.time[np.argmax(bad)])
                     )
                 qd, ff = self._drive(cur, nxt, tail, k0, k1)
+                if self.preflight is not None:
+                    settle = self.scenario.tolerances.settle
+                    away = _away_from_events(cur.time, tuple(self.plans.events), settle)
+                    self.preflight.add(cur.time[away], cur.commands[away], qd[away])
                 rates = self._commanded_rates(cur, nxt, tail)
                 if stepper is None:
                     stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
@@ -268,7 +287,7 @@ class _Pipeline:
         """Step a piece and measure it (on the physics thread: MuJoCo and numpy's loops
         run there without the GIL while planning goes on)."""
         sim = self.sim
-        out = stepper.advance(cur.time, cur.commands[None], sim.applied(ff[None]), final)
+        out = stepper.advance(cur.time, sim.controls(cur.commands[None], ff[None]), final)
         trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
         if final:
             sim.sync_data(stepper.batch, cur.commands[-1], ff[-1])
@@ -296,6 +315,12 @@ class _Pipeline:
         measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
+        if self.torque_tally is not None and trace.torque_needed is not None:
+            # A discontinuity of the commands (a branch switch, a held unreachable stretch)
+            # asks an infinite torque by construction: its settle window is not judged,
+            # as for tracking (the events say where they are).
+            keep = _away_from_events(cur.time, done.events, self.scenario.tolerances.settle)
+            self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
         if done.clearance is not None and self.world_tally is not None:
             self.world_tally.add(cur.time, done.clearance.distance, done.clearance.pair)
             series["clearance"] = done.clearance.distance
@@ -347,6 +372,16 @@ class Simulated:
     out_sim: FloatArray
     events: tuple[Event, ...]
     clearance: Clearance | None = None
+
+
+def _away_from_events(time: FloatArray, events: tuple[Event, ...], settle: float) -> np.ndarray:
+    """``(T,)`` bool: samples outside the ``settle`` window after every event, and the
+    :data:`HALO` samples before it that the differentiated feed-forward reaches."""
+    keep = np.ones(len(time), dtype=bool)
+    dt = float(time[1] - time[0]) if len(time) > 1 else 0.0
+    for e in events:
+        keep &= ~((time >= e.time - HALO * dt - 1e-12) & (time < e.time + settle))
+    return keep
 
 
 def _diverged(

@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from enum import Enum
 
 import numpy as np
+import numpy.typing as npt
 from numpy.typing import ArrayLike
 
 from kinsim.model.transforms import FloatArray, homogeneous, rotation_exp, rotation_log
@@ -42,7 +43,9 @@ def sample_times(duration: float, timestep: float) -> FloatArray:
     return np.arange(n + 1, dtype=np.float64) * timestep
 
 
-def _segments(time: FloatArray, duration: float, count: int) -> tuple[FloatArray, FloatArray]:
+def _segments(
+    time: FloatArray, duration: float, count: int
+) -> tuple[npt.NDArray[np.intp], FloatArray]:
     """Split ``time`` into ``count`` equal segments: (segment index, tau within segment)."""
     u = np.clip(time / duration, 0.0, 1.0) * count
     seg = np.minimum(np.floor(u), count - 1)

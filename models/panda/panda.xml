@@ -35,43 +35,43 @@
       <geom name="link0_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 0.05 0 0 0.28300000000000003"/>
       <site name="frame0" class="frame"/>
       <body name="link1" pos="0 0 0.333" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.8973 2.8973" actuatorfrcrange="-87 87" actuatorgravcomp="true" armature="0.1" damping="1"/>
+        <inertial pos="0.003875 0.002081 -0.04762" mass="4.970684" fullinertia="0.70337 0.70661 0.009117 -0.000139 0.006772 0.019169"/>
         <geom name="motor1" class="visual" type="sphere" size="0.065"/>
         <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-1.7628 1.7628" armature="0.01"/>
-          <inertial pos="0 -0.10344198895027625 0" mass="2.896" fullinertia="0.034306082254143645 0.0033700000000000006 0.034306082254143645 0 0 0"/>
+          <joint name="joint2" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-1.7628 1.7628" actuatorfrcrange="-87 87" actuatorgravcomp="true" armature="0.1" damping="1"/>
+          <inertial pos="-0.003141 -0.02872 0.003495" mass="0.646926" fullinertia="0.007962 0.02811 0.025995 -0.003925 0.010254 0.000704"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 -0.316 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.04" fromto="0 -0.05 0 0 -0.266 0"/>
           <site name="frame2" class="frame"/>
           <body name="link3" pos="0 -0.316 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
-            <inertial pos="0.01365802675585284 0 0" mass="1.495" fullinertia="0.0016187500000000004 0.00215352641617893 0.00215352641617893 0 0 0"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.8973 2.8973" actuatorfrcrange="-87 87" actuatorgravcomp="true" armature="0.1" damping="1"/>
+            <inertial pos="0.027518 0.039252 -0.066502" mass="3.228604" fullinertia="0.037242 0.036155 0.01083 -0.004761 -0.011396 -0.012805"/>
             <geom name="motor3" class="visual" type="sphere" size="0.065"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.0825 0 0"/>
             <site name="frame3" class="frame"/>
             <body name="link4" pos="0.0825 0 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-              <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-3.0718 -0.0698" armature="0.01"/>
-              <inertial pos="-0.05540898920768623 0.11644327454593315 0" mass="3.7990000000000004" fullinertia="0.06479417952566466 0.009330483283018557 0.06962591280868322 0.011984196262174257 0 0"/>
+              <joint name="joint4" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.0718 -0.0698" actuatorfrcrange="-87 87" actuatorgravcomp="true" armature="0.1" damping="1"/>
+              <inertial pos="-0.05317 0.104419 0.027454" mass="3.587895" fullinertia="0.025853 0.019552 0.028323 0.007796 -0.001332 0.008641"/>
               <geom name="motor4" class="visual" type="sphere" size="0.065"/>
               <geom name="link4_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.0825 0 0"/>
               <geom name="link4_visual1" class="visual" type="capsule" size="0.05" fromto="-0.0825 0 0 -0.0825 0.384 0"/>
               <geom name="link4_collision1" class="collision" type="capsule" size="0.04" fromto="-0.0825 0.05 0 -0.0825 0.334 0"/>
               <site name="frame4" class="frame"/>
               <body name="link5" pos="-0.0825 0.384 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                <joint name="joint5" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.8973 2.8973" actuatorfrcrange="-12 12" actuatorgravcomp="true" armature="0.1" damping="1"/>
+                <inertial pos="-0.011953 0.041065 -0.038437" mass="1.225946" fullinertia="0.035549 0.029474 0.008627 -0.002117 -0.004037 0.000229"/>
                 <geom name="motor5" class="visual" type="sphere" size="0.065"/>
                 <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-0.0175 3.7525" armature="0.01"/>
-                  <inertial pos="0.015204188481675393 0 0" mass="1.528" fullinertia="0.0016600000000000005 0.0023397202931937176 0.0023397202931937176 0 0 0"/>
+                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-0.0175 3.7525" actuatorfrcrange="-12 12" actuatorgravcomp="true" armature="0.1" damping="1"/>
+                  <inertial pos="0.060149 -0.014117 -0.010517" mass="1.666555" fullinertia="0.001964 0.004354 0.005433 0.000109 -0.001158 0.000341"/>
                   <geom name="link6_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0.088 0 0"/>
                   <site name="frame6" class="frame"/>
                   <body name="link7" pos="0.088 0 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-                    <joint name="joint7" class="/" type="hinge" axis="0 0 1" range="-2.8973 2.8973" armature="0.01"/>
-                    <inertial pos="0 0 0.02091778319123021" mass="1.642" fullinertia="0.0031328729007308164 0.0031328729007308164 0.0018025000000000003 0 0 0"/>
+                    <joint name="joint7" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.8973 2.8973" actuatorfrcrange="-12 12" actuatorgravcomp="true" armature="0.1" damping="1"/>
+                    <inertial pos="0.010517 -0.004252 0.061597" mass="0.735522" fullinertia="0.012516 0.010027 0.004815 -0.000428 -0.001196 -0.000741"/>
                     <geom name="motor7" class="visual" type="sphere" size="0.065"/>
                     <geom name="link7_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0 0.107"/>
                     <site name="frame7" class="frame"/>
@@ -94,13 +94,13 @@
     <exclude name="link2_link4" body1="link2" body2="link4"/>
   </contact>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint1" kp="53856" kv="857.145"/>
-    <position name="joint2" class="/" ctrlrange="-1.7628 1.7628" ctrllimited="true" joint="joint2" kp="53962.4" kv="858.838"/>
-    <position name="joint3" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint3" kp="21323.8" kv="339.378"/>
-    <position name="joint4" class="/" ctrlrange="-3.0718 -0.0698" ctrllimited="true" joint="joint4" kp="14856.8" kv="236.453"/>
-    <position name="joint5" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint5" kp="457.084" kv="7.27472"/>
-    <position name="joint6" class="/" ctrlrange="-0.0175 3.7525" ctrllimited="true" joint="joint6" kp="462.054" kv="7.35382"/>
-    <position name="joint7" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint7" kp="186.378" kv="2.96629"/>
+    <position name="joint1" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint1" kp="50038" kv="796.379"/>
+    <position name="joint2" class="/" ctrlrange="-1.7628 1.7628" ctrllimited="true" joint="joint2" kp="49942.6" kv="794.861"/>
+    <position name="joint3" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint3" kp="20476.6" kv="325.895"/>
+    <position name="joint4" class="/" ctrlrange="-3.0718 -0.0698" ctrllimited="true" joint="joint4" kp="14518.8" kv="231.074"/>
+    <position name="joint5" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint5" kp="2182.79" kv="34.7402"/>
+    <position name="joint6" class="/" ctrlrange="-0.0175 3.7525" ctrllimited="true" joint="joint6" kp="2106.4" kv="33.5244"/>
+    <position name="joint7" class="/" ctrlrange="-2.8973 2.8973" ctrllimited="true" joint="joint7" kp="1656.67" kv="26.3667"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483" ctrl="0 -0.7853981633974483 0 -2.356194490192345 0 1.5707963267948966 0.7853981633974483"/>

@@ -34,21 +34,21 @@
       <geom name="motor0" class="visual" type="sphere" size="0.0572"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
-        <inertial pos="0.1875 0 0" mass="4" fullinertia="0.003678399999999999 0.11160139999999999 0.11160139999999999 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.141592653589793 3.141592653589793" actuatorfrcrange="-40 40" actuatorgravcomp="true" armature="0.01" damping="0"/>
+        <inertial pos="0.25 0 0" mass="1.5" fullinertia="0.000675 0.0315875 0.0315875 0 0 0"/>
         <geom name="link1_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.5 0 0"/>
         <geom name="link1_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.456 0 0"/>
         <site name="frame1" class="frame"/>
         <body name="link2" pos="0.5 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-          <inertial pos="0.14117647058823532 0 0" mass="3.4000000000000004" fullinertia="0.0030976 0.062171294117647075 0.062171294117647075 0 0 0"/>
+          <joint name="joint2" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-20 20" actuatorgravcomp="true" armature="0.01" damping="0"/>
+          <inertial pos="0.2 0 0" mass="1.2" fullinertia="0.00054 0.01627 0.01627 0 0 0"/>
           <geom name="motor2" class="visual" type="sphere" size="0.0572"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.4 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.35600000000000004 0 0"/>
           <site name="frame2" class="frame"/>
           <body name="link3" pos="0.4 0 0" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-            <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.001936 0.010809745454545458 0.010809745454545458 0 0 0"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-8 8" actuatorgravcomp="true" armature="0.01" damping="0"/>
+            <inertial pos="0.1 0 0" mass="0.6" fullinertia="0.00027 0.002135 0.002135 0 0 0"/>
             <geom name="motor3" class="visual" type="sphere" size="0.0572"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.044" fromto="0 0 0 0.2 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.0352" fromto="0.044 0 0 0.15600000000000003 0 0"/>
@@ -64,9 +64,9 @@
     <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.65 1.65 0.05" material="groundplane" pos="0 0 -0.72" rgba="0.4 0.45 0.5 1"/>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="59020.5" kv="939.341"/>
-    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="9558.38" kv="152.126"/>
-    <position name="joint3" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint3" kp="431.976" kv="6.87511"/>
+    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="21187.9" kv="337.217"/>
+    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="3575.24" kv="56.9018"/>
+    <position name="joint3" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint3" kp="286.376" kv="4.55782"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0.5235987755982988 0.8726646259971648 0.6981317007977318" ctrl="0.5235987755982988 0.8726646259971648 0.6981317007977318"/>

@@ -34,18 +34,18 @@
       <geom name="motor0" class="visual" type="sphere" size="0.052"/>
       <site name="frame0" class="frame"/>
       <body name="link1" quat="0.7071067811865476 0 0 0.7071067811865475" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.141592653589793 3.141592653589793" actuatorfrcrange="-30 30" actuatorgravcomp="true" armature="0.01" damping="0"/>
+        <inertial pos="0 0 0" mass="2" fullinertia="0.02 0.02 0.02 0 0 0"/>
         <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="slide" axis="0 0 1" range="0.2 0.8" armature="0.5"/>
-          <inertial pos="0 0 -0.2347826086956522" mass="4.6000000000000005" fullinertia="0.18051478260869575 0.18051478260869575 0.0035200000000000006 0 0 0"/>
+          <joint name="joint2" class="/" type="slide" axis="0 0 1" actuatorfrclimited="true" range="0.2 0.8" actuatorfrcrange="-200 200" actuatorgravcomp="true" armature="0.5" damping="0"/>
+          <inertial pos="0 0 -0.15" mass="1.5" fullinertia="0.012 0.012 0.0007 0 0 0"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 -0.6000000000000001 0 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0 0 -0.56 0 0 -0.04"/>
           <site name="frame2" class="frame"/>
           <body name="link3" quat="0.5 -0.5 -0.5 -0.5" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-2.6179938779914944 2.6179938779914944" armature="0.01"/>
-            <inertial pos="0.05454545454545455 0 0" mass="2.2" fullinertia="0.0016000000000000003 0.010574545454545456 0.010574545454545456 0 0 0"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.6179938779914944 2.6179938779914944" actuatorfrcrange="-8 8" actuatorgravcomp="true" armature="0.01" damping="0"/>
+            <inertial pos="0.1 0 0" mass="0.6" fullinertia="0.00027 0.002135 0.002135 0 0 0"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.2 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.16 0 0"/>
             <site name="frame3" class="frame"/>
@@ -60,9 +60,9 @@
     <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.5 1.5 0.05" material="groundplane" pos="0 0 -0.65" rgba="0.4 0.45 0.5 1"/>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="47986.3" kv="763.725"/>
-    <position name="joint2" class="/" ctrlrange="0.2 0.8" ctrllimited="true" joint="joint2" kp="115277" kv="1834.69"/>
-    <position name="joint3" class="/" ctrlrange="-2.6179938779914944 2.6179938779914944" ctrllimited="true" joint="joint3" kp="428.262" kv="6.816"/>
+    <position name="joint1" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint1" kp="17100.3" kv="272.16"/>
+    <position name="joint2" class="/" ctrlrange="0.2 0.8" ctrllimited="true" joint="joint2" kp="41057.6" kv="653.451"/>
+    <position name="joint3" class="/" ctrlrange="-2.6179938779914944 2.6179938779914944" ctrllimited="true" joint="joint3" kp="286.376" kv="4.55782"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0.5235987755982988 0.5 1.0471975511965976" ctrl="0.5235987755982988 0.5 1.0471975511965976"/>

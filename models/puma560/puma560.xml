@@ -34,37 +34,37 @@
       <geom name="motor0" class="visual" type="sphere" size="0.052"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-97.6 97.6" actuatorgravcomp="true" armature="1.140763604374" damping="5.801821767951"/>
+        <inertial pos="0 0 0" mass="10" fullinertia="0.2 0.2 0.35 0 0 0"/>
         <site name="frame1" class="frame"/>
         <body name="link2" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-3.9269908169872414 0.7853981633974483" armature="0.01"/>
-          <inertial pos="0.2032950986268778 0 0.0107135981519564" mass="4.33756" fullinertia="0.006369317106694921 0.12632004493649174 0.12326077582979682 0 -0.010618822662896711 0"/>
+          <joint name="joint2" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.9269908169872414 0.7853981633974483" actuatorfrcrange="-186.4 186.4" actuatorgravcomp="true" armature="4.754246358025" damping="9.496868641825"/>
+          <inertial pos="0.068 0.006 0.2275" mass="17.4" fullinertia="0.13 0.524 0.539 0 0 0"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.4318 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.032" fromto="0.04 0 0 0.39180000000000004 0 0"/>
           <geom name="link2_visual1" class="visual" type="capsule" size="0.04" fromto="0.4318 0 0 0.4318 0 0.12446"/>
           <geom name="link2_collision1" class="collision" type="capsule" size="0.032" fromto="0.4318 0 0.04 0.4318 0 0.08446000000000001"/>
           <site name="frame2" class="frame"/>
           <body name="link3" pos="0.4318 0 0.12446" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-4.363323129985824 1.3089969389957472" armature="0.01"/>
-            <inertial pos="0.014513284923183005 0.15065874076149025 0" mass="3.71272" fullinertia="0.07852161976854483 0.0030659054834010794 0.0787773492519459 -0.003248007679197673 0 0"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-4.363323129985824 1.3089969389957472" actuatorfrcrange="-89.4 89.4" actuatorgravcomp="true" armature="0.862425631247" damping="3.980425990372"/>
+            <inertial pos="0 0.07 0.014" mass="4.8" fullinertia="0.066 0.0125 0.066 0 0 0"/>
             <geom name="motor3" class="visual" type="sphere" size="0.052"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.04" fromto="0 0 0 0.02032 0 0"/>
             <geom name="link3_visual1" class="visual" type="capsule" size="0.04" fromto="0.02032 0 0 0.02032 0.4318 0"/>
             <geom name="link3_collision1" class="collision" type="capsule" size="0.032" fromto="0.02032 0.04 0 0.02032 0.39180000000000004 0"/>
             <site name="frame3" class="frame"/>
             <body name="link4" pos="0.02032 0.4318 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-              <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-2.356194490192345 2.356194490192345" armature="0.01"/>
-              <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+              <joint name="joint4" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.356194490192345 2.356194490192345" actuatorfrcrange="-24.2 24.2" actuatorgravcomp="true" armature="0.202353694374" damping="0.411645229697"/>
+              <inertial pos="0 0 -0.019" mass="0.82" fullinertia="0.0018 0.0018 0.0013 0 0 0"/>
               <geom name="motor4" class="visual" type="sphere" size="0.052"/>
               <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.7453292519943295 1.7453292519943295" armature="0.01"/>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+                <joint name="joint5" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-1.7453292519943295 1.7453292519943295" actuatorfrcrange="-20.1 20.1" actuatorgravcomp="true" armature="0.181052127515" damping="0.427283020935"/>
+                <inertial pos="0 0 0" mass="0.34" fullinertia="0.0003 0.0003 0.0004 0 0 0"/>
                 <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
-                  <inertial pos="0 0 0" mass="1" fullinertia="0.00064 0.00064 0.00064 0 0 0"/>
+                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.141592653589793 3.141592653589793" actuatorfrcrange="-21.3 21.3" actuatorgravcomp="true" armature="0.20582599086" damping="0.215823253273"/>
+                  <inertial pos="0 0 0.032" mass="0.09" fullinertia="0.00015 0.00015 4e-05 0 0 0"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
                   <geom name="flange" class="tool" type="cylinder" size="0.048" fromto="0 0 -0.006 0 0 0.006"/>
@@ -80,12 +80,12 @@
     <geom name="floor" class="/" type="plane" contype="0" conaffinity="0" group="0" size="1.513 1.513 0.05" material="groundplane" pos="0 0 -0.66" rgba="0.4 0.45 0.5 1"/>
   </worldbody>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="61305.7" kv="975.71"/>
-    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="61507.6" kv="978.924"/>
-    <position name="joint3" class="/" ctrlrange="-4.363323129985824 1.3089969389957472" ctrllimited="true" joint="joint3" kp="11627.9" kv="185.063"/>
-    <position name="joint4" class="/" ctrlrange="-2.356194490192345 2.356194490192345" ctrllimited="true" joint="joint4" kp="188.233" kv="2.99582"/>
-    <position name="joint5" class="/" ctrlrange="-1.7453292519943295 1.7453292519943295" ctrllimited="true" joint="joint5" kp="178.127" kv="2.83497"/>
-    <position name="joint6" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint6" kp="168.02" kv="2.67412"/>
+    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="82233.6" kv="1308.79"/>
+    <position name="joint2" class="/" ctrlrange="-3.9269908169872414 0.7853981633974483" ctrllimited="true" joint="joint2" kp="119419" kv="1900.61"/>
+    <position name="joint3" class="/" ctrlrange="-4.363323129985824 1.3089969389957472" ctrllimited="true" joint="joint3" kp="18591.1" kv="295.887"/>
+    <position name="joint4" class="/" ctrlrange="-2.356194490192345 2.356194490192345" ctrllimited="true" joint="joint4" kp="3224.53" kv="51.32"/>
+    <position name="joint5" class="/" ctrlrange="-1.7453292519943295 1.7453292519943295" ctrllimited="true" joint="joint5" kp="2869.2" kv="45.6648"/>
+    <position name="joint6" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint6" kp="3250.91" kv="51.7398"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0 -0.7853981633974483 -0.7853981633974483 0 1.5707963267948966 0" ctrl="0 -0.7853981633974483 -0.7853981633974483 0 1.5707963267948966 0"/>

@@ -34,33 +34,33 @@
       <geom name="motor0" class="visual" type="sphere" size="0.065"/>
       <site name="frame0" class="frame"/>
       <body name="link1" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-        <inertial pos="0 0.036979209979209976 0" mass="1.924" fullinertia="0.0062510311683991685 0.0021550000000000007 0.0062510311683991685 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-200 200" actuatorgravcomp="true" armature="0.953" damping="0"/>
+        <inertial pos="0 -0.1105 -0.0175" mass="9.29" fullinertia="0.276 0.071 0.255 0 0 0"/>
         <geom name="link1_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0.154 0"/>
         <geom name="link1_collision0" class="collision" type="capsule" size="0.04" fromto="0 0.05 0 0 0.104 0"/>
         <site name="frame1" class="frame"/>
         <body name="link2" pos="0 0.154 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-          <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+          <joint name="joint2" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-200 200" actuatorgravcomp="true" armature="2.193" damping="0"/>
+          <inertial pos="0 0 -0.1054" mass="5.01" fullinertia="0.108 0.1 0.018 0 0 0"/>
           <geom name="motor2" class="visual" type="sphere" size="0.065"/>
           <site name="frame2" class="frame"/>
           <body name="link3" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-            <joint name="joint3" class="/" type="slide" axis="0 0 1" range="0.3048 1.27" armature="0.5"/>
-            <inertial pos="0 0 -0.4115374484627165" mass="6.7912" fullinertia="0.652822960532107 0.652822960532107 0.008239000000000002 0 0 0"/>
+            <joint name="joint3" class="/" type="slide" axis="0 0 1" actuatorfrclimited="true" range="0.3048 1.27" actuatorfrcrange="-1000 1000" actuatorgravcomp="true" armature="0.782" damping="0"/>
+            <inertial pos="0 0 -0.6447" mass="4.25" fullinertia="2.51 2.51 0.006 0 0 0"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 -0.9652000000000001 0 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 -0.9152 0 0 -0.05"/>
             <site name="frame3" class="frame"/>
             <body name="link4" gravcomp="1">
-              <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-              <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+              <joint name="joint4" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-30 30" actuatorgravcomp="true" armature="0.106" damping="0"/>
+              <inertial pos="0 -0.0054 -0.0092" mass="1.08" fullinertia="0.002 0.001 0.001 0 0 0"/>
               <site name="frame4" class="frame"/>
               <body name="link5" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-1.5707963267948966 1.5707963267948966" armature="0.01"/>
-                <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                <joint name="joint5" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-1.5707963267948966 1.5707963267948966" actuatorfrcrange="-30 30" actuatorgravcomp="true" armature="0.097" damping="0"/>
+                <inertial pos="0 -0.0003 0.0566" mass="0.63" fullinertia="0.003 0.003 0.0004 0 0 0"/>
                 <site name="frame5" class="frame"/>
                 <body name="link6" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-2.9670597283903604 2.9670597283903604" armature="0.01"/>
-                  <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-2.9670597283903604 2.9670597283903604" actuatorfrcrange="-30 30" actuatorgravcomp="true" armature="0.02" damping="0"/>
+                  <inertial pos="0 0 0.1554" mass="0.51" fullinertia="0.013 0.013 0.0003 0 0 0"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
                   <geom name="flange" class="tool" type="cylinder" size="0.06" fromto="0 0 -0.0075 0 0 0.0075"/>
@@ -79,12 +79,12 @@
     <exclude name="link1_link3" body1="link1" body2="link3"/>
   </contact>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="155983" kv="2482.55"/>
-    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="165154" kv="2628.51"/>
-    <position name="joint3" class="/" ctrlrange="0.3048 1.27" ctrllimited="true" joint="joint3" kp="162512" kv="2586.46"/>
-    <position name="joint4" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint4" kp="205.288" kv="3.26726"/>
-    <position name="joint5" class="/" ctrlrange="-1.5707963267948966 1.5707963267948966" ctrllimited="true" joint="joint5" kp="189.496" kv="3.01593"/>
-    <position name="joint6" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>
+    <position name="joint1" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint1" kp="139368" kv="2218.1"/>
+    <position name="joint2" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint2" kp="159548" kv="2539.29"/>
+    <position name="joint3" class="/" ctrlrange="0.3048 1.27" ctrllimited="true" joint="joint3" kp="114519" kv="1822.63"/>
+    <position name="joint4" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint4" kp="2169.03" kv="34.5213"/>
+    <position name="joint5" class="/" ctrlrange="-1.5707963267948966 1.5707963267948966" ctrllimited="true" joint="joint5" kp="1937.86" kv="30.8419"/>
+    <position name="joint6" class="/" ctrlrange="-2.9670597283903604 2.9670597283903604" ctrllimited="true" joint="joint6" kp="320.565" kv="5.10195"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0 1.5707963267948966 0.6 0 1.5707963267948966 0" ctrl="0 1.5707963267948966 0.6 0 1.5707963267948966 0"/>

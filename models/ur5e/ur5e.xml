@@ -35,19 +35,19 @@
       <geom name="link0_collision0" class="collision" type="capsule" size="0.04" fromto="0 0 0.05 0 0 0.1125"/>
       <site name="frame0" class="frame"/>
       <body name="link1" pos="0 0 0.1625" gravcomp="1">
-        <joint name="joint1" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
-        <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+        <joint name="joint1" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-6.283185307179586 6.283185307179586" actuatorfrcrange="-150 150" actuatorgravcomp="true" armature="0.1" damping="0"/>
+        <inertial pos="0 -0.00193 -0.02561" mass="3.761" fullinertia="0.0102675 0.0102675 0.00666 0 0 0"/>
         <geom name="motor1" class="visual" type="sphere" size="0.065"/>
         <site name="frame1" class="frame" quat="0.7071067811865476 0.7071067811865475 0 0"/>
         <body name="link2" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-          <joint name="joint2" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
-          <inertial pos="-0.15264084507042255 0 0" mass="3.55" fullinertia="0.0041875 0.07341274207746479 0.07341274207746479 0 0 0"/>
+          <joint name="joint2" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-6.283185307179586 6.283185307179586" actuatorfrcrange="-150 150" actuatorgravcomp="true" armature="0.1" damping="0"/>
+          <inertial pos="-0.2125 0 0.11336" mass="8.058" fullinertia="0.0151074 0.133886 0.133886 0 0 0"/>
           <geom name="link2_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.425 0 0"/>
           <geom name="link2_collision0" class="collision" type="capsule" size="0.04" fromto="-0.05 0 0 -0.375 0 0"/>
           <site name="frame2" class="frame" pos="-0.425 0 0"/>
           <body name="link3" pos="-0.425 0 0" gravcomp="1">
-            <joint name="joint3" class="/" type="hinge" axis="0 0 1" range="-3.141592653589793 3.141592653589793" armature="0.01"/>
-            <inertial pos="-0.18664678064050083 0 0.012835701902239345" mass="4.1530000000000005" fullinertia="0.008494332548478957 0.10602841021193612 0.10247532766345717 0 0.010957357631834433 0"/>
+            <joint name="joint3" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-3.141592653589793 3.141592653589793" actuatorfrcrange="-150 150" actuatorgravcomp="true" armature="0.1" damping="0"/>
+            <inertial pos="-0.2422 0 0.0265" mass="2.846" fullinertia="0.004095 0.0311796 0.0311796 0 0 0"/>
             <geom name="motor3" class="visual" type="sphere" size="0.065"/>
             <geom name="link3_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 -0.3922 0 0"/>
             <geom name="link3_collision0" class="collision" type="capsule" size="0.04" fromto="-0.05 0 0 -0.3422 0 0"/>
@@ -55,20 +55,20 @@
             <geom name="link3_collision1" class="collision" type="capsule" size="0.04" fromto="-0.3922 0 0.05 -0.3922 0 0.0833"/>
             <site name="frame3" class="frame" pos="-0.3922 0 0"/>
             <body name="link4" pos="-0.3922 0 0.1333" gravcomp="1">
-              <joint name="joint4" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
-              <inertial pos="0 -0.018658659742209985 0" mass="1.5981999999999998" fullinertia="0.0027995226746491677 0.0017477500000000002 0.0027995226746491677 0 0 0"/>
+              <joint name="joint4" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-6.283185307179586 6.283185307179586" actuatorfrcrange="-28 28" actuatorgravcomp="true" armature="0.1" damping="0"/>
+              <inertial pos="0 -0.01634 -0.0018" mass="1.37" fullinertia="0.0025599 0.0021942 0.0025599 0 0 0"/>
               <geom name="motor4" class="visual" type="sphere" size="0.065"/>
               <geom name="link4_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 -0.0997 0"/>
               <site name="frame4" class="frame" quat="0.7071067811865476 0.7071067811865475 0 0"/>
               <body name="link5" pos="0 -0.0997 0" quat="0.7071067811865476 0.7071067811865475 0 0" gravcomp="1">
-                <joint name="joint5" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
-                <inertial pos="0 0.018628242363545315 0" mass="1.5976" fullinertia="0.002795210437704557 0.0017470000000000003 0.002795210437704557 0 0 0"/>
+                <joint name="joint5" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-6.283185307179586 6.283185307179586" actuatorfrcrange="-28 28" actuatorgravcomp="true" armature="0.1" damping="0"/>
+                <inertial pos="0 0.01634 -0.0018" mass="1.3" fullinertia="0.0025599 0.0025599 0.0021942 0 0 0"/>
                 <geom name="motor5" class="visual" type="sphere" size="0.065"/>
                 <geom name="link5_visual0" class="visual" type="capsule" size="0.05" fromto="0 0 0 0 0.0996 0"/>
                 <site name="frame5" class="frame" quat="0.7071067811865476 -0.7071067811865475 0 0"/>
                 <body name="link6" pos="0 0.0996 0" quat="0.7071067811865476 -0.7071067811865475 0 0" gravcomp="1">
-                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" range="-6.283185307179586 6.283185307179586" armature="0.01"/>
-                  <inertial pos="0 0 0" mass="1" fullinertia="0.0010000000000000002 0.0010000000000000002 0.0010000000000000002 0 0 0"/>
+                  <joint name="joint6" class="/" type="hinge" axis="0 0 1" actuatorfrclimited="true" range="-6.283185307179586 6.283185307179586" actuatorfrcrange="-28 28" actuatorgravcomp="true" armature="0.1" damping="0"/>
+                  <inertial pos="0 0 -0.001159" mass="0.365" fullinertia="9.90863e-05 9.90863e-05 0.000132134 0 0 0"/>
                   <geom name="motor6" class="visual" type="sphere" size="0.065"/>
                   <site name="frame6" class="frame"/>
                   <site name="tool" class="frame" rgba="1 0.3 0.3 1"/>
@@ -88,12 +88,12 @@
     <exclude name="base_link2" body1="base" body2="link2"/>
   </contact>
   <actuator>
-    <position name="joint1" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint1" kp="75081.7" kv="1194.96"/>
-    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="81694.4" kv="1300.21"/>
-    <position name="joint3" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint3" kp="18841.2" kv="299.867"/>
-    <position name="joint4" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint4" kp="843.923" kv="13.4315"/>
-    <position name="joint5" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint5" kp="383.253" kv="6.09965"/>
-    <position name="joint6" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint6" kp="173.705" kv="2.7646"/>
+    <position name="joint1" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint1" kp="64930.6" kv="1033.4"/>
+    <position name="joint2" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint2" kp="67094" kv="1067.83"/>
+    <position name="joint3" class="/" ctrlrange="-3.141592653589793 3.141592653589793" ctrllimited="true" joint="joint3" kp="14842.4" kv="236.225"/>
+    <position name="joint4" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint4" kp="1982.69" kv="31.5555"/>
+    <position name="joint5" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint5" kp="1676.69" kv="26.6853"/>
+    <position name="joint6" class="/" ctrlrange="-6.283185307179586 6.283185307179586" ctrllimited="true" joint="joint6" kp="1581.22" kv="25.166"/>
   </actuator>
   <keyframe>
     <key name="home" qpos="0 -1.5707963267948966 1.5707963267948966 -1.5707963267948966 -1.5707963267948966 0" ctrl="0 -1.5707963267948966 1.5707963267948966 -1.5707963267948966 -1.5707963267948966 0"/>

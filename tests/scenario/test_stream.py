@@ -146,7 +146,7 @@ def test_simulation_in_pieces_equals_one_rollout() -> None:
     stepper = sim.stepper(0.0, q[0], qd[0], None)
     cuts = [0, 1, 5, 300, 301, 700, len(time)]
     outs = [
-        stepper.advance(time[a:b], q[None, a:b], sim.applied(ff[:, a:b]), final=b == len(time))
+        stepper.advance(time[a:b], sim.controls(q[None, a:b], ff[:, a:b]), final=b == len(time))
         for a, b in itertools.pairwise(cuts)
     ]
     np.testing.assert_array_equal(np.concatenate([o.qpos[0] for o in outs])[:, :6], whole.qpos)
