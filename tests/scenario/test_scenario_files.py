@@ -70,7 +70,10 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "expected a name of letters, digits, '_', '.' and '-' (not starting with '.' or '-'), "
         "got 'my circle'",
     ),
-    "bad_expect": ("expect", "expected one of 'pass', 'unreachable', got 'fail'"),
+    "bad_expect": (
+        "expect",
+        "expected one of 'pass', 'unreachable', 'collision', 'torque', got 'fail'",
+    ),
     "path_not_table": ("path", "expected a table, got a string"),
     "missing_path_kind": ("path.kind", "missing; this key is required"),
     "unknown_path_kind": (
@@ -174,9 +177,18 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "tolerance_negative": ("tolerances.tracking", "expected a number > 0, got -0.001"),
     "tolerance_zero": ("tolerances.task", "expected a number > 0, got 0"),
+    "tolerance_clearance_negative": (
+        "tolerances.clearance",
+        "expected a clearance >= 0 m, got -0.001",
+    ),
+    "tolerance_clearance_nan": ("tolerances.clearance", "expected a finite number, got nan"),
+    "tolerance_clearance_huge": (
+        "tolerances.clearance",
+        "expected a number in [-1, 1] m, got 1e+308",
+    ),
     "tolerance_unknown_key": (
         "tolerances.orientation",
-        "unknown key; expected one of consistency, settle, task, tracking, tracking_rot",
+        "unknown key; expected one of clearance, consistency, settle, task, tracking, tracking_rot",
     ),
     "settle_longer_than_path": (
         "tolerances.settle",
