@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.errors import SettingsError, ShapeError, SimulationError
+from kinsim.errors import ParameterError, SettingsError, ShapeError, SimulationError
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray, homogeneous, matrix_to_quat, rpy_to_matrix
 from kinsim.physics.engine import batch, compile_model, mujoco
@@ -53,40 +53,28 @@ from kinsim.physics.xml import FEEDFORWARD, FLOOR, to_xml
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
+COLLISION_BLOCK = 256
+"""Configurations a collision query hands MuJoCo's threads at once."""
 
-def _add_obstacles(
-    root: Any, obstacles: Sequence[Obstacle], box_meshes: bool = False, self_contact: bool = False
-) -> None:
-    """Obstacle geoms in the world body.
 
-    With ``box_meshes`` a box becomes a convex mesh of its eight corners: MuJoCo's
-    dedicated capsule-box test misses a capsule that pierces a thin box with both ends
-    outside it, while the general convex (mesh) test finds the overlap. With
-    ``self_contact`` the obstacles use the collision-query masks (contype = conaffinity = 1).
-    """
+def _add_obstacles(root: Any, obstacles: Sequence[Obstacle]) -> None:
+    """Obstacle geoms in the world body: they collide with the robot's links in the
+    dynamics (``contype`` 1, ``conaffinity`` 2; the collision variant sets both to 1)."""
     names: set[str] = set()
     for ob in obstacles:
         if ob.name in names:
             raise SettingsError("Obstacle.name", f"expected unique names, got {ob.name!r} twice")
         names.add(ob.name)
         quat = matrix_to_quat(rpy_to_matrix(np.array(ob.rpy)))
-        shape: dict[str, Any] = {"type": ob.kind, "size": list(ob.size)}
-        if box_meshes and ob.kind == "box":
-            corners = (
-                np.array(np.meshgrid([-1, 1], [-1, 1], [-1, 1], indexing="ij")).reshape(3, -1).T
-            )
-            mesh = root.asset.add(
-                "mesh", name=f"obstacle_{ob.name}", vertex=(corners * ob.size).ravel().tolist()
-            )
-            shape = {"type": "mesh", "mesh": mesh}
         root.worldbody.add(
             "geom",
             name=f"obstacle_{ob.name}",
-            **shape,
+            type=ob.kind,
+            size=list(ob.size),
             pos=list(ob.pos),
             quat=[float(v) for v in quat],
             contype=1,
-            conaffinity=1 if self_contact else 2,
+            conaffinity=2,
             rgba=[0.8, 0.2, 0.2, 0.5],
         )
 
@@ -124,8 +112,6 @@ class Simulation:
         self.settings = settings if settings is not None else self.rig.default_settings
         self.obstacles = tuple(obstacles)
         built = self.rig.build(self.settings)
-        # The collision variant starts from the same root, without the dynamics obstacles.
-        self._root = copy.deepcopy(built.root)
         _add_obstacles(built.root, self.obstacles)
         # The feed-forward acts through a motor on each driven joint, beside its servo:
         # the joint's torque limit (actuatorfrcrange) clamps their sum, gravity included.
@@ -175,44 +161,54 @@ class Simulation:
                 found = copy.copy(self.model)
                 found.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
             else:
-                found = compile_model(self._collision_xml(), self.mechanism.name)
+                found = self._collision_model()
             self._variants[which] = found
         return found
 
-    def _collision_xml(self) -> str:
-        """Every collision geom meets every other one, obstacles included.
+    def _collision_model(self) -> Any:
+        """The collision variant: every collision capsule meets every other geom it may
+        touch, the floor, the pedestal and the obstacles included.
 
-        Set in the XML: MuJoCo's broad phase also filters by per-body masks compiled from
-        the geoms. Parent-child pairs stay filtered by MuJoCo, and the capsules are
+        Edited from the dynamics model's text with ``mujoco.MjSpec`` (MuJoCo's broad phase
+        filters by per-body masks compiled from the geoms, so the masks are set before the
+        compile). Parent-child pairs stay filtered by MuJoCo, and the capsules are
         shortened at joints, so a contact means links that are not neighbours overlap, or
-        a link touches an obstacle.
+        a link touches the world. A box obstacle becomes a convex mesh of its eight
+        corners: MuJoCo's dedicated capsule-box test misses a capsule that pierces a thin
+        box with both ends outside it, while the general convex (mesh) test finds it.
         """
-        root = copy.deepcopy(self._root)
-        col_class = root.find("default", "collision")
-        if col_class is not None:
-            col_class.geom.contype = 1
-            col_class.geom.conaffinity = 1
-        for name in (FLOOR, *PEDESTAL):
-            geom = root.find("geom", name)
-            if geom is not None:
-                geom.contype = 1
-                geom.conaffinity = 1
-        column = root.find("geom", PEDESTAL[0])
-        if column is not None:
-            # The column stops two link radii under frame 0: the first link's housing
-            # stands there (it is the first link, not the pedestal, that the arm meets).
-            ends = np.reshape(np.asarray(column.fromto, dtype=float), (2, 3))
-            length = float(np.linalg.norm(ends[1] - ends[0]))
-            cut = min(2.0 * float(column.size[0]) / PEDESTAL_RADIUS, 0.5 * length)
-            ends[1] -= (ends[1] - ends[0]) / length * cut
-            column.fromto = [float(v) for v in ends.ravel()]
-        # The first moving link stands on the base (its pedestal): neighbours, like parent
-        # and child (MuJoCo's parent filter spares the base, which is welded to the world).
-        first = root.find("body", "link1")
-        if first is not None and root.find("body", "base") is not None:
-            root.contact.add("exclude", name="base_link1_world", body1="base", body2="link1")
-        _add_obstacles(root, self.obstacles, box_meshes=True, self_contact=True)
-        return to_xml(root)
+        spec = mujoco.MjSpec.from_string(self.xml)
+        world_parts = {FLOOR, *PEDESTAL}
+        boxes = {f"obstacle_{ob.name}": ob for ob in self.obstacles if ob.kind == "box"}
+        for geom in spec.geoms:
+            if geom.classname.name == "collision" or geom.name in world_parts:
+                geom.contype, geom.conaffinity = 1, 1
+            elif geom.name.startswith("obstacle_"):
+                geom.contype, geom.conaffinity = 1, 1
+                ob = boxes.get(geom.name)
+                if ob is not None:
+                    corners = np.array(np.meshgrid(*[[-1, 1]] * 3, indexing="ij")).reshape(3, -1).T
+                    spec.add_mesh(name=geom.name, uservert=(corners * ob.size).ravel().tolist())
+                    geom.type = mujoco.mjtGeom.mjGEOM_MESH
+                    geom.meshname = geom.name
+            if geom.name == PEDESTAL[0]:
+                # The column stops two link radii under frame 0: the first link's housing
+                # stands there (it is the first link, not the pedestal, that the arm meets).
+                ends = np.reshape(np.array(geom.fromto, dtype=float), (2, 3))
+                length = float(np.linalg.norm(ends[1] - ends[0]))
+                cut = min(2.0 * float(geom.size[0]) / PEDESTAL_RADIUS, 0.5 * length)
+                ends[1] -= (ends[1] - ends[0]) / length * cut
+                geom.fromto = ends.ravel()
+        names = {b.name for b in spec.bodies}
+        if {"base", "link1"} <= names:
+            # The first moving link stands on the base (its pedestal): neighbours, like
+            # parent and child (MuJoCo's parent filter spares the base, welded to the world).
+            spec.add_exclude(name="base_link1_world", bodyname1="base", bodyname2="link1")
+        try:
+            return spec.compile()
+        except ValueError as exc:
+            reason = " ".join(str(exc).split())
+            raise ParameterError(self.mechanism.name, f"MuJoCo cannot compile: {reason}") from None
 
     def world(self) -> World | None:
         """The world checks of this mechanism (:class:`~kinsim.physics.world.World`: the
@@ -285,10 +281,17 @@ class Simulation:
             ``(...)`` bool.
         """
         flat, shape = self._q_batch(q)
-        b = self._batch("col", flat.shape[0])
-        b.bind("qpos")[:, self._qadr] = flat
-        b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
-        return np.asarray(b.bind("ncon") > 0).reshape(shape)
+        out = np.zeros(len(flat), dtype=bool)
+        # Blocks of one size: a batch (one MjData a simulation) is made once, not per call.
+        size = min(COLLISION_BLOCK, max(len(flat), 1))
+        b = self._batch("col", size)
+        qpos = b.bind("qpos")
+        for lo in range(0, len(flat), size):
+            block = flat[lo : lo + size]
+            qpos[: len(block), self._qadr] = block
+            b.forward(stage=int(mujoco.mjtStage.mjSTAGE_POS))
+            out[lo : lo + len(block)] = np.asarray(b.bind("ncon"))[: len(block)] > 0
+        return out.reshape(shape)
 
     def inverse_dynamics(self, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> FloatArray:
         """``(N, nact)`` the torque each driven joint's motor must give to move the

@@ -14,7 +14,8 @@ over those pairs [m] (negative: penetration, its depth) and the pair, from
 ``mujoco.mj_geomDistance``. It is exact at every sample that can matter, and evaluates
 few of them: the distances are evaluated at every :data:`STRIDE`-th sample, and a sample
 between two evaluated ones is evaluated too unless a bound proves it cannot be below the
-smallest distance found (nor below the limit the caller judges against). The bound: no
+limit the caller judges against, nor more than :data:`RESOLUTION` below the smallest
+distance found (the reported smallest distance is exact to that). The bound: no
 point of the robot moves farther between two samples than ``sum_j L_j |dq_j|`` summed
 over the samples between them, ``L_j`` the longest lever of joint ``j`` (the lengths of
 every link beyond it, plus the capsule radius; 1 for a slide), so a pair's distance
@@ -34,6 +35,10 @@ from kinsim.physics.engine import mujoco
 
 STRIDE = 16
 """Samples between two evaluated ones before the bound's refinement."""
+RESOLUTION = 1e-3
+"""[m] the smallest distance is exact to this (a sample whose bound lies within it of the
+smallest found is not evaluated); every sample that may be below the caller's limit is
+evaluated, so a verdict is exact."""
 DIST_MAX = 1.0
 """[m] distances beyond this are reported as this (nothing is judged that far apart)."""
 
@@ -72,6 +77,10 @@ class World:
             f"{part_name(model, int(a))} / {part_name(model, int(b))}" for a, b in self.pairs
         )
         self._fromto = np.zeros(6)
+
+    def copy(self) -> World:
+        """The same world with its own ``MjData``, for another thread."""
+        return World(self.model, self._qadr, self.levers)
 
     def distances(self, q: FloatArray) -> FloatArray:
         """``(N, P)`` [m] the signed distance of every pair at joint vectors ``(N, njoint)``
@@ -125,7 +134,7 @@ class World:
             distance[before] - (reach - reach[before]),
             distance[after] - (reach[after] - reach),
         )
-        floor = max(limit, float(distance[known].min()))
+        floor = max(limit, float(distance[known].min()) - RESOLUTION)
         evaluate(np.flatnonzero(~exact & (bound <= floor)))
         distance = np.where(exact, distance, bound)
         return Clearance(distance, exact, pair)

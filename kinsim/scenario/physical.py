@@ -42,8 +42,8 @@ class WorldTally:
         self._first: tuple[float, float, str] | None = None
 
     def add(self, time: FloatArray, distance: FloatArray, pair: np.ndarray) -> None:
-        """Take the next samples: their times, smallest distances [m] and closest pairs
-        (index into :attr:`pair_names`; -1 where not evaluated: proven clear)."""
+        """Take the next samples: their times, smallest distances [m] (inf where not
+        evaluated: proven clear) and closest pairs (index into :attr:`pair_names`)."""
         if not len(time):
             return
         k = int(np.argmin(distance))

@@ -30,6 +30,7 @@ from kinsim.ik.track import JUMP, KEY_STRIDE
 from kinsim.ik.user import UserIK
 from kinsim.model.mechanism import Mechanism, PathSolutions
 from kinsim.model.transforms import FloatArray
+from kinsim.physics.world import World
 from kinsim.scenario.events import Event
 from kinsim.scenario.follow import FollowState, follow_chunk
 from kinsim.scenario.plan import (
@@ -242,10 +243,15 @@ class PlanStream:
     """
 
     def __init__(
-        self, scenario: Scenario, n_samples: int, collides: Collides | None = None
+        self,
+        scenario: Scenario,
+        n_samples: int,
+        collides: Collides | None = None,
+        world: World | None = None,
     ) -> None:
         self.scenario = scenario
         self.collides = collides
+        self.world = world
         self.events: list[Event] = []
         self.notes: list[str] = []
         self._ref = reference(scenario)
@@ -300,7 +306,11 @@ class PlanStream:
             meets = np.zeros(len(time), dtype=bool)
             act = ~unreachable & ~stuck
             if act.any():
-                meets[act] = self.collides(config[act])
+                if self.world is not None:
+                    # Along the followed commands: exact wherever a contact is possible.
+                    meets = act & (self.world.clearance(config, 0.0).distance < 0.0)
+                else:
+                    meets[act] = self.collides(config[act])
             fresh = meets & ~tested.all(axis=1)
             if not fresh.any():
                 break

@@ -140,7 +140,11 @@ class _Pipeline:
     def __init__(self, scenario: Scenario, sim: Simulation, n_t: int, chunk: int) -> None:
         self.scenario, self.sim, self.n_t, self.chunk = scenario, sim, n_t, chunk
         self.world = sim.world()
-        self.plans = PlanStream(scenario, n_t, None if self.world is None else sim.collisions)
+        self.plans = (
+            PlanStream(scenario, n_t)
+            if self.world is None
+            else PlanStream(scenario, n_t, sim.collisions, self.world.copy())
+        )
         self.tally = Tally()
         motors = sim.torque_limits
         self.torque_tally = (
@@ -322,7 +326,11 @@ class _Pipeline:
             keep = _away_from_events(cur.time, done.events, self.scenario.tolerances.settle)
             self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
         if done.clearance is not None and self.world_tally is not None:
-            self.world_tally.add(cur.time, done.clearance.distance, done.clearance.pair)
+            clear = done.clearance
+            # The smallest distance from evaluated samples (the others are proven clear).
+            self.world_tally.add(
+                cur.time, np.where(clear.exact, clear.distance, np.inf), clear.pair
+            )
             series["clearance"] = done.clearance.distance
         if rates is not None and self.rates is not None and self._sim_rates is not None:
             joints, tool = rates
