@@ -122,7 +122,8 @@ class FiveBarRig:
         fb = self.mechanism
         rng = np.random.default_rng(seed)
         t, ramp = check_time(sim.settings.timestep)
-        home = np.asarray(sim.model.key_ctrl[0], dtype=float)
+        # The servos' setpoints come first; the feed-forward motors after them.
+        home = np.asarray(sim.model.key_ctrl[0][: len(fb.actuated_names)], dtype=float)
         targets = np.empty((0, 2))
         while targets.shape[0] < samples:
             cand = home + rng.uniform(-1, 1, (samples, 2)) * _CHECK_SPREAD

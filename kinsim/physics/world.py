@@ -13,9 +13,9 @@ arm's first moving link, which stands on it.
 over those pairs [m] (negative: penetration, its depth) and the pair, from
 ``mujoco.mj_geomDistance``. It is exact at every sample that can matter, and evaluates
 few of them: the distances are evaluated at every :data:`STRIDE`-th sample, and a sample
-between two evaluated ones is evaluated too unless a bound proves it cannot be below the
-limit the caller judges against, nor more than :data:`RESOLUTION` below the smallest
-distance found (the reported smallest distance is exact to that). The bound: no
+after one of them is evaluated too unless a bound proves it cannot be below the limit the
+caller judges against, nor more than :data:`RESOLUTION` below the smallest distance found
+(the reported smallest distance is exact to that; :class:`ClearanceStream`). The bound: no
 point of the robot moves farther between two samples than ``sum_j L_j |dq_j|`` summed
 over the samples between them, ``L_j`` the longest lever of joint ``j`` (the lengths of
 every link beyond it, plus the capsule radius; 1 for a slide), so a pair's distance
@@ -25,6 +25,7 @@ changes at most by twice that (both geoms move).
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -98,45 +99,85 @@ class World:
         return out
 
     def clearance(self, q: FloatArray, limit: float = 0.0) -> Clearance:
-        """The smallest distance at every sample of ``q`` ``(T, njoint)`` (see module doc).
+        """The smallest distance at every sample of ``q`` ``(T, njoint)``, one path on its
+        own (see :class:`ClearanceStream`, of which this is one piece)."""
+        return ClearanceStream(self, limit)(q)
 
-        Args:
-            q: Joint vectors of consecutive samples of a path.
-            limit: [m] every sample whose distance may be below this is evaluated (the
-                caller's failing limit), as is every one that may be the smallest.
-        """
+    def stream(self, limit: float = 0.0) -> ClearanceStream:
+        """The clearance of one path taken in consecutive pieces."""
+        return ClearanceStream(self, limit)
+
+
+class ClearanceStream:
+    """The clearance of one path, piece by piece: the same samples evaluated and the same
+    figures whatever the cuts.
+
+    Every sample whose index (from the path's start) is a multiple of :data:`STRIDE` is
+    evaluated. A sample after grid sample ``G`` is evaluated too unless its bound, the
+    distance at ``G`` less twice the motion bound since ``G``, exceeds both the limit and
+    the smallest grid distance up to ``G`` less :data:`RESOLUTION`. So every sample that
+    may be below ``limit`` is evaluated (the verdict is exact), and the smallest distance
+    found is at most :data:`RESOLUTION` above the true one.
+    """
+
+    def __init__(self, world: World, limit: float) -> None:
+        self.world, self.limit = world, limit
+        self._k = 0
+        self._last_q: FloatArray | None = None
+        self._grid_c = math.inf  # distance at the last grid sample
+        self._since = 0.0  # motion bound from the last grid sample to the last sample
+        self._low = math.inf  # smallest grid distance so far
+
+    def __call__(self, q: FloatArray) -> Clearance:
+        """The next piece of the path: joint vectors ``(T, njoint)``."""
+        q = np.asarray(q, dtype=float)
         n = len(q)
+        world = self.world
         distance = np.full(n, DIST_MAX)
         exact = np.zeros(n, dtype=bool)
         pair = np.full(n, -1, dtype=int)
-        if not n or not len(self.pairs):
+        if not n:
+            return Clearance(distance, exact, pair)
+        if not len(world.pairs):
+            self._k += n
             return Clearance(distance, np.ones(n, dtype=bool), pair)
 
         def evaluate(idx: np.ndarray) -> None:
-            idx = idx[~exact[idx]]
             if not len(idx):
                 return
-            dists = self.distances(q[idx])
+            dists = world.distances(q[idx])
             k = np.argmin(dists, axis=1)
             distance[idx] = dists[np.arange(len(idx)), k]
             pair[idx] = k
             exact[idx] = True
 
-        evaluate(np.unique(np.r_[np.arange(0, n, STRIDE), n - 1]))
-        # How far any point may move from sample 0 to sample j (cumulative bound) [m].
-        step = np.abs(np.diff(q, axis=0)) @ self.levers if n > 1 else np.zeros(0)
-        reach = np.concatenate([[0.0], np.cumsum(2.0 * step)])
-        known = np.flatnonzero(exact)
-        # The lower bound at every sample from the evaluated samples before and after it.
-        before = np.maximum.accumulate(np.where(exact, np.arange(n), 0))
-        after = np.minimum.accumulate(np.where(exact, np.arange(n), n - 1)[::-1])[::-1]
-        bound = np.maximum(
-            distance[before] - (reach - reach[before]),
-            distance[after] - (reach[after] - reach),
-        )
-        floor = max(limit, float(distance[known].min()) - RESOLUTION)
-        evaluate(np.flatnonzero(~exact & (bound <= floor)))
+        grid = (self._k + np.arange(n)) % STRIDE == 0
+        evaluate(np.flatnonzero(grid))
+        prev = q[:1] if self._last_q is None else self._last_q[None]
+        step = 2.0 * (np.abs(np.diff(np.concatenate([prev, q]), axis=0)) @ world.levers)
+        reach = np.cumsum(step)  # bound from the piece's start, sample by sample
+        # The last grid sample at or before each sample, its distance, the bound since it.
+        at = np.where(grid, np.arange(n), -1)
+        last = np.maximum.accumulate(at)
+        carried = last < 0
+        grid_c = np.where(carried, self._grid_c, distance[np.maximum(last, 0)])
+        since = np.where(carried, self._since + reach, reach - reach[np.maximum(last, 0)])
+        low_grid = np.minimum.accumulate(np.where(grid, distance, math.inf))
+        low = np.minimum(self._low, low_grid)
+        floor = np.maximum(self.limit, low - RESOLUTION)
+        bound = grid_c - since
+        evaluate(np.flatnonzero(~grid & (bound <= floor)))
         distance = np.where(exact, distance, bound)
+        # What the next piece needs.
+        if grid.any():
+            g = int(np.flatnonzero(grid)[-1])
+            self._grid_c = float(distance[g])
+            self._since = float(reach[-1] - reach[g])
+        else:
+            self._since += float(reach[-1])
+        self._low = float(low[-1])
+        self._last_q = q[-1].copy()
+        self._k += n
         return Clearance(distance, exact, pair)
 
 

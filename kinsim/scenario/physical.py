@@ -139,7 +139,8 @@ class TorqueTally:
 class Preflight:
     """The torque the commands need, from inverse dynamics, before they are simulated.
 
-    Each piece of commands is evaluated at every :data:`PREFLIGHT_STRIDE`-th sample
+    Each piece of commands is evaluated at every :data:`PREFLIGHT_STRIDE`-th sample of the
+    path
     (:meth:`~kinsim.physics.harness.Simulation.inverse_dynamics` of the commanded
     positions, velocities and accelerations) before MuJoCo steps it: a path too fast for
     its motors is named before its first step. A prediction, between samples; the run's
@@ -149,23 +150,20 @@ class Preflight:
     def __init__(self, sim: Simulation, unit: tuple[str, ...]) -> None:
         self.sim, self.unit = sim, unit
         self._first: tuple[float, int, float] | None = None
-        self._dt = sim.settings.timestep
 
-    def add(self, time: FloatArray, q: FloatArray, qd: FloatArray) -> None:
-        """Evaluate the next piece of commands ``q`` and velocity setpoints ``qd``
-        ``(T, nact)`` at times ``time``."""
-        if self._first is not None or len(time) < 3:
+    def add(self, time: FloatArray, q: FloatArray, qd: FloatArray, qdd: FloatArray) -> None:
+        """Evaluate commanded positions, velocities and accelerations ``(T, nact)`` at
+        times ``time`` (the caller's samples: one in :data:`PREFLIGHT_STRIDE` of the path,
+        outside the windows of its events)."""
+        if self._first is not None or not len(time):
             return
-        # Samples may be missing (an event's settle window): differences by the time.
-        qdd = np.gradient(qd, time, axis=0)
-        idx = np.arange(0, len(time), PREFLIGHT_STRIDE)
-        needed = self.sim.inverse_dynamics(q[idx], qd[idx], qdd[idx])
+        needed = self.sim.inverse_dynamics(q, qd, qdd)
         ratio = np.abs(needed) / self.sim.torque_limits
         over = (ratio > SATURATION).any(axis=1)
         if over.any():
             k = int(np.argmax(over))
             j = int(np.argmax(ratio[k]))
-            self._first = (float(time[idx[k]]), j, float(needed[k, j]))
+            self._first = (float(time[k]), j, float(needed[k, j]))
 
     def reasons(self) -> tuple[str, ...]:
         """The first sample whose commands need more than a motor has, if any."""

@@ -364,7 +364,9 @@ class PlanStream:
             config, unreachable, branch, events, self._state = follow_chunk(
                 time, q, valid, labels, self._state
             )
-        elif self.collides is not None:
+        elif self.collides is not None and (
+            self.world is not None or sc.ik_policy == "collision_free"
+        ):
             config, unreachable, branch, events = self._clear_of_world(
                 time, q, valid, labels, start
             )

@@ -33,7 +33,7 @@ from kinsim.physics.rollout import Stepper
 from kinsim.physics.world import Clearance
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
-from kinsim.scenario.physical import Preflight, TorqueTally, WorldTally
+from kinsim.scenario.physical import PREFLIGHT_STRIDE, Preflight, TorqueTally, WorldTally
 from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
 from kinsim.scenario.plan import Plan
 from kinsim.scenario.plan_stream import PlanStream
@@ -140,6 +140,9 @@ class _Pipeline:
     def __init__(self, scenario: Scenario, sim: Simulation, n_t: int, chunk: int) -> None:
         self.scenario, self.sim, self.n_t, self.chunk = scenario, sim, n_t, chunk
         self.world = sim.world()
+        self._clearance = (
+            None if self.world is None else self.world.stream(scenario.tolerances.clearance)
+        )
         self.plans = (
             PlanStream(scenario, n_t)
             if self.world is None
@@ -230,11 +233,12 @@ class _Pipeline:
                     raise SimulationError(
                         "commands are not finite", float(cur.time[np.argmax(bad)])
                     )
-                qd, ff = self._drive(cur, nxt, tail, k0, k1)
+                qd, qdd, ff = self._drive(cur, nxt, tail, k0, k1)
                 if self.preflight is not None:
                     settle = self.scenario.tolerances.settle
                     away = _away_from_events(cur.time, tuple(self.plans.events), settle)
-                    self.preflight.add(cur.time[away], cur.commands[away], qd[away])
+                    away &= (k0 + np.arange(len(cur.time))) % PREFLIGHT_STRIDE == 0
+                    self.preflight.add(cur.time[away], cur.commands[away], qd[away], qdd[away])
                 rates = self._commanded_rates(cur, nxt, tail)
                 if stepper is None:
                     stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
@@ -253,9 +257,10 @@ class _Pipeline:
 
     def _drive(
         self, cur: Plan, nxt: Plan | None, tail: FloatArray, k0: int, k1: int
-    ) -> tuple[FloatArray, FloatArray]:
-        """Velocity setpoints and feed-forward of a piece, from its commands and
-        :data:`HALO` samples either side (exact as if the path were differentiated whole)."""
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Velocity setpoints, accelerations and feed-forward of a piece, from its commands
+        and :data:`HALO` samples either side (exact as if the path were differentiated
+        whole)."""
         sim, n_t, dt = self.sim, self.n_t, self.scenario.sim.timestep
         ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:HALO]
         window = np.concatenate([tail, cur.commands, ahead])
@@ -266,9 +271,10 @@ class _Pipeline:
         qd_x = qd_w[lo:hi]
         steps_x = np.arange(len(qd_x), dtype=np.float64)  # only its length is used
         _, ff_x = sim.feedforward(steps_x, qd_x[None], qd_x[None])
+        qdd_x = np.gradient(qd_x, dt, axis=0) if len(qd_x) > 1 else np.zeros_like(qd_x)
         a = k0 - (w0 + lo)
         n = len(cur.time)
-        return qd_x[a : a + n], ff_x[0, a : a + n]
+        return qd_x[a : a + n], qdd_x[a : a + n], ff_x[0, a : a + n]
 
     def _commanded_rates(self, cur: Plan, nxt: Plan | None, tail: FloatArray) -> _CmdRates:
         """Commanded joint rates and the tool's speed, acceleration and jerk of a piece,
@@ -299,11 +305,7 @@ class _Pipeline:
             measured, out_cmd, out_sim = measure(
                 sim, self.scenario, replace(cur, events=events), trace
             )
-        clear = (
-            None
-            if self.world is None
-            else self.world.clearance(trace.qpos, self.scenario.tolerances.clearance)
-        )
+        clear = None if self._clearance is None else self._clearance(trace.qpos)
         return Simulated(trace, measured, out_cmd, out_sim, events, clear)
 
     def _finish(

@@ -161,7 +161,7 @@ FILES: dict[str, str] = {
     "s_record_not_table.toml": scenario(top="record = 5"),
     "s_bandwidth_unstable.toml": scenario(rest="[sim]\nbandwidth = 5000"),
     "s_bandwidth_huge.toml": scenario(rest="[sim]\nbandwidth = 1e6"),
-    "s_euler_unstable.toml": scenario(rest='[sim]\nintegrator = "Euler"'),
+    "s_euler_unstable.toml": scenario(rest='[sim]\nintegrator = "Euler"\nbandwidth = 800.0'),
     "s_timestep_huge.toml": scenario(rest="[sim]\ntimestep = 1.0"),
     "s_timestep_tiny.toml": scenario(rest="[sim]\ntimestep = 1e-9"),
     "s_dampratio_huge.toml": scenario(rest="[sim]\ndampratio = 1000"),

@@ -62,7 +62,7 @@ def test_fivebar_loop_closes_while_moving() -> None:
     dt = sim.settings.timestep
     t = np.arange(round(3.0 / dt) + 1) * dt
     w = 2 * math.pi * 0.5
-    cmd = sim.model.key_ctrl[0] + 0.3 * np.sin(w * t)[:, None] * np.array([1.0, -1.0])
+    cmd = sim.model.key_ctrl[0][:2] + 0.3 * np.sin(w * t)[:, None] * np.array([1.0, -1.0])
     vel = 0.3 * w * np.cos(w * t)[:, None] * np.array([1.0, -1.0])
     trace = sim.run(t, cmd, vel)
     steady = t >= 0.2

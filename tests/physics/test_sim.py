@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
 from kinsim.errors import SettingsError, ShapeError, SimulationError
-from kinsim.ik.robot import load_robot
+from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.catalog import builtin_robot_names, models_root
 from kinsim.model.transforms import pose_error
 from kinsim.physics.engine import mujoco
@@ -84,8 +85,16 @@ def test_trace_poses_belong_to_their_qpos() -> None:
     )
 
 
+def _without_motor_limits(name: str) -> Robot:
+    """A built-in arm whose motors have no torque limit: only then can an unstable servo
+    diverge (a limited motor clamps what it gives, and the run fails on its torque)."""
+    table = load_robot(name).table
+    rows = tuple(dataclasses.replace(r, torque=math.inf) for r in table.rows)
+    return Robot(dataclasses.replace(table, rows=rows))
+
+
 def test_divergence_names_time_and_joint() -> None:
-    robot = load_robot("puma560")
+    robot = _without_motor_limits("puma560")
     sim = Simulation(robot, SimSettings(bandwidth=2 * math.pi * 2000, integrator="Euler"))
     t = np.arange(500) * sim.settings.timestep
     q = np.repeat(robot.random_q(1, np.random.default_rng(1)), 500, axis=0)
@@ -159,12 +168,18 @@ def _reference_self_contact(sim: Simulation, q: np.ndarray) -> np.ndarray:
     m = sim._variant("col")
     d = mujoco.MjData(m)
     excluded = {int(s) for s in m.exclude_signature}
-    geoms = [g for g in range(m.ngeom) if m.geom_contype[g] and m.geom_bodyid[g] > 0]
+    # Every colliding geom: the links, and the world parts (floor on the world body,
+    # pedestal on the base, welded to it) that the collision variant adds.
+    geoms = [g for g in range(m.ngeom) if m.geom_contype[g]]
     pairs = []
     for i, a in enumerate(geoms):
         for b in geoms[i + 1 :]:
             ba, bb = int(m.geom_bodyid[a]), int(m.geom_bodyid[b])
-            if ba == bb or m.body_parentid[ba] == bb or m.body_parentid[bb] == ba:
+            if {ba, bb} <= {0, 1}:  # the world and the base are one welded body
+                continue
+            if ba == bb or (
+                min(ba, bb) > 0 and (m.body_parentid[ba] == bb or m.body_parentid[bb] == ba)
+            ):
                 continue
             if (min(ba, bb) << 16) + max(ba, bb) in excluded:
                 continue
@@ -206,7 +221,7 @@ def test_every_robot_tracks_sines_within_a_millimetre(name: str) -> None:
 
 
 def test_late_divergence_is_timed_across_chunks() -> None:
-    robot = load_robot("planar_3r")
+    robot = _without_motor_limits("planar_3r")
     settings = SimSettings(
         bandwidth=2 * math.pi * 2000, integrator="Euler", gravity=False, feedforward=False
     )

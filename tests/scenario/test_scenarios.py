@@ -135,8 +135,17 @@ def test_obstacle_rules_out_the_nearest_branch(runs: dict[str, ScenarioResult]) 
     assert hits[0], "the nearest branch should be blocked by the obstacle"
     assert not sim.collisions(target[None])[0]
     assert r.start_branch != sol.branches[0]
-    # ...and what was taken is the nearest of the free ones.
-    free = [b for b, h in zip(sol.branches, hits, strict=True) if not h]
+    # ...and what was taken is the nearest of the branches that stay free of the box, the
+    # floor, the pedestal and the arm itself all along the path (seen every 20 samples).
+    from kinsim.scenario.plan import targets
+
+    times = np.arange(0, len(r.data.time), 20) * sc.sim.timestep
+    blocked: set[str] = set()
+    for goal in targets(sc, times):
+        at = robot.ik(goal, q_ref=np.asarray(sc.q_start))
+        blocked |= {b for b, h in zip(at.branches, sim.collisions(at.q), strict=True) if h}
+    free = [b for b in sol.branches if b not in blocked]
+    assert free
     assert r.start_branch == free[0]
 
 

@@ -22,10 +22,11 @@ from kinsim.physics.harness import Simulation
 from kinsim.scenario.follow import FollowState, follow, follow_chunk
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.measure import measure, velocities
-from kinsim.scenario.plan import plan
+from kinsim.scenario.plan import Plan, plan
 from kinsim.scenario.plan_stream import PlanStream
 from kinsim.scenario.result import RunData
 from kinsim.scenario.run import simulate
+from kinsim.scenario.spec import Scenario
 from kinsim.scenario.trajectory import sample_times
 from kinsim.scenario.verdict import ExactSum
 
@@ -91,7 +92,7 @@ def test_stream_equals_the_whole_path_functions(name: str) -> None:
     sc = load_scenario(FILES[name])
     sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
     time = sample_times(sc.motion.duration, sc.sim.timestep)
-    p = plan(sc, time, sim.collisions)
+    p = whole_plan(sc, sim, time)
     first = None if p.targets is None else p.targets[0]
     trace = sim.run(time, p.commands, velocities(p.commands, sc.sim.timestep), first)
     ref, _, _ = measure(sim, sc, p, trace)
@@ -124,8 +125,8 @@ def test_plan_stream_equals_plan(name: str) -> None:
     sc = load_scenario(FILES[name])
     sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
     time = sample_times(sc.motion.duration, sc.sim.timestep)
-    whole = plan(sc, time, sim.collisions)
-    stream = PlanStream(sc, len(time), sim.collisions)
+    whole = whole_plan(sc, sim, time)
+    stream = planner(sc, sim, len(time))
     cuts = np.unique(np.r_[0, np.random.default_rng(7).integers(1, len(time), 12), len(time)])
     parts = [stream(time[a:b]) for a, b in itertools.pairwise(cuts)]
     np.testing.assert_array_equal(np.concatenate([p.commands for p in parts]), whole.commands)
@@ -133,6 +134,21 @@ def test_plan_stream_equals_plan(name: str) -> None:
     assert sum((p.branch for p in parts), ()) == whole.branch
     assert tuple(stream.events) == whole.events
     assert tuple(stream.notes) == whole.notes
+
+
+def planner(sc: Scenario, sim: Simulation, n: int) -> PlanStream:
+    """The planner a run uses: with the world checks where the mechanism has them."""
+    world = sim.world()
+    if world is None:
+        return PlanStream(sc, n)
+    return PlanStream(sc, n, sim.collisions, world.copy())
+
+
+def whole_plan(sc: Scenario, sim: Simulation, time: np.ndarray) -> Plan:
+    """The whole path planned as one piece."""
+    stream = planner(sc, sim, len(time))
+    p = stream(time)
+    return replace(p, events=tuple(stream.events), notes=tuple(stream.notes))
 
 
 def test_simulation_in_pieces_equals_one_rollout() -> None:
