@@ -7,6 +7,14 @@ assets, textures, materials, skins, flexes, sensors and contact pairs; bodies st
 separate (``fusestatic`` off) so that every link can be a base or a tip, and massless
 links get a tiny mass (``boundmass``), which no pose depends on.
 
+Inertias never stop an import: a file whose inertias break the triangle inequality
+(``A + B >= C``, as several vendor URDFs do by a little) is compiled with MuJoCo's
+``balanceinertia``, and a body whose inertia MuJoCo still refuses (not positive definite)
+has its inertial dropped (kinematics only for it); each is one line in
+:attr:`Description.notes`. :attr:`Description.dynamics` is the same file compiled again
+without the bounds on mass and inertia, so that its masses are the file's own (``None``
+where MuJoCo needs the bounds: a moving body without mass).
+
 :func:`find_chain` picks the joints from a base body to a tip body or site, and refuses
 what a DH table cannot be: a branched tree without a chosen tip, ball and free joints,
 a URDF joint of several degrees of freedom (``planar``: MuJoCo makes it three joints),
@@ -18,6 +26,7 @@ the chain, the reference every certificate compares with
 
 from __future__ import annotations
 
+import math
 import re
 import stat
 from dataclasses import dataclass
@@ -45,12 +54,20 @@ class Description:
         kind: ``"urdf"`` or ``"mjcf"``.
         model: The compiled ``mujoco.MjModel`` (kinematics only, see the module).
         name: The model's own name (URDF ``robot name``, MJCF ``model``), maybe empty.
+        notes: What was repaired to compile it (balanced or dropped inertias), one line each.
+        dynamics: The file compiled without ``boundmass``/``boundinertia`` (the file's own
+            masses and inertias, balanced as ``model``'s), or ``None`` (see the module).
+        dropped: Names of the bodies whose inertial was dropped in ``dynamics`` (or in
+            ``model`` where ``dynamics`` is ``None``).
     """
 
     path: Path
     kind: str
     model: Any
     name: str
+    notes: tuple[str, ...] = ()
+    dynamics: Any = None
+    dropped: frozenset[str] = frozenset()
 
     def fail(self, field: str, reason: str) -> ModelFileError:
         """An error naming this file."""
@@ -127,6 +144,74 @@ def _strip(spec: Any) -> None:
     spec.compiler.boundinertia = 1e-9
 
 
+_UNBALANCED = "A + B >= C"
+_ELEMENT = re.compile(r"Element name '([^']*)'")
+_INERTIA_ERRORS = ("inertia must", "positive eigenvalues", _UNBALANCED)
+
+
+def _triangle_breakers(spec: Any) -> list[str]:
+    """Names of the bodies whose explicit inertia breaks ``A + B >= C`` (as MuJoCo tests
+    it: principal moments, relative slack 1e-10)."""
+    out = []
+    for body in spec.bodies:
+        if not body.explicitinertial:
+            continue
+        full = np.asarray(body.fullinertia, dtype=float)
+        if np.isfinite(full[0]):
+            m = np.array(
+                [
+                    [full[0], full[3], full[4]],
+                    [full[3], full[1], full[5]],
+                    [full[4], full[5], full[2]],
+                ]
+            )
+            moments = np.sort(np.linalg.eigvalsh(m))
+        else:
+            moments = np.sort(np.asarray(body.inertia, dtype=float))
+        if moments[0] + moments[1] < moments[2] * (1.0 - 1e-10):
+            out.append(str(body.name))
+    return out
+
+
+def _compile(spec: Any, notes: list[str], dropped: set[str], report: bool) -> Any:
+    """``spec`` compiled; inertias MuJoCo refuses are balanced, then dropped (see the
+    module), each with a line in ``notes`` when ``report``."""
+    for _ in range(len(spec.bodies) + 2):
+        try:
+            return spec.compile()
+        except Exception as exc:  # MuJoCo raises ValueError, or a bare Exception
+            reason = " ".join(str(exc).split())
+            found = _ELEMENT.search(reason)
+            if _UNBALANCED in reason and not spec.compiler.balanceinertia:
+                if report:
+                    names = _triangle_breakers(spec) or [found.group(1) if found else "?"]
+                    shown = ", ".join(names[:6]) + (
+                        f" and {len(names) - 6} more" if len(names) > 6 else ""
+                    )
+                    notes.append(
+                        f"inertias of {shown} break the triangle inequality (A + B >= C): "
+                        "balanced by MuJoCo (balanceinertia)"
+                    )
+                spec.compiler.balanceinertia = True
+                continue
+            body = spec.body(found.group(1)) if found else None
+            if body is None or not any(e in reason for e in _INERTIA_ERRORS):
+                raise
+            if report:
+                notes.append(
+                    f"inertia of {found.group(1) if found else '?'} dropped (kinematics only for "
+                    f"it): MuJoCo: {reason.split(' Element name')[0].removeprefix('Error: ')}"
+                )
+            dropped.add(str(body.name))
+            body.explicitinertial = False
+            body.mass = 0.0
+            body.ipos = [0.0, 0.0, 0.0]
+            body.iquat = [1.0, 0.0, 0.0, 0.0]
+            body.inertia = [0.0, 0.0, 0.0]
+            body.fullinertia = [math.nan] * 6
+    raise AssertionError("unreachable: every body dropped")  # pragma: no cover
+
+
 def load_description(path: str | Path) -> Description:
     """Compile a URDF or MJCF file with MuJoCo, kinematics only (see the module).
 
@@ -136,14 +221,29 @@ def load_description(path: str | Path) -> Description:
     """
     p = Path(path)
     kind = _check_file(p)
+    notes: list[str] = []
+    dropped: set[str] = set()
     try:
         spec = mujoco.MjSpec.from_file(str(p))
         _strip(spec)
-        model = spec.compile()
+        model = _compile(spec, notes, dropped, report=True)
     except Exception as exc:  # MuJoCo raises ValueError, or a bare Exception from its parser
         reason = " ".join(str(exc).split())
         raise ModelFileError(p, "", f"MuJoCo cannot compile it: {reason}") from None
-    return Description(p, kind, model, str(spec.modelname or ""))
+    dynamics = None
+    try:
+        # The file's own masses: the same repairs, no bounds (a body of 1e-7 kg stays so).
+        spec.compiler.boundmass = 0.0
+        spec.compiler.boundinertia = 0.0
+        own: set[str] = set()
+        dynamics = _compile(spec, notes, own, report=True)
+        dropped |= own
+    except Exception as exc:  # a moving body without mass: MuJoCo needs the bounds
+        reason = " ".join(str(exc).split()).removeprefix("Error: ").split(" Element name")[0]
+        notes.append(f"masses as MuJoCo bounds them (boundmass 1e-6 kg): {reason}")
+    return Description(
+        p, kind, model, str(spec.modelname or ""), tuple(notes), dynamics, frozenset(dropped)
+    )
 
 
 def _children(model: Any) -> dict[int, list[int]]:

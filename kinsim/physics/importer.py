@@ -14,6 +14,16 @@ revolute joint gets -180..180 deg, which covers every angle (kinsim's IK wraps a
 2 pi); an unlimited prismatic joint is refused (kinsim needs its stroke). Fixed joints
 are folded into the frames; the tip is the tool frame. Names that are not valid kinsim
 names (:func:`kinsim.model.bounds.name_problem`) become ``_`` where they break the rules.
+
+Dynamics (:func:`_links`): each moving link keeps the file's mass, centre of mass and
+inertia as MuJoCo compiles them (``body_mass``, ``xipos``, ``ximat``, ``body_inertia`` at
+the zero configuration), moved exactly into kinsim's modified-DH frame *k* of the link; the
+bodies fixed to it (a flange, a ``*_link`` without a joint, the links past the tip) add
+theirs (parallel-axis theorem); bodies moved by joints outside the chain are added where
+the file's reference configuration puts them, with a note. The joints keep the file's
+effort limit as ``torque`` (URDF ``effort``; MJCF ``actuatorfrcrange``, else the force
+range of the actuators on the joint times their gear) and the URDF ``velocity``; 0 or
+none means no limit.
 """
 
 from __future__ import annotations
@@ -23,23 +33,31 @@ import math
 import os
 import re
 import tomllib
-from dataclasses import dataclass
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass, replace
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 from kinsim.errors import KinsimError, ParameterError
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import (
     MAX_CHECK_SAMPLES,
     MAX_JOINT_ANGLE,
+    MAX_JOINT_EFFORT,
+    MAX_JOINT_RATES,
     MAX_NAME,
     MIN_CERTIFICATE_SAMPLES,
     name_problem,
 )
+from kinsim.model.chain import SerialChain
 from kinsim.model.dh import Convention, DHTable, JointType
+from kinsim.model.dynamics import LinkInertia, inertia_tuple
 from kinsim.model.from_axes import AxisLine, dh_from_axes
 from kinsim.model.model_text import model_text
 from kinsim.model.modelfile import parse_model
-from kinsim.model.transforms import FloatArray
+from kinsim.model.transforms import FloatArray, homogeneous
 from kinsim.physics.certificate import Certificate, certify
 from kinsim.physics.description import (
     Chain,
@@ -143,6 +161,168 @@ def _axis_lines(
     return lines, base_T_tip
 
 
+def _urdf_joint_limits(path: Path) -> dict[str, tuple[float | None, float | None]]:
+    """``{joint name: (effort, velocity)}`` of a URDF's ``<limit>`` elements (``None``
+    where absent or unreadable); MuJoCo's compile keeps no velocity and drops effort 0."""
+    try:
+        root = ET.parse(path).getroot()
+    except (ET.ParseError, OSError):  # pragma: no cover - MuJoCo has parsed it already
+        return {}
+
+    def number(element: ET.Element | None, key: str) -> float | None:
+        try:
+            return None if element is None else float(element.attrib[key])
+        except (KeyError, ValueError):
+            return None
+
+    out = {}
+    for joint in root.findall("joint"):  # not a <transmission>'s <joint>
+        limit = joint.find("limit")
+        out[joint.attrib.get("name", "")] = (number(limit, "effort"), number(limit, "velocity"))
+    return out
+
+
+def _mjcf_effort(model: Any, j: int) -> float | None:
+    """A joint's torque limit in an MJCF: its ``actuatorfrcrange``, else the force range
+    of the actuators on it times their gear (all of them limited), else ``None``."""
+    if bool(model.jnt_actfrclimited[j]):
+        lo, hi = (float(v) for v in model.jnt_actfrcrange[j])
+        return min(-lo, hi)
+    total, found = 0.0, False
+    for a in range(model.nu):
+        if int(model.actuator_trntype[a]) != int(mujoco.mjtTrn.mjTRN_JOINT):
+            continue
+        if int(model.actuator_trnid[a, 0]) != j:
+            continue
+        if not bool(model.actuator_forcelimited[a]):
+            return None
+        lo, hi = (float(v) for v in model.actuator_forcerange[a])
+        total += abs(float(model.actuator_gear[a, 0])) * min(-lo, hi)
+        found = True
+    return total if found else None
+
+
+def _joint_rates(
+    desc: Description, chain: Chain, table: DHTable, notes: list[str]
+) -> list[tuple[float, float]]:
+    """``(torque, velocity)`` of every chain joint (``inf``: none), see the module."""
+    urdf = _urdf_joint_limits(desc.path) if desc.kind == "urdf" else {}
+    out = []
+    for j, row in zip(chain.joints, table.rows, strict=True):
+        raw = str(mujoco.mj_id2name(desc.model, mujoco.mjtObj.mjOBJ_JOINT, j) or "")
+        if desc.kind == "urdf":
+            effort, velocity = urdf.get(raw, (None, None))
+        else:
+            effort, velocity = _mjcf_effort(desc.model, j), None
+        unit = "N" if row.is_prismatic else "N m"
+        torque = math.inf
+        if effort is not None and effort == 0.0:
+            notes.append(f"joint {row.name}: effort 0, taken as no torque limit")
+        elif effort is not None and 0.0 < effort <= MAX_JOINT_EFFORT:
+            torque = effort
+        elif effort is not None:
+            notes.append(f"joint {row.name}: effort {effort:.6g} {unit} ignored (no limit)")
+        speed = math.inf
+        if velocity is not None and 0.0 < velocity <= MAX_JOINT_RATES[0]:
+            speed = velocity
+        elif velocity is not None and velocity != 0.0:
+            notes.append(f"joint {row.name}: velocity {velocity:.6g} ignored (no limit)")
+        out.append((torque, speed))
+    return out
+
+
+def _link_of_bodies(desc: Description, chain: Chain) -> dict[int, tuple[int, bool]]:
+    """``{body: (row k, moved by a joint outside the chain)}`` for every body that moves
+    with chain joint *k* (the last chain joint between it and the base)."""
+    model = desc.model
+    row_of = {j: k for k, j in enumerate(chain.joints)}
+    joints_of: dict[int, list[int]] = {}
+    for j in range(model.njnt):
+        joints_of.setdefault(int(model.jnt_bodyid[j]), []).append(j)
+    out = {}
+    for b in range(1, model.nbody):
+        cur, outside = b, False
+        while cur not in (0, chain.base_id):
+            own = joints_of.get(cur, [])
+            rows = [row_of[j] for j in own if j in row_of]
+            if rows:
+                out[b] = (max(rows), outside)
+                break
+            outside = outside or bool(own)
+            cur = int(model.body_parentid[cur])
+    return out
+
+
+def _links(
+    desc: Description, chain: Chain, table: DHTable, source: str, notes: list[str]
+) -> list[LinkInertia | None]:
+    """Every row's link (mass, com, inertia in modified-DH frame *k*), see the module.
+
+    At the zero configuration MuJoCo gives each body's centre of mass ``xipos`` and
+    principal axes ``ximat`` in the world; kinsim's FK of its own table gives frame *k*
+    there (the file's base body is kinsim's world), so ``com_k = R_k^T (xipos - p_k)`` and
+    ``I_k = (R_k^T ximat) diag(body_inertia) (R_k^T ximat)^T``, summed over the bodies of the
+    link about their common centre of mass.
+    """
+    model = desc.dynamics if desc.dynamics is not None else desc.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = model.qpos0
+    for j in chain.joints:
+        data.qpos[model.jnt_qposadr[j]] = 0.0
+    mujoco.mj_kinematics(model, data)
+    world_T_base = homogeneous(data.xmat[chain.base_id].reshape(3, 3), data.xpos[chain.base_id])
+    frames = world_T_base @ SerialChain(table.to_modified()).fk_all(np.zeros(table.dof))
+    parts: list[list[int]] = [[] for _ in table.rows]
+    outside: set[int] = set()
+    for b, (k, moved) in _link_of_bodies(desc, chain).items():
+        if float(model.body_mass[b]) > 0.0 or str(model.body(b).name) in desc.dropped:
+            parts[k].append(b)
+            if moved:
+                outside.add(k)
+    out: list[LinkInertia | None] = []
+    for k, bodies in enumerate(parts):
+        row = table.rows[k]
+        names = [str(model.body(b).name) for b in bodies]
+        lost = [n for n in names if n in desc.dropped]
+        if lost:
+            notes.append(f"link of joint {row.name}: no dynamics (inertia of {lost[0]} dropped)")
+            out.append(None)
+            continue
+        r_k, p_k = frames[k + 1][:3, :3], frames[k + 1][:3, 3]
+        masses = np.array([float(model.body_mass[b]) for b in bodies])
+        total = float(masses.sum())
+        if not bodies or total <= 0.0:
+            notes.append(f"link of joint {row.name}: massless in the file (no dynamics)")
+            out.append(None)
+            continue
+        coms = np.array([r_k.T @ (data.xipos[b] - p_k) for b in bodies])
+        com = masses @ coms / total
+        inertia = np.zeros((3, 3))
+        for m, c, b in zip(masses, coms, bodies, strict=True):
+            axes = r_k.T @ data.ximat[b].reshape(3, 3)
+            d = c - com
+            inertia += axes @ np.diag(model.body_inertia[b]) @ axes.T
+            inertia += m * (float(d @ d) * np.eye(3) - np.outer(d, d))
+        if k in outside:
+            notes.append(
+                f"link of joint {row.name}: includes bodies moved by joints outside the chain, "
+                "at the file's reference configuration"
+            )
+        try:
+            link = LinkInertia(
+                total,
+                (float(com[0]), float(com[1]), float(com[2])),
+                inertia_tuple(inertia),
+                source,
+            )
+        except ParameterError as exc:
+            notes.append(f"link of joint {row.name}: no dynamics ({exc})")
+            out.append(None)
+            continue
+        out.append(link)
+    return out
+
+
 def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
@@ -185,7 +365,7 @@ def import_robot(
         raise ParameterError("--name", name_problem(name))
     desc = load_description(path)
     chain = find_chain(desc, base, tip)
-    notes: list[str] = []
+    notes: list[str] = list(desc.notes)
     lines, base_T_tip = _axis_lines(desc, chain, notes)
     model_name = name or safe_name(desc.name or desc.path.stem)
     src = desc.path.name if desc.path.name.isprintable() else ascii(desc.path.name)
@@ -194,12 +374,23 @@ def import_robot(
         table = dh_from_axes(model_name, lines, base_T_tip, convention, description[:2000])
     except ParameterError as exc:
         raise desc.fail("", f"the chain does not fit a kinsim model: {exc}") from None
+    links = _links(desc, chain, table, f"imported from {src}", notes)
+    rates = _joint_rates(desc, chain, table, notes)
+    table = replace(
+        table,
+        rows=tuple(
+            replace(row, link=link, torque=torque, velocity=velocity)
+            for row, link, (torque, velocity) in zip(table.rows, links, rates, strict=True)
+        ),
+    )
     comments = [
         f"Imported by `kinsim import` (kinsim {__version__}) from {desc.path.name!a}",
         f"(sha256 {_digest(desc.path)}), {desc.kind.upper()}: base {chain.base!a}, tip "
         f"{chain.tip!a}.",
         "DH rows from the joint axes at the file's zero configuration; the file's zero is",
-        "the DH zero. Kinematics only: lengths and joints, no meshes or masses.",
+        "the DH zero. Link masses, centres of mass and inertias as MuJoCo compiles the",
+        "file, moved into the modified-DH frame of each link (fixed links added); torque and",
+        "velocity limits as the file gives them. No meshes.",
     ]
     sources = [f"{src} ({desc.kind.upper()}, sha256 {_digest(desc.path)})"]
     text = model_text(table, comments=comments, sources=sources)
