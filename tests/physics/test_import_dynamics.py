@@ -102,7 +102,7 @@ def test_link_masses_and_world_centres_of_mass_are_the_files(file: str, tip: str
             if m1 - m2 == float(model.body_mass[bodies[k]]):
                 # One body alone (nothing fixed to it): MuJoCo's xipos itself.
                 assert np.abs(ours - data.xipos[bodies[k]]).max() <= 1e-9, (file, k)
-    print(file, max(worst))
+    assert max(worst) <= 1e-9  # seen: 4e-16 (z1) to 7e-12 m (UR5)
 
 
 def _below(model: Any, b: int, top: int) -> bool:
