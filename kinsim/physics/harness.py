@@ -144,6 +144,11 @@ class Simulation:
         self.force_units = tuple("N" if m.jnt_type[j] == slide else "N m" for j in jid)
         """The unit of each driven joint's torque: ``N m``, or ``N`` for a slide."""
         self._inverse: tuple[Any, Any] | None = None
+        if self.settings.computed_torque and (m.neq or len(self.actuated_names) != m.njnt):
+            raise SettingsError(
+                "SimSettings.computed_torque",
+                "expected a serial arm: a closed chain's torques need its loop forces",
+            )
         self.inertia = np.asarray(built.servos.inertia, dtype=float)
         self._variants: dict[str, Any] = {}
         self._batches: dict[tuple[str, int], Any] = {}
@@ -297,18 +302,27 @@ class Simulation:
         """``(N, nact)`` the torque each driven joint's motor must give to move the
         mechanism along ``q``, ``qd``, ``qdd`` ``(N, njoint)`` (MuJoCo's ``mj_inverse``
         with contacts off: inertia, Coriolis, gravity and joint damping) [N m | N]."""
+        return self._inverse_parts(q, qd, qdd)[0]
+
+    def _inverse_parts(
+        self, q: FloatArray, qd: FloatArray, qdd: FloatArray
+    ) -> tuple[FloatArray, FloatArray]:
+        """:meth:`inverse_dynamics` and the gravity compensation of each state
+        ``(N, nact)``, which the actuators give by themselves."""
         if self._inverse is None:
             model = self._variant("kin")
             self._inverse = (model, mujoco.MjData(model))
         model, data = self._inverse
         out = np.empty((len(q), len(self._act_v)))
+        gravity = np.empty_like(out)
         for i in range(len(q)):
             data.qpos[self._qadr] = q[i]
             data.qvel[self._vadr] = qd[i]
             data.qacc[self._vadr] = qdd[i]
             mujoco.mj_inverse(model, data)
             out[i] = data.qfrc_inverse[self._act_v]
-        return out
+            gravity[i] = data.qfrc_gravcomp[self._act_v]
+        return out, gravity
 
     def stability(self, states: int = STATES, seed: int = 0) -> Stability:
         """Whether the integrator keeps the servos stable (:mod:`kinsim.physics.stability`)."""
@@ -341,6 +355,12 @@ class Simulation:
         if not self.settings.feedforward:
             return qd, np.zeros_like(q_cmd)
         qdd = np.gradient(qd, dt, axis=-2) if len(time) > 1 else np.zeros_like(q_cmd)
+        if self.settings.computed_torque:
+            # The motor carries gravity itself (actuatorgravcomp): the rest of what the
+            # commands need, and the servo's damping of the commanded velocity.
+            flat = [a.reshape(-1, a.shape[-1]) for a in np.broadcast_arrays(q_cmd, qd, qdd)]
+            needed, gravity = self._inverse_parts(*flat)
+            return qd, self.kv * qd + (needed - gravity).reshape(qd.shape)
         return qd, self.kv * qd + self.inertia * qdd
 
     def run(

@@ -33,8 +33,13 @@ class SimSettings:
         dampratio: Servo damping ratio ``zeta``; ``kv = 2 zeta M_jj w``.
         integrator: MuJoCo integrator name (``implicitfast``, ``implicit``, ``Euler``,
             ``RK4``).
-        feedforward: Add the joint-space feed-forward ``kv qd_cmd + M_jj qdd_cmd`` as
-            ``qfrc_applied`` (velocity setpoint and inertia), so the servo does not lag.
+        feedforward: Add the joint-space feed-forward ``kv qd_cmd + M_jj qdd_cmd``
+            (velocity setpoint and inertia) through a motor beside each servo, so the servo
+            does not lag. Gravity is compensated in either case, through the actuators.
+        computed_torque: With ``feedforward``, take it from inverse dynamics instead
+            (MuJoCo's ``mj_inverse`` of the commands: the whole mass matrix, Coriolis and
+            centrifugal terms, joint friction; gravity stays the actuators' own
+            compensation): ``kv qd_cmd + tau_id - g``. Serial arms only.
     """
 
     timestep: float = 0.001
@@ -43,6 +48,7 @@ class SimSettings:
     dampratio: float = 1.0
     integrator: str = "implicitfast"
     feedforward: bool = True
+    computed_torque: bool = False
 
     def __post_init__(self) -> None:
         for key in ("timestep", "bandwidth", "dampratio"):

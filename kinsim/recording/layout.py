@@ -26,10 +26,12 @@ from kinsim.recording.entities import (
     META_SCENARIO,
     MOTION,
     MOTION_KINDS,
+    PLOT_CLEARANCE,
     PLOT_CONSISTENCY,
     PLOT_EVENTS,
     PLOT_POSITION,
     PLOT_ROTATION,
+    PLOT_TORQUE,
     PLOT_UNREACHABLE,
     WORLD,
 )
@@ -56,6 +58,13 @@ DISPLAY: dict[str, DisplaySeries] = {
     ),
     "consistency": DisplaySeries(
         f"{PLOT_CONSISTENCY}/consistency", "consistency log10 [m]", 0.0, (90, 90, 90)
+    ),
+    # Stored as a depth [m] (positive: penetration), shown as the clearance [mm].
+    "penetration": DisplaySeries(
+        f"{PLOT_CLEARANCE}/clearance", "clearance [mm]", -1e3, (30, 150, 90)
+    ),
+    "torque_ratio": DisplaySeries(
+        f"{PLOT_TORQUE}/torque_ratio", "largest torque / motor limit", 1.0, (200, 60, 60)
     ),
 }
 """The display series of each error name (``errors/<name>`` in SI stays the reference)."""
@@ -251,6 +260,8 @@ def default_blueprint(
     quality = rrb.Horizontal(
         rrb.TimeSeriesView(origin=PLOT_CONSISTENCY, name="consistency log10 [m]"),
         rrb.TimeSeriesView(origin=MANIPULABILITY, name="manipulability"),
+        rrb.TimeSeriesView(origin=PLOT_CLEARANCE, name="clearance [mm]"),
+        rrb.TimeSeriesView(origin=PLOT_TORQUE, name="torque / limit"),
     )
     plots: list[Any] = [
         rrb.TimeSeriesView(
@@ -293,6 +304,8 @@ _FIGURES: dict[str, tuple[float, str, str]] = {
     "max_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
     "rms_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
     "max_task": (1e3, "mm", ".3f"),
+    "min_clearance": (1e3, "mm", ".1f"),
+    "max_torque_ratio": (1.0, "x limit", ".3f"),
     "max_tool_speed_cmd": (1.0, "m/s", ".4g"),
     "max_tool_acc_cmd": (1.0, "m/s²", ".4g"),
     "max_tool_jerk_cmd": (1.0, "m/s³", ".4g"),

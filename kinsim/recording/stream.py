@@ -364,7 +364,9 @@ class RecordingSink:
         for name, values in chunk.errors.items():
             window = self._windows.get(name)
             if window is None:
-                window = WindowMax(self._stride, self._header.steps, nan_is_worst=name != "task")
+                # NaN where a series is not judged (no target, an event's window): not a worst.
+                worst_nan = name not in ("task", "torque_ratio")
+                window = WindowMax(self._stride, self._header.steps, nan_is_worst=worst_nan)
                 self._windows[name] = window
             out[name] = window.add(chunk.start, chunk.time, values)
         return out

@@ -270,7 +270,7 @@ class _Pipeline:
         lo, hi = max(k0 - 1, 0) - w0, min(k1 + 1, n_t) - w0
         qd_x = qd_w[lo:hi]
         steps_x = np.arange(len(qd_x), dtype=np.float64)  # only its length is used
-        _, ff_x = sim.feedforward(steps_x, qd_x[None], qd_x[None])
+        _, ff_x = sim.feedforward(steps_x, window[lo:hi][None], qd_x[None])
         qdd_x = np.gradient(qd_x, dt, axis=0) if len(qd_x) > 1 else np.zeros_like(qd_x)
         a = k0 - (w0 + lo)
         n = len(cur.time)
@@ -321,19 +321,24 @@ class _Pipeline:
         measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
+        physical: dict[str, FloatArray] = {}
         if self.torque_tally is not None and trace.torque_needed is not None:
             # A discontinuity of the commands (a branch switch, a held unreachable stretch)
             # asks an infinite torque by construction: its settle window is not judged,
             # as for tracking (the events say where they are).
             keep = _away_from_events(cur.time, done.events, self.scenario.tolerances.settle)
             self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
+            ratio = np.max(np.abs(trace.torque_needed) / self.torque_tally.limits, axis=1)
+            physical["torque_ratio"] = np.where(keep, ratio, np.nan)
         if done.clearance is not None and self.world_tally is not None:
             clear = done.clearance
             # The smallest distance from evaluated samples (the others are proven clear).
             self.world_tally.add(
                 cur.time, np.where(clear.exact, clear.distance, np.inf), clear.pair
             )
-            series["clearance"] = done.clearance.distance
+            # Recorded as a depth (its worst is its largest, as for the errors): the
+            # negated distance, a bound where a sample was proven clear unevaluated.
+            physical["penetration"] = -clear.distance
         if rates is not None and self.rates is not None and self._sim_rates is not None:
             joints, tool = rates
             sim_tool = self._sim_rates.add(trace.actuated, trace.qvel)[3:]
@@ -351,6 +356,7 @@ class _Pipeline:
         }
         if measured.task is not None:
             errors["task"] = measured.task
+        errors |= physical
         return RunChunk(
             start=k0,
             time=cur.time,

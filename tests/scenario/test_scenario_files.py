@@ -166,8 +166,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "unknown_sim_key": (
         "sim.friction",
-        "unknown key; expected one of bandwidth, dampratio, feedforward, gravity, integrator, "
-        "timestep",
+        "unknown key; expected one of bandwidth, computed_torque, dampratio, feedforward, "
+        "gravity, integrator, timestep",
     ),
     "sim_timestep_negative": ("sim.timestep", "expected a number > 0, got -0.001"),
     "sim_gravity_string": ("sim.gravity", "expected true or false, got a string"),
