@@ -5,26 +5,30 @@ judge; no recording) twice in the same process: with the checks (the world clear
 every sample that can matter, the torque tally and the inverse-dynamics preflight) and
 with them switched off (``Simulation.world`` answering None and no motor limits), the
 same IK and physics otherwise. Prints both times and the checks' share of the run
-(target: at most 15%).
+(target: at most 15%), at the scenario's own duration and stretched to ``--long`` seconds
+(the same path, slower: what a long run pays a step).
 
-    python benchmarks/world_cost.py [--repeat 5]
+    python benchmarks/world_cost.py [--repeat 5] [--long 60]
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
-SCENARIOS = ("puma_circle", "ur5e_poses", "panda_line", "puma_obstacle", "stanford_line")
+SCENARIOS = ("puma_circle", "ur5e_poses", "panda_line", "stanford_line")
+"""Scenarios whose IK is the same without the checks (a collision_free policy's is not)."""
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeat", type=int, default=5, help="timed runs; the best is kept")
+    parser.add_argument("--long", type=float, default=60.0, help="[s] the stretched duration")
     args = parser.parse_args()
 
     from kinsim.physics.harness import Simulation
@@ -45,11 +49,15 @@ def main() -> None:
 
     print(f"{'scenario':<16} {'steps':>6} {'with [s]':>9} {'without [s]':>11} {'share':>7}")
     for name in SCENARIOS:
-        sc = load_scenario(ROOT / "scenarios" / f"{name}.toml")
-        stream_run(sc)  # warm: kernels, caches
-        on, off = best(sc, True), best(sc, False)
-        steps = round(sc.motion.duration / sc.sim.timestep) + 1
-        print(f"{name:<16} {steps:>6} {on:>9.3f} {off:>11.3f} {(on - off) / on:>7.1%}")
+        base = load_scenario(ROOT / "scenarios" / f"{name}.toml")
+        stream_run(base)  # warm: kernels, caches
+        stretched = dataclasses.replace(
+            base, motion=dataclasses.replace(base.motion, duration=args.long)
+        )
+        for sc in (base, stretched):
+            on, off = best(sc, True), best(sc, False)
+            steps = round(sc.motion.duration / sc.sim.timestep) + 1
+            print(f"{name:<16} {steps:>6} {on:>9.3f} {off:>11.3f} {(on - off) / on:>7.1%}")
 
 
 if __name__ == "__main__":

@@ -14,8 +14,9 @@ over those pairs [m] (negative: penetration, its depth) and the pair, from
 ``mujoco.mj_geomDistance``. It is exact at every sample that can matter, and evaluates
 few of them: the distances are evaluated at every :data:`STRIDE`-th sample, and a sample
 after one of them is evaluated too unless a bound proves it cannot be below the limit the
-caller judges against, nor more than :data:`RESOLUTION` below the smallest distance found
-(the reported smallest distance is exact to that; :class:`ClearanceStream`). The bound: no
+caller judges against (:class:`ClearanceStream`). So a verdict is exact; the smallest
+distance found is that of the evaluated samples, and the bound gives a proven floor under
+the smallest distance of every sample. The bound: no
 point of the robot moves farther between two samples than ``sum_j L_j |dq_j|`` summed
 over the samples between them, ``L_j`` the longest lever of joint ``j`` (the lengths of
 every link beyond it, plus the capsule radius; 1 for a slide), so a pair's distance
@@ -34,12 +35,8 @@ import numpy as np
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import mujoco
 
-STRIDE = 16
+STRIDE = 32
 """Samples between two evaluated ones before the bound's refinement."""
-RESOLUTION = 1e-3
-"""[m] the smallest distance is exact to this (a sample whose bound lies within it of the
-smallest found is not evaluated); every sample that may be below the caller's limit is
-evaluated, so a verdict is exact."""
 DIST_MAX = 1.0
 """[m] distances beyond this are reported as this (nothing is judged that far apart)."""
 
@@ -114,10 +111,9 @@ class ClearanceStream:
 
     Every sample whose index (from the path's start) is a multiple of :data:`STRIDE` is
     evaluated. A sample after grid sample ``G`` is evaluated too unless its bound, the
-    distance at ``G`` less twice the motion bound since ``G``, exceeds both the limit and
-    the smallest grid distance up to ``G`` less :data:`RESOLUTION`. So every sample that
-    may be below ``limit`` is evaluated (the verdict is exact), and the smallest distance
-    found is at most :data:`RESOLUTION` above the true one.
+    distance at ``G`` less twice the motion bound since ``G``, exceeds the limit. So every
+    sample that may be below ``limit`` is evaluated (the verdict is exact); elsewhere the
+    bound is a proven floor under the sample's distance.
     """
 
     def __init__(self, world: World, limit: float) -> None:
@@ -126,7 +122,6 @@ class ClearanceStream:
         self._last_q: FloatArray | None = None
         self._grid_c = math.inf  # distance at the last grid sample
         self._since = 0.0  # motion bound from the last grid sample to the last sample
-        self._low = math.inf  # smallest grid distance so far
 
     def __call__(self, q: FloatArray) -> Clearance:
         """The next piece of the path: joint vectors ``(T, njoint)``."""
@@ -162,11 +157,8 @@ class ClearanceStream:
         carried = last < 0
         grid_c = np.where(carried, self._grid_c, distance[np.maximum(last, 0)])
         since = np.where(carried, self._since + reach, reach - reach[np.maximum(last, 0)])
-        low_grid = np.minimum.accumulate(np.where(grid, distance, math.inf))
-        low = np.minimum(self._low, low_grid)
-        floor = np.maximum(self.limit, low - RESOLUTION)
         bound = grid_c - since
-        evaluate(np.flatnonzero(~grid & (bound <= floor)))
+        evaluate(np.flatnonzero(~grid & (bound <= self.limit)))
         distance = np.where(exact, distance, bound)
         # What the next piece needs.
         if grid.any():
@@ -175,7 +167,6 @@ class ClearanceStream:
             self._since = float(reach[-1] - reach[g])
         else:
             self._since += float(reach[-1])
-        self._low = float(low[-1])
         self._last_q = q[-1].copy()
         self._k += n
         return Clearance(distance, exact, pair)

@@ -25,7 +25,7 @@ import numpy as np
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.harness import Simulation
 
-PREFLIGHT_STRIDE = 10
+PREFLIGHT_STRIDE = 20
 """Samples between two inverse-dynamics evaluations of the commands before they run."""
 SATURATION = 1.0 + 1e-9
 """A motor is saturated when it is asked for more than this share of its limit."""
@@ -39,13 +39,18 @@ class WorldTally:
         self.min_distance = math.inf
         self.min_time = math.nan
         self.min_pair = ""
+        self.proven = math.inf
         self._first: tuple[float, float, str] | None = None
 
-    def add(self, time: FloatArray, distance: FloatArray, pair: np.ndarray) -> None:
+    def add(
+        self, time: FloatArray, distance: FloatArray, pair: np.ndarray, floor: FloatArray
+    ) -> None:
         """Take the next samples: their times, smallest distances [m] (inf where not
-        evaluated: proven clear) and closest pairs (index into :attr:`pair_names`)."""
+        evaluated: proven clear), closest pairs (index into :attr:`pair_names`) and the
+        proven floor under each sample's distance [m]."""
         if not len(time):
             return
+        self.proven = min(self.proven, float(floor.min()))
         k = int(np.argmin(distance))
         if distance[k] < self.min_distance:
             self.min_distance = float(distance[k])
@@ -58,11 +63,14 @@ class WorldTally:
 
     @property
     def figures(self) -> dict[str, float | str]:
-        """``min_clearance`` [m] (negative: the deepest penetration), where and when."""
+        """``min_clearance`` [m] (negative: the deepest penetration) over the evaluated
+        samples, where and when; ``min_clearance_proven`` [m], a floor under the distance
+        of every sample (the motion bound between evaluations)."""
         return {
             "min_clearance": self.min_distance,
             "min_clearance_time": self.min_time,
             "min_clearance_pair": self.min_pair,
+            "min_clearance_proven": self.proven,
         }
 
     def reasons(self) -> tuple[str, ...]:

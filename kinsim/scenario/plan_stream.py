@@ -230,6 +230,8 @@ class _Whole:
         return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
 
 
+LOOKAHEAD_STRIDE = 4 * KEY_STRIDE
+"""Samples between two looks at each branch along the whole path, for the start branch."""
 WORLD_ROUNDS = 4
 """Times a piece is followed again after the world ruled out a command (each round rules
 out more; what still collides then is left for the world check to fail)."""
@@ -326,7 +328,7 @@ class PlanStream:
 
     def _clear_branches(self) -> np.ndarray:
         """``(K,)`` the closed-form branches that stay clear of the world along the whole
-        path, seen at one sample in :data:`~kinsim.ik.track.KEY_STRIDE` (every branch
+        path, seen at one sample in :data:`LOOKAHEAD_STRIDE` (every branch
         where the mechanism has no ordered branches): the start takes one of them where
         one exists, so that no clear start is given up for a branch switch (a jump no
         servo makes) further on."""
@@ -334,7 +336,7 @@ class PlanStream:
             sc, n = self.scenario, self._samples
             clear: np.ndarray = np.ones(1, dtype=bool)
             if isinstance(self._solver, ClosedFormTrack) and self.collides is not None:
-                keys = np.unique(np.r_[np.arange(0, n, KEY_STRIDE), n - 1])
+                keys = np.unique(np.r_[np.arange(0, n, LOOKAHEAD_STRIDE), n - 1])
                 sol = ClosedFormTrack(self._solver.robot, self._ref)(
                     targets(sc, keys.astype(np.float64) * sc.sim.timestep), 0
                 )

@@ -271,8 +271,8 @@ class ScenarioResult:
 
 def _physical_key(key: str) -> str:
     """``min_clearance`` -> ``min_clearance_mm``; times in s; ratios and names as they are."""
-    if key == "min_clearance":
-        return "min_clearance_mm"
+    if key.startswith("min_clearance") and not key.endswith(("_time", "_pair")):
+        return f"{key}_mm"
     return f"{key}_s" if key.endswith("_time") else key
 
 
@@ -281,7 +281,7 @@ def _json_figure(key: str, value: float | str) -> float | str | None:
         return value
     if not math.isfinite(value):
         return None
-    return value * 1e3 if key == "min_clearance" else value
+    return value * 1e3 if key in ("min_clearance", "min_clearance_proven") else value
 
 
 _UNIT_SUFFIX = {"speed": "_m_s", "acc": "_m_s2", "jerk": "_m_s3"}

@@ -334,7 +334,7 @@ class _Pipeline:
             clear = done.clearance
             # The smallest distance from evaluated samples (the others are proven clear).
             self.world_tally.add(
-                cur.time, np.where(clear.exact, clear.distance, np.inf), clear.pair
+                cur.time, np.where(clear.exact, clear.distance, np.inf), clear.pair, clear.distance
             )
             # Recorded as a depth (its worst is its largest, as for the errors): the
             # negated distance, a bound where a sample was proven clear unevaluated.

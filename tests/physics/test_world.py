@@ -16,7 +16,6 @@ import pytest
 import kinsim
 from kinsim.physics.engine import mujoco
 from kinsim.physics.harness import Simulation
-from kinsim.physics.world import RESOLUTION
 
 ARMS = ("ur5e", "puma560", "panda", "stanford", "planar_3r")
 """Arms whose random configurations both meet and miss the world (the RPR never meets it)."""
@@ -74,9 +73,9 @@ def test_clearance_along_a_path_equals_brute_force(seed: int) -> None:
     limit = 0.02
     got = world.clearance(q, limit)
     want = _brute(world, q)
-    # The smallest distance to the stated resolution (never above the true one by more).
-    smallest = got.distance[got.exact].min()
-    assert want.min() - 1e-12 <= smallest <= want.min() + RESOLUTION
+    # The smallest evaluated distance is a true distance; the bounds lie under the truth.
+    assert got.distance[got.exact].min() >= want.min() - 1e-12
+    assert got.distance.min() <= want.min() + 1e-12
     below = want < limit
     np.testing.assert_array_equal(got.exact[below], True)
     np.testing.assert_allclose(got.distance[got.exact], want[got.exact], atol=1e-12)

@@ -40,10 +40,10 @@ def test_world_tally_in_pieces_names_first_and_deepest() -> None:
     pair = np.where(t > 0.1, 1, 0)
     names = ("floor / link2", "pedestal / link3")
     whole = WorldTally(names, 0.0)
-    whole.add(t, dist, pair)
+    whole.add(t, dist, pair, dist)
     cut = WorldTally(names, 0.0)
     for a in range(0, 300, 37):
-        cut.add(t[a : a + 37], dist[a : a + 37], pair[a : a + 37])
+        cut.add(t[a : a + 37], dist[a : a + 37], pair[a : a + 37], dist[a : a + 37])
     assert whole.reasons() == cut.reasons()
     assert whole.figures == cut.figures
     k = int(np.argmin(dist))
@@ -56,10 +56,12 @@ def test_world_tally_in_pieces_names_first_and_deepest() -> None:
 
 def test_world_tally_clear_run_has_no_reason_and_its_clearance() -> None:
     tally = WorldTally(("floor / link2",), 0.005)
-    tally.add(np.array([0.0, 0.1]), np.array([0.02, 0.01]), np.array([0, 0]))
+    tally.add(
+        np.array([0.0, 0.1]), np.array([0.02, 0.01]), np.array([0, 0]), np.array([0.02, 0.01])
+    )
     assert tally.reasons() == ()
     assert tally.figures["min_clearance"] == 0.01
-    tally.add(np.array([0.2]), np.array([0.004]), np.array([0]))
+    tally.add(np.array([0.2]), np.array([0.004]), np.array([0]), np.array([0.004]))
     (reason,) = tally.reasons()
     assert reason.startswith("clearance 4.0 mm < 5.0 mm: floor / link2 at t = 0.2 s")
 
