@@ -149,24 +149,32 @@ class ClearanceStream:
         grid = (self._k + np.arange(n)) % STRIDE == 0
         evaluate(np.flatnonzero(grid))
         prev = q[:1] if self._last_q is None else self._last_q[None]
-        step = 2.0 * (np.abs(np.diff(np.concatenate([prev, q]), axis=0)) @ world.levers)
-        reach = np.cumsum(step)  # bound from the piece's start, sample by sample
-        # The last grid sample at or before each sample, its distance, the bound since it.
-        at = np.where(grid, np.arange(n), -1)
-        last = np.maximum.accumulate(at)
-        carried = last < 0
-        grid_c = np.where(carried, self._grid_c, distance[np.maximum(last, 0)])
-        since = np.where(carried, self._since + reach, reach - reach[np.maximum(last, 0)])
+        # Twice the motion bound of each step; summed joint by joint, row by row, so that
+        # a sample's figure does not depend on how many rows share the call.
+        step = 2.0 * (np.abs(np.diff(np.concatenate([prev, q]), axis=0)) * world.levers).sum(1)
+        # The bound since the last grid sample, summed in order from it (the same bits
+        # whatever the cuts), and that grid sample's distance.
+        since = np.empty(n)
+        grid_c = np.empty(n)
+        starts = np.flatnonzero(grid)
+        edges = [0, *starts.tolist(), n]
+        carry, c0 = self._since, self._grid_c
+        for a, b in itertools.pairwise(edges):
+            if a == b:
+                continue
+            if grid[a]:
+                carry, c0 = 0.0, float(distance[a])
+                since[a] = 0.0
+                since[a + 1 : b] = np.cumsum(step[a + 1 : b])
+            else:
+                since[a:b] = np.cumsum(np.r_[carry, step[a:b]])[1:]
+            grid_c[a:b] = c0
+            carry = float(since[b - 1])
         bound = grid_c - since
         evaluate(np.flatnonzero(~grid & (bound <= self.limit)))
         distance = np.where(exact, distance, bound)
         # What the next piece needs.
-        if grid.any():
-            g = int(np.flatnonzero(grid)[-1])
-            self._grid_c = float(distance[g])
-            self._since = float(reach[-1] - reach[g])
-        else:
-            self._since += float(reach[-1])
+        self._grid_c, self._since = c0, carry
         self._last_q = q[-1].copy()
         self._k += n
         return Clearance(distance, exact, pair)

@@ -61,6 +61,11 @@ def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
     return np.flatnonzero((g % stride == 0) | (g == total - 1))
 
 
+NAN_NOT_JUDGED = ("task", "torque_ratio")
+"""Error series whose NaN means "not judged here" (no target, an event's window), not a
+worst case: a decimated recording keeps their largest judged value."""
+
+
 class WindowMax:
     """The largest value of each interval of ``stride`` samples of a series, taken piece
     by piece: ``(time, value)`` of the first sample where it is reached."""
@@ -364,8 +369,7 @@ class RecordingSink:
         for name, values in chunk.errors.items():
             window = self._windows.get(name)
             if window is None:
-                # NaN where a series is not judged (no target, an event's window): not a worst.
-                worst_nan = name not in ("task", "torque_ratio")
+                worst_nan = name not in NAN_NOT_JUDGED
                 window = WindowMax(self._stride, self._header.steps, nan_is_worst=worst_nan)
                 self._windows[name] = window
             out[name] = window.add(chunk.start, chunk.time, values)

@@ -236,7 +236,9 @@ class _Pipeline:
                 qd, qdd, ff = self._drive(cur, nxt, tail, k0, k1)
                 if self.preflight is not None:
                     settle = self.scenario.tolerances.settle
-                    away = _away_from_events(cur.time, tuple(self.plans.events), settle)
+                    away = _away_from_events(
+                        cur.time, tuple(self.plans.events), settle, self.scenario.sim.timestep
+                    )
                     away &= (k0 + np.arange(len(cur.time))) % PREFLIGHT_STRIDE == 0
                     self.preflight.add(cur.time[away], cur.commands[away], qd[away], qdd[away])
                 rates = self._commanded_rates(cur, nxt, tail)
@@ -326,7 +328,8 @@ class _Pipeline:
             # A discontinuity of the commands (a branch switch, a held unreachable stretch)
             # asks an infinite torque by construction: its settle window is not judged,
             # as for tracking (the events say where they are).
-            keep = _away_from_events(cur.time, done.events, self.scenario.tolerances.settle)
+            sc = self.scenario
+            keep = _away_from_events(cur.time, done.events, sc.tolerances.settle, sc.sim.timestep)
             self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
             ratio = np.max(np.abs(trace.torque_needed) / self.torque_tally.limits, axis=1)
             physical["torque_ratio"] = np.where(keep, ratio, np.nan)
@@ -390,11 +393,13 @@ class Simulated:
     clearance: Clearance | None = None
 
 
-def _away_from_events(time: FloatArray, events: tuple[Event, ...], settle: float) -> np.ndarray:
+def _away_from_events(
+    time: FloatArray, events: tuple[Event, ...], settle: float, dt: float
+) -> np.ndarray:
     """``(T,)`` bool: samples outside the ``settle`` window after every event, and the
-    :data:`HALO` samples before it that the differentiated feed-forward reaches."""
+    :data:`HALO` samples (``dt`` [s] apart) before it that the differentiated feed-forward
+    reaches."""
     keep = np.ones(len(time), dtype=bool)
-    dt = float(time[1] - time[0]) if len(time) > 1 else 0.0
     for e in events:
         keep &= ~((time >= e.time - HALO * dt - 1e-12) & (time < e.time + settle))
     return keep

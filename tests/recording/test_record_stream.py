@@ -12,7 +12,7 @@ import pytest
 
 from kinsim.physics.harness import Simulation
 from kinsim.recording.read import read_layout, read_recording
-from kinsim.recording.stream import RecordingSink, WindowMax, recorded
+from kinsim.recording.stream import NAN_NOT_JUDGED, RecordingSink, WindowMax, recorded
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.spec import RecordSettings
 from kinsim.scenario.stream import Collect, stream_run
@@ -84,7 +84,7 @@ def test_decimated_recording_keeps_every_worst_case(name: str, tmp_path: Path) -
     np.testing.assert_array_equal(rec["singularity/manipulability"].values, data.manipulability[k])
     np.testing.assert_allclose(rec["world/tool_sim"].values, data.tool_sim[k], atol=1e-6)
     for key, series in data.errors.items():
-        want = window_reference(series, stride, nan_is_worst=key != "task")
+        want = window_reference(series, stride, nan_is_worst=key not in NAN_NOT_JUDGED)
         np.testing.assert_array_equal(rec[f"errors/{key}"].values, series[want], err_msg=key)
         np.testing.assert_allclose(rec[f"errors/{key}"].time, data.time[want], atol=1e-9)
     # The reported maxima are in the recording, exactly.
