@@ -26,8 +26,6 @@ from kinsim.model.transforms import FloatArray, exact_cos_sin
 
 MAX_INERTIA = MAX_MASS * MAX_LENGTH**2
 """Largest magnitude of an inertia entry [kg m^2]."""
-INERTIA_KEYS = ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")
-"""The order of :attr:`LinkInertia.inertia`."""
 
 
 def _rx(alpha: float) -> FloatArray:
