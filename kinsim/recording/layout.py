@@ -24,6 +24,7 @@ from kinsim.recording.entities import (
     MANIPULABILITY,
     META_REPORT,
     META_SCENARIO,
+    META_VERDICT,
     MOTION,
     MOTION_KINDS,
     PLOT_CLEARANCE,
@@ -35,6 +36,7 @@ from kinsim.recording.entities import (
     PLOT_UNREACHABLE,
     WORLD,
 )
+from kinsim.recording.verdict_view import report_markdown as verdict_report
 
 CONSISTENCY_FLOOR = 1e-18
 """[m] consistency below this (exact zeros) is plotted at ``log10`` of it."""
@@ -68,6 +70,19 @@ DISPLAY: dict[str, DisplaySeries] = {
     ),
 }
 """The display series of each error name (``errors/<name>`` in SI stays the reference)."""
+
+
+LIMIT_COLOR = (230, 40, 40)
+"""The colour of every bound drawn on a plot."""
+LIMIT_LINES: dict[str, tuple[str, str]] = {
+    "max_tracking": ("tracking", "tracking limit [mm]"),
+    "max_task": ("task", "task limit [mm]"),
+    "max_tracking_rot": ("tracking_rot", "rotation limit [deg]"),
+    "max_consistency": ("consistency", "consistency limit"),
+    "min_clearance": ("penetration", "clearance limit [mm]"),
+    "max_torque_ratio": ("torque_ratio", "motor limit"),
+}
+"""Summary figure -> (the display series whose plot shows its bound, the line's name)."""
 
 
 def display_values(name: str, values: FloatArray) -> FloatArray:
@@ -211,12 +226,16 @@ def default_blueprint(
     camera: Camera | None = None,
     motion: bool = True,
     floor: float | None = None,
+    rotation: bool = True,
+    ranges: Mapping[str, tuple[float, float]] | None = None,
 ) -> Any:
-    """The layout: the 3D robot with the report and the scenario below it; beside them the
-    joints, position and rotation error, consistency, manipulability, the tool's motion
-    (``motion``) and the event log; the 3D view's grid lies on the ``floor`` (its height
-    [m]; the viewer's default is z = 0, the shoulder of an arm on a pedestal). A baseline
-    shows its SI series only."""
+    """The layout: the 3D robot with the verdict, the report and the scenario below it;
+    beside them the joints, position and rotation error (``rotation``: where the mechanism
+    has an orientation), clearance and torque, consistency and manipulability, the tool's
+    motion (``motion``) and the event log; the 3D view's grid lies on the ``floor`` (its
+    height [m]; the viewer's default is z = 0, the shoulder of an arm on a pedestal).
+    ``ranges`` fixes a plot's y range by its entity (:func:`plot_ranges`), so that noise
+    never fills a plot. A baseline shows its SI series only."""
     if baseline:
         return rrb.Blueprint(
             rrb.Vertical(
@@ -227,6 +246,7 @@ def default_blueprint(
             ),
             collapse_panels=True,
         )
+    ranges = ranges or {}
     marks = [f"+ /{PLOT_EVENTS}/**", f"+ /{PLOT_UNREACHABLE}/**"]
     eye = (
         None
@@ -240,61 +260,85 @@ def default_blueprint(
         if floor is None
         else rrb.LineGrid3D(plane=rr.components.Plane3D.XY.with_distance(floor))
     )
+
+    def plot(origin: str, name: str, **more: Any) -> Any:
+        span = ranges.get(origin)
+        axis = None if span is None else rrb.ScalarAxis(range=span, zoom_lock=False)
+        legend = rrb.PlotLegend(rrb.Corner2D.LeftTop)
+        return rrb.TimeSeriesView(origin=origin, name=name, axis_y=axis, plot_legend=legend, **more)
+
     robot = rrb.Spatial3DView(origin=WORLD, name="robot", eye_controls=eye, line_grid=grid)
     texts = rrb.Horizontal(
-        rrb.TextDocumentView(origin=META_REPORT, name="verdict and summary"),
+        rrb.Vertical(
+            rrb.Spatial2DView(origin=META_VERDICT, name="verdict"),
+            rrb.TextDocumentView(origin=META_REPORT, name="why, and every figure"),
+            row_shares=[1, 4],
+        ),
         rrb.TextDocumentView(origin=META_SCENARIO, name="scenario"),
+        column_shares=[3, 2],
     )
-    errors = rrb.Horizontal(
-        rrb.TimeSeriesView(
-            origin=PLOT_POSITION,
-            contents=["$origin/**", *marks],
-            name="position error [mm]",
-        ),
-        rrb.TimeSeriesView(
-            origin=PLOT_ROTATION,
-            contents=["$origin/**", *marks],
-            name="rotation error [deg]",
-        ),
+    error_views = [plot(PLOT_POSITION, "position error [mm]", contents=["$origin/**", *marks])]
+    if rotation:
+        error_views.append(
+            plot(PLOT_ROTATION, "rotation error [deg]", contents=["$origin/**", *marks])
+        )
+    errors = rrb.Horizontal(*error_views)
+    world = rrb.Horizontal(
+        plot(PLOT_CLEARANCE, "clearance [mm]"), plot(PLOT_TORQUE, "torque / motor limit")
     )
     quality = rrb.Horizontal(
-        rrb.TimeSeriesView(origin=PLOT_CONSISTENCY, name="consistency log10 [m]"),
-        rrb.TimeSeriesView(origin=MANIPULABILITY, name="manipulability"),
-        rrb.TimeSeriesView(origin=PLOT_CLEARANCE, name="clearance [mm]"),
-        rrb.TimeSeriesView(origin=PLOT_TORQUE, name="torque / limit"),
+        plot(PLOT_CONSISTENCY, "consistency log10 [m]"),
+        plot(MANIPULABILITY, "manipulability"),
     )
     plots: list[Any] = [
-        rrb.TimeSeriesView(
-            origin="joints",
-            name="joints: command thin, simulated wide",
-            plot_legend=rrb.PlotLegend(rrb.Corner2D.LeftTop),
-        ),
+        plot("joints", "joints: command thin, simulated wide"),
         errors,
+        world,
         quality,
     ]
-    shares = [3.0, 2.0, 2.0]
+    shares = [3.0, 2.0, 2.0, 2.0]
     if motion:
         plots.append(
             rrb.Tabs(
                 *(
-                    rrb.TimeSeriesView(
-                        origin=f"{MOTION}/{k}", name=f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]"
-                    )
+                    plot(f"{MOTION}/{k}", f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]")
                     for k in MOTION_KINDS
                 )
             )
         )
         shares.append(2.0)
     plots.append(rrb.TextLogView(origin=EVENTS, name="events"))
-    shares.append(1.0)
+    shares.append(1.5)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(robot, texts, row_shares=[3, 1]),
+            rrb.Vertical(robot, texts, row_shares=[3, 2]),
             rrb.Vertical(*plots, row_shares=shares),
-            column_shares=[3, 2],
+            column_shares=[1, 1],
         ),
         collapse_panels=True,
     )
+
+
+MOTION_FLOORS = {"speed": 0.01, "acc": 0.1, "jerk": 10.0}
+"""The least top of a tool-motion plot [m/s, m/s^2, m/s^3]: a held tool's drift of a few
+tenths of a millimetre a second stays at the bottom of its plot."""
+
+
+def plot_ranges(summary: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
+    """Fixed y ranges of the plots whose auto-scale would blow noise up: consistency from
+    its floor to above its limit, the tool's speed, acceleration and jerk from 0 to their
+    peak (at least :data:`MOTION_FLOORS`)."""
+    out: dict[str, tuple[float, float]] = {}
+    limit = summary.get("limit_max_consistency")
+    if isinstance(limit, int | float) and limit > 0:
+        top = math.log10(limit) + 1.0
+        out[PLOT_CONSISTENCY] = (math.log10(CONSISTENCY_FLOOR) + 1.0, top)
+    for kind, least in MOTION_FLOORS.items():
+        peaks = [summary.get(f"max_tool_{kind}_{s}") for s in ("cmd", "sim")]
+        finite = [float(p) for p in peaks if isinstance(p, int | float) and math.isfinite(p)]
+        if finite:
+            out[f"{MOTION}/{kind}"] = (0.0, 1.1 * max(least, *finite))
+    return out
 
 
 _FIGURES: dict[str, tuple[float, str, str]] = {
@@ -331,14 +375,14 @@ def summary_figures(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
 
 
 def report_markdown(summary: Mapping[str, Any]) -> str:
-    """The verdict and the summary's figures, in the run table's units, as Markdown."""
-    verdict = summary.get("verdict", "?")
-    head = f"## verdict: **{verdict}**"
-    if "expected" in summary:
-        head += f" (expected {summary['expected']})"
-    lines = [head, "", "| figure | value |", "|---|---|"]
-    skip = {"scenario", "robot", "verdict", "expected"}
-    for name, text in summary_figures(summary):
-        if name not in skip and text:
-            lines.append(f"| {name} | {text} |")
-    return "\n".join(lines)
+    """The verdict at a glance, the reasons, each judged figure beside its bound, then the
+    other figures in the run table's units, as Markdown
+    (:func:`kinsim.recording.verdict_view.report_markdown`)."""
+    judged = {k for k in summary if f"limit_{k}" in summary}
+    skip = {"scenario", "robot", "verdict", "expected", "reasons", *judged}
+    rest = [
+        (name, text)
+        for (name, text), key in zip(summary_figures(summary), summary, strict=True)
+        if key not in skip and not key.startswith("limit_") and text
+    ]
+    return verdict_report(summary, rest)

@@ -8,6 +8,7 @@ with them, :class:`kinsim.recording.stream.RecordingSink` a run piece by piece.
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -21,6 +22,7 @@ from kinsim.recording.entities import (
     META_RUN,
     META_SCENARIO,
     META_SUMMARY,
+    META_VERDICT,
     MOTION,
     MOTION_KINDS,
     PATHS,
@@ -39,6 +41,8 @@ from kinsim.recording.entities import (
 )
 from kinsim.recording.layout import (
     DISPLAY,
+    LIMIT_COLOR,
+    LIMIT_LINES,
     MARKER_COLORS,
     MOTION_UNITS,
     PATH_COLORS,
@@ -51,6 +55,7 @@ from kinsim.recording.layout import (
     unreachable_stretches,
 )
 from kinsim.recording.shapes import joint_radius, path_style, shape
+from kinsim.recording.verdict_view import banner
 from kinsim.scenario.events import EVENT_KINDS, Event
 from kinsim.scenario.result import RunData
 from kinsim.version import __version__
@@ -115,20 +120,7 @@ def log_header(
     _log_styles(rec, "target" in paths, motion)
     rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
     for body in data.body_names:
-        entity = body_entity(body)
-        rec.log(entity, rr.TransformAxes3D(scale.axes), static=True)
-        # The frame's name at the tip of its z axis, outside the joint geometry.
-        rec.log(
-            f"{entity}/label",
-            rr.Points3D(
-                [(0.0, 0.0, scale.axes)],
-                radii=[scale.line],
-                colors=[(60, 60, 200)],
-                labels=[body],
-                show_labels=True,
-            ),
-            static=True,
-        )
+        rec.log(body_entity(body), rr.TransformAxes3D(scale.axes), static=True)
     for i, g in enumerate(data.geoms):
         parent = body_entity(g.body) + "/geoms" if g.body else WORLD_GEOMS
         entity = f"{parent}/{i}"
@@ -148,10 +140,57 @@ def log_header(
         )
 
 
+LABEL_COLOR = (240, 240, 240)
+"""Frame labels: near-white text on the viewer's dark label box (contrast about 15:1)."""
+
+
+def log_labels(rec: Any, body_names: tuple[str, ...], body_poses: FloatArray, scale: Scale) -> None:
+    """Each frame's name at its origin; frames whose origins coincide at every sample of
+    ``body_poses`` ``(T, nb, 4, 4)`` (intersecting axes) share one label, on the first."""
+    groups = label_groups(body_names, body_poses)
+    for body in body_names:
+        names = groups.get(body)
+        if names is None:
+            continue
+        rec.log(
+            f"{body_entity(body)}/label",
+            rr.Points3D(
+                [(0.0, 0.0, 0.0)],
+                radii=[scale.line],
+                colors=[LABEL_COLOR],
+                labels=[" · ".join(names)],
+                show_labels=True,
+            ),
+            static=True,
+        )
+
+
+def label_groups(body_names: tuple[str, ...], body_poses: FloatArray) -> dict[str, list[str]]:
+    """The first body of each group of coincident frame origins -> the group's names."""
+    origins = np.asarray(body_poses)[:, :, :3, 3]
+    out: dict[str, list[str]] = {}
+    taken: set[int] = set()
+    for i, name in enumerate(body_names):
+        if i in taken:
+            continue
+        same = [
+            j
+            for j in range(i, len(body_names))
+            if j not in taken and np.allclose(origins[:, j], origins[:, i], rtol=0, atol=1e-9)
+        ]
+        taken.update(same)
+        out[name] = [body_names[j] for j in same]
+    return out
+
+
 def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
     """Names (with units), colours and widths of the display series."""
     for name, spec in DISPLAY.items():
-        if name != "task" or has_target:
+        if name == "penetration":
+            # Evaluated samples only (every 32nd, and wherever it comes close): points.
+            style: Any = rr.SeriesPoints(names=[spec.name], colors=[spec.color], marker_sizes=[2.0])
+            rec.log(spec.entity, style, static=True)
+        elif name != "task" or has_target:
             rec.log(
                 spec.entity,
                 rr.SeriesLines(names=[spec.name], colors=[spec.color], widths=[1.5]),
@@ -236,11 +275,41 @@ def log_errors(
         return
     index = [rr.TimeColumn(TIMELINE, duration=time)]
     rec.send_columns(error_entity(name), indexes=index, columns=rr.Scalars.columns(scalars=values))
-    if display and name in DISPLAY:
+    if display:
+        log_display(rec, name, time, values)
+
+
+def log_display(rec: Any, name: str, time: FloatArray, values: FloatArray) -> None:
+    """The plot of error ``name`` at the samples ``time``, in the run table's units
+    (:data:`~kinsim.recording.layout.DISPLAY`); NaN where the verdict does not judge it."""
+    if not len(time) or name not in DISPLAY:
+        return
+    rec.send_columns(
+        DISPLAY[name].entity,
+        indexes=[rr.TimeColumn(TIMELINE, duration=time)],
+        columns=rr.Scalars.columns(scalars=display_values(name, values)),
+    )
+
+
+def log_limits(rec: Any, summary: Mapping[str, Any], t_end: float) -> None:
+    """Each judged bound as a red line across its plot, from 0 to ``t_end`` [s], in the
+    plot's units (the summary's ``limit_<figure>``, SI)."""
+    for figure, (name, label) in LIMIT_LINES.items():
+        bound = summary.get(f"limit_{figure}")
+        if not isinstance(bound, int | float) or name not in DISPLAY:
+            continue
+        si = -bound if name == "penetration" else bound  # the clearance is stored negated
+        value = float(display_values(name, np.array([si]))[0])
+        entity = f"{DISPLAY[name].entity}_limit"
+        rec.log(
+            entity,
+            rr.SeriesLines(names=[label], colors=[LIMIT_COLOR], widths=[1.0]),
+            static=True,
+        )
         rec.send_columns(
-            DISPLAY[name].entity,
-            indexes=index,
-            columns=rr.Scalars.columns(scalars=display_values(name, values)),
+            entity,
+            indexes=[rr.TimeColumn(TIMELINE, duration=[0.0, max(t_end, 1e-9)])],
+            columns=rr.Scalars.columns(scalars=[value, value]),
         )
 
 
@@ -275,6 +344,7 @@ def log_footer(
         rr.TextDocument(report_markdown(summary), media_type="text/markdown"),
         static=True,
     )
+    rec.log(META_VERDICT, rr.Image(banner(summary)), static=True)
     switches = [e.time for e in events if e.kind == "branch_switch"]
     if switches:
         rec.send_columns(

@@ -10,14 +10,21 @@ import rerun as rr
 
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import Geom
+from kinsim.physics.serial_dress import PEDESTAL
 from kinsim.recording.layout import PATH_COLORS, Scale
 
 _PLANE_HALF_EXTENT = 2.0  # [m] drawn size of an infinite MuJoCo plane (size 0)
 
 
 def joint_radius(geoms: tuple[Geom, ...]) -> float:
-    """The largest radius [m] of the spheres, capsules and cylinders on moving bodies."""
-    radii = [g.size[0] for g in geoms if g.body and g.kind in ("sphere", "capsule", "cylinder")]
+    """The largest radius [m] of the spheres, capsules and cylinders of the links: not of
+    the pedestal, its foot plate or the floor (a base plate would scale every frame's axes
+    and the camera's margin to itself)."""
+    radii = [
+        g.size[0]
+        for g in geoms
+        if g.body and g.kind in ("sphere", "capsule", "cylinder") and g.name not in PEDESTAL
+    ]
     return float(max(radii, default=0.0))
 
 

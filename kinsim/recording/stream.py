@@ -22,14 +22,25 @@ import numpy as np
 import rerun as rr
 
 from kinsim.errors import RecordingError
+from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.recording.entities import APP_ID
 from kinsim.recording.files import RecordingFile
-from kinsim.recording.layout import default_blueprint, drawing_scale, floor_height, scene_camera
+from kinsim.recording.layout import (
+    DISPLAY,
+    default_blueprint,
+    drawing_scale,
+    floor_height,
+    plot_ranges,
+    scene_camera,
+)
 from kinsim.recording.series import (
+    log_display,
     log_errors,
     log_footer,
     log_header,
+    log_labels,
+    log_limits,
     log_overview,
     log_samples,
     marker_source,
@@ -179,6 +190,8 @@ class RecordingSink:
         self._last: dict[str, FloatArray] = {}
         self._buffer: dict[str, list[FloatArray]] = {k: [] for k in _SERIES}
         self._error_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
+        self._shown_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
+        self._shown_windows: dict[str, WindowMax] = {}
         self._buffered = 0
         names = (
             ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
@@ -240,6 +253,10 @@ class RecordingSink:
         buf["manipulability"].append(chunk.singularity(keep))
         poses = chunk.body_poses[keep]
         buf["body_poses"].append(poses)
+        if chunk.start == 0 and len(chunk.time):
+            # The frame labels, once the first piece shows which origins coincide.
+            names, first = h.body_names, chunk.body_poses
+            self._log(lambda rec: log_labels(rec, names, first, self._scale))
         if poses.size:
             xyz = poses[..., :3, 3].reshape(-1, 3)
             xyz = xyz[np.isfinite(xyz).all(axis=1)]
@@ -253,6 +270,8 @@ class RecordingSink:
             buf.setdefault(name, []).append(xyz[keep])
         for name, (t, v) in self._errors(chunk).items():
             self._error_buffer.setdefault(name, []).append((t, v))
+        for name, (t, v) in self._shown(chunk).items():
+            self._shown_buffer.setdefault(name, []).append((t, v))
         self._buffered += len(keep) + (n if self._full_errors else 0)
         if self._buffered >= FLUSH_SAMPLES:
             self._flush()
@@ -267,9 +286,10 @@ class RecordingSink:
 
     def _flush(self) -> None:
         """Log what was buffered: few, long columns cost Rerun far less than many short."""
-        buf, errs = self._buffer, self._error_buffer
+        buf, errs, shown_buf = self._buffer, self._error_buffer, self._shown_buffer
         self._buffer = {k: [] for k in _SERIES}
         self._error_buffer = {}
+        self._shown_buffer = {}
         self._buffered = 0
         if not buf["time"]:
             return
@@ -277,10 +297,8 @@ class RecordingSink:
         points: dict[str, FloatArray] = {
             k: cat[k] for k in ("target", "tool_cmd", "tool_sim") if k in cat
         }
-        errors = {
-            k: (np.concatenate([t for t, _ in v]), np.concatenate([x for _, x in v]))
-            for k, v in errs.items()
-        }
+        errors = _joined(errs)
+        shown = _joined(shown_buf)
         names = self._header.body_names
         rates = {k: cat[k] for k in _RATES if k in cat}
 
@@ -297,18 +315,24 @@ class RecordingSink:
                 rates,
             )
             for name, (t, v) in errors.items():
-                log_errors(rec, name, t, v, display=True)
+                log_errors(rec, name, t, v)
+            for name, (t, v) in shown.items():
+                log_display(rec, name, t, v)
 
         self._log(log)
 
     def end(self, result: ScenarioResult) -> None:
         t0 = _time.perf_counter()
         self._flush()
-        errors = {}
+        errors, shown = {}, {}
         for name, window in self._windows.items():
             if window._open is not None:
                 _, _, t, v = window._open
                 errors[name] = (np.array([t]), np.array([v]))
+        for name, window in self._shown_windows.items():
+            if window._open is not None:
+                _, _, t, v = window._open
+                shown[name] = (np.array([t]), np.array([v]))
         for e in self._pending:  # events after the last sample: drawn at it
             self._markers.setdefault(e.kind, []).append(self._where(e.kind, self._last))
         markers = {k: np.asarray(v) for k, v in self._markers.items()}
@@ -318,7 +342,13 @@ class RecordingSink:
         lo, hi = (self._lo, self._hi) if np.all(self._lo <= self._hi) else (np.zeros(3),) * 2
         camera = scene_camera(lo, hi, paths, 2 * joint_radius(self._header.geoms))
         floor = floor_height(self._header.geoms)
-        blueprint = default_blueprint(camera=camera, motion=self._motion, floor=floor)
+        blueprint = default_blueprint(
+            camera=camera,
+            motion=self._motion,
+            floor=floor,
+            rotation=self._header.mechanism.task is not Task.POINT,
+            ranges=plot_ranges(summary),
+        )
         t_end = float(path_time[-1]) if len(path_time) else 0.0
         view = None
         if self.overlay is not None:
@@ -327,7 +357,10 @@ class RecordingSink:
 
         def log(rec: Any) -> None:
             for name, (t, v) in errors.items():
-                log_errors(rec, name, t, v, display=True)
+                log_errors(rec, name, t, v)
+            for name, (t, v) in shown.items():
+                log_display(rec, name, t, v)
+            log_limits(rec, result.record(), t_end)
             log_overview(rec, result.events, markers, paths, path_time=path_time, scale=self._scale)
             log_footer(rec, summary, result.events, t_end=t_end)
             if view is not None:
@@ -375,6 +408,25 @@ class RecordingSink:
             out[name] = window.add(chunk.start, chunk.time, values)
         return out
 
+    def _shown(self, chunk: RunChunk) -> dict[str, tuple[FloatArray, FloatArray]]:
+        """What each error plot shows: the series where the verdict judges it, NaN (a
+        gap) elsewhere, so that plot and verdict agree; decimated like the SI series."""
+        out = {}
+        for name, values in chunk.errors.items():
+            if name not in DISPLAY:
+                continue
+            mask = chunk.judged.get(name)
+            shown = values if mask is None else np.where(mask, values, np.nan)
+            if self._full_errors:
+                out[name] = (chunk.time, shown)
+                continue
+            window = self._shown_windows.get(name)
+            if window is None:
+                window = WindowMax(self._stride, self._header.steps, nan_is_worst=False)
+                self._shown_windows[name] = window
+            out[name] = window.add(chunk.start, chunk.time, shown)
+        return out
+
     def _where(self, kind: str, points: dict[str, FloatArray]) -> FloatArray:
         return points[marker_source(kind, self._header.has_target)]
 
@@ -391,3 +443,13 @@ class RecordingSink:
             else:
                 keep.append(e)
         self._pending = keep
+
+
+def _joined(
+    buffered: dict[str, list[tuple[FloatArray, FloatArray]]],
+) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """The buffered ``(time, values)`` pieces of each series, joined."""
+    return {
+        k: (np.concatenate([t for t, _ in v]), np.concatenate([x for _, x in v]))
+        for k, v in buffered.items()
+    }

@@ -37,6 +37,8 @@ from kinsim.recording.series import (
     log_errors,
     log_footer,
     log_header,
+    log_labels,
+    log_limits,
     log_overview,
     log_samples,
     marker_index,
@@ -169,4 +171,7 @@ def _log_world(rec: Any, data: RunData) -> None:
             source = points[marker_source(kind, data.target_path is not None)]
             markers[kind] = source[marker_index(data.time, events)]
     scale = drawing_scale(None, joint_radius(data.geoms))
+    if len(data.time):
+        log_labels(rec, data.body_names, data.body_poses, scale)
     log_overview(rec, data.events, markers, points, path_time=data.time, scale=scale)
+    log_limits(rec, dict(data.summary), float(data.time[-1]) if len(data.time) else 0.0)

@@ -69,6 +69,10 @@ class RunChunk:
     rates: dict[str, FloatArray] = field(default_factory=dict)
     """``(n,)`` the tool's speed, acceleration and jerk, commanded and simulated, by
     :data:`kinsim.scenario.rates.FIGURES` name without ``max_`` (serial robots only)."""
+    judged: dict[str, np.ndarray] = field(default_factory=dict)
+    """``(n,)`` bool by error name: the samples the verdict judges by that series (the
+    settled ones for tracking and task, the evaluated ones for the clearance); a series
+    not named here is judged at every sample."""
 
     def singularity(self, index: np.ndarray | slice = slice(None)) -> FloatArray:
         """The singularity measure at some samples of the piece (local indices)."""

@@ -175,6 +175,10 @@ class ScenarioResult:
     physical: Mapping[str, float | str] = field(default_factory=dict)
     """The world and motor figures (:attr:`kinsim.scenario.verdict.Verdict.physical`):
     ``min_clearance`` [m] and ``max_torque_ratio``, where and when; empty where not judged."""
+    limits: Mapping[str, float] = field(default_factory=dict)
+    """The bound each judged figure keeps to, by figure name (``max_tracking`` [m], ...,
+    ``min_clearance`` [m] a lower bound, ``max_torque_ratio`` 1): what the report shows
+    beside each figure."""
     events: tuple[Event, ...] = field(default=(), repr=False)
     data: RunData | None = field(default=None, repr=False, compare=False)
     """The finished arrays of the run (for recordings and baselines), None if not kept."""
@@ -234,6 +238,8 @@ class ScenarioResult:
             "workspace": " | ".join(self.workspace),
             **dict(self.motion),
             **dict(self.physical),
+            "reasons": " | ".join(self.reasons),
+            **{f"limit_{k}": v for k, v in self.limits.items()},
         }
 
     def as_dict(self) -> dict[str, Any]:

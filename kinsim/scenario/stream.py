@@ -47,7 +47,7 @@ from kinsim.scenario.rates import (
 from kinsim.scenario.result import ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
-from kinsim.scenario.verdict import Findings, Measured, Tally, diverged
+from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict, diverged
 
 CHUNK_STEPS = 1024
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
@@ -127,6 +127,7 @@ def stream_run(
         events=tuple(run.plans.events),
         workspace=run.unreached.notes(scenario.mechanism),
         motion=motion,
+        limits=_limits(scenario, verdict),
         wall_time=_time.perf_counter() - start,
     )
     for s in sinks:
@@ -324,6 +325,11 @@ class _Pipeline:
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
         physical: dict[str, FloatArray] = {}
+        judged = {
+            "tracking": measured.judged,
+            "tracking_rot": measured.judged,
+            "task": measured.task_judged,
+        }
         if self.torque_tally is not None and trace.torque_needed is not None:
             # A discontinuity of the commands (a branch switch, a held unreachable stretch)
             # asks an infinite torque by construction: its settle window is not judged,
@@ -333,6 +339,7 @@ class _Pipeline:
             self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
             ratio = np.max(np.abs(trace.torque_needed) / self.torque_tally.limits, axis=1)
             physical["torque_ratio"] = np.where(keep, ratio, np.nan)
+            judged["torque_ratio"] = keep
         if done.clearance is not None and self.world_tally is not None:
             clear = done.clearance
             # The smallest distance from evaluated samples (the others are proven clear).
@@ -342,6 +349,7 @@ class _Pipeline:
             # Recorded as a depth (its worst is its largest, as for the errors): the
             # negated distance, a bound where a sample was proven clear unevaluated.
             physical["penetration"] = -clear.distance
+            judged["penetration"] = clear.exact
         if rates is not None and self.rates is not None and self._sim_rates is not None:
             joints, tool = rates
             sim_tool = self._sim_rates.add(trace.actuated, trace.qvel)[3:]
@@ -374,6 +382,7 @@ class _Pipeline:
             mechanism=mech,
             events=done.events,
             rates=series,
+            judged=judged,
         )
 
 
@@ -391,6 +400,23 @@ class Simulated:
     out_sim: FloatArray
     events: tuple[Event, ...]
     clearance: Clearance | None = None
+
+
+def _limits(scenario: Scenario, verdict: Verdict) -> dict[str, float]:
+    """The bound of each figure the verdict judged (:attr:`ScenarioResult.limits`)."""
+    tol = scenario.tolerances
+    out = {
+        "max_consistency": tol.consistency,
+        "max_tracking": tol.tracking,
+        "max_tracking_rot": tol.tracking_rot,
+    }
+    if scenario.motion.kind != "joint":
+        out["max_task"] = tol.task
+    if "min_clearance" in verdict.physical:
+        out["min_clearance"] = tol.clearance
+    if "max_torque_ratio" in verdict.physical:
+        out["max_torque_ratio"] = 1.0
+    return out
 
 
 def _away_from_events(

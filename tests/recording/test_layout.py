@@ -62,7 +62,10 @@ def test_views_present_with_units_in_their_names(written: Path) -> None:
     views = by_name(read_layout(written))
     expected = {
         "robot": ("3D", "world"),
-        "verdict and summary": ("TextDocument", "meta/report"),
+        "verdict": ("2D", "meta/verdict"),
+        "why, and every figure": ("TextDocument", "meta/report"),
+        "clearance [mm]": ("TimeSeries", "plots/clearance"),
+        "torque / motor limit": ("TimeSeries", "plots/torque"),
         "scenario": ("TextDocument", "meta/scenario"),
         "position error [mm]": ("TimeSeries", "plots/position_error"),
         "rotation error [deg]": ("TimeSeries", "plots/rotation_error"),
@@ -161,14 +164,47 @@ def test_frames_are_labelled_and_longer_than_the_joint_geometry(
 ) -> None:
     rec = read_recording(written)
     largest = max(g.size[0] for g in run.geoms if g.body and g.kind in ("sphere", "capsule"))
-    for body in run.body_names:
+    named: list[str] = []
+    origins = np.asarray(run.body_poses)[:, :, :3, 3]
+    for i, body in enumerate(run.body_names):
         length = float(rec.static[body_entity(body)]["TransformAxes3D:axis_length"][0][0])
         assert length > 1.5 * largest
-        (label,) = rec.static[f"{body_entity(body)}/label"]["Points3D:labels"][0]
-        assert label == body
+        entity = f"{body_entity(body)}/label"
+        if entity not in rec.static:
+            continue
+        (label,) = rec.static[entity]["Points3D:labels"][0]
+        group = label.split(" · ")
+        assert group[0] == body
+        # At the frame's origin, and shared only by frames whose origins coincide.
+        np.testing.assert_array_equal(rec.static[entity]["Points3D:positions"][0], [[0, 0, 0]])
+        for other in group[1:]:
+            j = run.body_names.index(other)
+            np.testing.assert_allclose(origins[:, j], origins[:, i], atol=1e-9)
+        named += group
+        (rgba,) = rec.static[entity]["Points3D:colors"][0]
+        assert contrast(rgba, (24, 24, 24)) >= 4.5
+    assert sorted(named) == sorted(run.body_names)
     geoms = [e for e in rec.entities if "/geoms/" in e]
     assert geoms
     assert not any(k.endswith(":labels") for e in geoms for k in rec.static[e])
+
+
+def contrast(rgba: object, background: tuple[int, int, int]) -> float:
+    """WCAG 2 contrast ratio of a packed 0xRRGGBBAA colour (or an RGB triple) on a
+    background."""
+    if isinstance(rgba, int | np.integer):
+        value = int(rgba)
+        rgb = ((value >> 24) & 255, (value >> 16) & 255, (value >> 8) & 255)
+    else:
+        rgb = tuple(np.asarray(rgba).ravel()[:3])
+
+    def luminance(c: tuple[int, ...]) -> float:
+        ch = [x / 255.0 for x in c]
+        lin = [x / 12.92 if x <= 0.03928 else ((x + 0.055) / 1.055) ** 2.4 for x in ch]
+        return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+
+    a, b = luminance(rgb), luminance(background)
+    return (max(a, b) + 0.05) / (min(a, b) + 0.05)
 
 
 def test_unreachable_stretches_run_from_start_to_end() -> None:

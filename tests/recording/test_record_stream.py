@@ -154,4 +154,4 @@ def test_streamed_recording_holds_the_tools_motion_and_a_framed_layout(tmp_path:
     points = data.body_poses[..., :3, 3].reshape(-1, 3)
     angles = view_angles(eye, target, points)
     assert np.degrees(angles.max()) < 27.5
-    assert rec.static["meta/report"]["TextDocument:text"][0][0].startswith("## verdict: **pass**")
+    assert rec.static["meta/report"]["TextDocument:text"][0][0].startswith("# PASS")
