@@ -374,7 +374,7 @@ def summary_figures(summary: Mapping[str, Any]) -> list[tuple[str, str]]:
     return out
 
 
-def report_markdown(summary: Mapping[str, Any]) -> str:
+def report_markdown(summary: Mapping[str, Any], notes: Sequence[str] = ()) -> str:
     """The verdict at a glance, the reasons, each judged figure beside its bound, then the
     other figures in the run table's units, as Markdown
     (:func:`kinsim.recording.verdict_view.report_markdown`)."""
@@ -385,4 +385,5 @@ def report_markdown(summary: Mapping[str, Any]) -> str:
         for (name, text), key in zip(summary_figures(summary), summary, strict=True)
         if key not in skip and not key.startswith("limit_") and text
     ]
-    return verdict_report(summary, rest)
+    report = verdict_report(summary, rest)
+    return report + "".join(f"\n\n{n}" for n in notes)

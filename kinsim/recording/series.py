@@ -320,6 +320,7 @@ def log_footer(
     *,
     baseline: bool = False,
     t_end: float = 0.0,
+    notes: tuple[str, ...] = (),
 ) -> None:
     """What a recording states once its run is over: the summary and the events; in a
     full recording also the report, and the events on the plots' time axes (unreachable
@@ -341,7 +342,7 @@ def log_footer(
         return
     rec.log(
         META_REPORT,
-        rr.TextDocument(report_markdown(summary), media_type="text/markdown"),
+        rr.TextDocument(report_markdown(summary, notes), media_type="text/markdown"),
         static=True,
     )
     rec.log(META_VERDICT, rr.Image(banner(summary)), static=True)
@@ -428,3 +429,79 @@ def marker_index(time: FloatArray, events: tuple[Event, ...]) -> np.ndarray:
 def marker_source(kind: str, has_target: bool) -> str:
     """Where an event of ``kind`` is drawn: the target (unreachable), else the command."""
     return "target" if kind == "unreachable" and has_target else "tool_cmd"
+
+
+ERROR_SCALE = ((0.0, (20, 170, 70)), (0.5, (235, 200, 30)), (1.0, (230, 40, 40)))
+"""The simulated path's colour by its tracking error as a share of the limit: green at 0,
+yellow at half, red at the limit and beyond."""
+NOT_JUDGED = (150, 150, 150)
+"""Path segments the verdict does not judge (settle windows)."""
+
+
+def error_colors(error: FloatArray, limit: float) -> np.ndarray:
+    """``(k, 3)`` uint8: :data:`ERROR_SCALE` of ``error / limit``, grey where NaN."""
+    share = np.clip(np.asarray(error, dtype=float) / limit, 0.0, 1.0)
+    stops = np.array([s for s, _ in ERROR_SCALE])
+    rgb = np.array([c for _, c in ERROR_SCALE], dtype=float)
+    out = np.stack([np.interp(share, stops, rgb[:, i]) for i in range(3)], axis=-1)
+    out[~np.isfinite(share)] = NOT_JUDGED
+    return np.round(out).astype(np.uint8)
+
+
+def error_key(limit: float) -> str:
+    """The colour key of the error-coloured path, in words (for the report)."""
+    return (
+        f"3D path colour: tracking error, green at 0 mm, yellow at {limit * 500:.3f} mm, "
+        f"red at the {limit * 1e3:.3f} mm limit; grey where the verdict does not judge it"
+    )
+
+
+def log_error_path(
+    rec: Any, xyz: FloatArray, error: FloatArray, limit: float, scale: Scale
+) -> bool:
+    """The simulated tool path ``(k, 3)``, one segment a sample, coloured by its tracking
+    error ``(k,)`` [m] against ``limit`` [m] (:func:`error_colors`, key
+    :func:`error_key`); False (nothing drawn) without a path or a limit."""
+    if len(xyz) < 2 or len(error) != len(xyz) or not (limit > 0.0):
+        return False
+    segments = np.stack([xyz[:-1], xyz[1:]], axis=1)
+    colors = error_colors(np.fmax(error[:-1], error[1:]), limit)
+    rec.log(
+        f"{PATHS}/tool_error",
+        rr.LineStrips3D(list(segments), colors=colors, radii=[1.5 * scale.line]),
+        static=True,
+    )
+    return True
+
+
+def log_worst(
+    rec: Any, name: str, value: float, time: float, where: FloatArray, scale: Scale
+) -> None:
+    """The worst judged sample of error ``name`` (``value`` [SI] at ``time`` [s], the tool
+    at ``where`` [m]): a marker in 3D and a point on its plot's time axis."""
+    spec = DISPLAY[name]
+    shown = float(display_values(name, np.array([value]))[0])
+    unit = spec.name[spec.name.rfind("[") + 1 : spec.name.rfind("]")] if "[" in spec.name else ""
+    text = f"worst {name}: {shown:.3f} {unit} at t = {time:.4g} s"
+    rec.log(
+        f"{MARKERS}/worst",
+        rr.Points3D(
+            [where],
+            colors=[(255, 60, 60)],
+            radii=[2.5 * scale.point],
+            labels=[text],
+            show_labels=True,
+        ),
+        static=True,
+    )
+    entity = f"{spec.entity}_worst"
+    rec.log(
+        entity,
+        rr.SeriesPoints(names=["worst judged sample"], colors=[(255, 60, 60)], marker_sizes=[6.0]),
+        static=True,
+    )
+    rec.send_columns(
+        entity,
+        indexes=[rr.TimeColumn(TIMELINE, duration=[time])],
+        columns=rr.Scalars.columns(scalars=[shown]),
+    )

@@ -35,7 +35,9 @@ from kinsim.recording.layout import (
     scene_camera,
 )
 from kinsim.recording.series import (
+    error_key,
     log_display,
+    log_error_path,
     log_errors,
     log_footer,
     log_header,
@@ -43,6 +45,7 @@ from kinsim.recording.series import (
     log_limits,
     log_overview,
     log_samples,
+    log_worst,
     marker_source,
 )
 from kinsim.recording.shapes import joint_radius
@@ -192,6 +195,8 @@ class RecordingSink:
         self._error_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
         self._shown_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
         self._shown_windows: dict[str, WindowMax] = {}
+        self._path_error: list[FloatArray] = []
+        self._worst: tuple[float, float, FloatArray] = (-math.inf, math.nan, np.zeros(3))
         self._buffered = 0
         names = (
             ("target", "tool_cmd", "tool_sim") if header.has_target else ("tool_cmd", "tool_sim")
@@ -276,6 +281,15 @@ class RecordingSink:
         if self._buffered >= FLUSH_SAMPLES:
             self._flush()
         on_path = recorded(chunk.start, n, self._path_stride, h.steps)
+        tracking = chunk.errors.get("tracking")
+        if tracking is not None:
+            judged = chunk.judged.get("tracking", np.ones(n, dtype=bool))
+            shown = np.where(judged, tracking, np.nan)
+            self._path_error.append(shown[on_path])
+            if judged.any():
+                k = int(np.nanargmax(shown)) if np.isfinite(shown).any() else -1
+                if k >= 0 and shown[k] > self._worst[0]:
+                    self._worst = (float(shown[k]), float(chunk.time[k]), chunk.tool_sim[k].copy())
         for name, xyz in points.items():
             # float32, as Rerun stores points anyway.
             self._paths.setdefault(name, []).append(xyz[on_path].astype(np.float32))
@@ -361,8 +375,16 @@ class RecordingSink:
             for name, (t, v) in shown.items():
                 log_display(rec, name, t, v)
             log_limits(rec, result.record(), t_end)
+            limit = float(result.limits.get("max_tracking", math.nan))
+            notes: tuple[str, ...] = ()
+            if "tool_sim" in paths and self._path_error:
+                path_error = np.concatenate(self._path_error)
+                if log_error_path(rec, paths["tool_sim"], path_error, limit, self._scale):
+                    notes = (error_key(limit),)
+            if math.isfinite(self._worst[0]):
+                log_worst(rec, "tracking", *self._worst, scale=self._scale)
             log_overview(rec, result.events, markers, paths, path_time=path_time, scale=self._scale)
-            log_footer(rec, summary, result.events, t_end=t_end)
+            log_footer(rec, summary, result.events, t_end=t_end, notes=notes)
             if view is not None:
                 log_overlay(rec, view)
             rec.send_blueprint(blueprint, make_active=True, make_default=True)
