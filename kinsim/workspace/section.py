@@ -220,3 +220,69 @@ def section(wmap: WorkspaceMap, plane: Plane) -> Section:
         oriented=oriented,
         points=pts,
     )
+
+
+def in_plane(sec: Section, points: FloatArray) -> FloatArray:
+    """``(..., 2)`` in-plane coordinates ``(u, v)`` [m] of world ``points`` ``(..., 3)``
+    (projected along the normal), in the frame of :attr:`Section.extent`."""
+    u, v = sec.plane.basis()
+    rel = np.asarray(points, dtype=float) - np.array(sec.plane.point)
+    return np.stack([rel @ u, rel @ v], axis=-1)
+
+
+def to_world(sec: Section, uv: FloatArray) -> FloatArray:
+    """``(..., 3)`` world points [m] of in-plane coordinates ``uv`` ``(..., 2)``."""
+    u, v = sec.plane.basis()
+    q = np.asarray(uv, dtype=float)
+    out: FloatArray = np.array(sec.plane.point) + q[..., :1] * u + q[..., 1:2] * v
+    return out
+
+
+def height_line(
+    sec: Section, z: float, extent: tuple[float, float, float, float] | None = None
+) -> FloatArray | None:
+    """``(2, 2)`` in-plane end points ``(u, v)`` [m] of where the horizontal plane at
+    height ``z`` [m] (a floor) cuts the section, clipped to ``extent`` (``u_min, u_max,
+    v_min, v_max``; default :attr:`Section.extent`); None for a horizontal section
+    (parallel to it) or where the line misses the extent."""
+    u, v = sec.plane.basis()
+    gu, gv = float(u[2]), float(v[2])
+    rhs = z - sec.plane.point[2]
+    if math.hypot(gu, gv) < 1e-9:
+        return None
+    u_lo, u_hi, v_lo, v_hi = sec.extent if extent is None else extent
+    # The line gu * a + gv * b = rhs, clipped to the box by its crossings of the edges.
+    ends: list[tuple[float, float]] = []
+    if abs(gv) > 1e-12:
+        ends += [(a, (rhs - gu * a) / gv) for a in (u_lo, u_hi)]
+    if abs(gu) > 1e-12:
+        ends += [((rhs - gv * b) / gu, b) for b in (v_lo, v_hi)]
+    tol = 1e-9 * max(1.0, u_hi - u_lo, v_hi - v_lo)
+    inside = sorted(
+        {
+            (round(a, 12), round(b, 12))
+            for a, b in ends
+            if u_lo - tol <= a <= u_hi + tol and v_lo - tol <= b <= v_hi + tol
+        }
+    )
+    if len(inside) < 2:
+        return None
+    return np.array([inside[0], inside[-1]], dtype=float)
+
+
+def outline(sec: Section) -> FloatArray:
+    """``(S, 2, 2)`` segments ``(u, v)`` [m] of the reached region's edge: every pixel side
+    between a reached pixel and an unreached one (or the image's border)."""
+    r = np.pad(sec.reachable, 1)
+    half = 0.5 * sec.pixel
+    segments = []
+    # Vertical sides: reached pixel (i, j) beside an unreached one at j - 1 or j + 1.
+    for dj in (-1, 1):
+        i, j = np.nonzero(r[1:-1, 1:-1] & ~r[1:-1, 1 + dj : r.shape[1] - 1 + dj])
+        uc, vc = sec.u0 + j * sec.pixel + dj * half, sec.v0 + i * sec.pixel
+        segments.append(np.stack([np.stack([uc, vc - half], -1), np.stack([uc, vc + half], -1)], 1))
+    for di in (-1, 1):
+        i, j = np.nonzero(r[1:-1, 1:-1] & ~r[1 + di : r.shape[0] - 1 + di, 1:-1])
+        uc, vc = sec.u0 + j * sec.pixel, sec.v0 + i * sec.pixel + di * half
+        segments.append(np.stack([np.stack([uc - half, vc], -1), np.stack([uc + half, vc], -1)], 1))
+    return np.concatenate(segments).reshape(-1, 2, 2)

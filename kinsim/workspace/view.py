@@ -43,6 +43,8 @@ class WorkspaceView:
         section: The cross-section.
         skeleton: Line strips ``(k, 3)`` of the mechanism at home.
         summary: The map's summary (JSON-ready).
+        mechanism: The mechanism mapped (what the pictures stand it on: its floor), or
+            None.
     """
 
     robot: str
@@ -60,6 +62,7 @@ class WorkspaceView:
     section: Section
     skeleton: list[FloatArray]
     summary: dict[str, Any]
+    mechanism: Mechanism | None = None
 
     def values(self) -> np.ndarray:
         """``(N,)`` the drawn field at each point."""
@@ -150,4 +153,5 @@ def workspace_view(
         section=sec,
         skeleton=home_skeleton(mech),
         summary=wmap.summary(),
+        mechanism=mech,
     )
