@@ -210,6 +210,7 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
     sec = view.section
     h, w = sec.reachable.shape
     values = view.section_values()
+    line = max(h, w) / 200.0  # line widths scale with the image: one pixel is a voxel
     rec.log(SECTION_IMAGE, rr.Image(section_rgb(view), draw_order=-20.0), static=True)
     if view.field != "manipulability":
         ids = np.where(values > 0, values, 0).astype(np.uint16)[::-1]
@@ -256,7 +257,7 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
         f"{SECTION_KEY}/line_samples",
         rr.LineStrips2D(
             [np.array([(x0, y), (x0 + size, y)]) for y in ys],
-            radii=[0.3, 0.12, 0.25][: len(samples)],
+            radii=[line * r for r in (1.0, 0.4, 0.8)][: len(samples)],
             colors=[c for _, c in samples],
             draw_order=45.0,
         ),
@@ -323,13 +324,13 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
             ),
             static=True,
         )
-    line = None if floor is None else height_line(sec, floor)
-    if line is not None:
+    floor_line = None if floor is None else height_line(sec, floor)
+    if floor_line is not None:
         rec.log(
             SECTION_FLOOR,
             rr.LineStrips2D(
-                [_px(sec, line)],
-                radii=0.25,
+                [_px(sec, floor_line)],
+                radii=0.8 * line,
                 colors=FLOOR_COLOR,
                 labels=[f"floor z = {floor:.3g} m"],
                 show_labels=False,
@@ -337,7 +338,7 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
             ),
             static=True,
         )
-        ends = _px(sec, line)
+        ends = _px(sec, floor_line)
         left = ends[np.argmin(ends[:, 0])]
         rec.log(
             f"{SECTION_FLOOR}/label",
@@ -355,7 +356,7 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
         SECTION_ROBOT,
         rr.LineStrips2D(
             strips_2d,
-            radii=0.3,
+            radii=line,
             colors=ROBOT_COLOR,
             labels=["robot at home"] * len(strips_2d),
             show_labels=False,
@@ -365,7 +366,7 @@ def _log_section_2d(rec: Any, view: WorkspaceView, floor: float | None) -> None:
     )
     rec.log(
         f"{SECTION_ROBOT}/joints",
-        rr.Points2D(np.vstack(strips_2d), radii=0.45, colors=(40, 40, 40), draw_order=41.0),
+        rr.Points2D(np.vstack(strips_2d), radii=1.5 * line, colors=(40, 40, 40), draw_order=41.0),
         static=True,
     )
 
@@ -545,6 +546,7 @@ def _log(rec: Any, view: WorkspaceView) -> None:
                 colors=[FLOOR_FILL],
                 fill_mode="solid",
                 labels=[f"floor z = {floor:.3g} m"],
+                show_labels=False,
             ),
             static=True,
         )
