@@ -72,6 +72,11 @@ DISPLAY: dict[str, DisplaySeries] = {
 """The display series of each error name (``errors/<name>`` in SI stays the reference)."""
 
 
+POSITION_TITLE = "position error [mm]: tracking blue, task orange, limit red"
+ROTATION_TITLE = "rotation error [deg]: tracking purple, limit red"
+CLEARANCE_TITLE = "clearance [mm]: green, limit red"
+TORQUE_TITLE = "largest torque / motor limit: red line 1"
+CONSISTENCY_TITLE = "consistency log10 [m], limit red"
 LIMIT_COLOR = (230, 40, 40)
 """The colour of every bound drawn on a plot."""
 LIMIT_LINES: dict[str, tuple[str, str]] = {
@@ -228,10 +233,12 @@ def default_blueprint(
     floor: float | None = None,
     rotation: bool = True,
     ranges: Mapping[str, tuple[float, float]] | None = None,
+    world: bool = True,
 ) -> Any:
     """The layout: the 3D robot with the verdict, the report and the scenario below it;
     beside them the joints, position and rotation error (``rotation``: where the mechanism
-    has an orientation), clearance and torque, consistency and manipulability, the tool's
+    has an orientation), clearance and torque (``world``: where they are judged),
+    consistency and manipulability, the tool's
     motion (``motion``) and the event log; the 3D view's grid lies on the ``floor`` (its
     height [m]; the viewer's default is z = 0, the shoulder of an arm on a pedestal).
     ``ranges`` fixes a plot's y range by its entity (:func:`plot_ranges`), so that noise
@@ -261,11 +268,12 @@ def default_blueprint(
         else rrb.LineGrid3D(plane=rr.components.Plane3D.XY.with_distance(floor))
     )
 
-    def plot(origin: str, name: str, **more: Any) -> Any:
+    def plot(origin: str, name: str, legend: bool = False, **more: Any) -> Any:
+        # A small plot names its series in its title (legend off: it would sit on the data).
         span = ranges.get(origin)
         axis = None if span is None else rrb.ScalarAxis(range=span, zoom_lock=False)
-        legend = rrb.PlotLegend(rrb.Corner2D.LeftTop)
-        return rrb.TimeSeriesView(origin=origin, name=name, axis_y=axis, plot_legend=legend, **more)
+        corner = rrb.PlotLegend(rrb.Corner2D.LeftTop, visible=legend)
+        return rrb.TimeSeriesView(origin=origin, name=name, axis_y=axis, plot_legend=corner, **more)
 
     robot = rrb.Spatial3DView(origin=WORLD, name="robot", eye_controls=eye, line_grid=grid)
     texts = rrb.Horizontal(
@@ -277,31 +285,32 @@ def default_blueprint(
         rrb.TextDocumentView(origin=META_SCENARIO, name="scenario"),
         column_shares=[3, 2],
     )
-    error_views = [plot(PLOT_POSITION, "position error [mm]", contents=["$origin/**", *marks])]
+    error_views = [plot(PLOT_POSITION, POSITION_TITLE, contents=["$origin/**", *marks])]
     if rotation:
-        error_views.append(
-            plot(PLOT_ROTATION, "rotation error [deg]", contents=["$origin/**", *marks])
-        )
+        error_views.append(plot(PLOT_ROTATION, ROTATION_TITLE, contents=["$origin/**", *marks]))
     errors = rrb.Horizontal(*error_views)
-    world = rrb.Horizontal(
-        plot(PLOT_CLEARANCE, "clearance [mm]"), plot(PLOT_TORQUE, "torque / motor limit")
+    physical = rrb.Horizontal(
+        plot(PLOT_CLEARANCE, CLEARANCE_TITLE), plot(PLOT_TORQUE, TORQUE_TITLE)
     )
     quality = rrb.Horizontal(
-        plot(PLOT_CONSISTENCY, "consistency log10 [m]"),
+        plot(PLOT_CONSISTENCY, CONSISTENCY_TITLE),
         plot(MANIPULABILITY, "manipulability"),
     )
-    plots: list[Any] = [
-        plot("joints", "joints: command thin, simulated wide"),
-        errors,
-        world,
-        quality,
-    ]
-    shares = [3.0, 2.0, 2.0, 2.0]
+    plots: list[Any] = [plot("joints", "joints: command thin, simulated wide", legend=True), errors]
+    shares = [3.0, 2.0]
+    if world:
+        plots.append(physical)
+        shares.append(2.0)
+    plots.append(quality)
+    shares.append(2.0)
     if motion:
         plots.append(
             rrb.Tabs(
                 *(
-                    plot(f"{MOTION}/{k}", f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]")
+                    plot(
+                        f"{MOTION}/{k}",
+                        f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]: command blue, simulated green",
+                    )
                     for k in MOTION_KINDS
                 )
             )
@@ -325,14 +334,31 @@ tenths of a millimetre a second stays at the bottom of its plot."""
 
 
 def plot_ranges(summary: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
-    """Fixed y ranges of the plots whose auto-scale would blow noise up: consistency from
-    its floor to above its limit, the tool's speed, acceleration and jerk from 0 to their
-    peak (at least :data:`MOTION_FLOORS`)."""
+    """Fixed y ranges of the plots whose auto-scale would blow noise up or hide a bound:
+    consistency from its floor to above its limit; position and rotation error and the
+    torque from 0 to above their worst or their limit; the tool's speed, acceleration and
+    jerk from 0 to their peak (at least :data:`MOTION_FLOORS`)."""
     out: dict[str, tuple[float, float]] = {}
     limit = summary.get("limit_max_consistency")
     if isinstance(limit, int | float) and limit > 0:
-        top = math.log10(limit) + 1.0
-        out[PLOT_CONSISTENCY] = (math.log10(CONSISTENCY_FLOOR) + 1.0, top)
+        out[PLOT_CONSISTENCY] = (math.log10(CONSISTENCY_FLOOR) + 1.0, math.log10(limit) + 1.0)
+
+    def top(*keys: str) -> float:
+        values = [summary.get(k) for k in keys]
+        finite = [float(v) for v in values if isinstance(v, int | float) and math.isfinite(v)]
+        return max(finite, default=0.0)
+
+    # The error plots up to their worst or the limit that judges them, whichever is
+    # higher: the data against its own bound (a looser task bound stays above the view).
+    position = top("limit_max_tracking", "max_tracking", "max_task")
+    if position > 0:
+        out[PLOT_POSITION] = (0.0, 1.25e3 * position)
+    rotation = top("limit_max_tracking_rot", "max_tracking_rot")
+    if rotation > 0:
+        out[PLOT_ROTATION] = (0.0, 1.25 * math.degrees(rotation))
+    torque = top("limit_max_torque_ratio", "max_torque_ratio")
+    if torque > 0:
+        out[PLOT_TORQUE] = (0.0, 1.25 * torque)
     for kind, least in MOTION_FLOORS.items():
         peaks = [summary.get(f"max_tool_{kind}_{s}") for s in ("cmd", "sim")]
         finite = [float(p) for p in peaks if isinstance(p, int | float) and math.isfinite(p)]

@@ -362,6 +362,7 @@ class RecordingSink:
             floor=floor,
             rotation=self._header.mechanism.task is not Task.POINT,
             ranges=plot_ranges(summary),
+            world="min_clearance" in result.physical or "max_torque_ratio" in result.physical,
         )
         t_end = float(path_time[-1]) if len(path_time) else 0.0
         view = None

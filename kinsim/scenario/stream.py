@@ -25,6 +25,7 @@ import numpy as np
 
 from kinsim.errors import SimulationError
 from kinsim.model.chain import SerialChain
+from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
@@ -405,11 +406,9 @@ class Simulated:
 def _limits(scenario: Scenario, verdict: Verdict) -> dict[str, float]:
     """The bound of each figure the verdict judged (:attr:`ScenarioResult.limits`)."""
     tol = scenario.tolerances
-    out = {
-        "max_consistency": tol.consistency,
-        "max_tracking": tol.tracking,
-        "max_tracking_rot": tol.tracking_rot,
-    }
+    out = {"max_consistency": tol.consistency, "max_tracking": tol.tracking}
+    if scenario.mechanism.task is not Task.POINT:  # a point has no orientation to judge
+        out["max_tracking_rot"] = tol.tracking_rot
     if scenario.motion.kind != "joint":
         out["max_task"] = tol.task
     if "min_clearance" in verdict.physical:

@@ -16,7 +16,17 @@ from kinsim.recording.entities import (
     body_entity,
     error_entity,
 )
-from kinsim.recording.layout import CONSISTENCY_FLOOR, DISPLAY, frame_camera, unreachable_stretches
+from kinsim.recording.layout import (
+    CLEARANCE_TITLE,
+    CONSISTENCY_FLOOR,
+    CONSISTENCY_TITLE,
+    DISPLAY,
+    POSITION_TITLE,
+    ROTATION_TITLE,
+    TORQUE_TITLE,
+    frame_camera,
+    unreachable_stretches,
+)
 from kinsim.recording.read import ViewSpec, read_layout, read_recording
 from kinsim.recording.write import write_recording
 from kinsim.scenario.events import Event
@@ -64,12 +74,12 @@ def test_views_present_with_units_in_their_names(written: Path) -> None:
         "robot": ("3D", "world"),
         "verdict": ("2D", "meta/verdict"),
         "why, and every figure": ("TextDocument", "meta/report"),
-        "clearance [mm]": ("TimeSeries", "plots/clearance"),
-        "torque / motor limit": ("TimeSeries", "plots/torque"),
+        CLEARANCE_TITLE: ("TimeSeries", "plots/clearance"),
+        TORQUE_TITLE: ("TimeSeries", "plots/torque"),
         "scenario": ("TextDocument", "meta/scenario"),
-        "position error [mm]": ("TimeSeries", "plots/position_error"),
-        "rotation error [deg]": ("TimeSeries", "plots/rotation_error"),
-        "consistency log10 [m]": ("TimeSeries", "plots/consistency"),
+        POSITION_TITLE: ("TimeSeries", "plots/position_error"),
+        ROTATION_TITLE: ("TimeSeries", "plots/rotation_error"),
+        CONSISTENCY_TITLE: ("TimeSeries", "plots/consistency"),
         "manipulability": ("TimeSeries", "singularity/manipulability"),
         "events": ("TextLog", "events"),
     }
@@ -79,7 +89,7 @@ def test_views_present_with_units_in_their_names(written: Path) -> None:
     joints = [v for v in views.values() if v.origin.lstrip("/") == "joints"]
     assert len(joints) == 1
     # Events are drawn on the error plots' time axes.
-    for name in ("position error [mm]", "rotation error [deg]"):
+    for name in (POSITION_TITLE, ROTATION_TITLE):
         assert any("plots/events" in c for c in views[name].contents)
         assert any(PLOT_UNREACHABLE in c for c in views[name].contents)
 
