@@ -307,10 +307,7 @@ def default_blueprint(
         plots.append(
             rrb.Tabs(
                 *(
-                    plot(
-                        f"{MOTION}/{k}",
-                        f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]: command blue, simulated green",
-                    )
+                    plot(f"{MOTION}/{k}", f"{MOTION_TITLES[k]} [{MOTION_UNITS[k]}]", legend=True)
                     for k in MOTION_KINDS
                 )
             )
