@@ -26,6 +26,7 @@ from kinsim.model.fields import probe
 from kinsim.recording.files import sweep_stale
 from kinsim.recording.layout import summary_figures
 from kinsim.recording.read import read_recording
+from kinsim.recording.screenshot import end_group
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
@@ -154,7 +155,13 @@ _READY_S = 30.0  # [s] the most a starting web viewer may take to answer
 
 
 def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
-    """Serve ``recording`` in Rerun's web viewer on 127.0.0.1 until Ctrl-C."""
+    """Serve ``recording`` in Rerun's web viewer on 127.0.0.1 until Ctrl-C.
+
+    The address printed asks for the WebGL renderer (``&renderer=webgl``): the default
+    WebGPU one crashes on software rendering (headless Chromium, machines without a GPU),
+    and WebGL works in every browser. The viewer runs in a process group of its own, ended
+    whole on the way out (a ``rerun`` Python wrapper would leave its ``rerun_cli`` child).
+    """
     for name, port in (("--web-port", web_port), ("--grpc-port", grpc_port)):
         if not 0 < port < 65536:
             raise UsageError(f"view {name}: expected a port number 1..65535, got {port}")
@@ -173,7 +180,9 @@ def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
         str(grpc_port),
     ]
     with tempfile.TemporaryFile() as log:
-        proc = subprocess.Popen(cmd, stdout=log, stderr=log, stdin=subprocess.DEVNULL)
+        proc = subprocess.Popen(
+            cmd, stdout=log, stderr=log, stdin=subprocess.DEVNULL, start_new_session=True
+        )
         try:
             deadline = time.monotonic() + _READY_S
             while not _listening(web_port):
@@ -189,20 +198,14 @@ def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
             proxy = urllib.parse.quote(f"rerun+http://127.0.0.1:{grpc_port}/proxy", safe="")
             print(
                 f"serving {recording} in Rerun's web viewer at "
-                f"http://127.0.0.1:{web_port}/?url={proxy} (Ctrl-C to stop)",
+                f"http://127.0.0.1:{web_port}/?url={proxy}&renderer=webgl (Ctrl-C to stop)",
                 flush=True,
             )
             return 0 if proc.wait() in (0, -signal.SIGTERM) else 1
         except KeyboardInterrupt:
             return 0
         finally:
-            if proc.poll() is None:
-                proc.terminate()
-                try:
-                    proc.wait(timeout=5)
-                except subprocess.TimeoutExpired:
-                    proc.kill()
-                    proc.wait()
+            end_group(proc)
 
 
 def _listening(port: int) -> bool:
