@@ -66,7 +66,7 @@ DISPLAY: dict[str, DisplaySeries] = {
         f"{PLOT_CLEARANCE}/clearance", "clearance [mm]", -1e3, (30, 150, 90)
     ),
     "torque_ratio": DisplaySeries(
-        f"{PLOT_TORQUE}/torque_ratio", "largest torque / motor limit", 1.0, (200, 60, 60)
+        f"{PLOT_TORQUE}/torque_ratio", "largest torque / motor limit", 1.0, (190, 110, 30)
     ),
 }
 """The display series of each error name (``errors/<name>`` in SI stays the reference)."""
@@ -75,7 +75,7 @@ DISPLAY: dict[str, DisplaySeries] = {
 POSITION_TITLE = "position error [mm]: tracking blue, task orange, limit red"
 ROTATION_TITLE = "rotation error [deg]: tracking purple, limit red"
 CLEARANCE_TITLE = "clearance [mm]: green, limit red"
-TORQUE_TITLE = "largest torque / motor limit: red line 1"
+TORQUE_TITLE = "largest torque / motor limit: amber, limit red"
 CONSISTENCY_TITLE = "consistency log10 [m], limit red"
 LIMIT_COLOR = (230, 40, 40)
 """The colour of every bound drawn on a plot."""

@@ -111,11 +111,10 @@ def floor_z(mech: Mechanism | None) -> float | None:
 
 @dataclass(frozen=True)
 class KeyEntry:
-    """One line of a colour key: the label, its colour, its class id (None: continuous)."""
+    """One line of a colour key: the label and its colour."""
 
     label: str
     color: tuple[int, int, int]
-    class_id: int | None
 
 
 def key_title(view: WorkspaceView) -> str:
@@ -148,12 +147,12 @@ def key_entries(view: WorkspaceView) -> list[KeyEntry]:
         values = np.linspace(0.0, view.measure_top, 6)
         rgb = measure_colors(values, view.measure_top)
         return [
-            KeyEntry(f"{v:.3g}", (int(c[0]), int(c[1]), int(c[2])), None)
+            KeyEntry(f"{v:.3g}", (int(c[0]), int(c[1]), int(c[2])))
             for v, c in zip(values[::-1], rgb[::-1], strict=True)
         ]
     table = discrete_colors(view.levels)
     return [
-        KeyEntry(_count_label(view, k), (int(table[k][0]), int(table[k][1]), int(table[k][2])), k)
+        KeyEntry(_count_label(view, k), (int(table[k][0]), int(table[k][1]), int(table[k][2])))
         for k in reversed(_ticks(view.levels))
     ]
 
