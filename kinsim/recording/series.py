@@ -505,3 +505,21 @@ def log_worst(
         indexes=[rr.TimeColumn(TIMELINE, duration=[time])],
         columns=rr.Scalars.columns(scalars=[shown]),
     )
+
+
+TRAIL_COLOR = (170, 120, 230)
+"""The elbow's trail: violet, apart from the tool's paths."""
+
+
+def log_trail(rec: Any, body: str, xyz: FloatArray, scale: Scale) -> None:
+    """The path ``(k, 3)`` [m] of a body's origin over the run, labelled with its name."""
+    finite = xyz[np.isfinite(xyz).all(axis=1)]
+    if len(finite) < 2:
+        return
+    rec.log(
+        f"{PATHS}/trail_{body}",
+        rr.LineStrips3D(
+            [finite], colors=[TRAIL_COLOR], radii=[scale.line], labels=[f"{body} trail"]
+        ),
+        static=True,
+    )

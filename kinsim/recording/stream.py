@@ -45,6 +45,7 @@ from kinsim.recording.series import (
     log_limits,
     log_overview,
     log_samples,
+    log_trail,
     log_worst,
     marker_source,
 )
@@ -196,6 +197,15 @@ class RecordingSink:
         self._shown_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
         self._shown_windows: dict[str, WindowMax] = {}
         self._path_error: list[FloatArray] = []
+        # The elbow's trail (a serial arm's middle link): where a redundant arm's
+        # self-motion, or any branch, carries it.
+        bodies = header.body_names
+        dof = len(header.joint_names)
+        middle = dof // 2 + dof % 2
+        self._elbow = (
+            middle if header.mechanism.kind == "serial" and 0 < middle < len(bodies) else None
+        )
+        self._elbow_path: list[FloatArray] = []
         self._worst: tuple[float, float, FloatArray] = (-math.inf, math.nan, np.zeros(3))
         self._buffered = 0
         names = (
@@ -295,6 +305,9 @@ class RecordingSink:
             self._paths.setdefault(name, []).append(xyz[on_path].astype(np.float32))
             self._last[name] = xyz[-1]
         self._path_time.append(chunk.time[on_path])
+        if self._elbow is not None:
+            elbow = chunk.body_poses[on_path, self._elbow, :3, 3]
+            self._elbow_path.append(elbow.astype(np.float32))
         self._place_markers(chunk, points)
         self.seconds += _time.perf_counter() - t0
 
@@ -384,6 +397,9 @@ class RecordingSink:
                     notes = (error_key(limit),)
             if math.isfinite(self._worst[0]):
                 log_worst(rec, "tracking", *self._worst, scale=self._scale)
+            if self._elbow is not None and self._elbow_path:
+                name = self._header.body_names[self._elbow]
+                log_trail(rec, name, np.concatenate(self._elbow_path), self._scale)
             log_overview(rec, result.events, markers, paths, path_time=path_time, scale=self._scale)
             log_footer(rec, summary, result.events, t_end=t_end, notes=notes)
             if view is not None:
