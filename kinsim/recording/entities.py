@@ -65,6 +65,9 @@ PATH_NAMES = ("target", "tool_cmd", "tool_sim")
 MARKERS = "world/markers"
 Q_CMD = "joints/q_cmd"
 Q_SIM = "joints/q_sim"
+PLOT_JOINTS = {"rad": "plots/joints_rad", "m": "plots/joints_m"}
+"""A plot per joint unit, for an arm that mixes revolute and prismatic joints (the SI
+series under ``joints/`` hold every joint)."""
 ERRORS = "errors"
 ERROR_NAMES = ("consistency", "tracking", "tracking_rot", "task")
 MANIPULABILITY = "singularity/manipulability"

@@ -30,6 +30,7 @@ from kinsim.recording.entities import (
     PLOT_CLEARANCE,
     PLOT_CONSISTENCY,
     PLOT_EVENTS,
+    PLOT_JOINTS,
     PLOT_POSITION,
     PLOT_ROTATION,
     PLOT_TORQUE,
@@ -234,6 +235,7 @@ def default_blueprint(
     rotation: bool = True,
     ranges: Mapping[str, tuple[float, float]] | None = None,
     world: bool = True,
+    joint_units: tuple[str, ...] = (),
 ) -> Any:
     """The layout: the 3D robot with the verdict, the report and the scenario below it;
     beside them the joints, position and rotation error (``rotation``: where the mechanism
@@ -296,7 +298,17 @@ def default_blueprint(
         plot(PLOT_CONSISTENCY, CONSISTENCY_TITLE),
         plot(MANIPULABILITY, "manipulability"),
     )
-    plots: list[Any] = [plot("joints", "joints: command thin, simulated wide", legend=True), errors]
+    if joint_units:
+        # One unit per axis: an arm with revolute and prismatic joints gets one plot each.
+        joints: Any = rrb.Horizontal(
+            *(
+                plot(PLOT_JOINTS[u], f"joints [{u}]: command thin, simulated wide", legend=True)
+                for u in joint_units
+            )
+        )
+    else:
+        joints = plot("joints", "joints: command thin, simulated wide", legend=True)
+    plots: list[Any] = [joints, errors]
     shares = [3.0, 2.0]
     if world:
         plots.append(physical)

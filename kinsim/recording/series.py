@@ -27,6 +27,7 @@ from kinsim.recording.entities import (
     MOTION_KINDS,
     PATHS,
     PLOT_EVENTS,
+    PLOT_JOINTS,
     PLOT_UNREACHABLE,
     Q_CMD,
     Q_SIM,
@@ -116,6 +117,18 @@ def log_header(
         )
     if baseline:
         return
+    for unit, cols in joint_groups(prismatic).items():
+        colors = [joint_colors(n, a) for a in (255, 110)]
+        for leaf, alpha, width in (("q_cmd", 0, 1.2), ("q_sim", 1, 5.0)):
+            rec.log(
+                f"{PLOT_JOINTS[unit]}/{leaf}",
+                rr.SeriesLines(
+                    names=[names[j] for j in cols],
+                    colors=[colors[alpha][j] for j in cols],
+                    widths=[width] * len(cols),
+                ),
+                static=True,
+            )
     scale = scale or drawing_scale(None, joint_radius(data.geoms))
     _log_styles(rec, "target" in paths, motion)
     rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
@@ -213,6 +226,31 @@ def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
                     widths=[1.2, 3.0],
                 ),
                 static=True,
+            )
+
+
+def joint_groups(prismatic: tuple[bool, ...] | None) -> dict[str, list[int]]:
+    """The joints of each unit (``rad``, ``m``) of an arm that has both; empty otherwise
+    (one joints plot then holds every joint in one unit)."""
+    if prismatic is None or all(prismatic) or not any(prismatic):
+        return {}
+    return {
+        "rad": [j for j, p in enumerate(prismatic) if not p],
+        "m": [j for j, p in enumerate(prismatic) if p],
+    }
+
+
+def log_joint_plots(
+    rec: Any, time: FloatArray, q_cmd: FloatArray, q_sim: FloatArray, prismatic: tuple[bool, ...]
+) -> None:
+    """The joints of each unit on its own plot (:func:`joint_groups`), as columns."""
+    index = [rr.TimeColumn(TIMELINE, duration=time)]
+    for unit, cols in joint_groups(prismatic).items():
+        for leaf, q in (("q_cmd", q_cmd), ("q_sim", q_sim)):
+            rec.send_columns(
+                f"{PLOT_JOINTS[unit]}/{leaf}",
+                indexes=index,
+                columns=rr.Scalars.columns(scalars=np.ascontiguousarray(q[:, cols])),
             )
 
 

@@ -36,11 +36,13 @@ from kinsim.recording.layout import (
 )
 from kinsim.recording.series import (
     error_key,
+    joint_groups,
     log_display,
     log_error_path,
     log_errors,
     log_footer,
     log_header,
+    log_joint_plots,
     log_labels,
     log_limits,
     log_overview,
@@ -197,6 +199,7 @@ class RecordingSink:
         self._shown_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
         self._shown_windows: dict[str, WindowMax] = {}
         self._path_error: list[FloatArray] = []
+        self._prismatic: tuple[bool, ...] | None = None
         # The elbow's trail (a serial arm's middle link): where a redundant arm's
         # self-motion, or any branch, carries it.
         bodies = header.body_names
@@ -240,6 +243,7 @@ class RecordingSink:
         prismatic = (
             tuple(t == "P" for t in types) if len(types) == len(header.joint_names) else None
         )
+        self._prismatic = prismatic
         self._log(
             lambda rec: log_header(
                 rec,
@@ -345,6 +349,8 @@ class RecordingSink:
                 log_errors(rec, name, t, v)
             for name, (t, v) in shown.items():
                 log_display(rec, name, t, v)
+            if self._prismatic is not None:
+                log_joint_plots(rec, cat["time"], cat["q_cmd"], cat["q_sim"], self._prismatic)
 
         self._log(log)
 
@@ -376,6 +382,7 @@ class RecordingSink:
             rotation=self._header.mechanism.task is not Task.POINT,
             ranges=plot_ranges(summary),
             world="min_clearance" in result.physical or "max_torque_ratio" in result.physical,
+            joint_units=tuple(joint_groups(self._prismatic)),
         )
         t_end = float(path_time[-1]) if len(path_time) else 0.0
         view = None
