@@ -426,16 +426,22 @@ def chain_fk(desc: Description, chain: Chain, q: FloatArray) -> FloatArray:
     return out
 
 
-def zero_axes(desc: Description, chain: Chain) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """At chain joint values 0: anchors ``(n, 3)`` and axes ``(n, 3)`` of the joints and
-    ``base_T_tip`` (4x4), all in the base frame."""
-    model = desc.model
+def at_zero(model: Any, chain: Chain) -> tuple[Any, FloatArray]:
+    """``model``'s kinematics at chain joint values 0 (the others at ``qpos0``): its
+    ``MjData`` and ``world_T_base`` of the chain's base body."""
     data = mujoco.MjData(model)
     data.qpos[:] = model.qpos0
     for j in chain.joints:
         data.qpos[model.jnt_qposadr[j]] = 0.0
     mujoco.mj_kinematics(model, data)
     world_T_base = homogeneous(data.xmat[chain.base_id].reshape(3, 3), data.xpos[chain.base_id])
+    return data, world_T_base
+
+
+def zero_axes(desc: Description, chain: Chain) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """At chain joint values 0: anchors ``(n, 3)`` and axes ``(n, 3)`` of the joints and
+    ``base_T_tip`` (4x4), all in the base frame."""
+    data, world_T_base = at_zero(desc.model, chain)
     base_T_world = inverse(world_T_base)
     rot, off = base_T_world[:3, :3], base_T_world[:3, 3]
     idx = list(chain.joints)

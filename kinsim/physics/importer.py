@@ -57,11 +57,12 @@ from kinsim.model.dynamics import LinkInertia, inertia_tuple
 from kinsim.model.from_axes import AxisLine, dh_from_axes
 from kinsim.model.model_text import model_text
 from kinsim.model.modelfile import parse_model
-from kinsim.model.transforms import FloatArray, homogeneous
+from kinsim.model.transforms import FloatArray
 from kinsim.physics.certificate import Certificate, certify
 from kinsim.physics.description import (
     Chain,
     Description,
+    at_zero,
     find_chain,
     load_description,
     zero_axes,
@@ -265,12 +266,7 @@ def _links(
     link about their common centre of mass.
     """
     model = desc.dynamics if desc.dynamics is not None else desc.model
-    data = mujoco.MjData(model)
-    data.qpos[:] = model.qpos0
-    for j in chain.joints:
-        data.qpos[model.jnt_qposadr[j]] = 0.0
-    mujoco.mj_kinematics(model, data)
-    world_T_base = homogeneous(data.xmat[chain.base_id].reshape(3, 3), data.xpos[chain.base_id])
+    data, world_T_base = at_zero(model, chain)
     frames = world_T_base @ SerialChain(table.to_modified()).fk_all(np.zeros(table.dof))
     parts: list[list[int]] = [[] for _ in table.rows]
     outside: set[int] = set()
