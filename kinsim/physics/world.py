@@ -80,6 +80,13 @@ class World:
         """The same world with its own ``MjData``, for another thread."""
         return World(self.model, self._qadr, self.levers)
 
+    def steps(self, q: FloatArray) -> FloatArray:
+        """``(T - 1,)`` [m] how far any point of the judged geometry may move between
+        consecutive samples of ``q`` ``(T, njoint)``, twice (both geoms of a pair move):
+        ``2 sum_j L_j |dq_j|``, summed joint by joint, row by row (the same bits whatever
+        the rows beside it)."""
+        return 2.0 * (np.abs(np.diff(q, axis=0)) * self.levers).sum(1)
+
     def distances(self, q: FloatArray) -> FloatArray:
         """``(N, P)`` [m] the signed distance of every pair at joint vectors ``(N, njoint)``
         (at most :data:`DIST_MAX`)."""
@@ -95,29 +102,30 @@ class World:
                 out[i, p] = dist(m, d, a, b, DIST_MAX, ft)
         return out
 
-    def clearance(self, q: FloatArray, limit: float = 0.0) -> Clearance:
+    def clearance(self, q: FloatArray, limit: float = 0.0, stride: int = STRIDE) -> Clearance:
         """The smallest distance at every sample of ``q`` ``(T, njoint)``, one path on its
         own (see :class:`ClearanceStream`, of which this is one piece)."""
-        return ClearanceStream(self, limit)(q)
+        return ClearanceStream(self, limit, stride)(q)
 
-    def stream(self, limit: float = 0.0) -> ClearanceStream:
+    def stream(self, limit: float = 0.0, stride: int = STRIDE) -> ClearanceStream:
         """The clearance of one path taken in consecutive pieces."""
-        return ClearanceStream(self, limit)
+        return ClearanceStream(self, limit, stride)
 
 
 class ClearanceStream:
     """The clearance of one path, piece by piece: the same samples evaluated and the same
     figures whatever the cuts.
 
-    Every sample whose index (from the path's start) is a multiple of :data:`STRIDE` is
-    evaluated. A sample after grid sample ``G`` is evaluated too unless its bound, the
-    distance at ``G`` less twice the motion bound since ``G``, exceeds the limit. So every
+    Every sample whose index (from the path's start) is a multiple of ``stride`` (default
+    :data:`STRIDE`) is evaluated. A sample after grid sample ``G`` is evaluated too unless
+    its bound, the distance at ``G`` less twice the motion bound since ``G``, exceeds the
+    limit. So every
     sample that may be below ``limit`` is evaluated (the verdict is exact); elsewhere the
     bound is a proven floor under the sample's distance.
     """
 
-    def __init__(self, world: World, limit: float) -> None:
-        self.world, self.limit = world, limit
+    def __init__(self, world: World, limit: float, stride: int = STRIDE) -> None:
+        self.world, self.limit, self.stride = world, limit, max(1, int(stride))
         self._k = 0
         self._last_q: FloatArray | None = None
         self._grid_c = math.inf  # distance at the last grid sample
@@ -146,30 +154,28 @@ class ClearanceStream:
             pair[idx] = k
             exact[idx] = True
 
-        grid = (self._k + np.arange(n)) % STRIDE == 0
+        grid = (self._k + np.arange(n)) % self.stride == 0
         evaluate(np.flatnonzero(grid))
-        prev = q[:1] if self._last_q is None else self._last_q[None]
-        # Twice the motion bound of each step; summed joint by joint, row by row, so that
-        # a sample's figure does not depend on how many rows share the call.
-        step = 2.0 * (np.abs(np.diff(np.concatenate([prev, q]), axis=0)) * world.levers).sum(1)
+        # The motion bound of each step, from the previous piece's last sample on.
+        prev_q = q[:1] if self._last_q is None else self._last_q[None]
+        step = world.steps(np.concatenate([prev_q, q]))
         # The bound since the last grid sample, summed in order from it (the same bits
-        # whatever the cuts), and that grid sample's distance.
-        since = np.empty(n)
-        grid_c = np.empty(n)
+        # whatever the cuts), and that grid sample's distance: one row a grid interval,
+        # summed along the row (numpy's cumsum is sequential), the first row starting
+        # from what the previous piece carried.
+        index = self._k + np.arange(n)
+        r0 = int(index[0] % self.stride)
+        rows = (r0 + n + self.stride - 1) // self.stride
+        table = np.zeros(rows * self.stride)
+        table[r0 : r0 + n] = np.where(grid, 0.0, step)
+        if r0:
+            table[r0 - 1] = self._since
+        since = np.cumsum(table.reshape(rows, self.stride), axis=1).ravel()[r0 : r0 + n]
+        row_c = np.full(rows, self._grid_c)
         starts = np.flatnonzero(grid)
-        edges = [0, *starts.tolist(), n]
-        carry, c0 = self._since, self._grid_c
-        for a, b in itertools.pairwise(edges):
-            if a == b:
-                continue
-            if grid[a]:
-                carry, c0 = 0.0, float(distance[a])
-                since[a] = 0.0
-                since[a + 1 : b] = np.cumsum(step[a + 1 : b])
-            else:
-                since[a:b] = np.cumsum(np.r_[carry, step[a:b]])[1:]
-            grid_c[a:b] = c0
-            carry = float(since[b - 1])
+        row_c[(r0 + starts) // self.stride] = distance[starts]
+        grid_c = np.repeat(row_c, self.stride)[r0 : r0 + n]
+        carry, c0 = float(since[-1]), float(grid_c[-1])
         bound = grid_c - since
         evaluate(np.flatnonzero(~grid & (bound <= self.limit)))
         distance = np.where(exact, distance, bound)

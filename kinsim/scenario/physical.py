@@ -25,7 +25,7 @@ import numpy as np
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.harness import Simulation
 
-PREFLIGHT_STRIDE = 20
+PREFLIGHT_STRIDE = 50
 """Samples between two inverse-dynamics evaluations of the commands before they run."""
 SATURATION = 1.0 + 1e-9
 """A motor is saturated when it is asked for more than this share of its limit."""

@@ -232,6 +232,9 @@ class _Whole:
 
 LOOKAHEAD_STRIDE = 4 * KEY_STRIDE
 """Samples between two looks at each branch along the whole path, for the start branch."""
+PLAN_STRIDE = 64
+"""Samples between two evaluated ones when the followed commands are checked against the
+world (exact all the same: the motion bound evaluates every sample that may collide)."""
 WORLD_ROUNDS = 4
 """Times a piece is followed again after the world ruled out a command (each round rules
 out more; what still collides then is left for the world check to fail)."""
@@ -310,7 +313,8 @@ class PlanStream:
             if act.any():
                 if self.world is not None:
                     # Along the followed commands: exact wherever a contact is possible.
-                    meets = act & (self.world.clearance(config, 0.0).distance < 0.0)
+                    clear = self.world.clearance(config, 0.0, PLAN_STRIDE)
+                    meets = act & (clear.distance < 0.0)
                 else:
                     meets[act] = self.collides(config[act])
             fresh = meets & ~tested.all(axis=1)

@@ -16,6 +16,7 @@ import pytest
 import kinsim
 from kinsim.physics.engine import mujoco
 from kinsim.physics.harness import Simulation
+from kinsim.physics.world import Clearance
 
 ARMS = ("ur5e", "puma560", "panda", "stanford", "planar_3r")
 """Arms whose random configurations both meet and miss the world (the RPR never meets it)."""
@@ -71,8 +72,12 @@ def test_clearance_along_a_path_equals_brute_force(seed: int) -> None:
     s = np.linspace(0.0, 1.0, 400)[:, None]
     q = a + (b - a) * (3 * s**2 - 2 * s**3)
     limit = 0.02
-    got = world.clearance(q, limit)
     want = _brute(world, q)
+    for stride in (1, 7, 32, 64):
+        _check_clearance(world.clearance(q, limit, stride), want, limit)
+
+
+def _check_clearance(got: Clearance, want: np.ndarray, limit: float) -> None:
     # The smallest evaluated distance is a true distance; the bounds lie under the truth.
     assert got.distance[got.exact].min() >= want.min() - 1e-12
     assert got.distance.min() <= want.min() + 1e-12

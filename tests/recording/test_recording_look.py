@@ -2,9 +2,9 @@
 rendering, :mod:`kinsim.recording.screenshot`) and checked by their pixels.
 
 What the recording promises a person (issue 21): the verdict's colour at a glance (green
-for PASS and EXPECTED-FAIL, red for FAIL), the bounds drawn as red lines on the plots, the
-frame labels legible, and the arm filling a good share of the 3D view. Each shot takes
-15-30 s: three runs, a passing, a failing and an expected-failing one. CI installs Xvfb,
+for PASS and EXPECTED-FAIL, red for FAIL), the bounds drawn as red lines on the plots, and
+the arm filling a good share of the 3D view: every built-in scenario, and a failing run
+beside a passing one. Each shot takes 10-30 s. CI installs Xvfb,
 Mesa's software Vulkan and xdotool (``.ci/run``); without them the tests say so and skip.
 """
 
@@ -50,6 +50,24 @@ def _shot(name: str, tmp: Path, tracking: float | None = None) -> np.ndarray:
 def _share(image: np.ndarray, color: tuple[int, int, int], tol: int = 12) -> float:
     """The share of pixels within ``tol`` of ``color`` on every channel."""
     return float((np.abs(image - np.array(color)) <= tol).all(axis=-1).mean())
+
+
+SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_every_scenario_shows_its_verdict_and_bounds(name: str, tmp_path: Path) -> None:
+    """Each built-in scenario's default layout: its verdict's colour, green when the run
+    did what its scenario expects (PASS or EXPECTED-FAIL; every built-in one does), and
+    the bounds drawn as red lines."""
+    from kinsim.recording.layout import LIMIT_COLOR
+
+    image = _shot(name, tmp_path)
+    assert _share(image, GREEN) > 2e-3
+    assert _share(image, RED) < _share(image, GREEN) / 4
+    right = image[:, image.shape[1] // 2 :]
+    rows = (np.abs(right - np.array(LIMIT_COLOR)) <= 20).all(axis=-1).sum(axis=1)
+    assert len(np.flatnonzero(rows > 0.15 * right.shape[1] / 2)) >= 2
 
 
 @pytest.fixture(scope="module")
