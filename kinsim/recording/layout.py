@@ -197,17 +197,54 @@ def frame_camera(lo: Sequence[float], hi: Sequence[float]) -> Camera:
 
 
 def scene_camera(
-    lo: FloatArray, hi: FloatArray, paths: dict[str, FloatArray], margin: float
+    lo: FloatArray,
+    hi: FloatArray,
+    paths: dict[str, FloatArray],
+    margin: float,
+    points: FloatArray | None = None,
 ) -> Camera:
-    """The camera framing the bodies' origins (box ``lo .. hi``), every path, and
+    """The camera framing the bodies' origins (box ``lo .. hi``, or the origins
+    themselves, ``points`` ``(k, 3)``, where given: a tighter fit), every path, and
     ``margin`` [m] of geometry around them."""
-    pts = [np.asarray(lo, dtype=float)[None], np.asarray(hi, dtype=float)[None]]
-    pts += [np.asarray(p, dtype=float) for p in paths.values() if len(p)]
-    allp = np.concatenate(pts)
+    pts = [np.asarray(p, dtype=float) for p in paths.values() if len(p)]
+    if points is not None and len(points):
+        pts.append(np.asarray(points, dtype=float))
+    else:
+        pts += [np.asarray(lo, dtype=float)[None], np.asarray(hi, dtype=float)[None]]
+    allp = np.concatenate(pts) if pts else np.zeros((0, 3))
     allp = allp[np.isfinite(allp).all(axis=1)]
     if not len(allp):
         return frame_camera((-0.5, -0.5, 0.0), (0.5, 0.5, 1.0))
-    return frame_camera(allp.min(axis=0) - margin, allp.max(axis=0) + margin)
+    if points is None:
+        return frame_camera(allp.min(axis=0) - margin, allp.max(axis=0) + margin)
+    return frame_points(allp, margin)
+
+
+def frame_points(points: FloatArray, margin: float) -> Camera:
+    """A camera that shows every point ``(k, 3)`` [m] and ``margin`` around it, looking
+    from the front right and above (as :func:`frame_camera`) at the points' box centre,
+    at the least distance at which each lies within :data:`HALF_FIELD_OF_VIEW` of the
+    line of sight vertically (:data:`VIEW_ASPECT` times that horizontally): the arm, not
+    its bounding box's empty corners, fills the view."""
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    centre = (lo + hi) / 2
+    rel = points - centre
+    sight = -_VIEW_DIRECTION
+    right = np.cross(sight, (0.0, 0.0, 1.0))
+    right /= np.linalg.norm(right)
+    up = np.cross(right, sight)
+    tan_v = math.tan(HALF_FIELD_OF_VIEW)
+    half = max(0.1, margin)  # never a speck: at least a 0.2 m view
+    need = np.maximum(
+        (np.abs(rel @ up) + margin) / tan_v,
+        (np.abs(rel @ right) + margin) / (VIEW_ASPECT * tan_v),
+    )
+    distance = float(max(np.max(need - rel @ sight), half / tan_v)) + margin
+    eye = centre + distance * _VIEW_DIRECTION
+    return Camera(
+        position=(float(eye[0]), float(eye[1]), float(eye[2])),
+        look_target=(float(centre[0]), float(centre[1]), float(centre[2])),
+    )
 
 
 def unreachable_stretches(events: Sequence[Any], t_end: float) -> list[tuple[float, float]]:
@@ -282,7 +319,7 @@ def default_blueprint(
         rrb.Vertical(
             rrb.Spatial2DView(origin=META_VERDICT, name="verdict"),
             rrb.TextDocumentView(origin=META_REPORT, name="why, and every figure"),
-            row_shares=[1, 4],
+            row_shares=[1, 5],
         ),
         rrb.TextDocumentView(origin=META_SCENARIO, name="scenario"),
         column_shares=[3, 2],
@@ -329,7 +366,7 @@ def default_blueprint(
     shares.append(1.5)
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(robot, texts, row_shares=[3, 2]),
+            rrb.Vertical(robot, texts, row_shares=[5, 4]),
             rrb.Vertical(*plots, row_shares=shares),
             column_shares=[1, 1],
         ),

@@ -199,6 +199,7 @@ class RecordingSink:
         self._shown_buffer: dict[str, list[tuple[FloatArray, FloatArray]]] = {}
         self._shown_windows: dict[str, WindowMax] = {}
         self._path_error: list[FloatArray] = []
+        self._origins: list[FloatArray] = []  # the bodies' origins at the path's samples
         self._prismatic: tuple[bool, ...] | None = None
         # The elbow's trail (a serial arm's middle link): where a redundant arm's
         # self-motion, or any branch, carries it.
@@ -309,6 +310,8 @@ class RecordingSink:
             self._paths.setdefault(name, []).append(xyz[on_path].astype(np.float32))
             self._last[name] = xyz[-1]
         self._path_time.append(chunk.time[on_path])
+        origins = chunk.body_poses[on_path][..., :3, 3].reshape(-1, 3)
+        self._origins.append(origins[np.isfinite(origins).all(axis=1)].astype(np.float32))
         if self._elbow is not None:
             elbow = chunk.body_poses[on_path, self._elbow, :3, 3]
             self._elbow_path.append(elbow.astype(np.float32))
@@ -373,7 +376,8 @@ class RecordingSink:
         path_time = np.concatenate(self._path_time) if self._path_time else np.zeros(0)
         summary = result.record()
         lo, hi = (self._lo, self._hi) if np.all(self._lo <= self._hi) else (np.zeros(3),) * 2
-        camera = scene_camera(lo, hi, paths, 2 * joint_radius(self._header.geoms))
+        origins = np.concatenate(self._origins) if self._origins else None
+        camera = scene_camera(lo, hi, paths, 2 * joint_radius(self._header.geoms), origins)
         floor = floor_height(self._header.geoms)
         blueprint = default_blueprint(
             camera=camera,

@@ -100,7 +100,7 @@ def run_camera(data: RunData) -> Camera:
         lo, hi = finite.min(axis=0), finite.max(axis=0)
     else:
         lo = hi = np.zeros(3)
-    return scene_camera(lo, hi, point_paths(data), 2 * joint_radius(data.geoms))
+    return scene_camera(lo, hi, point_paths(data), 2 * joint_radius(data.geoms), finite)
 
 
 def viewer_executable() -> str:

@@ -42,9 +42,10 @@ CHROMIUM_ARGS = [
 LOAD_S = 300.0  # [s] 45-90 s to load a recording here; a loaded machine takes longer
 VIEWPORT = {"width": 1600, "height": 1000}
 
-# DH frames' x axes seen apart: 4 marks on the PUMA circle (some overlap), none while the
-# transforms are still on their way (the links then sit unposed at the origin).
-MIN_AXIS_BLOBS = 3
+# DH frames' x axes seen apart: 2-4 marks on the PUMA circle (coincident frames and the
+# labels at their origins overlap some), at most one while the transforms are still on
+# their way (the links then sit unposed at the origin).
+MIN_AXIS_BLOBS = 2
 # The chain's grey geometry, connected, spans this share of the 3D view's height when posed
 # (0.47-0.50 seen on the PUMA circle); its links alone, at the origin, 0.26.
 MIN_ROBOT_HEIGHT = 0.38

@@ -59,7 +59,7 @@ SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
 def test_every_scenario_shows_its_verdict_and_bounds(name: str, tmp_path: Path) -> None:
     """Each built-in scenario's default layout: its verdict's colour, green when the run
     did what its scenario expects (PASS or EXPECTED-FAIL; every built-in one does), and
-    the bounds drawn as red lines."""
+    the bounds drawn as red lines, the mechanism spanning 40% of the 3D view or more."""
     from kinsim.recording.layout import LIMIT_COLOR
 
     image = _shot(name, tmp_path)
@@ -68,6 +68,7 @@ def test_every_scenario_shows_its_verdict_and_bounds(name: str, tmp_path: Path) 
     right = image[:, image.shape[1] // 2 :]
     rows = (np.abs(right - np.array(LIMIT_COLOR)) <= 20).all(axis=-1).sum(axis=1)
     assert len(np.flatnonzero(rows > 0.15 * right.shape[1] / 2)) >= 2
+    assert max(_arm_extent(image)) >= 0.4
 
 
 @pytest.fixture(scope="module")
@@ -103,17 +104,20 @@ def test_bounds_are_drawn_as_red_lines(shots: dict[str, np.ndarray]) -> None:
         assert len(long_rows) >= 3, kind
 
 
+def _arm_extent(image: np.ndarray) -> tuple[float, float]:
+    """The share of the 3D view's height and width the links span: kinsim's robot
+    material, lit, is a light grey, apart from the dark background, the blue-grey floor
+    and the plots."""
+    h, w = image.shape[:2]
+    view = image[int(0.04 * h) : int(0.54 * h), : w // 2]
+    grey = (np.abs(view - view.mean(axis=-1, keepdims=True)) < 10).all(axis=-1)
+    bright = view.mean(axis=-1) > 120
+    ys, xs = np.nonzero(grey & bright)
+    if not len(ys):
+        return 0.0, 0.0
+    return (ys.max() - ys.min()) / view.shape[0], (xs.max() - xs.min()) / view.shape[1]
+
+
 def test_the_arm_fills_the_3d_view(shots: dict[str, np.ndarray]) -> None:
-    # The links' colour (kinsim's robot material, lit): light grey, distinct from the
-    # dark background, the blue-grey floor and the plots.
     for kind in ("pass", "expected"):
-        image = shots[kind]
-        h, w = image.shape[:2]
-        view = image[int(0.05 * h) : int(0.58 * h), : w // 2]
-        grey = (np.abs(view - view.mean(axis=-1, keepdims=True)) < 10).all(axis=-1)
-        bright = view.mean(axis=-1) > 120
-        ys, xs = np.nonzero(grey & bright)
-        assert len(ys), kind
-        height = (ys.max() - ys.min()) / view.shape[0]
-        width = (xs.max() - xs.min()) / view.shape[1]
-        assert max(height, width) >= 0.4, (kind, height, width)
+        assert max(_arm_extent(shots[kind])) >= 0.4, (kind, _arm_extent(shots[kind]))
