@@ -299,6 +299,11 @@ def parse_sim(ctx: Context, table: dict[str, Any]) -> SimSettings:
             out[key] = name
         else:
             out[key] = f.number(value, at, positive=True, within=_SIM_RANGES[key])
+    if out.get("computed_torque") and ctx.mechanism.kind != "serial":
+        raise f.fail(
+            "sim.computed_torque",
+            "expected a serial arm: a closed chain's torques need its loop forces",
+        )
     return dataclasses.replace(defaults, **out)
 
 

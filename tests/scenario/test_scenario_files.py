@@ -182,6 +182,10 @@ EXPECTED: dict[str, tuple[str, str]] = {
         "expected a clearance >= 0 m, got -0.001",
     ),
     "tolerance_clearance_nan": ("tolerances.clearance", "expected a finite number, got nan"),
+    "sim_computed_torque_linkage": (
+        "sim.computed_torque",
+        "expected a serial arm: a closed chain's torques need its loop forces",
+    ),
     "tolerance_clearance_huge": (
         "tolerances.clearance",
         "expected a number in [-1, 1] m, got 1e+308",
