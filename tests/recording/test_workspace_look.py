@@ -37,31 +37,28 @@ def puma(tmp_path_factory: pytest.TempPathFactory) -> Any:
     )
 
 
-def _static(path: Path) -> dict[str, dict[str, Any]]:
-    """Entity -> component -> its first row as Python, the recording's static chunks."""
+def _first_rows(chunks: Any) -> dict[str, dict[str, Any]]:
+    """Entity -> component -> its first row as Python, over some chunks."""
     out: dict[str, dict[str, Any]] = {}
-    for chunk in RrdReader(path).stream():
+    for chunk in chunks:
         batch = chunk.to_record_batch()
         for name in batch.schema.names:
             if ":" in name:
-                out.setdefault(chunk.entity_path.lstrip("/"), {})[name] = batch.column(name)[
-                    0
-                ].as_py()
+                row = batch.column(name)[0].as_py()
+                out.setdefault(chunk.entity_path.lstrip("/"), {})[name] = row
     return out
+
+
+def _static(path: Path) -> dict[str, dict[str, Any]]:
+    """The recording's chunks (:func:`_first_rows`)."""
+    return _first_rows(RrdReader(path).stream())
 
 
 def _blueprint(path: Path) -> dict[str, dict[str, Any]]:
+    """The recording's blueprint chunks (:func:`_first_rows`)."""
     reader = RrdReader(path)
     (store,) = reader.blueprints()
-    out: dict[str, dict[str, Any]] = {}
-    for chunk in reader.stream(store=store):
-        batch = chunk.to_record_batch()
-        for name in batch.schema.names:
-            if ":" in name:
-                out.setdefault(chunk.entity_path.lstrip("/"), {})[name] = batch.column(name)[
-                    0
-                ].as_py()
-    return out
+    return _first_rows(reader.stream(store=store))
 
 
 def _png_rgb(path: Path) -> np.ndarray:
