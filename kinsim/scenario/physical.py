@@ -102,25 +102,29 @@ class TorqueTally:
         self.max_joint = ""
         self._first: tuple[float, int, float] | None = None
 
-    def add(self, time: FloatArray, needed: FloatArray) -> None:
+    def add(
+        self, time: FloatArray, needed: FloatArray, keep: np.ndarray | None = None
+    ) -> FloatArray:
         """Take the next samples: times and the torque each motor is asked for ``(T, n)``
-        [N m | N]."""
-        if not len(time):
-            return
-        mag = np.abs(needed)
-        self.peak = np.maximum(self.peak, mag.max(axis=0))
-        ratio = mag / self.limits
-        flat = int(np.argmax(ratio))
-        k, j = divmod(flat, ratio.shape[1])
-        if ratio[k, j] > self.max_ratio:
-            self.max_ratio = float(ratio[k, j])
-            self.max_time, self.max_joint = float(time[k]), self.joint_names[j]
-        if self._first is None:
-            over = (ratio > SATURATION).any(axis=1)
-            if over.any():
+        [N m | N], judged where ``keep`` ``(T,)`` (default: everywhere). Returns each
+        sample's largest share of a motor's limit, NaN where not judged."""
+        share = np.abs(needed) / self.limits
+        largest = share.max(axis=1) if len(time) else np.zeros(0)
+        if keep is not None:
+            time, needed, share = time[keep], needed[keep], share[keep]
+        if len(time):
+            self.peak = np.maximum(self.peak, np.abs(needed).max(axis=0))
+            flat = int(np.argmax(share))
+            k, j = divmod(flat, share.shape[1])
+            if share[k, j] > self.max_ratio:
+                self.max_ratio = float(share[k, j])
+                self.max_time, self.max_joint = float(time[k]), self.joint_names[j]
+            over = (share > SATURATION).any(axis=1)
+            if self._first is None and over.any():
                 k = int(np.argmax(over))
-                j = int(np.argmax(ratio[k]))
+                j = int(np.argmax(share[k]))
                 self._first = (float(time[k]), j, float(needed[k, j]))
+        return largest if keep is None else np.where(keep, largest, np.nan)
 
     @property
     def figures(self) -> dict[str, float | str]:

@@ -337,9 +337,7 @@ class _Pipeline:
             # as for tracking (the events say where they are).
             sc = self.scenario
             keep = _away_from_events(cur.time, done.events, sc.tolerances.settle, sc.sim.timestep)
-            self.torque_tally.add(cur.time[keep], trace.torque_needed[keep])
-            ratio = np.max(np.abs(trace.torque_needed) / self.torque_tally.limits, axis=1)
-            physical["torque_ratio"] = np.where(keep, ratio, np.nan)
+            physical["torque_ratio"] = self.torque_tally.add(cur.time, trace.torque_needed, keep)
             judged["torque_ratio"] = keep
         if done.clearance is not None and self.world_tally is not None:
             clear = done.clearance
