@@ -45,6 +45,13 @@ class SweepError(FileFieldError):
     """A sweep file (TOML) is malformed, or one of its variants is not a valid scenario."""
 
 
+class MeasurementError(FileFieldError):
+    """A measurements file (CSV of joint readings and measured tool poses) is malformed, or
+    its measurements cannot calibrate the robot (too few, all at one configuration).
+
+    ``field`` names the line (``line 7``) or the column where one is to blame."""
+
+
 class ParameterError(KinsimError, ValueError):
     """An argument or field of a kinsim object is out of range or of the wrong kind.
 
