@@ -60,7 +60,7 @@ class Verified:
 
 
 VerifiedFn = Callable[[FloatArray, FloatArray | None], Verified]
-OneFn = Callable[[FloatArray, FloatArray | None], "tuple[bool, int, int, FloatArray] | None"]
+OneFn = Callable[[FloatArray, FloatArray | None], "tuple[int, bool, int, int, FloatArray]"]
 
 
 @dataclass(frozen=True)
@@ -78,9 +78,10 @@ class ClosedForm:
     verified: VerifiedFn | None = None
     """``verified(targets, q_ref) -> Verified``."""
     one: OneFn | None = None
-    """``one(target (1, 4, 4), q_ref (1, dof) | None)``: ``(singular, rows, within,
-    out)``, rows sorted as :func:`kinsim.ik.solve.solve` returns them (see
-    :func:`kinsim.ik.six_dof_verify.solve_sorted`), or None: take the general path."""
+    """``one(target (4, 4), q_ref (dof,) | None)``, both C-contiguous float64: ``(code,
+    singular, rows, within, out)``, ``out[:rows]`` sorted as :func:`kinsim.ik.solve.solve`
+    returns them (see :func:`kinsim.ik.six_dof_verify.solve_sorted`); code 0 done, else
+    take the general path."""
     singular_check: bool = False
     """The solver does not flag singular targets: the Jacobian of each solution is
     tested instead (as for numeric results)."""

@@ -27,9 +27,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from numba import typeof
 
 from kinsim.ik import six_dof, six_dof_verify
-from kinsim.ik.families import ClosedForm, Verified
+from kinsim.ik.families import ClosedForm, OneFn, Verified
 from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse, pose_error
@@ -220,27 +221,35 @@ class Kernel:
             rigid=rigid,
         )
 
-    def one(
-        self, target: FloatArray, q_ref: FloatArray | None
-    ) -> tuple[bool, int, int, FloatArray] | None:
-        """One target ``(1, 4, 4)``: ``(singular, rows, within, out)`` with the rows of
-        :func:`kinsim.ik.six_dof_verify.solve_sorted`, or None where the general path must
-        answer (invalid input, a candidate to polish, a reversed binding)."""
+    def one(self) -> OneFn | None:
+        """The single-target solver ``(target (4, 4), ref (6,) | None) -> (code, singular,
+        rows, within, out)`` of :func:`kinsim.ik.six_dof_verify.solve_sorted`, bound to this
+        arm (None for a reversed binding: its tool pose is verified by the chain's FK).
+        ``target`` and ``ref`` must be C-contiguous float64; code 0 done, else the general
+        path must answer (invalid input, a candidate to polish)."""
         if self.binding.reversed:
             return None
-        out = np.empty((8, six_dof.WIDTH))
-        has_ref = q_ref is not None
-        refs = q_ref if q_ref is not None else _ZERO_REF
         b = self.binding
-        code, singular, rows, inside = six_dof_verify.solve_sorted(
-            b.index, b.geometry, target, refs, has_ref, out
-        )
-        if code:
-            return None
-        return singular, rows, inside, out
+        family, geometry = b.index, b.geometry
+        solve = six_dof_verify.solve_sorted
+        width, zero = six_dof.WIDTH, np.zeros(6)
+        # The compiled entry point of the one signature it is called with, found once:
+        # the dispatcher's type resolution costs ~1 us of a ~6 us call.
+        args = (family, geometry, np.eye(4), zero, False, np.empty((16, width)))
+        solve(*args)
+        entry = solve.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
 
+        def one(
+            target: FloatArray, ref: FloatArray | None
+        ) -> tuple[int, bool, int, int, FloatArray]:
+            out = np.empty((16, width))
+            if ref is None:
+                code, singular, rows, inside = entry(family, geometry, target, zero, False, out)
+            else:
+                code, singular, rows, inside = entry(family, geometry, target, ref, True, out)
+            return code, singular, rows, inside, out
 
-_ZERO_REF = np.zeros((1, 6))
+        return one
 
 
 def match(chain: SerialChain) -> ClosedForm | None:
@@ -257,7 +266,7 @@ def match(chain: SerialChain) -> ClosedForm | None:
         branches=binding.labels,
         solve=None,
         verified=kernel.batch,
-        one=kernel.one,
+        one=kernel.one(),
     )
 
 

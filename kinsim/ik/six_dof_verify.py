@@ -235,35 +235,36 @@ def is_rigid(t: FloatArray, tol: float) -> bool:
 def solve_sorted(
     family: int,
     g: FloatArray,
-    targets: FloatArray,
-    refs: FloatArray,
+    target: FloatArray,
+    ref: FloatArray,
     has_ref: bool,
     out: FloatArray,
 ) -> tuple[int, bool, int, int]:
-    """One target ``targets (1, 4, 4)`` (``refs (1, 6)``), all the way to
-    :class:`kinsim.ik.solve.IKSolution`'s rows.
+    """One target ``target (4, 4)`` (``ref (6,)``), all the way to
+    :class:`kinsim.ik.solve.IKSolution`'s rows, in one call from Python.
 
-    ``out (8, WIDTH)`` receives the distinct verified solutions, within the limits first,
-    then by distance to ``ref`` (branch order without one); column 8 holds each row's
-    branch index instead of its status. Returns ``(code, singular, rows, within)``:
+    ``out (16, WIDTH)``: rows 0..7 receive the distinct verified solutions, within the
+    limits first, then by distance to ``ref`` (branch order without one); column 8 holds
+    each row's branch index instead of its status. Rows 8..15 are the candidates' scratch
+    (one allocation a call, the caller's). Returns ``(code, singular, rows, within)``:
     code 0 done, 1 the target or ``ref`` is not valid input, 2 a candidate needs Newton
     polish, or a singular target has no verified branch (the caller takes the general
     path).
     """
-    if not is_rigid(targets[0], RIGID_TOLERANCE):
+    if not is_rigid(target, RIGID_TOLERANCE):
         return 1, False, 0, 0
-    ref = refs[0]
     for j in range(6):
         if not math.isfinite(ref[j]):
             return 1, False, 0, 0
-    buffer = np.empty((1, 8, WIDTH))
-    singular = solve_target(family, g, targets, refs, has_ref, 0, buffer)
+    buffer = out[8:16].reshape(1, 8, WIDTH)
+    singular = solve_target(
+        family, g, target.reshape(1, 4, 4), ref.reshape(1, 6), has_ref, 0, buffer
+    )
     raw = buffer[0]
     # Verified rows, within the limits first, then nearest to ref (an insertion sort on
-    # the key, stable: ties keep the branch order).
-    order = np.empty(8, dtype=np.int64)
-    key = np.empty(8)
-    outside = np.empty(8, dtype=np.bool_)
+    # the key, stable: ties keep the branch order). work: key, order, outside.
+    work = np.empty((3, 8))
+    key, order, outside = work[0], work[1], work[2]
     n = 0
     for k in range(8):
         if raw[k, 8] == CLOSE:
@@ -274,7 +275,7 @@ def solve_sorted(
         if has_ref:
             for j in range(6):
                 dist += (raw[k, j] - ref[j]) ** 2
-        kk, ko = math.sqrt(dist), raw[k, 9] == 0.0
+        kk, ko = math.sqrt(dist), 1.0 if raw[k, 9] == 0.0 else 0.0
         i = n
         while i > 0 and (outside[i - 1] > ko or (outside[i - 1] == ko and key[i - 1] > kk)):
             key[i], order[i], outside[i] = key[i - 1], order[i - 1], outside[i - 1]
@@ -286,16 +287,20 @@ def solve_sorted(
     rows = 0
     inside = 0
     for i in range(n):
-        k = order[i]
+        k = int(order[i])
         duplicate = False
         for r in range(rows):
-            gap = 0.0
+            # The largest joint gap (2 pi wrapped) within DUPLICATE: the first joint past
+            # it decides (a raw gap within it is within it wrapped: no modulo needed).
+            same = True
             for j in range(6):
                 diff = raw[k, j] - out[r, j]
-                if not is_prismatic(family, j):
-                    diff = (diff + math.pi) % _TWO_PI - math.pi
-                gap = max(gap, abs(diff))
-            if gap <= DUPLICATE:
+                if abs(diff) <= DUPLICATE:
+                    continue
+                if is_prismatic(family, j) or abs((diff + math.pi) % _TWO_PI - math.pi) > DUPLICATE:
+                    same = False
+                    break
+            if same:
                 duplicate = True
                 break
         if duplicate:

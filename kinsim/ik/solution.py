@@ -4,7 +4,8 @@ batch as fixed-shape arrays with masks (:class:`IKBatch`). Built by :mod:`kinsim
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, fields
 from typing import Any, TypeVar
 
 import numpy as np
@@ -90,3 +91,105 @@ class IKBatch:
     method: str
     """``"closed-form:<family>"``, ``"algebraic:general_6r"`` (the complete method of a
     general 6R arm) or ``"numeric"``."""
+
+
+_WITHIN = tuple(tuple(readonly(np.arange(n) < inside) for inside in range(n + 1)) for n in range(9))
+"""``_WITHIN[rows][inside]``: the rows' within-limits mask (they come within the limits
+first), shared read-only."""
+
+
+def _made_once(make: Callable[[SortedRows], Any]) -> Any:
+    """A field of :class:`SortedRows` made by ``make`` on first access and kept in the
+    instance's ``__dict__`` under its own name (as a dataclass keeps it); assigning it, as
+    the dataclass ``__init__`` of :func:`dataclasses.replace` does, sets it."""
+    name = make.__name__
+
+    def get(self: SortedRows) -> Any:
+        d = self.__dict__
+        try:
+            return d[name]
+        except KeyError:
+            value = d[name] = make(self)
+            return value
+
+    def put(self: SortedRows, value: Any) -> None:
+        self.__dict__[name] = value
+
+    return property(get, put, doc=make.__doc__)
+
+
+class SortedRows(IKSolution):
+    """An :class:`IKSolution` of one target read from a compiled closed form's sorted rows
+    (:func:`kinsim.ik.six_dof_verify.solve_sorted`): the same fields, each array view and
+    label tuple made on first access (made eagerly they cost a third of the call, and a
+    caller reading ``q[0]`` needs one of them). Frozen like its base; printed, compared and
+    pickled field by field the same way."""
+
+    # The rows behind the views (read-only), how many, how many within the limits, and
+    # the closed form's branch labels by index: set by :meth:`of` only.
+    _rows: FloatArray
+    _count: int
+    _inside: int
+    _labels: tuple[str, ...]
+
+    @_made_once
+    def q(self) -> FloatArray:
+        return self._rows[: self._inside, :6]
+
+    @_made_once
+    def all_q(self) -> FloatArray:
+        return self._rows[: self._count, :6]
+
+    @_made_once
+    def all_branches(self) -> tuple[str, ...]:
+        index = self._rows[: self._count, 8].astype(int).tolist()
+        return tuple(map(self._labels.__getitem__, index))
+
+    @_made_once
+    def branches(self) -> tuple[str, ...]:
+        return self.all_branches[: self._inside]
+
+    @_made_once
+    def within_limits(self) -> np.ndarray:
+        return _WITHIN[self._count][self._inside]
+
+    @_made_once
+    def position_error(self) -> FloatArray:
+        return self._rows[: self._inside, 6]
+
+    @_made_once
+    def rotation_error(self) -> FloatArray:
+        return self._rows[: self._inside, 7]
+
+    @classmethod
+    def of(
+        cls,
+        rows: FloatArray,
+        count: int,
+        inside: int,
+        labels: tuple[str, ...],
+        singular: bool,
+        method: str,
+        reason: str,
+    ) -> SortedRows:
+        """The solution of ``count`` sorted ``rows`` (read-only), ``inside`` of them within
+        the limits."""
+        made = object.__new__(cls)
+        made.__dict__ = {
+            "_rows": rows,
+            "_count": count,
+            "_inside": inside,
+            "_labels": labels,
+            "reachable": inside > 0,
+            "singular": singular,
+            "method": method,
+            "reason": reason,
+        }
+        return made
+
+    def __reduce__(self) -> tuple[type[IKSolution], tuple[Any, ...]]:
+        """Pickled (and copied) as the plain :class:`IKSolution` of the same fields."""
+        return IKSolution, tuple(getattr(self, f.name) for f in fields(IKSolution))
+
+
+SortedRows.__qualname__ = "IKSolution"  # printed as its base (the same fields)

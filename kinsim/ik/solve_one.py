@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.ik.families import ClosedForm
 from kinsim.ik.numeric import first_one
-from kinsim.ik.solution import IKBatch, IKSolution, built, readonly
+from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
 
@@ -75,55 +75,27 @@ def numeric_one(
     )
 
 
-_WITHIN = tuple(tuple(readonly(np.arange(n) < inside) for inside in range(n + 1)) for n in range(9))
-"""``_WITHIN[rows][inside]``: the rows' within-limits mask (they come within the limits
-first), shared read-only (a comparison on the rows cost ~5 us a call)."""
-
-_LABELS: dict[tuple[tuple[str, ...], bytes], tuple[str, ...]] = {}
-_LABELS_MAX = 4_096
-
-
 def compiled_one(
     robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
 ) -> IKSolution | None:
-    """:func:`solve` in one compiled call (:func:`kinsim.ik.six_dof_verify.solve_sorted`); None
-    where the general path must answer (invalid input, a candidate to polish)."""
+    """:func:`solve` of a ``(4, 4)`` target in one compiled call (``form.one``: see
+    :func:`kinsim.ik.six_dof_verify.solve_sorted`), its fields made on first access
+    (:class:`~kinsim.ik.solution.SortedRows`); None where the general path must answer
+    (invalid input, a candidate to polish)."""
     assert form.one is not None
     ref = None
     if q_ref is not None:
         ref = np.asarray(q_ref, dtype=float)
         if ref.shape != (robot.dof,):
             return None
-        ref = np.ascontiguousarray(ref).reshape(1, robot.dof)
-    got = form.one(np.ascontiguousarray(t).reshape(1, 4, 4), ref)
-    if got is None:
+        ref = np.ascontiguousarray(ref)
+    code, singular, n, inside, out = form.one(np.ascontiguousarray(t), ref)
+    if code:
         return None
-    singular, n, inside, out = got
-    out.setflags(write=False)  # every view below is read-only with it
-    rows = out[:n]
-    # Branch labels by the rows' branch indices, cached per order seen (about 3 us a
-    # call to build; a single-pose call costs ~30 us in all on 2 cores).
-    key = (form.branches, rows[:, 8].tobytes())
-    labels = _LABELS.get(key)
-    if labels is None:
-        labels = tuple(map(form.branches.__getitem__, rows[:, 8].astype(int).tolist()))
-        if len(_LABELS) < _LABELS_MAX:
-            _LABELS[key] = labels
-    reachable = inside > 0
-    reason = "" if reachable else why_unreachable(robot, form.method, t, False, n)
-    if reason and singular:
-        reason = f"singular pose: {reason}"
-    return built(
-        IKSolution,
-        q=rows[:inside, :6],
-        branches=labels[:inside],
-        reachable=reachable,
-        singular=singular,
-        all_q=rows[:, :6],
-        all_branches=labels,
-        within_limits=_WITHIN[n][inside],
-        position_error=rows[:inside, 6],
-        rotation_error=rows[:inside, 7],
-        method=form.method,
-        reason=reason,
-    )
+    out.setflags(write=False)  # every view made of it is read-only with it
+    reason = ""
+    if not inside:
+        reason = why_unreachable(robot, form.method, t, False, n)
+        if singular:
+            reason = f"singular pose: {reason}"
+    return SortedRows.of(out, n, inside, form.branches, singular, form.method, reason)

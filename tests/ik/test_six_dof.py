@@ -8,8 +8,10 @@ target, the numeric solver's solutions from many seeds, the lecture's closed for
 
 from __future__ import annotations
 
+import copy
 import math
-from dataclasses import replace
+import pickle
+from dataclasses import FrozenInstanceError, fields, replace
 
 import lecture_puma
 import lecture_stanford
@@ -18,6 +20,7 @@ import pytest
 
 from kinsim.ik import closed, six_dof, six_dof_verify, solve, solve_batch
 from kinsim.ik.robot import Robot, load_robot
+from kinsim.ik.solution import IKSolution
 from kinsim.model.dh import DHRow, DHTable, Frame, JointType
 from kinsim.model.from_axes import AxisLine, axis_lines, dh_from_axes
 from kinsim.model.transforms import pose_error
@@ -241,6 +244,35 @@ def test_compiled_single_pose_path_equals_the_general_path(name: str) -> None:
             b.reason,
         )
         np.testing.assert_allclose(a.position_error, b.position_error, atol=1e-15)
+
+
+def test_a_single_pose_result_reads_copies_and_pickles_as_its_fields() -> None:
+    """The compiled single-pose result makes its views on first access: each field read
+    again is the same object, a copy or a pickle is a plain IKSolution of equal fields, and
+    assigning one is refused as for any frozen dataclass."""
+    robot = load_robot("ur5e")
+    rng = np.random.default_rng(11)
+    for target in robot.fk(robot.random_q(20, rng)):
+        sol = robot.ik(target)
+        assert isinstance(sol, IKSolution)
+        assert repr(sol).startswith("IKSolution(q=array(")
+        assert sol.q is sol.q
+        assert sol.all_branches is sol.all_branches
+        for other in (pickle.loads(pickle.dumps(sol)), copy.copy(sol)):
+            assert type(other) is IKSolution
+            for f in fields(IKSolution):
+                a, b = getattr(sol, f.name), getattr(other, f.name)
+                if isinstance(a, np.ndarray):
+                    assert np.array_equal(a, b)
+                    assert a.dtype == b.dtype
+                else:
+                    assert a == b
+        changed = replace(sol, reason="x")
+        assert changed.reason == "x"
+        assert np.array_equal(changed.q, sol.q)
+        with pytest.raises(FrozenInstanceError):
+            sol.q = np.zeros((1, 6))  # type: ignore[misc]
+        assert not sol.q.flags.writeable
 
 
 def test_labels_are_the_lecture_branches() -> None:
