@@ -66,7 +66,8 @@ def child(scenario: str, logs: str) -> None:
     model, data = sim.model, mujoco.MjData(sim.model)
     q0 = plan(sc, sample_times(sc.sim.timestep, sc.sim.timestep)).commands[0]
     qpos, qvel = sim.rig.initial_state(model, q0[None], np.zeros((1, len(q0))), None)
-    data.qpos[:], data.qvel[:], data.ctrl[:] = qpos[0], qvel[0], q0
+    data.qpos[:], data.qvel[:] = qpos[0], qvel[0]
+    data.ctrl[:] = sim.controls(q0[None, None], np.zeros((1, 1, len(q0))))[0, 0]
     n = min(BARE_STEPS, r.steps)
     t0 = time.perf_counter()
     for _ in range(n):

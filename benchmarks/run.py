@@ -7,12 +7,18 @@ Prints, on this machine:
   against a bare ``mj_step`` loop of the same model and step count measured in the same
   run (what the physics alone costs);
 * the share of it spent writing the recording (target <= 10%);
-* the wall time of the whole default suite, every file in scenarios/ (target <= 30 s).
+* the wall time of the whole default suite, every file in scenarios/ (target <= 30 s);
+* a run's cost a step, start-up excluded: the PUMA circle made ``--long`` s long minus the
+  same circle ``--short`` s long (the difference of their wall and CPU times over the
+  difference of their steps), against a bare ``mujoco.rollout`` step of the same model
+  holding the circle's first command, one thread, measured in the same run. "Speed" is
+  the bare step's cost over the run's (target >= 0.5 in wall time); CPU time counts every
+  thread (the physics steps on a second one).
 
 Rerun and MuJoCo are imported before any clock starts: the first import of rerun alone
 takes ~0.7 s, which is start-up, not the cost of a run.
 
-    python benchmarks/run.py [--repeat 3]
+    python benchmarks/run.py [--repeat 3] [--short 60 --long 600] [--only-cost]
 """
 
 from __future__ import annotations
@@ -30,7 +36,13 @@ ROOT = Path(__file__).resolve().parent.parent
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--repeat", type=int, default=3, help="timed runs; the best is kept")
+    parser.add_argument("--short", type=float, default=60.0, help="short circle [s]")
+    parser.add_argument("--long", type=float, default=600.0, help="long circle [s]")
+    parser.add_argument("--only-cost", action="store_true", help="only the cost a step")
     args = parser.parse_args()
+    if args.only_cost:
+        cost_a_step(args.short, args.long)
+        return
 
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
 
@@ -90,6 +102,77 @@ def main() -> None:
         slowest = sorted(results, key=lambda r: -r.wall_time)[:3]
         print("  slowest: " + ", ".join(f"{r.name} {r.wall_time:.2f} s" for r in slowest))
         assert all(np.isfinite(r.max_consistency) for r in results)
+
+
+def timed_run(text: str, logs: Path) -> tuple[int, float, float]:
+    """Steps, wall [s] and CPU [s] (every thread) of one run of scenario ``text``."""
+    from kinsim.jobs.preflight import prepare
+    from kinsim.jobs.run import run_scenario
+    from kinsim.scenario.load import load_scenario
+
+    path = logs / "circle.toml"
+    path.write_text(text)
+    sc = load_scenario(path)
+    (item,) = prepare([sc], logs)
+    w0, c0 = time.perf_counter(), time.process_time()
+    r = run_scenario(sc, logs, sim=item.sim, keep="none")
+    wall, cpu = time.perf_counter() - w0, time.process_time() - c0
+    assert r.verdict == "pass", r.verdict
+    return r.steps, wall, cpu
+
+
+def cost_a_step(short: float, long: float) -> None:
+    """A run's marginal cost a step against a bare ``mujoco.rollout`` step."""
+    import re
+
+    import rerun  # noqa: F401  (start-up cost kept out of the timings)
+    from mujoco import rollout
+
+    from kinsim.physics.engine import mujoco
+    from kinsim.physics.harness import Simulation
+    from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.plan import plan
+    from kinsim.scenario.trajectory import sample_times
+
+    base = (ROOT / "scenarios" / "puma_circle.toml").read_text()
+    with tempfile.TemporaryDirectory() as tmp:
+        logs = Path(tmp)
+        timed_run(re.sub(r"duration = [0-9.]+", "duration = 2", base), logs)  # warm
+        n1, w1, c1 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {short}", base), logs)
+        n2, w2, c2 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {long}", base), logs)
+        sc = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
+    steps = n2 - n1
+    run_wall, run_cpu = (w2 - w1) / steps, (c2 - c1) / steps
+    # The bare physics: the same model, one thread, the servos holding the first command.
+    sim = Simulation(sc.mechanism, sc.sim)
+    model, data = sim.model, mujoco.MjData(sim.model)
+    q0 = plan(sc, sample_times(sc.sim.timestep, sc.sim.timestep)).commands[0]
+    qpos, qvel = sim.rig.initial_state(model, q0[None], np.zeros((1, len(q0))), None)
+    data.qpos[:], data.qvel[:] = qpos[0], qvel[0]
+    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
+    state = np.empty(mujoco.mj_stateSize(model, spec))
+    mujoco.mj_getState(model, data, state, spec)
+    ctrl = sim.controls(q0[None, None], np.zeros((1, 1, len(q0))))
+    chunk = 20_000
+    out = np.empty((1, chunk, len(state)))
+    w0, c0 = time.perf_counter(), time.process_time()
+    done = 0
+    while done < steps:
+        rollout.rollout(model, data, state[None], ctrl, nstep=chunk, state=out)
+        state = out[0, -1].copy()
+        done += chunk
+    bare_wall, bare_cpu = (time.perf_counter() - w0) / done, (time.process_time() - c0) / done
+    print(
+        f"cost a step (puma_circle {long:g} s minus {short:g} s: {steps:,} steps, "
+        f"world and torque checks on, recording written)"
+    )
+    print(
+        f"  run   {run_wall * 1e6:6.2f} us wall, {run_cpu * 1e6:6.2f} us CPU  "
+        f"(runs at {bare_wall / run_wall:.2f} of a bare step in wall time, target >= 0.5: "
+        f"{'PASS' if bare_wall / run_wall >= 0.5 else 'MISS'}; "
+        f"{bare_cpu / run_cpu:.2f} in CPU time)"
+    )
+    print(f"  bare  {bare_wall * 1e6:6.2f} us wall, {bare_cpu * 1e6:6.2f} us CPU  (mujoco.rollout)")
 
 
 if __name__ == "__main__":

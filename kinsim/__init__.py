@@ -12,10 +12,20 @@ and every name below is imported from its layer when it is first used (PEP 562).
 
 from __future__ import annotations
 
+import os
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
 from kinsim.version import __version__
+
+# numba's parallel kernels run on OpenMP, whose idle threads spin by default. On 2 cores
+# that made every parallel kernel call cost ~7.8 ms whatever its size (a trivial prange
+# over 100 numbers: 7.8 ms spinning, 8 us passive), and in a run, where MuJoCo steps on
+# one thread while IK and the rates launch kernels on the other, the spinning took the
+# cores from the physics. Set here, before any kernel module can load OpenMP, so that the
+# Python API, the CLI, tests and the workers of -j and sweeps all wait passively; read
+# once, when OpenMP loads; a user's own value is kept.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 # Public name -> the module that defines it, imported on first use.
 _LAZY = {

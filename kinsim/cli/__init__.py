@@ -103,12 +103,7 @@ def _quiet_libraries() -> None:
     # write failures itself. MuJoCo's warnings come through absl's Python logger.
     os.environ.setdefault("RUST_LOG", "off")
     logging.getLogger("absl").setLevel(logging.CRITICAL)
-    # numba's parallel kernels run on OpenMP, whose idle threads spin by default: in a
-    # run MuJoCo steps on one thread while IK and the rates launch kernels on the other,
-    # and the spinning took the cores from it (1.3-1.7x the steps a second with passive
-    # waiting, benchmarks/long_run.py; batched IK unchanged). Read when OpenMP loads (the
-    # first parallel kernel, later); the workers of -j inherit it; a user's value is kept.
-    os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+    # (OpenMP's passive waiting is set by ``import kinsim`` itself: see kinsim/__init__.py.)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
