@@ -7,6 +7,7 @@ attributes set for the MJCF writer or the compiled model, command handlers that
 
 # ruff: noqa
 from kinsim import __dir__, __getattr__
+from kinsim.cli.calibrate import cmd_calibrate
 from kinsim.cli.describe import cmd_export, cmd_import
 from kinsim.cli.grade import cmd_grade
 from kinsim.cli.kinematics import cmd_fk, cmd_ik, cmd_list
@@ -20,7 +21,7 @@ from kinsim.physics.rig import SimTrace
 __dir__, __getattr__
 _.error  # argparse calls ArgumentParser.error, which kinsim.cli.parser.Parser overrides
 cmd_fk, cmd_ik, cmd_list, cmd_build, cmd_check, cmd_run, cmd_view, cmd_import, cmd_export
-cmd_grade, cmd_workspace, cmd_sweep
+cmd_grade, cmd_workspace, cmd_sweep, cmd_calibrate
 
 # dm_control.mjcf element attributes and MuJoCo model options, set to be written or used
 _ = object()

@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from typing import NoReturn
 
 from kinsim.cli.arg_types import int_in, robot_arg
+from kinsim.cli.parser_calibrate import add_calibrate
 from kinsim.cli.parser_open import add_export, add_grade, add_import
 from kinsim.model.bounds import (
     MAX_CHECK_SAMPLES,
@@ -273,6 +274,13 @@ COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, s
         add_workspace,
         "workspace",
         "cmd_workspace",
+    ),
+    (
+        "calibrate",
+        "identify a robot's table from measured tool poses; plan or simulate measurements",
+        add_calibrate,
+        "calibrate",
+        "cmd_calibrate",
     ),
 ]
 
