@@ -127,7 +127,7 @@ class Measurements:
             unit, factor = ("m", 1.0) if chain.prismatic[j] else ("deg", 180.0 / math.pi)
             raise self.fail(
                 i,
-                f"joint {chain.joint_names[j]} reads {self.q[i, j] * factor:.6g} {unit}, "
+                f"{chain.joint_names[j]} reads {self.q[i, j] * factor:.6g} {unit}, "
                 f"outside its limits [{lo[j] * factor:.6g}, {hi[j] * factor:.6g}] {unit}",
             )
 
