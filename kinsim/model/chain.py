@@ -23,8 +23,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ShapeError
-from kinsim.model import fastfk
+from kinsim.model import fastfk, fkprogram
 from kinsim.model.dh import Convention, DHTable
+from kinsim.model.fkprogram import CosSin, Program
 from kinsim.model.transforms import FloatArray, exact_cos_sin, x_screw
 from kinsim.model.trig import cos_sin
 
@@ -148,6 +149,7 @@ class SerialChain:
         self._tool = self._modified.tool.matrix
         self._tool_identity = self._modified.tool.is_identity
         self._accel: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
+        self._jac_programs: dict[bool, Program] = {}
         self.kernel_tables = fastfk.Tables.of(self._modified)
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
@@ -170,12 +172,13 @@ class SerialChain:
         batch = arr.shape[:-1]
         return arr.reshape(-1, self.dof), batch
 
-    def _chain(self, qt: FloatArray, keep: bool) -> list[_Frame]:
+    def _chain(self, qt: Any, keep: bool, cos_sin: CosSin = cos_sin) -> list[_Frame]:
         """Walk the modified-DH chain for a block; ``qt`` is ``(dof, B)``.
 
         Returns frames 0..n (``keep``) or only frame n, each as columns x, y, z, p.
         Components that are still exact constants (0.0, 1.0) stay Python floats and cost
-        nothing, which spares most of the work of the first joints.
+        nothing, which spares most of the work of the first joints. (Also run once on
+        symbolic joint variables, ``qt`` a list, to trace the compiled programs.)
         """
         frame: _Frame = _frame_from_matrix(self._base)
         frames = [frame]
@@ -323,9 +326,65 @@ class SerialChain:
         assert pose is not None
         return pose, jac
 
+    def _jacobian_entries(self, frames: list[_Frame]) -> tuple[_Frame, list[tuple[int, int, _Vec]]]:
+        """The tool frame and the Jacobian's entries ``(row, joint, value)`` from frames
+        0..n (entries not listed are zero)."""
+        tip = frames[-1]
+        if not self._tool_identity:
+            tip = _apply_fixed(tip, self._tool)
+        pt = tip[3]
+        entries: list[tuple[int, int, _Vec]] = []
+        for j in range(self.dof):
+            z, o = frames[j + 1][2], frames[j + 1][3]
+            if self._links[j][5]:
+                entries += [(0, j, z[0]), (1, j, z[1]), (2, j, z[2])]
+                continue
+            rx, ry, rz = pt[0] - o[0], pt[1] - o[1], pt[2] - o[2]
+            entries += [
+                (0, j, z[1] * rz - z[2] * ry),
+                (1, j, z[2] * rx - z[0] * rz),
+                (2, j, z[0] * ry - z[1] * rx),
+                (3, j, z[0]),
+                (4, j, z[1]),
+                (5, j, z[2]),
+            ]
+        return tip, entries
+
+    def _jacobian_program(self, with_pose: bool) -> Program:
+        """:meth:`_jacobian`'s numpy kernel traced: outputs the ``(6, dof)`` Jacobian (and
+        the ``(4, 4)`` tool pose), row-major."""
+        program = self._jac_programs.get(with_pose)
+        if program is None:
+
+            def kernel(q: list[fkprogram.Sym], cs: CosSin) -> list[list[fkprogram.Value]]:
+                tip, entries = self._jacobian_entries(self._chain(q, keep=True, cos_sin=cs))
+                jac: list[fkprogram.Value] = [0.0] * (6 * self.dof)
+                for r, j, v in entries:
+                    jac[r * self.dof + j] = v
+                if not with_pose:
+                    return [jac]
+                pose = [tip[c][r] for r in range(3) for c in range(4)] + [0.0, 0.0, 0.0, 1.0]
+                return [jac, pose]
+
+            program = self._jac_programs[with_pose] = fkprogram.trace(self.dof, kernel)
+        return program
+
     def _jacobian(self, q: ArrayLike, with_pose: bool) -> tuple[FloatArray | None, FloatArray]:
         flat, batch = self._q(q)
         n = flat.shape[0]
+        compiled = fastfk.wanted(n)
+        if compiled is not None:
+            # The numpy kernel below, traced and compiled: the same numbers, threaded.
+            jac_c = np.empty((n, 6, self.dof))
+            pose_c = np.empty((n, 4, 4)) if with_pose else None
+            self._jacobian_program(with_pose).run(
+                compiled,
+                np.ascontiguousarray(flat),
+                jac_c.reshape(n, -1),
+                None if pose_c is None else pose_c.reshape(n, 16),
+            )
+            jac = jac_c.reshape(batch + (6, self.dof))
+            return (None if pose_c is None else pose_c.reshape(batch + (4, 4))), jac
         out = np.zeros((n, 6, self.dof))
         pose = None
         if with_pose:
@@ -335,23 +394,11 @@ class SerialChain:
         qt = np.ascontiguousarray(flat.T)
         for s in range(0, n, _BLOCK):
             blk = out[s : s + _BLOCK]
-            frames = self._chain(qt[:, s : s + _BLOCK], keep=True)
-            tip = frames[-1]
-            if not self._tool_identity:
-                tip = _apply_fixed(tip, self._tool)
+            tip, entries = self._jacobian_entries(self._chain(qt[:, s : s + _BLOCK], keep=True))
             if pose is not None:
                 self._write(pose[s : s + _BLOCK], tip)
-            pt = tip[3]
-            for j in range(self.dof):
-                z, o = frames[j + 1][2], frames[j + 1][3]
-                if self._links[j][5]:
-                    blk[:, 0, j], blk[:, 1, j], blk[:, 2, j] = z
-                    continue
-                rx, ry, rz = pt[0] - o[0], pt[1] - o[1], pt[2] - o[2]
-                blk[:, 0, j] = z[1] * rz - z[2] * ry
-                blk[:, 1, j] = z[2] * rx - z[0] * rz
-                blk[:, 2, j] = z[0] * ry - z[1] * rx
-                blk[:, 3, j], blk[:, 4, j], blk[:, 5, j] = z
+            for r, j, v in entries:
+                blk[:, r, j] = v
         jac = out.reshape(batch + (6, self.dof))
         return (None if pose is None else pose.reshape(batch + (4, 4))), jac
 

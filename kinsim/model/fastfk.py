@@ -19,14 +19,17 @@ from __future__ import annotations
 
 import os
 import threading
+from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from importlib import import_module
 from types import ModuleType
 
 import numpy as np
 
-from kinsim.model import trig
+from kinsim.model import fkprogram, trig
 from kinsim.model.dh import DHTable
+from kinsim.model.fkprogram import CosSin, Program, Value
 from kinsim.model.transforms import FloatArray, exact_cos_sin
 
 DISABLE_ENV = "KINSIM_NO_NUMBA"
@@ -111,6 +114,49 @@ class Tables:
             a.setflags(write=False)
         return cls(*arrays, tool_identity=modified.tool.is_identity)
 
+    @cached_property
+    def walk(self) -> Program:
+        """The program of :meth:`walk_fk`: the scalar kernels' pose of the tool, row-major
+        ``(N, 16)``."""
+        return fkprogram.trace(self.links.shape[0], self.walk_fk, libm=True)
+
+    def walk_fk(self, q: Sequence[Value], cos_sin: CosSin) -> list[list[Value]]:
+        """world_T_tool as :func:`kinsim.model.fk_kernels._walk` and ``_tool`` compute it
+        (the same operations in the same order), row-major: the compiled FK's numbers."""
+        b = self.base
+        x: list[Value] = [float(b[0, 0]), float(b[1, 0]), float(b[2, 0])]
+        y: list[Value] = [float(b[0, 1]), float(b[1, 1]), float(b[2, 1])]
+        z: list[Value] = [float(b[0, 2]), float(b[1, 2]), float(b[2, 2])]
+        p: list[Value] = [float(b[0, 3]), float(b[1, 3]), float(b[2, 3])]
+        for j, (ca, sa, a, d, theta, prismatic) in enumerate(self.links.tolist()):
+            if a != 0.0:
+                p = [p[k] + x[k] * a for k in range(3)]
+            u = [y[k] * ca + z[k] * sa for k in range(3)]
+            w = [y[k] * -sa + z[k] * ca for k in range(3)]
+            if prismatic != 0.0:
+                ct, st = float(self.fixed[j, 0]), float(self.fixed[j, 1])
+                dd: Value = q[j] + d
+            else:
+                ct, st = cos_sin(q[j] + theta)
+                dd = d
+            x, y = (
+                [x[k] * ct + u[k] * st for k in range(3)],
+                [u[k] * ct - x[k] * st for k in range(3)],
+            )
+            z = w
+            if prismatic != 0.0 or dd != 0.0:
+                p = [p[k] + w[k] * dd for k in range(3)]
+        if not self.tool_identity:
+            t = self.tool.tolist()
+
+            def col(c: int) -> list[Value]:
+                return [(x[k] * t[0][c] + y[k] * t[1][c]) + z[k] * t[2][c] for k in range(3)]
+
+            x, y, z, dp = col(0), col(1), col(2), col(3)
+            p = [p[k] + dp[k] for k in range(3)]
+        rows = [[x[r], y[r], z[r], p[r]] for r in range(3)]
+        return [[*rows[0], *rows[1], *rows[2], 0.0, 0.0, 0.0, 1.0]]
+
     def args(self) -> tuple[object, ...]:
         """The leading kernel arguments (chain constants, trig tables)."""
         return (
@@ -128,16 +174,7 @@ class Tables:
 def fk(k: ModuleType, tables: Tables, q: FloatArray) -> FloatArray:
     """``(N, 4, 4)`` world_T_tool of ``q (N, n)`` (C-contiguous float64) by kernel module ``k``."""
     out = np.empty((q.shape[0], 4, 4))
-    out[:, 3, :3] = 0.0
-    out[:, 3, 3] = 1.0
-    k.fk(q, *tables.args(), out)
-    return out
-
-
-def positions(k: ModuleType, tables: Tables, q: FloatArray) -> FloatArray:
-    """``(N, 3)`` tool positions [m] of ``q (N, n)``."""
-    out = np.empty((q.shape[0], 3))
-    k.positions(q, *tables.args(), out)
+    tables.walk.run(k, q, out.reshape(-1, 16))
     return out
 
 

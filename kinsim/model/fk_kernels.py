@@ -1,11 +1,15 @@
 """numba kernels of the serial chain (imported only by :mod:`kinsim.model.fastfk`).
 
-Each kernel walks the modified-DH chain of one configuration with the frame in 12 scalars
-(rotation columns x, y, z and origin p) and the operations of the numpy kernel
+The workspace kernels walk the modified-DH chain of one configuration with the frame in 12
+scalars (rotation columns x, y, z and origin p) and the operations of the numpy kernel
 (:meth:`kinsim.model.chain.SerialChain._chain`) in the same order, including the
 table-driven cos/sin of :mod:`kinsim.model.trig`; without ``fastmath`` numba fuses no
 multiply-add, so the numbers are the numpy kernel's. Batches are split into blocks over
 ``prange`` (one block per thread at a time).
+
+FK and the Jacobian run as programs (:func:`run`): the kinematics traced once per chain
+(:mod:`kinsim.model.fkprogram`) and replayed an instruction at a time over a block of
+configurations, each instruction a loop that LLVM vectorises.
 
 Arguments shared by the kernels (built by :class:`kinsim.model.fastfk.Tables`):
 ``links (n, 6)`` rows ``[cos alpha, sin alpha, a, d, theta, prismatic]``; ``fixed (n, 2)``
@@ -122,39 +126,6 @@ def _tool(f, tool):
         p1 + ((x1 * t[0, 3] + y1 * t[1, 3]) + z1 * t[2, 3]),
         p2 + ((x2 * t[0, 3] + y2 * t[1, 3]) + z2 * t[2, 3]),
     )
-
-
-@numba.njit(cache=True, parallel=True)
-def fk(q, links, fixed, base, tool, tool_identity, consts, cos_tab, sin_tab, out):
-    """``out (N, 4, 4)`` (bottom row already set) = world_T_tool of ``q (N, n)``."""
-    n = q.shape[0]
-    nblocks = (n + _BLOCK - 1) // _BLOCK
-    none = np.empty((0, 6))
-    for b in numba.prange(nblocks):
-        for i in range(b * _BLOCK, min(n, (b + 1) * _BLOCK)):
-            f = _walk(q, i, links, fixed, base, consts, cos_tab, sin_tab, none)
-            if not tool_identity:
-                f = _tool(f, tool)
-            for c in range(4):
-                out[i, 0, c] = f[3 * c + 0]
-                out[i, 1, c] = f[3 * c + 1]
-                out[i, 2, c] = f[3 * c + 2]
-
-
-@numba.njit(cache=True, parallel=True)
-def positions(q, links, fixed, base, tool, tool_identity, consts, cos_tab, sin_tab, out):
-    """``out (N, 3)`` = the tool positions of ``q (N, n)`` [m]."""
-    n = q.shape[0]
-    nblocks = (n + _BLOCK - 1) // _BLOCK
-    none = np.empty((0, 6))
-    for b in numba.prange(nblocks):
-        for i in range(b * _BLOCK, min(n, (b + 1) * _BLOCK)):
-            f = _walk(q, i, links, fixed, base, consts, cos_tab, sin_tab, none)
-            if not tool_identity:
-                f = _tool(f, tool)
-            out[i, 0] = f[9]
-            out[i, 1] = f[10]
-            out[i, 2] = f[11]
 
 
 @numba.njit(cache=True, inline="always")
@@ -296,3 +267,166 @@ def cells_manipulability(
             dx, dy, dz = f[9] - centre[0], f[10] - centre[1], f[11] - centre[2]
             dist[i] = math.sqrt(dx * dx + dy * dy + dz * dz)
             manip[i] = _manipulability(links, frames, jac, gram, f[9], f[10], f[11])
+
+
+# ---------------------------------------------------------------------------------------
+# Straight-line programs over blocks of configurations (kinsim.model.fkprogram traces them)
+
+OP_LOAD_Q = 0  # r[dst] = q[:, b]
+OP_MUL = 1  # r[dst] = r[a] * r[b]
+OP_MUL_C = 2  # r[dst] = r[a] * c
+OP_ADD = 3  # r[dst] = r[a] + r[b]
+OP_ADD_C = 4  # r[dst] = r[a] + c
+OP_SUB = 5  # r[dst] = r[a] - r[b]
+OP_SUB_C = 6  # r[dst] = r[a] - c
+OP_C_SUB = 7  # r[dst] = c - r[a]
+OP_NEG = 8  # r[dst] = -r[a]
+OP_COS_SIN = 9  # r[dst], r[b] = cos, sin of r[a] (trig.cos_sin: NaN, inf give NaN)
+OP_COS_SIN_LIBM = 10  # the same, libm beyond the table's reach (as _cos_sin)
+OP_STORE = 11  # out[:, b] = r[a] (out1 if dst == 0 else out2)
+OP_STORE_C = 12  # out[:, b] = c
+
+SUB = 128
+"""Configurations a program's block holds (its registers stay in the first-level caches)."""
+_CHUNK = 8  # blocks a thread takes at a time
+_SERIAL = 32  # a batch of at most this many blocks runs on the calling thread alone
+_TWO63 = 9.223372036854775808e18
+
+
+@numba.njit(cache=True)
+def _block(q, s, m, code, const, consts, cos_tab, sin_tab, reg, idx, xs, out1, out2):
+    """Run ``code`` on configurations ``s .. s + m`` (``m <= SUB``) with registers ``reg``
+    (``LOAD_Q`` and ``STORE`` keep the joint or column in ``b``, ``STORE`` its output in
+    ``dst``).
+
+    Every arithmetic instruction is one loop over the block, which LLVM vectorises; the
+    table look-ups of the cosines run as a loop of their own, since a gather through a
+    computed index keeps a loop from being vectorised.
+    """
+    inv_h, h_hi, h_lo = consts[0], consts[1], consts[2]
+    mask = np.int64(consts[3])
+    s3, c2, c4 = consts[4], consts[5], consts[6]
+    for k in range(code.shape[0]):
+        # Rows are indexed in place, never taken as views: a view costs a reference
+        # count (two atomic operations), as much as a short loop's arithmetic.
+        op = code[k, 0]
+        d = code[k, 1]
+        a = code[k, 2]
+        b = code[k, 3]
+        c = const[k]
+        if op == OP_MUL:
+            for i in range(m):
+                reg[d, i] = reg[a, i] * reg[b, i]
+        elif op == OP_MUL_C:
+            for i in range(m):
+                reg[d, i] = reg[a, i] * c
+        elif op == OP_ADD:
+            for i in range(m):
+                reg[d, i] = reg[a, i] + reg[b, i]
+        elif op == OP_ADD_C:
+            for i in range(m):
+                reg[d, i] = reg[a, i] + c
+        elif op == OP_SUB:
+            for i in range(m):
+                reg[d, i] = reg[a, i] - reg[b, i]
+        elif op == OP_SUB_C:
+            for i in range(m):
+                reg[d, i] = reg[a, i] - c
+        elif op == OP_C_SUB:
+            for i in range(m):
+                reg[d, i] = c - reg[a, i]
+        elif op == OP_NEG:
+            for i in range(m):
+                reg[d, i] = -reg[a, i]
+        elif op == OP_LOAD_Q:
+            for i in range(m):
+                reg[d, i] = q[s + i, b]
+        elif op in (OP_COS_SIN, OP_COS_SIN_LIBM):
+            # xs: the reduced angle r (and the angle); the cos and sin registers hold the
+            # table's cos k h, sin k h until the series finishes them.
+            limit = _TWO63 if op == OP_COS_SIN else 9.0e18
+            bad = 0
+            for i in range(m):
+                x = reg[a, i]
+                kf = np.rint(x * inv_h)
+                big = not abs(kf) < limit  # NaN too (written so that LLVM vectorises)
+                bad += big
+                r = x - kf * h_hi
+                r -= kf * h_lo
+                # numpy's astype(int64) of NaN or |k| >= 2**63 gives -2**63: index 0
+                idx[i] = np.int64(0.0 if big else kf) & mask
+                xs[SUB + i] = x
+                xs[i] = r
+            for i in range(m):
+                reg[d, i] = cos_tab[idx[i]]
+                reg[b, i] = sin_tab[idx[i]]
+            for i in range(m):
+                r = xs[i]
+                ck = reg[d, i]
+                sk = reg[b, i]
+                r2 = r * r
+                sr = r2 * s3
+                sr *= r
+                sr += r
+                em = r2 * c4
+                em += c2
+                em *= r2
+                cc = ck * em
+                cc += ck
+                cc -= sk * sr
+                ss = sk * em
+                ss += sk
+                ss += ck * sr
+                reg[d, i] = cc
+                reg[b, i] = ss
+            if op == OP_COS_SIN_LIBM and bad > 0:
+                for i in range(m):
+                    x = xs[SUB + i]
+                    if not abs(np.rint(x * inv_h)) < limit:
+                        reg[d, i] = math.cos(x)
+                        reg[b, i] = math.sin(x)
+        elif op == OP_STORE:
+            if d == 0:
+                for i in range(m):
+                    out1[s + i, b] = reg[a, i]
+            else:
+                for i in range(m):
+                    out2[s + i, b] = reg[a, i]
+        elif op == OP_STORE_C:
+            if d == 0:
+                for i in range(m):
+                    out1[s + i, b] = c
+            else:
+                for i in range(m):
+                    out2[s + i, b] = c
+
+
+@numba.njit(cache=True, parallel=True)
+def run(q, code, const, nreg, consts, cos_tab, sin_tab, out1, out2):
+    """Run the program ``code (K, 4)`` ``[op, dst, a, b]`` with constants ``const (K,)``
+    on every configuration of ``q (N, n)``, writing ``out1 (N, k1)`` and ``out2 (N, k2)``.
+
+    A batch of more than ``_SERIAL`` blocks is spread over numba's threads
+    (``NUMBA_NUM_THREADS``, by default every core) in chunks taken as threads come free;
+    a smaller one runs on the calling thread, paying no thread start-up.
+    """
+    n = q.shape[0]
+    nblocks = (n + SUB - 1) // SUB
+    if nblocks <= _SERIAL:
+        reg = np.empty((nreg, SUB))
+        idx = np.empty(2 * SUB, dtype=np.int64)
+        xs = np.empty(2 * SUB)
+        for blk in range(nblocks):
+            s = blk * SUB
+            m = min(n, s + SUB) - s
+            _block(q, s, m, code, const, consts, cos_tab, sin_tab, reg, idx, xs, out1, out2)
+        return
+    nchunks = (nblocks + _CHUNK - 1) // _CHUNK
+    for ch in numba.prange(nchunks):
+        reg = np.empty((nreg, SUB))
+        idx = np.empty(2 * SUB, dtype=np.int64)
+        xs = np.empty(2 * SUB)
+        for blk in range(ch * _CHUNK, min(nblocks, (ch + 1) * _CHUNK)):
+            s = blk * SUB
+            m = min(n, s + SUB) - s
+            _block(q, s, m, code, const, consts, cos_tab, sin_tab, reg, idx, xs, out1, out2)

@@ -3,8 +3,11 @@
 The numpy kernel is tested against independent references (hand products, the lecture's
 closed forms) in test_fk.py and test_dh.py; here the compiled kernel must give its numbers
 (to 1e-15) over random configurations of every built-in robot and of random DH tables of
-both conventions, with prismatic joints and base and tool transforms. The compiled
-manipulability is checked against the product of the Jacobian's singular values (SVD).
+both conventions, with prismatic joints and base and tool transforms. The compiled FK
+program must give the scalar walk's bits (the workspace kernels' positions, the compiled FK
+of earlier releases) and the compiled Jacobian the numpy kernel's bits, NaN, inf, huge
+angles and batches that are split over threads included. The compiled manipulability is
+checked against the product of the Jacobian's singular values (SVD).
 """
 
 from __future__ import annotations
@@ -30,6 +33,35 @@ def numpy_fk(chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch)
     with monkeypatch.context() as m:
         m.setenv(fastfk.DISABLE_ENV, "1")
         return chain.fk(q)
+
+
+def numpy_fk_jacobian(
+    chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch
+) -> tuple[np.ndarray, np.ndarray]:
+    with monkeypatch.context() as m:
+        m.setenv(fastfk.DISABLE_ENV, "1")
+        return chain.fk_jacobian(q)
+
+
+def assert_same_bits(got: np.ndarray, want: np.ndarray) -> None:
+    """Equal bit for bit, signed zeros included; NaN where the other has NaN (a NaN's
+    sign bit depends on the order in which a SIMD loop meets two NaN operands)."""
+    assert got.shape == want.shape
+    nan = np.isnan(want)
+    np.testing.assert_array_equal(np.isnan(got), nan)
+    assert np.where(nan, 0.0, got).tobytes() == np.where(nan, 0.0, want).tobytes()
+
+
+def hostile_q(chain: SerialChain, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Configurations within and far beyond the limits, exact zeros and quarter turns,
+    NaN, inf and angles beyond the cosine table's reach."""
+    q = rng.uniform(chain.limits[:, 0], chain.limits[:, 1], size=(n, chain.dof))
+    q[: n // 4] *= 50.0
+    q[n // 4 : n // 4 + 10] = 0.0
+    q[n // 4 + 10 : n // 4 + 20] = np.pi / 2 * rng.integers(-4, 5, size=(10, chain.dof))
+    q[-1, 0], q[-2, -1], q[-3, 0], q[-4, 0], q[-5, 0] = np.nan, np.inf, -np.inf, 1e17, 1e300
+    q[-6, 0] = 1.4e16
+    return q
 
 
 def random_frame(rng: np.random.Generator) -> Frame:
@@ -66,8 +98,8 @@ def test_compiled_fk_equals_numpy_on_builtins(name: str, monkeypatch: pytest.Mon
     got = fastfk.fk(k, robot.kernel_tables, q)
     want = numpy_fk(robot, q, monkeypatch)
     assert np.max(np.abs(got - want)) <= 1e-15
-    pos = fastfk.positions(k, robot.kernel_tables, q)
-    assert np.max(np.abs(pos - want[:, :3, 3])) <= 1e-15
+    pos, _ = fastfk.positions_manipulability(k, robot.kernel_tables, q)
+    assert_same_bits(pos, got[:, :3, 3])
 
 
 @pytest.mark.parametrize("seed", range(40))
@@ -133,6 +165,59 @@ def test_nan_and_inf_give_nan() -> None:
     assert np.all(np.isfinite(out[0]))
     for i in (1, 2, 3):
         assert np.isnan(out[i, :3]).any()
+
+
+@pytest.mark.parametrize("seed", range(30))
+@pytest.mark.parametrize("n", [700, 20_000])
+def test_compiled_fk_is_the_scalar_walk_and_jacobian_the_numpy_kernel_bit_for_bit(
+    seed: int, n: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    rng = np.random.default_rng(900 + seed)
+    if seed < len(BUILTINS):
+        chain: SerialChain = kinsim.load_robot(BUILTINS[seed])
+    else:
+        chain = SerialChain(random_table(rng, Convention(("modified", "standard")[seed % 2])))
+    q = hostile_q(chain, n, rng)
+    k = fastfk.kernels()
+    assert k is not None
+    with np.errstate(all="ignore"):
+        pos, _ = fastfk.positions_manipulability(k, chain.kernel_tables, q)
+        pose = chain.fk(q)  # n >= USE_BATCH, kernels loaded: compiled
+        assert_same_bits(pose[:, :3, 3], pos)
+        pose_j, jac = chain.fk_jacobian(q)
+        want_pose, want_jac = numpy_fk_jacobian(chain, q, monkeypatch)
+        assert_same_bits(jac, want_jac)
+        assert_same_bits(pose_j, want_pose)
+        assert_same_bits(chain.jacobian(q), want_jac)
+        assert_same_bits(chain.fk(q.reshape(1, n, chain.dof))[0], pose)
+
+
+def test_program_opcodes_are_the_kernels() -> None:
+    from kinsim.model import fk_kernels, fkprogram
+
+    names = ["LOAD_Q", "MUL", "MUL_C", "ADD", "ADD_C", "SUB", "SUB_C", "C_SUB", "NEG"]
+    names += ["COS_SIN", "COS_SIN_LIBM", "STORE", "STORE_C"]
+    for name in names:
+        assert getattr(fkprogram, f"_{name}") == getattr(fk_kernels, f"OP_{name}"), name
+
+
+def test_small_and_odd_batches_agree(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Sizes around a block, the serial limit and a thread chunk, and empty batches."""
+    from kinsim.model import fk_kernels
+
+    robot = kinsim.load_robot("puma560")
+    k = fastfk.kernels()
+    assert k is not None
+    rng = np.random.default_rng(15)
+    sub, serial = fk_kernels.SUB, fk_kernels._SERIAL * fk_kernels.SUB
+    for n in (0, 1, sub - 1, sub, sub + 1, serial - 1, serial, serial + 1, serial + 3 * sub + 5):
+        q = robot.random_q(n, rng)
+        out = fastfk.fk(k, robot.kernel_tables, q)
+        pos, _ = fastfk.positions_manipulability(k, robot.kernel_tables, q)
+        assert_same_bits(out[:, :3, 3], pos)
+        np.testing.assert_array_equal(out[:, 3], np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)))
+        if n >= fastfk.USE_BATCH:
+            assert_same_bits(robot.jacobian(q), numpy_fk_jacobian(robot, q, monkeypatch)[1])
 
 
 def test_large_batches_use_the_compiled_kernel_and_agree(
