@@ -23,6 +23,8 @@ from numba import njit, prange
 
 from kinsim.model.transforms import FloatArray
 
+_SERIAL = 2048  # samples below which threads cost more than they save (~10 us a start)
+
 
 @njit(cache=True, error_model="numpy")
 def _cross(
@@ -151,6 +153,14 @@ def accelerations(
 ) -> None:
     """``out (N, n + 2, 6)``: ``[a; dw]`` of frames ``0..n`` and the tool, world frame, for
     samples ``q, qd, qdd (N, n)``; ``params (n, 6)`` rows ``cos alpha, sin alpha, a, d,
-    theta, prismatic`` of the modified table."""
-    for s in prange(q.shape[0]):
+    theta, prismatic`` of the modified table.
+
+    A batch of fewer than ``_SERIAL`` samples runs on the calling thread (no thread
+    start-up); a larger one is spread over numba's threads (``NUMBA_NUM_THREADS``)."""
+    n = q.shape[0]
+    if n < _SERIAL:
+        for s in range(n):
+            _one(params, base, post, tool, q, qd, qdd, s, out)
+        return
+    for s in prange(n):
         _one(params, base, post, tool, q, qd, qdd, s, out)
