@@ -57,13 +57,11 @@ class Rank:
         kept: Indices of the identifiable candidates, in priority order.
         unidentifiable: The others, each with its reason.
         condition: Condition number of the kept unit-scaled columns.
-        singular_values: ``(L,)`` those columns' singular values, descending.
     """
 
     kept: tuple[int, ...]
     unidentifiable: tuple[Unidentifiable, ...]
     condition: float
-    singular_values: FloatArray
 
 
 def rank(
@@ -107,9 +105,8 @@ def rank(
         s = np.linalg.svd(scaled, compute_uv=False)
         condition = float(s[0] / s[-1]) if s[-1] > 0 else math.inf
     else:
-        s, condition = np.zeros(0), math.inf
-    s.setflags(write=False)
-    return Rank(tuple(kept), tuple(out), condition, s)
+        condition = math.inf
+    return Rank(tuple(kept), tuple(out), condition)
 
 
 def _alike(jac: FloatArray, names: tuple[str, ...], kept: list[int], k: int) -> str:

@@ -45,10 +45,13 @@ PRIOR_NOISE = (1e-4, 1e-3)
 """Weights of the first fit: position [m] and rotation [rad] noise (then estimated)."""
 MAX_ITERATIONS = 200
 """Levenberg-Marquardt iterations at most."""
-STEP_TOLERANCE = 1e-12
+STEP_TOLERANCE = 1e-10
 """Converged when the scaled step is below this (relative to the scaled parameters + 1)."""
-COST_TOLERANCE = 1e-14
-"""Converged when the cost falls by less than this fraction."""
+COST_TOLERANCE = 1e-12
+"""Converged when the cost falls by less than this fraction (a millionth of a micrometre
+in a 0.05 mm residual)."""
+MAX_REJECTIONS = 12
+"""Rejected steps in a row (damping raised tenfold each) before descent counts as done."""
 
 
 class Problem:
@@ -84,14 +87,21 @@ class Problem:
         return self._residual(pose), np.concatenate(blocks)
 
 
-def _lm(problem: Problem, x0: FloatArray, keep: Sequence[int]) -> tuple[FloatArray, int]:
-    """Levenberg-Marquardt over the columns ``keep``; the others stay as in ``x0``."""
+def levenberg_marquardt(
+    problem: Problem, x0: FloatArray, keep: Sequence[int]
+) -> tuple[FloatArray, int]:
+    """Levenberg-Marquardt over the columns ``keep``; the others stay as in ``x0``.
+
+    Returns:
+        The solution (all ``P`` changes) and the iterations taken.
+    """
     idx = np.asarray(keep, dtype=int)
     x = np.array(x0, dtype=float)
     r, jac = problem.residual_jacobian(x)
     cost = float(r @ r)
     lam = 1e-3
     diag = np.zeros(len(idx))
+    eye = np.eye(len(idx))
     it = 0
     for it in range(1, MAX_ITERATIONS + 1):  # noqa: B007 (the count is returned)
         j = jac[:, idx]
@@ -101,10 +111,10 @@ def _lm(problem: Problem, x0: FloatArray, keep: Sequence[int]) -> tuple[FloatArr
         scale = np.sqrt(np.where(diag > 0, diag, 1.0))
         a_s = a / np.outer(scale, scale)
         g_s = g / scale
-        improved = False
-        while lam < 1e16:
+        accepted = None
+        for _ in range(MAX_REJECTIONS):
             try:
-                step_s = np.linalg.solve(a_s + lam * np.eye(len(idx)), -g_s)
+                step_s = np.linalg.solve(a_s + lam * eye, -g_s)
             except np.linalg.LinAlgError:
                 lam *= 10.0
                 continue
@@ -113,22 +123,21 @@ def _lm(problem: Problem, x0: FloatArray, keep: Sequence[int]) -> tuple[FloatArr
             r_t = problem.residual(trial)
             cost_t = float(r_t @ r_t)
             if math.isfinite(cost_t) and cost_t < cost:
-                improved = True
+                accepted = (trial, r_t, cost_t, step_s)
                 break
             lam *= 10.0
-        if not improved:
-            break
+        if accepted is None:
+            break  # no descent left at the working precision: converged
+        trial, r_t, cost_t, step_s = accepted
         small_step = np.linalg.norm(step_s) <= STEP_TOLERANCE * (
             np.linalg.norm(x[idx] * scale) + 1.0
         )
         small_cost = cost - cost_t <= COST_TOLERANCE * cost
-        x = trial
+        x, r, cost = trial, r_t, cost_t
         lam = max(lam / 10.0, 1e-12)
         if small_step or small_cost:
-            cost = cost_t
             break
         r, jac = problem.residual_jacobian(x)
-        cost = float(r @ r)
     return x, it
 
 
@@ -224,7 +233,7 @@ def calibrate(
     _, jac0 = problem.residual_jacobian(x0)
     data = rank(jac0, space.names, structural.kept, "not excited by these measurements")
     keep = data.kept
-    x, iterations = _lm(problem, x0, keep)
+    x, iterations = levenberg_marquardt(problem, x0, keep)
     if noise is None and measurements.has_orientation:
         # Re-weight positions against orientations by their residuals' own scatter.
         r = problem.residual(x)
@@ -234,7 +243,7 @@ def calibrate(
         so = math.sqrt(float(r[m3:] @ r[m3:]) / (m3 * share)) * weights[1]
         weights = (max(sp, 1e-12), max(so, 1e-12))
         problem = Problem(space, measurements, weights)
-        x, more = _lm(problem, x, keep)
+        x, more = levenberg_marquardt(problem, x, keep)
         iterations += more
     r, jac = problem.residual_jacobian(x)
     j = jac[:, list(keep)]
@@ -263,7 +272,7 @@ def calibrate(
         x_table = x.copy()
         x_table[betas] = 0.0
         rest = [k for k in keep if k not in betas]
-        x_table, more = _lm(problem, x_table, rest)
+        x_table, more = levenberg_marquardt(problem, x_table, rest)
         iterations += more
     estimates = tuple(
         Estimate(

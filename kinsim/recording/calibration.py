@@ -12,6 +12,8 @@ Entity paths (the timeline ``measurement`` is the row number, from 0):
   scale of an arm), before in red, after in green
 - ``residuals/before``, ``residuals/after``: ``Scalars`` [mm], the residual length of each
   measurement on the ``measurement`` timeline
+- ``rotation_residuals/before``, ``rotation_residuals/after``: ``Scalars`` [deg], the
+  residual rotation angle of each measurement (only where orientation is measured)
 - ``meta/report``: static Markdown: the report, the magnification
 
 The arrays arrive finished (:class:`~kinsim.calibration.result.Calibration`); nothing is
@@ -40,6 +42,8 @@ BEFORE = "calibration/residual/before"
 AFTER = "calibration/residual/after"
 PLOT_BEFORE = "residuals/before"
 PLOT_AFTER = "residuals/after"
+ROT_BEFORE = "rotation_residuals/before"
+ROT_AFTER = "rotation_residuals/after"
 REPORT = "meta/report"
 RED = (230, 60, 50, 255)
 GREEN = (40, 190, 90, 255)
@@ -100,6 +104,17 @@ def _log(rec: Any, robot: Robot, cal: Calibration, lines: Sequence[str], factor:
         )
     rec.log(PLOT_BEFORE, rr.SeriesLines(colors=[RED[:3]], names=["before [mm]"]), static=True)
     rec.log(PLOT_AFTER, rr.SeriesLines(colors=[GREEN[:3]], names=["after [mm]"]), static=True)
+    if cal.orientation:
+        for path, ang, color, label in (
+            (ROT_BEFORE, cal.rotation_before, RED, "before [deg]"),
+            (ROT_AFTER, cal.rotation_after, GREEN, "after [deg]"),
+        ):
+            rec.send_columns(
+                path,
+                indexes=[rr.TimeColumn(TIMELINE, sequence=index)],
+                columns=rr.Scalars.columns(scalars=np.degrees(ang)),
+            )
+            rec.log(path, rr.SeriesLines(colors=[color[:3]], names=[label]), static=True)
     text = "\n".join(
         [
             f"# {cal.robot} calibration",
@@ -116,15 +131,20 @@ def _log(rec: Any, robot: Robot, cal: Calibration, lines: Sequence[str], factor:
     rec.log(REPORT, rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
 
 
-def blueprint() -> Any:
-    """The 3D residuals beside the report above the per-measurement residual plot."""
+def blueprint(orientation: bool = False) -> Any:
+    """The 3D residuals beside the report above the per-measurement residual plots."""
+    plots = [rrb.TimeSeriesView(origin="residuals", name="residual per measurement [mm]")]
+    if orientation:
+        plots.append(
+            rrb.TimeSeriesView(origin="rotation_residuals", name="rotation residual [deg]")
+        )
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(origin="calibration", name="residual vectors (magnified)"),
             rrb.Vertical(
                 rrb.TextDocumentView(origin=REPORT, name="report"),
-                rrb.TimeSeriesView(origin="residuals", name="residual per measurement [mm]"),
-                row_shares=[3, 2],
+                *plots,
+                row_shares=[3] + [2] * len(plots),
             ),
             column_shares=[3, 2],
         ),
@@ -149,7 +169,7 @@ def write_calibration(
     path = Path(path)
     longest = float(np.max(np.linalg.norm(cal.position_before, axis=1), initial=0.0))
     factor = magnification(longest, robot.reach)
-    out = RecordingFile(path, blueprint())
+    out = RecordingFile(path, blueprint(cal.orientation))
     out.run(lambda rec: rec.send_recording_name(f"{cal.robot} calibration"), finish=False)
     out.run(lambda rec: _log(rec, robot, cal, lines, factor))
     return path
