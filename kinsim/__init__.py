@@ -74,11 +74,20 @@ _LAZY = {
     "run_scenario": "kinsim.jobs.run",
     "WorkspaceMap": "kinsim.workspace.map",
     "workspace_map": "kinsim.workspace.build",
+    "Calibration": "kinsim.calibration.result",
+    "Measurements": "kinsim.calibration.measurements",
+    "MeasurementError": "kinsim.errors",
+    "calibrate": "kinsim.calibration.identify",
+    "read_measurements": "kinsim.calibration.measurements",
 }
 
 if TYPE_CHECKING:
+    from kinsim.calibration.identify import calibrate
+    from kinsim.calibration.measurements import Measurements, read_measurements
+    from kinsim.calibration.result import Calibration
     from kinsim.errors import (
         KinsimError,
+        MeasurementError,
         ModelFileError,
         ParameterError,
         ScenarioError,
@@ -124,6 +133,7 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "Calibration",
     "Convention",
     "DHRow",
     "DHTable",
@@ -134,6 +144,8 @@ __all__ = [
     "JointType",
     "KinsimError",
     "Leg",
+    "MeasurementError",
+    "Measurements",
     "Mechanism",
     "ModelFileError",
     "Obstacle",
@@ -156,6 +168,7 @@ __all__ = [
     "__version__",
     "builtin_linkage_names",
     "builtin_robot_names",
+    "calibrate",
     "compare_to_baseline",
     "fivebar_forward",
     "fivebar_ik",
@@ -166,6 +179,7 @@ __all__ = [
     "load_scenario",
     "pose_error",
     "quadruped_ik",
+    "read_measurements",
     "read_recording",
     "run_scenario",
     "workspace_map",
