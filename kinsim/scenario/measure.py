@@ -9,7 +9,8 @@ from __future__ import annotations
 import numpy as np
 
 from kinsim.ik.track import JUMP
-from kinsim.model.transforms import FloatArray, pose_error
+from kinsim.model.pose_kernels import pose_errors
+from kinsim.model.transforms import FloatArray
 from kinsim.physics.harness import Simulation
 from kinsim.physics.rig import SimTrace
 from kinsim.scenario.plan import Plan
@@ -40,7 +41,7 @@ def measure(
     """
     out_sim = sim.rig.output(trace)
     out_cmd = sim.mechanism.output(p.commands)
-    track = pose_error(out_sim, out_cmd)
+    track = pose_errors(out_sim, out_cmd)
     cons = sim.rig.consistency(trace)
     settle = scenario.tolerances.settle
     t0, t1 = (float(p.time[0]), float(p.time[-1])) if len(p.time) else (0.0, 0.0)
@@ -49,7 +50,7 @@ def measure(
     settled = settled_mask(p.time, near, settle)
     task = None
     if p.targets is not None:
-        on_target = pose_error(out_sim, p.targets).position
+        on_target = pose_errors(out_sim, p.targets).position
         task = np.where(p.task_mask, on_target, np.nan)
     measured = Measured(
         consistency=cons.position,

@@ -18,7 +18,7 @@ import threading
 import time as _time
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ThreadPoolExecutor
-from contextlib import AbstractContextManager, nullcontext
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -136,6 +136,32 @@ def stream_run(
     return replace(result, wall_time=_time.perf_counter() - start)
 
 
+def _kernel_share() -> Callable[[], AbstractContextManager[object]]:
+    """A context that runs the calling thread's threaded kernels on half the cores.
+
+    A run keeps two threads busy: this one plans (IK), differentiates and tallies while a
+    second steps MuJoCo and measures. Each launching numba's kernels on every core made
+    four threads fight for two cores (and a threaded launch costs more than a piece's
+    small kernels gain from it); with half the cores each, they run side by side. numba's
+    thread count is per thread; the value before is restored on exit.
+    """
+    numba = sys.modules.get("numba")
+    if numba is None:  # no kernel loaded: nothing to share
+        return nullcontext
+    threads = max(1, numba.config.NUMBA_NUM_THREADS // 2)
+
+    @contextmanager
+    def share() -> Iterator[None]:
+        before = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            yield
+        finally:
+            numba.set_num_threads(before)
+
+    return share
+
+
 class _Pipeline:
     """The pieces of one run, in order (iterate once)."""
 
@@ -227,7 +253,8 @@ class _Pipeline:
         stepper: Stepper | None = None
         done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
         k0 = 0
-        with ThreadPoolExecutor(max_workers=1) as physics:
+        share = _kernel_share()
+        with share(), ThreadPoolExecutor(max_workers=1, initializer=share().__enter__) as physics:
             while cur is not None:
                 k1 = k0 + len(cur.time)
                 bad = ~np.all(np.isfinite(cur.commands), axis=1)
