@@ -1,14 +1,17 @@
-"""FK and Jacobian speed of the PUMA 560 on a batch of 100,000 configurations.
+"""FK and Jacobian speed of the PUMA 560 on a batch of 200,000 configurations.
 
-Prints nanoseconds per configuration for ``Robot.fk`` (numpy kernel, and the compiled
-numba kernel of kinsim.model.fastfk once loaded) and ``Robot.jacobian``, and the ratios
-against a straightforward numpy chain of 4x4 matrix products (``np.matmul`` over
-``(N, 4, 4)`` link matrices, the lecture's ``i-1_T_i``) and against the numpy kernel,
-measured in the same run on the same inputs. Every result is checked against the
-baseline's before timing, so all compute the same thing. Also the one-time cost of
-loading the compiled kernel (numba's import and its on-disk cache) in a fresh process.
+Prints nanoseconds per configuration for ``Robot.fk`` and ``Robot.jacobian`` through the
+public call (the compiled program of kinsim.model.fastfk once loaded), the compiled kernel
+alone (into a reused output: no validation, no allocation), the numpy kernel, and a
+straightforward numpy chain of 4x4 matrix products (``np.matmul`` over ``(N, 4, 4)`` link
+matrices, the lecture's ``i-1_T_i``), with the ratios, all measured in the same run on the
+same inputs (each figure the best of interleaved runs). Every result is checked against
+the baseline's before timing, so all compute the same thing. Then the public call on one
+thread against every thread numba has (``NUMBA_NUM_THREADS``, by default every core) for
+10^4, 10^5 and 10^6 configurations, and the one-time cost of loading the compiled kernel
+(numba's import and its on-disk cache) in a fresh process.
 
-    python benchmarks/fk.py [--n 100000] [--repeat 7]
+    python benchmarks/fk.py [--n 200000] [--repeat 9]
 """
 
 from __future__ import annotations
@@ -20,13 +23,15 @@ import sys
 import time
 from collections.abc import Callable
 
+import numba
 import numpy as np
 
 import kinsim
 from kinsim.model import fastfk
 
 FK_TARGET_NS = 100.0
-JAC_TARGET_NS = 1000.0
+MATMUL_TARGET = 10.0  # kinsim at least this many times faster than the matmul chain
+THREADS_TARGET = 1.7  # 2 threads against 1, batches of 10^4 and more
 
 
 def baseline_links(robot: kinsim.Robot, q: np.ndarray) -> list[np.ndarray]:
@@ -81,14 +86,16 @@ def baseline_jacobian(robot: kinsim.Robot, q: np.ndarray) -> np.ndarray:
     return jac
 
 
-def best_time(fn: Callable[[], object], repeat: int) -> float:
-    """Fastest of ``repeat`` runs [s] (the least disturbed by other load on the machine)."""
-    times = []
+def best_times(fns: dict[str, Callable[[], object]], repeat: int) -> dict[str, float]:
+    """Fastest of ``repeat`` runs [s] of each function, the functions taking turns (so a
+    burst of other load on the machine hits them alike)."""
+    best = dict.fromkeys(fns, float("inf"))
     for _ in range(repeat):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            fn()
+            best[name] = min(best[name], time.perf_counter() - start)
+    return best
 
 
 def numpy_kernel(fn: Callable[[], object]) -> Callable[[], object]:
@@ -122,48 +129,100 @@ def load_seconds() -> tuple[float, float]:
     return load, first
 
 
+def threads(threads: int, fn: Callable[[], object]) -> Callable[[], object]:
+    """``fn`` run on ``threads`` of numba's threads."""
+
+    def run() -> object:
+        before = numba.get_num_threads()
+        numba.set_num_threads(threads)
+        try:
+            return fn()
+        finally:
+            numba.set_num_threads(before)
+
+    return run
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--n", type=int, default=100_000, help="batch size")
-    parser.add_argument("--repeat", type=int, default=7, help="timed runs; the best is kept")
+    parser.add_argument("--n", type=int, default=200_000, help="batch size")
+    parser.add_argument("--repeat", type=int, default=9, help="timed runs; the best is kept")
     args = parser.parse_args()
 
     robot = kinsim.load_robot("puma560")
     q = robot.random_q(args.n, np.random.default_rng(0))
-    if fastfk.kernels() is None:
+    k = fastfk.kernels()
+    if k is None:
         raise SystemExit("numba is not installed: no compiled kernel to time")
 
     # Same numbers first, then speed.
     fk_np = numpy_kernel(lambda: robot.fk(q))()
+    jac_np = numpy_kernel(lambda: robot.jacobian(q))()
     fk_err = np.abs(baseline_fk(robot, q) - fk_np).max()
     compiled_err = np.abs(robot.fk(q) - fk_np).max()
     jac_err = np.abs(baseline_jacobian(robot, q) - robot.jacobian(q)).max()
     assert fk_err < 1e-12, fk_err
     assert compiled_err <= 1e-15, compiled_err
     assert jac_err < 1e-12, jac_err
+    assert np.array_equal(robot.jacobian(q), jac_np)
 
+    nthreads = numba.get_num_threads()
     print(f"PUMA 560, batch of {args.n:,} configurations, best of {args.repeat} runs")
-    print(f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    print(
+        f"  load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores; "
+        f"numba threads {nthreads} (NUMBA_NUM_THREADS), layer {numba.threading_layer()}"
+    )
     print(
         f"baseline: numpy np.matmul chain of (N, 4, 4) link matrices; |diff| fk {fk_err:.1e}, "
         f"jacobian {jac_err:.1e}; compiled fk vs numpy kernel {compiled_err:.1e}"
     )
-    t_base = best_time(lambda: baseline_fk(robot, q), args.repeat) / args.n * 1e9
-    t_numpy = best_time(numpy_kernel(lambda: robot.fk(q)), args.repeat) / args.n * 1e9
-    t_comp = best_time(lambda: robot.fk(q), args.repeat) / args.n * 1e9
-    verdict = "PASS" if t_comp <= FK_TARGET_NS else "MISS"
-    print(
-        f"fk        compiled {t_comp:7.1f} ns/config   numpy kernel {t_numpy:7.1f}   "
-        f"matmul {t_base:7.1f}   x{t_numpy / t_comp:4.2f} vs numpy kernel, "
-        f"x{t_base / t_comp:5.2f} vs matmul   target <= {FK_TARGET_NS:.0f} ns: {verdict}"
+    out_fk = np.empty((args.n, 4, 4))
+    out_jac = np.empty((args.n, 6, robot.dof))
+    qc = np.ascontiguousarray(q)
+    walk = robot.kernel_tables.walk
+    jac_program = robot._jacobian_program(False)
+    t = best_times(
+        {
+            "fk": lambda: robot.fk(q),
+            "fk kernel": lambda: walk.run(k, qc, out_fk.reshape(args.n, 16)),
+            "fk numpy": numpy_kernel(lambda: robot.fk(q)),
+            "fk matmul": lambda: baseline_fk(robot, q),
+            "jac": lambda: robot.jacobian(q),
+            "jac kernel": lambda: jac_program.run(k, qc, out_jac.reshape(args.n, -1)),
+            "jac numpy": numpy_kernel(lambda: robot.jacobian(q)),
+            "jac matmul": lambda: baseline_jacobian(robot, q),
+        },
+        args.repeat,
     )
-    t_jac = best_time(lambda: robot.jacobian(q), args.repeat) / args.n * 1e9
-    t_jbase = best_time(lambda: baseline_jacobian(robot, q), args.repeat) / args.n * 1e9
-    verdict = "PASS" if t_jac <= JAC_TARGET_NS else "MISS"
-    print(
-        f"jacobian  kinsim   {t_jac:7.1f} ns/config   matmul {t_jbase:7.1f}   "
-        f"x{t_jbase / t_jac:5.2f}   target <= {JAC_TARGET_NS:.0f} ns: {verdict}"
-    )
+    ns = {name: v / args.n * 1e9 for name, v in t.items()}
+    for what, target in (("fk", FK_TARGET_NS), ("jac", None)):
+        public, matmul = ns[what], ns[f"{what} matmul"]
+        ok = matmul / public >= MATMUL_TARGET and (target is None or public <= target)
+        goal = f"<= {target:.0f} ns and " if target else ""
+        print(
+            f"{'fk' if what == 'fk' else 'jacobian':8s}  public {public:6.1f} ns/config   "
+            f"kernel alone {ns[what + ' kernel']:6.1f}   numpy kernel {ns[what + ' numpy']:6.1f}"
+            f"   matmul {matmul:7.1f}   x{matmul / public:5.1f} vs matmul, "
+            f"x{ns[what + ' numpy'] / public:4.1f} vs numpy kernel   "
+            f"target {goal}>= x{MATMUL_TARGET:.0f}: {'PASS' if ok else 'MISS'}"
+        )
+    print(f"public call on 1 thread against {nthreads} (ns/config; the best of interleaved runs)")
+    rng = np.random.default_rng(1)
+    for n in (10_000, 100_000, 1_000_000):
+        qn = robot.random_q(n, rng)
+        rep = max(5, args.repeat * 100_000 // n)
+        fns: dict[str, Callable[[], object]] = {}
+        for name, fn in (("fk", robot.fk), ("jacobian", robot.jacobian)):
+            fns[f"{name} 1"] = threads(1, lambda fn=fn, qn=qn: fn(qn))
+            fns[f"{name} N"] = threads(nthreads, lambda fn=fn, qn=qn: fn(qn))
+        tn = best_times(fns, rep)
+        for name in ("fk", "jacobian"):
+            one, many = tn[f"{name} 1"] / n * 1e9, tn[f"{name} N"] / n * 1e9
+            ok = one / many >= THREADS_TARGET
+            print(
+                f"  {name:8s} {n:>9,}: 1 thread {one:6.1f}   {nthreads} threads {many:6.1f}   "
+                f"x{one / many:4.2f}   target >= x{THREADS_TARGET}: {'PASS' if ok else 'MISS'}"
+            )
     load, first = load_seconds()
     print(
         f"fresh process: import kinsim + load the compiled kernel {load:.2f} s, then the "
