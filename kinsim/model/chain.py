@@ -9,9 +9,9 @@ Internally every table is brought to the modified convention (an exact regroupin
 table are recovered with a constant transform per frame. The kernel works on columns of
 rotation matrices as separate 1-D arrays over the batch ("structure of arrays"), which
 numpy evaluates far faster than stacks of small 4x4 matrix products. Large batches of
-:meth:`SerialChain.fk` go through the same walk compiled by numba
-(:mod:`kinsim.model.fastfk`: the same numbers, ~5x faster on two cores); this kernel is the
-fallback and serves small batches.
+:meth:`SerialChain.fk` and :meth:`SerialChain.jacobian` go through compiled programs
+(:mod:`kinsim.model.fastfk`: the same numbers, the Jacobian's traced from this kernel, ~3x
+faster on one core and threaded); this kernel is the fallback and serves small batches.
 """
 
 from __future__ import annotations

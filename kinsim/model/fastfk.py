@@ -1,13 +1,16 @@
-"""Compiled forward kinematics: the numpy kernel of :mod:`kinsim.model.chain` as one numba
-loop over the batch, threaded over the machine's cores (the loops: :mod:`.fk_kernels`).
+"""Compiled forward kinematics: the chain's kinematics traced once into a program
+(:mod:`kinsim.model.fkprogram`) that one numba kernel replays over the batch, threaded over
+the machine's cores (the loops: :mod:`.fk_kernels`).
 
-The compiled kernel gives the numpy kernel's numbers (same operations in the same order,
-tested to 1e-15 on random tables of both conventions). numba is imported only when a
-kernel is first wanted (:func:`kernels`): ``import kinsim`` and small batches (``kinsim
-fk``) never load it. Compiled code is cached on disk by numba (``cache=True``), so a
-process pays the import and the cache load once (~0.65 s, :data:`LOAD_BATCH`); the first
-compilation on a machine takes tens of seconds for all kernels. Without numba (or with
-:data:`DISABLE_ENV` set) every batch goes through the numpy kernel.
+FK gives the numbers of the scalar compiled walk of earlier releases (:meth:`Tables.walk_fk`,
+the workspace kernels' walk) bit for bit; the Jacobian those of the numpy kernel of
+:mod:`kinsim.model.chain`. numba is imported only when a kernel is first wanted
+(:func:`kernels`): ``import kinsim`` and small batches (``kinsim fk``) never load it.
+Compiled code is cached on disk by numba (``cache=True``), so a process pays the import and
+the cache load once (~0.65 s, :data:`LOAD_BATCH`); the first compilation on a machine takes
+seconds. Without numba (or with :data:`DISABLE_ENV` set) every batch goes through the numpy
+kernel. Threads: numba's (``NUMBA_NUM_THREADS``, by default every core); a batch of at most
+4,096 configurations stays on the calling thread.
 
 :class:`~kinsim.model.chain.SerialChain` switches to the compiled kernel for a batch of at
 least :data:`LOAD_BATCH` configurations, or of :data:`USE_BATCH` once the kernels are
