@@ -173,7 +173,7 @@ def _simulate(args: argparse.Namespace, robot: Robot) -> int:
     if args.measurements:
         raise UsageError("--simulate: give no measurements file with it")
     length, angle = quantities(args.errors, "--errors")
-    noise, _ = quantities(args.noise, "--noise")
+    noise, rotation_noise = quantities(args.noise, "--noise")
     if noise is None or noise <= 0.0:
         raise UsageError(f"--noise: expected a positive length, e.g. 0.05mm, got {args.noise!r}")
     scenario = None
@@ -194,6 +194,7 @@ def _simulate(args: argparse.Namespace, robot: Robot) -> int:
         seed=args.seed,
         scenario=scenario,
         name=args.name,
+        rotation_noise=rotation_noise,
     )
     cal = proof.calibration
     if args.csv:

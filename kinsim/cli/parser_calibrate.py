@@ -61,7 +61,8 @@ def add_calibrate(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--noise",
         default="0.05mm",
-        help="with --simulate: standard deviation of each measured coordinate (default 0.05mm)",
+        help="with --simulate: standard deviation of each measured coordinate (default "
+        "0.05mm); with an angle too (0.05mm,0.01deg) the orientation is measured as well",
     )
     p.add_argument(
         "--scenario",

@@ -128,6 +128,7 @@ def prove(
     validation: int = VALIDATION,
     measured: Plan | None = None,
     name: str | None = None,
+    rotation_noise: float | None = None,
 ) -> Proof:
     """The proof by simulation (see the module doc).
 
@@ -142,12 +143,17 @@ def prove(
         validation: Validation configurations.
         measured: A plan made already (reused across truths of one robot).
         name: The calibrated table's name (default ``<robot>_calibrated``).
+        rotation_noise: Measure the orientation too, with this noise per rotation
+            component [rad] (None: positions only).
     """
     rng = np.random.default_rng(seed)
-    truth = true_robot(robot, length, angle, rng)
-    chosen = measured if measured is not None else plan(robot, n, seed=seed)
+    orientation = rotation_noise is not None
+    truth = true_robot(robot, length, angle, rng, orientation=orientation)
+    chosen = (
+        measured if measured is not None else plan(robot, n, seed=seed, orientation=orientation)
+    )
     bench = Bench(truth.table)
-    meas = bench.measure(np.asarray(chosen.q), noise, rng)
+    meas = bench.measure(np.asarray(chosen.q), noise, rng, rotation_noise)
     cal = calibrate(robot, meas, name=name)
     qv = robot.random_q(validation, rng)
     within, compared = agreement(cal, truth)
