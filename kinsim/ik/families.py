@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -60,7 +61,26 @@ class Verified:
 
 
 VerifiedFn = Callable[[FloatArray, FloatArray | None], Verified]
+
+
 OneFn = Callable[[FloatArray, FloatArray | None], "tuple[int, bool, int, int, FloatArray]"]
+"""A single-target solver ``(target (4, 4), ref (dof,) | None) -> (code, singular, count,
+within, out)``, both arrays C-contiguous float64: ``out[:count]`` the sorted solutions;
+code 0 done, else the general path must answer."""
+
+
+class OneKernel(NamedTuple):
+    """A compiled single-target solver bound to one arm:
+    ``entry(family, geometry, target (4, 4), ref (dof,), has_ref, out (rows, WIDTH)) ->
+    (code, singular, count, within)`` (:func:`kinsim.ik.six_dof_verify.solve_sorted`,
+    its compiled entry point: no type dispatch), ``target`` and ``ref`` C-contiguous
+    float64; code 0 done, else the general path must answer."""
+
+    entry: Callable[..., tuple[int, bool, int, int]]
+    family: int
+    geometry: FloatArray
+    rows: int
+    """Rows of ``out``: the sorted solutions first, then the kernel's scratch."""
 
 
 @dataclass(frozen=True)
@@ -77,11 +97,10 @@ class ClosedForm:
     """``solve(targets (M, 4, 4), q_ref (M, dof) | None) -> Candidates``."""
     verified: VerifiedFn | None = None
     """``verified(targets, q_ref) -> Verified``."""
-    one: OneFn | None = None
-    """``one(target (4, 4), q_ref (dof,) | None)``, both C-contiguous float64: ``(code,
-    singular, rows, within, out)``, ``out[:rows]`` sorted as :func:`kinsim.ik.solve.solve`
-    returns them (see :func:`kinsim.ik.six_dof_verify.solve_sorted`); code 0 done, else
-    take the general path."""
+    one: OneKernel | OneFn | None = None
+    """The single-target solver (a compiled kernel called directly, or a function), whose
+    ``out[:count]`` are sorted as :func:`kinsim.ik.solve.solve` returns them (see
+    :func:`kinsim.ik.solve_one.one_pose`)."""
     singular_check: bool = False
     """The solver does not flag singular targets: the Jacobian of each solution is
     tested instead (as for numeric results)."""

@@ -30,7 +30,7 @@ import numpy as np
 from numba import typeof
 
 from kinsim.ik import six_dof, six_dof_verify
-from kinsim.ik.families import ClosedForm, OneFn, Verified
+from kinsim.ik.families import ClosedForm, OneKernel, Verified
 from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse, pose_error
@@ -221,35 +221,20 @@ class Kernel:
             rigid=rigid,
         )
 
-    def one(self) -> OneFn | None:
-        """The single-target solver ``(target (4, 4), ref (6,) | None) -> (code, singular,
-        rows, within, out)`` of :func:`kinsim.ik.six_dof_verify.solve_sorted`, bound to this
-        arm (None for a reversed binding: its tool pose is verified by the chain's FK).
-        ``target`` and ``ref`` must be C-contiguous float64; code 0 done, else the general
-        path must answer (invalid input, a candidate to polish)."""
+    def one(self) -> OneKernel | None:
+        """The single-target solver of :func:`kinsim.ik.six_dof_verify.solve_sorted`, bound
+        to this arm (None for a reversed binding: its tool pose is verified by the chain's
+        FK)."""
         if self.binding.reversed:
             return None
         b = self.binding
-        family, geometry = b.index, b.geometry
         solve = six_dof_verify.solve_sorted
-        width, zero = six_dof.WIDTH, np.zeros(6)
         # The compiled entry point of the one signature it is called with, found once:
         # the dispatcher's type resolution costs ~1 us of a ~6 us call.
-        args = (family, geometry, np.eye(4), zero, False, np.empty((16, width)))
+        args = (b.index, b.geometry, np.eye(4), np.zeros(6), False, np.empty((16, six_dof.WIDTH)))
         solve(*args)
         entry = solve.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
-
-        def one(
-            target: FloatArray, ref: FloatArray | None
-        ) -> tuple[int, bool, int, int, FloatArray]:
-            out = np.empty((16, width))
-            if ref is None:
-                code, singular, rows, inside = entry(family, geometry, target, zero, False, out)
-            else:
-                code, singular, rows, inside = entry(family, geometry, target, ref, True, out)
-            return code, singular, rows, inside, out
-
-        return one
+        return OneKernel(entry, b.index, b.geometry, 16)
 
 
 def match(chain: SerialChain) -> ClosedForm | None:

@@ -16,10 +16,9 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ModelFileError
 from kinsim.ik.closed import closed_form
-from kinsim.ik.families import ClosedForm
 from kinsim.ik.solution import IKBatch, IKSolution
 from kinsim.ik.solve import solve, solve_batch
-from kinsim.ik.solve_one import compiled_one
+from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
 from kinsim.ik.track import closed_form_track, numeric_track
 from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain
@@ -43,23 +42,26 @@ class Robot(SerialChain):
         limits: ``(dof, 2)`` read-only array of joint limits [rad] or strokes [m].
     """
 
-    _one_pose: ClosedForm | bool | None = False
-    """The closed form whose single-target solver answers :meth:`ik`, bound at the first
-    call (None: the general path answers; False: not looked up yet)."""
+    _one_pose: OnePose | bool | None = False
+    """The single-target solver that answers :meth:`ik` (:func:`kinsim.ik.solve_one.one_pose`),
+    bound at the first call (None: the general path answers; False: not bound yet)."""
 
     def ik(self, target: ArrayLike, q_ref: ArrayLike | None = None) -> IKSolution:
         """Every solution of one target pose ``world_T_tool`` (4x4); see :mod:`kinsim.ik`."""
-        form = self._one_pose
-        if form is False:
-            found = closed_form(self)
-            form = self._one_pose = found if found is not None and found.one else None
+        one = self._one_pose
+        if one is False:
+            one = self._one_pose = one_pose(self, closed_form(self))
         if (
-            form is not None
+            one is not None
             and type(target) is np.ndarray
             and target.shape == (4, 4)
             and target.dtype == np.float64
+            and target.flags.c_contiguous
         ):
-            fast = compiled_one(self, form, target, q_ref)  # type: ignore[arg-type]
+            if q_ref is None:
+                fast = one(target, None)  # type: ignore[operator]
+            else:
+                fast = compiled_one(self, closed_form(self), target, q_ref)  # type: ignore[arg-type]
             if fast is not None:
                 return fast
         return solve(self, target, q_ref)

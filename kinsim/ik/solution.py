@@ -93,9 +93,14 @@ class IKBatch:
     general 6R arm) or ``"numeric"``."""
 
 
-_WITHIN = tuple(tuple(readonly(np.arange(n) < inside) for inside in range(n + 1)) for n in range(9))
+_WITHIN = tuple(
+    tuple(readonly(np.arange(n) < inside) for inside in range(n + 1)) for n in range(17)
+)
 """``_WITHIN[rows][inside]``: the rows' within-limits mask (they come within the limits
 first), shared read-only."""
+
+
+_new = object.__new__
 
 
 def _made_once(make: Callable[[SortedRows], Any]) -> Any:
@@ -106,11 +111,10 @@ def _made_once(make: Callable[[SortedRows], Any]) -> Any:
 
     def get(self: SortedRows) -> Any:
         d = self.__dict__
-        try:
-            return d[name]
-        except KeyError:
+        value = d.get(name, d)  # d: not made yet (a KeyError costs ~0.5 us)
+        if value is d:
             value = d[name] = make(self)
-            return value
+        return value
 
     def put(self: SortedRows, value: Any) -> None:
         self.__dict__[name] = value
@@ -120,50 +124,66 @@ def _made_once(make: Callable[[SortedRows], Any]) -> Any:
 
 class SortedRows(IKSolution):
     """An :class:`IKSolution` of one target read from a compiled closed form's sorted rows
-    (:func:`kinsim.ik.six_dof_verify.solve_sorted`): the same fields, each array view and
-    label tuple made on first access (made eagerly they cost a third of the call, and a
-    caller reading ``q[0]`` needs one of them). Frozen like its base; printed, compared and
-    pickled field by field the same way."""
+    (:func:`kinsim.ik.six_dof_verify.solve_sorted`): the same fields, each made on first
+    access from the rows (made eagerly, the eleven fields cost as much as the solve: ~2
+    of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its base; printed,
+    compared and pickled field by field the same way."""
 
-    # The rows behind the views (read-only), how many, how many within the limits, and
-    # the closed form's branch labels by index: set by :meth:`of` only.
-    _rows: FloatArray
-    _count: int
-    _inside: int
-    _labels: tuple[str, ...]
+    # (rows (read-only), how many, how many within the limits, the closed form's branch
+    # labels by index, singular, method, reason): set by :meth:`of` only.
+    _raw: tuple[FloatArray, int, int, tuple[str, ...], bool, str, str]
 
     @_made_once
     def q(self) -> FloatArray:
-        return self._rows[: self._inside, :6]
+        rows, _, inside = self._raw[:3]
+        return rows[:inside, :6]
 
     @_made_once
     def all_q(self) -> FloatArray:
-        return self._rows[: self._count, :6]
+        rows, count = self._raw[:2]
+        return rows[:count, :6]
 
     @_made_once
     def all_branches(self) -> tuple[str, ...]:
-        index = self._rows[: self._count, 8].astype(int).tolist()
-        return tuple(map(self._labels.__getitem__, index))
+        rows, count, _, labels = self._raw[:4]
+        return tuple(map(labels.__getitem__, rows[:count, 8].astype(int).tolist()))
 
     @_made_once
     def branches(self) -> tuple[str, ...]:
-        return self.all_branches[: self._inside]
+        return self.all_branches[: self._raw[2]]
 
     @_made_once
     def within_limits(self) -> np.ndarray:
-        return _WITHIN[self._count][self._inside]
+        return _WITHIN[self._raw[1]][self._raw[2]]
 
     @_made_once
     def position_error(self) -> FloatArray:
-        return self._rows[: self._inside, 6]
+        rows, _, inside = self._raw[:3]
+        return rows[:inside, 6]
 
     @_made_once
     def rotation_error(self) -> FloatArray:
-        return self._rows[: self._inside, 7]
+        rows, _, inside = self._raw[:3]
+        return rows[:inside, 7]
 
-    @classmethod
+    @_made_once
+    def reachable(self) -> bool:
+        return self._raw[2] > 0
+
+    @_made_once
+    def singular(self) -> bool:
+        return self._raw[4]
+
+    @_made_once
+    def method(self) -> str:
+        return self._raw[5]
+
+    @_made_once
+    def reason(self) -> str:
+        return self._raw[6]
+
+    @staticmethod
     def of(
-        cls,
         rows: FloatArray,
         count: int,
         inside: int,
@@ -174,17 +194,8 @@ class SortedRows(IKSolution):
     ) -> SortedRows:
         """The solution of ``count`` sorted ``rows`` (read-only), ``inside`` of them within
         the limits."""
-        made = object.__new__(cls)
-        made.__dict__ = {
-            "_rows": rows,
-            "_count": count,
-            "_inside": inside,
-            "_labels": labels,
-            "reachable": inside > 0,
-            "singular": singular,
-            "method": method,
-            "reason": reason,
-        }
+        made = _new(SortedRows)
+        made.__dict__["_raw"] = (rows, count, inside, labels, singular, method, reason)
         return made
 
     def __reduce__(self) -> tuple[type[IKSolution], tuple[Any, ...]]:

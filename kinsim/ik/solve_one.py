@@ -7,11 +7,15 @@ Each gives what the batch pipeline gives for the same target (the tests compare 
 
 from __future__ import annotations
 
+import weakref
+from collections.abc import Callable
+
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.ik.families import ClosedForm
+from kinsim.ik.families import ClosedForm, OneKernel
 from kinsim.ik.numeric import first_one
+from kinsim.ik.six_dof import WIDTH
 from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
@@ -75,27 +79,68 @@ def numeric_one(
     )
 
 
+OnePose = Callable[[FloatArray, FloatArray | None], IKSolution | None]
+"""``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm, both arrays
+C-contiguous float64 (see :func:`one_pose`)."""
+
+_BOUND: weakref.WeakKeyDictionary[SerialChain, OnePose | None] = weakref.WeakKeyDictionary()
+
+
+def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
+    """:func:`solve` of one target in one compiled call, bound to ``robot`` once: the
+    kernel, its constants and the labels looked up here, not per call; the result's fields
+    made on first access (:class:`~kinsim.ik.solution.SortedRows`). None where ``form``
+    has no single-target solver; the solver answers None where the general path must
+    (invalid input, a candidate to polish)."""
+    kernel = None if form is None else form.one
+    if form is None or kernel is None:
+        return None
+    labels, method = form.branches, form.method
+    made = SortedRows.of
+    if isinstance(kernel, OneKernel):
+        entry, family, geometry, rows = kernel
+        zero, empty = np.zeros(robot.dof), np.empty
+
+        def call(
+            target: FloatArray, ref: FloatArray | None
+        ) -> tuple[int, bool, int, int, FloatArray]:
+            out = empty((rows, WIDTH))
+            if ref is None:
+                return (*entry(family, geometry, target, zero, False, out), out)
+            return (*entry(family, geometry, target, ref, True, out), out)
+
+    else:
+        call = kernel
+
+    def solve(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
+        code, singular, n, inside, out = call(target, ref)
+        if code:
+            return None
+        out.setflags(write=False)  # every view made of it is read-only with it
+        reason = ""
+        if not inside:
+            reason = why_unreachable(robot, method, target, False, n)
+            if singular:
+                reason = f"singular pose: {reason}"
+        return made(out, n, inside, labels, singular, method, reason)
+
+    return solve
+
+
 def compiled_one(
     robot: SerialChain, form: ClosedForm, t: FloatArray, q_ref: ArrayLike | None
 ) -> IKSolution | None:
-    """:func:`solve` of a ``(4, 4)`` target in one compiled call (``form.one``: see
-    :func:`kinsim.ik.six_dof_verify.solve_sorted`), its fields made on first access
-    (:class:`~kinsim.ik.solution.SortedRows`); None where the general path must answer
-    (invalid input, a candidate to polish)."""
-    assert form.one is not None
+    """:func:`one_pose` of ``robot`` (bound on first use) for a ``(4, 4)`` float target."""
+    try:
+        solve = _BOUND[robot]
+    except KeyError:
+        solve = _BOUND[robot] = one_pose(robot, form)
+    if solve is None:
+        return None
     ref = None
     if q_ref is not None:
         ref = np.asarray(q_ref, dtype=float)
         if ref.shape != (robot.dof,):
             return None
         ref = np.ascontiguousarray(ref)
-    code, singular, n, inside, out = form.one(np.ascontiguousarray(t), ref)
-    if code:
-        return None
-    out.setflags(write=False)  # every view made of it is read-only with it
-    reason = ""
-    if not inside:
-        reason = why_unreachable(robot, form.method, t, False, n)
-        if singular:
-            reason = f"singular pose: {reason}"
-    return SortedRows.of(out, n, inside, form.branches, singular, form.method, reason)
+    return solve(np.ascontiguousarray(t), ref)
