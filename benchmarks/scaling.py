@@ -121,7 +121,7 @@ from kinsim.jobs.run import run_scenario
 from kinsim.scenario.load import load_scenario
 s = load_scenario(sys.argv[1])
 t0 = time.perf_counter()
-r = run_scenario(s, None)
+r = run_scenario(s, None, keep="none")  # as `kinsim run` runs it
 wall = time.perf_counter() - t0
 print(json.dumps({"wall": wall, "steps": r.steps,
                   "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024}))
@@ -255,11 +255,9 @@ NOTES = {
         "harder random arm needs, so the exponent mixes cost a step with steps."
     ),
     "run vs duration": (
-        "time is linear in the steps; memory is NOT flat: peak RSS grows by ~2.4 kB a "
-        "1 kHz step (1.8 GB at 600 s, 0.35 GB at 1 s) although no recording is written - "
-        "a run keeps per-sample arrays (plan, commands, states, measures) for the verdict; "
-        "benchmarks/long_run.py's own target is a flat peak <= 400 MB. Not in the FK "
-        "files: reported to the scenario/jobs owners"
+        "time is linear in the steps; memory is flat run as `kinsim run` runs it "
+        "(keep='none': the verdict's tallies are streamed; kept arrays, keep='full', the "
+        "Python API's default, grow by ~2.4 kB a 1 kHz step by design)"
     ),
     "FK vs batch": (
         "FK below 512 configurations is the numpy kernel's fixed per-call cost (time "
