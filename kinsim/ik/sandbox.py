@@ -5,7 +5,9 @@ A function is named ``module:function`` (an importable module, e.g. ``mypkg.arm:
 (:mod:`kinsim.ik.sandbox_worker`) and calls it there, one call at a time with a time
 limit: a function that raises, hangs, crashes its interpreter or returns something that is
 not numbers becomes an :class:`Outcome` with one clear line, never a traceback in kinsim.
-What the function prints is discarded. The signatures (SI units: rad, m):
+What the function prints is discarded, and what it starts ends with it: a time limit,
+:meth:`Sandbox.close` and the death of kinsim (SIGKILL included) end the child's whole
+process tree (:mod:`kinsim.ik.sandbox_worker`). The signatures (SI units: rad, m):
 
 * FK: ``fk(robot, q) -> (4, 4)`` ``world_T_tool`` for joint values ``q`` ``(dof,)``;
 * IK: ``ik(robot, target, q_ref) -> (dof,) | None``: a configuration reaching ``target``
@@ -35,6 +37,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from kinsim.errors import ParameterError
+from kinsim.ik.process_tree import kill_tree
 from kinsim.ik.robot import Robot
 from kinsim.ik.sandbox_worker import describe_exception, to_numbers
 from kinsim.model.bounds import USER_CALL_TIMEOUT
@@ -157,6 +160,7 @@ class Sandbox:
         self._proc: subprocess.Popen[bytes] | None = None
         self._send: Connection | None = None
         self._recv: Connection | None = None
+        self._lifeline: int | None = None
 
     @property
     def name(self) -> str:
@@ -179,12 +183,14 @@ class Sandbox:
         """
         to_child_r, to_child_w = os.pipe()
         from_child_r, from_child_w = os.pipe()
+        # Never written to: its end-of-file tells the child that this process is gone.
+        life_r, self._lifeline = os.pipe()
         cmd = [sys.executable, "-m", "kinsim.ik.sandbox_worker", str(to_child_r)]
-        cmd += [str(from_child_w), str(MEMORY_LIMIT)]
+        cmd += [str(from_child_w), str(MEMORY_LIMIT), str(life_r)]
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
         self._proc = subprocess.Popen(
             cmd,
-            pass_fds=(to_child_r, from_child_w),
+            pass_fds=(to_child_r, from_child_w, life_r),
             stdin=subprocess.DEVNULL,
             stdout=subprocess.DEVNULL,
             stderr=subprocess.DEVNULL,
@@ -193,6 +199,7 @@ class Sandbox:
         )
         os.close(to_child_r)
         os.close(from_child_w)
+        os.close(life_r)
         self._send = Connection(to_child_w, readable=False)
         self._recv = Connection(from_child_r, writable=False)
         f = self.function
@@ -230,16 +237,22 @@ class Sandbox:
         return f"its process exited with status {code}"
 
     def close(self) -> None:
-        """End the child (it is killed if it does not stop at once)."""
+        """End the child and every process it started (its group, and what left it)."""
         for conn in (self._send, self._recv):
             if conn is not None:
                 conn.close()
         self._send = self._recv = None
         proc, self._proc = self._proc, None
-        if proc is not None and proc.poll() is None:
-            proc.kill()
         if proc is not None:
+            if proc.poll() is None:  # not reaped: its pid cannot have been reused
+                kill_tree(proc.pid, group=proc.pid)
+            else:  # the group outlives its leader while a member lives
+                with contextlib.suppress(OSError):
+                    os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
+        if self._lifeline is not None:
+            os.close(self._lifeline)
+            self._lifeline = None
 
     def call(self, args: Sequence[tuple[Any, ...]]) -> list[Outcome]:
         """Call the function on each argument tuple, ``_CHUNK`` at a time, each under the

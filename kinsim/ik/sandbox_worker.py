@@ -1,7 +1,15 @@
 """The child process of :class:`kinsim.ik.sandbox.Sandbox`: imports a user's function and
-calls it, answering over a pipe. Run as ``python -m kinsim.ik.sandbox_worker IN OUT MEM``
-(pipe descriptors, an address-space limit in bytes); its own stdout and stderr are
-``/dev/null``, so nothing the function prints reaches the user's terminal.
+calls it, answering over a pipe. Run as ``python -m kinsim.ik.sandbox_worker IN OUT MEM
+LIFE`` (pipe descriptors, an address-space limit in bytes, the read end of a pipe nothing
+is ever written to); its own stdout and stderr are ``/dev/null``, so nothing the function
+prints reaches the user's terminal.
+
+What the function starts ends with the worker: the worker adopts orphans below it (a
+subreaper), so that the parent's time limit finds and kills the whole tree, ``setsid``
+escapes included (:func:`kinsim.ik.process_tree.kill_tree`); when the parent dies, even of
+SIGKILL, the lifeline pipe reads end-of-file and a watcher thread kills every descendant
+and exits. The number of processes the user may start is capped (``RLIMIT_NPROC``; root
+is exempt from it, and the stop-then-kill of the tree bounds a fork bomb there).
 
 Messages in: ``("load", module, path, attribute, search, table)``, then
 ``("call", [args, ...])``. Messages out: ``("ready",)`` or ``("error", reason)``, then
@@ -13,8 +21,10 @@ from __future__ import annotations
 import functools
 import importlib
 import importlib.util
+import os
 import resource
 import sys
+import threading
 import time
 import traceback
 from multiprocessing.connection import Connection
@@ -23,9 +33,53 @@ from typing import Any
 
 import numpy as np
 
+from kinsim.ik.process_tree import become_subreaper, kill_tree
+
 MAX_NUMBERS = 4096
 """A function returning more numbers than this returned garbage."""
+MAX_PROCESSES = 512
+"""Processes and threads the function may add to those its user runs already."""
 _KINSIM = str(Path(__file__).resolve().parents[1]) + "/"
+
+
+def _user_tasks() -> int:
+    """Threads of every process this user owns (what ``RLIMIT_NPROC`` counts), or 0."""
+    uid, count = os.getuid(), 0
+    try:
+        names = os.listdir("/proc")
+    except OSError:
+        return 0
+    for name in names:
+        if name.isdigit():
+            try:
+                if os.stat(f"/proc/{name}").st_uid == uid:
+                    count += len(os.listdir(f"/proc/{name}/task"))
+            except OSError:
+                continue
+    return count
+
+
+def _limit_processes() -> None:
+    used = _user_tasks()
+    soft, hard = resource.getrlimit(resource.RLIMIT_NPROC)
+    cap = used + MAX_PROCESSES
+    if used and (soft == resource.RLIM_INFINITY or soft > cap):
+        cap = cap if hard == resource.RLIM_INFINITY else min(cap, hard)
+        resource.setrlimit(resource.RLIMIT_NPROC, (cap, hard))
+
+
+def _watch(lifeline: int) -> None:
+    """Block until the parent is gone (end-of-file), then end everything below and exit."""
+    while True:
+        try:
+            if not os.read(lifeline, 1):
+                break
+        except InterruptedError:
+            continue
+        except OSError:
+            break
+    kill_tree(os.getpid(), include_root=False)
+    os._exit(0)
 
 
 def describe_exception(exc: BaseException) -> str:
@@ -87,9 +141,12 @@ def main(argv: list[str]) -> int:
     inp = Connection(int(argv[1]), writable=False)
     out = Connection(int(argv[2]), readable=False)
     limit = int(argv[3])
+    threading.Thread(target=_watch, args=(int(argv[4]),), daemon=True).start()
+    become_subreaper()
     soft, hard = resource.getrlimit(resource.RLIMIT_AS)
     if soft == resource.RLIM_INFINITY or soft > limit:
         resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    _limit_processes()
     _, module, path, attribute, search, table = inp.recv()
     try:
         from kinsim.ik.robot import Robot  # the parent's kinsim, in this process

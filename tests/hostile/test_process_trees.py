@@ -1,0 +1,195 @@
+"""Time limits end process trees, and no worker outlives its parent (issue 25).
+
+Real processes throughout: a user's solver that starts ``sleep`` (plainly, with
+``setsid``, and double-forked out of its session), a fork bomb, and ``kinsim grade``,
+``kinsim run -j 2`` and ``kinsim sweep`` killed with SIGKILL. Survivors are found by
+scanning ``/proc`` (each test tags its processes through the environment).
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+import uuid
+from collections.abc import Callable
+from pathlib import Path
+
+import pytest
+
+from kinsim.ik.process_tree import descendants
+
+pytestmark = [
+    pytest.mark.slow,  # subprocesses that import kinsim: seconds each
+    pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc and prctl"),
+]
+
+REPO = Path(__file__).resolve().parents[2]
+SOLVER = """
+import os, subprocess, time
+
+def _sleep(n):
+    tag = os.environ["KINSIM_TEST_TAG"]
+    return ["bash", "-c", f'exec -a "sleep{n}-{tag}" sleep {n}']
+
+def ik(robot, target, q_ref):
+    subprocess.Popen(_sleep(300))
+    subprocess.Popen(["setsid", *_sleep(301)])
+    if os.fork() == 0:  # out of the session, its parent gone: an orphan
+        os.setsid()
+        if os.fork() == 0:
+            os.execvp("bash", _sleep(302))
+        os._exit(0)
+    time.sleep(300)
+
+def bomb(robot, target, q_ref):
+    os.environ["KINSIM_BOMB"] = "1"
+    while True:
+        try:
+            os.fork()
+        except OSError:
+            time.sleep(0.01)
+"""
+
+
+def _cmdline(pid: int) -> str:
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as fh:
+            return fh.read().replace(b"\0", b" ").decode(errors="replace")
+    except OSError:
+        return ""
+
+
+def _alive(pid: int) -> bool:
+    """Running (a zombie, or a pid gone, is not)."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as fh:
+            stat = fh.read()
+    except OSError:
+        return False
+    return stat[stat.rfind(b")") + 2 :][:1] != b"Z"
+
+
+def tagged(tag: str) -> list[int]:
+    """Live processes whose command line or environment holds ``tag``."""
+    out = []
+    for name in os.listdir("/proc"):
+        if not name.isdigit() or int(name) == os.getpid():
+            continue
+        pid = int(name)
+        try:
+            with open(f"/proc/{pid}/environ", "rb") as fh:
+                env = fh.read()
+        except OSError:
+            env = b""
+        if (tag in _cmdline(pid) or tag.encode() in env) and _alive(pid):
+            out.append(pid)
+    return out
+
+
+def wait_for(test: Callable[[], bool], seconds: float) -> bool:
+    deadline = time.monotonic() + seconds
+    while time.monotonic() < deadline:
+        if test():
+            return True
+        time.sleep(0.1)
+    return test()
+
+
+@pytest.fixture(scope="module")
+def solver(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    path = tmp_path_factory.mktemp("solver") / "spawner.py"
+    path.write_text(SOLVER)
+    return path
+
+
+def _start(tag: str, *args: str, cwd: Path = REPO) -> subprocess.Popen[str]:
+    env = dict(os.environ, KINSIM_TEST_TAG=tag, MUJOCO_GL="egl")
+    return subprocess.Popen(
+        [sys.executable, "-m", "kinsim", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=cwd,
+        env=env,
+    )
+
+
+def _sleeps(tag: str) -> list[int]:
+    return [p for p in tagged(tag) if "sleep30" in _cmdline(p)]
+
+
+def test_a_graded_solvers_children_end_with_its_time_limit(solver: Path) -> None:
+    tag = f"kt{uuid.uuid4().hex[:10]}"
+    proc = _start(tag, "grade", "ik", f"{solver}:ik", "--robot", "puma560", "--samples", "3")
+    _out, err = proc.communicate(timeout=120)
+    assert "Traceback" not in err, err
+    time.sleep(0.3)
+    assert _sleeps(tag) == [], "a sleep the solver started outlived its time limit"
+    assert tagged(tag) == [], "a process of the grade outlived it"
+
+
+def test_sigkill_of_grade_ends_its_sandbox_and_what_the_solver_started(solver: Path) -> None:
+    tag = f"kt{uuid.uuid4().hex[:10]}"
+    args = ("grade", "ik", f"{solver}:ik", "--robot", "puma560", "--timeout", "60")
+    proc = _start(tag, *args)
+    try:
+        assert wait_for(lambda: len(_sleeps(tag)) == 3, 60), "the solver's sleeps never started"
+        proc.kill()
+        proc.wait()
+        assert wait_for(lambda: tagged(tag) == [], 10), [_cmdline(p) for p in tagged(tag)]
+    finally:
+        proc.kill()
+        proc.communicate()
+
+
+def test_a_fork_bomb_is_bounded_and_ends_with_the_time_limit(solver: Path) -> None:
+    tag = f"kt{uuid.uuid4().hex[:10]}"
+    args = ("grade", "ik", f"{solver}:bomb", "--robot", "puma560", "--timeout", "0.5")
+    proc = _start(tag, *args, "--samples", "2")
+    out, err = proc.communicate(timeout=120)
+    assert "Traceback" not in err, err
+    assert proc.returncode == 1, (out, err)
+    assert wait_for(lambda: tagged(tag) == [], 10), len(tagged(tag))
+
+
+def _workers(pid: int) -> list[int]:
+    return [p for p in descendants(pid) if "multiprocessing" in _cmdline(p)]
+
+
+def test_sigkill_of_run_j2_ends_its_workers_and_their_solvers(solver: Path, tmp_path: Path) -> None:
+    tag = f"kt{uuid.uuid4().hex[:10]}"
+    scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in ("puma_circle", "stanford_line")]
+    proc = _start(
+        tag, "run", "-j", "2", *scenarios, "--ik", f"{solver}:ik", "--logs", str(tmp_path)
+    )
+    try:
+        assert wait_for(lambda: len(_sleeps(tag)) >= 3, 90), "the solver never ran in a worker"
+        workers = _workers(proc.pid)
+        assert workers
+        proc.kill()
+        proc.wait()
+        assert wait_for(lambda: not any(_alive(w) for w in workers), 15), "a worker outlived run"
+        assert wait_for(lambda: tagged(tag) == [], 10), [_cmdline(p) for p in tagged(tag)]
+        assert not [p for p in tmp_path.iterdir() if p.suffix != ".rrd"], "a temporary was left"
+    finally:
+        proc.kill()
+        proc.communicate()
+
+
+def test_sigkill_of_a_sweep_ends_its_workers(tmp_path: Path) -> None:
+    tag = f"kt{uuid.uuid4().hex[:10]}"
+    sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
+    proc = _start(tag, "sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
+    try:
+        assert wait_for(lambda: len(_workers(proc.pid)) >= 2, 60), "no workers started"
+        workers = _workers(proc.pid)
+        time.sleep(1.0)  # into their first variants
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+        assert wait_for(lambda: not any(_alive(w) for w in workers), 15), "a worker outlived sweep"
+    finally:
+        proc.kill()
+        proc.communicate()
