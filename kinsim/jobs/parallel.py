@@ -7,6 +7,10 @@ it already), runs it exactly as a serial run would, writes its recording, and se
 progress to the parent piece by piece; the results come back in the order given, the
 same figures and verdicts as a serial run. Each worker's numba runs one thread
 (``NUMBA_NUM_THREADS=1``): the processes share the cores instead.
+
+No worker outlives the parent: each asks the kernel for SIGTERM when the parent dies
+(SIGKILL included; :func:`kinsim.ik.process_tree.die_with_parent`), unwinds what it was
+writing and exits; a user's IK function it runs ends with it (its sandbox's lifeline).
 """
 
 from __future__ import annotations
@@ -17,9 +21,11 @@ import os
 import queue
 import signal
 import threading
+import time
 import warnings
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from types import FrameType
@@ -28,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError
+from kinsim.ik.process_tree import die_with_parent
 
 if TYPE_CHECKING:  # a worker imports this module before it may load numba
     from kinsim.jobs.preflight import Prepared
@@ -37,6 +44,8 @@ Report = Callable[[str, int, int], None]
 """Progress of one run: its name, the samples done, the samples of the run."""
 
 _QUEUE: Any = None  # the worker's end of the progress queue
+_PARENT: int | None = None  # the pid of the process that started the worker
+_BUSY = False  # the worker is running a task (SIGTERM unwinds it)
 
 
 def cores() -> int:
@@ -76,21 +85,63 @@ class WorkerStop(BaseException):
 
 
 def _on_term(_signum: int, _frame: FrameType | None) -> None:
+    if not _BUSY:  # idle: nothing to clean up
+        os._exit(128 + signal.SIGTERM)
     raise WorkerStop
 
 
-def init_worker(progress: Any) -> None:
-    """A new worker: one numba thread, quiet libraries, progress sent to ``progress``."""
-    global _QUEUE
+@contextmanager
+def task_scope() -> Iterator[None]:
+    """A task in a worker: SIGTERM unwinds it (its files are cleaned up on the way); when
+    the parent is gone the worker then exits, since its pool's queues can never answer."""
+    global _BUSY
+    _BUSY = True
+    try:
+        yield
+    except WorkerStop:
+        if _PARENT is not None and os.getppid() != _PARENT:
+            os._exit(128 + signal.SIGTERM)
+        raise
+    finally:
+        _BUSY = False
+
+
+def init_worker(progress: Any, parent: int | None = None) -> None:
+    """A new worker: one numba thread, quiet libraries, progress sent to ``progress``,
+    SIGTERM when the process ``parent`` dies."""
+    global _QUEUE, _PARENT
     os.environ["NUMBA_NUM_THREADS"] = "1"
     os.environ.setdefault("RUST_LOG", "off")
     os.environ.setdefault("MUJOCO_GL", "egl")
     signal.signal(signal.SIGTERM, _on_term)
     _QUEUE = progress
+    _PARENT = parent
+    if parent is not None:
+        die_with_parent(signal.SIGTERM, parent)
+        threading.Thread(target=_orphan_watch, args=(parent,), daemon=True).start()
+
+
+ORPHAN_GRACE_S = 5.0
+"""How long an orphaned worker may take to unwind before it exits regardless [s]."""
+
+
+def _orphan_watch(parent: int) -> None:
+    """Where the kernel sends no signal (not Linux), or a C callback swallowed it: see
+    the parent go, terminate this worker, and end it if it has not ended soon after."""
+    while os.getppid() == parent:
+        time.sleep(0.5)
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(ORPHAN_GRACE_S)
+    os._exit(128 + signal.SIGTERM)
 
 
 def run_task(task: Task) -> ScenarioResult:
     """Run one task in a worker (see the module docstring)."""
+    with task_scope():
+        return _run_task(task)
+
+
+def _run_task(task: Task) -> ScenarioResult:
     # Imported here: a worker imports this module before NUMBA_NUM_THREADS is set, and
     # these load numba (and MuJoCo), which read it once.
     from kinsim.jobs.run import run_scenario
@@ -211,7 +262,9 @@ def _pool(
 
     listener = threading.Thread(target=relay, daemon=True)
     listener.start()
-    pool = ProcessPoolExecutor(jobs, mp_context=ctx, initializer=init_worker, initargs=(progress,))
+    pool = ProcessPoolExecutor(
+        jobs, mp_context=ctx, initializer=init_worker, initargs=(progress, os.getpid())
+    )
     try:
         futures: list[Future[ScenarioResult]] = [pool.submit(run_task, t) for t in tasks]
         results = []

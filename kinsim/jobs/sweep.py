@@ -33,7 +33,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
-from kinsim.jobs.parallel import cores, init_worker
+from kinsim.jobs.parallel import cores, init_worker, task_scope
 from kinsim.jobs.sweep_file import Sweep, Value, variant
 
 METRICS = (
@@ -78,41 +78,46 @@ def run_batch(
     sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str
 ) -> list[Row]:
     """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
+    logging.getLogger("absl").setLevel(logging.CRITICAL)
+    rows = []
+    with task_scope():
+        for index, values in items:
+            rows.append(_run_variant(sweep, index, values, record))
+    return rows
+
+
+def _run_variant(sweep: Sweep, index: int, values: dict[str, Value], record: str) -> Row:
     # Imported here: MuJoCo, Rerun and numba load in the workers that run variants, not
     # in the parent that only schedules them (and validates the sweep file).
     from kinsim.physics.harness import Simulation
     from kinsim.recording.stream import RecordingSink
     from kinsim.scenario.stream import stream_run
 
-    logging.getLogger("absl").setLevel(logging.CRITICAL)
-    rows = []
-    for index, values in items:
-        start = time.perf_counter()
-        row: Row = {"variant": index, **values}
-        try:
-            with warnings.catch_warnings(), np.errstate(all="ignore"):
-                warnings.simplefilter("ignore")
-                sc = variant(sweep, values)
-                sc = replace(sc, name=f"{sweep.name}_{index:05d}")
-                # Variants that differ only in their path share a compiled model.
-                plant = getattr(sc.simulated, "table", sc.simulated.name)
-                key = (plant, sc.sim, sc.obstacles)
-                sim = _SIMS.get(key)
-                if sim is None:
-                    if len(_SIMS) >= 8:
-                        _SIMS.clear()
-                    sim = _SIMS[key] = Simulation(sc.simulated, sc.sim, sc.obstacles)
-                sinks = [RecordingSink(Path(record) / f"{sc.name}.rrd")] if record else []
-                res = stream_run(sc, sim, sinks)
-            figures = res.record()
-            row.update({k: figures[k] for k in METRICS if k in figures})
-            row.update(ok=res.ok, wall_time=time.perf_counter() - start)
-            row["reasons"] = " | ".join(res.reasons)
-        except KinsimError as exc:
-            # A combination of values that no single value showed to be invalid.
-            row.update(_invalid(str(exc)), wall_time=time.perf_counter() - start)
-        rows.append(row)
-    return rows
+    start = time.perf_counter()
+    row: Row = {"variant": index, **values}
+    try:
+        with warnings.catch_warnings(), np.errstate(all="ignore"):
+            warnings.simplefilter("ignore")
+            sc = variant(sweep, values)
+            sc = replace(sc, name=f"{sweep.name}_{index:05d}")
+            # Variants that differ only in their path share a compiled model.
+            plant = getattr(sc.simulated, "table", sc.simulated.name)
+            key = (plant, sc.sim, sc.obstacles)
+            sim = _SIMS.get(key)
+            if sim is None:
+                if len(_SIMS) >= 8:
+                    _SIMS.clear()
+                sim = _SIMS[key] = Simulation(sc.simulated, sc.sim, sc.obstacles)
+            sinks = [RecordingSink(Path(record) / f"{sc.name}.rrd")] if record else []
+            res = stream_run(sc, sim, sinks)
+        figures = res.record()
+        row.update({k: figures[k] for k in METRICS if k in figures})
+        row.update(ok=res.ok, wall_time=time.perf_counter() - start)
+        row["reasons"] = " | ".join(res.reasons)
+    except KinsimError as exc:
+        # A combination of values that no single value showed to be invalid.
+        row.update(_invalid(str(exc)), wall_time=time.perf_counter() - start)
+    return row
 
 
 def _invalid(reason: str) -> Row:
@@ -288,7 +293,10 @@ def _batches(
         return
     ctx = mp.get_context("spawn")
     pool = ProcessPoolExecutor(
-        min(workers, len(todo)), mp_context=ctx, initializer=init_worker, initargs=(None,)
+        min(workers, len(todo)),
+        mp_context=ctx,
+        initializer=init_worker,
+        initargs=(None, os.getpid()),
     )
     try:
         pending: set[Future[list[Row]]] = {
