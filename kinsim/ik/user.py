@@ -11,13 +11,20 @@ kind, limit violations, branch flips (a joint moving more than
 :data:`~kinsim.ik.track.JUMP` between samples), the largest FK error of the answers
 against their targets, and the time per call.
 
+A failed sample is not taken at the function's word: :func:`check_solver` asks kinsim's
+own solver (the closed form, the complete 6R elimination or numeric IK of the same table,
+:func:`kinsim_reaches`) whether the target has a solution within the limits. One that has
+is a failure of the function, not of the workspace (:class:`SolverCheck`, which the
+verdict reads).
+
 :func:`ik_answers` and :func:`problem_lines` judge outcomes; the grader uses them too.
 """
 
 from __future__ import annotations
 
+import math
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +32,7 @@ import numpy as np
 from kinsim.errors import ParameterError
 from kinsim.ik.robot import Robot
 from kinsim.ik.sandbox import CALL_TIMEOUT, Outcome, Sandbox, UserFunction
+from kinsim.ik.solve import solve_batch
 from kinsim.ik.track import JUMP
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import PathSolutions
@@ -215,3 +223,65 @@ class UserIK(Robot):
             f"{flips} branch flips, max FK error {accuracy}, {speed}"
         ]
         return tuple(lines + problem_lines(name, answers))
+
+
+@dataclass(frozen=True)
+class SolverCheck:
+    """A user's IK function's failures along a path against kinsim's own reachability
+    check of the same targets (:func:`check_solver`).
+
+    Attributes:
+        solver: The function, as the user named it.
+        samples: Targets of the path.
+        answered: Targets it gave a configuration within the joint limits for.
+        missed: Targets it failed (no answer, garbage, outside the limits, ...) although
+            kinsim's own solver finds a solution within the limits.
+        first_missed: Time of the first missed target [s] (NaN when none).
+        missed_mask: ``(samples,)`` bool, read-only: the missed targets.
+    """
+
+    solver: str
+    samples: int
+    answered: int
+    missed: int
+    first_missed: float = math.nan
+    missed_mask: np.ndarray = field(
+        default_factory=lambda: np.zeros(0, dtype=bool), repr=False, compare=False
+    )
+
+    @property
+    def silent(self) -> bool:
+        """True when the function answered none of the targets."""
+        return self.samples > 0 and self.answered == 0
+
+
+def kinsim_reaches(robot: Robot, targets: FloatArray) -> np.ndarray:
+    """``(N,)`` bool: kinsim's own IK (not a user's function) finds a solution of each
+    target ``world_T_tool`` ``(N, 4, 4)`` within the joint limits."""
+    if not len(targets):
+        return np.zeros(0, dtype=bool)
+    own = Robot(robot.table, robot.source)
+    return np.asarray(solve_batch(own, targets).reachable, dtype=bool)
+
+
+def check_solver(
+    robot: UserIK, targets: FloatArray, sol: PathSolutions, time: FloatArray
+) -> SolverCheck:
+    """:class:`SolverCheck` of the function's solutions ``sol`` of ``targets`` ``(N, 4, 4)``
+    at ``time`` ``(N,)`` [s]: every target it failed is solved again by kinsim."""
+    answered = np.asarray(np.asarray(sol.valid, dtype=bool).any(axis=-1), dtype=bool)
+    n = answered.shape[0]
+    failed = np.flatnonzero(~answered)
+    reached = kinsim_reaches(robot, np.asarray(targets)[failed])
+    missed = failed[reached]
+    mask = np.zeros(n, dtype=np.bool_)
+    mask[missed] = True
+    mask.flags.writeable = False
+    return SolverCheck(
+        robot.function.spec,
+        n,
+        int(answered.sum()),
+        len(missed),
+        float(time[missed[0]]) if len(missed) else math.nan,
+        mask,
+    )

@@ -16,6 +16,11 @@ where a servo cannot follow by construction; consistency is judged at every step
 A verdict never passes what it did not judge: any non-finite figure fails the run with
 the time it first appears, and so does a tracking verdict that looked at fewer than
 :data:`~kinsim.model.bounds.MIN_JUDGED_SAMPLES` samples.
+
+Nor does ``unreachable`` stand for a silent solver: it says the workspace ends there. A
+run none of whose samples was reached judged nothing of its path and fails; so does a run
+whose user IK function failed a target that kinsim's own IK reaches within the joint
+limits (:class:`~kinsim.ik.user.SolverCheck`), whatever the scenario expects.
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from fractions import Fraction
 
 import numpy as np
 
+from kinsim.ik.user import SolverCheck
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
@@ -87,6 +93,8 @@ class Findings:
     """Joint or tool rates past their limits (:mod:`kinsim.scenario.rates`)."""
     untrusted: tuple[str, ...] = ()
     """Why nothing or too little could be judged (a divergence)."""
+    solver: SolverCheck | None = None
+    """A user's IK function's failures against kinsim's own IK; None for kinsim's IK."""
     figures: Mapping[str, float | str] = field(default_factory=dict)
     """The world and motor figures, for :attr:`Verdict.physical`."""
 
@@ -97,17 +105,24 @@ def decide(
     torque: Sequence[str],
     other: Sequence[str],
     unreachable: int,
+    *,
+    reached: int | None = None,
+    missed: int = 0,
 ) -> str:
     """The one rule that names a run's verdict from its reasons, most telling first.
 
     ``fail`` when the run could not be judged (non-finite figures, too few samples, a
-    divergence); ``collision`` when the robot met the world or itself; ``torque`` when a
-    motor could not give what the motion asks; ``fail`` for any other broken tolerance;
-    ``unreachable`` when IK found no solution somewhere; ``pass`` otherwise. A scenario
-    expects one of them (``expect``); a consequence (the tracking a saturated motor
-    loses) does not hide its cause.
+    divergence), when no sample of its path was reached (``reached == 0`` beside
+    ``unreachable`` samples: nothing of the path was judged), or when a user's IK
+    function failed ``missed`` targets that kinsim's own IK reaches (its silence is not
+    the workspace's); ``collision`` when the robot met the world or itself; ``torque``
+    when a motor could not give what the motion asks; ``fail`` for any other broken
+    tolerance; ``unreachable`` when IK found no solution somewhere and kinsim's own IK
+    agrees; ``pass`` otherwise. A scenario expects one of them (``expect``): ``fail``
+    is never expected, so a run that judged nothing never meets its expectation; a
+    consequence (the tracking a saturated motor loses) does not hide its cause.
     """
-    if untrusted:
+    if untrusted or missed or (unreachable and reached == 0):
         return "fail"
     if world:
         return "collision"
@@ -273,6 +288,7 @@ class Tally:
                 untrusted.append(
                     f"{name} is not finite ({value}) at t = {when:.6g} s: nothing was judged there"
                 )
+        untrusted += _unjudged(found.solver, self.unreachable, self.samples)
         n_judged = self.judged
         if n_judged < MIN_JUDGED_SAMPLES:
             untrusted.append(
@@ -295,7 +311,11 @@ class Tally:
             reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
         reasons += found.rates
         n_fail = self.unreachable
-        verdict = decide(untrusted, found.world, found.torque, reasons, n_fail)
+        missed = 0 if found.solver is None else found.solver.missed
+        reached = self.samples - n_fail
+        verdict = decide(
+            untrusted, found.world, found.torque, reasons, n_fail, reached=reached, missed=missed
+        )
         every = [*untrusted, *found.world, *found.torque, *reasons]
         if n_fail and expect == "pass":
             every.append(f"{n_fail} samples unreachable")
@@ -312,6 +332,29 @@ class Tally:
             branch_switches=sum(e.kind == "branch_switch" for e in events),
             physical=dict(found.figures),
         )
+
+
+def _unjudged(solver: SolverCheck | None, unreachable: int, samples: int) -> list[str]:
+    """Why the path's unreachable samples say nothing of the workspace, in one line: a
+    user's IK function that never answered or failed targets kinsim reaches, or a path
+    none of whose samples was reached."""
+    if solver is not None and solver.silent:
+        reach = f"kinsim's own IK reaches {solver.missed} of them"
+        return [
+            f"IK by {solver.solver} answered none of its {solver.samples} targets "
+            f"({reach}): nothing was judged; a solver that never answers fails the run"
+        ]
+    if solver is not None and solver.missed:
+        return [
+            f"IK by {solver.solver} failed {solver.missed} of {solver.samples} targets "
+            f"that kinsim's own IK reaches within the joint limits (first at t = "
+            f"{solver.first_missed:.6g} s): a failure of the solver, not the workspace"
+        ]
+    if samples and unreachable >= samples:
+        return [
+            f"every one of the {samples} samples was unreachable: nothing of the path was judged"
+        ]
+    return []
 
 
 def judge(
