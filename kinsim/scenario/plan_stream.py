@@ -27,7 +27,7 @@ from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.ik.robot import Robot
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.track import JUMP, KEY_STRIDE
-from kinsim.ik.user import UserIK
+from kinsim.ik.user import SolverCheck, UserIK, check_solver
 from kinsim.model.mechanism import Mechanism, PathSolutions
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.world import World
@@ -213,18 +213,22 @@ class _Direct:
 class _Whole:
     """A user's IK function: the whole path at the first call (its notes sum up every
     call, and each call follows the previous answer), then handed out piece by piece.
-    Its memory grows with the path (a user's function runs ~100 us a call anyway)."""
+    Its memory grows with the path (a user's function runs ~100 us a call anyway).
+    :attr:`check` holds its failures against kinsim's own IK, for the verdict."""
 
     def __init__(
-        self, scenario: Scenario, mech: Mechanism, ref: FloatArray, n_samples: int, dt: float
+        self, scenario: Scenario, mech: UserIK, ref: FloatArray, n_samples: int, dt: float
     ) -> None:
         self.scenario, self.mech, self.ref, self.n, self.dt = scenario, mech, ref, n_samples, dt
         self._sol: PathSolutions | None = None
+        self.check: SolverCheck | None = None
 
     def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
         if self._sol is None:
             time = np.arange(self.n, dtype=np.float64) * self.dt
-            self._sol = self.mech.solve_path(targets(self.scenario, time), self.ref)
+            whole = targets(self.scenario, time)
+            self._sol = self.mech.solve_path(whole, self.ref)
+            self.check = check_solver(self.mech, whole, self._sol, time)
         sol, part = self._sol, slice(start, start + len(goal))
         notes = sol.notes if start == 0 else ()
         return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
@@ -270,6 +274,19 @@ class PlanStream:
             if kind in ("joint", "branch_tour")
             else path_solver(scenario, n_samples, scenario.sim.timestep)
         )
+
+    @property
+    def solver_check(self) -> SolverCheck | None:
+        """A user's IK function's failures against kinsim's own IK (None for kinsim's)."""
+        return self._solver.check if isinstance(self._solver, _Whole) else None
+
+    def beyond_workspace(self, unreachable: np.ndarray, start: int) -> np.ndarray:
+        """The samples ``start ..`` of ``unreachable`` that kinsim's own IK finds no
+        solution of either (every one, where kinsim's IK planned the path)."""
+        check = self.solver_check
+        if check is None or not check.missed:
+            return unreachable
+        return unreachable & ~check.missed_mask[start : start + len(unreachable)]
 
     def _clear_of_world(
         self,

@@ -218,7 +218,13 @@ class _Pipeline:
             if self.preflight is not None:
                 torque = (*self.preflight.reasons(), *torque)
         rates = () if self.rates is None else tuple(self.rates.reasons())
-        return Findings(world=world, torque=torque, rates=rates, figures=figures)
+        return Findings(
+            world=world,
+            torque=torque,
+            rates=rates,
+            figures=figures,
+            solver=self.plans.solver_check,
+        )
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
@@ -385,7 +391,9 @@ class _Pipeline:
             series |= {f"{k}_sim": v for k, v in zip(names, sim_tool, strict=True)}
         target_path = None if cur.targets is None else world_points(mech, cur.targets)
         if target_path is not None:
-            self.unreached.add(cur.time, target_path, cur.unreachable)
+            # Where the workspace ends, not where a user's IK function failed.
+            outside = self.plans.beyond_workspace(cur.unreachable, k0)
+            self.unreached.add(cur.time, target_path, outside)
         errors = {
             "consistency": measured.consistency,
             "tracking": measured.tracking,
