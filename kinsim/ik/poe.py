@@ -17,6 +17,7 @@ Tolerances are relative to the arm's length scale.
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,7 +83,21 @@ class Axes:
 
 
 def axes_of(chain: SerialChain) -> Axes:
-    """The joint-axis lines of ``chain`` at ``q = 0``."""
+    """The joint-axis lines of ``chain`` at ``q = 0`` (kept per chain, arrays read-only:
+    the closed forms and the general 6R solver each ask for them on an arm's first IK)."""
+    got = _AXES.get(chain)
+    if got is None:
+        got = _axes_of(chain)
+        for a in (got.h, got.points, got.prismatic, got.tool):
+            a.setflags(write=False)
+        _AXES[chain] = got
+    return got
+
+
+_AXES: weakref.WeakKeyDictionary[SerialChain, Axes] = weakref.WeakKeyDictionary()
+
+
+def _axes_of(chain: SerialChain) -> Axes:
     modified = SerialChain(chain.table.to_modified())
     frames = modified.fk_all(np.zeros(chain.dof))
     h = np.ascontiguousarray(frames[1:, :3, 2])
