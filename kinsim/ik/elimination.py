@@ -15,43 +15,27 @@ import math
 
 import numpy as np
 
+from kinsim.ik import general_6r_kernel as kernel
+from kinsim.ik.general_6r_kernel import (
+    ACCEPT_TOL,
+    DUPLICATE_TOL,
+    FROM_GRID,
+    GRID,
+    HALF,
+    HALF2,
+    LEAD_TOL,
+    MAX_SOLUTIONS,
+    NEWTON_DAMPING,
+    NEWTON_STEPS,
+    NEWTON_STOP,
+    RANK_TOL,
+    REAL_TOL,
+    SHIFTS,
+    rz,
+)
 from kinsim.ik.poe import axes_of
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse
-
-MAX_SOLUTIONS = 16
-"""Real solutions of a 6R arm at most (the polynomial's degree)."""
-
-_GRID = np.array([0.0, 2.0 * math.pi / 3.0, 4.0 * math.pi / 3.0])
-# {1, cos, sin} at the grid -> its coefficients: exact for first-order trigonometric terms.
-_FROM_GRID = np.linalg.inv(np.stack([np.ones(3), np.cos(_GRID), np.sin(_GRID)], axis=1))
-# (1 + x^2) {1, cos, sin} in powers x^0, x^1, x^2 of the half-angle tangent x.
-_HALF = np.array([[1.0, 0.0, 1.0], [1.0, 0.0, -1.0], [0.0, 2.0, 0.0]])
-_HALF2 = np.kron(_HALF, _HALF)
-_SHIFTS = (0.37, 1.91, 3.53)
-"""Constant shifts of ``q3`` tried per target [rad]."""
-_REAL_TOL = 1e-5
-"""An eigenvalue is real when ``|Im y| <= _REAL_TOL (1 + |y|)`` (a near-double root
-splits into a close complex pair; verification then decides)."""
-_RANK_TOL = 1e-10
-"""Relative singular value below which the elimination of a target is degenerate."""
-_LEAD_TOL = 1e-6
-"""A leading matrix this well conditioned (smallest to largest singular value) is taken."""
-_NEWTON_STEPS = 3
-_NEWTON_DAMPING = 1e-12
-_NEWTON_STOP = 1e-12
-"""Rows stop below this position [m] and rotation [rad] error."""
-_ACCEPT_TOL = 1e-6
-"""Polished candidates within this [m], [rad] are returned (the caller verifies to 1e-9)."""
-_DUPLICATE_TOL = 1e-6
-
-
-def _rz(q: FloatArray) -> FloatArray:
-    c, s = np.cos(q), np.sin(q)
-    out = np.zeros(np.shape(q) + (4, 4))
-    out[..., 0, 0], out[..., 0, 1], out[..., 1, 0], out[..., 1, 1] = c, -s, s, c
-    out[..., 2, 2] = out[..., 3, 3] = 1.0
-    return out
 
 
 def _trig(q: FloatArray) -> FloatArray:
@@ -59,14 +43,15 @@ def _trig(q: FloatArray) -> FloatArray:
     return np.stack([np.ones_like(q), np.cos(q), np.sin(q)], axis=-1)
 
 
-def _frame(h: FloatArray, c: FloatArray) -> FloatArray:
-    """A frame with ``z`` along ``h`` and origin ``c``."""
-    z = h / np.linalg.norm(h)
-    t = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+def _frames(h: FloatArray, c: FloatArray) -> FloatArray:
+    """Frames ``(n, 4, 4)`` with ``z`` along ``h (n, 3)`` and origins ``c (n, 3)``."""
+    z = h / np.linalg.norm(h, axis=1)[:, None]
+    t = np.where((np.abs(z[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
     x = np.cross(t, z)
-    x /= np.linalg.norm(x)
-    f = np.eye(4)
-    f[:3, 0], f[:3, 1], f[:3, 2], f[:3, 3] = x, np.cross(z, x), z, c
+    x /= np.linalg.norm(x, axis=1)[:, None]
+    f = np.zeros((len(h), 4, 4))
+    f[:, :3, 0], f[:, :3, 1], f[:, :3, 2], f[:, :3, 3] = x, np.cross(z, x), z, c
+    f[:, 3, 3] = 1.0
     return f
 
 
@@ -93,12 +78,17 @@ def chain_constants(chain: SerialChain, reverse: bool = False) -> FloatArray:
     With ``reverse`` those of the chain read from the tool: ``T^-1 = G0' Rz(q6) G1' ...
     Rz(q1) G6'`` (joint ``k`` of the reversed chain is joint ``7 - k``)."""
     axes = axes_of(chain)
-    f = [_frame(axes.h[i], axes.points[i]) for i in range(6)]
-    g = [f[0]] + [inverse(f[i]) @ f[i + 1] for i in range(5)] + [inverse(f[5]) @ axes.tool]
+    f = _frames(axes.h, axes.points)
+    g = np.empty((7, 4, 4))
+    g[0] = f[0]
+    g[1:6] = inverse(f[:5]) @ f[1:]
+    g[6] = inverse(f[5]) @ axes.tool
     if reverse:
-        inv = [inverse(x) for x in g[::-1]]
-        g = [inv[0] @ _FLIP] + [_FLIP @ x @ _FLIP for x in inv[1:6]] + [_FLIP @ inv[6]]
-    return np.array(g)
+        inv = inverse(g[::-1])
+        g[0] = inv[0] @ _FLIP
+        g[1:6] = _FLIP @ inv[1:6] @ _FLIP
+        g[6] = _FLIP @ inv[6]
+    return g
 
 
 class Elimination:
@@ -109,20 +99,26 @@ class Elimination:
         self.g = np.asarray(g, dtype=float).reshape(-1, 7, 4, 4)
         self.g_inv = inverse(self.g)
         # Left side at the grid of (q3, q4, q5) -> coefficients (arm, i3, 14, (i4, i5)).
-        a3, a4, a5 = map(_rz, np.meshgrid(_GRID, _GRID, _GRID, indexing="ij"))
+        a3, a4, a5 = map(rz, np.meshgrid(GRID, GRID, GRID, indexing="ij"))
         g3, g4, g5 = (self.g[:, None, None, None, k] for k in (3, 4, 5))
         left = a3 @ g3 @ a4 @ g4 @ a5 @ g5 @ _ENDS  # (A, 3, 3, 3, 4, 2)
         quantities = _quantities(left)
-        coef = np.einsum("ai,bj,ck,zijkn->zabcn", _FROM_GRID, _FROM_GRID, _FROM_GRID, quantities)
+        coef = np.einsum("ai,bj,ck,zijkn->zabcn", FROM_GRID, FROM_GRID, FROM_GRID, quantities)
         self.left = np.ascontiguousarray(np.moveaxis(coef.reshape(-1, 3, 9, 14), 3, 2))
         one, cos3, sin3 = (self.left[:, k] for k in range(3))
         shifted = []
-        for delta in _SHIFTS:
+        for delta in SHIFTS:
             c, s = math.cos(delta), math.sin(delta)
             shifted.append(np.stack([one, c * cos3 + s * sin3, -s * cos3 + c * sin3], axis=1))
         self.shifted = np.stack(shifted, axis=1)  # (A, shift, i3 of q3 - delta, 14, 9)
         cols = np.array([[a * 3 + b for a in range(3) for b in range(3)]])
         self._cols = (cols, cols + 3)
+        # The deflation basis of the eigenproblem (compiled: general_6r_kernel.basis_of).
+        a = self.g.shape[0]
+        self.basis = np.empty((a, 24, 24))
+        self.has_basis = np.empty(a, dtype=bool)
+        for k in range(a):
+            self.has_basis[k] = kernel.basis_of(self.left[k], self.basis[k])
 
     @classmethod
     def of(cls, chain: SerialChain, reverse: bool = False) -> Elimination:
@@ -134,10 +130,10 @@ class Elimination:
         times those of ``q2`` (index ``3 i1 + i2``)."""
         gi = self.g_inv
         x = gi[:, 0] @ targets @ gi[:, 6] @ _ENDS  # (M, 4, 2)
-        rz = _rz(-_GRID)  # (3, 4, 4)
-        y = gi[:, None, 1] @ (rz @ x[:, None])  # (M, 3, 4, 2)
-        w = gi[:, None, None, 2] @ (rz[None, None] @ y[:, :, None])  # (M, 3, 3, 4, 2)
-        coef = np.einsum("ai,bj,mijn->mabn", _FROM_GRID, _FROM_GRID, _quantities(w))
+        turn = rz(-GRID)  # (3, 4, 4)
+        y = gi[:, None, 1] @ (turn @ x[:, None])  # (M, 3, 4, 2)
+        w = gi[:, None, None, 2] @ (turn[None, None] @ y[:, :, None])  # (M, 3, 3, 4, 2)
+        coef = np.einsum("ai,bj,mijn->mabn", FROM_GRID, FROM_GRID, _quantities(w))
         return np.swapaxes(coef.reshape(-1, 9, 14), 1, 2)
 
     def roots(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
@@ -148,31 +144,31 @@ class Elimination:
         q8 = q_right[:, :, 1:]
         u, sigma, vt = np.linalg.svd(q8, full_matrices=True)
         null = np.swapaxes(u[:, :, 8:], 1, 2)  # (M, 6, 14): annihilates the 8 terms
-        degenerate = sigma[:, -1] <= _RANK_TOL * sigma[:, 0]
+        degenerate = sigma[:, -1] <= RANK_TOL * sigma[:, 0]
         left = np.broadcast_to(self.shifted, (m,) + self.shifted.shape[1:]).copy()
         left[:, :, 0, :, 0] -= q_right[:, None, :, 0]  # the right side's constant
         six = np.einsum("mrn,msinc->msirc", null, left)  # (M, shift, i3, 6, 9)
-        e = np.einsum("ik,msirc->mskrc", _HALF, six) @ _HALF2  # powers of y
-        big = np.zeros((m, len(_SHIFTS), 3, 12, 12))
+        e = np.einsum("ik,msirc->mskrc", HALF, six) @ HALF2  # powers of y
+        big = np.zeros((m, len(SHIFTS), 3, 12, 12))
         rows = np.arange(6)[:, None]
         big[..., rows, self._cols[0]] = e
         big[..., rows + 6, self._cols[1]] = e
         # The first shift whose leading matrix is well conditioned (most targets: the
         # first), else the best of them.
-        score = np.zeros((m, len(_SHIFTS)))
+        score = np.zeros((m, len(SHIFTS)))
         todo = np.arange(m)
-        for k in range(len(_SHIFTS)):
+        for k in range(len(SHIFTS)):
             sv = np.linalg.svd(big[todo, k, 2], compute_uv=False)
             score[todo, k] = sv[:, -1] / np.maximum(sv[:, 0], 1e-300)
-            todo = todo[score[todo, k] <= _LEAD_TOL]
+            todo = todo[score[todo, k] <= LEAD_TOL]
             if not len(todo):
                 break
         best = np.where(
-            score.max(axis=1) > _LEAD_TOL,
-            np.argmax(score > _LEAD_TOL, axis=1),
+            score.max(axis=1) > LEAD_TOL,
+            np.argmax(score > LEAD_TOL, axis=1),
             np.argmax(score, axis=1),
         )
-        degenerate |= score[np.arange(m), best] <= _RANK_TOL
+        degenerate |= score[np.arange(m), best] <= RANK_TOL
         mat = big[np.arange(m), best]  # (M, 3, 12, 12)
         a2 = np.where(degenerate[:, None, None], np.eye(12), mat[:, 2])
         comp = np.zeros((m, 24, 24))
@@ -183,13 +179,13 @@ class Elimination:
         realness = np.abs(ev.imag) / (1.0 + np.abs(ev))
         order = np.argsort(realness, axis=1, kind="stable")[:, :MAX_SOLUTIONS]
         y = np.take_along_axis(ev, order, axis=1)
-        ok = (np.take_along_axis(realness, order, axis=1) <= _REAL_TOL) & ~degenerate[:, None]
+        ok = (np.take_along_axis(realness, order, axis=1) <= REAL_TOL) & ~degenerate[:, None]
         v = np.take_along_axis(vec, order[:, None, :], axis=2)  # (M, 24, 16)
         v = np.where((np.abs(y) <= 1.0)[:, None, :], v[:, :12], v[:, 12:])
         v = np.swapaxes(v, 1, 2)  # (M, 16, 12)
         top = np.take_along_axis(v, np.argmax(np.abs(v), axis=2)[..., None], axis=2)
         w = (v / top).real.reshape(m, MAX_SOLUTIONS, 4, 3)
-        delta = np.asarray(_SHIFTS)[best][:, None]
+        delta = np.asarray(SHIFTS)[best][:, None]
         q3 = 2.0 * np.arctan(y.real) + delta
         q4 = _ratio_angle(w[:, :, :3, :], w[:, :, 1:, :])
         q5 = _ratio_angle(w[:, :, :, :2], w[:, :, :, 1:])
@@ -204,8 +200,8 @@ class Elimination:
         q1 = np.arctan2(terms[..., 5], terms[..., 2])
         q2 = np.arctan2(terms[..., 1], terms[..., 0])
         g = self.g[:, None]
-        pre = g[:, :, 0] @ _rz(q1) @ g[:, :, 1] @ _rz(q2) @ g[:, :, 2] @ _rz(q3) @ g[:, :, 3]
-        pre = pre @ _rz(q4) @ g[:, :, 4] @ _rz(q5) @ g[:, :, 5]
+        pre = g[:, :, 0] @ rz(q1) @ g[:, :, 1] @ rz(q2) @ g[:, :, 2] @ rz(q3) @ g[:, :, 3]
+        pre = pre @ rz(q4) @ g[:, :, 4] @ rz(q5) @ g[:, :, 5]
         last = inverse(pre) @ targets[:, None] @ self.g_inv[:, None, 6]
         q6 = np.arctan2(last[..., 1, 0], last[..., 0, 0])
         q = np.stack([q1, q2, q3, q4, q5, q6], axis=-1)
@@ -231,7 +227,7 @@ def _distinct(q: FloatArray, ok: np.ndarray) -> np.ndarray:
     gap = q[:, :, None, :] - q[:, None, :, :]
     same = np.abs(np.remainder(gap + math.pi, 2.0 * math.pi) - math.pi).max(axis=-1)
     earlier = np.tril(np.ones((q.shape[1], q.shape[1]), dtype=bool), -1)
-    repeat = (same <= _DUPLICATE_TOL) & earlier & ok[:, None, :]
+    repeat = (same <= DUPLICATE_TOL) & earlier & ok[:, None, :]
     out: np.ndarray = ok & ~repeat.any(axis=2)
     return out
 
@@ -251,16 +247,16 @@ def _pose_and_jacobian(g: FloatArray, q: FloatArray) -> tuple[FloatArray, FloatA
     o = np.empty((q.shape[0], 6, 3))
     for i in range(6):
         z[:, i], o[:, i] = frame[:, :3, 2], frame[:, :3, 3]
-        frame = frame @ _rz(q[:, i]) @ g[:, i + 1]
+        frame = frame @ rz(q[:, i]) @ g[:, i + 1]
     lin = np.cross(z, frame[:, None, :3, 3] - o)
     return frame, np.concatenate([lin, z], axis=-1).swapaxes(1, 2)
 
 
 def newton(
-    g: FloatArray, targets: FloatArray, q: FloatArray, steps: int = _NEWTON_STEPS
+    g: FloatArray, targets: FloatArray, q: FloatArray, steps: int = NEWTON_STEPS
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Damped Newton steps on the tool pose for ``q (N, 6)`` towards ``targets (N, 4, 4)``
-    (constants ``g (N or 1, 7, 4, 4)``), each row until below :data:`_NEWTON_STOP`:
+    (constants ``g (N or 1, 7, 4, 4)``), each row until below :data:`NEWTON_STOP`:
     ``(q, position error [m], rotation error [rad])`` ``(N,)``. The rotation error is
     the skew part of ``R_t R^T`` (the candidates are already close)."""
     q = q.copy()
@@ -277,13 +273,13 @@ def newton(
             [r[:, 2, 1] - r[:, 1, 2], r[:, 0, 2] - r[:, 2, 0], r[:, 1, 0] - r[:, 0, 1]], axis=1
         )
         pos[todo], rot[todo] = np.linalg.norm(d, axis=1), np.linalg.norm(w, axis=1)
-        more = (pos[todo] > _NEWTON_STOP) | (rot[todo] > _NEWTON_STOP)
+        more = (pos[todo] > NEWTON_STOP) | (rot[todo] > NEWTON_STOP)
         if step == steps or not more.any():
             break
         todo, jac = todo[more], jac[more]
         e = np.concatenate([d[more], w[more]], axis=1)
         jt = np.swapaxes(jac, 1, 2)
-        normal = jt @ jac + _NEWTON_DAMPING * np.eye(6)
+        normal = jt @ jac + NEWTON_DAMPING * np.eye(6)
         q[todo] += np.linalg.solve(normal, jt @ e[..., None])[..., 0]
     return q, pos, rot
 
@@ -293,13 +289,31 @@ def complete(
 ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
     """Every solution the elimination finds, polished and distinct:
     ``(q (M, 16, 6), ok (M, 16), degenerate (M,))``, ``ok`` columns first (no numeric
-    fallback; :class:`kinsim.ik.general_6r.General6R` orders them by ``q3``)."""
+    fallback; :class:`kinsim.ik.general_6r.General6R` orders them by ``q3``). Compiled
+    (:func:`kinsim.ik.general_6r_kernel.complete_many`)."""
+    t = np.ascontiguousarray(targets, dtype=float)
+    m = t.shape[0]
+    q = np.empty((m, MAX_SOLUTIONS, 6))
+    ok = np.empty((m, MAX_SOLUTIONS), dtype=bool)
+    degenerate = np.empty(m, dtype=bool)
+    e = elimination
+    kernel.complete_many(
+        e.g, e.g_inv, e.left, e.shifted, e.basis, e.has_basis, t, q, ok, degenerate
+    )
+    return q, ok, degenerate
+
+
+def complete_reference(
+    elimination: Elimination, targets: FloatArray
+) -> tuple[FloatArray, np.ndarray, np.ndarray]:
+    """:func:`complete` in numpy (the method before it was compiled: the reference its
+    results are compared with, and the benchmark's baseline), eigenproblem 24 x 24."""
     q, ok, degenerate = elimination.roots(targets)
     mi, ki = np.nonzero(ok)
     g = elimination.g if elimination.g.shape[0] == 1 else elimination.g[mi]
     qp, pos, rot = newton(g, targets[mi], q[mi, ki])
     q[mi, ki] = qp
-    ok[mi, ki] = (pos <= _ACCEPT_TOL) & (rot <= _ACCEPT_TOL) & np.isfinite(qp).all(axis=1)
+    ok[mi, ki] = (pos <= ACCEPT_TOL) & (rot <= ACCEPT_TOL) & np.isfinite(qp).all(axis=1)
     q = np.where(ok[..., None], q, 0.0)
     q, ok = pack(q, ok)
     return q, ok, degenerate

@@ -18,9 +18,10 @@ related linkages"; the eigenvalue form of Manocha & Canny 1994):
    terms leave 6 equations in ``q3, q4, q5``; with half-angle tangents and multiplied by
    ``x4`` they are 12 equations in the 12 monomials ``x4^a x5^b`` (a <= 3, b <= 2),
    quadratic in ``x3``. ``det M(x3) = 0`` is the polynomial of degree 16 (times
-   ``(1 + x3^2)^4``), solved as the 24 x 24 companion eigenproblem; each real eigenvalue
-   gives ``q3``, its eigenvector ``q4, q5``, the right side's terms ``q1, q2``, the pose
-   ``q6``.
+   ``(1 + x3^2)^4``), solved as the 24 x 24 companion eigenproblem, deflated to 16 x 16
+   by the arm's own eigenvectors at ``x3 = +-i`` (:mod:`kinsim.ik.general_6r_kernel`);
+   each real eigenvalue gives ``q3``, its eigenvector ``q4, q5``, the right side's terms
+   ``q1, q2``, the pose ``q6``.
 
 ``q3`` is shifted by one of a few constant angles, chosen per target so that the
 companion's leading matrix is well conditioned (a root at ``x3 = inf`` is then finite).
@@ -43,16 +44,19 @@ import math
 import weakref
 
 import numpy as np
+from numba import typeof
 
+from kinsim.ik import general_6r_kernel as kernel
 from kinsim.ik.elimination import (
-    MAX_SOLUTIONS,
     Elimination,
     chain_constants,
-    complete,
+    complete_reference,
     pack,
 )
-from kinsim.ik.families import Candidates, ClosedForm
-from kinsim.ik.numeric import solve_numeric
+from kinsim.ik.families import Candidates, ClosedForm, OneKernel
+from kinsim.ik.general_6r_kernel import MAX_SOLUTIONS
+from kinsim.ik.numeric import kernel_chain, solve_numeric
+from kinsim.ik.six_dof import POLISH, TOL
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse
 
@@ -60,6 +64,10 @@ BRANCHES = tuple(f"root{k + 1}" for k in range(MAX_SOLUTIONS))
 """Column labels: roots in order of increasing ``q3`` (a general arm has no branch words)."""
 METHOD = "algebraic:general_6r"
 _CALIBRATION = 24
+SINGULAR_CONDITION = 1e-4
+"""The singularity test of every IK result, :data:`kinsim.ik.solve.SINGULAR_CONDITION`
+(which cannot be imported here: solve imports this module's caller; a test checks that
+they agree), as :data:`kinsim.ik.six_dof.TOL` is its verification tolerance."""
 _FALLBACK_RESTARTS = 72
 
 
@@ -86,7 +94,13 @@ class General6R:
     """The complete solver bound to one arm, in one reading of its joints: from the base,
     or from the tool (``reverse``: for ``T^-1`` the joints ``q6 ... q1``), and starting at
     joint ``shift + 1`` round the loop (:func:`cycled`). Where the elimination of one
-    reading degenerates (axes 1 and 2 meeting, say, or parallel) another holds."""
+    reading degenerates (axes 1 and 2 meeting, say, or parallel) another holds.
+
+    What depends on the arm alone is computed here, once, into one array
+    (:func:`kinsim.ik.general_6r_kernel.pack`): the reading's constants, the left side's
+    coefficients and the deflation basis of the eigenproblem, the arm's DH walk and the
+    verification's rules; a target then costs one compiled call
+    (:func:`kinsim.ik.general_6r_kernel.entry`)."""
 
     def __init__(self, chain: SerialChain, reverse: bool = False, shift: int = 0) -> None:
         self.chain = chain
@@ -98,27 +112,40 @@ class General6R:
         self.unit = float(max(chain.reach, 1e-12))
         self.g = chain_constants(chain, reverse)
         self.g[:, :3, 3] /= self.unit
-        self.elimination = Elimination(self.g) if shift == 0 else None
-        order = list(range(shift, 6)) + list(range(shift))
-        self._back = np.argsort(order)
+        params, ends, limits = kernel_chain(chain)
+        self._arm = kernel.pack(
+            self.g,
+            params,
+            ends,
+            limits,
+            reverse,
+            shift,
+            self.unit,
+            chain.reach,
+            SINGULAR_CONDITION,
+            (TOL, TOL, POLISH),
+        )
+        kernel.entry(kernel.PREPARE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
 
     def complete(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
         """:func:`complete` for the chain's own targets and joint order, solutions first
-        in order of increasing ``q3``."""
-        t = inverse(targets) if self.reverse else targets.copy()
-        t[..., :3, 3] /= self.unit
-        if self.elimination is not None:
-            q, ok, degenerate = complete(self.elimination, t)
-        else:
-            g, t = cycled(self.g, t, self.shift)
-            q, ok, degenerate = complete(Elimination(g), t)
-            q = q[..., self._back]
-        if self.reverse:
-            q = q[..., ::-1]
-        key = np.where(ok, np.remainder(q[..., 2] + math.pi, 2.0 * math.pi), np.inf)
-        sort = np.argsort(key, axis=1, kind="stable")
-        q = np.ascontiguousarray(np.take_along_axis(q, sort[..., None], axis=1))
-        return q, np.take_along_axis(ok, sort, axis=1), degenerate
+        in order of increasing ``q3``; a target that is not a rigid transform has none
+        (and is marked degenerate)."""
+        t = np.ascontiguousarray(targets, dtype=float)
+        m = t.shape[0]
+        out = np.empty((m, MAX_SOLUTIONS, kernel.WIDTH))
+        degenerate = np.empty(m, dtype=bool)
+        run, arm, mode = kernel.entry, self._arm, kernel.CANDIDATES
+        for k in range(m):
+            degenerate[k] = run(mode, arm, t[k], _ZERO_REF, False, out[k])[0] != 0
+        return np.ascontiguousarray(out[..., :6]), out[..., 6] > 0.5, degenerate
+
+    def recovers(self, q: FloatArray) -> bool:
+        """Each configuration ``q (N, 6)`` is among the solutions of its pose (the arm's
+        DH walk), and no pose's elimination is degenerate."""
+        run, arm, mode = kernel.entry, self._arm, kernel.RECOVERS
+        qs = np.ascontiguousarray(q, dtype=float)
+        return all(run(mode, arm, _EYE, x, False, _SCRATCH)[0] == 0 for x in qs)
 
     def solve(self, targets: FloatArray, q_ref: FloatArray | None) -> Candidates:
         """:class:`Candidates` for ``targets (M, 4, 4)``; degenerate targets numerically."""
@@ -133,17 +160,27 @@ class General6R:
             q[rows], ok[rows] = pack(qn, okn)
         return Candidates(q=q, ok=ok, singular=np.zeros(t.shape[0], dtype=bool))
 
+    def one(self) -> OneKernel:
+        """The single-target solver of ``robot.ik``: the compiled entry point of
+        :func:`kinsim.ik.general_6r_kernel.entry` (mode :data:`~kinsim.ik.general_6r_kernel.SOLVE`)
+        bound to this arm."""
+        args = (kernel.SOLVE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
+        kernel.entry(*args)  # compiled (or loaded) for this signature
+        found = kernel.entry.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
+        return OneKernel(found, kernel.SOLVE, self._arm, MAX_SOLUTIONS)
+
+
+_EYE = np.eye(4)
+_SCRATCH = np.empty((MAX_SOLUTIONS, kernel.WIDTH))
+_ZERO_REF = np.zeros(6)
+
 
 def recovers(solver: General6R, q: FloatArray | None = None) -> bool:
     """The elimination finds the configurations ``q (N, 6)`` (default: 24 random ones) of
-    the arm among its solutions."""
-    chain = solver.chain
+    the arm among the solutions of their poses (no pose degenerate)."""
     if q is None:
-        q = chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
-    got, ok, degenerate = solver.complete(chain.fk(q))
-    gap = np.abs(np.remainder(got - q[:, None] + math.pi, 2.0 * math.pi) - math.pi).max(axis=-1)
-    found = ((gap <= 1e-6) & ok).any(axis=1)
-    return bool(found.all() and not degenerate.any())
+        q = solver.chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
+    return solver.recovers(q)
 
 
 READINGS = ((False, 0), (True, 0)) + tuple((r, k) for k in range(1, 6) for r in (False, True))
@@ -153,22 +190,79 @@ READINGS = ((False, 0), (True, 0)) + tuple((r, k) for k in range(1, 6) for r in 
 def match(chain: SerialChain) -> ClosedForm | None:
     """The complete solver for a 6R arm outside the families, or None (numeric): the
     first reading of :data:`READINGS` that recovers 4, then 20 more, random
-    configurations."""
+    configurations. Kept per arm."""
     if chain.dof != 6 or any(chain.prismatic):
         return None
     got = _CACHE.get(chain)
     if got is None:
-        got = (None,)
-        q = chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
-        for reverse, shift in READINGS:
-            solver = General6R(chain, reverse, shift)
-            if recovers(solver, q[:4]) and recovers(solver, q[4:]):
-                got = (ClosedForm(METHOD, BRANCHES, solver.solve, singular_check=True),)
-                break
+        solver = _calibrated(chain, General6R)
+        form = None
+        if solver is not None:
+            form = ClosedForm(METHOD, BRANCHES, solver.solve, one=solver.one(), singular_check=True)
+        got = (form,)
         _CACHE[chain] = got
     return got[0]
+
+
+def _calibrated(chain: SerialChain, kind: type[General6R]) -> General6R | None:
+    """The solver of the first reading that recovers the calibration configurations."""
+    q = chain.random_q(_CALIBRATION, np.random.default_rng(20261218))
+    for reverse, shift in READINGS:
+        solver = kind(chain, reverse, shift)
+        if recovers(solver, q[:4]) and recovers(solver, q[4:]):
+            return solver
+    return None
 
 
 _CACHE: weakref.WeakKeyDictionary[SerialChain, tuple[ClosedForm | None]] = (
     weakref.WeakKeyDictionary()
 )
+
+
+class Reference6R(General6R):
+    """The method as it was before it was compiled, kept as the benchmark's baseline and
+    the tests' reference: the numpy elimination (:func:`kinsim.ik.elimination.complete_reference`,
+    24 x 24 eigenproblem) and :mod:`kinsim.ik.solve`'s general path (no single-target
+    call)."""
+
+    _elimination: Elimination | None = None
+
+    def recovers(self, q: FloatArray) -> bool:
+        """:meth:`General6R.recovers` in numpy (poses by the arm's FK)."""
+        got, ok, degenerate = self.complete(self.chain.fk(q))
+        gap = np.abs(np.remainder(got - q[:, None] + math.pi, 2.0 * math.pi) - math.pi)
+        found = ((gap.max(axis=-1) <= 1e-6) & ok).any(axis=1)
+        return bool(found.all() and not degenerate.any())
+
+    def complete(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
+        """:meth:`General6R.complete` in numpy."""
+        t = inverse(targets) if self.reverse else np.array(targets, dtype=float)
+        t[..., :3, 3] /= self.unit
+        if self.shift == 0:
+            if self._elimination is None:
+                self._elimination = Elimination(self.g)
+            q, ok, degenerate = complete_reference(self._elimination, t)
+        else:
+            g, t = cycled(self.g, t, self.shift)
+            q, ok, degenerate = complete_reference(Elimination(g), t)
+            order = list(range(self.shift, 6)) + list(range(self.shift))
+            q = q[..., np.argsort(order)]
+        if self.reverse:
+            q = q[..., ::-1]
+        key = np.where(ok, np.remainder(q[..., 2] + math.pi, 2.0 * math.pi), np.inf)
+        sort = np.argsort(key, axis=1, kind="stable")
+        q = np.ascontiguousarray(np.take_along_axis(q, sort[..., None], axis=1))
+        return q, np.take_along_axis(ok, sort, axis=1), degenerate
+
+
+def bind_reference(chain: SerialChain) -> ClosedForm | None:
+    """Bind :class:`Reference6R` to ``chain`` (calibrated the same way) in place of the
+    compiled solver: its ``robot.ik`` then takes the method as it was. For a chain
+    object of its own (a second ``Robot`` of the same table): the binding is kept per
+    chain."""
+    solver = _calibrated(chain, Reference6R)
+    form = None
+    if solver is not None:
+        form = ClosedForm(METHOD, BRANCHES, solver.solve, singular_check=True)
+    _CACHE[chain] = (form,)
+    return form

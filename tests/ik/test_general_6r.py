@@ -351,3 +351,49 @@ def test_a_tiny_or_a_huge_arm_is_solved_like_a_metre_sized_one(scale: float) -> 
     d = robot.fk(batch.q[mi, ki]) - targets[mi]
     assert np.abs(d[:, :3, :3]).max() <= 1e-9
     assert np.abs(d[:, :3, 3]).max() <= 1e-9 * max(scale, 1.0)
+
+
+def test_every_reading_compiled_gives_the_reference_candidates() -> None:
+    """The compiled elimination (deflated 16 x 16 eigenproblem where the arm allows)
+    against the numpy method it replaced (24 x 24), in every reading of the chain (from
+    the tool, round the loop: target-dependent left sides for shifts 1 to 3)."""
+    rng = np.random.default_rng(71)
+    robot = _robot(rng, "modified")
+    targets = robot.fk(robot.random_q(8, rng))
+    for reverse, shift in general_6r.READINGS:
+        fast = general_6r.General6R(robot, reverse, shift)
+        slow = general_6r.Reference6R(robot, reverse, shift)
+        q, ok, degenerate = fast.complete(targets)
+        qr, okr, degr = slow.complete(targets)
+        assert (ok == okr).all(), (reverse, shift)
+        assert (degenerate == degr).all(), (reverse, shift)
+        assert _gap(q, qr)[ok].max(initial=0.0) <= 1e-8, (reverse, shift)
+
+
+@pytest.mark.parametrize("convention", ["modified", "standard"])
+def test_robot_ik_gives_the_reference_methods_solutions_in_its_order(convention: str) -> None:
+    """``robot.ik`` (one compiled call) and the method as it was (numpy elimination,
+    the general path of kinsim.ik.solve) on a Robot of the same table: the same
+    solutions, labels, order and flags, with and without ``q_ref``."""
+    rng = np.random.default_rng(73 if convention == "modified" else 74)
+    for _ in range(3):
+        robot = _robot(rng, convention)
+        reference = Robot(robot.table)
+        assert general_6r.bind_reference(reference) is not None
+        q0 = robot.random_q(12, rng)
+        for k, target in enumerate(robot.fk(q0)):
+            ref = q0[k] + 0.3 if k % 2 else None
+            a, b = robot.ik(target, q_ref=ref), reference.ik(target, q_ref=ref)
+            assert a.method == b.method == general_6r.METHOD
+            assert a.all_branches == b.all_branches
+            assert a.branches == b.branches
+            assert (a.within_limits == b.within_limits).all()
+            assert (a.reachable, a.singular, a.reason) == (b.reachable, b.singular, b.reason)
+            if len(a.all_q):
+                assert np.abs(a.all_q - b.all_q).max() <= 1e-9
+
+
+def test_the_singularity_condition_is_the_one_of_every_ik_result() -> None:
+    from kinsim.ik.solve import SINGULAR_CONDITION
+
+    assert general_6r.SINGULAR_CONDITION == SINGULAR_CONDITION
