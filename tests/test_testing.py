@@ -139,3 +139,116 @@ def test_fast():
     result = pytester.runpytest("-p", "no:cacheprovider")
     result.assert_outcomes(failed=1)
     result.stdout.fnmatch_lines(["*fast: verdict *, expected pass*"])
+
+
+HOSTILE = """
+import os
+import sys
+
+import numpy as np
+import pytest
+
+from kinsim.testing import assert_fk_matches, assert_ik_valid
+
+
+def fk_moves_q(robot, q):
+    pose = robot.fk(q)
+    q[:] = 0.0
+    return pose
+
+
+def ik_moves_the_target(robot, target, q_ref):
+    # Would pass on the grader's own arrays: the target it is checked against is its answer's.
+    zero = np.zeros(robot.dof)
+    target[:] = robot.fk(zero)
+    return zero
+
+
+def ik_moves_q_ref(robot, target, q_ref):
+    sol = robot.ik(target, q_ref=q_ref)
+    q_ref += 1.0
+    return sol.q[0] if sol.reachable else None
+
+
+def fk_os_exit(robot, q):
+    os._exit(0)
+
+
+def fk_abort(robot, q):
+    os.abort()
+
+
+def fk_sys_exit(robot, q):
+    sys.exit(0)
+
+
+def ik_system_exit(robot, target, q_ref):
+    raise SystemExit(3)
+
+
+def ik_interrupts(robot, target, q_ref):
+    raise KeyboardInterrupt
+
+
+def ik_swallows_its_exit(robot, target, q_ref):
+    try:
+        os._exit(0)
+    except BaseException:
+        pass
+    sol = robot.ik(target, q_ref=q_ref)
+    return sol.q[0] if sol.reachable else None
+
+
+@pytest.mark.parametrize("f", [fk_moves_q, fk_os_exit, fk_abort, fk_sys_exit])
+def test_fk(f):
+    assert_fk_matches(f, samples=10)
+
+
+@pytest.mark.parametrize(
+    "f", [ik_moves_the_target, ik_moves_q_ref, ik_system_exit, ik_interrupts, ik_swallows_its_exit]
+)
+def test_ik(f):
+    assert_ik_valid(f, samples=10)
+"""
+
+
+def test_a_function_that_changes_its_inputs_or_exits_fails_named(
+    pytester: pytest.Pytester,
+) -> None:
+    pytester.makepyfile(test_hostile=HOSTILE)
+    result = pytester.runpytest("-p", "no:cacheprovider")
+    result.assert_outcomes(failed=9)
+    changed = "changed its argument {} in place on {} of {} calls (first: call 1)"
+    stopped = "{} on call 1: a checked function must return, not end the process"
+    result.stdout.fnmatch_lines_random(
+        [
+            f"E * fk_moves_q {changed.format('q', '*', '*')}*",
+            f"E * ik_moves_the_target {changed.format('target', '*', '*')}*",
+            f"E * ik_moves_q_ref {changed.format('q_ref', '*', '*')}*",
+            f"E * fk_os_exit {stopped.format('called os._exit(0)')}*",
+            f"E * fk_abort {stopped.format('called os.abort()')}*",
+            f"E * fk_sys_exit {stopped.format('raised SystemExit(0)')}*",
+            f"E * ik_system_exit {stopped.format('raised SystemExit(3)')}*",
+            f"E * ik_interrupts {stopped.format('raised KeyboardInterrupt')}*",
+            f"E * ik_swallows_its_exit {stopped.format('called os._exit(0)')}*",
+        ]
+    )
+
+
+def test_a_guarded_function_gets_copies_and_the_process_keeps_its_exits() -> None:
+    import os
+
+    import numpy as np
+
+    from kinsim.testing import assert_fk_matches
+
+    seen: list[np.ndarray] = []
+
+    def fk(robot: object, q: np.ndarray) -> np.ndarray:
+        seen.append(q)
+        return robot.fk(q)  # type: ignore[attr-defined]
+
+    exit_before = os._exit
+    assert_fk_matches(fk, "puma560", samples=10)
+    assert os._exit is exit_before
+    assert len({id(q) for q in seen}) == len(seen), "every call gets its own copy"
