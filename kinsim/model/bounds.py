@@ -78,6 +78,9 @@ MAX_GRADE_SAMPLES = 1_000_000
 """Most random configurations or targets of ``kinsim grade``."""
 MAX_DESCRIPTION_BYTES = 64 << 20
 """Largest URDF or MJCF file ``kinsim import`` reads [bytes]."""
+MAX_DESCRIPTION_LINKS = 512
+"""Most links (URDF) or bodies (MJCF) of a file ``kinsim import`` reads, counted before
+MuJoCo compiles it (a 3,000-link chain took MuJoCo 85 s to refuse)."""
 MAX_WORKSPACE_SAMPLES = 1_000_000_000
 """Most joint-space samples of a workspace map (streamed in chunks: memory stays bounded)."""
 MIN_VOXEL = 1e-4

@@ -28,6 +28,7 @@ none means no limit.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import math
 import os
@@ -40,10 +41,12 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.errors import KinsimError, ParameterError
+from kinsim.errors import KinsimError, ModelFileError, ParameterError
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import (
     MAX_CHECK_SAMPLES,
+    MAX_DESCRIPTION_BYTES,
+    MAX_DESCRIPTION_LINKS,
     MAX_JOINT_ANGLE,
     MAX_JOINT_EFFORT,
     MAX_JOINT_RATES,
@@ -111,6 +114,8 @@ def _limits(
     model = desc.model
     limited = bool(model.jnt_limited[j])
     lo, hi = (float(v) for v in model.jnt_range[j])
+    if limited and not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+        raise desc.fail(f"joint {name!a}", f"range {lo:g} {hi:g}: expected finite, lower <= upper")
     if prismatic:
         if not limited:
             raise desc.fail(
@@ -160,6 +165,57 @@ def _axis_lines(
             )
         )
     return lines, base_T_tip
+
+
+_ELEMENT = re.compile(rb"<\s*(link|body)[\s/>]")
+
+
+def _count_links(path: Path) -> None:
+    """Refuse a file of more than :data:`MAX_DESCRIPTION_LINKS` links or bodies before
+    MuJoCo compiles it (a 3,000-link chain took 85 s to fail there)."""
+    try:
+        size = path.stat().st_size
+        if size > MAX_DESCRIPTION_BYTES:
+            return  # load_description refuses it in words of its own
+        data = path.read_bytes()
+    except (OSError, ValueError):
+        return  # load_description says why
+    n = sum(1 for _ in _ELEMENT.finditer(data))
+    if n > MAX_DESCRIPTION_LINKS:
+        raise ModelFileError(
+            path, "", f"expected at most {MAX_DESCRIPTION_LINKS} links or bodies, got {n:,}"
+        )
+
+
+def _check_urdf_ranges(desc: Description) -> None:
+    """A URDF joint's ``<limit lower upper>`` must be finite with lower <= upper: MuJoCo
+    drops such a range silently and the joint would read as continuous."""
+    try:
+        root = ET.parse(desc.path).getroot()
+    except (ET.ParseError, OSError):  # pragma: no cover - MuJoCo has parsed it already
+        return
+    for joint in root.findall("joint"):
+        limit = joint.find("limit")
+        if limit is None or joint.attrib.get("type") not in ("revolute", "prismatic"):
+            continue
+        name = joint.attrib.get("name", "")
+        values = {}
+        for key in ("lower", "upper"):
+            if key in limit.attrib:
+                try:
+                    values[key] = float(limit.attrib[key])
+                except ValueError:
+                    values[key] = math.nan
+                if not math.isfinite(values[key]):
+                    raise desc.fail(
+                        f"joint {name!a}",
+                        f"<limit {key}={limit.attrib[key]!a}>: expected a finite number",
+                    )
+        lo, hi = values.get("lower", 0.0), values.get("upper", 0.0)
+        if lo > hi:
+            raise desc.fail(
+                f"joint {name!a}", f"<limit lower={lo:g} upper={hi:g}>: lower is above upper"
+            )
 
 
 def _urdf_joint_limits(path: Path) -> dict[str, tuple[float | None, float | None]]:
@@ -359,7 +415,10 @@ def import_robot(
         )
     if name is not None and name_problem(name):
         raise ParameterError("--name", name_problem(name))
+    _count_links(Path(path))
     desc = load_description(path)
+    if desc.kind == "urdf":
+        _check_urdf_ranges(desc)
     chain = find_chain(desc, base, tip)
     notes: list[str] = list(desc.notes)
     lines, base_T_tip = _axis_lines(desc, chain, notes)
@@ -425,12 +484,34 @@ def write_import(imported: Imported, models: str | Path, force: bool = False) ->
     rig = rig_for(Robot(imported.table, source=target))
     texts = {target: imported.text, folder / f"{name}.xml": rig.model_xml()}
     texts[folder / "scene.xml"] = rig.scene_xml()
+    write_all(texts, folder, "--models")
+    return list(texts)
+
+
+def write_all(texts: dict[Path, str], folder: Path, field: str) -> None:
+    """Write every file of ``texts`` (all in ``folder``) or none: each to a temporary
+    first, all replaced once all are written; on a failure (a full disk) the temporaries
+    are removed, the old files stay as they were, and a folder made for them is removed.
+
+    Raises:
+        ParameterError: ``field`` names what cannot be written, and why.
+    """
+    made = not folder.exists()
+    temps: dict[Path, Path] = {}
     try:
         folder.mkdir(parents=True, exist_ok=True)
         for path, text in texts.items():
-            tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-            tmp.write_text(text, encoding="utf-8")
+            tmp = temps[path] = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+            with tmp.open("w", encoding="utf-8") as fh:
+                fh.write(text)
+                fh.flush()
+                os.fsync(fh.fileno())
+        for path, tmp in temps.items():
             os.replace(tmp, path)
     except OSError as exc:
-        raise ParameterError("--models", f"cannot write {folder} ({exc.strerror or exc})") from None
-    return list(texts)
+        for tmp in temps.values():
+            tmp.unlink(missing_ok=True)
+        if made:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise ParameterError(field, f"cannot write {folder} ({exc.strerror or exc})") from None
