@@ -225,7 +225,15 @@ class Reference6R(General6R):
     24 x 24 eigenproblem) and :mod:`kinsim.ik.solve`'s general path (no single-target
     call)."""
 
-    _elimination: Elimination | None = None
+    def __init__(self, chain: SerialChain, reverse: bool = False, shift: int = 0) -> None:
+        # The reading alone: nothing compiled is prepared (nor loaded) for it.
+        self.chain = chain
+        self.reverse = reverse
+        self.shift = shift
+        self.unit = float(max(chain.reach, 1e-12))
+        self.g = chain_constants(chain, reverse)
+        self.g[:, :3, 3] /= self.unit
+        self._elimination: Elimination | None = None
 
     def recovers(self, q: FloatArray) -> bool:
         """:meth:`General6R.recovers` in numpy (poses by the arm's FK)."""
