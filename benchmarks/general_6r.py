@@ -2,6 +2,16 @@
 
 Prints, for figures measured in this run on this machine:
 
+* speed, one pose a call, against the baseline in the same run: ``robot.ik(T)`` (the
+  compiled elimination, :mod:`kinsim.ik.general_6r_kernel`) warm, its first call on a new
+  arm (the arm's calibration included) and on the first arm of a fresh process (a
+  subprocess: numba's cached kernels loaded, import excluded), each beside the method as
+  it was before it was compiled (:func:`kinsim.ik.general_6r.bind_reference`: numpy
+  elimination, 24 x 24 eigenproblem, :mod:`kinsim.ik.solve`'s general path) with the
+  ratio; the solution sets of both compared (same solutions, same order), and an
+  independent Levenberg-Marquardt search on the same poses (``--seeds`` seeds each, every
+  seed run) counting the solutions it finds that kinsim does not (must be 0);
+
 * completeness: ``--arms`` (10,000) random general 6R tables (random twists, lengths and
   offsets, both conventions, random base and tool), one random configuration each, solved
   in one batched call through the production constants (``chain_constants`` of each
@@ -22,6 +32,8 @@ from __future__ import annotations
 
 import argparse
 import math
+import subprocess
+import sys
 import time
 
 import numpy as np
@@ -55,6 +67,120 @@ def random_arm(rng: np.random.Generator, k: int) -> Robot:
 def gap(a: FloatArray, b: FloatArray) -> FloatArray:
     """Largest joint difference modulo 2 pi over the last axis."""
     return np.abs(np.remainder(a - b + math.pi, 2 * math.pi) - math.pi).max(axis=-1)
+
+
+def _ms(seconds: float) -> str:
+    return f"{seconds * 1e3:.2f} ms"
+
+
+def speed(arms: list[Robot], rng: np.random.Generator, poses: int, seeds: int) -> None:
+    """Warm and first calls of robot.ik against the reference, same arms, same poses."""
+    first = {"kinsim": [], "baseline": []}
+    warm = {"kinsim": [], "baseline": []}
+    cpu_first = {"kinsim": [], "baseline": []}
+    differ = missed = total = found = extra = 0
+    # The first arm of this process loads each method's compiled code: not an arm's cost.
+    warmup = Robot(arms[0].table)
+    warmup.ik(warmup.fk(np.zeros(6)))
+    general_6r.bind_reference(warmup := Robot(arms[0].table))
+    warmup.ik(warmup.fk(np.zeros(6)))
+    for robot in arms:
+        targets = robot.fk(robot.random_q(poses, rng))
+        # The baseline on a Robot of its own (bindings are kept per chain object).
+        base = Robot(robot.table)
+        for name, r in (("kinsim", robot), ("baseline", base)):
+            t0, c0 = time.perf_counter(), time.thread_time()
+            if name == "baseline":
+                general_6r.bind_reference(r)
+            r.ik(targets[0])
+            first[name].append(time.perf_counter() - t0)
+            cpu_first[name].append(time.thread_time() - c0)
+        for name, r in (("kinsim", robot), ("baseline", base)):
+            t, _ = best_of(lambda r=r, ts=targets: [r.ik(x) for x in ts], 3)
+            warm[name].append(t / poses)
+        sols = [robot.ik(x) for x in targets]
+        refs = [base.ik(x) for x in targets]
+        for a, b in zip(sols, refs, strict=True):
+            same = a.all_branches == b.all_branches and len(a.all_q) == len(b.all_q)
+            same = same and (not len(a.all_q) or float(gap(a.all_q, b.all_q).max()) <= 1e-9)
+            differ += not same
+        # The independent search on the same poses.
+        qn, okn = solve_numeric(robot, targets, None, restarts=seeds, every_seed=True)
+        pos, rot = pose_errors(robot, qn, targets)
+        good = okn & (pos <= 1e-9) & (rot <= 1e-9)
+        for m, sol in enumerate(sols):
+            numeric = qn[m, good[m]]
+            total += len(sol.all_q)
+            if not len(numeric):
+                continue
+            if not len(sol.all_q):
+                missed += len(numeric)
+                continue
+            near = gap(numeric[:, None], sol.all_q[None])
+            missed += int((near.min(axis=1) > 1e-6).sum())
+            found += int((near.min(axis=0) <= 1e-6).sum())
+            extra += int((near.min(axis=0) > 1e-6).sum())
+    n = len(arms)
+    k_w, b_w = np.median(warm["kinsim"]), np.median(warm["baseline"])
+    k_f, b_f = np.median(first["kinsim"]), np.median(first["baseline"])
+    print(
+        f"speed, {n} random general 6R arms x {poses} poses, one pose a call (medians over "
+        f"arms; wall, CPU of the first call in brackets):"
+    )
+    print(
+        f"  warm robot.ik: kinsim {_ms(k_w)} a call (worst arm {_ms(max(warm['kinsim']))}), "
+        f"baseline {_ms(b_w)} (x{b_w / k_w:.1f} kinsim's speed)"
+    )
+    print(
+        f"  first call per arm: kinsim {_ms(k_f)} ({_ms(np.median(cpu_first['kinsim']))}; "
+        f"worst {_ms(max(first['kinsim']))}), baseline {_ms(b_f)} "
+        f"({_ms(np.median(cpu_first['baseline']))}) (x{b_f / k_f:.1f})"
+    )
+    print(
+        f"  same solutions, same order as the baseline on {n * poses - differ}/{n * poses} "
+        f"poses; independent search ({seeds} LM seeds a pose, every seed run): "
+        f"{missed} solution(s) it found that kinsim did not, kinsim's {total} solutions: "
+        f"{found} found by it too, {extra} not"
+    )
+
+
+_FRESH = """
+import sys, time
+import numpy as np
+from kinsim.ik.robot import Robot
+from kinsim.model.dh import DHRow, DHTable
+rows = tuple(DHRow("R", *r, 0.0) for r in {rows!r})
+robot = Robot(DHTable("fresh", "standard", rows))
+target = robot.fk(np.array({q!r}))
+t0, c0 = time.perf_counter(), time.process_time()
+if sys.argv[1] == "baseline":
+    from kinsim.ik import general_6r
+    general_6r.bind_reference(robot)
+robot.ik(target)
+print(time.perf_counter() - t0, time.process_time() - c0)
+"""
+
+
+def first_of_process(runs: int) -> None:
+    """The first robot.ik of a fresh process (a subprocess each; import excluded)."""
+    script = _FRESH.format(rows=SIXTEEN, q=SIXTEEN_Q)
+    got: dict[str, list[tuple[float, float]]] = {"kinsim": [], "baseline": []}
+    for _ in range(runs):
+        for name in got:
+            out = subprocess.run(
+                [sys.executable, "-c", script, name], capture_output=True, text=True
+            )
+            if out.returncode:
+                raise RuntimeError(out.stderr)
+            wall, cpu = map(float, out.stdout.split())
+            got[name].append((wall, cpu))
+    k, b = np.median(got["kinsim"], axis=0), np.median(got["baseline"], axis=0)
+    print(
+        f"first arm of a fresh process (median of {runs} subprocesses; kinsim's import "
+        "excluded, the solver's own included): "
+        f"kinsim {_ms(k[0])} (CPU {_ms(k[1])}), baseline {_ms(b[0])} (CPU {_ms(b[1])}) "
+        f"(x{b[0] / k[0]:.2f})"
+    )
 
 
 def completeness(arms: list[Robot], rng: np.random.Generator) -> None:
@@ -200,10 +326,19 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="smaller sizes")
     parser.add_argument("--arms", type=int, default=10_000)
     parser.add_argument("--count-arms", type=int, default=200)
+    parser.add_argument("--speed-arms", type=int, default=20)
+    parser.add_argument("--seeds", type=int, default=300)
     args = parser.parse_args()
     arms_n = 500 if args.quick else args.arms
     count_n = 20 if args.quick else args.count_arms
     rng = np.random.default_rng(20261218)
+    first_of_process(3 if args.quick else 5)
+    speed(
+        [random_arm(rng, 100_000 + k) for k in range(args.speed_arms)],
+        rng,
+        10 if args.quick else 50,
+        args.seeds,
+    )
     t0 = time.perf_counter()
     arms = [random_arm(rng, k) for k in range(arms_n)]
     print(f"{arms_n} tables built in {time.perf_counter() - t0:.1f} s")
