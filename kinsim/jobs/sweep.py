@@ -16,16 +16,19 @@ against parameters, :mod:`kinsim.recording.sweep`).
 from __future__ import annotations
 
 import csv
+import fcntl
 import io
 import json
 import logging
 import math
 import multiprocessing as mp
 import os
+import socket
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -149,27 +152,69 @@ def _line(cols: list[str], row: Row) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
-def read_journal(path: Path, cols: list[str]) -> dict[int, Row]:
-    """The finished rows of a journal by variant; a torn last line is cut off the file."""
-    if not path.is_file():
+def read_journal(path: Path, cols: list[str], n: int | None = None) -> dict[int, Row]:
+    """The finished rows of a journal by variant; a torn last line is cut off the file.
+
+    Args:
+        path: The journal.
+        cols: Its columns.
+        n: The sweep's variants: a row of another variant, or whose figures do not read
+            back, is refused (None: not checked).
+
+    Raises:
+        UsageError: not this sweep's table, or a row that no sweep wrote (one line, naming
+            the file and the line; ``--restart`` discards it).
+    """
+    if not path.exists():
         return {}
+    if not path.is_file():
+        raise UsageError(f"{path}: expected the sweep's table (a file), got a folder or device")
     raw = path.read_bytes()
     end = raw.rfind(b"\n") + 1
     if end < len(raw):
         with path.open("r+b") as fh:  # the line a kill interrupted
             fh.truncate(end)
-    text = raw[:end].decode("utf-8")
+    restart = "pass --restart to discard the table, or --out for another folder"
+    try:
+        text = raw[:end].decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw[: exc.start].count(b"\n") + 1
+        raise UsageError(f"{path}: line {line}: not UTF-8 text; {restart}") from None
     reader = csv.reader(io.StringIO(text))
-    head = next(reader, None)
-    if head != cols:
-        raise UsageError(f"{path}: not the table of this sweep (its columns differ)")
-    rows = {}
-    for rec in reader:
-        if len(rec) != len(cols):
-            continue
-        row = dict(zip(cols, rec, strict=True))
-        rows[int(row["variant"])] = row
+    try:
+        head = next(reader, None)
+        if head != cols:
+            raise UsageError(f"{path}: not the table of this sweep (its columns differ)")
+        rows = {}
+        for rec in reader:
+            row = dict(zip(cols, rec, strict=True)) if len(rec) == len(cols) else None
+            if row is None or not _row_reads(row, n):
+                raise UsageError(
+                    f"{path}: line {reader.line_num}: not a row of this sweep; {restart}"
+                )
+            rows[int(row["variant"])] = row
+    except csv.Error as exc:
+        raise UsageError(f"{path}: line {reader.line_num}: {exc}; {restart}") from None
     return rows
+
+
+def _row_reads(row: Row, n: int | None) -> bool:
+    """Whether a journal row holds a variant of the sweep and figures that read back."""
+    try:
+        i = int(row["variant"])
+        if n is not None and not 0 <= i < n:
+            return False
+        for k in METRICS:
+            if k in INTEGERS:
+                int(row[k])
+            elif k == "ok":
+                if row[k] not in ("True", "False"):
+                    return False
+            elif k not in ("verdict", "reasons"):
+                float(row[k])
+    except ValueError:
+        return False
+    return True
 
 
 def _typed(sweep: Sweep, values: list[dict[str, Value]], row: Row) -> Row:
@@ -238,16 +283,83 @@ def run_sweep(
         RecordingError: a file cannot be written.
     """
     start = time.perf_counter()
+    with _ray_session(ray_address):
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise UsageError(f"{out}: --out: cannot create the folder ({exc.strerror})") from None
+        with _exclusive(out):
+            try:
+                return _run_sweep(sweep, out, start, jobs, ray_address, restart, progress)
+            except OSError as exc:  # a full disk, read-only, a folder in a file's place
+                where = getattr(exc, "filename2", None) or exc.filename or out
+                raise UsageError(f"{where}: --out: cannot write ({exc.strerror or exc})") from None
+
+
+@contextmanager
+def _exclusive(out: Path) -> Iterator[None]:
+    """Hold ``out`` for this sweep alone (a lock on the folder itself: no file is left);
+    a second sweep on it is refused in one line, where two wrote each variant twice."""
     try:
-        out.mkdir(parents=True, exist_ok=True)
+        fd = os.open(out, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
     except OSError as exc:
-        raise UsageError(f"{out}: --out: cannot create the folder ({exc.strerror})") from None
+        raise UsageError(f"{out}: --out: cannot open the folder ({exc.strerror})") from None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            raise UsageError(
+                f"{out}: --out: another kinsim sweep is writing there; wait for it to end or "
+                "choose another --out"
+            ) from None
+        except OSError:
+            pass  # a file system without locks: run unguarded, as before
+        yield
+    finally:
+        os.close(fd)
+
+
+RAY_CONNECT_TIMEOUT_S = 5.0
+"""How long ``--ray HOST:PORT`` may take to answer before the sweep is refused [s]."""
+
+
+def _ray_reachable(address: str) -> None:
+    """Refuse a Ray address that does not answer, before anything is written: Ray's own
+    connect retried for minutes against a dead or black-holed address."""
+    text = address.removeprefix("ray://")
+    if text == "auto" or ":" not in text:
+        return
+    host, _, port = text.rpartition(":")
+    try:
+        number = int(port)
+    except ValueError:
+        raise UsageError(f"--ray {address}: expected HOST:PORT") from None
+    try:
+        with socket.create_connection((host.strip("[]"), number), RAY_CONNECT_TIMEOUT_S):
+            pass
+    except (OSError, ValueError, OverflowError) as exc:
+        why = "no answer" if isinstance(exc, TimeoutError) else getattr(exc, "strerror", "")
+        raise UsageError(
+            f"--ray {address}: cannot connect to Ray ({why or exc} within "
+            f"{RAY_CONNECT_TIMEOUT_S:g} s); nothing was written"
+        ) from None
+
+
+def _run_sweep(
+    sweep: Sweep,
+    out: Path,
+    start: float,
+    jobs: int | None,
+    ray_address: str | None,
+    restart: bool,
+    progress: Progress | None,
+) -> SweepRun:
     values = sweep.variants()
     n = len(values)
     cols = columns(sweep)
     _manifest(out, sweep, n, restart)
     journal = out / JOURNAL
-    done = read_journal(journal, cols)
+    done = read_journal(journal, cols, n)
     resumed = len(done)
     todo = [(i, values[i]) for i in range(n) if i not in done]
     record = ""
@@ -289,7 +401,7 @@ def _batches(
     if not todo:
         return
     if ray_address is not None:
-        yield from _on_ray(sweep, _split(todo, cores()), record, ray_address)
+        yield from _on_ray(sweep, _split(todo, cores()), record)
         return
     ctx = mp.get_context("spawn")
     pool = ProcessPoolExecutor(
@@ -315,12 +427,20 @@ def _batches(
         raise
 
 
-def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iterator[list[Row]]:
+@contextmanager
+def _ray_session(address: str | None) -> Iterator[None]:
+    """Ray connected for the sweep (None: nothing to do), before anything is written: a
+    sweep that cannot reach its cluster leaves no table behind. What Ray's own C++ core
+    prints while it connects (a screen of retries) is kept off the terminal."""
+    if address is None:
+        yield
+        return
     try:
         # Imported here: Ray is an optional dependency (`pip install 'kinsim[ray]'`).
         import ray  # type: ignore[import-not-found,unused-ignore]
     except ImportError:
         raise UsageError("--ray: Ray is not installed; pip install 'kinsim[ray]'") from None
+    _ray_reachable(address)
     env = {
         "NUMBA_NUM_THREADS": "1",
         "RUST_LOG": "off",
@@ -328,7 +448,12 @@ def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iter
     }
     started = not ray.is_initialized()
     if started:
+        if address:  # Ray's connect retries a second at a time, 20 times by default
+            os.environ.setdefault("RAY_gcs_server_port_wait_time_s", f"{RAY_CONNECT_TIMEOUT_S:g}")
+        saved = os.dup(2)
         try:
+            with open(os.devnull, "wb") as null:
+                os.dup2(null.fileno(), 2)
             ray.init(
                 address=address or None,
                 include_dashboard=False,
@@ -337,20 +462,32 @@ def _on_ray(sweep: Sweep, batches: list[Any], record: str, address: str) -> Iter
                 runtime_env={"env_vars": env},
             )
         except (ConnectionError, RuntimeError, ValueError) as exc:
-            raise UsageError(f"--ray {address}: cannot connect to Ray ({exc})".strip()) from None
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise UsageError(
+                f"--ray {address}: cannot connect to Ray ({first}); nothing was written"
+            ) from None
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
     try:
-        remote = ray.remote(num_cpus=1)(run_batch)
-        refs = [remote.remote(sweep, b, record) for b in batches]
-        while refs:
-            ready, refs = ray.wait(refs, num_returns=1)
-            for ref in ready:
-                try:
-                    yield ray.get(ref)
-                except ray.exceptions.RayError as exc:
-                    raise RemoteError(f"a Ray worker failed: {str(exc).splitlines()[0]}") from None
+        yield
     finally:
         if started:
             ray.shutdown()
+
+
+def _on_ray(sweep: Sweep, batches: list[Any], record: str) -> Iterator[list[Row]]:
+    import ray  # type: ignore[import-not-found,unused-ignore]  # connected by _ray_session
+
+    remote = ray.remote(num_cpus=1)(run_batch)
+    refs = [remote.remote(sweep, b, record) for b in batches]
+    while refs:
+        ready, refs = ray.wait(refs, num_returns=1)
+        for ref in ready:
+            try:
+                yield ray.get(ref)
+            except ray.exceptions.RayError as exc:
+                raise RemoteError(f"a Ray worker failed: {str(exc).splitlines()[0]}") from None
 
 
 def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
@@ -364,8 +501,11 @@ def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
     cols = columns(sweep)
     table = pa.table({c: [r[c] for r in rows] for c in cols})
     tmp = out / ".variants.parquet.tmp"
-    pq.write_table(table, tmp)
-    os.replace(tmp, out / "variants.parquet")
+    try:
+        pq.write_table(table, tmp)
+        os.replace(tmp, out / "variants.parquet")
+    finally:
+        tmp.unlink(missing_ok=True)
     summary = summarize(sweep, rows)
     (out / "summary.json").write_text(json.dumps(summary, indent=2, default=str) + "\n")
     write_sweep_recording(
