@@ -4,6 +4,7 @@ MuJoCo (the certificate: FK of the DH table against MuJoCo's FK of the file)."""
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import math
 import os
@@ -112,14 +113,31 @@ def cmd_import(args: argparse.Namespace) -> int:
 
 
 def _output(args: argparse.Namespace, name: str) -> Path:
-    path = Path(args.output) if args.output else Path(f"{name}.urdf")
+    """Where ``export`` writes: a file, or ``<robot>.urdf`` in a folder (an existing one,
+    or one named with a trailing slash, which must exist); an existing file that is not a
+    URDF is replaced only with ``--force``, as ``import`` replaces a model."""
+    text = args.output or f"{name}.urdf"
+    path = Path(text)
+    if text.endswith(("/", os.sep)) and not probe(path, "is_dir"):
+        raise UsageError(f"--output: {text} is not a folder (create it first)")
     if probe(path, "is_dir"):
         path = path / f"{name}.urdf"
     if not probe(path.parent if str(path.parent) else Path("."), "is_dir"):
         raise UsageError(f"--output: {path.parent} is not a folder")
     if probe(path) and not probe(path, "is_file"):
         raise UsageError(f"--output: {path} exists and is not a regular file")
+    if probe(path, "is_file") and not getattr(args, "force", False) and not _is_urdf(path):
+        raise UsageError(f"--output: {path} exists and is not a URDF; pass --force to replace it")
     return path
+
+
+def _is_urdf(path: Path) -> bool:
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(1 << 16)
+    except OSError:
+        return False
+    return b"<robot" in head
 
 
 def cmd_export(args: argparse.Namespace) -> int:
@@ -135,7 +153,8 @@ def cmd_export(args: argparse.Namespace) -> int:
             tmp.write_text(text, encoding="utf-8")
             os.replace(tmp, path)
         except OSError as exc:
-            tmp.unlink(missing_ok=True)
+            with contextlib.suppress(OSError):  # a read-only folder refuses this too
+                tmp.unlink(missing_ok=True)
             raise UsageError(f"--output: cannot write {path} ({exc.strerror or exc})") from None
     if args.json:
         out = {"robot": robot.name, "urdf": str(path) if cert.passed else None}

@@ -54,7 +54,14 @@ def add_export(p: argparse.ArgumentParser) -> None:
     """Arguments of ``kinsim export``."""
     robot_arg(p)
     p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
-    p.add_argument("--output", "-o", help="file or folder to write (default: ./<robot>.urdf)")
+    p.add_argument(
+        "--output",
+        "-o",
+        help="file or folder to write (default: ./<robot>.urdf; a trailing / means a folder)",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="replace an existing file that is not a URDF"
+    )
     _certificate_args(p)
 
 
