@@ -197,23 +197,27 @@ def basis_of(left: FloatArray, basis: FloatArray) -> bool:
     L_sin)`` (``N`` the target's 6 combinations): its null space is that of ``L_cos + i
     L_sin`` in the 12 monomials, both row blocks, a property of the arm; an eigenvector
     is ``[w; i w]``, and its real and imaginary parts span the 8 columns."""
-    big = np.zeros((28, 12), dtype=np.complex128)
+    # L_cos + i L_sin in powers of x4, x5, both row blocks, as the real matrix
+    # [[Re, -Im], [Im, Re]] (56, 24): its null vectors (x, y) are those w = x + i y.
+    big = np.zeros((56, 24))
     for n in range(14):
         for cp in range(9):
-            s = 0.0j
+            re = im = 0.0
             for c in range(9):
-                s += (left[1, n, c] + 1j * left[2, n, c]) * HALF2[c, cp]
-            big[n, cp] = s
-            big[14 + n, cp + 3] = s
-    _, sigma, vh = np.linalg.svd(big)
+                re += left[1, n, c] * HALF2[c, cp]
+                im += left[2, n, c] * HALF2[c, cp]
+            for r, col in ((n, cp), (14 + n, cp + 3)):
+                big[r, col], big[r, 12 + col] = re, -im
+                big[28 + r, col], big[28 + r, 12 + col] = im, re
+    _, sigma, vt = np.linalg.svd(big)
     top = max(sigma[0], 1e-300)
-    clean = sigma[7] > NULL_GAP * top and sigma[8] <= RANK_TOL * top
+    # Each complex null vector gives two real ones (w and i w): 8 of 24.
+    clean = sigma[15] > NULL_GAP * top and sigma[16] <= RANK_TOL * top
     v = np.empty((24, 8))
-    for i in range(12):
-        for k in range(4):
-            w = np.conj(vh[8 + k, i])
-            v[i, k], v[i, 4 + k] = w.real, w.imag
-            v[12 + i, k], v[12 + i, 4 + k] = -w.imag, w.real
+    for k in range(8):
+        for i in range(12):
+            x, y = vt[16 + k, i], vt[16 + k, 12 + i]
+            v[i, k], v[12 + i, k] = x, -y  # the real part of [w; i w] (of i w: its imaginary)
     u, _, _ = np.linalg.svd(v)
     basis[:] = u
     return clean
@@ -413,6 +417,20 @@ def _eigen(b: FloatArray, basis: FloatArray, has_basis: bool) -> tuple[np.ndarra
 
 
 @njit(cache=True, error_model="numpy")
+def _stable_order(key: FloatArray) -> np.ndarray:
+    """The indices that sort ``key`` (stable: ties keep their order), by insertion."""
+    n = key.shape[0]
+    order = np.empty(n, dtype=np.int64)
+    for i in range(n):
+        j = i
+        while j > 0 and key[order[j - 1]] > key[i]:
+            order[j] = order[j - 1]
+            j -= 1
+        order[j] = i
+    return order
+
+
+@njit(cache=True, error_model="numpy")
 def _ratio_angle(w: FloatArray, rows: int, cols: int, da: int, db: int) -> float:
     """``2 atan(num / den)`` at the largest ``|den|``, ``den = w[a, b]`` and ``num =
     w[a + da, b + db]`` over ``a < rows, b < cols`` (:func:`kinsim.ik.elimination._ratio_angle`)."""
@@ -484,7 +502,7 @@ def roots(
         return True
     m = values.shape[0]
     realness = np.abs(values.imag) / (1.0 + np.abs(values))
-    order = np.argsort(realness, kind="mergesort")
+    order = _stable_order(realness)
     delta = SHIFTS[best]
     w = np.empty((4, 3))
     trig3 = np.empty(3)
@@ -737,7 +755,7 @@ def _read(
     for k in range(_N):
         if ok[k]:
             key[k] = (q[k, 2] + math.pi) % _TWO_PI
-    order = np.argsort(key, kind="mergesort")
+    order = _stable_order(key)
     sorted_q = q[order].copy()
     sorted_ok = ok[order].copy()
     q[:] = sorted_q
