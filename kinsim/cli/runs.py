@@ -48,6 +48,13 @@ def cmd_run(args: argparse.Namespace) -> int:
         scenarios = [with_solver(sc, args.ik) for sc in scenarios]
     logs = None if args.no_record else Path(args.logs)
     prepared = prepare(scenarios, logs)
+    if args.ik is not None:
+        for sc in scenarios:
+            if sc.motion.kind == "joint":  # it would run, the solver never called
+                raise UsageError(
+                    f"{sc.path}: --ik: a joint-space path (path.kind = 'joint') solves no IK; "
+                    "run it without --ik"
+                )
     if logs is not None:
         sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
