@@ -13,7 +13,7 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.ik.families import ClosedForm, OneKernel
+from kinsim.ik.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric import first_one
 from kinsim.ik.six_dof import WIDTH
 from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
@@ -97,11 +97,12 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
         return None
     labels, method = form.branches, form.method
     made = SortedRows.of
+    call: OneFn
     if isinstance(kernel, OneKernel):
         entry, family, geometry, rows = kernel
         zero, empty = np.zeros(robot.dof), np.empty
 
-        def call(
+        def direct(
             target: FloatArray, ref: FloatArray | None
         ) -> tuple[int, bool, int, int, FloatArray]:
             out = empty((rows, WIDTH))
@@ -109,6 +110,7 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
                 return (*entry(family, geometry, target, zero, False, out), out)
             return (*entry(family, geometry, target, ref, True, out), out)
 
+        call = direct
     else:
         call = kernel
 
