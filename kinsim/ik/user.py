@@ -185,7 +185,10 @@ class UserIK(Robot):
         answers = ik_answers(outcomes, self.dof)
         inside = answers.ok & within(self, answers.q)
         notes = self._notes(targets, answers, inside)
-        return PathSolutions(answers.q[:, None], inside[:, None], ("user",), False, notes)
+        # 0.0 where there is no admissible answer, as for kinsim's own solvers: a huge
+        # number outside the limits must not reach path following's distances.
+        q = np.where(inside[:, None], answers.q, 0.0)
+        return PathSolutions(q[:, None], inside[:, None], ("user",), False, notes)
 
     def every_solution(
         self, target: FloatArray, ref: FloatArray
