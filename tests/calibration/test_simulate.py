@@ -55,8 +55,9 @@ def test_tolerance_study_puma_comes_back_onto_its_circle() -> None:
     """sweeps/puma_a2_tolerance.toml's PUMA with a2 1 mm long: planned with the nominal
     table it leaves its circle by ~1 mm; calibrated from 100 MuJoCo measurements (0.05 mm
     noise) it is within 0.05 mm of what the true table itself achieves (the servo's lag,
-    0.058 mm, is the floor of every run), and its table is within 0.05 mm of the circle
-    kinematically."""
+    0.058 mm, is the floor of a run with the default feed-forward), and its table is within
+    0.05 mm of the circle kinematically. With computed torque (the lag taken out: the true
+    table 0.009 mm) the calibrated run itself stays within 0.05 mm of the circle."""
     robot = kinsim.load_robot("puma560")
     rows = list(robot.table.rows)
     rows[2] = dataclasses.replace(rows[2], a=rows[2].a + 1e-3)
@@ -73,6 +74,9 @@ def test_tolerance_study_puma_comes_back_onto_its_circle() -> None:
         task[label] = kinsim.run_scenario(sc, logs=None, keep="full")
     assert task["nominal"].max_task > 0.9 * MM
     assert task["calibrated"].max_task - task["true"].max_task < 0.05 * MM
+    lagless = dataclasses.replace(scenario.sim, computed_torque=True)
+    sc = dataclasses.replace(scenario, mechanism=kinsim.Robot(cal.table), plant=plant, sim=lagless)
+    assert kinsim.run_scenario(sc, logs=None, keep="none").max_task < 0.05 * MM
     # Kinematically: the true robot at the calibrated table's commands, against the path.
     run = task["calibrated"].data
     assert run is not None
