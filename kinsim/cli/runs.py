@@ -25,7 +25,7 @@ from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model.fields import probe
 from kinsim.recording.files import sweep_stale
 from kinsim.recording.layout import summary_figures
-from kinsim.recording.read import read_recording
+from kinsim.recording.read import read_recording, recording_kind
 from kinsim.recording.screenshot import end_group
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
@@ -128,8 +128,15 @@ def cmd_view(args: argparse.Namespace) -> int:
     """Open a recording in the Rerun viewer, serve it to a browser (``--web``), or print
     its summary in the run table's units (``--summary``)."""
     # Reading first turns a missing or foreign file into one line, before any window opens.
-    rec = read_recording(args.recording)
-    if args.summary:
+    kind, meta = recording_kind(args.recording)
+    if kind != "run" and args.summary:  # a workspace map or a sweep: kinsim's too
+        print(f"kinsim {kind} recording: {args.recording}")
+        items = meta.items() if isinstance(meta, dict) else [("meta", meta)]
+        for name, value in items:
+            print(f"  {name:<28} {json.dumps(value, default=str)[:200]}")
+        return 0
+    rec = read_recording(args.recording) if kind == "run" else None
+    if args.summary and rec is not None:
         print(
             f"{rec.scenario} ({rec.robot}, kinsim {rec.kinsim_version}"
             f"{', baseline' if rec.baseline else ''}): {args.recording}"

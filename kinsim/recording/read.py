@@ -170,7 +170,20 @@ def read_recording(path: str | Path) -> Recording:
         except KeyError:
             raise RecordingError(f"{path}: {entity}: missing; not a kinsim recording") from None
 
-    meta = json.loads(text(META_RUN))
+    def document(entity: str) -> Any:
+        try:
+            return json.loads(text(entity))
+        except ValueError:
+            raise RecordingError(
+                f"{path}: {entity}: not the JSON kinsim writes; not a kinsim recording"
+            ) from None
+
+    meta = document(META_RUN)
+    keys = ("scenario", "robot", "kinsim_version", "baseline", "joint_names", "body_names")
+    if not isinstance(meta, dict) or not all(k in meta for k in keys):
+        raise RecordingError(
+            f"{path}: {META_RUN}: expected the fields {', '.join(keys)}; not a kinsim recording"
+        )
     series: dict[str, Series] = {}
     events: list[Event] = []
     for entity, pieces in parts.items():
@@ -199,7 +212,7 @@ def read_recording(path: str | Path) -> Recording:
         joint_names=tuple(meta["joint_names"]),
         body_names=tuple(meta["body_names"]),
         scenario_source=text(META_SCENARIO),
-        summary=json.loads(text(META_SUMMARY)),
+        summary=document(META_SUMMARY),
         series=series,
         entities=frozenset(static) | frozenset(parts),
         static=static,
@@ -314,3 +327,45 @@ def read_layout(path: str | Path) -> tuple[ViewSpec, ...]:
             )
         )
     return tuple(views)
+
+
+KINDS = {"meta/run": "run", "meta/workspace": "workspace", "meta/sweep": "sweep"}
+"""The document that marks each kind of recording kinsim writes."""
+
+
+def recording_kind(path: str | Path) -> tuple[str, Any]:
+    """Which kind of kinsim recording ``path`` is (``"run"``, ``"workspace"`` or
+    ``"sweep"``) and its marking document (parsed JSON).
+
+    Raises:
+        RecordingError: missing, unreadable, or not a recording kinsim wrote.
+    """
+    path = Path(path)
+    if not probe(path, "is_file"):
+        raise RecordingError(f"{path}: no such recording file")
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            chunks = list(RrdReader(path).stream())
+    except (ValueError, OSError, RuntimeError) as exc:
+        raise RecordingError(f"{path}: not a readable Rerun recording ({exc})") from None
+    for chunk in chunks:
+        entity = chunk.entity_path.lstrip("/")
+        if entity not in KINDS:
+            continue
+        batch = chunk.to_record_batch()
+        if "TextDocument:text" not in batch.schema.names:
+            continue
+        column = _list_column(batch.column("TextDocument:text"))
+        if column is None:
+            continue
+        values = _per_row(*column, f"{path}: {entity}")
+        try:
+            return KINDS[entity], json.loads(str(values[0, 0]))
+        except (ValueError, IndexError):
+            raise RecordingError(
+                f"{path}: {entity}: not the JSON kinsim writes; not a kinsim recording"
+            ) from None
+    raise RecordingError(
+        f"{path}: no meta/run, meta/workspace or meta/sweep; not a kinsim recording"
+    )

@@ -204,3 +204,49 @@ def test_a_fuzzed_sweep_table_is_refused_in_one_line(
     assert "Traceback" not in err
     assert err.count("\n") == 1, err
     assert "variants.csv" in err or "another sweep" in err, err
+
+
+def _recording(path: Path, entity: str, text: str) -> None:
+    import rerun as rr
+
+    rec = rr.RecordingStream("kinsim", recording_id="hostile")
+    rec.save(path)
+    rec.log(entity, rr.TextDocument(text, media_type="text/plain"), static=True)
+    rec.flush()
+    rec.disconnect()
+
+
+@pytest.mark.parametrize(
+    ("entity", "text", "code", "words"),
+    [
+        ("meta/run", "not json", 2, "meta/run: not the JSON kinsim writes"),
+        ("meta/run", "[1, 2]", 2, "meta/run: expected the fields"),
+        ("meta/run", '{"scenario": "x"}', 2, "meta/run: expected the fields"),
+        ("meta/run", "", 2, "meta/run"),
+        ("meta/workspace", "{not json", 2, "meta/workspace: not the JSON"),
+        ("meta/other", "{}", 2, "not a kinsim recording"),
+        ("meta/sweep", '{"sweep": "s", "variants": 2}', 0, ""),
+        ("meta/workspace", '{"robot": "puma560"}', 0, ""),
+    ],
+)
+def test_view_of_a_recording_by_its_meta_document(
+    tmp_path: Path,
+    capsys: pytest.CaptureFixture[str],
+    entity: str,
+    text: str,
+    code: int,
+    words: str,
+) -> None:
+    """A run recording whose meta/run is not kinsim's JSON is one line; the workspace and
+    sweep recordings kinsim writes open (their summary here)."""
+    path = tmp_path / "r.rrd"
+    _recording(path, entity, text)
+    got = main(["view", str(path), "--summary"])
+    out, err = capsys.readouterr()
+    assert got == code, err
+    assert "Traceback" not in err
+    if code:
+        assert err.count("\n") == 1, err
+        assert words in err
+    else:
+        assert out.startswith(f"kinsim {entity.split('/')[1]} recording: {path}")
