@@ -33,6 +33,7 @@ import hashlib
 import math
 import os
 import re
+import stat
 import tomllib
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass, replace
@@ -174,9 +175,9 @@ def _count_links(path: Path) -> None:
     """Refuse a file of more than :data:`MAX_DESCRIPTION_LINKS` links or bodies before
     MuJoCo compiles it (a 3,000-link chain took 85 s to fail there)."""
     try:
-        size = path.stat().st_size
-        if size > MAX_DESCRIPTION_BYTES:
-            return  # load_description refuses it in words of its own
+        st = path.stat()
+        if not stat.S_ISREG(st.st_mode) or st.st_size > MAX_DESCRIPTION_BYTES:
+            return  # load_description refuses it (a FIFO would block a read here)
         data = path.read_bytes()
     except (OSError, ValueError):
         return  # load_description says why
