@@ -12,7 +12,8 @@ Entity paths (no leading slash; the timeline is ``sim_time``, a duration in seco
 - ``world/markers/<event kind>``: static ``Points3D`` where each event happened (labelled)
 - ``joints/q_cmd``: ``Scalars`` (T, n): commanded joint values [rad | m]
 - ``joints/q_sim``: ``Scalars`` (T, n): simulated joint values [rad | m]
-- ``errors/<name>``: ``Scalars`` (T,): consistency [m], tracking [m], tracking_rot [rad], task [m]
+- ``errors/<name>``: ``Scalars`` (T,): consistency [m], tracking [m], tracking_rot [rad], task [m],
+  task_rot [rad]
 - ``singularity/manipulability``: ``Scalars`` (T,): the mechanism's singularity measure
 - ``events/branch_switch``: ``TextLog`` at the times the IK branch switched
 - ``events/unreachable``: ``TextLog`` at the times of unreachable samples
@@ -25,7 +26,7 @@ For a person (full recordings only; not read back by kinsim, see :mod:`.layout`)
 - ``world/bodies/<body>/label``: static ``Points3D`` naming the frame at its z axis' tip
 - ``world/unreachable/<i>``: static ``LineStrips3D``, the target path of unreachable stretch i
 - ``plots/position_error/{tracking,task}``: ``Scalars`` [mm]
-- ``plots/rotation_error/tracking_rot``: ``Scalars`` [deg]
+- ``plots/rotation_error/tracking_rot``, ``.../task_rot``: ``Scalars`` [deg]
 - ``plots/consistency/consistency``: ``Scalars``, log10 of the consistency [m]
 - ``plots/events/<event kind>``: ``Scalars`` 0 at each event's time (markers on the time axes)
 - ``plots/unreachable/<i>``: ``Scalars`` 0 from the start to the end of stretch i
@@ -69,7 +70,7 @@ PLOT_JOINTS = {"rad": "plots/joints_rad", "m": "plots/joints_m"}
 """A plot per joint unit, for an arm that mixes revolute and prismatic joints (the SI
 series under ``joints/`` hold every joint)."""
 ERRORS = "errors"
-ERROR_NAMES = ("consistency", "tracking", "tracking_rot", "task")
+ERROR_NAMES = ("consistency", "tracking", "tracking_rot", "task", "task_rot")
 MANIPULABILITY = "singularity/manipulability"
 EVENTS = "events"
 META_RUN = "meta/run"

@@ -59,6 +59,9 @@ DISPLAY: dict[str, DisplaySeries] = {
     "tracking_rot": DisplaySeries(
         f"{PLOT_ROTATION}/tracking_rot", "tracking rotation [deg]", 180.0 / math.pi, (150, 60, 200)
     ),
+    "task_rot": DisplaySeries(
+        f"{PLOT_ROTATION}/task_rot", "task rotation [deg]", 180.0 / math.pi, (230, 120, 20)
+    ),
     "consistency": DisplaySeries(
         f"{PLOT_CONSISTENCY}/consistency", "consistency log10 [m]", 0.0, (90, 90, 90)
     ),
@@ -74,7 +77,7 @@ DISPLAY: dict[str, DisplaySeries] = {
 
 
 POSITION_TITLE = "position error [mm]: tracking blue, task orange, limit red"
-ROTATION_TITLE = "rotation error [deg]: tracking purple, limit red"
+ROTATION_TITLE = "rotation error [deg]: tracking purple, task orange, limit red"
 CLEARANCE_TITLE = "clearance [mm]: green, limit red"
 TORQUE_TITLE = "largest torque / motor limit: amber, limit red"
 CONSISTENCY_TITLE = "consistency log10 [m], limit red"
@@ -84,6 +87,7 @@ LIMIT_LINES: dict[str, tuple[str, str]] = {
     "max_tracking": ("tracking", "tracking limit [mm]"),
     "max_task": ("task", "task limit [mm]"),
     "max_tracking_rot": ("tracking_rot", "rotation limit [deg]"),
+    "max_task_rot": ("task_rot", "task rotation limit [deg]"),
     "max_consistency": ("consistency", "consistency limit"),
     "min_clearance": ("penetration", "clearance limit [mm]"),
     "max_torque_ratio": ("torque_ratio", "motor limit"),
@@ -399,7 +403,7 @@ def plot_ranges(summary: Mapping[str, Any]) -> dict[str, tuple[float, float]]:
     position = top("limit_max_tracking", "max_tracking", "max_task")
     if position > 0:
         out[PLOT_POSITION] = (0.0, 1.25e3 * position)
-    rotation = top("limit_max_tracking_rot", "max_tracking_rot")
+    rotation = top("limit_max_tracking_rot", "max_tracking_rot", "max_task_rot")
     if rotation > 0:
         out[PLOT_ROTATION] = (0.0, 1.25 * math.degrees(rotation))
     torque = top("limit_max_torque_ratio", "max_torque_ratio")
@@ -420,6 +424,7 @@ _FIGURES: dict[str, tuple[float, str, str]] = {
     "max_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
     "rms_tracking_rot": (180.0 / math.pi, "deg", ".4f"),
     "max_task": (1e3, "mm", ".3f"),
+    "max_task_rot": (180.0 / math.pi, "deg", ".4f"),
     "min_clearance": (1e3, "mm", ".1f"),
     "max_torque_ratio": (1.0, "x limit", ".3f"),
     "max_tool_speed_cmd": (1.0, "m/s", ".4g"),

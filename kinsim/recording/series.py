@@ -203,7 +203,7 @@ def _log_styles(rec: Any, has_target: bool, motion: bool) -> None:
             # Evaluated samples only (every 32nd, and wherever it comes close): points.
             style: Any = rr.SeriesPoints(names=[spec.name], colors=[spec.color], marker_sizes=[2.0])
             rec.log(spec.entity, style, static=True)
-        elif name != "task" or has_target:
+        elif name not in ("task", "task_rot") or has_target:
             rec.log(
                 spec.entity,
                 rr.SeriesLines(names=[spec.name], colors=[spec.color], widths=[1.5]),

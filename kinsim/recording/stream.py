@@ -78,7 +78,7 @@ def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
     return np.flatnonzero((g % stride == 0) | (g == total - 1))
 
 
-NAN_NOT_JUDGED = ("task", "torque_ratio")
+NAN_NOT_JUDGED = ("task", "task_rot", "torque_ratio")
 """Error series whose NaN means "not judged here" (no target, an event's window), not a
 worst case: a decimated recording keeps their largest judged value."""
 

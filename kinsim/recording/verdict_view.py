@@ -52,6 +52,7 @@ _SHOWN: dict[str, tuple[float, str, str, bool]] = {
     "max_tracking": (1e3, "mm", ".3f", False),
     "max_tracking_rot": (180.0 / math.pi, "deg", ".4f", False),
     "max_task": (1e3, "mm", ".3f", False),
+    "max_task_rot": (180.0 / math.pi, "deg", ".4f", False),
     "min_clearance": (1e3, "mm", ".1f", True),
     "max_torque_ratio": (1.0, "x motor limit", ".2f", False),
 }

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinsim.ik.track import JUMP
+from kinsim.model.mechanism import Task
 from kinsim.model.pose_kernels import pose_errors
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.harness import Simulation
@@ -48,16 +49,19 @@ def measure(
     # Only the events that can touch these samples (a long run may have many).
     near = tuple(e for e in p.events if t0 - settle <= e.time <= t1)
     settled = settled_mask(p.time, near, settle)
-    task = None
+    task = task_rot = None
     if p.targets is not None:
-        on_target = pose_errors(out_sim, p.targets).position
-        task = np.where(p.task_mask, on_target, np.nan)
+        on_target = pose_errors(out_sim, p.targets)
+        task = np.where(p.task_mask, on_target.position, np.nan)
+        if scenario.mechanism.task is Task.POSE:  # a tool pose: its orientation is judged
+            task_rot = np.where(p.task_mask, on_target.rotation, np.nan)
     measured = Measured(
         consistency=cons.position,
         consistency_rot=cons.rotation,
         tracking=track.position,
         tracking_rot=track.rotation,
         task=task,
+        task_rot=task_rot,
         judged=settled,
         task_judged=p.task_mask & settled,
     )

@@ -154,6 +154,8 @@ class ScenarioResult:
     """NaN where the path has no Cartesian target."""
     ik_failures: int
     branch_switches: int
+    max_task_rot: float = math.nan
+    """The task error's rotation part [rad]; NaN where the target is not a tool pose."""
     wall_time: float = 0.0
     """[s], the whole run including recording."""
     record_time: float = 0.0
@@ -206,6 +208,7 @@ class ScenarioResult:
             max_tracking_rot=verdict.max_tracking_rot,
             rms_tracking_rot=verdict.rms_tracking_rot,
             max_task=verdict.max_task,
+            max_task_rot=verdict.max_task_rot,
             ik_failures=verdict.ik_failures,
             branch_switches=verdict.branch_switches,
             reasons=verdict.reasons,
@@ -232,6 +235,7 @@ class ScenarioResult:
             "max_tracking_rot": self.max_tracking_rot,
             "rms_tracking_rot": self.rms_tracking_rot,
             "max_task": self.max_task,
+            "max_task_rot": self.max_task_rot,
             "ik_failures": self.ik_failures,
             "branch_switches": self.branch_switches,
             "notes": " | ".join(self.notes),
@@ -258,6 +262,7 @@ class ScenarioResult:
             "max_tracking_deg": self.max_tracking_rot * deg,
             "rms_tracking_deg": self.rms_tracking_rot * deg,
             "max_task_mm": None if math.isnan(self.max_task) else self.max_task * mm,
+            "max_task_deg": None if math.isnan(self.max_task_rot) else self.max_task_rot * deg,
             "ik_failures": self.ik_failures,
             "branch_switches": self.branch_switches,
             "wall_time_s": self.wall_time,

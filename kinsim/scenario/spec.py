@@ -74,6 +74,9 @@ class Tolerances:
     """Rotation part of tracking, after ``settle`` [rad]."""
     task: float = 1e-3
     """Simulated tool vs the Cartesian target, after ``settle`` [m]."""
+    task_rot: float = math.radians(0.5)
+    """Rotation part of the task error, after ``settle`` [rad] (a tool pose's target: an
+    IK answer that reaches the point with the wrong orientation fails here)."""
     settle: float = 0.2
     """Start-up time excluded from tracking and task verdicts [s]."""
     clearance: float = 0.0

@@ -363,6 +363,7 @@ class _Pipeline:
             "tracking": measured.judged,
             "tracking_rot": measured.judged,
             "task": measured.task_judged,
+            "task_rot": measured.task_judged,
         }
         if self.torque_tally is not None and trace.torque_needed is not None:
             # A discontinuity of the commands (a branch switch, a held unreachable stretch)
@@ -401,6 +402,8 @@ class _Pipeline:
         }
         if measured.task is not None:
             errors["task"] = measured.task
+        if measured.task_rot is not None:
+            errors["task_rot"] = measured.task_rot
         errors |= physical
         return RunChunk(
             start=k0,
@@ -444,6 +447,8 @@ def _limits(scenario: Scenario, verdict: Verdict) -> dict[str, float]:
         out["max_tracking_rot"] = tol.tracking_rot
     if scenario.motion.kind != "joint":
         out["max_task"] = tol.task
+        if scenario.mechanism.task is Task.POSE:
+            out["max_task_rot"] = tol.task_rot
     if "min_clearance" in verdict.physical:
         out["min_clearance"] = tol.clearance
     if "max_torque_ratio" in verdict.physical:

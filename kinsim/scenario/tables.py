@@ -321,7 +321,7 @@ def parse_tolerances(ctx: Context, table: dict[str, Any]) -> Tolerances:
             values[key] = f.length(value, at, bound=MAX_POSITION_TOLERANCE)
             if values[key] < 0.0:
                 raise f.fail(at, f"expected a clearance >= 0 {f.length_unit}, got {value!r}")
-        elif key == "tracking_rot":
+        elif key in ("tracking_rot", "task_rot"):
             values[key] = f.angle(value, at, bound=math.pi, positive=True)
         else:
             values[key] = f.length(value, at, bound=MAX_POSITION_TOLERANCE, positive=True)

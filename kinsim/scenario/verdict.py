@@ -58,6 +58,9 @@ class Measured:
     """(T,) bool: samples the task verdict looks at (settled, on target, reachable)."""
     consistency_rot: FloatArray | None = None
     """(T,) rotation part of consistency [rad], where the model has orientations."""
+    task_rot: FloatArray | None = None
+    """(T,) rotation part of the task error [rad] where the target is a tool pose (NaN
+    where ``task`` is); None otherwise."""
 
 
 @dataclass(frozen=True)
@@ -79,6 +82,8 @@ class Verdict:
     physical: Mapping[str, float | str] = field(default_factory=dict)
     """The world and motor figures (:mod:`kinsim.scenario.physical`): ``min_clearance``
     [m], ``max_torque_ratio``, where and when; empty where they were not judged."""
+    max_task_rot: float = math.nan
+    """The task error's rotation part [rad]; NaN where the target is not a tool pose."""
 
 
 @dataclass(frozen=True)
@@ -219,6 +224,7 @@ _SERIES = (
     ("tracking", "tracking"),
     ("tracking (rotation)", "tracking_rot"),
     ("task error", "task"),
+    ("task error (rotation)", "task_rot"),
 )
 
 
@@ -233,6 +239,7 @@ class Tally:
         self._tmax = 0.0
         self._rmax = 0.0
         self._task: float | None = None
+        self._task_rot: float | None = None
         self._rms = ExactSum()
         self._rms_rot = ExactSum()
         self.judged = 0
@@ -248,6 +255,7 @@ class Tally:
             "tracking": (err.tracking, err.judged),
             "tracking_rot": (err.tracking_rot, err.judged),
             "task": (err.task, err.task_judged),
+            "task_rot": (err.task_rot, err.task_judged),
         }
         for key, (series, mask) in masks.items():
             if series is not None and key not in self._first:
@@ -267,6 +275,10 @@ class Tally:
         if err.task is not None:
             task = _max(err.task[err.task_judged])
             self._task = task if self._task is None else float(np.maximum(self._task, task))
+        if err.task_rot is not None:
+            rot = _max(err.task_rot[err.task_judged])
+            before = self._task_rot
+            self._task_rot = rot if before is None else float(np.maximum(before, rot))
         self.judged += int(err.judged.sum())
         self.unreachable += int(unreachable.sum())
         self.samples += len(time)
@@ -309,6 +321,12 @@ class Tally:
         task_max = math.nan if self._task is None else self._task
         if task_max > tol.task:
             reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
+        task_rot = math.nan if self._task_rot is None else self._task_rot
+        if task_rot > tol.task_rot:
+            reasons.append(
+                f"task error {math.degrees(task_rot):.4f} deg > "
+                f"{math.degrees(tol.task_rot):.4f} deg"
+            )
         reasons += found.rates
         n_fail = self.unreachable
         missed = 0 if found.solver is None else found.solver.missed
@@ -331,6 +349,7 @@ class Tally:
             ik_failures=n_fail,
             branch_switches=sum(e.kind == "branch_switch" for e in events),
             physical=dict(found.figures),
+            max_task_rot=task_rot,
         )
 
 

@@ -97,6 +97,7 @@ def make_run(n_samples: int = 500, seed: int = 0, scenario: str = "synthetic") -
         "tracking": np.linalg.norm(tool_cmd - tool_sim, axis=1),
         "tracking_rot": np.abs(1e-3 * rng.standard_normal(n_samples)),
         "task": np.abs(1e-5 * rng.standard_normal(n_samples)),
+        "task_rot": np.abs(1e-3 * rng.standard_normal(n_samples)),
     }
     summary: dict[str, float | int | str] = {
         f"max_{k}": float(np.max(v)) for k, v in errors.items()

@@ -192,7 +192,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "tolerance_unknown_key": (
         "tolerances.orientation",
-        "unknown key; expected one of clearance, consistency, settle, task, tracking, tracking_rot",
+        "unknown key; expected one of clearance, consistency, settle, task, task_rot, "
+        "tracking, tracking_rot",
     ),
     "settle_longer_than_path": (
         "tolerances.settle",
