@@ -15,7 +15,6 @@ from numpy.typing import ArrayLike
 
 from kinsim.ik.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric import first_one
-from kinsim.ik.six_dof import WIDTH
 from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
@@ -99,6 +98,9 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     made = SortedRows.of
     call: OneFn
     if isinstance(kernel, OneKernel):
+        # Imported here: the compiled families load numba, which a planar arm never needs.
+        from kinsim.ik.six_dof import WIDTH
+
         entry, family, geometry, rows = kernel
         zero, empty = np.zeros(robot.dof), np.empty
 
