@@ -193,8 +193,12 @@ def _check_urdf_ranges(desc: Description) -> None:
     drops such a range silently and the joint would read as continuous."""
     try:
         root = ET.parse(desc.path).getroot()
-    except (ET.ParseError, OSError):  # pragma: no cover - MuJoCo has parsed it already
-        return
+    except (ET.ParseError, OSError, LookupError, ValueError) as exc:
+        # MuJoCo's parser took it; Python's does not (e.g. an encoding it does not know):
+        # its limits cannot be checked, so it is not imported.
+        raise ModelFileError(
+            desc.path, "", f"cannot read its joint limits as XML: {' '.join(str(exc).split())}"
+        ) from None
     for joint in root.findall("joint"):
         limit = joint.find("limit")
         if limit is None or joint.attrib.get("type") not in ("revolute", "prismatic"):
