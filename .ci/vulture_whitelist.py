@@ -47,7 +47,7 @@ _.pytest_plugins, _._loaded_before_pytester
 
 # tests/data/user: users' functions, called by name ("mistakes.py:fk_raises") from the tests
 _.fk_degrees, _.fk_without_tool, _.fk_raises, _.fk_hangs, _.fk_text, _.fk_3x4, _.fk_nan
-_.fk_exits, _.ik_degrees, _.ik_always_zero, _.ik_wrapped_out, _.ik_wrong_length
+_.fk_exits, _.ik_degrees, _.ik_always_zero, _.ik_wrapped_out, _.ik_wrong_length, _.ik_turned
 _.NOT_A_FUNCTION
 
 # MjSpec elements: MuJoCo reads the fields kinsim sets on them when it compiles the spec

@@ -210,7 +210,7 @@ def _real_interrupts(guard: _Guard) -> Iterator[None]:
         return
     before = signal.getsignal(signal.SIGINT)
 
-    def interrupted(signum: int, frame: FrameType | None) -> None:
+    def interrupted(_signum: int, _frame: FrameType | None) -> None:
         guard.interrupted = True
         raise KeyboardInterrupt
 
