@@ -1,6 +1,6 @@
 """The general 6R elimination compiled: one target from pose to polished, distinct
-candidates (:func:`complete_many`, :func:`complete_reading_many`), and one pose of
-``robot.ik`` from those to sorted, verified rows (:func:`finish`).
+candidates (:func:`complete_many`; a reading of the chain: :func:`entry`), and one pose
+of ``robot.ik`` from those to sorted, verified rows (:func:`finish`).
 
 The steps and their numbers are those of :mod:`kinsim.ik.elimination` (its numpy
 ``Elimination.roots`` and ``complete`` are the reference the tests compare this with),
@@ -18,8 +18,17 @@ problem), and an eigenvector ``u`` of ``C22`` gives ``C``'s as ``Q1 z + Q2 u`` w
 the target) or does not split ``C`` (``|C21|`` above round-off) the full problem is
 solved.
 
-The eigenproblem is LAPACK's real ``dgeev`` (:mod:`kinsim.ik.lapack`); the SVDs and the
-linear solves are numba's ``np.linalg`` (LAPACK); everything else is plain loops.
+The eigenproblem is LAPACK's real ``dgeev``, the SVDs and linear solves LAPACK's
+``dgesdd`` and ``dgesv`` as numba's ``np.linalg`` calls them (:mod:`kinsim.ik.lapack`);
+everything else is plain loops.
+
+Compiling on an empty numba cache (a fresh clone, CI) is the cost this layout keeps
+down: numba links a callee's whole code into each caller and optimises and compiles it
+there again, so a step nested five deep is compiled five times. :func:`entry` calls the
+steps (:func:`_reading`, :func:`roots`, :func:`polish`, :func:`_unread`,
+:func:`finish`) itself, not each through the one before; array-to-array slice
+assignments and numba's ``np.linalg`` (whose shape checks compile their error messages)
+are kept out.
 """
 
 from __future__ import annotations
@@ -29,7 +38,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsim.ik.lapack import eig
+from kinsim.ik.lapack import cond, eig, solve, svd
 from kinsim.ik.lm import _errors_of, _step, walk
 from kinsim.ik.six_dof import DUPLICATE
 from kinsim.ik.six_dof_verify import is_rigid, wrap_joint
@@ -97,6 +106,16 @@ def _mm(a: FloatArray, b: FloatArray, out: FloatArray) -> FloatArray:
             for k in range(a.shape[1]):
                 s += a[i, k] * b[k, j]
             out[i, j] = s
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _copy(src: FloatArray, out: FloatArray) -> FloatArray:
+    """``out[:] = src`` for 2-D arrays of one shape (plain loops: numba's slice assignment
+    compiles its shape-mismatch message, seconds on a cold cache); returns ``out``."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            out[i, j] = src[i, j]
     return out
 
 
@@ -209,26 +228,18 @@ def basis_of(left: FloatArray, basis: FloatArray) -> bool:
             for r, col in ((n, cp), (14 + n, cp + 3)):
                 big[r, col], big[r, 12 + col] = re, -im
                 big[28 + r, col], big[28 + r, 12 + col] = im, re
-    _, sigma, vt = np.linalg.svd(big)
+    _, sigma, vt, info = svd(big)
     top = max(sigma[0], 1e-300)
     # Each complex null vector gives two real ones (w and i w): 8 of 24.
-    clean = sigma[15] > NULL_GAP * top and sigma[16] <= RANK_TOL * top
+    clean = info == 0 and sigma[15] > NULL_GAP * top and sigma[16] <= RANK_TOL * top
     v = np.empty((24, 8))
     for k in range(8):
         for i in range(12):
             x, y = vt[16 + k, i], vt[16 + k, 12 + i]
             v[i, k], v[12 + i, k] = x, -y  # the real part of [w; i w] (of i w: its imaginary)
-    u, _, _ = np.linalg.svd(v)
-    basis[:] = u
-    return clean
-
-
-@njit(cache=True, error_model="numpy")
-def prepare(g: FloatArray, left: FloatArray, shifted: FloatArray, basis: FloatArray) -> bool:
-    """What depends on the arm alone: :func:`constant_part` and :func:`basis_of` of
-    constants ``g (7, 4, 4)``, in one call."""
-    constant_part(g, left, shifted)
-    return basis_of(left, basis)
+    u, _, _, info = svd(v)
+    _copy(u, basis)
+    return clean and info == 0
 
 
 @njit(cache=True, error_model="numpy")
@@ -295,7 +306,7 @@ def _leading(
 @njit(cache=True, error_model="numpy")
 def _score(a2: FloatArray) -> float:
     """Smallest over largest singular value of the leading matrix."""
-    c = np.linalg.cond(a2)
+    c = cond(a2)
     if not c < math.inf:
         return 0.0
     return 1.0 / c
@@ -393,7 +404,8 @@ def _eigen(b: FloatArray, basis: FloatArray, has_basis: bool) -> tuple[np.ndarra
             else:
                 u[i] = vr_t[j - 1, i] - 1j * vr_t[j, i]
         if not has_basis:
-            vectors[j] = u
+            for i in range(m):
+                vectors[j, i] = u[i]
             continue
         # (y - C11) z = C12 u, then v = Q1 z + Q2 u.
         a = np.empty((8, 8), dtype=np.complex128)
@@ -431,17 +443,24 @@ def _stable_order(key: FloatArray) -> np.ndarray:
 
 
 @njit(cache=True, error_model="numpy")
-def _ratio_angle(w: FloatArray, rows: int, cols: int, da: int, db: int) -> float:
-    """``2 atan(num / den)`` at the largest ``|den|``, ``den = w[a, b]`` and ``num =
-    w[a + da, b + db]`` over ``a < rows, b < cols`` (:func:`kinsim.ik.elimination._ratio_angle`)."""
-    best, ka, kb = -1.0, 0, 0
-    for a in range(rows):
-        for b in range(cols):
-            if abs(w[a, b]) > best:
-                best, ka, kb = abs(w[a, b]), a, b
-    d, n = w[ka, kb], w[ka + da, kb + db]
-    sign = 1.0 if d > 0 else (-1.0 if d < 0 else 0.0)
-    return 2.0 * math.atan2(n * sign, abs(d))
+def _ratio_angles(w: FloatArray) -> tuple[float, float]:
+    """``q4, q5`` from the eigenvector's ``w (4, 3)``: each ``2 atan(num / den)`` at the
+    largest ``|den|``, ``den = w[a, b]``, ``num = w[a + da, b + db]`` over ``a < rows, b <
+    cols`` (``(rows, cols, da, db)`` (3, 3, 1, 0) for ``q4``, (4, 2, 0, 1) for ``q5``;
+    :func:`kinsim.ik.elimination._ratio_angle`). One function, not one per literal
+    ``(rows, cols, da, db)``: numba compiles a specialisation for each."""
+    out = np.empty(2)
+    for k in range(2):
+        rows, cols, da, db = (3, 3, 1, 0) if k == 0 else (4, 2, 0, 1)
+        best, ka, kb = -1.0, 0, 0
+        for a in range(rows):
+            for b in range(cols):
+                if abs(w[a, b]) > best:
+                    best, ka, kb = abs(w[a, b]), a, b
+        d, n = w[ka, kb], w[ka + da, kb + db]
+        sign = 1.0 if d > 0 else (-1.0 if d < 0 else 0.0)
+        out[k] = 2.0 * math.atan2(n * sign, abs(d))
+    return out[0], out[1]
 
 
 @njit(cache=True, error_model="numpy")
@@ -475,8 +494,8 @@ def roots(
     ok[:] = False
     q_right = np.empty((14, 9))
     _right(g_inv, t, q_right)
-    u, sigma, vt = np.linalg.svd(np.ascontiguousarray(q_right[:, 1:]))
-    if sigma[7] <= RANK_TOL * sigma[0]:
+    u, sigma, vt, info = svd(q_right[:, 1:])
+    if info != 0 or sigma[7] <= RANK_TOL * sigma[0]:
         return True
     null = np.ascontiguousarray(u[:, 8:].T)
     mats = np.empty((3, 3, 12, 12))
@@ -489,14 +508,21 @@ def roots(
             best = d
             break
     if best < 0:
-        best = int(np.argmax(score))
+        best = 0
+        for d in range(1, 3):
+            if score[d] > score[best]:
+                best = d
     if score[best] <= RANK_TOL:
         return True
     mat = mats[best]
     rhs = np.empty((12, 24))
-    rhs[:, :12] = mat[0]
-    rhs[:, 12:] = mat[1]
-    b = -np.linalg.solve(np.ascontiguousarray(mat[2]), rhs)
+    for i in range(12):
+        for j in range(12):
+            rhs[i, j], rhs[i, 12 + j] = mat[0, i, j], mat[1, i, j]
+    x, info = solve(mat[2], rhs)
+    if info != 0:
+        return True
+    b = -x
     values, vectors, info = _eigen(b, basis, has_basis)
     if info != 0:
         return True
@@ -515,13 +541,15 @@ def roots(
             continue
         y = values[j]
         v = vectors[j, :12] if abs(y) <= 1.0 else vectors[j, 12:]
-        top = v[np.argmax(np.abs(v))]
+        top = v[0]
+        for i in range(1, v.shape[0]):
+            if abs(v[i]) > abs(top):
+                top = v[i]
         for a in range(4):
             for c in range(3):
                 w[a, c] = (v[3 * a + c] / top).real
         q3 = 2.0 * math.atan(y.real) + delta
-        q4 = _ratio_angle(w, 3, 3, 1, 0)
-        q5 = _ratio_angle(w, 4, 2, 0, 1)
+        q4, q5 = _ratio_angles(w)
         trig3[0], trig3[1], trig3[2] = 1.0, math.cos(q3), math.sin(q3)
         c4, s4, c5, s5 = math.cos(q4), math.sin(q4), math.cos(q5), math.sin(q5)
         t4 = (1.0, c4, s4)
@@ -566,7 +594,7 @@ def roots(
 def _pose_and_jacobian(g: FloatArray, q: FloatArray, frame: FloatArray, jac: FloatArray) -> None:
     """Tool pose ``frame (4, 4)`` and geometric Jacobian ``jac (6, 6)`` (rows ``[v; w]``)
     at ``q (6,)`` (:func:`kinsim.ik.elimination._pose_and_jacobian`)."""
-    frame[:] = g[0]
+    _copy(g[0], frame)
     tmp = np.empty((4, 4))
     o = np.empty((6, 3))
     for i in range(6):
@@ -626,21 +654,10 @@ def _wrapped_gap(a: FloatArray, b: FloatArray) -> float:
 
 
 @njit(cache=True, error_model="numpy")
-def complete_one(
-    g: FloatArray,
-    g_inv: FloatArray,
-    left: FloatArray,
-    shifted: FloatArray,
-    basis: FloatArray,
-    has_basis: bool,
-    t: FloatArray,
-    q: FloatArray,
-    ok: np.ndarray,
-) -> bool:
-    """Every solution the elimination finds for ``t``, polished and distinct, ``ok``
-    columns first, into ``q (16, 6)`` and ``ok (16,)``; True where degenerate
-    (:func:`kinsim.ik.elimination.complete`, one target)."""
-    degenerate = roots(g, g_inv, left, shifted, basis, has_basis, t, q, ok)
+def polish(g: FloatArray, t: FloatArray, q: FloatArray, ok: np.ndarray) -> None:
+    """The raw candidates ``q (16, 6)``, ``ok (16,)`` of target ``t`` (:func:`roots`)
+    polished by Newton steps, those within :data:`ACCEPT_TOL` kept and distinct, ``ok``
+    columns first."""
     for k in range(_N):
         if not ok[k]:
             continue
@@ -664,11 +681,32 @@ def complete_one(
     packed = np.zeros((_N, 6))
     for k in range(_N):
         if keep[k]:
-            packed[n] = q[k]
+            for i in range(6):
+                packed[n, i] = q[k, i]
             n += 1
-    q[:] = packed
+    _copy(packed, q)
     ok[:] = False
     ok[:n] = True
+
+
+@njit(cache=True, error_model="numpy")
+def complete_one(
+    g: FloatArray,
+    g_inv: FloatArray,
+    left: FloatArray,
+    shifted: FloatArray,
+    basis: FloatArray,
+    has_basis: bool,
+    t: FloatArray,
+    q: FloatArray,
+    ok: np.ndarray,
+) -> bool:
+    """Every solution the elimination finds for ``t``, polished and distinct, ``ok``
+    columns first, into ``q (16, 6)`` and ``ok (16,)``; True where degenerate
+    (:func:`kinsim.ik.elimination.complete`, one target): :func:`roots`, then
+    :func:`polish`."""
+    degenerate = roots(g, g_inv, left, shifted, basis, has_basis, t, q, ok)
+    polish(g, t, q, ok)
     return degenerate
 
 
@@ -699,68 +737,81 @@ def complete_many(
 
 
 @njit(cache=True, error_model="numpy")
-def _read(
+def _eye(out: FloatArray) -> FloatArray:
+    for i in range(4):
+        for j in range(4):
+            out[i, j] = 1.0 if i == j else 0.0
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def _reading(
     g: FloatArray,
-    left: FloatArray,
-    shifted: FloatArray,
-    basis: FloatArray,
-    has_basis: bool,
     reverse: bool,
     shift: int,
     unit: float,
     target: FloatArray,
-    q: FloatArray,
-    ok: np.ndarray,
-) -> bool:
-    """:meth:`kinsim.ik.general_6r.General6R.complete` of one target ``world_T_tool``:
-    the chain read from the tool (``reverse``) and from joint ``shift + 1``
-    (:func:`kinsim.ik.general_6r.cycled`; constants ``g`` in units of ``unit``, ``left``
-    and ``shifted`` those of the reading where they do not depend on the target), joints
-    back in the arm's order, ``ok`` columns by increasing ``q3``."""
+    gc: FloatArray,
+    lc: FloatArray,
+    sc: FloatArray,
+    gi: FloatArray,
+) -> FloatArray:
+    """The problem of one target ``world_T_tool`` in a reading of the chain
+    (:meth:`kinsim.ik.general_6r.General6R.complete`): read from the tool (``reverse``)
+    and from joint ``shift + 1`` (:func:`kinsim.ik.general_6r.cycled`; constants ``g`` in
+    units of ``unit``). Into ``gc (7, 4, 4)`` its constants, ``gi`` their inverses, and,
+    where the left side depends on the target (shifts 1 to 3), into ``lc``, ``sc`` its
+    left side (else they keep the arm's); returns its target."""
     t = _inverse(target, np.empty((4, 4))) if reverse else target.copy()
     for r in range(3):
         t[r, 3] /= unit
-    # Copies: the arm's arrays may be read-only, and one type reaches complete_one.
-    lc, sc = left.copy(), shifted.copy()
-    fixed = shift == 0 or shift >= 4
     if shift == 0:
-        gc, tc = g.copy(), t
+        for k in range(7):
+            _copy(g[k], gc[k])
+        tc = t
     else:
         tmp = np.empty((4, 4))
         x = _mm(
             _mm(_inverse(g[0], tmp), t, np.empty((4, 4))), _inverse(g[6], np.empty((4, 4))), tmp
         )
         x_inv = _inverse(x, np.empty((4, 4)))
-        gc = np.empty((7, 4, 4))
-        gc[0] = gc[6] = np.eye(4)
+        _eye(gc[0])
+        _eye(gc[6])
         for j in range(5):
             a = (shift + j) % 6
-            gc[j + 1] = x_inv if a == 5 else g[a + 1]
+            _copy(x_inv if a == 5 else g[a + 1], gc[j + 1])
         tc = _inverse(g[shift], np.empty((4, 4)))
         # The left side (joints 3-5 of the reading) holds X^-1 for shifts 1 to 3.
-        if not fixed:
+        if shift < 4:
             constant_part(gc, lc, sc)
-    gi = np.empty((7, 4, 4))
     for k in range(7):
         _inverse(gc[k], gi[k])
-    raw = np.empty((_N, 6))
-    degenerate = complete_one(gc, gi, lc, sc, basis, has_basis and fixed, tc, raw, ok)
-    # Joints back in the arm's order, then by increasing q3.
+    return tc
+
+
+@njit(cache=True, error_model="numpy")
+def _unread(raw: FloatArray, ok: np.ndarray, reverse: bool, shift: int, q: FloatArray) -> None:
+    """A reading's candidates ``raw (16, 6)``, ``ok (16,)`` (:func:`_reading`) into ``q``
+    with the joints back in the arm's order, ``ok`` columns by increasing ``q3`` (``ok``
+    reordered in place)."""
     for k in range(_N):
         for j in range(6):
             src = (j - shift) % 6
             x = raw[k, src]
             q[k, 5 - j if reverse else j] = x
-    key = np.full(_N, math.inf)
+    key = np.empty(_N)
     for k in range(_N):
-        if ok[k]:
-            key[k] = (q[k, 2] + math.pi) % _TWO_PI
+        key[k] = (q[k, 2] + math.pi) % _TWO_PI if ok[k] else math.inf
     order = _stable_order(key)
-    sorted_q = q[order].copy()
-    sorted_ok = ok[order].copy()
-    q[:] = sorted_q
-    ok[:] = sorted_ok
-    return degenerate
+    sorted_q = np.empty((_N, 6))
+    sorted_ok = np.empty(_N, dtype=np.bool_)
+    for k in range(_N):
+        sorted_ok[k] = ok[order[k]]
+        for j in range(6):
+            sorted_q[k, j] = q[order[k], j]
+    _copy(sorted_q, q)
+    for k in range(_N):
+        ok[k] = sorted_ok[k]
 
 
 # -- one pose of robot.ik ------------------------------------------------------------------
@@ -783,7 +834,7 @@ def finish(
     out: FloatArray,
 ) -> tuple[int, bool, int, int]:
     """One target ``target (4, 4)`` (``ref (6,)``) from its candidates ``q (16, 6)``,
-    ``ok (16,)`` (:func:`complete_reading_many`) to the rows of
+    ``ok (16,)`` (:data:`CANDIDATES` of :func:`entry`) to the rows of
     :func:`kinsim.ik.solve.solve`, as :mod:`kinsim.ik.solve` computes them for a general
     6R arm: each candidate wrapped into the limits, verified by the arm's DH walk
     (``params``, ``ends``: :func:`kinsim.ik.numeric.kernel_chain`) to
@@ -834,7 +885,7 @@ def finish(
         for i in range(3):
             for j in range(6):
                 jac[i, j] /= reach
-        if np.linalg.cond(jac) > 1.0 / condition:
+        if cond(jac) > 1.0 / condition:
             singular = True
     # Within the limits first, then nearest to ref (stable: ties keep the column order).
     order = np.empty(_N, dtype=np.int64)
@@ -866,7 +917,8 @@ def finish(
                 break
         if duplicate:
             continue
-        out[rows] = raw[k]
+        for j in range(WIDTH):
+            out[rows, j] = raw[k, j]
         inside += 1 if raw[k, 9] > 0 else 0
         rows += 1
     return 0, singular, rows, inside
@@ -924,10 +976,12 @@ def entry(
 
     * :data:`SOLVE`: ``robot.ik`` of ``target (4, 4)`` (``ref (6,)``): :func:`finish`'s
       rows into ``out (16, WIDTH)`` and its ``(code, singular, rows, within)``;
-    * :data:`CANDIDATES`: the reading's candidates (:func:`_read`): ``q`` into
+    * :data:`CANDIDATES`: the reading's candidates (:func:`_reading`, :func:`roots`,
+      :func:`polish`, :func:`_unread`): ``q`` into
       ``out[:, :6]``, ``ok`` into ``out[:, 6]``; ``(code, False, ok columns, 0)``, code 0,
       or 1 where the target is not a rigid transform or the elimination degenerates;
-    * :data:`PREPARE`: the left side and the deflation basis of the reading's constants,
+    * :data:`PREPARE`: the left side and the deflation basis of the reading's constants
+      (:func:`constant_part`, :func:`basis_of`),
       written into ``arm`` (once per arm; ``target`` unused); code 0;
     * :data:`RECOVERS`: whether the configuration ``ref`` is among the candidates of its
       pose (the arm's DH walk, :func:`kinsim.ik.lm.walk`; ``target`` unused) within
@@ -945,8 +999,12 @@ def entry(
             # part: only shifts 1 to 3 place it there, and they get no basis).
             for j in range(5):
                 a = (shift + j) % 6
-                gc[j + 1] = np.eye(4) if a == 5 else g[a + 1]
-        clean = prepare(gc, left, shifted, basis)
+                if a == 5:
+                    _eye(gc[j + 1])
+                else:
+                    _copy(g[a + 1], gc[j + 1])
+        constant_part(gc, left, shifted)
+        clean = basis_of(left, basis)
         s[_HAS_BASIS] = 1.0 if clean and not 1 <= shift <= 3 else 0.0
         return 0, False, 0, 0
     q = np.empty((_N, 6))
@@ -965,16 +1023,28 @@ def entry(
                 pose[9 + i],
             )
         t[3, 3] = 1.0
-        if _read(g, left, shifted, basis, has_basis, reverse, shift, unit, t, q, ok):
+    elif is_rigid(target, RIGID_TOLERANCE):
+        t = target
+    else:
+        return 1, False, 0, 0
+    # The steps called from here, not nested (see the module's docstring); copies of
+    # the left sides: the reading of shifts 1 to 3 writes its own.
+    gc, gi = np.empty((7, 4, 4)), np.empty((7, 4, 4))
+    lc, sc = left.copy(), shifted.copy()
+    tc = _reading(g, reverse, shift, unit, t, gc, lc, sc, gi)
+    raw = np.empty((_N, 6))
+    fixed = shift == 0 or shift >= 4
+    degenerate = roots(gc, gi, lc, sc, basis, has_basis and fixed, tc, raw, ok)
+    polish(gc, tc, raw, ok)
+    _unread(raw, ok, reverse, shift, q)
+    if mode == RECOVERS:
+        if degenerate:
             return 1, False, 0, 0
         for k in range(_N):
             if ok[k] and _wrapped_gap(q[k], ref) <= 1e-6:
                 return 0, False, 0, 0
         return 1, False, 0, 0
     if mode == CANDIDATES:
-        if not is_rigid(target, RIGID_TOLERANCE):
-            return 1, False, 0, 0
-        degenerate = _read(g, left, shifted, basis, has_basis, reverse, shift, unit, target, q, ok)
         n = 0
         for k in range(_N):
             for j in range(6):
@@ -982,9 +1052,6 @@ def entry(
             out[k, 6] = 1.0 if ok[k] else 0.0
             n += 1 if ok[k] else 0
         return (1 if degenerate else 0), False, n, 0
-    if not is_rigid(target, RIGID_TOLERANCE):
-        return 1, False, 0, 0
-    degenerate = _read(g, left, shifted, basis, has_basis, reverse, shift, unit, target, q, ok)
     limits = arm[_LIMITS:_SCALARS].reshape((6, 2))
     tolerances = (s[_POS_TOL], s[_ROT_TOL], s[_POLISH])
     return finish(
