@@ -7,6 +7,11 @@ lands inside a C callback (numba's compiler) that swallows exceptions. Log lines
 the libraries underneath (absl from dm_control and MuJoCo, Rerun's Rust logger) and
 numpy's floating-point warnings never reach the terminal: kinsim reports what they mean
 (a diverged simulation, a recording that cannot be written, a non-finite figure) itself.
+
+Run as the program (the ``kinsim`` script, ``python -m kinsim``), a signal is held from
+this module's import on, before numpy and the parser load, and acted on once :func:`main`
+handles signals: one that came during start-up is one line and 130 / 143 too, never a
+traceback or a death by the signal.
 """
 
 from __future__ import annotations
@@ -20,11 +25,10 @@ import warnings
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from importlib import import_module
+from pathlib import Path
 from types import FrameType
+from typing import Any
 
-import numpy as np
-
-from kinsim.cli.parser import attach_negative_values, build_parser
 from kinsim.errors import KinsimError
 
 
@@ -37,6 +41,46 @@ REDELIVER_S = 0.02
 
 _DEFERRED_IN = f"{os.sep}llvmlite{os.sep}"
 """Code a signal's exception must not be raised in: llvmlite calls Python back from C."""
+
+_IMPORTING = "<frozen importlib"
+"""Frames of an import in progress: an exception raised while a C extension initialises
+(``import mujoco``, PyOpenGL's EGL set-up) becomes ``ImportError: initialization failed``
+or a ctypes ``ArgumentError``, a traceback instead of the signal."""
+
+_HELD: list[int] = []
+"""Signals that came before :func:`main` handled them (kinsim run as the program)."""
+_BEFORE_HOLD: dict[int, Any] = {}
+"""The dispositions the start-up hold replaced, restored when main takes over."""
+
+
+def _hold(sig: int, _frame: FrameType | None) -> None:
+    _HELD.append(sig)
+
+
+def _hold_start_up_signals() -> None:
+    """Hold SIGTERM and Ctrl-C until :func:`main` handles them, where kinsim is the
+    program (never where a library or a test imports this module: their signals stay
+    theirs). A SIGINT that the parent ignores (a background job) stays ignored."""
+    program = sys.modules.get("__main__")
+    spec = getattr(program, "__spec__", None)
+    if not (
+        (spec is not None and spec.name == "kinsim.__main__")
+        or Path(getattr(program, "__file__", None) or "").name == "kinsim"
+    ):
+        return
+    _BEFORE_HOLD[signal.SIGTERM] = signal.signal(signal.SIGTERM, _hold)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        _BEFORE_HOLD[signal.SIGINT] = signal.signal(signal.SIGINT, _hold)
+
+
+def _release_start_up_signals() -> list[int]:
+    """End the start-up hold; the signals it held, in order."""
+    for sig, previous in _BEFORE_HOLD.items():
+        signal.signal(sig, previous)
+    _BEFORE_HOLD.clear()
+    held = list(_HELD)
+    _HELD.clear()
+    return held
 
 
 def _send_again(sig: int, timers: list[threading.Timer]) -> None:
@@ -59,14 +103,17 @@ def signals_handled() -> Iterator[None]:
     with a RuntimeError. A signal that lands while llvmlite is on the stack is therefore
     sent again a moment later, from a timer thread (again and again until it lands
     elsewhere); one that another callback swallowed reaches the hook and is sent again too.
-    A SIGINT that the parent ignores (a background job) stays ignored.
+    The same holds while a module is being imported (a C extension's initialisation turns
+    the exception into an ImportError). A SIGINT that the parent ignores (a background
+    job) stays ignored; one held since start-up is raised on entry.
     """
     timers: list[threading.Timer] = []
 
     def handler(exc: type[BaseException]) -> Callable[[int, FrameType | None], None]:
         def on_signal(sig: int, frame: FrameType | None) -> None:
             while frame is not None:
-                if _DEFERRED_IN in frame.f_code.co_filename:
+                name = frame.f_code.co_filename
+                if _DEFERRED_IN in name or name.startswith(_IMPORTING):
                     _send_again(sig, timers)
                     return
                 frame = frame.f_back
@@ -82,6 +129,7 @@ def signals_handled() -> Iterator[None]:
         else:
             previous_hook(unraisable)
 
+    held = _release_start_up_signals()
     previous_term = signal.signal(signal.SIGTERM, handler(Terminated))
     previous_int = signal.getsignal(signal.SIGINT)
     if previous_int is signal.default_int_handler:
@@ -89,6 +137,10 @@ def signals_handled() -> Iterator[None]:
     previous_hook = sys.unraisablehook
     sys.unraisablehook = on_unraisable
     try:
+        if signal.SIGTERM in held:
+            raise Terminated
+        if signal.SIGINT in held:
+            raise KeyboardInterrupt
         yield
     finally:
         for timer in timers:  # a signal delivered twice is reported once
@@ -109,6 +161,10 @@ def _quiet_libraries() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 1 check failed/unreachable, 2 bad input,
     130 interrupted, 143 terminated)."""
+    import numpy as np  # here, not at import: the start-up hold is set before numpy loads
+
+    from kinsim.cli.parser import attach_negative_values, build_parser
+
     parser = build_parser()
     tokens = sys.argv[1:] if argv is None else argv
     try:
@@ -136,3 +192,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         # keep the interpreter's final flush from raising again.
         os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return 141
+
+
+_hold_start_up_signals()

@@ -11,6 +11,9 @@ same figures and verdicts as a serial run. Each worker's numba runs one thread
 No worker outlives the parent: each asks the kernel for SIGTERM when the parent dies
 (SIGKILL included; :func:`kinsim.ik.process_tree.die_with_parent`), unwinds what it was
 writing and exits; a user's IK function it runs ends with it (its sandbox's lifeline).
+Ctrl-C or SIGTERM of the parent stops the workers the same way (a worker that has not
+unwound within :data:`STOP_GRACE_S` is killed, and what it was writing removed), so an
+interrupted batch leaves no temporary file and no recording of a run it did not finish.
 """
 
 from __future__ import annotations
@@ -84,24 +87,36 @@ class WorkerStop(BaseException):
     """SIGTERM reached a worker: unwind, so that its recording leaves no temp file."""
 
 
-def _on_term(_signum: int, _frame: FrameType | None) -> None:
+_RAISE_LATER = (f"{os.sep}llvmlite{os.sep}", "<frozen importlib")
+"""Code a signal's exception must not be raised in (as in :mod:`kinsim.cli`): llvmlite's
+callbacks from C swallow it, a C extension's initialisation turns it into an ImportError."""
+
+
+def _on_term(signum: int, frame: FrameType | None) -> None:
     if not _BUSY:  # idle: nothing to clean up
         os._exit(128 + signal.SIGTERM)
+    while frame is not None:
+        if any(part in frame.f_code.co_filename for part in _RAISE_LATER):
+            timer = threading.Timer(0.02, os.kill, (os.getpid(), signum))
+            timer.daemon = True
+            timer.start()
+            return
+        frame = frame.f_back
     raise WorkerStop
 
 
 @contextmanager
 def task_scope() -> Iterator[None]:
-    """A task in a worker: SIGTERM unwinds it (its files are cleaned up on the way); when
-    the parent is gone the worker then exits, since its pool's queues can never answer."""
+    """A task in a worker: SIGTERM unwinds it (its files are cleaned up on the way), then
+    the worker exits. SIGTERM means the parent is stopping the batch or is gone; back in
+    the pool's loop the worker would wait on a call queue whose lock another worker,
+    ended while waiting there, may hold forever (the parent's shutdown then hung)."""
     global _BUSY
     _BUSY = True
     try:
         yield
     except WorkerStop:
-        if _PARENT is not None and os.getppid() != _PARENT:
-            os._exit(128 + signal.SIGTERM)
-        raise
+        os._exit(128 + signal.SIGTERM)
     finally:
         _BUSY = False
 
@@ -236,7 +251,31 @@ def run_all(
         )
         for p in prepared
     ]
-    return _pool(tasks, min(jobs, len(prepared)), report, done)
+    return _pool(tasks, min(jobs, len(prepared)), report, done, logs)
+
+
+STOP_GRACE_S = 5.0
+"""How long a worker may take to unwind its run when the batch is stopped [s]."""
+
+
+def _stop_workers(pool: ProcessPoolExecutor, logs: Path | None) -> None:
+    """End every worker of ``pool``: SIGTERM (each removes what it was writing), SIGKILL
+    after :data:`STOP_GRACE_S`, then sweep what a killed one left in ``logs``."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    for proc in procs:
+        if proc.is_alive():
+            proc.terminate()
+    deadline = time.monotonic() + STOP_GRACE_S
+    for proc in procs:
+        proc.join(max(0.0, deadline - time.monotonic()))
+    for proc in procs:
+        if proc.is_alive():
+            proc.kill()
+            proc.join(1.0)
+    if logs is not None:
+        from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
+
+        sweep_stale(logs)
 
 
 def _pool(
@@ -244,6 +283,7 @@ def _pool(
     jobs: int,
     report: Report | None,
     done: Callable[[ScenarioResult], None] | None,
+    logs: Path | None,
 ) -> list[ScenarioResult]:
     ctx = mp.get_context("spawn")
     progress = ctx.SimpleQueue()
@@ -275,11 +315,10 @@ def _pool(
         pool.shutdown()
         return results
     except BaseException:
-        # Ctrl-C reaches the workers too; SIGTERM only this process: pass it on, so that
-        # each worker removes its half-written recording.
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            if proc.is_alive():
-                proc.terminate()
+        # Ctrl-C may reach the workers too, SIGTERM only this process: stop them all
+        # alike, so that each removes its half-written recording, before the pool's
+        # shutdown waits for them.
+        _stop_workers(pool, logs)
         pool.shutdown(wait=True, cancel_futures=True)
         raise
     finally:

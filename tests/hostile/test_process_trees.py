@@ -9,6 +9,7 @@ scanning ``/proc`` (each test tags its processes through the environment).
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -190,6 +191,80 @@ def test_sigkill_of_a_sweep_ends_its_workers(tmp_path: Path) -> None:
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         assert wait_for(lambda: not any(_alive(w) for w in workers), 15), "a worker outlived sweep"
+    finally:
+        proc.kill()
+        proc.communicate()
+
+
+def _digests(folder: Path) -> dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture(scope="module")
+def old_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Recordings of an earlier run, which an interrupted one must leave as they were."""
+    folder = tmp_path_factory.mktemp("old_logs")
+    for name in ("planar3r_elbow_up", "stanford_line"):
+        (folder / f"{name}.rrd").write_bytes(f"an earlier recording of {name}".encode())
+    return folder
+
+
+def _run_j2(logs: Path) -> subprocess.Popen[str]:
+    names = ("planar3r_elbow_up", "stanford_line")
+    scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in names]
+    return subprocess.Popen(
+        [sys.executable, "-m", "kinsim", "run", "-j", "2", *scenarios, "--logs", str(logs)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        env=dict(os.environ, MUJOCO_GL="egl"),
+        # Ctrl-C must reach it even where this test runs as a background job (SIG_IGN).
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+def _assert_stopped(proc: subprocess.Popen[str], sig: int, logs: Path, old: Path) -> None:
+    _out, err = proc.communicate(timeout=60)
+    code, line = (143, "kinsim: terminated") if sig == signal.SIGTERM else (130, "interrupted")
+    assert proc.returncode == code, err
+    assert err.count("\n") == 1, err
+    assert line in err, err
+    assert _digests(logs) == _digests(old), "a recording changed, or a temporary was left"
+
+
+# Start-up: importing numpy and the parser (held, then raised), importing MuJoCo in the
+# preflight (an exception inside a C extension's initialisation was an ImportError), the
+# pool's start.
+@pytest.mark.parametrize(
+    ("sig", "delay"),
+    [(signal.SIGTERM, 0.3), (signal.SIGINT, 0.9), (signal.SIGTERM, 1.6)],
+    ids=["term-0.3s", "int-0.9s", "term-1.6s"],
+)
+def test_a_signal_to_a_starting_run_j2_is_one_line_and_changes_no_recording(
+    old_logs: Path, tmp_path: Path, sig: int, delay: float
+) -> None:
+    logs = tmp_path / "logs"
+    shutil.copytree(old_logs, logs)
+    proc = _run_j2(logs)
+    time.sleep(delay)
+    assert proc.poll() is None
+    proc.send_signal(sig)
+    _assert_stopped(proc, sig, logs, old_logs)
+
+
+def test_sigterm_while_workers_write_leaves_no_temporary(old_logs: Path, tmp_path: Path) -> None:
+    """The workers unwind and exit (back in the pool's loop, one waited forever on a queue
+    lock that another, ended there, held: the parent hung in the pool's shutdown)."""
+    logs = tmp_path / "logs"
+    shutil.copytree(old_logs, logs)
+    proc = _run_j2(logs)
+    try:
+        assert wait_for(lambda: any(logs.glob(".*.kinsim-tmp")), 60), "no run began"
+        workers = _workers(proc.pid)
+        proc.send_signal(signal.SIGTERM)
+        _assert_stopped(proc, signal.SIGTERM, logs, old_logs)
+        assert wait_for(lambda: not any(_alive(w) for w in workers), 10), "a worker outlived run"
     finally:
         proc.kill()
         proc.communicate()
