@@ -650,27 +650,43 @@ def blueprint(view: WorkspaceView | None = None) -> Any:
 def write_workspace(view: WorkspaceView, path: str | Path) -> Path:
     """Write ``view`` to a Rerun ``.rrd`` file atomically (temp file + ``os.replace``).
 
+    The recording is encoded in memory (a few MB) and written by Python, not by Rerun's
+    file sink: on a disk too full for its first bytes that sink's ``save`` waited forever
+    for a writer thread that had already stopped (kinsim hung, SIGTERM unheard).
+
     Raises:
-        RecordingError: the file cannot be written.
+        RecordingError: the file cannot be written (the temporary file is removed).
     """
     path = Path(path)
     tmp = temp_path(path)
     try:
-        os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)
     except OSError as exc:
         raise RecordingError(f"{path}: cannot write the recording: {exc.strerror}") from None
     rec = rr.RecordingStream(APP_ID)
     try:
-        rec.save(tmp, default_blueprint=blueprint(view))
-        rec.send_recording_name(f"{view.robot} workspace")
-        _log(rec, view)
-        rec.flush()
-        rec.disconnect()
+        try:
+            stream = rr.binary_stream(recording=rec)
+            rec.send_blueprint(blueprint(view), make_active=False, make_default=True)
+            rec.send_recording_name(f"{view.robot} workspace")
+            _log(rec, view)
+            rec.flush()
+            data = stream.read() or b""
+            rec.disconnect()
+            data += stream.read(flush=False) or b""
+            left = memoryview(data)
+            while left:
+                left = left[os.write(fd, left) :]
+        finally:
+            os.close(fd)
         os.replace(tmp, path)
     except (RuntimeError, OSError) as exc:
         rec.disconnect()
         tmp.unlink(missing_ok=True)
-        raise RecordingError(f"{path}: cannot write the recording ({exc})") from None
+        why = getattr(exc, "strerror", None) or exc
+        raise RecordingError(
+            f"{path}: cannot write the recording ({why}); nothing was written"
+        ) from None
     except BaseException:
         rec.disconnect()
         tmp.unlink(missing_ok=True)

@@ -250,3 +250,30 @@ def test_view_of_a_recording_by_its_meta_document(
         assert words in err
     else:
         assert out.startswith(f"kinsim {entity.split('/')[1]} recording: {path}")
+
+
+def test_a_full_disk_during_a_workspace_recording_is_one_line(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    # Rerun's own file sink hung on a disk too full for its first bytes; kinsim now
+    # writes the encoded recording itself: the disk is full from its first byte on.
+    real = os.write
+
+    def full(fd: int, data: bytes) -> int:
+        if bytes(data[:4]) == b"RRF2":  # an .rrd file's magic
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return real(fd, data)
+
+    old = tmp_path / "w.rrd"
+    old.write_bytes(b"the previous map")
+    monkeypatch.setattr(os, "write", full)
+    argv = ["workspace", "planar_3r", "--samples", "2000", "--rrd", str(old)]
+    code = main(argv)
+    _out, err = capsys.readouterr()
+    assert code == 2, err
+    assert err.count("\n") == 1, err
+    assert str(old) in err
+    assert "No space left" in err
+    assert old.read_bytes() == b"the previous map"
+    assert [p.name for p in tmp_path.iterdir()] == ["w.rrd"], "a temporary was left"
+
