@@ -43,7 +43,8 @@ class WorkspaceJob:
 
 def check_output(text: str | None, suffix: str, option: str) -> Path | None:
     """An output file a user names: the right suffix, in an existing folder kinsim can
-    write, not a folder itself (checked by creating and removing a probe file).
+    write, not a folder itself nor a name ending in a separator (checked by creating and
+    removing a probe file).
 
     Raises:
         RecordingError: it cannot be written there (one line naming the option).
@@ -51,6 +52,9 @@ def check_output(text: str | None, suffix: str, option: str) -> Path | None:
     if text is None:
         return None
     path = Path(text)
+    if text.endswith(tuple(sep for sep in (os.sep, os.altsep) if sep)):
+        # Path() drops the trailing separator: "new.png/" would become a file new.png.
+        raise RecordingError(f"{text}: {option}: names a folder; expected a {suffix} file name")
     if path.suffix.lower() != suffix:
         raise RecordingError(f"{path}: {option}: expected a {suffix} file name")
     if path.is_dir():

@@ -1,6 +1,7 @@
 """The hostile corpus of jobs and files (issue 25): imports that would write a wrong model
 or hang, exports that would write the wrong file, sweeps whose folder is not theirs, Ray
-addresses that do not answer, ``--ik`` where it would be ignored.
+addresses that do not answer, ``--ik`` where it would be ignored, workspace outputs that
+name a folder.
 
 Each case is ``(class, id, argv, exit code, fragments)`` as in :mod:`corpus`: ``{d}`` is
 the folder :func:`write_files` fills. Every case must end in one stderr line holding the
@@ -218,9 +219,29 @@ def _runs() -> list[Case]:
     return out
 
 
+def _workspace_outputs() -> list[Case]:
+    """``kinsim workspace --png/--rrd`` naming a folder: refused before any work (a name
+    ending in a separator became a file of that name)."""
+    out: list[Case] = []
+    for option, suffix in (("--png", ".png"), ("--rrd", ".rrd")):
+        for tag, target, words in (
+            ("new-slash", "{d}/newdir" + suffix + "/", "names a folder"),
+            ("new-slashes", "{d}/newdir" + suffix + "//", "names a folder"),
+            ("folder-suffix", "{d}/keep" + suffix, "got a folder"),
+            ("folder-suffix-slash", "{d}/keep" + suffix + "/", "names a folder"),
+            ("folder", "{d}/keep", "expected a " + suffix),
+            ("folder-slash", "{d}/keep/", "names a folder"),
+            ("dot", "{d}/.", "expected a " + suffix),
+        ):
+            argv = ("workspace", "planar_3r", "--samples", "2000", option, target)
+            case = f"workspace{option[1:]}-{tag}"
+            out.append((f"workspace {option}", case, argv, 2, (option, words)))
+    return out
+
+
 def cases() -> list[Case]:
     """Every case of this corpus."""
-    return _imports() + _exports() + _sweeps() + _runs()
+    return _imports() + _exports() + _sweeps() + _runs() + _workspace_outputs()
 
 
 def _row(cols: list[str], index: int, **changes: str) -> list[str]:
@@ -252,6 +273,9 @@ def write_files(folder: Path) -> None:
     for bodies in (513, 1000, 3000):
         (folder / f"m_long_{bodies}.xml").write_text(long_mjcf(bodies))
     (folder / "keep").mkdir()
+    for suffix in (".png", ".rrd"):
+        (folder / f"keep{suffix}").mkdir()
+        (folder / f"keep{suffix}" / "inside").write_text("a file the map must not lose\n")
     for name, data in NOT_URDF.items():
         (folder / "keep" / name).write_bytes(data)
     (folder / "j_joint.toml").write_text(JOINT_SCENARIO)
