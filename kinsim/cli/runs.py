@@ -27,6 +27,7 @@ from kinsim.recording.files import sweep_stale
 from kinsim.recording.layout import summary_figures
 from kinsim.recording.read import read_recording, recording_kind
 from kinsim.recording.screenshot import end_group
+from kinsim.recording.stream import viewer_on_port
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
@@ -59,7 +60,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
     keep = "baseline" if args.baseline or args.update_baseline else "none"
-    if args.spawn and logs is not None and not has_display() and not _listening(args.viewer_port):
+    viewer = args.spawn and viewer_on_port(args.viewer_port)  # a program not a viewer: refused
+    if args.spawn and logs is not None and not has_display() and not viewer:
         raise UsageError(
             "run --spawn: no display to open the Rerun viewer on (DISPLAY and WAYLAND_DISPLAY "
             f"are unset) and no viewer listening on port {args.viewer_port}; run without "

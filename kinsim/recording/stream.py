@@ -13,6 +13,7 @@ functions of :mod:`.write`; :class:`BaselineTap` keeps a baseline's samples of a
 from __future__ import annotations
 
 import math
+import socket
 import time as _time
 from collections.abc import Callable
 from pathlib import Path
@@ -69,6 +70,43 @@ FLUSH_SAMPLES = 4096
 """Recorded samples buffered before they are logged (a few hundred kB)."""
 _SERIES = ("time", "q_cmd", "q_sim", "manipulability", "body_poses")
 _RATES = tuple(f"tool_{k}_{s}" for s in ("cmd", "sim") for k in ("speed", "acc", "jerk"))
+
+
+_HTTP2_PREFACE = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + bytes(3) + b"\x04" + bytes(5)
+"""HTTP/2's client preface and an empty SETTINGS frame: a gRPC server (Rerun's viewer)
+answers with a SETTINGS frame of its own."""
+_PROBE_S = 1.0  # [s] the most a viewer may take to answer the probe
+
+
+def viewer_on_port(port: int) -> bool:
+    """Whether a Rerun viewer listens on ``port`` (False: the port is free, a viewer may
+    be spawned there).
+
+    ``rr.spawn`` takes anything listening for a viewer and streams to it: a program that
+    is not one left the run waiting ten seconds for a flush, then a traceback, then a
+    hang at exit.
+
+    Raises:
+        RecordingError: something else listens there (one line naming the port).
+    """
+    try:
+        conn = socket.create_connection(("127.0.0.1", port), timeout=_PROBE_S)
+    except OSError:
+        return False
+    head = b""
+    try:
+        with conn:
+            conn.sendall(_HTTP2_PREFACE)
+            while len(head) < 9 and (part := conn.recv(9 - len(head))):
+                head += part
+    except OSError:
+        pass
+    if len(head) == 9 and head[3] == 0x04:  # a SETTINGS frame: an HTTP/2 (gRPC) server
+        return True
+    raise RecordingError(
+        f"--viewer-port {port}: port {port} is in use by a program that is not a Rerun "
+        "viewer; choose a free port with --viewer-port"
+    )
 
 
 def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
@@ -226,6 +264,11 @@ class RecordingSink:
         # file's default and active blueprint wherever it stands in the file).
         self._file = RecordingFile(self.path, None)
         if self.spawn:
+            try:
+                viewer_on_port(self.viewer_port)
+            except RecordingError:
+                self.abort()
+                raise
             blueprint = default_blueprint(motion=serial)
             self._live = rr.RecordingStream(APP_ID, recording_id=self._file.recording_id)
             try:
@@ -421,7 +464,14 @@ class RecordingSink:
         assert self._file is not None
         self._file.run(lambda rec: None)
         if self._live is not None:
-            self._live.flush(timeout_sec=10.0)
+            try:
+                self._live.flush(timeout_sec=10.0)
+            except RuntimeError:  # the file is complete; the viewer did not take it all
+                self._live.disconnect()
+                raise RecordingError(
+                    f"--viewer-port {self.viewer_port}: the Rerun viewer there did not take "
+                    f"the whole run within 10 s; the recording {self.path} is complete"
+                ) from None
             self._live.disconnect()
         self.written = self.path
         self.seconds += _time.perf_counter() - t0

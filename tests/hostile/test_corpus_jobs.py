@@ -12,6 +12,7 @@ import hashlib
 import io
 import json
 import os
+import socket
 from collections import Counter
 from collections.abc import Iterator
 from pathlib import Path
@@ -277,3 +278,27 @@ def test_a_full_disk_during_a_workspace_recording_is_one_line(
     assert old.read_bytes() == b"the previous map"
     assert [p.name for p in tmp_path.iterdir()] == ["w.rrd"], "a temporary was left"
 
+
+@pytest.fixture
+def not_a_viewer() -> Iterator[int]:
+    """A port a program that is not a Rerun viewer listens on (it accepts, never answers)."""
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen(8)
+        yield server.getsockname()[1]
+
+
+def test_run_spawn_to_a_port_another_program_holds_is_one_line(
+    tmp_path: Path, not_a_viewer: int, capsys: pytest.CaptureFixture[str]
+) -> None:
+    logs = tmp_path / "logs"
+    scenario = str(REPO / "scenarios" / "planar3r_elbow_up.toml")
+    args = ["run", scenario, "--spawn", "--viewer-port", str(not_a_viewer), "--logs", str(logs)]
+    code = main(args)
+    out, err = capsys.readouterr()
+    assert code == 2, (out, err)
+    assert err.count("\n") == 1, err
+    assert f"--viewer-port {not_a_viewer}" in err
+    assert "not a Rerun viewer" in err
+    assert out == ""
+    assert not logs.exists() or not any(logs.iterdir())
