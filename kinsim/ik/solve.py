@@ -43,7 +43,8 @@ from kinsim.ik.numeric import (
 from kinsim.ik.solution import IKBatch, IKSolution, readonly
 from kinsim.ik.solve_one import compiled_one, numeric_one, why_unreachable
 from kinsim.ik.wrap import wrap_into_limits
-from kinsim.model.chain import SerialChain
+from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
+from kinsim.model.chain import SerialChain, real_array
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, rigid_problem, rotation_angle
 
 POSITION_TOL = 1e-9
@@ -71,15 +72,47 @@ Method = Literal["auto", "closed-form", "numeric"]
 def _targets(targets: ArrayLike, name: str = "targets", rigid: bool = True) -> FloatArray:
     """Targets as ``(M, 4, 4)`` floats; with ``rigid`` each checked to be a rigid
     transform (else a :class:`TargetError` naming the first that is not)."""
-    t = np.asarray(targets, dtype=float)
+    t = real_array(targets, name, "pose entries")
     if t.ndim != 3 or t.shape[1:] != (4, 4):
         raise ShapeError(name, "(m, 4, 4)", t.shape)
+    _positions_within(t, name)
     problem = rigid_problem(t) if rigid else None
     if problem is not None:
         k, reason = problem
         where = f"{name}[{k}]" if name == "targets" else name
         raise TargetError(f"{where}: {reason}")
     return t
+
+
+def within_max_position(target: FloatArray) -> bool:
+    """True when a ``(4, 4)`` float target's position is within ``MAX_POSITION`` (False
+    for NaN too: the general path then says what is wrong)."""
+    b = MAX_POSITION
+    return abs(target.item(3)) <= b and abs(target.item(7)) <= b and abs(target.item(11)) <= b
+
+
+def _positions_within(t: FloatArray, name: str) -> None:
+    """Refuse a finite position coordinate of targets ``(M, 4, 4)`` beyond
+    ``MAX_POSITION`` (a ParameterError naming the first); NaN and inf are left to the
+    rigid-transform check (a TargetError)."""
+    p = t[:, :3, 3]
+    if p.size <= 48:
+        values = p.ravel().tolist()
+        if not values or (min(values) >= -MAX_POSITION and max(values) <= MAX_POSITION):
+            return
+    elif np.minimum.reduce(p, axis=None) >= -MAX_POSITION and (
+        np.maximum.reduce(p, axis=None) <= MAX_POSITION
+    ):
+        return
+    beyond = np.isfinite(p) & (np.abs(p) > MAX_POSITION)
+    if beyond.any():
+        k, i = np.unravel_index(int(np.argmax(beyond)), beyond.shape)
+        where = f"{name}[{k}]" if name == "targets" else name
+        raise ParameterError(
+            where,
+            f"expected positions within [-{MAX_POSITION:g}, {MAX_POSITION:g}] m "
+            f"(MAX_POSITION), got {float(p[k, i]):g} in entry [{i}, 3]",
+        )
 
 
 def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
@@ -99,18 +132,18 @@ def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
 def _q_ref(robot: SerialChain, q_ref: ArrayLike | None, m: int) -> FloatArray | None:
     if q_ref is None:
         return None
-    r = np.asarray(q_ref, dtype=float)
+    r = real_array(q_ref, "q_ref", "joint values [rad, m]")
     if m == 1 and r.shape == (robot.dof,):
         if not all(map(math.isfinite, r.tolist())):
             raise TargetError("q_ref: expected finite joint values, got NaN or inf")
-        return r.reshape(1, robot.dof).copy()
+        return robot.checked_q(r, "q_ref").reshape(1, robot.dof).copy()
     if r.shape == (robot.dof,):
         r = np.broadcast_to(r, (m, robot.dof))
     if r.shape != (m, robot.dof):
         raise ShapeError("q_ref", f"({robot.dof},) or ({m}, {robot.dof})", r.shape)
     if not np.all(np.isfinite(r)):
         raise TargetError("q_ref: expected finite joint values, got NaN or inf")
-    return np.array(r)
+    return np.array(robot.checked_q(r, "q_ref"))
 
 
 def _verify(
@@ -118,8 +151,13 @@ def _verify(
 ) -> tuple[FloatArray, FloatArray]:
     """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q)`` to ``targets``
     (arms of six joints and more, whose IK is compiled anyway, by the compiled DH walk:
-    the same table, without numpy's per-call cost)."""
+    the same table, without numpy's per-call cost). A candidate with a value beyond
+    ``MAX_JOINT_VALUE`` (an iterate that ran away) is no solution: NaN residuals, never
+    verified."""
     m, k, dof = q.shape
+    beyond = (np.abs(q) > MAX_JOINT_VALUE).any(axis=-1, keepdims=True)
+    if beyond.any():
+        q = np.where(beyond, np.nan, q)
     if dof >= 6:
         return pose_errors(robot, q, targets)
     t = robot.fk(q.reshape(m * k, dof)).reshape(m, k, 4, 4)
@@ -321,16 +359,17 @@ def solve(
         restarts: Numeric seeds tried after ``q_ref`` (all of them, to collect distinct
             solutions).
     """
-    t = np.asarray(target, dtype=float)
+    t = real_array(target, "target", "pose entries")
     if t.shape != (4, 4):
         raise ShapeError("target", "(4, 4)", t.shape)
+    _positions_within(t[None], "target")
+    ref = _q_ref(robot, q_ref, 1)
     form = _form(robot, method)
     if form is not None and form.one is not None:
-        fast = compiled_one(robot, form, t, q_ref)
+        fast = compiled_one(robot, form, t, None if ref is None else ref[0])
         if fast is not None:
             return fast
     t = _targets(t[None], "target")
-    ref = _q_ref(robot, q_ref, 1)
     b = _solve(robot, t, ref, method, restarts, every_seed=True)
     rows = np.flatnonzero(b.exists[0])
     q_all = b.q[0, rows]

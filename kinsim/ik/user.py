@@ -34,6 +34,7 @@ from kinsim.ik.robot import Robot
 from kinsim.ik.sandbox import CALL_TIMEOUT, Outcome, Sandbox, UserFunction
 from kinsim.ik.solve import solve_batch
 from kinsim.ik.track import JUMP
+from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import PathSolutions
 from kinsim.model.transforms import FloatArray, pose_error
@@ -96,8 +97,19 @@ def numbers_of(outcomes: list[Outcome], shape: tuple[int, ...]) -> Answers:
 
 
 def ik_answers(outcomes: list[Outcome], dof: int) -> Answers:
-    """IK answers: ``dof`` finite numbers each (see :func:`numbers_of`)."""
-    return numbers_of(outcomes, (dof,))
+    """IK answers: ``dof`` finite numbers each (see :func:`numbers_of`), within
+    ``MAX_JOINT_VALUE``: a joint value kinsim's FK refuses is garbage, not a wrong answer."""
+    answers = numbers_of(outcomes, (dof,))
+    beyond = np.abs(answers.q).max(axis=1, initial=0.0) > MAX_JOINT_VALUE
+    if not beyond.any():
+        return answers
+    status, detail = list(answers.status), list(answers.detail)
+    for k in np.flatnonzero(beyond):
+        big = float(answers.q[k, np.argmax(np.abs(answers.q[k]))])
+        status[k] = "garbage"
+        detail[k] = f"returned {big:g}, beyond +-{MAX_JOINT_VALUE:g} (MAX_JOINT_VALUE)"
+    q = np.where(beyond[:, None], 0.0, answers.q)
+    return Answers(q, tuple(status), tuple(detail), answers.seconds)
 
 
 def problem_lines(name: str, answers: Answers, where: list[str] | None = None) -> list[str]:

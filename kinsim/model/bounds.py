@@ -18,7 +18,14 @@ MIN_LINK = 1e-3
 MAX_TWIST = 2.0 * math.pi
 """Largest magnitude of a constant angle [rad]: DH twists and offsets, rpy, phases."""
 MAX_JOINT_ANGLE = 4.0 * math.pi
-"""Largest magnitude of a revolute joint value or limit [rad] (two turns each way)."""
+"""Largest magnitude of a revolute joint value or limit [rad] (two turns each way) in a
+file or on the command line."""
+MAX_JOINT_VALUE = 1e4
+"""Largest magnitude of a joint value a Python call takes [rad, or m for a prismatic
+joint] (``fk``, ``jacobian``, ``ik``'s ``q_ref``, a user IK function's answers ...): about
+1,600 turns, a continuous joint's odometer or angles given in degrees, where FK keeps full
+accuracy (cos and sin within 2 ulp, 3e-16). Beyond it the argument reduction's error grows
+(1.6e-14 at 1e6 rad; 1e20 rad put the PUMA's tool 3e13 m away)."""
 MAX_JOINT_RATES = (1e3, 1e6, 1e9)
 """Largest joint velocity, acceleration and jerk limit a model file may state [rad/s,
 rad/s^2, rad/s^3 or m/s, m/s^2, m/s^3]."""
@@ -30,6 +37,11 @@ MAX_JOINT_EFFORT = 1e6
 same bound in each one's unit: N m, kg m^2, N m s/rad, N m; or N, kg, N s/m, N)."""
 MAX_JOINTS = 64
 """Most joints of a serial model."""
+MAX_POSITION = 1e5
+"""Largest magnitude of a target's position coordinate given to IK in Python [m]
+(``ik``, ``ik_batch``): five times past the farthest point of any model within these
+bounds (``MAX_JOINTS`` rows of offsets and a stroke of ``MAX_LENGTH`` each, a base and a
+tool: under 2e4 m), so that a target far outside any workspace is answered unreachable."""
 MAX_NAME = 64
 """Longest name [characters] of a model, joint, scenario or obstacle."""
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9_.-]*")

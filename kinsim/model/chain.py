@@ -16,14 +16,16 @@ faster on one core and threaded); this kernel is the fallback and serves small b
 
 from __future__ import annotations
 
+import numbers
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.errors import ShapeError
+from kinsim.errors import ParameterError, ShapeError
 from kinsim.model import fastfk, fkprogram
+from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.dh import Convention, DHTable
 from kinsim.model.fkprogram import CosSin, Program
 from kinsim.model.transforms import FloatArray, exact_cos_sin, x_screw
@@ -42,6 +44,37 @@ _Frame = tuple[
     tuple[_Vec, _Vec, _Vec],
     tuple[_Vec, _Vec, _Vec],
 ]
+
+
+def real_array(value: ArrayLike, name: str, what: str) -> FloatArray:
+    """``value`` as a float array, refusing what numpy would convert silently: complex
+    numbers (their imaginary part dropped), ``None`` (NaN), booleans, text.
+
+    Args:
+        value: The argument as given.
+        name: Its name, for the message (``q``, ``target``).
+        what: What it holds, in words (``joint values [rad, m]``).
+
+    Raises:
+        ParameterError: naming ``name``, what was expected and what was given.
+    """
+    if isinstance(value, np.ndarray) and value.dtype == np.float64:
+        return value
+    try:
+        arr = np.asarray(value)
+    except ValueError:  # ragged nested lists
+        raise ParameterError(name, f"expected an array of {what}, got ragged sequences") from None
+    kind = arr.dtype.kind
+    if kind in "iuf":
+        return arr.astype(float, copy=False)
+    if kind == "O":
+        for index, item in np.ndenumerate(arr):
+            if not isinstance(item, numbers.Real) or isinstance(item, bool):
+                where = name + (str(list(index)) if index else "")
+                raise ParameterError(name, f"expected real {what}, got {item!r} at {where}")
+        return arr.astype(float)
+    got = {"c": f"{arr.dtype} (complex numbers)", "b": "bool", "U": "text", "S": "bytes"}
+    raise ParameterError(name, f"expected real {what}, got {got.get(kind, str(arr.dtype))}")
 
 
 def _frame_from_matrix(m: FloatArray) -> _Frame:
@@ -125,6 +158,7 @@ class SerialChain:
         joint_types: e.g. ``"RRRRRR"``; ``"P"`` marks a prismatic joint.
         joint_names: Joint names base to tip.
         limits: ``(dof, 2)`` read-only array of joint limits [rad] or strokes [m].
+        prismatic: ``(dof,)`` read-only, True for a prismatic joint.
         kernel_tables: The chain's constants for the compiled kernels
             (:class:`kinsim.model.fastfk.Tables`).
     """
@@ -165,12 +199,58 @@ class SerialChain:
     # -----------------------------------------------------------------------------------
     # Batched kinematics
 
-    def _q(self, q: ArrayLike) -> tuple[FloatArray, tuple[int, ...]]:
-        arr = np.asarray(q, dtype=float)
+    def _q(
+        self, q: ArrayLike, name: str = "q", bounded: bool = True
+    ) -> tuple[FloatArray, tuple[int, ...]]:
+        """``q`` as ``(N, dof)`` floats and its batch shape; real numbers only and, with
+        ``bounded``, within ``MAX_JOINT_VALUE`` (NaN passes and gives NaN poses)."""
+        if bounded:
+            arr = real_array(q, name, "joint values [rad, m]")
+        else:
+            arr = np.asarray(q, dtype=float)
         if arr.ndim == 0 or arr.shape[-1] != self.dof:
-            raise ShapeError("q", f"(..., {self.dof}) for {self.name}", arr.shape)
-        batch = arr.shape[:-1]
-        return arr.reshape(-1, self.dof), batch
+            raise ShapeError(name, f"(..., {self.dof}) for {self.name}", arr.shape)
+        if bounded:
+            self._within_bounds(arr, name)
+        return arr.reshape(-1, self.dof), arr.shape[:-1]
+
+    def checked_q(self, q: ArrayLike, name: str = "q") -> FloatArray:
+        """``q`` ``(..., dof)`` as floats, checked as every public call checks its joint
+        values (see :meth:`fk`); ``name`` is the argument's name in the messages."""
+        flat, batch = self._q(q, name)
+        return flat.reshape(batch + (self.dof,))
+
+    def _within_bounds(self, q: FloatArray, name: str) -> None:
+        """Refuse a finite or infinite value of ``q`` ``(..., dof)`` beyond
+        ``MAX_JOINT_VALUE`` (ParameterError naming the element).
+
+        A minimum and a maximum over the whole batch (~4 ns a configuration) settle it;
+        only when they fail (a value beyond, or NaN: it fails every comparison) does an
+        elementwise test look for the value to name.
+        """
+        if q.size == 0:
+            return
+        bound = MAX_JOINT_VALUE
+        v = q.ravel()
+        if v.size <= 64:
+            # Python's min and max skip a NaN unless it comes first, and then return it:
+            # either way a value beyond the bound is not missed.
+            values = v.tolist()
+            if min(values) >= -bound and max(values) <= bound:
+                return
+        elif np.minimum.reduce(v) >= -bound and np.maximum.reduce(v) <= bound:
+            return
+        beyond = np.abs(q) > bound
+        if not beyond.any():
+            return
+        index = tuple(int(i) for i in np.unravel_index(int(np.argmax(beyond)), q.shape))
+        joint = index[-1]
+        unit = "m (prismatic" if self.prismatic[joint] else "rad (revolute"
+        raise ParameterError(
+            name,
+            f"expected values within [-{bound:g}, {bound:g}] {unit}, MAX_JOINT_VALUE), got "
+            f"{float(q[index]):g} at {name}{list(index)} ({self.joint_names[joint]})",
+        )
 
     def _chain(self, qt: Any, keep: bool, cos_sin: CosSin = cos_sin) -> list[_Frame]:
         """Walk the modified-DH chain for a block; ``qt`` is ``(dof, B)``.
@@ -227,17 +307,28 @@ class SerialChain:
         says when); the numbers are the same.
 
         Args:
-            q: Joint variables ``(..., dof)`` [rad for R, m for P].
+            q: Joint variables ``(..., dof)`` [rad for R, m for P], real numbers within
+                ``MAX_JOINT_VALUE`` (:mod:`kinsim.model.bounds`; NaN gives NaN).
 
         Returns:
             ``(..., 4, 4)`` homogeneous transforms.
+
+        Raises:
+            ShapeError: ``q`` is not ``(..., dof)``.
+            ParameterError: a value beyond ``MAX_JOINT_VALUE`` (inf included), or not a
+                real number (complex, None, text); the same for every call below.
         """
         flat, batch = self._q(q)
+        return self._fk_rows(flat).reshape(batch + (4, 4))
+
+    def _fk_rows(self, flat: FloatArray) -> FloatArray:
+        """:meth:`fk` of ``(N, dof)`` floats, unchecked: any value, the kernels' own
+        behaviour (what the bit-for-bit tests of the kernels feed)."""
         n = flat.shape[0]
         compiled = fastfk.wanted(n)
         if compiled is not None:
-            out = fastfk.fk(compiled, self.kernel_tables, np.ascontiguousarray(flat))
-            return out.reshape(batch + (4, 4))
+            out: FloatArray = fastfk.fk(compiled, self.kernel_tables, np.ascontiguousarray(flat))
+            return out
         out = np.empty((n, 4, 4))
         out[:, 3, :3] = 0.0
         out[:, 3, 3] = 1.0
@@ -247,7 +338,7 @@ class SerialChain:
             if not self._tool_identity:
                 frame = _apply_fixed(frame, self._tool)
             self._write(out[s : s + _BLOCK], frame)
-        return out.reshape(batch + (4, 4))
+        return out
 
     def fk_all(self, q: ArrayLike) -> FloatArray:
         """Every DH frame 0..n in the world frame (frame 0 is the base frame).
@@ -301,9 +392,14 @@ class SerialChain:
         # Imported here: the kernel loads numba (about half a second), which FK never needs.
         from kinsim.model import acceleration
 
+        q_r = real_array(q, "q", "joint values [rad, m]")
+        if q_r.ndim and q_r.shape[-1] == self.dof:
+            self._within_bounds(q_r, "q")
+        qd_r = real_array(qd, "qd", "joint rates [rad/s, m/s]")
+        qdd_r = real_array(qdd, "qdd", "joint accelerations [rad/s^2, m/s^2]")
         if self._accel is None:
             self._accel = acceleration.constants(self._modified, self.frame_offsets())
-        return acceleration.accelerations(self._accel, self.name, q, qd, qdd)
+        return acceleration.accelerations(self._accel, self.name, q_r, qd_r, qdd_r)
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """Geometric Jacobian at the tool point, in the world frame.
@@ -371,6 +467,15 @@ class SerialChain:
 
     def _jacobian(self, q: ArrayLike, with_pose: bool) -> tuple[FloatArray | None, FloatArray]:
         flat, batch = self._q(q)
+        pose, jac = self._jacobian_rows(flat, with_pose)
+        shaped = None if pose is None else pose.reshape(batch + (4, 4))
+        return shaped, jac.reshape(batch + (6, self.dof))
+
+    def _jacobian_rows(
+        self, flat: FloatArray, with_pose: bool
+    ) -> tuple[FloatArray | None, FloatArray]:
+        """``(N, 4, 4)`` poses (``with_pose``) and ``(N, 6, dof)`` Jacobians of ``(N, dof)``
+        floats, unchecked (as :meth:`_fk_rows`)."""
         n = flat.shape[0]
         compiled = fastfk.wanted(n)
         if compiled is not None:
@@ -383,8 +488,7 @@ class SerialChain:
                 jac_c.reshape(n, -1),
                 None if pose_c is None else pose_c.reshape(n, 16),
             )
-            jac = jac_c.reshape(batch + (6, self.dof))
-            return (None if pose_c is None else pose_c.reshape(batch + (4, 4))), jac
+            return pose_c, jac_c
         out = np.zeros((n, 6, self.dof))
         pose = None
         if with_pose:
@@ -399,15 +503,14 @@ class SerialChain:
                 self._write(pose[s : s + _BLOCK], tip)
             for r, j, v in entries:
                 blk[:, r, j] = v
-        jac = out.reshape(batch + (6, self.dof))
-        return (None if pose is None else pose.reshape(batch + (4, 4))), jac
+        return pose, out
 
     # -----------------------------------------------------------------------------------
     # Limits and IK
 
     def within_limits(self, q: ArrayLike, tol: float = 0.0) -> np.ndarray:
         """Boolean ``(...)``: every joint of ``q`` within its limits (``tol`` of slack)."""
-        flat, batch = self._q(q)
+        flat, batch = self._q(q, bounded=False)
         inside = (flat >= self.limits[:, 0] - tol) & (flat <= self.limits[:, 1] + tol)
         return np.all(inside, axis=-1).reshape(batch)
 
@@ -448,5 +551,11 @@ class SerialChain:
 
 
 def manipulability(jac: FloatArray) -> FloatArray:
-    """Yoshikawa's measure of Jacobians ``(..., 6, n)``: the product of their singular values."""
-    return np.prod(np.linalg.svd(jac, compute_uv=False), axis=-1)
+    """Yoshikawa's measure of Jacobians ``(..., 6, n)``: the product of their singular values
+    (NaN for a Jacobian with a NaN, as from NaN joint values, where LAPACK would raise)."""
+    finite = np.isfinite(jac).all(axis=(-1, -2))
+    if finite.all():
+        return np.prod(np.linalg.svd(jac, compute_uv=False), axis=-1)
+    out = np.full(jac.shape[:-2], np.nan)
+    out[finite] = np.prod(np.linalg.svd(jac[finite], compute_uv=False), axis=-1)
+    return out

@@ -20,6 +20,8 @@ STATED = {
         "within ±720 deg",
         math.isclose(math.degrees(bounds.MAX_JOINT_ANGLE), 720.0),
     ),
+    "MAX_JOINT_VALUE": ("within ±1e4 rad (m for prismatic joints)", bounds.MAX_JOINT_VALUE == 1e4),
+    "MAX_POSITION": ("within ±1e5 m", bounds.MAX_POSITION == 1e5),
     "MAX_JOINTS": ("at most 64", bounds.MAX_JOINTS == 64),
     "MAX_JOINT_RATES": (
         "up to 1000 rad/s, 1e6 rad/s², 1e9 rad/s³",

@@ -20,6 +20,7 @@ import pytest
 
 import kinsim
 from kinsim.model import fastfk
+from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.chain import SerialChain, manipulability
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
 
@@ -29,10 +30,14 @@ N = 20_000
 pytestmark = pytest.mark.skipif(fastfk.kernels() is None, reason="numba is not installed")
 
 
+# The kernels behind the public calls, unchecked: these tests feed them values the public
+# calls refuse (far beyond the joints' bounds, inf), to pin the kernels' own bits.
+
+
 def numpy_fk(chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch) -> np.ndarray:
     with monkeypatch.context() as m:
         m.setenv(fastfk.DISABLE_ENV, "1")
-        return chain.fk(q)
+        return chain._fk_rows(q)
 
 
 def numpy_fk_jacobian(
@@ -40,7 +45,15 @@ def numpy_fk_jacobian(
 ) -> tuple[np.ndarray, np.ndarray]:
     with monkeypatch.context() as m:
         m.setenv(fastfk.DISABLE_ENV, "1")
-        return chain.fk_jacobian(q)
+        pose, jac = chain._jacobian_rows(q, with_pose=True)
+        assert pose is not None
+        return pose, jac
+
+
+def accepted(chain: SerialChain, q: np.ndarray) -> np.ndarray:
+    """Rows of ``q`` the public calls take: no value beyond the bounds (NaN passes)."""
+    out: np.ndarray = ~(np.abs(q) > MAX_JOINT_VALUE).any(axis=1)
+    return out
 
 
 def assert_same_bits(got: np.ndarray, want: np.ndarray) -> None:
@@ -182,14 +195,25 @@ def test_compiled_fk_is_the_scalar_walk_and_jacobian_the_numpy_kernel_bit_for_bi
     assert k is not None
     with np.errstate(all="ignore"):
         pos, _ = fastfk.positions_manipulability(k, chain.kernel_tables, q)
-        pose = chain.fk(q)  # n >= USE_BATCH, kernels loaded: compiled
+        pose = chain._fk_rows(q)  # n >= USE_BATCH, kernels loaded: compiled
         assert_same_bits(pose[:, :3, 3], pos)
-        pose_j, jac = chain.fk_jacobian(q)
+        pose_j, jac = chain._jacobian_rows(q, with_pose=True)
+        assert pose_j is not None
         want_pose, want_jac = numpy_fk_jacobian(chain, q, monkeypatch)
         assert_same_bits(jac, want_jac)
         assert_same_bits(pose_j, want_pose)
-        assert_same_bits(chain.jacobian(q), want_jac)
-        assert_same_bits(chain.fk(q.reshape(1, n, chain.dof))[0], pose)
+        assert_same_bits(chain._jacobian_rows(q, with_pose=False)[1], want_jac)
+        # The public calls: the kernels' bits on every row they take (NaN rows included),
+        # in any batch shape; hostile_q's huge and infinite rows they refuse.
+        ok = accepted(chain, q)
+        assert np.isnan(q[ok]).any()
+        assert not ok.all()
+        q_ok = q[ok]
+        assert_same_bits(chain.fk(q_ok.reshape(1, -1, chain.dof))[0], chain._fk_rows(q_ok))
+        pose_p, jac_p = chain.fk_jacobian(q_ok)
+        assert_same_bits(jac_p, want_jac[ok])
+        assert_same_bits(pose_p, want_pose[ok])
+        assert_same_bits(chain.jacobian(q_ok), want_jac[ok])
 
 
 def test_program_opcodes_are_the_kernels() -> None:
