@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from kinsim.errors import ModelFileError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.solution import IKBatch, IKSolution
-from kinsim.ik.solve import solve, solve_batch, within_max_position
+from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
 from kinsim.ik.track import closed_form_track, numeric_track
 from kinsim.model.catalog import builtin_robot_names, load_model
@@ -57,7 +57,6 @@ class Robot(SerialChain):
             and target.shape == (4, 4)
             and target.dtype == np.float64
             and target.flags.c_contiguous
-            and within_max_position(target)
         ):
             if q_ref is None:
                 fast = one(target, None)  # type: ignore[operator]

@@ -47,6 +47,7 @@ from kinsim.ik.subproblems import (
     transpose,
 )
 from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
 _TWO_PI = 2.0 * math.pi
@@ -253,6 +254,9 @@ def solve_sorted(
     """
     if not is_rigid(target, RIGID_TOLERANCE):
         return 1, False, 0, 0
+    for i in range(3):
+        if not abs(target[i, 3]) <= MAX_POSITION:  # the general path names the bound
+            return 1, False, 0, 0
     for j in range(6):
         if not math.isfinite(ref[j]):
             return 1, False, 0, 0

@@ -84,13 +84,6 @@ def _targets(targets: ArrayLike, name: str = "targets", rigid: bool = True) -> F
     return t
 
 
-def within_max_position(target: FloatArray) -> bool:
-    """True when a ``(4, 4)`` float target's position is within ``MAX_POSITION`` (False
-    for NaN too: the general path then says what is wrong)."""
-    b = MAX_POSITION
-    return abs(target.item(3)) <= b and abs(target.item(7)) <= b and abs(target.item(11)) <= b
-
-
 def _positions_within(t: FloatArray, name: str) -> None:
     """Refuse a finite position coordinate of targets ``(M, 4, 4)`` beyond
     ``MAX_POSITION`` (a ParameterError naming the first); NaN and inf are left to the

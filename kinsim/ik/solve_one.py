@@ -16,8 +16,16 @@ from numpy.typing import ArrayLike
 from kinsim.ik.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric import first_one
 from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
+from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
+
+
+def within_max_position(target: FloatArray) -> bool:
+    """True when a ``(4, 4)`` float target's position is within ``MAX_POSITION`` (False
+    for NaN too: the general path then says what is wrong)."""
+    b = MAX_POSITION
+    return abs(target.item(3)) <= b and abs(target.item(7)) <= b and abs(target.item(11)) <= b
 
 
 def why_unreachable(
@@ -114,7 +122,18 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
 
         call = direct
     else:
-        call = kernel
+        # A plain function: the target's bound checked here (the compiled closed forms
+        # check it in their kernel).
+        solver = kernel
+
+        def bounded(
+            target: FloatArray, ref: FloatArray | None
+        ) -> tuple[int, bool, int, int, FloatArray]:
+            if not within_max_position(target):
+                return 1, False, 0, 0, np.zeros((0, 0))
+            return solver(target, ref)
+
+        call = bounded
 
     def solve(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
         code, singular, n, inside, out = call(target, ref)
