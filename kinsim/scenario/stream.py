@@ -136,30 +136,33 @@ def stream_run(
     return replace(result, wall_time=_time.perf_counter() - start)
 
 
-def _kernel_share() -> Callable[[], AbstractContextManager[object]]:
-    """A context that runs the calling thread's threaded kernels on half the cores.
+def _halve_cores() -> int | None:
+    """Run the calling thread's threaded kernels on half the cores; the thread's count
+    before (None where no kernel is loaded: nothing to share).
 
     A run keeps two threads busy: this one plans (IK), differentiates and tallies while a
     second steps MuJoCo and measures. Each launching numba's kernels on every core made
     four threads fight for two cores (and a threaded launch costs more than a piece's
     small kernels gain from it); with half the cores each, they run side by side. numba's
-    thread count is per thread; the value before is restored on exit.
+    thread count is per thread.
     """
     numba = sys.modules.get("numba")
-    if numba is None:  # no kernel loaded: nothing to share
-        return nullcontext
-    threads = max(1, numba.config.NUMBA_NUM_THREADS // 2)
+    if numba is None:
+        return None
+    before = int(numba.get_num_threads())
+    numba.set_num_threads(max(1, numba.config.NUMBA_NUM_THREADS // 2))
+    return before
 
-    @contextmanager
-    def share() -> Iterator[None]:
-        before = numba.get_num_threads()
-        numba.set_num_threads(threads)
-        try:
-            yield
-        finally:
-            numba.set_num_threads(before)
 
-    return share
+@contextmanager
+def _cores_halved() -> Iterator[None]:
+    """:func:`_halve_cores` for the calling thread while the context lasts."""
+    before = _halve_cores()
+    try:
+        yield
+    finally:
+        if before is not None:
+            sys.modules["numba"].set_num_threads(before)
 
 
 class _Pipeline:
@@ -259,8 +262,10 @@ class _Pipeline:
         stepper: Stepper | None = None
         done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
         k0 = 0
-        share = _kernel_share()
-        with share(), ThreadPoolExecutor(max_workers=1, initializer=share().__enter__) as physics:
+        with (
+            _cores_halved(),
+            ThreadPoolExecutor(max_workers=1, initializer=_halve_cores) as physics,
+        ):
             while cur is not None:
                 k1 = k0 + len(cur.time)
                 bad = ~np.all(np.isfinite(cur.commands), axis=1)

@@ -17,6 +17,8 @@ import json
 import os
 from pathlib import Path
 
+from kinsim.jobs.sweep import METRICS
+
 Case = tuple[str, str, tuple[str, ...], int, tuple[str, ...]]
 
 JOINT_SCENARIO = """robot = "puma560"
@@ -147,19 +149,7 @@ def _exports() -> list[Case]:
     return out
 
 
-FIGURE_COLUMNS = (
-    "steps",
-    "max_consistency",
-    "max_tracking",
-    "rms_tracking",
-    "max_tracking_rot",
-    "rms_tracking_rot",
-    "max_task",
-    "ik_failures",
-    "branch_switches",
-    "wall_time",
-    "ok",
-)
+FIGURE_COLUMNS = tuple(c for c in METRICS if c not in ("verdict", "reasons"))
 
 
 def _sweeps() -> list[Case]:
