@@ -47,6 +47,15 @@ CALL_TIMEOUT = 2.0
 """Default time limit of one call [s]."""
 IMPORT_TIMEOUT = 60.0
 """Time limit of starting the child and importing the function [s]."""
+WARM_UP_TIMEOUT = 180.0
+"""Time limit of loading kinsim's own kernels in the child (compiling them on a fresh
+install, on a loaded machine) [s]; kinsim's code, not the user's, runs in it."""
+FIRST_CALL_GRACE = 10.0
+"""The function's very first call may take this many times the per-call limit (at most
+:data:`FIRST_CALL_TIMEOUT`): what it sets up on first use (its own imports, caches) is a
+warm-up, not a hang; every later call has the per-call limit."""
+FIRST_CALL_TIMEOUT = 30.0
+"""The most the first call's limit grows to [s]."""
 MAX_HANGS = 3
 """After this many calls past the time limit (or crashes), the remaining calls are not run."""
 MEMORY_LIMIT = 4 << 30
@@ -157,6 +166,7 @@ class Sandbox:
         self.import_timeout = import_timeout
         self.hangs = 0
         self.problems: list[str] = []
+        self._first = True  # the function's very first call is still to come
         self._proc: subprocess.Popen[bytes] | None = None
         self._send: Connection | None = None
         self._recv: Connection | None = None
@@ -205,11 +215,16 @@ class Sandbox:
         f = self.function
         self._send.send(("load", f.module, str(f.path or ""), f.attribute, f.search, self.table))
         reply = self._wait(self.import_timeout)
+        if reply is not None and reply is not _GONE and reply[0] == "loaded":
+            reply = self._wait(WARM_UP_TIMEOUT)
+            late = f"loading kinsim's kernels took over {WARM_UP_TIMEOUT:g} s"
+        else:
+            late = f"importing it took over {self.import_timeout:g} s"
         if reply is None or reply is _GONE or reply[0] != "ready":
-            if reply is None:
-                why = f"importing it took over {self.import_timeout:g} s"
+            if reply is None or reply is _GONE:
+                why = late if reply is None else self._death()
             else:
-                why = self._death() if reply is _GONE else reply[1]
+                why = reply[1]
             self.close()
             raise ParameterError(self.name, f"cannot load the function: {why}")
 
@@ -271,9 +286,14 @@ class Sandbox:
             with contextlib.suppress(OSError):
                 self._send.send(("call", chunk))
             for _ in chunk:
-                reply = self._wait(self.timeout)
+                limit = self.timeout
+                if self._first:
+                    limit = max(limit, min(FIRST_CALL_GRACE * limit, FIRST_CALL_TIMEOUT))
+                self._first = False
+                reply = self._wait(limit)
                 if reply is None or reply is _GONE:
                     if reply is None:
+                        # (the first call waited longer: it did not return within the limit either)
                         lost = Outcome(
                             "timeout", detail=f"did not return within {self.timeout:g} s"
                         )

@@ -12,12 +12,15 @@ and exits. The number of processes the user may start is capped (``RLIMIT_NPROC`
 is exempt from it, and the stop-then-kill of the tree bounds a fork bomb there).
 
 Messages in: ``("load", module, path, attribute, search, table)``, then
-``("call", [args, ...])``. Messages out: ``("ready",)`` or ``("error", reason)``, then
-one ``(status, value, seconds, detail)`` per call (see :class:`kinsim.ik.sandbox.Outcome`).
+``("call", [args, ...])``. Messages out: ``("loaded",)`` or ``("error", reason)``, then
+``("ready",)`` once kinsim's own compiled kernels are loaded (:func:`warm_up`: a user's
+first call of ``robot.ik`` must not pay for them inside its time limit), then one
+``(status, value, seconds, detail)`` per call (see :class:`kinsim.ik.sandbox.Outcome`).
 """
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import importlib
 import importlib.util
@@ -136,6 +139,23 @@ def _load(module: str, path: str, attribute: str, search: list[str]) -> Any:
     return fn
 
 
+def warm_up(robot: Any) -> None:
+    """Load the compiled kernels a user's function may reach through ``robot``: FK, the
+    Jacobian and IK at the home configuration, one pose and a small batch. What fails here
+    is the robot's business (an arm IK does not cover), not the user's: ignored."""
+    home = robot.home_config()
+    for step in (
+        lambda: robot.fk(home),
+        lambda: robot.fk(np.tile(home, (2, 1))),
+        lambda: robot.fk_all(home),
+        lambda: robot.jacobian(home),
+        lambda: robot.ik(robot.fk(home), q_ref=home),
+        lambda: robot.ik_batch(robot.fk(np.tile(home, (2, 1))), q_ref=home),
+    ):
+        with contextlib.suppress(Exception):
+            step()
+
+
 def main(argv: list[str]) -> int:
     """Serve calls until the parent closes the pipe."""
     inp = Connection(int(argv[1]), writable=False)
@@ -156,6 +176,8 @@ def main(argv: list[str]) -> int:
     except BaseException as exc:  # the user's module may raise anything, even SystemExit
         out.send(("error", describe_exception(exc)))
         return 0
+    out.send(("loaded",))
+    warm_up(robot)
     out.send(("ready",))
     while True:
         try:

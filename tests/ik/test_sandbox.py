@@ -133,3 +133,28 @@ def test_a_module_that_hangs_as_it_is_imported_is_cut_off(tmp_path: Path) -> Non
     with pytest.raises(ParameterError, match=r"importing it took over 0\.5 s"):
         box.start()
     assert box._proc is None  # the child was ended
+
+
+def test_the_first_call_may_warm_up_later_calls_may_not(tmp_path: Path) -> None:
+    # The first call sets itself up (3x the per-call limit): a warm-up, not a hang; the
+    # same delay on a later call is a hang.
+    (tmp_path / "lazy.py").write_text(
+        "import time\nCALLS = []\ndef fk(robot, q):\n"
+        "    CALLS.append(1)\n"
+        "    if len(CALLS) in (1, 3):\n        time.sleep(0.9)\n"
+        "    return robot.fk(q)\n"
+    )
+    with Sandbox(UserFunction.parse("lazy.py:fk", tmp_path), PUMA.table, timeout=0.3) as box:
+        out = box.call([(np.zeros(6),)] * 3)
+    assert [o.status for o in out] == ["ok", "ok", "timeout"]
+    assert out[0].seconds >= 0.9
+    assert out[2].detail == "did not return within 0.3 s"
+
+
+def test_kinsims_kernels_are_loaded_before_the_first_timed_call() -> None:
+    # A user's IK that calls robot.ik: loading kinsim's compiled kernels (seconds, from the
+    # cache) happens before "ready", not inside the user's first timed call.
+    target = PUMA.fk(np.array([0.1, -0.4, 0.3, 0.2, 0.5, -0.1]))
+    out = run("mistakes.py:ik_kinsim", [(target, np.zeros(6))] * 2)
+    assert [o.status for o in out] == ["ok", "ok"]
+    assert out[0].seconds < 0.5, out[0].seconds
