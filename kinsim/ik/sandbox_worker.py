@@ -30,6 +30,7 @@ import sys
 import threading
 import time
 import traceback
+from collections.abc import Callable
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -144,14 +145,16 @@ def warm_up(robot: Any) -> None:
     Jacobian and IK at the home configuration, one pose and a small batch. What fails here
     is the robot's business (an arm IK does not cover), not the user's: ignored."""
     home = robot.home_config()
-    for step in (
+    batch = np.tile(home, (2, 1))
+    steps: list[Callable[[], object]] = [
         lambda: robot.fk(home),
-        lambda: robot.fk(np.tile(home, (2, 1))),
+        lambda: robot.fk(batch),
         lambda: robot.fk_all(home),
         lambda: robot.jacobian(home),
         lambda: robot.ik(robot.fk(home), q_ref=home),
-        lambda: robot.ik_batch(robot.fk(np.tile(home, (2, 1))), q_ref=home),
-    ):
+        lambda: robot.ik_batch(robot.fk(batch), q_ref=home),
+    ]
+    for step in steps:
         with contextlib.suppress(Exception):
             step()
 
