@@ -45,6 +45,18 @@ _LAZY = {
     "UnreachableError": "kinsim.errors",
     "PoseError": "kinsim.model.transforms",
     "pose_error": "kinsim.model.transforms",
+    "pose": "kinsim.model.transforms",
+    "rotx": "kinsim.model.transforms",
+    "roty": "kinsim.model.transforms",
+    "rotz": "kinsim.model.transforms",
+    "rpy2r": "kinsim.model.transforms",
+    "rpy2tr": "kinsim.model.transforms",
+    "tr2rpy": "kinsim.model.transforms",
+    "transl": "kinsim.model.transforms",
+    "trinv": "kinsim.model.transforms",
+    "trotx": "kinsim.model.transforms",
+    "troty": "kinsim.model.transforms",
+    "trotz": "kinsim.model.transforms",
     "builtin_robot_names": "kinsim.model.catalog",
     "builtin_linkage_names": "kinsim.model.catalog",
     "load_linkage": "kinsim.model.catalog",
@@ -106,7 +118,22 @@ if TYPE_CHECKING:
     from kinsim.model.mechanism import Mechanism
     from kinsim.model.modelfile import load_model_file
     from kinsim.model.quadruped import Leg, Quadruped, quadruped_ik
-    from kinsim.model.transforms import PoseError, pose_error
+    from kinsim.model.transforms import (
+        PoseError,
+        pose,
+        pose_error,
+        rotx,
+        roty,
+        rotz,
+        rpy2r,
+        rpy2tr,
+        tr2rpy,
+        transl,
+        trinv,
+        trotx,
+        troty,
+        trotz,
+    )
     from kinsim.physics.harness import Simulation
     from kinsim.physics.settings import Obstacle, SimSettings
     from kinsim.recording.baseline import compare_to_baseline
@@ -177,11 +204,23 @@ __all__ = [
     "load_model_file",
     "load_robot",
     "load_scenario",
+    "pose",
     "pose_error",
     "quadruped_ik",
     "read_measurements",
     "read_recording",
+    "rotx",
+    "roty",
+    "rotz",
+    "rpy2r",
+    "rpy2tr",
     "run_scenario",
+    "tr2rpy",
+    "transl",
+    "trinv",
+    "trotx",
+    "troty",
+    "trotz",
     "workspace_map",
     "write_recording",
 ]

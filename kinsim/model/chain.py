@@ -27,6 +27,7 @@ from kinsim.errors import ParameterError, ShapeError
 from kinsim.model import fastfk, fkprogram
 from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.dh import Convention, DHTable
+from kinsim.model.dh_text import dh_html, dh_text
 from kinsim.model.fkprogram import CosSin, Program
 from kinsim.model.transforms import FloatArray, exact_cos_sin, x_screw
 from kinsim.model.trig import cos_sin
@@ -195,6 +196,15 @@ class SerialChain:
     def __repr__(self) -> str:
         kind = type(self).__name__
         return f"{kind}({self.name!r}, dof={self.dof}, joint_types={self.joint_types!r})"
+
+    def __str__(self) -> str:
+        """The DH table (``print(robot)``): its convention, a row per joint with its type,
+        parameters and limits in mm and degrees, then the base and tool transforms."""
+        return dh_text(self.table)
+
+    def _repr_html_(self) -> str:
+        """The DH table as an HTML table (Jupyter shows it for a robot on its own)."""
+        return dh_html(self.table)
 
     # -----------------------------------------------------------------------------------
     # Batched kinematics
@@ -401,16 +411,36 @@ class SerialChain:
             self._accel = acceleration.constants(self._modified, self.frame_offsets())
         return acceleration.accelerations(self._accel, self.name, q_r, qd_r, qdd_r)
 
-    def jacobian(self, q: ArrayLike) -> FloatArray:
-        """Geometric Jacobian at the tool point, in the world frame.
+    def jacobian(self, q: ArrayLike, frame: str = "world") -> FloatArray:
+        """Geometric Jacobian at the tool point.
 
         Rows are ``[vx vy vz wx wy wz]``: the tool point's linear velocity [m/s] and the
         tool's angular velocity [rad/s] per unit joint rate.
 
+        Args:
+            q: Joint variables ``(..., dof)`` [rad, m].
+            frame: ``"world"`` (the default; Robotics Toolbox's ``jacob0``, pinocchio's
+                ``LOCAL_WORLD_ALIGNED``) or ``"tool"``: the same velocities expressed in
+                the tool's axes, ``blockdiag(R^T, R^T) J_world`` with ``R = world_R_tool``
+                (``jacobe``, pinocchio's ``LOCAL``).
+
         Returns:
             ``(..., 6, dof)``.
+
+        Raises:
+            ParameterError: ``frame`` is neither ``"world"`` nor ``"tool"``.
         """
-        return self._jacobian(q, with_pose=False)[1]
+        if frame == "world":
+            return self._jacobian(q, with_pose=False)[1]
+        if frame != "tool":
+            raise ParameterError("frame", f"expected 'world' or 'tool', got {frame!r}")
+        pose, jac = self._jacobian(q, with_pose=True)
+        assert pose is not None
+        tool_R_world = np.swapaxes(pose[..., :3, :3], -1, -2)
+        out = np.empty_like(jac)
+        out[..., :3, :] = tool_R_world @ jac[..., :3, :]
+        out[..., 3:, :] = tool_R_world @ jac[..., 3:, :]
+        return out
 
     def fk_jacobian(self, q: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """``(fk(q), jacobian(q))`` from one walk of the chain (what Newton-type IK needs).

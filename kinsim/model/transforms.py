@@ -20,6 +20,8 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from kinsim.errors import ParameterError
+
 FloatArray = NDArray[np.float64]
 
 
@@ -155,6 +157,130 @@ def quat_to_matrix(quat: ArrayLike) -> FloatArray:
 def pose_from_xyz_rpy(xyz: ArrayLike, rpy: ArrayLike) -> FloatArray:
     """Homogeneous transform ``(..., 4, 4)`` from position [m] and roll-pitch-yaw [rad]."""
     return homogeneous(rpy_to_matrix(rpy), xyz)
+
+
+# ---------------------------------------------------------------------------------------
+# Pose helpers under the names Robotics Toolbox (spatialmath) users know, exported at the
+# top level of kinsim. Each takes a batch: ``(...)`` angles give ``(..., 3, 3)`` or
+# ``(..., 4, 4)``; ``unit="deg"`` reads angles in degrees.
+
+_UNITS = {"rad": 1.0, "deg": math.pi / 180.0}
+
+
+def _real(value: ArrayLike, name: str) -> FloatArray:
+    """``value`` as floats; text, None, complex or ragged input is a ParameterError."""
+    try:
+        arr = np.asarray(value)
+        if arr.dtype.kind not in "iuf":
+            raise TypeError(arr.dtype)
+        return arr.astype(float, copy=False)
+    except (TypeError, ValueError):
+        raise ParameterError(name, f"expected real numbers, got {value!r:.60}") from None
+
+
+def _angles(angle: ArrayLike, unit: str, name: str = "angle") -> FloatArray:
+    scale = _UNITS.get(unit)
+    if scale is None:
+        raise ParameterError("unit", f"expected 'rad' or 'deg', got {unit!r}")
+    return _real(angle, name) * scale
+
+
+def _xyz(args: tuple[ArrayLike, ...], name: str) -> FloatArray:
+    """Three numbers given as one ``(..., 3)`` array or as three (broadcast) arrays."""
+    if len(args) == 1:
+        v = _real(args[0], name)
+        if v.ndim == 0 or v.shape[-1] != 3:
+            raise ParameterError(name, f"expected (..., 3) numbers, got shape {v.shape}")
+        return v
+    if len(args) == 3:
+        parts = np.broadcast_arrays(*(_real(a, name) for a in args))
+        return np.stack(parts, axis=-1)
+    raise ParameterError(name, f"expected one (..., 3) array or three numbers, got {len(args)}")
+
+
+def rotx(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """Rotation ``(..., 3, 3)`` about x by ``angle`` [rad, or deg with ``unit="deg"``]."""
+    return rot_x(_angles(angle, unit))
+
+
+def roty(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """Rotation ``(..., 3, 3)`` about y by ``angle`` [rad, or deg with ``unit="deg"``]."""
+    return rot_y(_angles(angle, unit))
+
+
+def rotz(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """Rotation ``(..., 3, 3)`` about z by ``angle`` [rad, or deg with ``unit="deg"``]."""
+    return rot_z(_angles(angle, unit))
+
+
+def trotx(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """:func:`rotx` as a homogeneous transform ``(..., 4, 4)`` (no translation)."""
+    r = rotx(angle, unit)
+    return homogeneous(r, np.zeros(r.shape[:-2] + (3,)))
+
+
+def troty(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """:func:`roty` as a homogeneous transform ``(..., 4, 4)`` (no translation)."""
+    r = roty(angle, unit)
+    return homogeneous(r, np.zeros(r.shape[:-2] + (3,)))
+
+
+def trotz(angle: ArrayLike, unit: str = "rad") -> FloatArray:
+    """:func:`rotz` as a homogeneous transform ``(..., 4, 4)`` (no translation)."""
+    r = rotz(angle, unit)
+    return homogeneous(r, np.zeros(r.shape[:-2] + (3,)))
+
+
+def transl(*xyz: ArrayLike) -> FloatArray:
+    """A pure translation ``(..., 4, 4)``: ``transl(x, y, z)`` or ``transl([x, y, z])`` [m].
+
+    Given one ``(..., 4, 4)`` transform instead, its translation ``(..., 3)`` [m] (as
+    Robotics Toolbox's ``transl(T)``).
+    """
+    if len(xyz) == 1:
+        t = _real(xyz[0], "xyz")
+        if t.ndim >= 2 and t.shape[-2:] == (4, 4):
+            return t[..., :3, 3].copy()
+    p = _xyz(xyz, "xyz")
+    return homogeneous(np.broadcast_to(np.eye(3), p.shape[:-1] + (3, 3)), p)
+
+
+def rpy2r(*rpy: ArrayLike, unit: str = "rad") -> FloatArray:
+    """Rotation ``(..., 3, 3)`` of fixed-axis X-Y-Z roll, pitch, yaw: ``Rz(yaw) @ Ry(pitch)
+    @ Rx(roll)`` (Robotics Toolbox's default ``order="zyx"``). ``rpy2r(roll, pitch, yaw)``
+    or ``rpy2r([roll, pitch, yaw])`` [rad, or deg with ``unit="deg"``]."""
+    return rpy_to_matrix(_angles(_xyz(rpy, "rpy"), unit, "rpy"))
+
+
+def rpy2tr(*rpy: ArrayLike, unit: str = "rad") -> FloatArray:
+    """:func:`rpy2r` as a homogeneous transform ``(..., 4, 4)`` (no translation)."""
+    r = rpy2r(*rpy, unit=unit)
+    return homogeneous(r, np.zeros(r.shape[:-2] + (3,)))
+
+
+def tr2rpy(transform: ArrayLike, unit: str = "rad") -> FloatArray:
+    """Roll, pitch, yaw ``(..., 3)`` of rotations ``(..., 3, 3)`` or transforms
+    ``(..., 4, 4)``, the inverse of :func:`rpy2r` (pitch in [-90, 90] deg; at gimbal lock
+    roll is 0, see :func:`matrix_to_rpy`); [rad, or deg with ``unit="deg"``]."""
+    t = _real(transform, "transform")
+    if t.ndim < 2 or t.shape[-2:] not in ((3, 3), (4, 4)):
+        raise ParameterError("transform", f"expected (..., 3, 3) or (..., 4, 4), got {t.shape}")
+    return matrix_to_rpy(t[..., :3, :3]) / _angles(1.0, unit, "unit")
+
+
+def pose(xyz: ArrayLike, rpy: ArrayLike = (0.0, 0.0, 0.0), unit: str = "rad") -> FloatArray:
+    """A target pose ``(..., 4, 4)`` from a position ``(..., 3)`` [m] and fixed-axis X-Y-Z
+    roll, pitch, yaw ``(..., 3)`` [rad, or deg with ``unit="deg"``] (as a model file's
+    ``[tool]`` and ``kinsim ik --pose``): ``transl(xyz) @ rpy2tr(rpy)``."""
+    return homogeneous(rpy2r(rpy, unit=unit), _xyz((xyz,), "xyz"))
+
+
+def trinv(transform: ArrayLike) -> FloatArray:
+    """Inverse of rigid transforms ``(..., 4, 4)`` (:func:`inverse`)."""
+    t = _real(transform, "transform")
+    if t.ndim < 2 or t.shape[-2:] != (4, 4):
+        raise ParameterError("transform", f"expected (..., 4, 4), got {t.shape}")
+    return inverse(t)
 
 
 def inverse(transform: ArrayLike) -> FloatArray:
