@@ -26,6 +26,10 @@ from kinsim.version import __version__
 # Python API, the CLI, tests and the workers of -j and sweeps all wait passively; read
 # once, when OpenMP loads; a user's own value is kept.
 os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
+# numba caches compiled kernels next to their sources by default: read-only in a wheel's
+# site-packages (every process would compile again). A user cache folder instead (one
+# sub-folder per source folder, so checkouts never share entries); a user's own value kept.
+os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "kinsim", "numba"))  # fmt: skip  # noqa: E501
 
 # Public name -> the module that defines it, imported on first use.
 _LAZY = {
@@ -69,6 +73,7 @@ _LAZY = {
     "Quadruped": "kinsim.model.quadruped",
     "quadruped_ik": "kinsim.model.quadruped",
     "IKBatch": "kinsim.ik.solution",
+    "IKResult": "kinsim.ik.solution",
     "IKSolution": "kinsim.ik.solution",
     "Robot": "kinsim.ik.robot",
     "load_robot": "kinsim.ik.robot",
@@ -110,7 +115,7 @@ if TYPE_CHECKING:
         UnreachableError,
     )
     from kinsim.ik.robot import Robot, load_mechanism, load_robot
-    from kinsim.ik.solution import IKBatch, IKSolution
+    from kinsim.ik.solution import IKBatch, IKResult, IKSolution
     from kinsim.jobs.run import run_scenario
     from kinsim.model.catalog import builtin_linkage_names, builtin_robot_names, load_linkage
     from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
@@ -167,6 +172,7 @@ __all__ = [
     "FiveBar",
     "Frame",
     "IKBatch",
+    "IKResult",
     "IKSolution",
     "JointType",
     "KinsimError",

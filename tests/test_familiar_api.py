@@ -146,7 +146,7 @@ def test_trinv_times_the_transform_is_the_identity() -> None:
         (lambda: kinsim.transl([1, 2]), "xyz"),
         (lambda: kinsim.transl("a", "b", "c"), "xyz"),
         (lambda: kinsim.rotx(1.0, unit="grad"), "unit"),
-        (lambda: kinsim.rotx(None), "angle"),
+        (lambda: kinsim.rotx(None), "angle"),  # type: ignore[arg-type]
         (lambda: kinsim.rotx(1j), "angle"),
         (lambda: kinsim.rpy2r([1, 2]), "rpy"),
         (lambda: kinsim.pose([1, 2, 3], [0, 0]), "rpy"),

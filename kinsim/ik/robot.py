@@ -1,22 +1,25 @@
 """The :class:`Robot`: a serial chain with its inverse kinematics, and :func:`load_robot`.
 
 :class:`~kinsim.model.chain.SerialChain` gives the forward kinematics and the Jacobian;
-:class:`Robot` adds ``ik`` and ``ik_batch`` and implements the
+:class:`Robot` adds ``ik``, ``ik_batch``, the one-answer ``ik_one`` and the position-only
+``ik_position``, and implements the
 :class:`~kinsim.model.mechanism.Mechanism` protocol for serial arms: its configuration and
 its commands are the joint vector, its output the tool pose.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.errors import ModelFileError
+from kinsim.errors import ModelFileError, ShapeError
 from kinsim.ik.closed import closed_form
-from kinsim.ik.solution import IKBatch, IKSolution
+from kinsim.ik.position import PositionIK, points_of, solve_position, why_not
+from kinsim.ik.solution import IKBatch, IKResult, IKSolution, readonly
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
 from kinsim.ik.track import closed_form_track, numeric_track
@@ -24,7 +27,7 @@ from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import Mechanism, PathSolutions, Task
-from kinsim.model.transforms import FloatArray
+from kinsim.model.transforms import FloatArray, pose_error
 
 if TYPE_CHECKING:
     from kinsim.ik.redundant import SelfMotion
@@ -70,6 +73,74 @@ class Robot(SerialChain):
             if fast is not None:
                 return fast
         return solve(self, target, q_ref)
+
+    def ik_one(
+        self, target: ArrayLike, q_ref: ArrayLike | None = None, *, position_only: bool = False
+    ) -> IKResult:
+        """One answer to one target: the solution nearest to ``q_ref``, with ``success``
+        (Robotics Toolbox's ``ikine_LM``, ikpy's ``inverse_kinematics``): an unreachable
+        target is ``success == False``, not an exception.
+
+        Args:
+            target: ``world_T_tool`` (4x4); with ``position_only`` a tool position ``(3,)``
+                [m] (or a 4x4 pose, of which only the translation counts).
+            q_ref: ``(dof,)`` reference [rad, m]; default :meth:`home_config`.
+            position_only: The tool orientation is free: Levenberg-Marquardt from
+                ``q_ref`` towards the position (:mod:`kinsim.ik.position`), verified by FK.
+
+        Returns:
+            An :class:`IKResult`. For a pose target it is the first row of :meth:`ik` with
+            that reference (every solution, nearest first); a redundant arm's numeric
+            solutions are those its seeds found, ``q_ref`` the first seed.
+        """
+        ref = self.home_config() if q_ref is None else self.checked_q(q_ref, "q_ref")
+        if ref.shape != (self.dof,):
+            raise ShapeError("q_ref", f"({self.dof},)", ref.shape)
+        if position_only:
+            point = points_of(self, target)
+            if point.shape != (3,):
+                raise ShapeError("target", "(3,) or (4, 4) for one target", point.shape)
+            got = solve_position(self, point, ref)
+            ok = bool(got.success)
+            return IKResult(
+                q=got.q,
+                success=ok,
+                position_error=float(got.position_error),
+                rotation_error=math.nan,
+                solutions=int(ok),
+                branch="position" if ok else "",
+                method="numeric:position",
+                reason="" if ok else why_not(self, point),
+            )
+        sol = self.ik(target, q_ref=ref)
+        if sol.reachable:
+            return IKResult(
+                q=readonly(np.array(sol.q[0])),
+                success=True,
+                position_error=float(sol.position_error[0]),
+                rotation_error=float(sol.rotation_error[0]),
+                solutions=len(sol.q),
+                branch=sol.branches[0],
+                method=sol.method,
+            )
+        err = pose_error(self.fk(ref), np.asarray(target, dtype=float))
+        return IKResult(
+            q=readonly(np.array(ref)),
+            success=False,
+            position_error=float(err.position),
+            rotation_error=float(err.rotation),
+            solutions=0,
+            branch="",
+            method=sol.method,
+            reason=sol.reason,
+        )
+
+    def ik_position(self, points: ArrayLike, q_ref: ArrayLike | None = None) -> PositionIK:
+        """Position-only IK of many tool positions ``(..., 3)`` [m] at once, orientation
+        free: one answer each, from ``q_ref`` (``(dof,)`` or ``(..., dof)``, default
+        :meth:`home_config`) as :meth:`ik_one` with ``position_only`` gives it."""
+        ref = self.home_config() if q_ref is None else q_ref
+        return solve_position(self, points, ref)
 
     def ik_batch(self, targets: ArrayLike, q_ref: ArrayLike | None = None) -> IKBatch:
         """Solutions for many target poses ``(m, 4, 4)`` at once, as fixed-shape arrays."""

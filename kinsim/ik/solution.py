@@ -1,5 +1,6 @@
 """What IK returns: every verified solution of one target (:class:`IKSolution`), or of a
-batch as fixed-shape arrays with masks (:class:`IKBatch`). Built by :mod:`kinsim.ik.solve`.
+batch as fixed-shape arrays with masks (:class:`IKBatch`), built by :mod:`kinsim.ik.solve`;
+or the one answer nearest to a reference, with a ``success`` flag (:class:`IKResult`).
 """
 
 from __future__ import annotations
@@ -91,6 +92,33 @@ class IKBatch:
     method: str
     """``"closed-form:<family>"``, ``"algebraic:general_6r"`` (the complete method of a
     general 6R arm) or ``"numeric"``."""
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """One answer to one target (:meth:`kinsim.ik.robot.Robot.ik_one`): the solution
+    nearest to the reference, or, when there is none, the reference itself with
+    ``success`` False (never an exception, never NaN joint values). ``q`` is read-only."""
+
+    q: FloatArray
+    """``(dof,)`` the solution nearest to ``q_ref`` [rad, m]; ``q_ref`` when not ``success``."""
+    success: bool
+    """True when ``q`` is verified by FK (within :data:`kinsim.ik.solve.POSITION_TOL` and
+    :data:`kinsim.ik.solve.ROTATION_TOL`) and within the joint limits."""
+    position_error: float
+    """Tool position residual of ``fk(q)`` to the target [m]."""
+    rotation_error: float
+    """Tool rotation residual of ``fk(q)`` to the target [rad]; NaN for a position-only
+    target (the orientation is free)."""
+    solutions: int
+    """How many distinct solutions within the limits IK found (``q`` is the nearest); 1
+    for a position-only answer (one of a family), 0 without ``success``."""
+    branch: str
+    """The closed form's branch label of ``q`` (``"numeric"``, ``"position"``), or ``""``."""
+    method: str
+    """As :attr:`IKSolution.method`; ``"numeric:position"`` for a position-only target."""
+    reason: str = ""
+    """Why there is no answer (``""`` when ``success``), as :attr:`IKSolution.reason`."""
 
 
 _WITHIN = tuple(
