@@ -11,9 +11,15 @@ import os
 from pathlib import Path
 from typing import Any
 
-from kinsim.errors import UsageError
+from kinsim.errors import ParameterError, UsageError
 from kinsim.ik.robot import load_robot
-from kinsim.model.catalog import models_root
+from kinsim.model.catalog import (
+    LOCAL_MODELS,
+    MODELS_ENV,
+    builtin_models,
+    models_root,
+    search_folders,
+)
 from kinsim.model.fields import probe
 from kinsim.physics.certificate import Certificate
 from kinsim.physics.importer import Imported, import_robot, write_import
@@ -50,8 +56,39 @@ def _rows(imported: Imported) -> list[dict[str, Any]]:
     return out
 
 
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except (OSError, RuntimeError):
+        return False
+
+
+def _where(name: str, models: Path, chosen: bool) -> str | None:
+    """A note when a name will not find the model written to ``models``, else ``None``;
+    a built-in name written to the default ``./models`` is refused instead (that folder
+    is there to be found by name, and a built-in name always finds the built-in model)."""
+    if name in builtin_models() and not _same(models, models_root()):
+        if not chosen:
+            raise ParameterError(
+                "--name",
+                f"{name!r} is a built-in model, which that name always finds first; "
+                "choose another --name",
+            )
+        return (
+            f"{name!r} is a built-in model, which that name finds first: load "
+            f"{models / name / f'{name}.toml'} by its path"
+        )
+    if any(_same(models, folder) for folder in search_folders()):
+        return None
+    return (
+        f"{models} is not searched by name: load {models / name / f'{name}.toml'} by its "
+        f"path, or add {models} to ${MODELS_ENV}"
+    )
+
+
 def cmd_import(args: argparse.Namespace) -> int:
-    """Import a URDF or MJCF chain; write the model only if its certificate passes."""
+    """Import a URDF or MJCF chain; write the model only if its certificate passes: to
+    ``--models``, else ``./models`` of the current folder (found there by name)."""
     imported = import_robot(
         args.file,
         base=args.base,
@@ -62,12 +99,14 @@ def cmd_import(args: argparse.Namespace) -> int:
         seed=args.seed,
     )
     cert = imported.certificate
-    written = (
-        write_import(imported, Path(args.models) if args.models else models_root(), args.force)
-        if cert.passed
-        else []
-    )
+    models = Path(args.models) if args.models else Path(LOCAL_MODELS)
     table = imported.table
+    notes = list(imported.notes)
+    written = []
+    if cert.passed:
+        hint = _where(table.name, models, bool(args.models))
+        written = write_import(imported, models, args.force)
+        notes += [hint] if hint else []
     if args.json:
         print(
             json.dumps(
@@ -81,7 +120,7 @@ def cmd_import(args: argparse.Namespace) -> int:
                     "joint_types": table.joint_types,
                     "joints": _rows(imported),
                     "certificate": cert.to_dict(),
-                    "notes": list(imported.notes),
+                    "notes": notes,
                     "written": [str(p) for p in written],
                 },
                 indent=2,
@@ -103,7 +142,7 @@ def cmd_import(args: argparse.Namespace) -> int:
             f"{row['a_m']:>12.6f} {row['d_m']:>12.6f} {row['theta_deg']:>12.6f}"
         )
     print("\n".join(_certificate_lines(cert, "the DH table against MuJoCo's FK of the file")))
-    for note in imported.notes:
+    for note in notes:
         print(f"  note: {note}")
     if written:
         print(f"  wrote {', '.join(str(p) for p in written)}")

@@ -32,7 +32,8 @@ def add_import(p: argparse.ArgumentParser) -> None:
     p.add_argument("--name", help="model name (default: the file's robot or model name)")
     p.add_argument(
         "--models",
-        help="folder of models to write <name>/ into (default: $KINSIM_MODELS or models/)",
+        help="folder of models to write <name>/ into (default: ./models of the current "
+        "folder, where a name finds it)",
     )
     p.add_argument("--force", action="store_true", help="replace a model of the same name")
     _certificate_args(p)

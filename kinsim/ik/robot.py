@@ -246,11 +246,17 @@ class Robot(SerialChain):
 
 
 def load_robot(name_or_path: str | Path) -> Robot:
-    """A built-in robot by name (see ``kinsim list``) or a robot from a model ``.toml`` file.
+    """A serial robot by name or from its model ``.toml`` file (or its folder).
+
+    A name is looked up in the built-in models, then ``./models/<name>/`` of the current
+    folder, then each folder of ``$KINSIM_MODELS`` (:func:`kinsim.model.catalog.model_path`).
+    A URDF or MJCF file is refused with how to import it: ``kinsim import arm.urdf --name
+    arm``, then ``load_robot("arm")``, or in memory
+    :func:`kinsim.physics.importer.load_description_robot` (this layer compiles no MuJoCo).
 
     Raises:
-        UnknownRobotError: the name is neither built in nor an existing file.
-        ModelFileError: the file is malformed, or is a closed chain.
+        UnknownRobotError: the name is found nowhere (the message lists where it looked).
+        ModelFileError: the file is malformed, is a closed chain, or is a URDF or MJCF.
     """
     model, path = load_model(name_or_path, builtin_robot_names())
     if not isinstance(model, DHTable):
@@ -259,12 +265,13 @@ def load_robot(name_or_path: str | Path) -> Robot:
 
 
 def load_mechanism(name_or_path: str | Path) -> Mechanism:
-    """Any built-in model by name, or any model file: a :class:`Robot` for a serial
-    ``kind``, the closed chain itself otherwise (each implements the protocol).
+    """Any model by name (found as :func:`load_robot` finds one), or any model file: a
+    :class:`Robot` for a serial ``kind``, the closed chain itself otherwise (each
+    implements the protocol).
 
     Raises:
-        UnknownRobotError: the name is neither built in nor an existing file.
-        ModelFileError: the file is malformed.
+        UnknownRobotError: the name is found nowhere (the message lists where it looked).
+        ModelFileError: the file is malformed, or is a URDF or MJCF (how to import it).
     """
     model, path = load_model(name_or_path)
     if isinstance(model, DHTable):

@@ -379,6 +379,54 @@ def _links(
     return out
 
 
+MAX_CANDIDATES = 40
+"""Tip candidates an error names at most (a humanoid has more links than a line holds)."""
+
+
+def _tip_candidates(desc: Description, base: str | None) -> str:
+    """The links (bodies) and sites below ``base`` with a joint on the way, in words."""
+    model = desc.model
+    base_id = 0
+    if base is not None:
+        base_id = max(0, int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, base)))
+    jointed = {int(b) for b in model.jnt_bodyid}
+    below = {base_id: False}  # body below the base -> a joint between them (its own too)
+    for b in range(1, model.nbody):  # MuJoCo numbers a parent before its children
+        up = below.get(int(model.body_parentid[b]))
+        if up is not None:
+            below[b] = up or b in jointed
+
+    def names(obj: Any, ids: list[int]) -> str:
+        shown = []
+        for i in ids[:MAX_CANDIDATES]:
+            name = str(mujoco.mj_id2name(model, obj, i) or f"#{i}")
+            shown.append(name if name.isprintable() else ascii(name))
+        more = f" and {len(ids) - MAX_CANDIDATES} more" if len(ids) > MAX_CANDIDATES else ""
+        return ", ".join(shown) + more
+
+    links = [b for b, moved in below.items() if moved]
+    sites = [s for s in range(model.nsite) if below.get(int(model.site_bodyid[s]))]
+    if not links:
+        return "no link below the base has a joint on the way"
+    out = f"candidate tips: links {names(mujoco.mjtObj.mjOBJ_BODY, links)}"
+    if sites:
+        out += f"; sites {names(mujoco.mjtObj.mjOBJ_SITE, sites)}"
+    return out
+
+
+def _find_chain(desc: Description, base: str | None, tip: str | None) -> Chain:
+    """:func:`~kinsim.physics.description.find_chain`; a missing or wrong tip's error lists
+    the candidate tips."""
+    try:
+        return find_chain(desc, base, tip)
+    except ModelFileError as exc:
+        if exc.field != "--tip":
+            raise
+        raise ModelFileError(
+            exc.path, exc.field, f"{exc.reason}; {_tip_candidates(desc, base)}"
+        ) from None
+
+
 def _digest(path: Path) -> str:
     return hashlib.sha256(path.read_bytes()).hexdigest()[:16]
 
@@ -423,7 +471,7 @@ def import_robot(
     desc = load_description(path)
     if desc.kind == "urdf":
         _check_urdf_ranges(desc)
-    chain = find_chain(desc, base, tip)
+    chain = _find_chain(desc, base, tip)
     notes: list[str] = list(desc.notes)
     lines, base_T_tip = _axis_lines(desc, chain, notes)
     model_name = name or safe_name(desc.name or desc.path.stem)
@@ -467,6 +515,36 @@ def import_robot(
         str(mujoco.mj_id2name(desc.model, mujoco.mjtObj.mjOBJ_JOINT, j)) for j in chain.joints
     )
     return Imported(table, text, cert, desc.path, desc.kind, chain, names, tuple(notes))
+
+
+def load_description_robot(
+    path: str | Path,
+    *,
+    base: str | None = None,
+    tip: str | None = None,
+    convention: str = "modified",
+    name: str | None = None,
+) -> Robot:
+    """A URDF or MJCF chain as a :class:`~kinsim.ik.robot.Robot`, in memory: what
+    ``kinsim import`` would write, proven by the same certificate, nothing written
+    (:func:`kinsim.ik.robot.load_robot` reads model files only; it cannot compile one).
+
+    Args: as :func:`import_robot`.
+
+    Raises:
+        ModelFileError: the file cannot be imported, or its certificate failed.
+        ParameterError: an argument out of range.
+    """
+    imported = import_robot(path, base=base, tip=tip, convention=convention, name=name)
+    cert = imported.certificate
+    if not cert.passed:
+        raise ModelFileError(
+            imported.source,
+            "",
+            f"the DH table does not reproduce the file (certificate: {cert.position_error:.3g} "
+            f"m, {cert.rotation_error:.3g} rad, tolerance {cert.tolerance:g})",
+        )
+    return Robot(imported.table, source=imported.source)
 
 
 def write_import(imported: Imported, models: str | Path, force: bool = False) -> list[Path]:
