@@ -89,15 +89,30 @@ def _ik_target(args: argparse.Namespace) -> np.ndarray:
     return m
 
 
+POSE_NUMBERS = 6
+"""A pose fixes six numbers: an arm of more joints has a family of solutions for each."""
+
+
 def cmd_ik(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     target = _ik_target(args)
+    redundant = robot.dof > POSE_NUMBERS
     q_ref = joint_values(robot, args.q_ref, args.deg, "--q-ref") if args.q_ref else None
+    if redundant and q_ref is None:
+        q_ref = robot.home_config()
     sol = robot.ik(target, q_ref=q_ref)
     q = sol.all_q if args.all else sol.q
     labels = sol.all_branches if args.all else sol.branches
     within = sol.within_limits if args.all else np.ones(len(sol.q), dtype=bool)
+    if q_ref is not None and args.all:
+        # Within the limits first, then nearest to the reference (as sol.q is ordered).
+        order = np.lexsort((np.linalg.norm(q - q_ref, axis=-1), ~within))
+        q, within = q[order], within[order]
+        labels = tuple(labels[i] for i in order)
+    if redundant and not (args.list or args.all):
+        q, labels, within = q[:1], labels[:1], within[:1]
     err = pose_error(robot.fk(q), target) if len(q) else None
+    dist = np.linalg.norm(q - q_ref, axis=-1) if q_ref is not None and len(q) else None
     shown = shown_joints(robot, q, args.deg)
     rows = [
         {
@@ -106,10 +121,12 @@ def cmd_ik(args: argparse.Namespace) -> int:
             "within_limits": bool(within[i]),
             "position_error": float(err.position[i]) if err is not None else 0.0,
             "rotation_error": float(err.rotation[i]) if err is not None else 0.0,
+            **({"distance_to_q_ref": float(dist[i])} if dist is not None else {}),
         }
         for i in range(len(q))
     ]
     outside = int((~sol.within_limits).sum())
+    units = joint_units(robot, args.deg)
     if args.json:
         print(
             json.dumps(
@@ -118,15 +135,21 @@ def cmd_ik(args: argparse.Namespace) -> int:
                     "method": sol.method,
                     "reachable": sol.reachable,
                     "singular": sol.singular,
+                    "redundant": redundant,
+                    "found": len(sol.q),
                     "reason": sol.reason,
                     "angle_unit": "deg" if args.deg else "rad",
                     "length_unit": "m",
                     "units": {
-                        "q": joint_units(robot, args.deg),
+                        "q": units,
                         "position_error": "m",
                         "rotation_error": "rad",
+                        "distance_to_q_ref": "rad and m, Euclidean over the joints",
                         "target": "m (4x4 homogeneous, world_T_tool)",
                     },
+                    "q_ref": None
+                    if q_ref is None
+                    else shown_joints(robot, q_ref, args.deg).tolist(),
                     "target": target.tolist(),
                     "solutions": rows,
                 },
@@ -142,17 +165,37 @@ def cmd_ik(args: argparse.Namespace) -> int:
             + (" -- singular pose: a representative set" if sol.singular else "")
             + f"  (revolute {unit}, prismatic m)"
         )
-        width = max(8, *(len(r["branch"]) for r in rows))
-        names = "".join(f"{n:>12}" for n in robot.joint_names)
-        head = f"{'branch':<{width}}{names}  {'limits':<7}"
-        print(f"{head} {'pos err [m]':>11} {'rot err [rad]':>13}")
-        for r in rows:
-            vals = "".join(f"{round(v, 6) + 0.0:12.6f}" for v in r["q"])
-            ok = "ok" if r["within_limits"] else "OUTSIDE"
+        if redundant:
+            ref_name = "--q-ref" if args.q_ref else "home (--q-ref to change)"
+            listed = args.list or args.all
             print(
+                f"{robot.name} is redundant ({robot.dof} joints, 6 pose numbers): a family of "
+                + (
+                    f"solutions; every one found, nearest to {ref_name} first"
+                    if listed
+                    else f"solutions; shown: the one nearest to {ref_name} of {len(sol.q)} "
+                    "found (--list shows them)"
+                )
+            )
+        width = max(8, *(len(r["branch"]) for r in rows))
+        heads = [f"{n} [{u}]" for n, u in zip(robot.joint_names, units, strict=True)]
+        col = max(12, *(len(h) + 1 for h in heads))
+        names = "".join(f"{h:>{col}}" for h in heads)
+        head = f"{'branch':<{width}}{names}  {'limits':<7}"
+        head += f" {'pos err [m]':>11} {'rot err [rad]':>13}"
+        if dist is not None:
+            head += f" {'|q-q_ref| [rad,m]':>17}"
+        print(head)
+        for r in rows:
+            vals = "".join(f"{round(v, 6) + 0.0:{col}.6f}" for v in r["q"])
+            ok = "ok" if r["within_limits"] else "OUTSIDE"
+            line = (
                 f"{r['branch']:<{width}}{vals}  {ok:<7} "
                 f"{r['position_error']:11.1e} {r['rotation_error']:13.1e}"
             )
+            if dist is not None:
+                line += f" {r['distance_to_q_ref']:17.4g}"
+            print(line)
     if not sol.reachable:
         hint = " (see --all)" if outside and not args.all else ""
         print(f"{robot.name}: target unreachable: {sol.reason}{hint}")

@@ -55,11 +55,21 @@ def add_ik(p: argparse.ArgumentParser) -> None:
     target.add_argument(
         "--matrix", help="target world_T_tool as 16 comma-separated numbers, row-major"
     )
-    p.add_argument("--q-ref", help="reference joint values: solutions nearest to it come first")
+    p.add_argument(
+        "--q-ref",
+        help="reference joint values: solutions nearest to it come first (a redundant arm: "
+        "the one nearest to it is shown; default home)",
+    )
     p.add_argument(
         "--deg", action="store_true", help="angles in degrees (pose, --q-ref, printed joints)"
     )
     p.add_argument("--all", action="store_true", help="also list solutions outside the limits")
+    p.add_argument(
+        "--list",
+        action="store_true",
+        help="a redundant arm (more than 6 joints): list every solution found, not only the "
+        "one nearest --q-ref (default: home)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
 
 
