@@ -37,7 +37,7 @@ import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
 from kinsim.jobs.parallel import cores, init_worker, task_scope
-from kinsim.jobs.sweep_file import Sweep, Value, variant
+from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
 METRICS = (
     "verdict",
@@ -518,6 +518,41 @@ def _write_outputs(sweep: Sweep, out: Path, rows: list[Row]) -> None:
 
 
 FIGURES = ("max_consistency", "max_tracking", "rms_tracking", "max_tracking_rot", "max_task")
+FIGURE_KINDS = {
+    "max_consistency": "length",
+    "max_tracking": "length",
+    "rms_tracking": "length",
+    "max_tracking_rot": "angle",
+    "rms_tracking_rot": "angle",
+    "max_task": "length",
+}
+"""What each SI figure measures: printed in the sweep file's length or angle unit."""
+_SI = {"length": "m", "angle": "rad"}
+
+
+def units(sweep: Sweep) -> dict[str, Any]:
+    """The units of a sweep's table and summary (SI), and those its printout uses."""
+    return {
+        "table": {
+            **{p.field: _parameter_unit(sweep, p.field) for p in sweep.parameters},
+            **{k: _SI[v] for k, v in FIGURE_KINDS.items()},
+            "wall_time": "s",
+        },
+        "shown": {
+            **{k: sweep.unit_of(k, v)[0] for k, v in FIGURE_KINDS.items()},
+            **{
+                p.field: sweep.unit_of(p.field)[0] or _parameter_unit(sweep, p.field)
+                for p in sweep.parameters
+            },
+        },
+    }
+
+
+def _parameter_unit(sweep: Sweep, field: str) -> str:
+    if field.startswith("dh."):
+        return _SI[DH_FIELDS[field.rsplit(".", 1)[1]]]
+    angle, length = sweep.scenario_units
+    return f"as in the scenario file (angle_unit {angle!r}, length_unit {length!r})"
 
 
 def summarize(sweep: Sweep, rows: list[Row]) -> dict[str, Any]:
@@ -544,4 +579,5 @@ def summarize(sweep: Sweep, rows: list[Row]) -> dict[str, Any]:
         "ok": sum(bool(r["ok"]) for r in rows),
         "verdicts": verdicts,
         "figures": figures,
+        "units": units(sweep),
     }

@@ -41,7 +41,7 @@ import numpy as np
 from kinsim.errors import KinsimError, ScenarioError, SweepError
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import MAX_LENGTH, MAX_PARAMETERS, MAX_SEED, MAX_TWIST, MAX_VARIANTS
-from kinsim.model.fields import Fields, probe
+from kinsim.model.fields import ANGLE_UNITS, LENGTH_UNITS, Fields, probe
 from kinsim.scenario.load import parse_scenario, scenario_files
 from kinsim.scenario.spec import Scenario
 from kinsim.version import __version__
@@ -89,6 +89,33 @@ class Sweep:
     seed: int
     record: bool
     parameters: tuple[Parameter, ...]
+    angle_unit: str = "rad"
+    """The sweep file's ``angle_unit``: its ``dh.*`` angle offsets, and how angles print."""
+    length_unit: str = "m"
+    """The sweep file's ``length_unit``: its ``dh.*`` length offsets, and how lengths print."""
+    scenario_units: tuple[str, str] = ("rad", "m")
+    """The base scenario file's ``angle_unit`` and ``length_unit``: what a scenario field's
+    values are in (they are put into that file as written)."""
+
+    def unit_of(self, field: str, kind: str | None = None) -> tuple[str, float]:
+        """The unit a value of ``field`` (a parameter, or with ``kind`` "angle" or
+        "length" an SI figure) is shown in, and its factor to SI; ``("", 1.0)`` for a
+        scenario field (its value is shown as the scenario file has it)."""
+        if kind is None and field.startswith("dh."):
+            kind = DH_FIELDS[field.rsplit(".", 1)[1]]
+        if kind == "angle":
+            return self.angle_unit, ANGLE_UNITS[self.angle_unit]
+        if kind == "length":
+            return self.length_unit, LENGTH_UNITS[self.length_unit]
+        return "", 1.0
+
+    def shown(self, field: str, value: Value) -> str:
+        """A parameter's value as the sweep file says it: a ``dh.*`` offset (kept in SI)
+        in the sweep file's unit with its label, a scenario field as written."""
+        unit, factor = self.unit_of(field)
+        if unit and isinstance(value, float | int) and not isinstance(value, bool):
+            return f"{round(value / factor, 9) + 0.0:g} {unit}"
+        return repr(value)
 
     def variants(self) -> list[dict[str, Value]]:
         """Every variant's values by field, in a fixed order (seeded for random sweeps)."""
@@ -164,8 +191,24 @@ def load_sweep(path: str | Path) -> Sweep:
             raise f.fail(
                 "parameters", f"the grid has {count:,} variants, at most {MAX_VARIANTS:,} allowed"
             )
-    sweep = Sweep(name, here, text, scenario_path, base_text, mode, samples, seed, record, params)
+    sweep = Sweep(
+        name,
+        here,
+        text,
+        scenario_path,
+        base_text,
+        mode,
+        samples,
+        seed,
+        record,
+        params,
+        angle_unit=f.angle_unit,
+        length_unit=f.length_unit,
+    )
     base = _base(sweep)
+    angle, length = base.get("angle_unit"), base.get("length_unit")
+    if angle in ANGLE_UNITS and length in LENGTH_UNITS:  # else refused just below
+        sweep = dataclasses.replace(sweep, scenario_units=(str(angle), str(length)))
     try:
         parse_scenario(_copy(base), scenario_path, base_text)
     except KinsimError as exc:
