@@ -75,15 +75,16 @@ def search_folders() -> list[Path]:
     return [folder for folder, _ in _places()]
 
 
-def _is_name(text: str) -> bool:
-    """``text`` can be a model's name (not a path, not a file name with a suffix)."""
+def is_model_name(text: str) -> bool:
+    """``text`` is looked up as a model's name: a valid name, not a path, not a file name
+    with a model or description suffix."""
     return not name_problem(text) and not text.lower().endswith((".toml", *DESCRIPTION_SUFFIXES))
 
 
 def find_by_name(name: str) -> Path | None:
     """The model file of ``name`` in the first of :func:`search_folders` that holds
     ``<name>/<name>.toml``, or ``None``."""
-    if not _is_name(name):
+    if not is_model_name(name):
         return None
     for folder in search_folders():
         path = folder / name / f"{name}.toml"
@@ -108,7 +109,7 @@ def _description_error(path: Path) -> ModelFileError:
             path, "", f"the MJCF kinsim generates from {beside}: expected that model file"
         )
     kind = "a URDF" if path.suffix.lower() == ".urdf" else "an MJCF (robot description)"
-    stem = path.stem if _is_name(path.stem) else "arm"
+    stem = path.stem if is_model_name(path.stem) else "arm"
     return ModelFileError(
         path,
         "",
@@ -176,7 +177,7 @@ def model_path(
     if path.suffix == ".toml" or probe(path):
         return path
     error = UnknownRobotError(text, list(builtin_models()) if known is None else known)
-    if _is_name(text):
+    if is_model_name(text):
         # The message of UnknownRobotError (kinsim.errors) names no places; this adds them.
         error.args = (f"{error}; {searched(text)}",)
     raise error
@@ -201,7 +202,7 @@ def load_linkage(name_or_path: str | Path) -> FiveBar | Quadruped:
             "",
             f"no such linkage; expected a built-in name ({', '.join(builtin_linkage_names())}) "
             "or the path of a linkage model .toml file"
-            + (f"; {searched(str(name_or_path))}" if _is_name(str(name_or_path)) else ""),
+            + (f"; {searched(str(name_or_path))}" if is_model_name(str(name_or_path)) else ""),
         ) from None
     if isinstance(model, DHTable):
         raise ModelFileError(path, "kind", "expected 'fivebar' or 'quadruped', got 'serial'")
