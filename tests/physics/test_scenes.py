@@ -48,9 +48,10 @@ def _robot_geoms(model: Any) -> list[int]:
 @pytest.fixture(scope="module")
 def renders() -> dict[str, Any]:
     """Every scene at home through its ``overview`` camera: model, data, RGB, segmentation;
-    ``"seconds"``: the time it took."""
+    ``"seconds"``: the CPU time it took (this process's, all threads: other work on a loaded
+    machine stretches the wall time, not this)."""
     out: dict[str, Any] = {}
-    start = time.perf_counter()
+    start = time.process_time()
     for name in NAMES:
         model, data = _scene(name)
         with mujoco.Renderer(model, HEIGHT, WIDTH) as renderer:
@@ -60,12 +61,14 @@ def renders() -> dict[str, Any]:
             renderer.update_scene(data, camera="overview")
             seg = renderer.render().copy()
         out[name] = (model, data, rgb, seg)
-    out["seconds"] = time.perf_counter() - start
+    out["seconds"] = time.process_time() - start
     return out
 
 
 def test_every_scene_renders_quickly(renders: dict[str, Any]) -> None:
-    # The whole file stays within ~20 s on two cores: the renders are most of it.
+    # The whole file stays within ~20 s on two cores: the renders are most of it. Measured
+    # as CPU seconds (6.3 s of wall time under a load of 6-30 on 2 cores, 2026-12-23), so a
+    # busy machine does not fail it and a render that got several times dearer still does.
     assert renders["seconds"] < 15.0
 
 
