@@ -20,11 +20,13 @@ import ctypes.util
 import os
 import signal
 import sys
+import threading
 from functools import cache
 
 _PR_SET_PDEATHSIG = 1
 _PR_SET_CHILD_SUBREAPER = 36
 _ROUNDS = 200  # stop-and-scan rounds before giving up on a tree that keeps growing
+_KILLING = threading.RLock()  # held while a tree is stopped but not yet killed
 
 
 @cache
@@ -122,20 +124,35 @@ def kill_tree(pid: int, group: int | None = None, include_root: bool = True) -> 
         include_root: Kill ``pid`` itself too (False: only what is below it; this process
             may be ``pid``).
     """
-    seen: set[int] = set()
-    for _ in range(_ROUNDS):
-        if group is not None:
-            _signal(group, signal.SIGSTOP, group=True)
-        found = set(descendants(pid)) - {os.getpid()}
-        new = found - seen
-        for p in new:
-            _signal(p, signal.SIGSTOP)
-        seen |= found
-        if not new:
-            break
-    if group is not None:
-        _signal(group, signal.SIGKILL, group=True)
-    for p in seen:
-        _signal(p, signal.SIGKILL)
-    if include_root:
-        _signal(pid, signal.SIGKILL)
+    with _KILLING:
+        seen: set[int] = set()
+        try:
+            for _ in range(_ROUNDS):
+                if group is not None:
+                    _signal(group, signal.SIGSTOP, group=True)
+                found = set(descendants(pid)) - {os.getpid()}
+                new = found - seen
+                for p in new:
+                    _signal(p, signal.SIGSTOP)
+                seen |= found
+                if not new:
+                    break
+        finally:
+            # Also when a signal's exception cuts the rounds short: a tree left stopped would
+            # never end (its lifeline watcher is stopped with it).
+            if group is not None:
+                _signal(group, signal.SIGKILL, group=True)
+            for p in seen:
+                _signal(p, signal.SIGKILL)
+            if include_root:
+                _signal(pid, signal.SIGKILL)
+
+
+def wait_for_kills(timeout: float = 5.0) -> None:
+    """Let a :func:`kill_tree` running in another thread finish (at most ``timeout`` s).
+
+    Call it before ending this process with ``os._exit``: an exit between the stop and
+    the kill leaves the tree stopped for good (its lifeline watcher is stopped with it).
+    """
+    if _KILLING.acquire(timeout=timeout):
+        _KILLING.release()

@@ -37,7 +37,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError
-from kinsim.ik.process_tree import die_with_parent
+from kinsim.ik.process_tree import die_with_parent, wait_for_kills
 
 if TYPE_CHECKING:  # a worker imports this module before it may load numba
     from kinsim.jobs.preflight import Prepared
@@ -49,6 +49,7 @@ Report = Callable[[str, int, int], None]
 _QUEUE: Any = None  # the worker's end of the progress queue
 _PARENT: int | None = None  # the pid of the process that started the worker
 _BUSY = False  # the worker is running a task (SIGTERM unwinds it)
+_STOPPING = False  # a SIGTERM is unwinding the task already
 
 
 def cores() -> int:
@@ -93,8 +94,15 @@ callbacks from C swallow it, a C extension's initialisation turns it into an Imp
 
 
 def _on_term(signum: int, frame: FrameType | None) -> None:
+    global _STOPPING
     if not _BUSY:  # idle: nothing to clean up
+        wait_for_kills()
         os._exit(128 + signal.SIGTERM)
+    if _STOPPING:
+        # The task is unwinding already: a second SIGTERM (the kernel's for the parent's
+        # death, then the orphan watch's) must not cut its cleanup short, such as a
+        # sandbox's process tree stopped but not yet killed.
+        return
     while frame is not None:
         if any(part in frame.f_code.co_filename for part in _RAISE_LATER):
             timer = threading.Timer(0.02, os.kill, (os.getpid(), signum))
@@ -102,6 +110,7 @@ def _on_term(signum: int, frame: FrameType | None) -> None:
             timer.start()
             return
         frame = frame.f_back
+    _STOPPING = True
     raise WorkerStop
 
 
@@ -116,6 +125,7 @@ def task_scope() -> Iterator[None]:
     try:
         yield
     except WorkerStop:
+        wait_for_kills()  # a thread closing a sandbox: let it end the sandbox's tree
         os._exit(128 + signal.SIGTERM)
     finally:
         _BUSY = False
@@ -147,6 +157,7 @@ def _orphan_watch(parent: int) -> None:
         time.sleep(0.5)
     os.kill(os.getpid(), signal.SIGTERM)
     time.sleep(ORPHAN_GRACE_S)
+    wait_for_kills()
     os._exit(128 + signal.SIGTERM)
 
 

@@ -160,11 +160,6 @@ def _workers(pid: int) -> list[int]:
     return [p for p in descendants(pid) if "multiprocessing" in _cmdline(p)]
 
 
-@pytest.mark.xfail(
-    strict=False,
-    reason="known race (issue 25, open): in one clean-clone CI run the pool workers died but "
-    "their sandboxed solvers and sleeps outlived them by > 10 s; passes alone",
-)
 def test_sigkill_of_run_j2_ends_its_workers_and_their_solvers(solver: Path, tmp_path: Path) -> None:
     tag = f"kt{uuid.uuid4().hex[:10]}"
     scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in ("puma_circle", "stanford_line")]
