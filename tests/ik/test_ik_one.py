@@ -123,7 +123,7 @@ def test_an_unreachable_target_is_a_result_not_an_exception(name: str) -> None:
     assert "outside the workspace" in robot.ik_one(target, position_only=True).reason
 
 
-@pytest.mark.parametrize("name", SPATIAL)
+@pytest.mark.parametrize("name", BUILTINS)  # a planar arm's targets: points of its plane
 def test_position_only_answers_are_verified_by_fk(name: str) -> None:
     robot = kinsim.load_robot(name)
     rng = np.random.default_rng(SEED)
