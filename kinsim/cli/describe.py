@@ -64,9 +64,19 @@ def _same(a: Path, b: Path) -> bool:
 
 
 def _where(name: str, models: Path, chosen: bool) -> str | None:
-    """A note when a name will not find the model written to ``models``, else ``None``;
-    a built-in name written to the default ``./models`` is refused instead (that folder
-    is there to be found by name, and a built-in name always finds the built-in model)."""
+    """A note when a name will not find the model written to ``models``, else ``None``.
+
+    The default ``./models`` refuses a built-in name (that folder is there to be found by
+    name, and a built-in name always finds the built-in model), and is refused itself
+    where it is kinsim's own built-in folder (the current folder is a kinsim checkout)."""
+    if not chosen and _same(models, models_root()):
+        # In a kinsim checkout: every test and `kinsim build` would take the import as
+        # one of kinsim's own models.
+        raise ParameterError(
+            "--models",
+            f"./models here is kinsim's own built-in models folder ({models_root()}): run "
+            "kinsim import from your own folder, or pass --models models to add a built-in model",
+        )
     if name in builtin_models() and not _same(models, models_root()):
         if not chosen:
             raise ParameterError(

@@ -113,6 +113,25 @@ def test_a_builtin_name_is_refused_and_an_unsearched_folder_noted(
     assert f"load {other / 'puma560' / 'puma560.toml'} by its path" in out
 
 
+def test_the_default_folder_is_never_kinsims_own(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # Run from a kinsim checkout, ./models is the built-in catalog: refused by default.
+    monkeypatch.chdir(models_root().parent)
+    target = models_root() / "zz_never_written"
+    try:
+        assert main(["import", str(UR5), "--name", "zz_never_written"]) == 2
+        err = capsys.readouterr().err
+        assert err.count("\n") == 1
+        assert "--models: ./models here is kinsim's own built-in models folder" in err
+        assert not target.exists()
+    finally:
+        if target.exists():  # never leave a stray model in the checkout
+            for f in target.iterdir():
+                f.unlink()
+            target.rmdir()
+
+
 def test_a_wrong_tip_lists_the_candidate_links(
     here: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
