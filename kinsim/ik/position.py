@@ -108,8 +108,10 @@ def solve_position(
     q = np.where(ok[:, None], q, refs)
     err = np.linalg.norm(robot.fk(q)[:, :3, 3] - flat, axis=-1)
     success = ok & (err <= POSITION_TOL) & robot.within_limits(q)
-    q = np.where(success[:, None], q, refs)
-    err = np.where(success, err, np.linalg.norm(robot.fk(refs)[:, :3, 3] - flat, axis=-1))
+    refused = np.flatnonzero(ok & ~success)  # converged, then failed FK or the limits: rare
+    if refused.size:
+        q[refused] = refs[refused]
+        err[refused] = np.linalg.norm(robot.fk(q[refused])[:, :3, 3] - flat[refused], axis=-1)
     return PositionIK(
         q=readonly(q.reshape(batch + (dof,))),
         success=readonly(success.reshape(batch)),
