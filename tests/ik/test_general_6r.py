@@ -131,6 +131,7 @@ def test_the_fourteen_quantities_have_raghavan_and_roths_structure() -> None:
     assert np.abs(fit - quantities(w)).max() < 1e-12
 
 
+@pytest.mark.slow
 def test_ten_thousand_random_arms_the_original_is_among_the_solutions() -> None:
     """The completeness test: 10^4 random general 6R tables (random twists, lengths,
     offsets, base and tool), one random configuration each."""
@@ -157,6 +158,7 @@ def test_ten_thousand_random_arms_the_original_is_among_the_solutions() -> None:
     assert (counts % 2 == 0).mean() >= 0.999
 
 
+@pytest.mark.slow
 def test_counts_agree_with_a_many_seed_numeric_search() -> None:
     """An independent count: 600 Levenberg-Marquardt seeds per target find no solution
     the elimination missed, and the same number of distinct solutions on almost every

@@ -96,6 +96,7 @@ def _seven_joint_arm(rng: np.random.Generator) -> Robot:
     return Robot(DHTable("seven", "modified", rows))
 
 
+@pytest.mark.slow
 def test_random_seven_joint_arms_are_complete() -> None:
     rng = np.random.default_rng(31)
     found = total = 0

@@ -22,6 +22,7 @@ def run(spec: str, args: list[tuple[object, ...]], timeout: float = 2.0) -> list
         return box.call(args)
 
 
+@pytest.mark.slow
 def test_a_good_function_answers_every_call_in_order() -> None:
     rng = np.random.default_rng(0)
     q = PUMA.random_q(150, rng)  # more than one chunk of calls
@@ -33,6 +34,7 @@ def test_a_good_function_answers_every_call_in_order() -> None:
     assert all(o.seconds > 0 for o in out)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "status", "fragment"),
     [
@@ -48,6 +50,7 @@ def test_raising_exiting_and_garbage_are_outcomes(name: str, status: str, fragme
     assert "\n" not in out[0].detail
 
 
+@pytest.mark.slow
 def test_wrong_shapes_and_nan_are_garbage() -> None:
     out = run("mistakes.py:fk_3x4", [(np.zeros(6),)]) + run("mistakes.py:fk_nan", [(np.zeros(6),)])
     ans = numbers_of(out, (4, 4))
@@ -57,6 +60,7 @@ def test_wrong_shapes_and_nan_are_garbage() -> None:
     assert short.detail == ("returned shape (2,), expected (6,)",)
 
 
+@pytest.mark.slow
 def test_a_hang_is_cut_off_and_the_rest_not_run_after_three() -> None:
     out = run("mistakes.py:fk_hangs", [(np.zeros(6),)] * 5, timeout=0.2)
     assert [o.status for o in out] == ["timeout"] * MAX_HANGS + ["skipped"] * 2
@@ -69,6 +73,7 @@ def test_a_hang_is_cut_off_and_the_rest_not_run_after_three() -> None:
     ]
 
 
+@pytest.mark.slow
 def test_a_crash_of_the_interpreter_is_an_outcome(tmp_path: Path) -> None:
     (tmp_path / "dies.py").write_text("import os\ndef fk(robot, q):\n    os._exit(7)\n")
     with Sandbox(UserFunction.parse("dies.py:fk", tmp_path), PUMA.table) as box:
@@ -110,6 +115,7 @@ def test_bad_names_are_refused(spec: str, fragment: str) -> None:
         UserFunction.parse(spec, USER)
 
 
+@pytest.mark.slow
 def test_a_module_name_is_imported_from_the_base_folder() -> None:
     out = run("lecture_fk:fk", [(np.zeros(6),)])
     assert out[0].status == "ok"

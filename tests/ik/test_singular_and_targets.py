@@ -71,6 +71,7 @@ SINGULAR = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("case", sorted(SINGULAR))
 def test_ik_flags_the_exact_singularities(case: str) -> None:
     name, make = SINGULAR[case]
@@ -93,6 +94,7 @@ def test_random_poses_are_rarely_singular(name: str) -> None:
     assert np.mean(flagged) <= 0.02
 
 
+@pytest.mark.slow
 def test_planar_rpr_has_no_singularity_within_its_stroke() -> None:
     # Its only singular configuration is d = 0 (the wrist on joint 1), below the stroke.
     robot = load_robot("planar_rpr")

@@ -176,6 +176,7 @@ def _random_arm(family: str, rng: np.random.Generator) -> Robot:
     return Robot(table)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", six_dof.FAMILIES)
 def test_random_arms_of_each_family_find_the_original_configuration(family: str) -> None:
     rng = np.random.default_rng(six_dof.FAMILIES.index(family) + 100)
@@ -418,6 +419,7 @@ def _reversed_arm(robot: Robot, rng: np.random.Generator) -> Robot:
     return Robot(dh_from_axes("reversed", rev, _random_frame(rng).matrix))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("family", six_dof.FAMILIES)
 def test_arms_read_from_the_tool_get_the_reversed_closed_form(family: str) -> None:
     # Spherical shoulder instead of a spherical wrist, 4 || 5 || 6 instead of 2 || 3 || 4...

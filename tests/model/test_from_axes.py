@@ -19,6 +19,7 @@ from kinsim.model.transforms import pose_error, pose_from_xyz_rpy
 R, P = JointType.REVOLUTE, JointType.PRISMATIC
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", ["modified", "standard"])
 def test_random_tables_round_trip_through_their_axis_lines(convention: str) -> None:
     rng = np.random.default_rng(12)

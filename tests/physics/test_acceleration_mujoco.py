@@ -12,8 +12,6 @@ from kinsim.physics import serial_model as km
 from kinsim.physics.engine import mujoco
 from kinsim.physics.xml import to_xml
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 N = 1000
 
 

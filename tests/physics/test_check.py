@@ -14,8 +14,6 @@ from kinsim.physics import check as checks
 from kinsim.physics.rig import CheckResult
 from kinsim.physics.rig_serial import mujoco_kinematics
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROBOTS = builtin_robot_names()
 
 

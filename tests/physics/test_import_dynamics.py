@@ -24,8 +24,6 @@ from kinsim.model.chain import SerialChain
 from kinsim.physics.description import find_chain, load_description
 from kinsim.physics.importer import import_robot
 
-pytestmark = pytest.mark.slow  # MuJoCo compiles every file
-
 URDF = Path(__file__).resolve().parents[1] / "data" / "urdf"
 
 # file, tip: arms whose moving bodies all hang below the first joint
@@ -150,6 +148,7 @@ def test_effort_zero_is_no_limit_and_a_fixed_flange_adds_its_mass(tmp_path: Path
     assert link.inertia == pytest.approx((0.02, 0.04 + 1 / 24, 0.04 + 1 / 24, 0, 0, 0), abs=1e-15)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("file", "tip", "notice"), REFUSED, ids=[r[0] for r in REFUSED])
 def test_files_mujoco_refused_for_their_inertias_import(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, file: str, tip: str, notice: str
@@ -168,6 +167,7 @@ def test_files_mujoco_refused_for_their_inertias_import(
     assert all(row.link is not None for row in robot.table.rows)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("convention", ["modified", "standard"])
 def test_the_written_model_file_round_trips_the_dynamics(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, convention: str

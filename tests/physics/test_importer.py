@@ -26,8 +26,6 @@ from kinsim.physics.importer import import_robot, write_import
 from kinsim.physics.rigs import rig_for
 from kinsim.physics.urdf_export import export_urdf, urdf_text
 
-pytestmark = pytest.mark.slow  # MuJoCo compiles every file
-
 ROBOTS = builtin_robot_names()
 
 
@@ -70,6 +68,7 @@ def test_kinsims_own_mjcf_imports_back_at_its_tool_site(name: str) -> None:
     assert bare.chain.tip == f"link{robot.dof}"
 
 
+@pytest.mark.slow
 def test_random_tables_through_urdf_and_back(tmp_path: Path) -> None:
     rng = np.random.default_rng(8)
     for k, table in enumerate(random_tables(rng, 25)):

@@ -19,8 +19,6 @@ from kinsim.physics.harness import Simulation
 from kinsim.physics.rig_linkage import loop_gap
 from kinsim.physics.rigs import rig_for
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 LINKAGES = builtin_linkage_names()
 
 

@@ -23,8 +23,6 @@ from kinsim.physics.engine import mujoco
 from kinsim.physics.settings import SimSettings
 from kinsim.physics.xml import to_xml
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROBOTS = builtin_robot_names()
 
 
@@ -202,6 +200,7 @@ def _tables(draw: st.DrawFn) -> DHTable:
     return DHTable("random", conv, tuple(rows), base=base, tool=tool)
 
 
+@pytest.mark.slow
 @settings(max_examples=25, deadline=None)
 @given(_tables())
 def test_any_table_builds_a_consistent_model(table: DHTable) -> None:

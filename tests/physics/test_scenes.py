@@ -22,8 +22,6 @@ from kinsim.physics.serial_dress import stand
 from kinsim.physics.serial_model import zero_q
 from kinsim.physics.xml import FLOOR
 
-pytestmark = pytest.mark.slow
-
 NAMES = sorted(builtin_models())
 WIDTH, HEIGHT = 320, 240
 FLOOR_TOLERANCE = 0.002  # [m] "on the floor": the lowest geom within 2 mm of it
@@ -65,6 +63,7 @@ def renders() -> dict[str, Any]:
     return out
 
 
+@pytest.mark.slow
 def test_every_scene_renders_quickly(renders: dict[str, Any]) -> None:
     # The whole file stays within ~20 s on two cores: the renders are most of it. Measured
     # as CPU seconds (6.3 s of wall time under a load of 6-30 on 2 cores, 2026-12-23), so a
@@ -80,6 +79,7 @@ def _robot_mask(model: Any, seg: np.ndarray) -> np.ndarray:
     return np.asarray(robot[ids], dtype=bool)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_overview_camera_frames_the_robot(renders: dict[str, Any], name: str) -> None:
     model, _, _, seg = renders[name]
@@ -92,6 +92,7 @@ def test_overview_camera_frames_the_robot(renders: dict[str, Any], name: str) ->
     assert not edges, f"{name}: the robot touches the border of the frame"
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_overview_is_not_over_exposed(renders: dict[str, Any], name: str) -> None:
     model, _, rgb, seg = renders[name]

@@ -16,8 +16,6 @@ from kinsim.physics.engine import mujoco
 from kinsim.physics.harness import Obstacle, Simulation
 from kinsim.physics.settings import SimSettings
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROBOTS = builtin_robot_names()
 
 

@@ -20,8 +20,6 @@ from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.transforms import matrix_to_rpy, pose_error
 from kinsim.physics.description import chain_fk, find_chain, load_description
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 URDF = Path(__file__).resolve().parents[1] / "data" / "urdf"
 
 # file, model name, tip link (None: the end of the one chain), joints
@@ -131,6 +129,7 @@ def scenario_text(robot: Robot) -> str:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("file", "name", "tip", "dof"), ARMS, ids=IDS)
 def test_one_scenario_in_physics(
     capsys: pytest.CaptureFixture[str],

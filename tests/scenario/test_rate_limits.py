@@ -10,8 +10,6 @@ import pytest
 
 from kinsim.cli import main
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 FAST = """robot = "panda"
 angle_unit = "deg"
 length_unit = "m"
@@ -35,6 +33,7 @@ def _run(tmp_path: Path, capsys: pytest.CaptureFixture[str], **fields: str) -> d
     return dict(results[0])
 
 
+@pytest.mark.slow
 def test_a_fast_joint_path_breaks_the_published_velocity_limit(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

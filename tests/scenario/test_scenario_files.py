@@ -233,6 +233,7 @@ def _kinsim(*args: str, umask: int = -1) -> subprocess.CompletedProcess[str]:
     )
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("stem", ["toml_syntax_error", "duration_nan", "unknown_robot"])
 def test_run_refuses_a_bad_file_with_one_line_and_writes_nothing(stem: str, tmp_path: Path) -> None:
     path = BAD / f"{stem}.toml"
@@ -247,6 +248,7 @@ def test_run_refuses_a_bad_file_with_one_line_and_writes_nothing(stem: str, tmp_
     assert not logs.exists() or not any(logs.iterdir())
 
 
+@pytest.mark.slow
 def test_run_validates_every_file_before_running_any(tmp_path: Path) -> None:
     # The second file's branch label is only known to be wrong from the robot's IK: it
     # must still be refused before the first (good) scenario runs and records.
@@ -672,6 +674,7 @@ def _tables(node: Any, at: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     return found
 
 
+@pytest.mark.slow
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzz_random_values_in_random_fields(data: st.DataObject) -> None:
@@ -703,6 +706,7 @@ def _check_valid(sc: Scenario) -> None:
     assert sc.tolerances.settle < m.duration
 
 
+@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzz_edited_toml_text_never_crashes(data: st.DataObject) -> None:
@@ -762,6 +766,7 @@ def test_recording_mode_follows_the_umask(umask: int, tmp_path: Path) -> None:
     assert [p.name for p in tmp_path.iterdir()] == ["perm.rrd"]  # no temp file left behind
 
 
+@pytest.mark.slow
 def test_kinsim_run_writes_recordings_under_the_umask(tmp_path: Path) -> None:
     scenario = _write(
         tmp_path,

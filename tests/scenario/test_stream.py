@@ -30,8 +30,6 @@ from kinsim.scenario.spec import Scenario
 from kinsim.scenario.trajectory import sample_times
 from kinsim.scenario.verdict import ExactSum
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROOT = Path(__file__).resolve().parents[2]
 FILES = {f.stem: f for f in scenario_files(ROOT / "scenarios")}
 ARRAYS = ("time", "q_cmd", "q_sim", "body_poses", "tool_cmd", "tool_sim", "manipulability")
@@ -57,6 +55,7 @@ def figures(r: object) -> dict[str, object]:
     return d
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FILES))
 def test_pieces_of_any_size_give_the_same_run(name: str) -> None:
     sc = load_scenario(FILES[name])
@@ -70,6 +69,7 @@ def test_pieces_of_any_size_give_the_same_run(name: str) -> None:
         same_data(cut.data, whole.data)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["puma_leaves_workspace", "panda_line", "fivebar_figure_eight"])
 def test_tiny_pieces_give_the_same_run(name: str) -> None:
     # Pieces of 3 and 7 samples: every carried state crosses hundreds of cuts, unreachable
@@ -86,6 +86,7 @@ def test_tiny_pieces_give_the_same_run(name: str) -> None:
         same_data(cut.data, whole.data)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(FILES))
 def test_stream_equals_the_whole_path_functions(name: str) -> None:
     """Plan, simulate and measure the whole path at once, as before the stream."""
@@ -120,6 +121,7 @@ def test_stream_equals_the_whole_path_functions(name: str) -> None:
         assert r.workspace
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["puma_circle", "panda_line", "puma_obstacle", "doggy_sway"])
 def test_plan_stream_equals_plan(name: str) -> None:
     sc = load_scenario(FILES[name])
@@ -196,6 +198,7 @@ def test_follow_in_pieces_equals_follow() -> None:
         assert list(itertools.chain.from_iterable(g[3] for g in got)) == events, trial
 
 
+@pytest.mark.slow
 def test_exact_sum_is_exact_in_any_pieces() -> None:
     rng = np.random.default_rng(11)
     for _ in range(20):

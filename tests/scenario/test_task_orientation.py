@@ -16,13 +16,12 @@ from kinsim.scenario.tables import with_solver
 ROOT = Path(__file__).resolve().parents[2]
 USER = ROOT / "tests" / "data" / "user" / "turned_ik.py"
 
-pytestmark = pytest.mark.slow
-
 
 def _scenario(name: str):  # type: ignore[no-untyped-def]
     return load_scenario(ROOT / "scenarios" / f"{name}.toml")
 
 
+@pytest.mark.slow
 def test_a_turned_tool_fails_on_its_orientation_and_names_it() -> None:
     sc = with_solver(_scenario("puma_circle"), f"{USER}:ik_turned")
     r = run_scenario(sc, None, keep="none")

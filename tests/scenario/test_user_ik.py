@@ -18,8 +18,6 @@ from kinsim.scenario.plan import plan
 from kinsim.scenario.tables import with_solver
 from kinsim.scenario.trajectory import sample_times
 
-pytestmark = pytest.mark.slow  # MuJoCo physics and child processes
-
 USER = Path(__file__).resolve().parents[1] / "data" / "user"
 CIRCLE = """robot = "{robot}"
 angle_unit = "deg"
@@ -51,6 +49,7 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, dict]
     return code, json.loads(out)["results"][0]
 
 
+@pytest.mark.slow
 def test_a_good_solver_runs_and_is_reported(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -67,6 +66,7 @@ def test_a_good_solver_runs_and_is_reported(
     assert "us median" in note
 
 
+@pytest.mark.slow
 def test_a_solver_nearest_the_reference_plans_what_kinsim_plans(tmp_path: Path) -> None:
     # kinsim's continuous policy follows the closed-form branch nearest the previous
     # command; a solver returning kinsim's solution nearest q_ref must give the same plan.
@@ -76,6 +76,7 @@ def test_a_solver_nearest_the_reference_plans_what_kinsim_plans(tmp_path: Path) 
     np.testing.assert_allclose(plan(mine, time).commands, plan(builtin, time).commands, atol=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("function", "fragment"),
     [
@@ -95,6 +96,7 @@ def test_bad_solvers_fail_the_run_and_say_why(
     assert any(fragment in n for n in result["notes"]), result["notes"]
 
 
+@pytest.mark.slow
 def test_text_output_prints_the_solver_report(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
@@ -133,6 +135,7 @@ def test_solver_fields_are_checked_at_loading(
     assert info.value.field == field
 
 
+@pytest.mark.slow
 def test_a_solver_that_does_not_import_costs_no_run(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

@@ -28,6 +28,7 @@ def disc() -> WorkspaceMap:
     return workspace_map(kinsim.load_robot("planar_3r"), samples=2_000_000, voxel=0.02)
 
 
+@pytest.mark.slow
 def test_same_seed_same_map_and_chunking_does_not_matter(monkeypatch: pytest.MonkeyPatch) -> None:
     robot = kinsim.load_robot("puma560")
     a = workspace_map(robot, samples=50_000, voxel=0.1, seed=7)

@@ -65,6 +65,7 @@ def unlimited_3r(tmp_path: Path) -> kinsim.Robot:
 # Planar 3R: the lecture's annuli
 
 
+@pytest.mark.slow
 def test_planar_3r_without_limits_gives_the_textbook_annuli(tmp_path: Path) -> None:
     robot = unlimited_3r(tmp_path)
     wmap = workspace_map(robot, samples=3_000_000, voxel=0.02, orientations=72)
@@ -118,6 +119,7 @@ def test_planar_3r_given_orientation_branches_are_ik_at_the_centre() -> None:
     np.testing.assert_array_equal((mask & 2) > 0, ok[:, 1] & tried)
 
 
+@pytest.mark.slow
 def test_planar_3r_branch_counts_match_ik_at_voxel_centres() -> None:
     robot = kinsim.load_robot("planar_3r")
     wmap = workspace_map(robot, samples=3_000_000, voxel=0.03)
@@ -176,6 +178,7 @@ def puma_map() -> WorkspaceMap:
     return workspace_map(kinsim.load_robot("puma560"), samples=4_000_000, voxel=0.05)
 
 
+@pytest.mark.slow
 def test_puma_outer_reach_and_hole(puma_map: WorkspaceMap) -> None:
     wmap = puma_map
     v = wmap.grid.voxel
@@ -194,6 +197,7 @@ def test_puma_outer_reach_and_hole(puma_map: WorkspaceMap) -> None:
     assert rho.min() - 0.5 * v * math.sqrt(2.0) <= 0.12446
 
 
+@pytest.mark.slow
 def test_puma_map_matches_craigs_ik_within_one_voxel(puma_map: WorkspaceMap) -> None:
     wmap = puma_map
     robot = kinsim.load_robot("puma560")
@@ -210,6 +214,7 @@ def test_puma_map_matches_craigs_ik_within_one_voxel(puma_map: WorkspaceMap) -> 
     assert (vals.any(axis=1) & ~vals.all(axis=1)).all()
 
 
+@pytest.mark.slow
 def test_puma_branch_counts_match_ik_at_voxel_centres(puma_map: WorkspaceMap) -> None:
     wmap = puma_map
     robot = kinsim.load_robot("puma560")
@@ -281,6 +286,7 @@ def test_fivebar_working_region() -> None:
 # Quadruped: the body workspace
 
 
+@pytest.mark.slow
 def test_quadruped_body_workspace_is_the_disc_of_both_legs() -> None:
     # Hips at (+-0.2, 0) on the body, feet at (+-0.2, 0), legs of 0.15 + 0.15: at body
     # angle 0 each hip must lie within 0.3 of its foot, so the body origin lies within 0.3
