@@ -93,6 +93,25 @@ def find_by_name(name: str) -> Path | None:
     return None
 
 
+def found_models() -> dict[str, Path]:
+    """Every model a name finds, and its file: the built-in ones first, then those of
+    ``./models`` and of ``$KINSIM_MODELS`` that no earlier folder shadows, each folder's
+    sorted by name."""
+    out: dict[str, Path] = {}
+    for folder in search_folders():
+        if not probe(folder, "is_dir"):
+            continue
+        try:
+            subs = sorted(folder.iterdir())
+        except OSError:
+            continue  # an unreadable folder holds nothing a name can find
+        for sub in subs:
+            path = sub / f"{sub.name}.toml"
+            if sub.name not in out and is_model_name(sub.name) and probe(path, "is_file"):
+                out[sub.name] = path
+    return out
+
+
 def searched(name: str) -> str:
     """Where a name was looked for, in words (for the error of an unknown name)."""
     places = _places()

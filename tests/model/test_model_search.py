@@ -15,7 +15,7 @@ import pytest
 import kinsim
 from kinsim.cli import main
 from kinsim.errors import ModelFileError, UnknownRobotError
-from kinsim.model.catalog import MODELS_ENV, model_path, models_root
+from kinsim.model.catalog import MODELS_ENV, builtin_models, found_models, model_path, models_root
 
 ARM = """name = "{name}"
 convention = "modified"
@@ -169,3 +169,22 @@ def test_a_scenario_relative_path_stays_relative_to_its_folder(here: Path, tmp_p
     assert found == tmp_path / "scen" / "arm" / "arm.toml"
     # A name is a name wherever the scenario lies: the built-in one.
     assert model_path("puma560", relative_to=tmp_path) == models_root() / "puma560" / "puma560.toml"
+
+
+def test_found_models_lists_each_name_once_in_search_order(
+    here: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    env = tmp_path / "env"
+    write_arm(here / "models", "puma560", 0.7, 0.3)  # shadowed by the built-in
+    write_arm(here / "models", "zeta", 0.7, 0.3)
+    write_arm(env, "alpha", 0.7, 0.3)
+    write_arm(env, "zeta", 0.4, 0.3)  # shadowed by ./models
+    (env / "notes").mkdir()  # a folder without <name>.toml is no model
+    monkeypatch.setenv(MODELS_ENV, str(env))
+    found = found_models()
+    builtin = list(builtin_models())
+    assert list(found) == [*builtin, "zeta", "alpha"]
+    assert found["puma560"] == models_root() / "puma560" / "puma560.toml"
+    assert found["zeta"] == here / "models" / "zeta" / "zeta.toml"
+    assert found["alpha"] == env / "alpha" / "alpha.toml"
+    assert all(model_path(name) == path for name, path in found.items())
