@@ -14,6 +14,9 @@ writing and exits; a user's IK function it runs ends with it (its sandbox's life
 Ctrl-C or SIGTERM of the parent stops the workers the same way (a worker that has not
 unwound within :data:`STOP_GRACE_S` is killed, and what it was writing removed), so an
 interrupted batch leaves no temporary file and no recording of a run it did not finish.
+A terminal's Ctrl-C reaches the workers too (the whole foreground group): they leave it
+to the parent (:func:`worker_context` starts them with SIGINT blocked, and
+:func:`init_worker` ignores it), so that it prints one line, not one traceback a worker.
 """
 
 from __future__ import annotations
@@ -131,6 +134,31 @@ def task_scope() -> Iterator[None]:
         _BUSY = False
 
 
+class _WorkerProcess(mp.context.SpawnProcess):
+    """A spawned worker whose SIGINT is blocked from its first instruction: the mask is
+    inherited through fork and exec, so a Ctrl-C while it starts (importing kinsim, seconds)
+    cannot raise a traceback in it; :func:`init_worker` then ignores SIGINT for good."""
+
+    @staticmethod
+    def _Popen(process_obj: Any) -> Any:
+        # Blocked in this thread only (the one starting the worker): the parent's Ctrl-C
+        # still reaches it through its other threads, and its handler runs as before.
+        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+        try:
+            return mp.context.SpawnProcess._Popen(process_obj)
+        finally:
+            signal.pthread_sigmask(signal.SIG_SETMASK, old)
+
+
+class _WorkerContext(mp.context.SpawnContext):
+    Process = _WorkerProcess
+
+
+def worker_context() -> mp.context.SpawnContext:
+    """The multiprocessing context of kinsim's worker pools (``spawn``; see the module)."""
+    return _WorkerContext()
+
+
 def init_worker(progress: Any, parent: int | None = None) -> None:
     """A new worker: one numba thread, quiet libraries, progress sent to ``progress``,
     SIGTERM when the process ``parent`` dies."""
@@ -139,6 +167,8 @@ def init_worker(progress: Any, parent: int | None = None) -> None:
     os.environ.setdefault("RUST_LOG", "off")
     os.environ.setdefault("MUJOCO_GL", "egl")
     signal.signal(signal.SIGTERM, _on_term)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent's to handle (see the module)
+    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _QUEUE = progress
     _PARENT = parent
     if parent is not None:
@@ -296,7 +326,7 @@ def _pool(
     done: Callable[[ScenarioResult], None] | None,
     logs: Path | None,
 ) -> list[ScenarioResult]:
-    ctx = mp.get_context("spawn")
+    ctx = worker_context()
     progress = ctx.SimpleQueue()
     stop = threading.Event()
 

@@ -21,7 +21,6 @@ import io
 import json
 import logging
 import math
-import multiprocessing as mp
 import os
 import socket
 import time
@@ -36,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
-from kinsim.jobs.parallel import cores, init_worker, task_scope
+from kinsim.jobs.parallel import cores, init_worker, task_scope, worker_context
 from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
 METRICS = (
@@ -403,7 +402,7 @@ def _batches(
     if ray_address is not None:
         yield from _on_ray(sweep, _split(todo, cores()), record)
         return
-    ctx = mp.get_context("spawn")
+    ctx = worker_context()
     pool = ProcessPoolExecutor(
         min(workers, len(todo)),
         mp_context=ctx,

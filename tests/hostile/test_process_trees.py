@@ -8,6 +8,7 @@ scanning ``/proc`` (each test tags its processes through the environment).
 
 from __future__ import annotations
 
+import contextlib
 import os
 import shutil
 import signal
@@ -267,4 +268,50 @@ def test_sigterm_while_workers_write_leaves_no_temporary(old_logs: Path, tmp_pat
         assert wait_for(lambda: not any(_alive(w) for w in workers), 10), "a worker outlived run"
     finally:
         proc.kill()
+        proc.communicate()
+
+
+def _group(*args: str) -> subprocess.Popen[str]:
+    """``kinsim ARGS`` leading its own process group, as a terminal's foreground job."""
+    return subprocess.Popen(
+        [sys.executable, "-m", "kinsim", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        cwd=REPO,
+        env=dict(os.environ, MUJOCO_GL="egl"),
+        start_new_session=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
+    )
+
+
+# A terminal's Ctrl-C goes to the whole foreground group, workers included: while they
+# start (importing kinsim: each printed a traceback), and while they run.
+@pytest.mark.parametrize("moment", ["starting", "running"])
+@pytest.mark.parametrize("command", ["run", "sweep"])
+def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
+    old_logs: Path, tmp_path: Path, command: str, moment: str
+) -> None:
+    logs = tmp_path / "logs"
+    shutil.copytree(old_logs, logs)
+    if command == "run":
+        names = ("planar3r_elbow_up", "stanford_line")
+        scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in names]
+        proc = _group("run", "-j", "2", *scenarios, "--logs", str(logs))
+    else:
+        sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
+        proc = _group("sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
+    try:
+        assert wait_for(lambda: len(_workers(proc.pid)) >= 2, 60), "no workers started"
+        if moment == "running":
+            time.sleep(2.5)  # past their imports, into their first runs
+        assert proc.poll() is None, "it ended before the signal"
+        os.killpg(proc.pid, signal.SIGINT)
+        _out, err = proc.communicate(timeout=60)
+        assert proc.returncode == 130, err
+        assert err == "kinsim: interrupted\n", err
+        assert _digests(logs) == _digests(old_logs), "a recording changed, or a temporary left"
+    finally:
+        with contextlib.suppress(OSError):
+            os.killpg(proc.pid, signal.SIGKILL)
         proc.communicate()
