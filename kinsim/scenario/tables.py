@@ -31,7 +31,14 @@ from kinsim.model.bounds import (
     TIMESTEP,
     USER_CALL_TIMEOUT,
 )
-from kinsim.model.catalog import builtin_linkage_names, builtin_models, builtin_robot_names
+from kinsim.model.catalog import (
+    builtin_linkage_names,
+    builtin_models,
+    builtin_robot_names,
+    find_by_name,
+    is_model_name,
+    searched,
+)
 from kinsim.model.fields import Fields, probe
 from kinsim.model.mechanism import Mechanism, Task
 from kinsim.physics.settings import (
@@ -177,17 +184,22 @@ def _check_judged(
 
 
 def parse_robot(f: Fields, name: str, path: Path) -> tuple[str, Mechanism]:
-    """``robot``: a built-in model name, or a model file path relative to the scenario."""
-    ref = name
-    if name not in builtin_models():
+    """``robot``: a model name, found as everywhere (built-in, ``./models``,
+    ``$KINSIM_MODELS``: :func:`kinsim.model.catalog.model_path`), or a model file path
+    relative to the scenario."""
+    found = find_by_name(name)
+    # A local or $KINSIM_MODELS model travels as its absolute path: a worker of a sweep
+    # may not share the current folder; a built-in one keeps its name (recordings show it).
+    ref = name if found is None or name in builtin_models() else str(found.resolve())
+    if found is None:
         candidate = Path(name) if Path(name).is_absolute() else path.parent / name
         if not probe(candidate, "is_file"):
             known = ", ".join(builtin_robot_names() + builtin_linkage_names())
+            got = repr(name) if name.isprintable() else ascii(name)
+            where = f"; {searched(name)}" if is_model_name(name) else ""
             raise f.fail(
                 "robot",
-                f"expected a built-in robot ({known}) or a model file path, got {name!a}"
-                if not name.isprintable()
-                else f"expected a built-in robot ({known}) or a model file path, got {name!r}",
+                f"expected a built-in robot ({known}) or a model file path, got {got}{where}",
             )
         ref = str(candidate)
     try:

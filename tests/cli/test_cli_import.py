@@ -1,6 +1,6 @@
 """``kinsim import`` and ``kinsim export`` on the command line: what they print, where they
-write (``--models``, else ``$KINSIM_MODELS``), and that the result is a built-in robot of
-that catalog like any other."""
+write (``--models``, else ``./models`` of the current folder), and that the result is then
+found by its name like any other robot."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ import pytest
 
 from kinsim.cli import main
 from kinsim.ik.robot import load_robot
-from kinsim.model.catalog import MODELS_ENV
+from kinsim.model.catalog import MODELS_ENV, models_root
 from kinsim.model.transforms import pose_error
 
 pytestmark = pytest.mark.slow  # MuJoCo compiles the files
@@ -23,7 +23,8 @@ URDF = Path(__file__).resolve().parents[1] / "data" / "urdf"
 def test_import_prints_the_table_and_its_certificate(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setenv(MODELS_ENV, str(tmp_path))
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.delenv(MODELS_ENV, raising=False)
     assert main(["import", str(URDF / "ur5_robot.urdf"), "--tip", "tool0"]) == 0
     out = capsys.readouterr().out.splitlines()
     assert out[0] == ("ur5: ur5_robot.urdf (URDF), world -> tool0: 6 joints RRRRRR, modified DH")
@@ -37,12 +38,10 @@ def test_import_prints_the_table_and_its_certificate(
     ]
     assert "certificate: 10000 random configurations" in out[8]
     assert out[11].strip().startswith("verdict (<= 1e-09): PASS")
-    assert out[-1] == (
-        f"  wrote {tmp_path}/ur5/ur5.toml, {tmp_path}/ur5/ur5.xml, {tmp_path}/ur5/scene.xml"
-    )
-    # In $KINSIM_MODELS it is a built-in robot: by name in list, check and ik.
-    assert main(["list", "--json"]) == 0
-    assert [r["name"] for r in json.loads(capsys.readouterr().out)] == ["ur5"]
+    assert out[-1] == "  wrote models/ur5/ur5.toml, models/ur5/ur5.xml, models/ur5/scene.xml"
+    assert (tmp_path / "models" / "ur5" / "ur5.toml").is_file()
+    assert not (models_root() / "ur5").exists()  # never into kinsim's own models
+    # In ./models it is found by name: check and ik take it like a built-in robot.
     assert main(["check", "ur5", "--samples", "2000"]) == 0
     assert main(["build", "--check"]) == 0
     capsys.readouterr()

@@ -26,6 +26,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from kinsim.errors import ScenarioError
+from kinsim.model.catalog import searched
 from kinsim.model.fields import Fields
 from kinsim.physics.settings import SimSettings
 from kinsim.scenario.load import load_scenario, parse_scenario, scenario_files
@@ -56,7 +57,8 @@ EXPECTED: dict[str, tuple[str, str]] = {
     ),
     "unknown_robot": (
         "robot",
-        f"expected a built-in robot ({ROBOTS}) or a model file path, got 'puma561'",
+        f"expected a built-in robot ({ROBOTS}) or a model file path, got 'puma561'"
+        + f"; {searched('puma561')}",
     ),
     "robot_model_does_not_load": (
         "robot",
