@@ -17,8 +17,8 @@ from kinsim.cli.args import (
     shown_joints,
     within,
 )
+from kinsim.cli.one_pose import load_mechanism, load_robot
 from kinsim.errors import UsageError
-from kinsim.ik.robot import load_mechanism, load_robot
 from kinsim.model.bounds import MAX_LENGTH, MAX_TWIST
 from kinsim.model.catalog import builtin_models
 from kinsim.model.transforms import pose_error, pose_from_xyz_rpy, rigid_problem

@@ -3,7 +3,9 @@ steps simulated so far (all runs together), their rate and the time left, and ea
 in flight with its simulated time; nothing when stderr is not a terminal.
 
 It is updated once per piece of a run (thousands of steps): its cost is far below 1% of
-the run (``benchmarks/long_run.py`` measures it).
+the run (``benchmarks/long_run.py`` measures it). While kinsim's kernels compile (a first
+run on an empty numba cache) it says so once, and the compile's time is left out of the
+rate and the time left (:meth:`RunProgress.compile_ended`).
 """
 
 from __future__ import annotations
@@ -15,6 +17,7 @@ from typing import Any
 from tqdm import tqdm
 
 from kinsim.jobs.preflight import Prepared
+from kinsim.model.jit import NOTICE
 from kinsim.scenario.result import ScenarioResult
 
 
@@ -59,6 +62,17 @@ class RunProgress:
         self._active.pop(result.name, None)
         self._finished += 1
         self.bar.set_description(self._desc(), refresh=False)
+
+    def compile_started(self, first: bool) -> None:
+        """Kernels started compiling (``first``: the first time in this process)."""
+        if first and not self.bar.disable:
+            self.bar.write(NOTICE, file=self.bar.fp)
+
+    def compile_ended(self, seconds: float) -> None:
+        """A compile of ``seconds`` ended: the rate and the time left exclude it (tqdm's
+        clock restarts from its last update)."""
+        if not self.bar.disable:
+            self.bar.unpause()
 
     def __enter__(self) -> RunProgress:
         return self

@@ -22,6 +22,7 @@ from kinsim.errors import UsageError
 from kinsim.jobs.parallel import default_jobs, run_all
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
+from kinsim.model import jit
 from kinsim.model.fields import probe
 from kinsim.recording.files import sweep_stale
 from kinsim.recording.layout import summary_figures
@@ -78,18 +79,23 @@ def cmd_run(args: argparse.Namespace) -> int:
             elif args.baseline:
                 problems.extend(str(d) for d in baseline_differences(res, base_dir))
 
-        results = run_all(
-            prepared,
-            logs,
-            jobs=jobs,
-            keep=keep,
-            spawn=args.spawn,
-            viewer_port=args.viewer_port,
-            workspace=args.workspace,
-            ik=args.ik,
-            report=bar.report,
-            done=finished,
-        )
+        # A first run compiles kernels: said once on the progress line, out of its ETA.
+        jit.notify(bar.compile_started, bar.compile_ended)
+        try:
+            results = run_all(
+                prepared,
+                logs,
+                jobs=jobs,
+                keep=keep,
+                spawn=args.spawn,
+                viewer_port=args.viewer_port,
+                workspace=args.workspace,
+                ik=args.ik,
+                report=bar.report,
+                done=finished,
+            )
+        finally:
+            jit.notify()
     if args.json:
         out: dict[str, Any] = {"results": [r.as_dict() for r in results]}
         if args.baseline:
@@ -104,8 +110,28 @@ def cmd_run(args: argparse.Namespace) -> int:
             print(f"baseline: {line}")
         if args.baseline and not problems:
             print(f"baseline: all {len(results)} runs match {base_dir}")
+        print(outcome_line(results, len(problems), jit.seconds()))
     ok = all(r.ok for r in results) and not problems
     return 0 if ok else 1
+
+
+def outcome_line(results: list[ScenarioResult], differences: int, compile_s: float) -> str:
+    """The last line of ``kinsim run``: whether every run went as its scenario expects
+    (and matched its baseline), and the kernels' compile time where this process had one
+    (it is in no run's wall time)."""
+    n = len(results)
+    off = [r.name for r in results if not r.ok]
+    noun = "scenario" if n == 1 else "scenarios"
+    line = (
+        f"{n} {noun}: all as expected"
+        if not off
+        else (f"{len(off)} of {n} not as expected: {', '.join(off)}")
+    )
+    if differences:
+        line += f"; {differences} baseline difference{'s' if differences != 1 else ''}"
+    if compile_s >= 0.05:
+        line += f" (kinsim's kernels compiled first: {compile_s:.1f} s, not in the wall times)"
+    return line
 
 
 def _scenario_path(text: str) -> Path:

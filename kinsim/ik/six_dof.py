@@ -39,7 +39,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from kinsim.ik.subproblems import (
     EYE,
@@ -63,6 +62,7 @@ from kinsim.ik.subproblems import (
     sub,
     transpose,
 )
+from kinsim.model.jit import njit
 from kinsim.model.transforms import FloatArray
 
 FAMILIES = (

@@ -11,7 +11,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
 from kinsim.ik.six_dof import (
     CLOSE,
@@ -48,6 +47,7 @@ from kinsim.ik.subproblems import (
 )
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.bounds import MAX_POSITION
+from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
 _TWO_PI = 2.0 * math.pi

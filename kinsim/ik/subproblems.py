@@ -21,8 +21,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit
-
+from kinsim.model.jit import njit
 from kinsim.model.transforms import FloatArray
 
 Vec = tuple[float, float, float]

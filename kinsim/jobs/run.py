@@ -7,6 +7,7 @@ from pathlib import Path
 
 from kinsim.errors import RecordingError
 from kinsim.jobs.workspace import run_overlay
+from kinsim.model import jit
 from kinsim.physics.harness import Simulation
 from kinsim.recording.baseline import Difference, compare_to_baseline
 from kinsim.recording.baseline_tap import BaselineTap
@@ -33,7 +34,9 @@ def run_scenario(
 
     The run streams in pieces (:func:`kinsim.scenario.stream.stream_run`): its recording
     is written as it goes, decimated by the scenario's ``[record]`` table. A run that
-    diverged has a failed verdict and no recording (the previous one stays).
+    diverged has a failed verdict and no recording (the previous one stays). Kernels that
+    compile during the run (a first run on an empty numba cache, :mod:`kinsim.model.jit`)
+    are not counted in its wall time: they are the installation's cost, not the run's.
 
     Args:
         scenario: The scenario.
@@ -68,7 +71,12 @@ def run_scenario(
     )
     if holder is not None:
         sinks.append(holder)
+    jit.watch()
+    compiling = jit.seconds()
     result = stream_run(scenario, sim, sinks, progress=progress)
+    compile_s = jit.seconds() - compiling
+    if compile_s > 0.0:
+        result = replace(result, wall_time=max(0.0, result.wall_time - compile_s))
     data = None if holder is None else holder.data
     if recorder is None or recorder.written is None:
         return replace(result, data=data)

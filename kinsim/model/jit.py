@@ -1,0 +1,208 @@
+"""When kinsim's numba kernels compile (announced once, timed), or that they run interpreted.
+
+numba compiles a kernel on its first call in a process whose cache (``NUMBA_CACHE_DIR``,
+a user cache folder unless set: see :mod:`kinsim`) does not hold it yet: tens of seconds
+of CPU on a fresh install for everything ``kinsim run`` uses, nothing once cached (a
+kernel loaded from the cache is not a compile). :func:`watch` hooks numba's compile
+events (once per process, from the kernel modules and the run jobs), so that
+
+* the first compile of a process prints :data:`NOTICE` on stderr when stderr is a
+  terminal (where the progress line shows too; a pipe or a test's capture stays clean),
+  or calls the callbacks a command set with :func:`notify` instead;
+* :func:`seconds` says how long this process has spent compiling, which the run jobs take
+  out of a run's wall time (a compile is not the run's cost: the next run has none).
+
+Compiles are serialised by numba's compiler lock; a compile's nested compiles (the kernels
+it calls) count once, in the outermost.
+
+Kernel modules decorate with this module's :func:`njit` (numba's, same arguments) and take
+:data:`prange` from here. In a process that computes one pose and ends (``kinsim ik``:
+:func:`interpret`), or with ``KINSIM_NO_NUMBA`` set, the kernels imported from then on are
+their Python functions, run by the interpreter: one pose costs milliseconds there, while
+importing numba and loading its cached machine code cost ~1.2 s, compiling them ~15 s of
+CPU. The code is the same; only its execution differs.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import threading
+import time
+from collections.abc import Callable
+from typing import Any, TypeVar, overload
+
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+DISABLE_ENV = "KINSIM_NO_NUMBA"
+"""Set (to anything but ``""`` or ``"0"``): numba never loads; kernels run interpreted
+(the same variable as :data:`kinsim.model.fastfk.DISABLE_ENV`)."""
+
+NOTICE = "kinsim: compiling kinsim's kernels (first run only) ..."
+"""The line printed when a process starts compiling."""
+
+_lock = threading.Lock()
+_installed = False
+_depth = 0
+_started = 0.0
+_total = 0.0
+_announced = False
+_on_start: Callable[[bool], None] | None = None
+_on_end: Callable[[float], None] | None = None
+
+
+def _default_notice() -> None:
+    stream = sys.stderr
+    if stream is not None and getattr(stream, "isatty", lambda: False)():
+        print(NOTICE, file=stream, flush=True)
+
+
+def _start() -> None:
+    global _depth, _started, _announced
+    with _lock:
+        _depth += 1
+        if _depth != 1:
+            return
+        _started = time.perf_counter()
+        first, _announced = not _announced, True
+        callback = _on_start
+    if callback is not None:
+        callback(first)
+    elif first:
+        _default_notice()
+
+
+def _end() -> None:
+    global _depth, _total
+    with _lock:
+        _depth = max(0, _depth - 1)
+        if _depth != 0:
+            return
+        spent = time.perf_counter() - _started
+        _total += spent
+        callback = _on_end
+    if callback is not None:
+        callback(spent)
+
+
+def watch() -> None:
+    """Hook numba's compile events (imports numba; idempotent, thread-safe)."""
+    global _installed
+    if _installed:
+        return
+    with _lock:
+        if _installed:
+            return
+        try:
+            from numba.core import event
+        except ImportError:  # no numba: nothing ever compiles
+            _installed = True
+            return
+
+        class _Listener(event.Listener):
+            def on_start(self, event: event.Event) -> None:
+                _start()
+
+            def on_end(self, event: event.Event) -> None:
+                _end()
+
+        event.register("numba:compile", _Listener())  # type: ignore[no-untyped-call]
+        _installed = True
+
+
+def notify(
+    start: Callable[[bool], None] | None = None, end: Callable[[float], None] | None = None
+) -> None:
+    """Call ``start(first)`` as each outermost compile begins (``first``: the process's
+    first) and ``end(seconds)`` as it ends, instead of printing :data:`NOTICE` (both None:
+    the default again)."""
+    global _on_start, _on_end
+    with _lock:
+        _on_start, _on_end = start, end
+
+
+def seconds() -> float:
+    """Seconds this process has spent compiling kernels so far (a compile in progress
+    counts up to now)."""
+    with _lock:
+        return _total + (time.perf_counter() - _started if _depth else 0.0)
+
+
+def compiled() -> bool:
+    """Whether this process has compiled anything (or is compiling)."""
+    with _lock:
+        return _announced
+
+
+_interpret = False
+
+
+def interpret() -> None:
+    """Run the kernels of modules imported from now on interpreted (a process that
+    computes one pose and ends: compiling or loading machine code costs more)."""
+    global _interpret
+    _interpret = True
+
+
+def interpreted() -> bool:
+    """Whether kernels decorated now run interpreted."""
+    return _interpret or os.environ.get(DISABLE_ENV, "") not in ("", "0")
+
+
+class _Entry:
+    def __init__(self, func: Callable[..., Any]) -> None:
+        self.entry_point = func
+
+
+class _Overloads:
+    """Every signature's "compiled" entry point is the Python function."""
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        self._entry = _Entry(func)
+
+    def __getitem__(self, signature: object) -> _Entry:
+        return self._entry
+
+
+class Interpreted:
+    """A kernel run by the interpreter, with the parts of numba's dispatcher that
+    callers use (``py_func``, ``overloads[...].entry_point``)."""
+
+    def __init__(self, func: Callable[..., Any]) -> None:
+        self.py_func = func
+        self.overloads = _Overloads(func)
+        self.__name__ = func.__name__
+        self.__qualname__ = func.__qualname__
+        self.__doc__ = func.__doc__
+        self.__module__ = func.__module__
+        self.__wrapped__ = func
+
+    def __call__(self, *args: Any, **kwargs: Any) -> Any:
+        return self.py_func(*args, **kwargs)
+
+
+@overload
+def njit(func: _F, /) -> _F: ...
+@overload
+def njit(**options: Any) -> Callable[[_F], _F]: ...
+def njit(*args: Any, **kwargs: Any) -> Any:
+    """numba's ``njit`` (the same arguments), or :class:`Interpreted` where
+    :func:`interpreted`; a compiled kernel's compiles are watched (:func:`watch`)."""
+    if interpreted():
+        if args and callable(args[0]):
+            return Interpreted(args[0])
+        return Interpreted
+    import numba
+
+    watch()
+    return numba.njit(*args, **kwargs)
+
+
+def __getattr__(name: str) -> Any:
+    if name == "prange":  # numba's parallel range, or range where interpreted
+        if interpreted():
+            return range
+        import numba
+
+        return numba.prange
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -1,0 +1,145 @@
+"""A first run honest and fast: kinsim ik interpreted where kinsim is the program, the
+compile said once and kept out of wall times, and the run's last line a verdict."""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import kinsim
+from kinsim.cli.progress import RunProgress
+from kinsim.cli.runs import outcome_line
+from kinsim.jobs import run as run_job
+from kinsim.jobs.preflight import prepare
+from kinsim.model import jit
+from kinsim.model.transforms import pose_error, pose_from_xyz_rpy
+from kinsim.scenario.load import load_scenario
+from kinsim.scenario.result import ScenarioResult
+
+ROOT = Path(__file__).resolve().parents[2]
+POSE = (0.35, 0.15, 0.3, 0.3, 1.2, -0.4)
+
+# As the `kinsim` program: run kinsim.__main__, then say how the IK kernels ran.
+AS_PROGRAM = """
+import runpy, sys
+sys.argv = ["kinsim", *sys.argv[1:]]
+try:
+    runpy.run_module("kinsim", run_name="__main__", alter_sys=True)
+except SystemExit as exc:
+    code = exc.code
+from kinsim.ik import six_dof_verify
+print("KERNEL", type(six_dof_verify.solve_sorted).__name__, code)
+"""
+
+
+def _as_program(*argv: str) -> tuple[dict[str, object], str]:
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    done = subprocess.run(
+        [sys.executable, "-c", AS_PROGRAM, *argv],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        timeout=120,
+        check=False,
+    )
+    body, _, tail = done.stdout.rpartition("KERNEL ")
+    return json.loads(body), tail.strip()
+
+
+@pytest.mark.parametrize("robot", ["puma560", "stanford", "ur5e"])
+def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
+    robot: str,
+) -> None:
+    pose = ",".join(map(str, POSE))
+    out, kernel = _as_program("ik", robot, "--pose", pose, "--all", "--json")
+    assert kernel.split() == ["Interpreted", "0" if out["reachable"] else "1"]
+    # The same solutions as this process's compiled kernels, and each one reaches the
+    # target by the numpy FK (an independent check of the interpreted code).
+    arm = kinsim.load_robot(robot)
+    target = pose_from_xyz_rpy(np.array(POSE[:3]), np.array(POSE[3:]))
+    sol = arm.ik(target)
+    rows = out["solutions"]
+    assert isinstance(rows, list)
+    q = np.array([r["q"] for r in rows]).reshape(-1, arm.dof)
+    np.testing.assert_array_equal(q, sol.all_q)
+    assert [r["branch"] for r in rows] == list(sol.all_branches)
+    if len(q):
+        err = pose_error(arm.fk(q), target)
+        assert err.position.max() < 1e-9
+        assert err.rotation.max() < 1e-9
+
+
+def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
+    from kinsim.cli import main
+    from kinsim.ik import six_dof_verify
+
+    assert main(["ik", "puma560", "--pose", ",".join(map(str, POSE))]) in (0, 1)
+    capsys.readouterr()
+    assert not isinstance(six_dof_verify.solve_sorted, jit.Interpreted)
+    assert not jit._interpret
+
+
+def _result(name: str, verdict: str, expected: str) -> ScenarioResult:
+    nan = float("nan")
+    return ScenarioResult(
+        name, "puma560", 10, expected, verdict, nan, nan, nan, nan, nan, nan, 0, 0
+    )
+
+
+def test_the_last_line_says_whether_all_went_as_expected() -> None:
+    good = [_result(f"s{i}", "pass", "pass") for i in range(3)]
+    assert outcome_line(good, 0, 0.0) == "3 scenarios: all as expected"
+    assert outcome_line(good[:1], 0, 0.0) == "1 scenario: all as expected"
+    bad = [*good, _result("x", "fail", "pass"), _result("y", "pass", "fail")]
+    assert outcome_line(bad, 0, 0.0) == "2 of 5 not as expected: x, y"
+    assert outcome_line(good, 2, 0.0) == "3 scenarios: all as expected; 2 baseline differences"
+    line = outcome_line(good, 0, 12.34)
+    assert line.startswith("3 scenarios: all as expected (")
+    assert "12.3 s" in line
+
+
+def test_a_compile_during_a_run_is_not_in_its_wall_time(monkeypatch: pytest.MonkeyPatch) -> None:
+    scenario = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
+
+    def fake_stream_run(sc: object, sim: object, sinks: object, progress: object) -> ScenarioResult:
+        jit._start()
+        jit._end()  # a compile of (about) no time, then 2.5 s more of compile, faked:
+        monkeypatch.setattr(jit, "_total", jit._total + 2.5)
+        return replace(_result(scenario.name, "pass", "pass"), wall_time=4.0)
+
+    monkeypatch.setattr(run_job, "stream_run", fake_stream_run)
+    res = run_job.run_scenario(scenario, None, keep="none")
+    assert res.wall_time == pytest.approx(1.5, abs=0.01)
+
+
+class Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_the_progress_line_says_compiling_once_and_restarts_its_clock() -> None:
+    prepared = prepare([load_scenario(ROOT / "scenarios" / "puma_circle.toml")], None)
+    term = Terminal()
+    with RunProgress(prepared, stream=term) as bar:
+        bar.report("puma_circle", 100, 4001)
+        start = bar.bar.start_t
+        bar.compile_started(True)
+        bar.compile_started(False)
+        bar.bar.last_print_t -= 30.0  # the bar's last update was 30 s ago (a compile)
+        bar.compile_ended(30.0)
+        assert bar.bar.start_t == pytest.approx(start + 30.0, abs=1.0)
+    assert term.getvalue().count(jit.NOTICE) == 1
+    quiet = io.StringIO()
+    with RunProgress(prepared, stream=quiet) as bar:
+        bar.compile_started(True)
+        bar.compile_ended(1.0)
+    assert quiet.getvalue() == ""
