@@ -19,7 +19,7 @@ pytestmark = pytest.mark.slow  # a pytest session running MuJoCo
 
 REPO = Path(__file__).resolve().parents[1]
 USER = REPO / "tests" / "data" / "user"
-README = (REPO / "README.md").read_text()
+README = (REPO / "docs" / "grading.md").read_text()  # the plugin's example
 
 KINEMATICS = (
     (USER / "lecture_fk.py").read_text()

@@ -91,8 +91,8 @@ def test_hostile_job_gets_one_line(
     assert not (files / "a").exists()
 
 
-def test_the_readme_states_the_bound_on_links() -> None:
-    readme = (REPO / "README.md").read_text()
+def test_the_docs_state_the_bound_on_links() -> None:
+    readme = (REPO / "docs" / "file-formats.md").read_text()  # the bounds table
     row = next(line for line in readme.splitlines() if "`MAX_DESCRIPTION_LINKS`" in line)
     assert f"at most {bounds.MAX_DESCRIPTION_LINKS} links" in row
 

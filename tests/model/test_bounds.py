@@ -11,7 +11,9 @@ from kinsim.model import bounds
 from kinsim.model.bounds import name_problem
 from kinsim.scenario.spec import MAX_SAMPLES
 
-README = (Path(__file__).resolve().parents[2] / "README.md").read_text()
+README = (
+    Path(__file__).resolve().parents[2] / "docs" / "file-formats.md"
+).read_text()  # its bounds table
 
 STATED = {
     "MAX_LENGTH": ("within ±100 m", bounds.MAX_LENGTH == 100.0),
