@@ -96,6 +96,13 @@ _LAZY = {
     "MeasurementError": "kinsim.errors",
     "calibrate": "kinsim.calibration.identify",
     "read_measurements": "kinsim.calibration.measurements",
+    "AxisLine": "kinsim.model.from_axes",
+    "dh_from_axes": "kinsim.model.from_axes",
+    "import_robot": "kinsim.physics.importer",
+    "load_description_robot": "kinsim.physics.importer",
+    "write_import": "kinsim.physics.importer",
+    "export_urdf": "kinsim.physics.urdf_export",
+    "grade": "kinsim.jobs.grade",
 }
 
 if TYPE_CHECKING:
@@ -116,10 +123,12 @@ if TYPE_CHECKING:
     )
     from kinsim.ik.robot import Robot, load_mechanism, load_robot
     from kinsim.ik.solution import IKBatch, IKResult, IKSolution
+    from kinsim.jobs.grade import grade
     from kinsim.jobs.run import run_scenario
     from kinsim.model.catalog import builtin_linkage_names, builtin_robot_names, load_linkage
     from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
     from kinsim.model.fivebar import FiveBar, fivebar_forward, fivebar_ik
+    from kinsim.model.from_axes import AxisLine, dh_from_axes
     from kinsim.model.mechanism import Mechanism
     from kinsim.model.modelfile import load_model_file
     from kinsim.model.quadruped import Leg, Quadruped, quadruped_ik
@@ -140,7 +149,9 @@ if TYPE_CHECKING:
         trotz,
     )
     from kinsim.physics.harness import Simulation
+    from kinsim.physics.importer import import_robot, load_description_robot, write_import
     from kinsim.physics.settings import Obstacle, SimSettings
+    from kinsim.physics.urdf_export import export_urdf
     from kinsim.recording.baseline import compare_to_baseline
     from kinsim.recording.read import read_recording
     from kinsim.recording.write import write_recording
@@ -165,6 +176,7 @@ def __dir__() -> list[str]:
 
 
 __all__ = [
+    "AxisLine",
     "Calibration",
     "Convention",
     "DHRow",
@@ -203,8 +215,13 @@ __all__ = [
     "builtin_robot_names",
     "calibrate",
     "compare_to_baseline",
+    "dh_from_axes",
+    "export_urdf",
     "fivebar_forward",
     "fivebar_ik",
+    "grade",
+    "import_robot",
+    "load_description_robot",
     "load_linkage",
     "load_mechanism",
     "load_model_file",
@@ -228,5 +245,6 @@ __all__ = [
     "troty",
     "trotz",
     "workspace_map",
+    "write_import",
     "write_recording",
 ]
