@@ -81,14 +81,16 @@ class UnknownRobotError(KinsimError):
     Attributes:
         name: The name or path that was asked for.
         known: The built-in model names.
+        searched: Where a name was looked for, in words (empty for a path).
     """
 
-    def __init__(self, name: str, known: list[str]) -> None:
+    def __init__(self, name: str, known: list[str], searched: str = "") -> None:
         self.name = name
         self.known = known
+        self.searched = searched
         super().__init__(
             f"{name}: no such robot; expected a built-in name ({', '.join(known)}) "
-            "or the path of a model .toml file"
+            "or the path of a model .toml file" + (f"; {searched}" if searched else "")
         )
 
 

@@ -43,4 +43,8 @@ def float_in(lo: float, hi: float, *, open_low: bool = False) -> Callable[[str],
 
 def robot_arg(p: argparse.ArgumentParser) -> None:
     """The positional ROBOT argument."""
-    p.add_argument("robot", help="built-in robot name (see `kinsim list`) or a model .toml path")
+    p.add_argument(
+        "robot",
+        help="a model name (built-in, ./models/NAME/ or $KINSIM_MODELS; see `kinsim list`) "
+        "or a model .toml path",
+    )

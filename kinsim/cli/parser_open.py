@@ -75,7 +75,11 @@ def add_grade(p: argparse.ArgumentParser) -> None:
         help="fk(robot, q) -> 4x4, or ik(robot, target, q_ref) -> q or None "
         "(module:function or path/to/file.py:function)",
     )
-    p.add_argument("--robot", required=True, help="built-in robot name or a model .toml path")
+    p.add_argument(
+        "--robot",
+        required=True,
+        help="a model name (built-in, ./models/NAME/ or $KINSIM_MODELS) or a model .toml path",
+    )
     p.add_argument(
         "--samples",
         type=int_in(1, MAX_GRADE_SAMPLES),

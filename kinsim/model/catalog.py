@@ -63,10 +63,17 @@ def _places() -> list[tuple[Path, str]]:
     """:func:`search_folders`, each with where it comes from, in words."""
     out = [(models_root(), "built-in")]
     local = local_models()
-    if local is not None:
+    if local is not None and not _same(local, models_root()):  # run from a kinsim checkout
         out.append((local, f"./{LOCAL_MODELS}"))
     entries = os.environ.get(MODELS_ENV, "").split(os.pathsep)
     return out + [(Path(e), f"${MODELS_ENV}") for e in entries if e]
+
+
+def _same(a: Path, b: Path) -> bool:
+    try:
+        return a.resolve() == b.resolve()
+    except OSError:
+        return False
 
 
 def search_folders() -> list[Path]:
@@ -195,11 +202,8 @@ def model_path(
         raise _description_error(path)
     if path.suffix == ".toml" or probe(path):
         return path
-    error = UnknownRobotError(text, list(builtin_models()) if known is None else known)
-    if is_model_name(text):
-        # The message of UnknownRobotError (kinsim.errors) names no places; this adds them.
-        error.args = (f"{error}; {searched(text)}",)
-    raise error
+    names = list(builtin_models()) if known is None else known
+    raise UnknownRobotError(text, names, searched(text) if is_model_name(text) else "")
 
 
 def load_model(name_or_path: str | Path, known: list[str] | None = None) -> tuple[Model, Path]:
