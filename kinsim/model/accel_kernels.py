@@ -19,8 +19,7 @@ from __future__ import annotations
 
 import math
 
-from numba import njit, prange
-
+from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import FloatArray
 
 _SERIAL = 2048  # samples below which threads cost more than they save (~10 us a start)

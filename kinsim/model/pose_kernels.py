@@ -17,9 +17,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
 
 from kinsim.errors import ShapeError
+from kinsim.model.jit import njit
 from kinsim.model.transforms import FloatArray, PoseError
 
 
