@@ -17,8 +17,6 @@ from kinsim.ik.robot import load_robot
 from kinsim.ik.sandbox import InProcess
 from kinsim.jobs.grade import grade_fk, grade_ik
 
-pytestmark = pytest.mark.slow  # MuJoCo and child processes: seconds, and still run in CI
-
 USER = Path(__file__).resolve().parents[1] / "data" / "user"
 
 
@@ -43,6 +41,7 @@ def checks(report: dict) -> dict[str, bool]:  # type: ignore[type-arg]
     return {c["name"].split(" (")[0]: c["passed"] for c in report["checks"]}
 
 
+@pytest.mark.slow
 def test_the_lectures_fk_passes_every_check(capsys: pytest.CaptureFixture[str]) -> None:
     code, report = graded(capsys, "fk", str(USER / "lecture_fk.py:fk"), "--robot", "puma560")
     assert code == 0
@@ -56,6 +55,7 @@ def test_the_lectures_fk_passes_every_check(capsys: pytest.CaptureFixture[str]) 
         assert words in names
 
 
+@pytest.mark.slow
 def test_text_report_lists_each_check(capsys: pytest.CaptureFixture[str]) -> None:
     spec = str(USER / "lecture_fk.py:fk_degrees")
     assert main(["grade", "fk", spec, "--robot", "puma560", "--samples", "50"]) == 1
@@ -69,6 +69,7 @@ def test_text_report_lists_each_check(capsys: pytest.CaptureFixture[str]) -> Non
     assert out[-1] == "verdict: FAIL (5 of 7 checks)"
 
 
+@pytest.mark.slow
 def test_a_forgotten_tool_transform_is_named(capsys: pytest.CaptureFixture[str]) -> None:
     code, report = graded(
         capsys,
@@ -86,6 +87,7 @@ def test_a_forgotten_tool_transform_is_named(capsys: pytest.CaptureFixture[str])
     assert first["worst"]["error_m"] == pytest.approx(0.107, abs=1e-12)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "problem"),
     [
@@ -99,8 +101,11 @@ def test_bad_functions_fail_every_check_with_one_clear_line(
     capsys: pytest.CaptureFixture[str], name: str, problem: str
 ) -> None:
     spec = str(USER / f"mistakes.py:{name}")
+    # 0.2 s cuts the hang short; the others answer at once and get 10 s: a loaded machine
+    # can hold a process off the CPU for a fifth of a second, which is no hang of theirs.
+    limit = "0.2" if name == "fk_hangs" else "10"
     code, report = graded(
-        capsys, "fk", spec, "--robot", "puma560", "--samples", "20", "--timeout", "0.2"
+        capsys, "fk", spec, "--robot", "puma560", "--samples", "20", "--timeout", limit
     )
     assert code == 1
     assert not any(checks(report).values())
@@ -108,6 +113,7 @@ def test_bad_functions_fail_every_check_with_one_clear_line(
     assert "Traceback" not in json.dumps(report)
 
 
+@pytest.mark.slow
 def test_kinsims_own_ik_passes_and_the_hard_cases_are_there(
     capsys: pytest.CaptureFixture[str],
 ) -> None:

@@ -16,8 +16,6 @@ from kinsim.jobs.preflight import prepare
 from kinsim.recording.read import read_recording
 from kinsim.scenario.load import load_scenario
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROOT = Path(__file__).resolve().parents[2]
 NAMES = ("puma_leaves_workspace", "fivebar_figure_eight", "panda_line", "puma_obstacle")
 FILES = [str(ROOT / "scenarios" / f"{n}.toml") for n in NAMES]
@@ -33,6 +31,7 @@ def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, object
     return out
 
 
+@pytest.mark.slow
 def test_parallel_run_equals_serial_run(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     serial = run_json(capsys, "-j", "1", "--logs", str(tmp_path / "a"), "--baseline")
     parallel = run_json(capsys, "-j", "2", "--logs", str(tmp_path / "b"), "--baseline")

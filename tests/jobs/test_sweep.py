@@ -19,8 +19,6 @@ from kinsim.jobs.sweep_file import load_sweep, variant
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.stream import stream_run
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROOT = Path(__file__).resolve().parents[2]
 BASE = """robot = "puma560"
 angle_unit = "deg"
@@ -91,6 +89,7 @@ def test_dh_offset_perturbs_the_simulated_robot_only(tmp_path: Path) -> None:
     assert sc.motion.radius == 0.03
 
 
+@pytest.mark.slow
 def test_rows_are_the_variants_run_on_their_own_and_the_drift_is_the_offset(
     tmp_path: Path,
 ) -> None:
@@ -153,6 +152,7 @@ def test_resume_runs_each_variant_exactly_once(
     assert [r["max_task"] for r in again.rows] == [r["max_task"] for r in run.rows]
 
 
+@pytest.mark.slow
 def test_another_sweeps_results_are_not_mixed_in(tmp_path: Path) -> None:
     sw = load_sweep(write_sweep(tmp_path, GRID))
     out = tmp_path / "out"
@@ -164,6 +164,7 @@ def test_another_sweeps_results_are_not_mixed_in(tmp_path: Path) -> None:
     assert run.ran == 6
 
 
+@pytest.mark.slow
 def test_outputs_table_summary_and_recording(tmp_path: Path) -> None:
     import pyarrow.parquet as pq
 
@@ -189,6 +190,7 @@ def test_outputs_table_summary_and_recording(tmp_path: Path) -> None:
     )
 
 
+@pytest.mark.slow
 def test_a_sweep_runs_on_a_local_ray_instance(tmp_path: Path) -> None:
     ray = pytest.importorskip("ray")
     sw = load_sweep(write_sweep(tmp_path, GRID))

@@ -38,6 +38,7 @@ def baseline_times(baseline: Path) -> np.ndarray:
     return read_recording(baseline)[Q_SIM].time
 
 
+@pytest.mark.slow
 def test_a_fresh_run_matches_its_baseline(fresh: RunData, baseline: Path, tmp_path: Path) -> None:
     assert compare_to_baseline(fresh, baseline) == []
     # The same, through a full recording of the run read back from disk.

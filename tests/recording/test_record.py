@@ -222,6 +222,7 @@ def test_metadata_and_summary(written: Path, run: RunData) -> None:
     assert_same_events(rec.events, run.events)
 
 
+@pytest.mark.slow
 def test_body_poses_match_mujoco_and_quaternions_are_xyzw(written: Path, run: RunData) -> None:
     model = synthetic_model()
     data = mujoco.MjData(model)

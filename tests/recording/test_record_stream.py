@@ -18,8 +18,6 @@ from kinsim.scenario.spec import RecordSettings
 from kinsim.scenario.stream import Collect, stream_run
 from tests.recording.test_layout import view_angles
 
-pytestmark = pytest.mark.slow  # MuJoCo physics: seconds, and still run in CI
-
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -71,6 +69,7 @@ def record_and_keep(name: str, settings: RecordSettings, tmp: Path, chunk: int =
     return sc, result, keep.data, read_recording(sink.written)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", ["puma_leaves_workspace", "puma_branch_tour"])
 def test_decimated_recording_keeps_every_worst_case(name: str, tmp_path: Path) -> None:
     sc, result, data, rec = record_and_keep(name, RecordSettings(rate=37.0), tmp_path)
@@ -103,6 +102,7 @@ def test_decimated_recording_keeps_every_worst_case(name: str, tmp_path: Path) -
         np.testing.assert_allclose(got, where[at], atol=1e-6)
 
 
+@pytest.mark.slow
 def test_full_rate_recording_is_every_step(tmp_path: Path) -> None:
     _, _, data, rec = record_and_keep(
         "puma_circle", RecordSettings(rate=1e5, errors="full"), tmp_path
@@ -120,6 +120,7 @@ def test_full_rate_recording_is_every_step(tmp_path: Path) -> None:
     np.testing.assert_allclose(strip, data.tool_sim, atol=1e-6)
 
 
+@pytest.mark.slow
 def test_default_recording_grows_by_tens_of_bytes_a_step(tmp_path: Path) -> None:
     sc = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
     sizes = []
@@ -135,6 +136,7 @@ def test_default_recording_grows_by_tens_of_bytes_a_step(tmp_path: Path) -> None
     assert 5 < per_step < 55, per_step
 
 
+@pytest.mark.slow
 def test_streamed_recording_holds_the_tools_motion_and_a_framed_layout(tmp_path: Path) -> None:
     # Every step recorded (rate above the step rate): the series are the run's own.
     _, result, data, rec = record_and_keep("puma_circle", RecordSettings(rate=1e6), tmp_path)

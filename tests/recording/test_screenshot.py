@@ -27,6 +27,7 @@ def test_size_is_parsed_or_refused() -> None:
             screenshot.parse_size(bad)
 
 
+@pytest.mark.slow
 def test_a_missing_recording_is_one_line(tmp_path: Path) -> None:
     out = subprocess.run(
         [sys.executable, "-m", "kinsim.recording.screenshot", str(tmp_path / "no.rrd"), "x.png"],

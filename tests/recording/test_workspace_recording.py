@@ -92,6 +92,7 @@ def test_recording_holds_the_map(job: Any) -> None:
     assert meta["plane"] == "z = 0 m"
 
 
+@pytest.mark.slow
 def test_png_is_a_picture_of_the_section(job: Any) -> None:
     import matplotlib.image
 
