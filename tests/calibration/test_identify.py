@@ -150,6 +150,7 @@ def test_hayati_recovers_a_tilt_dh_cannot_express() -> None:
     assert plain.after.position_rms > 2.0 * cal.after_hayati.position_rms
 
 
+@pytest.mark.slow
 def test_standard_deviations_are_honest() -> None:
     """Over seeded noisy repeats, the spread of each estimate matches its reported sigma
     (ratio within 0.6 .. 1.6 for every parameter)."""

@@ -17,8 +17,6 @@ from kinsim.calibration.plan import plan
 from kinsim.calibration.simulate import Bench
 from kinsim.jobs.calibrate import prove
 
-pytestmark = pytest.mark.slow  # MuJoCo builds a model per true robot: ~12 s in all
-
 MM, DEG = 1e-3, math.pi / 180.0
 SCENARIOS = Path(__file__).parents[2] / "scenarios"
 
@@ -30,6 +28,7 @@ def test_mujoco_measures_what_kinsim_fk_says() -> None:
     np.testing.assert_allclose(bench.tool_poses(q), robot.fk(q), atol=1e-12)
 
 
+@pytest.mark.slow
 def test_one_hundred_perturbations() -> None:
     """100 seeded true PUMAs (0.5 mm, 0.1 deg errors), 100 planned position measurements
     each with 0.05 mm noise: the calibrated table is within twice the noise of MuJoCo's
@@ -51,6 +50,7 @@ def test_one_hundred_perturbations() -> None:
     assert within / compared >= 0.95, within / compared
 
 
+@pytest.mark.slow
 def test_tolerance_study_puma_comes_back_onto_its_circle() -> None:
     """sweeps/puma_a2_tolerance.toml's PUMA with a2 1 mm long: planned with the nominal
     table it leaves its circle by ~1 mm; calibrated from 100 MuJoCo measurements (0.05 mm

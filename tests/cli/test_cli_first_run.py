@@ -55,6 +55,7 @@ def _as_program(*argv: str) -> tuple[dict[str, object], str]:
     return json.loads(body), tail.strip()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("robot", ["puma560", "stanford", "ur5e"])
 def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
     robot: str,

@@ -15,11 +15,10 @@ from kinsim.ik.robot import load_robot
 from kinsim.model.catalog import MODELS_ENV, models_root
 from kinsim.model.transforms import pose_error
 
-pytestmark = pytest.mark.slow  # MuJoCo compiles the files
-
 URDF = Path(__file__).resolve().parents[1] / "data" / "urdf"
 
 
+@pytest.mark.slow
 def test_import_prints_the_table_and_its_certificate(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:

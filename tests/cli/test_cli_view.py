@@ -56,6 +56,7 @@ def test_has_display_reads_the_environment() -> None:
     assert not has_display({"DISPLAY": ""})
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform in ("darwin", "win32"), reason="always a display there")
 def test_view_without_a_display_is_one_line_pointing_to_web(recording: Path) -> None:
     out = subprocess.run(
@@ -69,6 +70,7 @@ def test_view_without_a_display_is_one_line_pointing_to_web(recording: Path) -> 
     assert out.stdout == ""
 
 
+@pytest.mark.slow
 def test_view_web_serves_the_viewer_until_stopped(recording: Path) -> None:
     web, grpc = free_port(), free_port()
     cmd = kinsim("view", str(recording), "--web", "--web-port", str(web), "--grpc-port", str(grpc))
@@ -96,6 +98,7 @@ def test_view_web_serves_the_viewer_until_stopped(recording: Path) -> None:
         socket.create_connection(("127.0.0.1", web), timeout=1).close()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["--web-port", "--grpc-port"])
 def test_view_web_on_a_taken_port_is_one_line(recording: Path, which: str) -> None:
     with socket.socket() as taken:
@@ -197,6 +200,7 @@ def _stream_to(viewer: subprocess.Popen[bytes], port: int, env: dict[str, str], 
         viewer.wait(timeout=20)
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(sys.platform in ("darwin", "win32"), reason="always a display there")
 def test_run_spawn_without_display_or_viewer_is_one_line(tmp_path: Path) -> None:
     out = subprocess.run(
