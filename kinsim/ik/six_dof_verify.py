@@ -261,8 +261,11 @@ def solve_sorted(
         if not math.isfinite(ref[j]):
             return 1, False, 0, 0
     buffer = out[8:16].reshape(1, 8, WIDTH)
+    # np.int64(0), not 0: a literal index would compile solve_target and candidates once
+    # more for it (numba specialises on literals), seconds of CPU on an empty cache.
+    first = np.int64(0)
     singular = solve_target(
-        family, g, target.reshape(1, 4, 4), ref.reshape(1, 6), has_ref, 0, buffer
+        family, g, target.reshape(1, 4, 4), ref.reshape(1, 6), has_ref, first, buffer
     )
     raw = buffer[0]
     # Verified rows, within the limits first, then nearest to ref (an insertion sort on
@@ -352,4 +355,6 @@ def solve_targets_parallel(
     for m in prange(targets.shape[0]):
         rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
-            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
+            # prange's index is a uint64: as an int64, solve_sorted's compiled solve_target
+            # serves here too (not a third compile of it and of candidates).
+            singular[m] = solve_target(family, g, targets, refs, has_ref, np.int64(m), out)

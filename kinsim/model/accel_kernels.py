@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import FloatArray
 
@@ -162,4 +164,5 @@ def accelerations(
             _one(params, base, post, tool, q, qd, qdd, s, out)
         return
     for s in prange(n):
-        _one(params, base, post, tool, q, qd, qdd, s, out)
+        # prange's index is a uint64: as an int64, _one compiles once, not twice.
+        _one(params, base, post, tool, q, qd, qdd, np.int64(s), out)
