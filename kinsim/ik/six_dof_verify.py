@@ -9,6 +9,7 @@ batched and parallel entry points. The rules are those of :mod:`kinsim.ik.solve`
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -263,7 +264,7 @@ def solve_sorted(
     buffer = out[8:16].reshape(1, 8, WIDTH)
     # np.int64(0), not 0: a literal index would compile solve_target and candidates once
     # more for it (numba specialises on literals), seconds of CPU on an empty cache.
-    first = np.int64(0)
+    first: Any = np.int64(0)
     singular = solve_target(
         family, g, target.reshape(1, 4, 4), ref.reshape(1, 6), has_ref, first, buffer
     )
@@ -357,4 +358,5 @@ def solve_targets_parallel(
         if rigid[m]:
             # prange's index is a uint64: as an int64, solve_sorted's compiled solve_target
             # serves here too (not a third compile of it and of candidates).
-            singular[m] = solve_target(family, g, targets, refs, has_ref, np.int64(m), out)
+            index: Any = np.int64(m)
+            singular[m] = solve_target(family, g, targets, refs, has_ref, index, out)

@@ -18,6 +18,7 @@ A point fixed on link ``k`` at ``p`` (a standard-convention frame, the tool) the
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -165,4 +166,5 @@ def accelerations(
         return
     for s in prange(n):
         # prange's index is a uint64: as an int64, _one compiles once, not twice.
-        _one(params, base, post, tool, q, qd, qdd, np.int64(s), out)
+        index: Any = np.int64(s)
+        _one(params, base, post, tool, q, qd, qdd, index, out)
