@@ -15,6 +15,7 @@ import kinsim
 from kinsim.model.catalog import models_root
 
 
+@pytest.mark.slow
 def test_all_is_sorted_unique_and_every_name_imports() -> None:
     assert list(kinsim.__all__) == sorted(set(kinsim.__all__))
     for name in kinsim.__all__:
@@ -154,6 +155,7 @@ _LOAD_PROBE = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_loading_scenarios_and_solving_ik_import_no_physics_or_recording() -> None:
     scenarios = Path(__file__).resolve().parents[1] / "scenarios"
     proc = subprocess.run(

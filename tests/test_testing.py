@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 
 pytest_plugins = ["pytester"]
-pytestmark = pytest.mark.slow  # a pytest session running MuJoCo
 
 
 REPO = Path(__file__).resolve().parents[1]
@@ -65,6 +64,7 @@ def readme_example() -> str:
     return next(b for b in blocks if "from kinsim.testing import" in b)
 
 
+@pytest.mark.slow
 def test_the_plugin_is_registered_and_its_import_is_light() -> None:
     points = importlib.metadata.entry_points(group="pytest11")
     assert any(p.value == "kinsim.testing" for p in points)
@@ -77,6 +77,7 @@ def test_the_plugin_is_registered_and_its_import_is_light() -> None:
     assert out.stdout.strip() == "[]"
 
 
+@pytest.mark.slow
 def test_the_readme_example_passes(pytester: pytest.Pytester) -> None:
     pytester.makepyfile(my_kinematics=KINEMATICS, test_my_arm=readme_example())
     (pytester.path / "circle.toml").write_text(CIRCLE)

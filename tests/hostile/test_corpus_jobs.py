@@ -288,6 +288,7 @@ def not_a_viewer() -> Iterator[int]:
         yield server.getsockname()[1]
 
 
+@pytest.mark.slow
 def test_run_spawn_to_a_port_another_program_holds_is_one_line(
     tmp_path: Path, not_a_viewer: int, capsys: pytest.CaptureFixture[str]
 ) -> None:

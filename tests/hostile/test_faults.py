@@ -20,8 +20,6 @@ from kinsim.recording.entities import TEMP_SUFFIX
 from kinsim.recording.files import sweep_stale
 from kinsim.recording.read import read_recording
 
-pytestmark = pytest.mark.slow  # MuJoCo physics and subprocesses: seconds, and still run in CI
-
 REPO = Path(__file__).resolve().parents[2]
 LONG = """robot = "puma560"
 name = "long_circle"
@@ -55,6 +53,7 @@ def _earlier(logs: Path, name: str) -> bytes:
     return (logs / f"{name}.rrd").read_bytes()
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("sig", "code", "line"),
     [(signal.SIGTERM, 143, "kinsim: terminated\n"), (signal.SIGINT, 130, "kinsim: interrupted\n")],
@@ -111,6 +110,7 @@ except KeyboardInterrupt:
 """
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("sig", "word"), [("SIGTERM", "terminated"), ("SIGINT", "interrupted")])
 @pytest.mark.parametrize(
     ("file", "stored"),
@@ -131,6 +131,7 @@ def test_a_signal_inside_a_c_callback_still_stops_the_command_quietly(
     assert done.stderr == ""
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_one_line_and_keeps_the_old_recording(
     tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

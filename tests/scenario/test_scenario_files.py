@@ -676,7 +676,6 @@ def _tables(node: Any, at: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
     return found
 
 
-@pytest.mark.slow
 @settings(max_examples=400, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzz_random_values_in_random_fields(data: st.DataObject) -> None:
@@ -708,7 +707,6 @@ def _check_valid(sc: Scenario) -> None:
     assert sc.tolerances.settle < m.duration
 
 
-@pytest.mark.slow
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(data=st.data())
 def test_fuzz_edited_toml_text_never_crashes(data: st.DataObject) -> None:
