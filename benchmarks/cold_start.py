@@ -63,6 +63,8 @@ def timed(argv: list[str], cache: Path, logs: Path) -> Timing:
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
     lines = done.stdout.strip().splitlines() or done.stderr.strip().splitlines() or [""]
+    if "Traceback" in done.stderr:  # a crash, whatever its exit status
+        return Timing(wall, cpu, -1, done.stderr.strip().splitlines()[-1])
     return Timing(wall, cpu, done.returncode, lines[-1])
 
 

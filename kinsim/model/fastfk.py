@@ -30,7 +30,7 @@ from types import ModuleType
 
 import numpy as np
 
-from kinsim.model import fkprogram, trig
+from kinsim.model import fkprogram, jit, trig
 from kinsim.model.dh import DHTable
 from kinsim.model.fkprogram import CosSin, Program, Value
 from kinsim.model.transforms import FloatArray, exact_cos_sin
@@ -65,6 +65,7 @@ def kernels() -> ModuleType | None:
                 try:
                     # numba is heavy: imported here, when a large batch first needs it.
                     _loaded.append(import_module("kinsim.model.fk_kernels"))
+                    jit.watch()  # a first compile is said once (kinsim.model.jit)
                 except ImportError:
                     _loaded.append(None)
     return _loaded[0]

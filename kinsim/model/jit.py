@@ -166,9 +166,13 @@ class _Overloads:
 
 class Interpreted:
     """A kernel run by the interpreter, with the parts of numba's dispatcher that
-    callers use (``py_func``, ``overloads[...].entry_point``)."""
+    callers use (``py_func``, ``overloads[...].entry_point``).
 
-    def __init__(self, func: Callable[..., Any]) -> None:
+    A compiled kernel that calls it (one decorated by numba itself) still compiles: numba
+    types it by ``_numba_type_``, the dispatcher of the same function with the same
+    options, made when first asked for (and cached on disk as usual)."""
+
+    def __init__(self, func: Callable[..., Any], options: dict[str, Any]) -> None:
         self.py_func = func
         self.overloads = _Overloads(func)
         self.__name__ = func.__name__
@@ -176,9 +180,21 @@ class Interpreted:
         self.__doc__ = func.__doc__
         self.__module__ = func.__module__
         self.__wrapped__ = func
+        self._options = options
+        self._dispatcher: Any = None
 
     def __call__(self, *args: Any, **kwargs: Any) -> Any:
         return self.py_func(*args, **kwargs)
+
+    @property
+    def _numba_type_(self) -> Any:
+        import numba
+        from numba.core import types
+
+        if self._dispatcher is None:
+            watch()
+            self._dispatcher = numba.njit(**self._options)(self.py_func)
+        return types.Dispatcher(self._dispatcher)  # (it refers to the dispatcher weakly)
 
 
 @overload
@@ -190,8 +206,8 @@ def njit(*args: Any, **kwargs: Any) -> Any:
     :func:`interpreted`; a compiled kernel's compiles are watched (:func:`watch`)."""
     if interpreted():
         if args and callable(args[0]):
-            return Interpreted(args[0])
-        return Interpreted
+            return Interpreted(args[0], {})
+        return lambda func: Interpreted(func, kwargs)
     import numba
 
     watch()

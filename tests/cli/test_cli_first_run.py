@@ -79,6 +79,34 @@ def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
         assert err.rotation.max() < 1e-9
 
 
+@pytest.mark.slow  # compiles the numeric kernels on an empty cache (~15 s of CPU)
+def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_what_calls_interpreted_kernels(
+    tmp_path: Path,
+) -> None:
+    # The Panda's numeric kernels (compiled) call the subproblem kernels, interpreted in
+    # this process: numba must still compile them, on an empty cache too.
+    env = {**os.environ, "MUJOCO_GL": "egl", "NUMBA_CACHE_DIR": str(tmp_path)}
+    pose = "0.5,0.1,0.4,3.14159,0,0"
+    done = subprocess.run(
+        [sys.executable, "-m", "kinsim", "ik", "panda", "--pose", pose, "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        cwd=ROOT,
+        timeout=600,
+        check=False,
+    )
+    assert "Traceback" not in done.stderr
+    assert done.returncode == 0, done.stderr
+    rows = json.loads(done.stdout)["solutions"]
+    arm = kinsim.load_robot("panda")
+    target = pose_from_xyz_rpy(np.array([0.5, 0.1, 0.4]), np.array([3.14159, 0.0, 0.0]))
+    err = pose_error(arm.fk(np.array([r["q"] for r in rows])), target)
+    assert len(rows) > 0
+    assert err.position.max() < 1e-9
+    assert err.rotation.max() < 1e-9
+
+
 def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
     from kinsim.cli import main
     from kinsim.ik import six_dof_verify

@@ -91,3 +91,22 @@ def test_interpreted_kernels_are_their_python_functions(monkeypatch: pytest.Monk
     assert not jit.interpreted()
     assert jit.prange is numba.prange
     assert isinstance(jit.njit(cache=False)(lambda x: x), numba.core.dispatcher.Dispatcher)
+
+
+def test_a_compiled_kernel_may_call_an_interpreted_one(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv(jit.DISABLE_ENV, "1")
+
+    @jit.njit(cache=False, error_model="numpy")
+    def inner(x: float) -> float:
+        return x / 0.0 if x < 0.0 else x + 1.0
+
+    monkeypatch.setenv(jit.DISABLE_ENV, "0")
+    assert isinstance(inner, jit.Interpreted)
+
+    def outer(x: float) -> float:
+        return inner(x) * 2.0
+
+    compiled = numba.njit(cache=False)(outer)
+    assert compiled(1.0) == 4.0
+    # Compiled with inner's own options (numpy's error model: no ZeroDivisionError).
+    assert compiled(-1.0) == -float("inf")
