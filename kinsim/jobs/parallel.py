@@ -15,7 +15,7 @@ Ctrl-C or SIGTERM of the parent stops the workers the same way (a worker that ha
 unwound within :data:`STOP_GRACE_S` is killed, and what it was writing removed), so an
 interrupted batch leaves no temporary file and no recording of a run it did not finish.
 A terminal's Ctrl-C reaches the workers too (the whole foreground group): they leave it
-to the parent (:func:`worker_context` starts them with SIGINT blocked, and
+to the parent (:class:`WorkerPool` starts them with SIGINT blocked, and
 :func:`init_worker` ignores it), so that it prints one line, not one traceback a worker.
 """
 
@@ -151,12 +151,61 @@ class _WorkerProcess(mp.context.SpawnProcess):
 
 
 class _WorkerContext(mp.context.SpawnContext):
-    Process = _WorkerProcess
+    """``spawn``, each worker a :class:`_WorkerProcess`, every one started kept in
+    :attr:`workers` (so that :class:`WorkerPool` stops them without reaching into the
+    executor's private attributes)."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.workers: list[_WorkerProcess] = []
+
+    def Process(self, *args: Any, **kwargs: Any) -> _WorkerProcess:  # type: ignore[override]
+        proc = _WorkerProcess(*args, **kwargs)
+        self.workers.append(proc)
+        return proc
 
 
-def worker_context() -> mp.context.SpawnContext:
-    """The multiprocessing context of kinsim's worker pools (``spawn``; see the module)."""
-    return _WorkerContext()
+class WorkerPool:
+    """kinsim's pool of worker processes (see the module): a ``ProcessPoolExecutor`` on
+    :class:`_WorkerContext`, each worker set up by :func:`init_worker`.
+
+    Args:
+        jobs: Worker processes.
+        progress: Give the workers a queue to send progress on (:attr:`progress`).
+    """
+
+    def __init__(self, jobs: int, progress: bool = False) -> None:
+        self._context = _WorkerContext()
+        self.progress: Any = self._context.SimpleQueue() if progress else None
+        self.executor = ProcessPoolExecutor(
+            jobs,
+            mp_context=self._context,
+            initializer=init_worker,
+            initargs=(self.progress, os.getpid()),
+        )
+
+    def stop(self, logs: Path | None = None) -> None:
+        """End every worker: SIGTERM (each removes what it was writing), SIGKILL after
+        :data:`STOP_GRACE_S`, sweep what a killed one left in ``logs``, then shut the pool
+        down without waiting for work not started. Ctrl-C may have reached the workers
+        too, SIGTERM only this process: all are stopped alike."""
+        procs = list(self._context.workers)
+        for proc in procs:
+            if proc.is_alive():
+                proc.terminate()
+        deadline = time.monotonic() + STOP_GRACE_S
+        for proc in procs:
+            if proc.pid is not None:
+                proc.join(max(0.0, deadline - time.monotonic()))
+        for proc in procs:
+            if proc.is_alive():
+                proc.kill()
+                proc.join(1.0)
+        if logs is not None:
+            from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
+
+            sweep_stale(logs)
+        self.executor.shutdown(wait=True, cancel_futures=True)
 
 
 def init_worker(progress: Any, parent: int | None = None) -> None:
@@ -299,26 +348,6 @@ STOP_GRACE_S = 5.0
 """How long a worker may take to unwind its run when the batch is stopped [s]."""
 
 
-def _stop_workers(pool: ProcessPoolExecutor, logs: Path | None) -> None:
-    """End every worker of ``pool``: SIGTERM (each removes what it was writing), SIGKILL
-    after :data:`STOP_GRACE_S`, then sweep what a killed one left in ``logs``."""
-    procs = list(getattr(pool, "_processes", {}).values())
-    for proc in procs:
-        if proc.is_alive():
-            proc.terminate()
-    deadline = time.monotonic() + STOP_GRACE_S
-    for proc in procs:
-        proc.join(max(0.0, deadline - time.monotonic()))
-    for proc in procs:
-        if proc.is_alive():
-            proc.kill()
-            proc.join(1.0)
-    if logs is not None:
-        from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
-
-        sweep_stale(logs)
-
-
 def _pool(
     tasks: list[Task],
     jobs: int,
@@ -326,8 +355,8 @@ def _pool(
     done: Callable[[ScenarioResult], None] | None,
     logs: Path | None,
 ) -> list[ScenarioResult]:
-    ctx = worker_context()
-    progress = ctx.SimpleQueue()
+    pool = WorkerPool(jobs, progress=True)
+    progress = pool.progress
     stop = threading.Event()
 
     def relay() -> None:
@@ -343,24 +372,17 @@ def _pool(
 
     listener = threading.Thread(target=relay, daemon=True)
     listener.start()
-    pool = ProcessPoolExecutor(
-        jobs, mp_context=ctx, initializer=init_worker, initargs=(progress, os.getpid())
-    )
     try:
-        futures: list[Future[ScenarioResult]] = [pool.submit(run_task, t) for t in tasks]
+        futures: list[Future[ScenarioResult]] = [pool.executor.submit(run_task, t) for t in tasks]
         results = []
         for f in futures:
             results.append(f.result())
             if done is not None:
                 done(results[-1])
-        pool.shutdown()
+        pool.executor.shutdown()
         return results
     except BaseException:
-        # Ctrl-C may reach the workers too, SIGTERM only this process: stop them all
-        # alike, so that each removes its half-written recording, before the pool's
-        # shutdown waits for them.
-        _stop_workers(pool, logs)
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.stop(logs)  # each worker removes its half-written recording first
         raise
     finally:
         stop.set()

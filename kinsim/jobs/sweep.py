@@ -26,7 +26,7 @@ import socket
 import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, wait
 from contextlib import contextmanager
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
-from kinsim.jobs.parallel import cores, init_worker, task_scope, worker_context
+from kinsim.jobs.parallel import WorkerPool, cores, task_scope
 from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
 METRICS = (
@@ -402,27 +402,18 @@ def _batches(
     if ray_address is not None:
         yield from _on_ray(sweep, _split(todo, cores()), record)
         return
-    ctx = worker_context()
-    pool = ProcessPoolExecutor(
-        min(workers, len(todo)),
-        mp_context=ctx,
-        initializer=init_worker,
-        initargs=(None, os.getpid()),
-    )
+    pool = WorkerPool(min(workers, len(todo)))
     try:
         pending: set[Future[list[Row]]] = {
-            pool.submit(run_batch, sweep, b, record) for b in _split(todo, workers)
+            pool.executor.submit(run_batch, sweep, b, record) for b in _split(todo, workers)
         }
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)
             for f in finished:
                 yield f.result()
-        pool.shutdown()
+        pool.executor.shutdown()
     except BaseException:
-        for proc in list(getattr(pool, "_processes", {}).values()):
-            if proc.is_alive():
-                proc.terminate()
-        pool.shutdown(wait=True, cancel_futures=True)
+        pool.stop()
         raise
 
 
