@@ -15,6 +15,7 @@ import os
 
 import pytest
 from hypothesis import settings
+from sharing import Shared
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
@@ -60,3 +61,9 @@ def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item
         if own is not None and own.max_examples > FAST_EXAMPLES:
             capped = settings(own, max_examples=FAST_EXAMPLES)
             test._hypothesis_internal_use_settings = capped  # type: ignore[union-attr]
+
+
+@pytest.fixture(scope="session")
+def shared() -> Shared:
+    """The session's :class:`Shared` results."""
+    return Shared()

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from sharing import Shared
 
 from kinsim.jobs.run import run_scenario
 from kinsim.recording.screenshot import LAVAPIPE, take
@@ -56,13 +57,15 @@ SCENARIOS = sorted(p.stem for p in (ROOT / "scenarios").glob("*.toml"))
 
 
 @pytest.mark.parametrize("name", SCENARIOS)
-def test_every_scenario_shows_its_verdict_and_bounds(name: str, tmp_path: Path) -> None:
+def test_every_scenario_shows_its_verdict_and_bounds(
+    name: str, tmp_path: Path, shared: Shared
+) -> None:
     """Each built-in scenario's default layout: its verdict's colour, green when the run
     did what its scenario expects (PASS or EXPECTED-FAIL; every built-in one does), and
     the bounds drawn as red lines, the mechanism spanning 40% of the 3D view or more."""
     from kinsim.recording.layout import LIMIT_COLOR
 
-    image = _shot(name, tmp_path)
+    image = shared.get(("look", name), lambda: _shot(name, tmp_path))
     assert _share(image, GREEN) > 2e-3
     assert _share(image, RED) < _share(image, GREEN) / 4
     right = image[:, image.shape[1] // 2 :]
@@ -72,12 +75,15 @@ def test_every_scenario_shows_its_verdict_and_bounds(name: str, tmp_path: Path) 
 
 
 @pytest.fixture(scope="module")
-def shots(tmp_path_factory: pytest.TempPathFactory) -> dict[str, np.ndarray]:
+def shots(tmp_path_factory: pytest.TempPathFactory, shared: Shared) -> dict[str, np.ndarray]:
+    # The default shots are the ones the test above took (10-60 s each): taken once.
     tmp = tmp_path_factory.mktemp("look")
     return {
-        "pass": _shot("puma_circle", tmp),
+        "pass": shared.get(("look", "puma_circle"), lambda: _shot("puma_circle", tmp)),
         "fail": _shot("puma_circle", tmp / "tight", tracking=2e-5),
-        "expected": _shot("ur5e_through_floor", tmp),
+        "expected": shared.get(
+            ("look", "ur5e_through_floor"), lambda: _shot("ur5e_through_floor", tmp)
+        ),
     }
 
 
