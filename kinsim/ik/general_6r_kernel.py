@@ -39,7 +39,7 @@ import numpy as np
 from numba import njit
 
 from kinsim.ik.lapack import cond, eig, solve, svd
-from kinsim.ik.lm import _errors_of, _step, walk
+from kinsim.ik.lm import damped_step, errors_of, walk
 from kinsim.ik.six_dof import DUPLICATE
 from kinsim.ik.six_dof_verify import is_rigid, wrap_joint
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
@@ -639,7 +639,7 @@ def _newton(g: FloatArray, t: FloatArray, q: FloatArray) -> tuple[float, float]:
         rot = math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
         if step == NEWTON_STEPS or (pos <= NEWTON_STOP and rot <= NEWTON_STOP):
             break
-        _step(jac, e, NEWTON_DAMPING, h, dq)
+        damped_step(jac, e, NEWTON_DAMPING, h, dq)
         for i in range(6):
             q[i] += dq[i]
     return pos, rot
@@ -871,7 +871,7 @@ def finish(
             x = wrap_joint(q[k, j], lo, hi, True, ref[j], has_ref)
             qk[0, 0, j] = x
             within = within and lo <= x <= hi
-        _errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)
+        errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)
         p, r = pos[0, 0], rot[0, 0]
         if not (p <= tolerances[0] and r <= tolerances[1]):
             if p <= tolerances[2] and r <= tolerances[2]:

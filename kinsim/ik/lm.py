@@ -137,7 +137,9 @@ def _residual(
 
 
 @njit(cache=True, error_model="numpy")
-def _step(jac: FloatArray, e: FloatArray, damping: float, h: FloatArray, dq: FloatArray) -> None:
+def damped_step(
+    jac: FloatArray, e: FloatArray, damping: float, h: FloatArray, dq: FloatArray
+) -> None:
     """``dq = (J^T J + damping I)^-1 J^T e`` by Cholesky in ``h (n, n)``."""
     n = jac.shape[1]
     for i in range(n):
@@ -209,7 +211,7 @@ def run(
     for _ in range(max_iter):
         if _converged(e) or mu >= MU_MAX:
             break
-        _step(jac, e, mu * (energy + LAMBDA), h, dq)
+        damped_step(jac, e, mu * (energy + LAMBDA), h, dq)
         for i in range(n):
             qn[i] = q[i] + dq[i]
             if clamp:
@@ -275,7 +277,7 @@ def run_many_parallel(
 
 
 @njit(cache=True, error_model="numpy")
-def _first(
+def first_of_seeds(
     params: FloatArray,
     ends: FloatArray,
     limits: FloatArray,
@@ -316,7 +318,7 @@ def first_solution(
     the rows of ``pool`` -- seed ``k`` for ``iters[k]`` iterations, until one converges
     within the limits: into ``q (M, n)`` and ``ok (M,)``. One core."""
     for m in range(targets.shape[0]):
-        _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
+        first_of_seeds(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -334,11 +336,11 @@ def first_solution_parallel(
 ) -> None:
     """:func:`first_solution` on every core."""
     for m in prange(targets.shape[0]):
-        _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
+        first_of_seeds(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, m)
 
 
 @njit(cache=True, error_model="numpy")
-def _errors_of(
+def errors_of(
     params: FloatArray,
     ends: FloatArray,
     targets: FloatArray,
@@ -380,7 +382,7 @@ def pose_errors(
     jac = np.empty((6, n))
     axes = np.empty((n, 6))
     for m in range(q.shape[0]):
-        _errors_of(params, ends, targets, q, position, rotation, m, jac, axes)
+        errors_of(params, ends, targets, q, position, rotation, m, jac, axes)
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -395,7 +397,7 @@ def pose_errors_parallel(
     """:func:`pose_errors` on every core."""
     n = params.shape[0]
     for m in prange(q.shape[0]):
-        _errors_of(
+        errors_of(
             params, ends, targets, q, position, rotation, m, np.empty((6, n)), np.empty((n, 6))
         )
 

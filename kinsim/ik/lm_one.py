@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from kinsim.ik.lm import _errors_of, _first
+from kinsim.ik.lm import errors_of, first_of_seeds
 from kinsim.ik.six_dof_verify import wrap_joint
 from kinsim.model.transforms import FloatArray
 
@@ -52,7 +52,7 @@ def solve_one(
     n = params.shape[0]
     q = np.zeros((1, n))
     ok = np.zeros(1, dtype=np.bool_)
-    _first(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, 0)
+    first_of_seeds(params, ends, limits, targets, refs, has_ref, pool, iters, q, ok, 0)
     if not ok[0]:
         return 0
     wrap(params, limits, q[0], refs[0], has_ref)
@@ -61,7 +61,7 @@ def solve_one(
     rot = np.empty((1, 1))
     jac = np.empty((6, n))
     axes = np.empty((n, 6))
-    _errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)  # fills jac at q too
+    errors_of(params, ends, targets, qk, pos, rot, 0, jac, axes)  # fills jac at q too
     if not (pos[0, 0] <= tolerances[0] and rot[0, 0] <= tolerances[1]):
         return 2
     within = True

@@ -35,7 +35,7 @@ SHORT_SEEDS = 9
 SHORT_ITER = 20
 """The first :data:`SHORT_SEEDS` seeds of a target get this many iterations."""
 # Batches of at least this many samples use every core (a parallel launch costs ~ms).
-_PARALLEL_MIN = 16
+PARALLEL_MIN = 16
 
 
 def kernel_chain(robot: SerialChain) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -82,7 +82,7 @@ def levenberg_marquardt(
     q = np.array(q0, dtype=float, order="C")
     ok = np.zeros(q.shape[0], dtype=bool)
     t = np.ascontiguousarray(targets, dtype=float)
-    run = lm.run_many_parallel if q.shape[0] >= _PARALLEL_MIN else lm.run_many
+    run = lm.run_many_parallel if q.shape[0] >= PARALLEL_MIN else lm.run_many
     run(params, ends, limits, t, q, max_iter, clamp, ok)
     return q, ok
 
@@ -138,17 +138,17 @@ def solve_numeric(
         q, ok = levenberg_marquardt(robot, np.repeat(targets, k, axis=0), q0, clamp=False)
         return q.reshape(m, k, dof), ok.reshape(m, k)
     params, ends, limits = kernel_chain(robot)
-    iters = _iterations(restarts, q_ref is not None)
+    iters = seed_iterations(restarts, q_ref is not None)
     refs = np.zeros((m, dof)) if q_ref is None else np.ascontiguousarray(q_ref, dtype=float)
     q = np.zeros((m, dof))
     ok = np.zeros(m, dtype=bool)
     t = np.ascontiguousarray(targets, dtype=float)
-    run = lm.first_solution_parallel if m >= _PARALLEL_MIN else lm.first_solution
+    run = lm.first_solution_parallel if m >= PARALLEL_MIN else lm.first_solution
     run(params, ends, limits, t, refs, q_ref is not None, pool, iters, q, ok)
     return q[:, None, :], ok[:, None]
 
 
-def _iterations(restarts: int, has_ref: bool) -> np.ndarray:
+def seed_iterations(restarts: int, has_ref: bool) -> np.ndarray:
     """``iters[k]`` for seed ``k`` (0: ``q_ref``, then the pool), by position among the
     seeds tried."""
     order = np.arange(restarts + 1) - (0 if has_ref else 1)
@@ -180,7 +180,7 @@ def first_one(
         refs,
         q_ref is not None,
         pool,
-        _iterations(restarts, q_ref is not None),
+        seed_iterations(restarts, q_ref is not None),
         robot.reach,
         condition,
         tolerances,
@@ -200,7 +200,7 @@ def pose_errors(
     m, k, _ = q.shape
     pos = np.empty((m, k))
     rot = np.empty((m, k))
-    run = lm.pose_errors_parallel if m * k >= 8 * _PARALLEL_MIN else lm.pose_errors
+    run = lm.pose_errors_parallel if m * k >= 8 * PARALLEL_MIN else lm.pose_errors
     qc = np.ascontiguousarray(q, dtype=float)
     run(params, ends, np.ascontiguousarray(targets, dtype=float), qc, pos, rot)
     return pos, rot

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik.numeric import _PARALLEL_MIN, _iterations, kernel_chain, seeds
+from kinsim.ik.numeric import PARALLEL_MIN, kernel_chain, seed_iterations, seeds
 from kinsim.ik.solution import readonly
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.bounds import MAX_POSITION
@@ -102,8 +102,8 @@ def solve_position(
     pool = np.ascontiguousarray(seeds(robot, restarts))
     q = np.zeros((m, dof))
     ok = np.zeros(m, dtype=bool)
-    run = position_lm.first_solution_parallel if m >= _PARALLEL_MIN else position_lm.first_solution
-    run(params, ends, limits, flat, refs, True, pool, _iterations(restarts, True), q, ok)
+    run = position_lm.first_solution_parallel if m >= PARALLEL_MIN else position_lm.first_solution
+    run(params, ends, limits, flat, refs, True, pool, seed_iterations(restarts, True), q, ok)
     q = wrap_into_limits(robot, q[:, None, :], refs)[:, 0]
     q = np.where(ok[:, None], q, refs)
     err = np.linalg.norm(robot.fk(q)[:, :3, 3] - flat, axis=-1)

@@ -3,7 +3,7 @@ under :mod:`kinsim.ik.position`.
 
 The same chain arrays, walk and step as the pose solver (:mod:`kinsim.ik.lm`): the
 residual keeps only its position rows ``p_target - p`` [m] and the Jacobian only its
-linear rows (the angular rows are zeroed, so :func:`kinsim.ik.lm._step` solves
+linear rows (the angular rows are zeroed, so :func:`kinsim.ik.lm.damped_step` solves
 ``(Jv^T Jv + mu (E + lambda) I) dq = Jv^T e``). A sample stops below :data:`lm.STOP` in
 position, or when ``mu`` exceeds :data:`lm.MU_MAX` (a local minimum).
 """
@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from kinsim.ik.lm import LAMBDA, MU_MAX, MU_MIN, STOP, _step, walk, within_after_wrap
+from kinsim.ik.lm import LAMBDA, MU_MAX, MU_MIN, STOP, damped_step, walk, within_after_wrap
 from kinsim.model.transforms import FloatArray
 
 
@@ -52,7 +52,7 @@ def run(
     for _ in range(max_iter):
         if math.sqrt(2.0 * energy) <= STOP or mu >= MU_MAX:
             break
-        _step(jac, e, mu * (energy + LAMBDA), h, dq)
+        damped_step(jac, e, mu * (energy + LAMBDA), h, dq)
         for i in range(n):
             qn[i] = q[i] + dq[i]
         pose = walk(params, ends, qn, jac_n, axes)

@@ -78,9 +78,7 @@ def wanted(n: int) -> ModuleType | None:
     return None
 
 
-_CONSTS = np.array(
-    [trig._INV_H, trig._H_HI, trig._H_LO, float(trig._MASK), trig._S3, trig._C2, trig._C4]
-)
+_CONSTS = np.array([trig.INV_H, trig.H_HI, trig.H_LO, float(trig.MASK), trig.S3, trig.C2, trig.C4])
 _CONSTS.setflags(write=False)
 
 
@@ -170,8 +168,8 @@ class Tables:
             self.tool,
             self.tool_identity,
             _CONSTS,
-            trig._COS,
-            trig._SIN,
+            trig.COS_TABLE,
+            trig.SIN_TABLE,
         )
 
 

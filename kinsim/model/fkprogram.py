@@ -120,8 +120,8 @@ class Program:
             self.const,
             self.nreg,
             _TRIG,
-            trig._COS,
-            trig._SIN,
+            trig.COS_TABLE,
+            trig.SIN_TABLE,
             out1,
             _NONE if out2 is None else out2,
         )
@@ -129,9 +129,7 @@ class Program:
 
 _NONE = np.empty((0, 0))
 # (writable: numba types a read-only array apart, which would mean a second compilation)
-_TRIG = np.array(
-    [trig._INV_H, trig._H_HI, trig._H_LO, float(trig._MASK), trig._S3, trig._C2, trig._C4]
-)
+_TRIG = np.array([trig.INV_H, trig.H_HI, trig.H_LO, float(trig.MASK), trig.S3, trig.C2, trig.C4])
 _TRIG.setflags(write=False)
 
 

@@ -120,8 +120,8 @@ def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None)
     if scenario.ik_policy == "branch":
         valid = valid & branch_mask(scenario, sol)
     elif scenario.ik_policy == "collision_free" and collides is not None:
-        hits = _collisions(q, valid, collides)
-        notes += _collision_note(q, valid, hits, labels, ref)
+        hits = colliding_solutions(q, valid, collides)
+        notes += collision_note(q, valid, hits, labels, ref)
         valid = valid & ~hits
     config, unreachable, branch, events = follow(time, q, valid, labels, ref)
     if mech.start_note and branch:
@@ -168,7 +168,7 @@ def self_motion(scenario: Scenario, time: FloatArray) -> PathSolutions:
     return sweep(robot, m.pose_array()[0], values)
 
 
-def _collisions(q: FloatArray, valid: np.ndarray, collides: Collides) -> np.ndarray:
+def colliding_solutions(q: FloatArray, valid: np.ndarray, collides: Collides) -> np.ndarray:
     """``(T, K)`` bool: the valid solutions MuJoCo finds in contact."""
     flat = valid.reshape(-1)
     hits = np.zeros_like(flat)
@@ -177,7 +177,7 @@ def _collisions(q: FloatArray, valid: np.ndarray, collides: Collides) -> np.ndar
     return hits.reshape(valid.shape)
 
 
-def _collision_note(
+def collision_note(
     q: FloatArray, valid: np.ndarray, hits: np.ndarray, labels: tuple[str, ...], ref: FloatArray
 ) -> list[str]:
     """Which branches of the first sample a collision rules out, in words (if it has any)."""

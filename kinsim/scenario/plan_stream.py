@@ -36,9 +36,9 @@ from kinsim.scenario.follow import FollowState, follow_chunk
 from kinsim.scenario.plan import (
     Collides,
     Plan,
-    _collision_note,
-    _collisions,
     branch_mask,
+    colliding_solutions,
+    collision_note,
     plan,
     reference,
     self_motion,
@@ -309,10 +309,10 @@ class PlanStream:
         hits = np.zeros_like(valid)
         tested = ~valid
         if self.scenario.ik_policy == "collision_free":
-            hits = _collisions(q, valid, self.collides)
+            hits = colliding_solutions(q, valid, self.collides)
             tested = np.ones_like(valid)
             if not start:
-                self.notes += _collision_note(q, valid, hits, labels, self._ref)
+                self.notes += collision_note(q, valid, hits, labels, self._ref)
         first: list[str] = []
         for _ in range(WORLD_ROUNDS):
             free = valid & ~hits
@@ -337,7 +337,7 @@ class PlanStream:
             fresh = meets & ~tested.all(axis=1)
             if not fresh.any():
                 break
-            hits[fresh] = _collisions(q[fresh], valid[fresh], self.collides)
+            hits[fresh] = colliding_solutions(q[fresh], valid[fresh], self.collides)
             tested[fresh] = True
         self._state = state
         if not start and branch and first and branch[0] != first[0]:
@@ -361,7 +361,7 @@ class PlanStream:
                 sol = ClosedFormTrack(self._solver.robot, self._ref)(
                     targets(sc, keys.astype(np.float64) * sc.sim.timestep), 0
                 )
-                hits = _collisions(sol.q, sol.valid, self.collides)
+                hits = colliding_solutions(sol.q, sol.valid, self.collides)
                 clear = np.asarray(~hits.any(axis=0), dtype=bool)
             self._clear = clear
         return self._clear
