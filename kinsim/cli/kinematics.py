@@ -18,34 +18,45 @@ from kinsim.cli.args import (
     within,
 )
 from kinsim.cli.one_pose import load_mechanism, load_robot
-from kinsim.errors import UsageError
+from kinsim.errors import KinsimError, UsageError
 from kinsim.model.bounds import MAX_LENGTH, MAX_TWIST
-from kinsim.model.catalog import builtin_models
+from kinsim.model.catalog import builtin_models, found_models
 from kinsim.model.transforms import pose_error, pose_from_xyz_rpy, rigid_problem
 
 
 def cmd_list(args: argparse.Namespace) -> int:
+    """Every model a name finds (:func:`kinsim.model.catalog.found_models`): the built-in
+    ones, then the user's own of ``./models`` and ``$KINSIM_MODELS``, each with where it
+    was found; a model file that does not load is listed with its error, not skipped."""
+    builtin = builtin_models()
     rows = []
-    for name in builtin_models():
-        mech = load_mechanism(name)
-        rows.append(
-            {
-                "name": name,
-                "kind": mech.kind,
-                "dof": mech.mobility,
-                "joint_types": mech.joint_types,
-                "convention": mech.convention,
-                "description": mech.description,
-            }
-        )
+    for name, path in found_models().items():
+        row: dict[str, Any] = {"name": name, "source": "built-in" if name in builtin else str(path)}
+        try:
+            mech = load_mechanism(path)
+        except KinsimError as exc:
+            row.update(kind="?", dof=0, joint_types="?", convention="?", description="")
+            row["error"] = str(exc)
+        else:
+            row.update(
+                kind=mech.kind,
+                dof=mech.mobility,
+                joint_types=mech.joint_types,
+                convention=mech.convention,
+                description=mech.description,
+            )
+        rows.append(row)
     if args.json:
         print(json.dumps(rows, indent=2))
         return 0
     print(f"{'robot':<12} {'dof':>3}  {'joints':<8} {'convention':<10} description")
     for row in rows:
+        text = f"does not load: {row['error']}" if "error" in row else row["description"]
+        if row["source"] != "built-in":
+            text = f"{text} [{row['source']}]"
         print(
             f"{row['name']:<12} {row['dof']:>3}  {row['joint_types']:<8} "
-            f"{row['convention']:<10} {row['description']}"
+            f"{row['convention']:<10} {text}"
         )
     return 0
 

@@ -25,6 +25,7 @@ PUMA_A = [0.0, 0.0, 0.43180, 0.02032, 0.0, 0.0]
 PUMA_D = [0.0, 0.0, 0.12446, 0.43180, 0.0, 0.0]
 ASSIGNMENT_Q_DEG = [0.0, 30.0, -90.0, 0.0, 45.0, 0.0]
 BAD = Path(__file__).parents[1] / "data" / "bad_models"
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def lecture_link(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
@@ -113,6 +114,44 @@ def test_list_json(capsys: pytest.CaptureFixture[str]) -> None:
     assert puma["dof"] == 6
     assert puma["joint_types"] == "RRRRRR"
     assert puma["convention"] == "modified"
+
+
+def test_list_shows_the_users_own_models_and_where_they_are(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A model of ./models and one of $KINSIM_MODELS are listed after the built-in ones
+    with their files; one that does not load is listed with its error (exit 0); a
+    user folder's model named like a built-in one is not listed (the name finds the
+    built-in one)."""
+    text = (ROOT / "models" / "planar_3r" / "planar_3r.toml").read_text(encoding="utf-8")
+    here, far = tmp_path / "work", tmp_path / "far"
+    for folder, name, body in (
+        (here, "myarm", text.replace('name = "planar_3r"', 'name = "myarm"')),
+        (here, "broken", "kind = [\n"),
+        (here, "puma560", text),
+        (far, "farm", text.replace('name = "planar_3r"', 'name = "farm"')),
+    ):
+        (folder / "models" / name).mkdir(parents=True)
+        (folder / "models" / name / f"{name}.toml").write_text(body, encoding="utf-8")
+    monkeypatch.chdir(here)
+    monkeypatch.setenv("KINSIM_MODELS", str(far / "models"))
+    code, out, err = run(capsys, "list")
+    assert (code, err) == (0, "")
+    names = [line.split()[0] for line in out.splitlines()[1:]]
+    assert names[-3:] == ["broken", "myarm", "farm"]
+    assert names.count("puma560") == 1
+    lines = {line.split()[0]: line for line in out.splitlines()[1:]}
+    assert lines["myarm"].split()[1:4] == ["3", "RRR", "modified"]
+    assert str(here / "models" / "myarm" / "myarm.toml") in lines["myarm"]
+    assert str(far / "models" / "farm" / "farm.toml") in lines["farm"]
+    assert "does not load" in lines["broken"]
+    assert "broken.toml" in lines["broken"]
+    code, out, _ = run(capsys, "list", "--json")
+    rows = {r["name"]: r for r in json.loads(out)}
+    assert rows["puma560"]["source"] == "built-in"
+    assert rows["myarm"]["source"] == str(here / "models" / "myarm" / "myarm.toml")
+    assert "error" in rows["broken"]
+    assert "error" not in rows["myarm"]
 
 
 # ---------------------------------------------------------------------------------------
