@@ -52,3 +52,13 @@ _.NOT_A_FUNCTION
 
 # MjSpec elements: MuJoCo reads the fields kinsim sets on them when it compiles the spec
 _.meshname, _.ipos, _.iquat, _.explicitinertial
+
+# numba calls an event listener's hooks, multiprocessing a context's Process, numba reads
+# an object's _numba_type_ and functools-aware tools its __wrapped__
+_.on_start, _.on_end, _.Process, _.__wrapped__, _._numba_type_
+
+# tqdm's attribute the progress test moves back (a compile's pause)
+_.last_print_t
+
+# pytest calls the hooks of the tests' conftest files by name
+_.pytest_report_header, _.pytest_collection_modifyitems

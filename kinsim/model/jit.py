@@ -160,7 +160,7 @@ class _Overloads:
     def __init__(self, func: Callable[..., Any]) -> None:
         self._entry = _Entry(func)
 
-    def __getitem__(self, signature: object) -> _Entry:
+    def __getitem__(self, _signature: object) -> _Entry:
         return self._entry
 
 
