@@ -314,7 +314,8 @@ def test_fk_into_a_closed_pipe_is_quiet() -> None:
         (
             ["fk", "nosuchbot", "--q", "0"],
             "nosuchbot: no such robot; expected a built-in name (panda, planar_3r, planar_rpr, "
-            "puma560, stanford, ur5e) or the path of a model .toml file",
+            "puma560, stanford, ur5e) or the path of a model .toml file; looked for "
+            f"nosuchbot/nosuchbot.toml in {ROOT / 'models'} (built-in); $KINSIM_MODELS is not set",
         ),
         (
             ["fk", str(BAD / "unknown_joint_type.toml"), "--q", "0,0.5,0,0"],
@@ -324,8 +325,15 @@ def test_fk_into_a_closed_pipe_is_quiet() -> None:
     ],
 )
 def test_fk_mistakes_exit_2_with_one_line(
-    capsys: pytest.CaptureFixture[str], argv: list[str], message: str
+    capsys: pytest.CaptureFixture[str],
+    monkeypatch: pytest.MonkeyPatch,
+    argv: list[str],
+    message: str,
 ) -> None:
+    # Run from the checkout (its ./models are the built-in ones) with no $KINSIM_MODELS,
+    # so that an unknown name's message lists one folder searched.
+    monkeypatch.chdir(ROOT)
+    monkeypatch.delenv("KINSIM_MODELS", raising=False)
     code, out, err = run(capsys, *argv)
     assert code == 2
     assert out == ""
