@@ -141,7 +141,7 @@ def _description_error(path: Path) -> ModelFileError:
         "",
         f"{kind}, not a kinsim model file (.toml): run `kinsim import {path} --name {stem}`, "
         f"then use the name {stem!r} (load_robot({stem!r})) from this folder; in Python, "
-        f"kinsim.physics.importer.load_description_robot({str(path)!r}) imports it in memory",
+        f"kinsim.load_description_robot({str(path)!r}) imports it in memory",
     )
 
 
