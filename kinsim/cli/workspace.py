@@ -15,9 +15,8 @@ from kinsim.errors import ParameterError, UsageError
 from kinsim.ik.robot import load_mechanism
 from kinsim.jobs.workspace import WorkspaceJob, workspace_job
 from kinsim.model.bounds import MAX_LENGTH, MIN_VOXEL
-from kinsim.model.fivebar import FiveBar
-from kinsim.model.quadruped import Quadruped
 from kinsim.workspace.build import Orientation
+from kinsim.workspace.kinds import mapper_for
 from kinsim.workspace.section import AXES, Plane
 
 
@@ -55,18 +54,18 @@ def parse_voxel(text: str | None) -> float | None:
 
 
 def parse_orientation(text: str | None, mech: Any, deg: bool) -> Orientation | None:
-    """``--orientation``: roll,pitch,yaw (a quadruped: one body angle), rad or deg."""
+    """``--orientation``: roll,pitch,yaw (a quadruped: one body angle), rad or deg: as many
+    numbers as the mechanism's orientation has."""
     if text is None:
         return None
-    if isinstance(mech, FiveBar):
-        raise UsageError(
-            f"--orientation: {mech.name} moves a point (its end point E): it has no orientation"
-        )
-    quadruped = isinstance(mech, Quadruped)
-    values = parse_numbers(text, "--orientation", 1 if quadruped else 3)
+    mapper = mapper_for(mech)
+    size = mapper.orientation_size
+    if size == 0:
+        raise UsageError(f"--orientation: {mapper.orientation_problem()}")
+    values = parse_numbers(text, "--orientation", size)
     if deg:
         values = [math.radians(v) for v in values]
-    return values[0] if quadruped else values
+    return values[0] if size == 1 else values
 
 
 def _percent(fractions: dict[str, float] | None) -> str:

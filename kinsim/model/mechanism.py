@@ -5,7 +5,7 @@ plane, a body pose in a plane), what a solver returns for a path (configurations
 column per branch), which joints are actuated (the commands), and the forward map from
 commands back to the task. The scenario runner, the simulator, ``kinsim check``, the
 recorder and the baselines work through this protocol only; the MuJoCo side of each kind
-lives in :mod:`kinsim.physics.rigs`.
+lives in :mod:`kinsim.physics.rigs`, its workspace side in :mod:`kinsim.workspace.kinds`.
 
 Targets and outputs are ``(T, 4, 4)`` transforms in the mechanism's task frame
 (``task_frame`` maps it into the world): a point in a plane is a pose with the identity

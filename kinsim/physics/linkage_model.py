@@ -46,6 +46,8 @@ from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
 from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
 
+FLOOR_Z = 0.0
+"""Height of the scene's floor [m] (the pivots and feet stand above it)."""
 RADIUS = 0.012  # link capsule radius [m]
 _DENSITY = 2.0  # link mass per length [kg/m]
 _JOINT_MASS = 0.1  # mass at each joint [kg]
@@ -66,7 +68,7 @@ def _defaults(root: Any, settings: SimSettings) -> None:
     d.geom.rgba = [0.75, 0.76, 0.8, 1.0]
     d.geom.material = "robot"
     add_materials(root)
-    add_floor(root, 0.0, 1.0)
+    add_floor(root, FLOOR_Z, 1.0)
     d.site.size = [RADIUS * 0.6]
     d.site.group = 4
     d.site.rgba = [1.0, 0.3, 0.3, 1.0]

@@ -3,7 +3,8 @@
 A rig is the MuJoCo side of a :class:`~kinsim.model.mechanism.Mechanism`: it builds the
 model (MJCF), sets the initial state from the first commands, reads the mechanism's
 output and configuration back from a :class:`SimTrace`, measures consistency (MuJoCo
-against the analytic model of the same state) and runs ``kinsim check``. The harness
+against the analytic model of the same state), says where its scene's floor and pedestal
+are, and runs ``kinsim check``. The harness
 (:mod:`kinsim.physics.harness`), the checks and ``kinsim build`` go through this protocol
 only; :func:`kinsim.physics.rigs.rig_for` picks the rig of a mechanism's ``kind``.
 """
@@ -214,6 +215,13 @@ class Rig(Protocol):
         """``(njoint,)`` how far a point of the mechanism may move per unit of each joint
         [m/rad, 1 for a slide] (:func:`kinsim.physics.world.levers`), for the world checks;
         None where the mechanism carries no collision geometry to judge (the linkages)."""
+
+    def floor(self) -> float:
+        """Height [m] of the floor of the mechanism's scene (world z)."""
+
+    def pedestal(self) -> tuple[FloatArray, float] | None:
+        """The column the mechanism stands on in its scene: ``(2, 3)`` its axis, from the
+        floor up to frame 0 [m], and its radius [m]; None where there is none."""
 
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:
         """``kinsim check``: MuJoCo against the analytic model at random samples."""

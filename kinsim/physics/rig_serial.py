@@ -27,7 +27,7 @@ from kinsim.model.pose_kernels import pose_errors
 from kinsim.model.transforms import FloatArray, homogeneous, pose_error
 from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
-from kinsim.physics.serial_dress import link_radius
+from kinsim.physics.serial_dress import PEDESTAL_RADIUS, link_radius, stand
 from kinsim.physics.serial_model import robot_model, robot_xml, scene_xml
 from kinsim.physics.settings import SERIAL_SETTINGS, SimSettings
 from kinsim.physics.world import levers
@@ -134,6 +134,21 @@ class SerialRig:
         return levers(
             np.array(offsets), self.mechanism.prismatic, 2.0 * link_radius(self.mechanism)
         )
+
+    def floor(self) -> float:
+        """Frame 0's height less its :func:`~kinsim.physics.serial_dress.stand`'s (on a
+        pedestal or on its own base)."""
+        robot = self.mechanism
+        return float(robot.table.to_modified().base.matrix[2, 3]) - stand(robot).height
+
+    def pedestal(self) -> tuple[FloatArray, float] | None:
+        """From the floor up to frame 0, unless the arm stands on its own base."""
+        robot = self.mechanism
+        if stand(robot).own_base:
+            return None
+        base = robot.table.to_modified().base.matrix[:3, 3]
+        axis = np.array([(base[0], base[1], self.floor()), base])
+        return axis, PEDESTAL_RADIUS * link_radius(robot)
 
     def check(self, sim: Runner, samples: int, seed: int) -> CheckResult:
         """Analytic FK, Jacobian and twist against MuJoCo at random configurations."""

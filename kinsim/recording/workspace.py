@@ -52,10 +52,8 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from kinsim.errors import RecordingError
-from kinsim.ik.robot import Robot
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.serial_dress import PEDESTAL_RADIUS, link_radius, stand
 from kinsim.recording.colors import UNREACHED, count_colors, discrete_colors, measure_colors
 from kinsim.recording.entities import APP_ID, WORLD, temp_path
 from kinsim.workspace.section import Section, height_line, in_plane, outline, to_world
@@ -92,21 +90,17 @@ FLOOR_COLOR = (150, 105, 60)
 FLOOR_FILL = (120, 120, 125, 150)
 OUTLINE_COLOR = (20, 20, 20)
 AXES_COLOR = (200, 200, 200)
-LINKAGE_FLOOR_Z = 0.0
-"""A linkage's floor [m]: its scene's floor is at z = 0 (``linkage_model``: the ground
-pivots or feet stand :data:`~kinsim.model.fivebar.PIVOT_HEIGHT` above it)."""
 
 
 def floor_z(mech: Mechanism | None) -> float | None:
-    """The height [m] of the floor of ``mech``'s scene (the MuJoCo scene's floor): frame 0's
-    height less :func:`~kinsim.physics.serial_dress.stand`'s height for a serial arm (on a
-    pedestal or on its own base), z = 0 for a linkage; None without a mechanism."""
+    """The height [m] of the floor of ``mech``'s scene (the MuJoCo scene's floor, its rig's
+    :meth:`~kinsim.physics.rig.Rig.floor`: under a serial arm's pedestal or own base, z = 0
+    for a linkage); None without a mechanism."""
     if mech is None:
         return None
-    if isinstance(mech, Robot):
-        base_z = float(mech.table.to_modified().base.matrix[2, 3])
-        return base_z - stand(mech).height
-    return LINKAGE_FLOOR_Z
+    from kinsim.physics.rigs import rig_for  # loads MuJoCo: only when a picture is drawn
+
+    return rig_for(mech).floor()
 
 
 @dataclass(frozen=True)
@@ -560,17 +554,17 @@ def _log(rec: Any, view: WorkspaceView) -> None:
         rr.Points3D(np.vstack(view.skeleton), radii=0.75 * scale, colors=(40, 40, 40)),
         static=True,
     )
-    mech = view.mechanism
-    if isinstance(mech, Robot) and floor is not None and not stand(mech).own_base:
+    pedestal = None
+    if view.mechanism is not None:
+        from kinsim.physics.rigs import rig_for  # loads MuJoCo: only when a picture is drawn
+
+        pedestal = rig_for(view.mechanism).pedestal()
+    if floor is not None and pedestal is not None:
         # The pedestal the arm stands on in its scene, from the floor to frame 0.
-        base = mech.table.to_modified().base.matrix[:3, 3]
+        axis, radius = pedestal
         rec.log(
             PEDESTAL,
-            rr.LineStrips3D(
-                [np.array([(base[0], base[1], floor), base])],
-                radii=PEDESTAL_RADIUS * link_radius(mech),
-                colors=(92, 97, 107),
-            ),
+            rr.LineStrips3D([axis], radii=radius, colors=(92, 97, 107)),
             static=True,
         )
     _log_section_2d(rec, view, floor)

@@ -12,6 +12,10 @@ and the best manipulability.
 The grid is the box ``frame0 +- reach`` (:attr:`SerialChain.reach`, an upper bound, so
 no sample falls outside it); an axis along which a pilot of :data:`PILOT` samples does not
 move at all is flat (a planar arm's plane).
+
+:class:`SerialMapper` is the serial kind's workspace side (:mod:`kinsim.workspace.kinds`):
+this map, the orientation-aware one of :mod:`kinsim.workspace.oriented`, and the arm at
+home as a picture draws it.
 """
 
 from __future__ import annotations
@@ -19,15 +23,19 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
+from kinsim.ik.closed import closed_form
+from kinsim.ik.robot import Robot
 from kinsim.model import fastfk
 from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray
+from kinsim.model.transforms import FloatArray, rpy_to_matrix
 from kinsim.workspace.branches import classifier
 from kinsim.workspace.grid import Grid, auto_voxel, grid_for
-from kinsim.workspace.map import WorkspaceMap
+from kinsim.workspace.map import Oriented, WorkspaceMap
+from kinsim.workspace.oriented import oriented_serial, plane_turns, random_rotations
 
 CHUNK = 1 << 17
 """Configurations per chunk (a few MB of working arrays)."""
@@ -37,6 +45,10 @@ FLAT_TOL = 1e-9
 """An axis whose pilot positions spread less than this (times 1 + reach) is flat [-]."""
 SAMPLES_PER_VOXEL = 20
 """An automatic voxel gives this many samples per voxel of the box, on average."""
+DEFAULT_SAMPLES = 4_000_000
+"""Joint-space samples of an arm's map by default."""
+SCENARIO_SAMPLES = 1_000_000
+"""Samples of the map a scenario run measures an arm's path against."""
 MEASURE_NAME = "Yoshikawa manipulability (product of the Jacobian's singular values)"
 
 Progress = Callable[[int, int], None]
@@ -142,3 +154,64 @@ def serial_map(
         escaped=escaped,
         seconds=time.perf_counter() - start,
     )
+
+
+@dataclass(frozen=True)
+class SerialMapper:
+    """The workspace side of a serial arm (see the module docstring)."""
+
+    mechanism: Robot
+    scenario_samples = SCENARIO_SAMPLES
+    orientation_size = 3
+    """An orientation is a tool's roll, pitch, yaw [rad]."""
+
+    def orientation_problem(self) -> str:
+        """An arm whose IK is numeric has no orientation-aware map (a numeric solver that
+        finds nothing proves nothing); ``""`` for a closed form."""
+        if closed_form(self.mechanism) is None:
+            return (
+                "an orientation-aware map needs a closed-form IK, "
+                f"and {self.mechanism.name}'s is numeric"
+            )
+        return ""
+
+    def check_sizes(self, samples: int | None, voxel: float | None) -> None:
+        """Nothing to refuse: the samples are drawn, the voxel bins them."""
+
+    def grid(self, samples: int | None, seed: int, voxel: float | None) -> Grid:
+        """:func:`serial_grid` of ``samples`` (default :data:`DEFAULT_SAMPLES`)."""
+        n = DEFAULT_SAMPLES if samples is None else samples
+        return serial_grid(self.mechanism, n, seed, voxel)
+
+    def reach(
+        self, grid: Grid, samples: int | None, seed: int, progress: Progress | None
+    ) -> WorkspaceMap:
+        """:func:`serial_map` of ``samples`` (default :data:`DEFAULT_SAMPLES`)."""
+        n = DEFAULT_SAMPLES if samples is None else samples
+        return serial_map(self.mechanism, n, seed, grid, progress)
+
+    def oriented(
+        self, wmap: WorkspaceMap, angles: FloatArray | None, count: int, seed: int
+    ) -> Oriented:
+        """Closed-form IK with the tool orientation ``angles`` (roll, pitch, yaw [rad]), or
+        with each of ``count`` orientations (:func:`oriented_serial`): a planar arm's turns
+        about its plane's normal, else seeded random rotations."""
+        robot = self.mechanism
+        if angles is not None:
+            return oriented_serial(robot, wmap, rpy_to_matrix(angles)[None], "given")
+        if any(wmap.grid.flat):
+            home = robot.fk(robot.home_config())[:3, :3]
+            return oriented_serial(robot, wmap, plane_turns(wmap, home, count), "dexterous")
+        return oriented_serial(robot, wmap, random_rotations(count, seed), "dexterous")
+
+    def counts_branches(self) -> bool:
+        """Whether the map counts IK branches (a closed form has a branch classifier)."""
+        return classifier(self.mechanism) is not None
+
+    def skeleton(self) -> list[FloatArray]:
+        """One line strip ``(dof + 2, 3)`` [m]: the DH frame origins at home, then the tool
+        point."""
+        robot = self.mechanism
+        home = robot.home_config()
+        frames = robot.fk_all(home)[:, :3, 3]
+        return [np.vstack([frames, robot.fk(home)[:3, 3]])]

@@ -10,13 +10,11 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import ParameterError
-from kinsim.ik.robot import Robot
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
-from kinsim.workspace.branches import classifier
+from kinsim.workspace.kinds import mapper_for
 from kinsim.workspace.map import WorkspaceMap
 from kinsim.workspace.section import Section
-from kinsim.workspace.skeleton import home_skeleton
 
 MAX_POINTS = 1_000_000
 """Most voxels drawn as points (an evenly thinned subset beyond it; the envelope is whole)."""
@@ -97,7 +95,7 @@ def check_field(mech: Mechanism, field: str | None, oriented: bool) -> None:
         ParameterError: branches of an arm whose IK is numeric, orientations of a map
             without them.
     """
-    if field == "branches" and isinstance(mech, Robot) and classifier(mech) is None:
+    if field == "branches" and not mapper_for(mech).counts_branches():
         raise ParameterError("color", f"{mech.name}'s IK is numeric: its map counts no branches")
     if field == "orientations" and not oriented:
         raise ParameterError("color", "the map has no orientations: give --orientation(s)")
@@ -151,7 +149,7 @@ def workspace_view(
         oriented_label=label,
         envelope=wmap.grid.centres(np.flatnonzero(wmap.envelope.ravel())),
         section=sec,
-        skeleton=home_skeleton(mech),
+        skeleton=mapper_for(mech).skeleton(),
         summary=wmap.summary(),
         mechanism=mech,
     )
