@@ -24,8 +24,9 @@ the left of ``B -> C``.
 
 The five-bar implements :class:`kinsim.model.mechanism.Mechanism`: its configuration is
 the four absolute angles, its commands the cranks ``(t1, t3)``, its output the end point
-``E`` (in the lecture's x-y plane, world x-z: :attr:`FiveBar.task_frame`), the forward
-map the assembly of :func:`fivebar_forward` in the home mode.
+``E`` (in the lecture's x-y plane, world x-z, the pivots :data:`PIVOT_HEIGHT` above the
+floor: :class:`~kinsim.model.linkage.PlanarLinkage`), the forward map the assembly of
+:func:`fivebar_forward` in the home mode.
 
 Unreachable targets give masks (``valid``/``reachable`` False, angles 0.0), never an
 exception or NaN.
@@ -40,13 +41,12 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH, name_problem
+from kinsim.model.bounds import MAX_LENGTH, name_problem
+from kinsim.model.linkage import PlanarLinkage
 from kinsim.model.mechanism import PathSolutions, Task, planar_coordinates, planar_poses
 from kinsim.model.planar import circles, two_link, unit, vector
-from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
+from kinsim.model.transforms import FloatArray
 
-PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
-"""``world_T_plane`` rotation ``wxyz``: ``Rx(90 deg)``, lecture ``(x, y)`` is world ``(x, z)``."""
 PIVOT_HEIGHT = 0.06
 """Height of the ground pivots O and D above the floor [m] (the stand they sit on)."""
 
@@ -55,7 +55,7 @@ MODES = ("+/+", "+/-", "-/+", "-/-")
 
 
 @dataclass(frozen=True)
-class FiveBar:
+class FiveBar(PlanarLinkage):
     """Five-bar linkage parameters (SI units). See the module docstring for the geometry."""
 
     name: str
@@ -121,31 +121,8 @@ class FiveBar:
     task = Task.POINT
     actuated_names = ("t1", "t3")
     mobility = 2
-    joint_types = "closed"
-    convention = "linkage"
     branch_labels = MODES
-    start_note = "working mode {}"
-
-    @property
-    def task_frame(self) -> FloatArray:
-        """The lecture's plane stands vertically in the world, like the quadruped's:
-        ``Rx(90 deg)`` (lecture ``y`` up, world ``z``), the ground pivots
-        :data:`PIVOT_HEIGHT` above the floor."""
-        return homogeneous(quat_to_matrix(np.array(PLANE_QUAT)), np.array([0.0, 0.0, PIVOT_HEIGHT]))
-
-    @property
-    def config_prismatic(self) -> np.ndarray:
-        """No configuration coordinate is a length."""
-        return np.zeros(4, dtype=bool)
-
-    @property
-    def config_limits(self) -> FloatArray:
-        """The angles have no limits (two turns each way)."""
-        return np.tile([-MAX_JOINT_ANGLE, MAX_JOINT_ANGLE], (4, 1))
-
-    def home_config(self) -> FloatArray:
-        """The home pose's absolute angles (:meth:`home_angles`)."""
-        return self.home_angles()
+    plane_height = PIVOT_HEIGHT
 
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every working mode of each end point, in the assembly mode the model is built in."""
@@ -155,16 +132,6 @@ class FiveBar:
         mode = 1.0 if self.home_mode == "+" else -1.0
         valid = sol.valid & (assembly_mode(self, sol.angles) == mode)
         return PathSolutions(sol.angles, valid, sol.modes, ordered=True)
-
-    def every_solution(
-        self, target: FloatArray, ref: FloatArray
-    ) -> tuple[FloatArray, tuple[str, ...]]:
-        """The admissible working modes of one end point, nearest to ``ref`` first."""
-        sol = self.solve_path(target[None], ref)
-        cols = np.flatnonzero(sol.valid[0])
-        q = sol.q[0, cols]
-        order = np.argsort(np.linalg.norm(q - ref, axis=-1), kind="stable")
-        return q[order], tuple(sol.labels[cols[i]] for i in order)
 
     def commands(self, config: FloatArray) -> FloatArray:
         """The cranks ``(t1, t3)`` of absolute angles ``(..., 4)``."""

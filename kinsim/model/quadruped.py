@@ -13,7 +13,7 @@ The quadruped implements :class:`kinsim.model.mechanism.Mechanism`: its configur
 and its commands are the four leg angles, its output the body pose; the forward map from
 the leg angles back to the body pose is closed form (see :func:`quadruped_forward`). Its
 plane stands vertically in the world: lecture ``(x, y)`` is world ``(x, z)``
-(:data:`PLANE_QUAT`).
+(:class:`~kinsim.model.linkage.PlanarLinkage`), the feet :data:`FOOT_HEIGHT` above the floor.
 
 Unreachable targets give masks (``valid``/``reachable`` False, angles 0.0), never an
 exception or NaN.
@@ -28,17 +28,16 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError
-from kinsim.model.bounds import MAX_JOINT_ANGLE, MAX_LENGTH, name_problem
+from kinsim.model.bounds import MAX_LENGTH, name_problem
+from kinsim.model.linkage import PlanarLinkage
 from kinsim.model.mechanism import PathSolutions, Task, planar_coordinates, planar_poses
 from kinsim.model.planar import two_link, unit
-from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
+from kinsim.model.transforms import FloatArray
 
 BRANCHES = ("+/+", "+/-", "-/+", "-/-")
 """Knee-branch labels ``<rear knee>/<front knee>``, ``+`` for a positive knee angle."""
-PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
 FOOT_HEIGHT = 0.03
 """Height of the feet's pivots above the floor [m] (the pads they sit on)."""
-"""``world_q_plane`` (wxyz): ``Rx(90 deg)`` maps the lecture's x-y plane onto world x-z."""
 
 
 @dataclass(frozen=True)
@@ -74,7 +73,7 @@ class Leg:
 
 
 @dataclass(frozen=True)
-class Quadruped:
+class Quadruped(PlanarLinkage):
     """The lecture's planar quadruped ("doggy"): a body and two legs (SI units)."""
 
     name: str
@@ -111,46 +110,14 @@ class Quadruped:
     task = Task.PLANAR_POSE
     actuated_names = ("theta_1", "theta_2", "theta_3", "theta_4")
     mobility = 3
-    joint_types = "closed"
-    convention = "linkage"
     branch_labels = BRANCHES
-    start_note = "working mode {}"
-
-    @property
-    def task_frame(self) -> FloatArray:
-        """The lecture's plane in the world: ``Rx(90 deg)``, lecture ``y`` up (world ``z``),
-        the feet's pivots :data:`FOOT_HEIGHT` above the floor."""
-        return homogeneous(quat_to_matrix(np.array(PLANE_QUAT)), np.array([0.0, 0.0, FOOT_HEIGHT]))
-
-    @property
-    def config_prismatic(self) -> np.ndarray:
-        """No configuration coordinate is a length."""
-        return np.zeros(4, dtype=bool)
-
-    @property
-    def config_limits(self) -> FloatArray:
-        """The angles have no limits (two turns each way)."""
-        return np.tile([-MAX_JOINT_ANGLE, MAX_JOINT_ANGLE], (4, 1))
-
-    def home_config(self) -> FloatArray:
-        """The home pose's leg angles (:meth:`home_angles`)."""
-        return self.home_angles()
+    plane_height = FOOT_HEIGHT
 
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every knee-branch combination reaching each body pose with the feet fixed."""
         x, y, phi = planar_coordinates(targets)
         sol = quadruped_ik(self, np.stack([x, y, phi], axis=-1))
         return PathSolutions(sol.angles, sol.valid, sol.branches, ordered=True)
-
-    def every_solution(
-        self, target: FloatArray, ref: FloatArray
-    ) -> tuple[FloatArray, tuple[str, ...]]:
-        """The knee-branch combinations of one body pose, nearest to ``ref`` first."""
-        sol = self.solve_path(target[None], ref)
-        cols = np.flatnonzero(sol.valid[0])
-        q = sol.q[0, cols]
-        order = np.argsort(np.linalg.norm(q - ref, axis=-1), kind="stable")
-        return q[order], tuple(sol.labels[cols[i]] for i in order)
 
     def commands(self, config: FloatArray) -> FloatArray:
         """The leg angles are the commands."""

@@ -40,7 +40,8 @@ from typing import Any
 import numpy as np
 
 from kinsim.model.fivebar import PIVOT_HEIGHT, FiveBar, fivebar_joint_angles
-from kinsim.model.quadruped import FOOT_HEIGHT, PLANE_QUAT, Quadruped
+from kinsim.model.linkage import PLANE_QUAT
+from kinsim.model.quadruped import FOOT_HEIGHT, Quadruped
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
