@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from circle_scenario import puma_circle
 
 pytest_plugins = ["pytester"]
 
@@ -30,18 +31,8 @@ def ik(robot, target, q_ref):
     return sol.q[0] if sol.reachable else None
 '''
 )
-CIRCLE = """robot = "puma560"
-angle_unit = "deg"
-length_unit = "m"
-[path]
-kind = "circle"
-duration = 1.0
-center = [0.5, 0.1, 0.3]
-radius = 0.02
-rpy = [180.0, 0.0, 0.0]
-[sim]
-timestep = 0.004
-"""
+SIM = "[sim]\ntimestep = 0.004\n"
+CIRCLE = puma_circle(1.0, 0.02, tables=SIM)
 
 
 @pytest.fixture(autouse=True)
@@ -126,9 +117,7 @@ def test_marker(kinsim_robot, kinsim_simulation):
 
 
 def test_assert_tracks_reports_a_failed_verdict(pytester: pytest.Pytester) -> None:
-    (pytester.path / "fast.toml").write_text(
-        CIRCLE.replace("radius = 0.02", "radius = 0.2").replace("duration = 1.0", "duration = 0.3")
-    )
+    (pytester.path / "fast.toml").write_text(puma_circle(0.3, 0.2, tables=SIM))
     pytester.makepyfile(
         """
 from kinsim.testing import assert_tracks

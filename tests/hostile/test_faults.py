@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.errors import SimulationError
@@ -21,18 +22,7 @@ from kinsim.recording.files import sweep_stale
 from kinsim.recording.read import read_recording
 
 REPO = Path(__file__).resolve().parents[2]
-LONG = """robot = "puma560"
-name = "long_circle"
-angle_unit = "deg"
-length_unit = "m"
-[path]
-kind = "circle"
-duration = 200.0
-center = [0.5, 0.1, 0.3]
-radius = 0.1
-rpy = [180, 0, 0]
-turns = 20
-"""
+LONG = puma_circle(200.0, 0.1, name="long_circle", turns=20)
 
 
 def _kinsim(*args: str, **kwargs: object) -> subprocess.Popen[str]:

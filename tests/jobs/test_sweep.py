@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.errors import UsageError
@@ -20,18 +21,7 @@ from kinsim.physics.harness import Simulation
 from kinsim.scenario.stream import stream_run
 
 ROOT = Path(__file__).resolve().parents[2]
-BASE = """robot = "puma560"
-angle_unit = "deg"
-length_unit = "m"
-[path]
-kind = "circle"
-duration = 0.4
-center = [0.5, 0.1, 0.3]
-radius = 0.05
-rpy = [180, 0, 0]
-[tolerances]
-settle = 0.1
-"""
+BASE = puma_circle(0.4, 0.05, tables="[tolerances]\nsettle = 0.1\n")
 
 
 def write_sweep(folder: Path, body: str, base: str = BASE) -> Path:

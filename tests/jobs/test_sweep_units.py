@@ -9,24 +9,14 @@ import math
 from pathlib import Path
 
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.cli.sweeps import summary_text
 from kinsim.jobs.sweep import FIGURES, SweepRun, summarize
 from kinsim.jobs.sweep_file import Sweep, load_sweep
 
-BASE = """robot = "puma560"
-angle_unit = "deg"
-length_unit = "m"
-[path]
-kind = "circle"
-duration = 0.4
-center = [0.5, 0.1, 0.3]
-radius = 0.05
-rpy = [180, 0, 0]
-[tolerances]
-settle = 0.1
-"""
+BASE = puma_circle(0.4, 0.05, tables="[tolerances]\nsettle = 0.1\n")
 GRID = """mode = "grid"
 [[parameters]]
 field = "path.radius"

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.errors import ScenarioError
@@ -19,26 +20,17 @@ from kinsim.scenario.tables import with_solver
 from kinsim.scenario.trajectory import sample_times
 
 USER = Path(__file__).resolve().parents[1] / "data" / "user"
-CIRCLE = """robot = "{robot}"
-angle_unit = "deg"
-length_unit = "m"
-[path]
-kind = "circle"
-duration = 1.0
-center = [0.5, 0.1, 0.3]
-radius = 0.02
-rpy = [180.0, 0.0, 0.0]
-[ik]
-{ik}
-[sim]
-timestep = 0.004
-"""
+
+
+def circle(ik: str, robot: str = "puma560") -> str:
+    """The PUMA circle's text with ``ik`` as its ``[ik]`` table, on ``robot``."""
+    return puma_circle(1.0, 0.02, robot=robot, tables=f"[ik]\n{ik}\n[sim]\ntimestep = 0.004\n")
 
 
 def scenario(tmp_path: Path, ik: str, robot: str = "puma560", name: str = "byo") -> Path:
     shutil.copy(USER / "mistakes.py", tmp_path / "mistakes.py")
     path = tmp_path / f"{name}.toml"
-    path.write_text(CIRCLE.format(robot=robot, ik=ik))
+    path.write_text(circle(ik, robot))
     return path
 
 
@@ -142,7 +134,7 @@ def test_a_solver_that_does_not_import_costs_no_run(
     good = scenario(tmp_path, 'policy = "continuous"', name="first")
     shutil.copy(USER / "broken_import.py", tmp_path / "broken_import.py")
     bad = tmp_path / "second.toml"
-    bad.write_text(CIRCLE.format(robot="puma560", ik='solver = "broken_import.py:ik"'))
+    bad.write_text(circle('solver = "broken_import.py:ik"'))
     logs = tmp_path / "logs"
     assert main(["run", str(good), str(bad), "--logs", str(logs)]) == 2
     out, err = capsys.readouterr()
