@@ -8,6 +8,22 @@ it: :mod:`kinsim.model` -> :mod:`kinsim.ik` -> :mod:`kinsim.workspace` -> :mod:`
 :mod:`kinsim.scenario` -> :mod:`kinsim.recording` -> :mod:`kinsim.jobs` ->
 :mod:`kinsim.cli`. Importing kinsim does no work: no file is read, nothing is compiled,
 and every name below is imported from its layer when it is first used (PEP 562).
+
+Subpackages and modules:
+
+- ``model``: what a mechanism is: DH tables, chains, transforms, linkages, model files
+- ``ik``: every solution of a target, verified by FK
+- ``workspace``: maps of what a mechanism reaches
+- ``physics``: MuJoCo: models of every mechanism, one simulation harness, checks
+- ``calibration``: the DH table a robot really has, from measured tool poses
+- ``scenario``: what a run is, and running it
+- ``recording``: Rerun recordings of runs, read back, and baselines
+- ``jobs``: runs as a user starts them: one run, many, sweeps, grading, workspace maps
+- ``cli``: the ``kinsim`` command line: parsing and printing only
+- ``errors``: every exception kinsim raises, in one place
+- ``version``: the kinsim version
+- ``testing``: the pytest plugin: regression tests against physics in a user's own suite
+- ``__main__``: ``python -m kinsim``
 """
 
 from __future__ import annotations

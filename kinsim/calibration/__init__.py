@@ -1,22 +1,19 @@
 """Kinematic calibration: the DH table a robot really has, from measured tool poses.
 
-The concepts, one module each:
+Importing this package loads no MuJoCo; :mod:`~kinsim.calibration.plan` and
+:mod:`~kinsim.calibration.simulate` do.
 
-* :mod:`~kinsim.calibration.parameters`: what is identified (every DH parameter, the
-  base and the tool, Hayati's ``beta`` for nearly parallel axes) and its names;
-* :mod:`~kinsim.calibration.kinematics`: tool poses and the analytic identification
-  Jacobian as functions of those parameters;
-* :mod:`~kinsim.calibration.identifiability`: which of them the measurements can tell
-  apart (rank-revealing QR), condition number, observability index;
-* :mod:`~kinsim.calibration.measurements`: joint readings and measured poses, their CSV;
-* :mod:`~kinsim.calibration.identify`: Levenberg-Marquardt, :func:`calibrate`;
-* :mod:`~kinsim.calibration.result`: the :class:`Calibration` it returns;
-* :mod:`~kinsim.calibration.report`: its report as text lines;
-* :mod:`~kinsim.calibration.plan`: the configurations worth measuring (MuJoCo's world
-  checks keep them clear of collisions);
-* :mod:`~kinsim.calibration.simulate`: a true robot with random errors, measured in MuJoCo.
+Modules, one concept each:
 
-Importing this package loads no MuJoCo; :mod:`plan` and :mod:`simulate` do.
+- ``parameters``: what is identified (every DH parameter, base, tool, Hayati's ``beta``)
+- ``kinematics``: tool poses and the analytic identification Jacobian of those parameters
+- ``identifiability``: which of them the measurements tell apart (rank-revealing QR)
+- ``measurements``: joint readings and measured poses, and their CSV file
+- ``identify``: Levenberg-Marquardt over the identifiable parameters, :func:`calibrate`
+- ``result``: the :class:`Calibration` it returns (parameters, deviations, residuals)
+- ``report``: a calibration's report as text lines (mm and deg)
+- ``plan``: the configurations worth measuring, kept clear of collisions (MuJoCo)
+- ``simulate``: a true robot with random errors, measured in MuJoCo: the proof
 """
 
 from kinsim.calibration.identify import calibrate

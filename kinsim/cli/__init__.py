@@ -12,6 +12,24 @@ Run as the program (the ``kinsim`` script, ``python -m kinsim``), a signal is he
 this module's import on, before numpy and the parser load, and acted on once :func:`main`
 handles signals: one that came during start-up is one line and 130 / 143 too, never a
 traceback or a death by the signal.
+
+Modules:
+
+- ``parser``: the ``kinsim`` argument parser, every sub-command's arguments, nothing heavy
+- ``parser_calibrate``: the arguments of ``kinsim calibrate``
+- ``parser_open``: the arguments of ``kinsim import``, ``export`` and ``grade``
+- ``arg_types``: argument types the sub-commands share (bounded numbers, a robot)
+- ``args``: command-line values: numbers, joint vectors, printed poses
+- ``one_pose``: robots for the commands that compute one pose and end (``fk``, ``ik``)
+- ``kinematics``: ``kinsim list``, ``fk`` and ``ik``
+- ``models``: ``kinsim build`` and ``check``
+- ``runs``: ``kinsim run`` and ``view``
+- ``progress``: the progress line of ``kinsim run`` on a terminal
+- ``sweeps``: ``kinsim sweep``
+- ``workspace``: ``kinsim workspace``
+- ``calibrate``: ``kinsim calibrate``
+- ``describe``: ``kinsim import`` and ``export``, each proven by MuJoCo
+- ``grade``: ``kinsim grade fk|ik``
 """
 
 from __future__ import annotations

@@ -2,4 +2,17 @@
 
 :func:`~kinsim.jobs.run.run_scenario` simulates a scenario (:mod:`kinsim.scenario.run`)
 and writes its recording (:mod:`kinsim.recording`). Imports only from the layers below.
+
+Modules:
+
+- ``run``: one scenario run, simulated and recorded; its baseline compared or rewritten
+- ``preflight``: what a batch of runs can be checked for before the first physics step
+- ``parallel``: many runs on every core: a pool of worker processes
+- ``sweep_file``: sweep files: one base scenario and the parameters that vary it
+- ``sweep``: ``kinsim sweep``: every variant of a sweep file run, one row each, resumable
+- ``workspace``: a workspace map as a user asks for it, and a run's workspace overlay
+- ``calibrate``: calibration jobs: the proof by simulation
+- ``grade``: ``kinsim grade fk|ik``: a user's function against kinsim's FK and MuJoCo
+- ``grade_cases``: the configurations and targets ``kinsim grade`` puts to the function
+- ``grade_report``: what ``kinsim grade`` reports, as text and as JSON
 """
