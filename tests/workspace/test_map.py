@@ -184,3 +184,14 @@ def test_what_does_not_apply_is_refused() -> None:
         workspace_map(kinsim.load_mechanism("fivebar"), samples=1000, voxel=0.01)
     with pytest.raises(ParameterError, match="numeric"):
         workspace_map(kinsim.load_robot("panda"), samples=1000, voxel=0.2, orientations=2)
+    with pytest.raises(ParameterError, match="one body angle"):
+        workspace_map(kinsim.load_mechanism("doggy"), voxel=0.05, orientation=(0.0, 0.0, 0.0))
+
+
+def test_a_kind_without_a_mapper_is_refused_in_one_line() -> None:
+    class Gearbox:
+        kind = "gearbox"
+
+    for what in (Gearbox(), kinsim.load_robot("puma560").table):
+        with pytest.raises(ParameterError, match="mechanism: no workspace map for a"):
+            workspace_map(what)  # type: ignore[arg-type]
