@@ -22,7 +22,7 @@ from kinsim.ik.position import PositionIK, points_of, solve_position, why_not
 from kinsim.ik.solution import IKBatch, IKResult, IKSolution, readonly
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
-from kinsim.ik.track import closed_form_track, numeric_track
+from kinsim.ik.track import ClosedFormTrack, NumericTrack
 from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
@@ -217,13 +217,11 @@ class Robot(SerialChain):
 
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every branch of the closed form at each target, each continuous from ``ref``
-        (:func:`kinsim.ik.track.closed_form_track`), else one numeric track from ``ref``
-        (:func:`kinsim.ik.track.numeric_track`)."""
+        (:class:`~kinsim.ik.track.ClosedFormTrack`), else one numeric track from ``ref``
+        (:class:`~kinsim.ik.track.NumericTrack`): the whole path as one piece."""
         if closed_form(self) is not None:
-            q, valid, labels = closed_form_track(self, targets, ref)
-            return PathSolutions(q, valid, labels, ordered=True)
-        q, valid = numeric_track(self, targets, ref)
-        return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)
+            return ClosedFormTrack(self, ref)(targets, 0)
+        return NumericTrack(self, ref, len(targets), lambda keys: targets[keys])(targets, 0)
 
     def every_solution(
         self, target: FloatArray, ref: FloatArray

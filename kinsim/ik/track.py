@@ -1,93 +1,165 @@
-"""Numeric IK along a path: one solution per sample, continuous from a start configuration.
+"""Serial arms along a path, piece by piece: every closed-form branch continuous in time
+(:class:`ClosedFormTrack`), else one numeric track (:class:`NumericTrack`).
+
+A whole path is one piece (:meth:`kinsim.ik.robot.Robot.solve_path`); a run calls a
+tracker with consecutive pieces and gets the same solutions, bit for bit, in memory that
+does not grow with the path's duration. What carries from one piece to the next:
+
+* closed form: each branch's last existing sample and the running sum of its 2 pi turns;
+* numeric: the keyframes (one in :data:`KEY_STRIDE` samples), solved in sequence over the
+  whole path when the tracker is made, a few bytes a step, and the last sample's solution.
 
 Solving sample after sample, each seeded with the previous solution, follows one branch
-but costs one solver call per sample. Here only keyframes (every :data:`KEY_STRIDE`
-samples) are solved in sequence, and the samples between them in one batch, seeded by
-linear interpolation between the neighbouring keyframe solutions. A sample whose batched
-solution strays from its seed (a branch jump) is solved again in sequence.
+but costs one solver call per sample. The numeric track solves only its keyframes in
+sequence, and the samples between them in one batch, seeded by linear interpolation
+between the neighbouring keyframe solutions. A sample whose batched solution strays from
+its seed (a branch jump) is solved again in sequence.
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.model.chain import SerialChain
+from kinsim.model.mechanism import PathSolutions
 from kinsim.model.transforms import FloatArray
 
 KEY_STRIDE = 20
 """Samples between two keyframes solved in sequence."""
 JUMP = 0.05
 """A joint-space step larger than this between two samples is a discontinuity [rad | m]."""
+KEY_BLOCK = 4096
+"""Keyframes of a numeric track solved per block of targets (bounds their memory)."""
 
 
-def numeric_track(
-    robot: SerialChain, targets: FloatArray, ref: FloatArray
-) -> tuple[FloatArray, np.ndarray]:
-    """Numeric IK along targets ``(T, 4, 4)``, continuous with ``ref`` ``(dof,)``.
-
-    Returns:
-        ``(T, dof)`` solutions and ``(T,)`` bool: verified and within the limits.
-    """
-    n_t = len(targets)
-    keys = np.unique(np.r_[np.arange(0, n_t, KEY_STRIDE), n_t - 1])
-    key_q = np.zeros((len(keys), robot.dof))
-    key_ok = np.zeros(len(keys), dtype=bool)
-    prev = ref
-    for i, k in enumerate(keys):
-        sol = solve(robot, targets[k], q_ref=prev, restarts=0)
-        if not len(sol.q):
-            sol = solve(robot, targets[k], q_ref=prev)
-        if len(sol.q):
-            key_q[i], key_ok[i], prev = sol.q[0], True, sol.q[0]
-    good = keys[key_ok]
-    if not len(good):
-        return np.zeros((n_t, robot.dof)), np.zeros(n_t, dtype=bool)
-    seeds = np.stack(
-        [np.interp(np.arange(n_t), good, key_q[key_ok, j]) for j in range(robot.dof)], axis=1
-    )
-    batch = solve_batch(robot, targets, q_ref=seeds, method="numeric", restarts=0)
-    q = batch.q[:, 0].copy()
-    valid = batch.valid[:, 0].copy()
-    step = np.abs(np.diff(key_q[key_ok], axis=0)).max(initial=0.0)
-    strayed = valid & (np.abs(q - seeds).max(axis=1) > max(2.0 * step, JUMP))
-    redo = np.flatnonzero(~valid | strayed)
-    for k in redo:
-        sol = solve(robot, targets[k], q_ref=q[k - 1] if k and valid[k - 1] else seeds[k])
-        valid[k] = bool(len(sol.q))
-        if valid[k]:
-            q[k] = sol.q[0]
-    return q, valid
-
-
-def closed_form_track(
-    robot: SerialChain, targets: FloatArray, ref: FloatArray
-) -> tuple[FloatArray, np.ndarray, tuple[str, ...]]:
-    """Every closed-form branch along targets ``(T, 4, 4)``, each continuous in time.
+class ClosedFormTrack:
+    """Every closed-form branch of the next targets ``(n, 4, 4)``, each continuous in time.
 
     The first sample's revolute angles are the 2 pi representatives nearest ``ref``;
     later samples of a branch follow its previous sample (a joint turning past pi keeps
     turning instead of jumping by 2 pi), where the joint range allows it, else they take
-    the representative within the range.
-
-    Returns:
-        ``(T, K, dof)`` solutions, ``(T, K)`` bool (verified and within the limits), the
-        ``K`` branch labels.
+    the representative within the range. Call it with consecutive pieces of the path,
+    from sample 0.
     """
-    batch = solve_batch(robot, targets, q_ref=ref)
-    q = np.array(batch.q)
-    exists = np.asarray(batch.exists)
-    revolute = ~robot.prismatic
-    two_pi = 2.0 * np.pi
-    # Carry each branch's last existing sample forward over gaps, then unwrap in time.
-    index = np.where(exists, np.arange(len(q))[:, None], 0)
-    last = np.maximum.accumulate(index, axis=0)
-    filled = np.take_along_axis(q, last[..., None], axis=0)
-    step = np.diff(filled, axis=0)
-    turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
-    shift = np.concatenate([np.zeros((1, *q.shape[1:])), -np.cumsum(turns, axis=0)])
-    shifted = q + shift
-    keep = robot.within_limits(shifted) | ~robot.within_limits(q)
-    q = np.where((keep & exists)[..., None], shifted, q)
-    valid = exists & robot.within_limits(q)
-    return q, valid, batch.branches
+
+    def __init__(self, robot: SerialChain, ref: FloatArray) -> None:
+        self.robot, self.ref = robot, ref
+        self._filled: FloatArray | None = None  # (K, dof) last existing solution of each branch
+        self._turns: FloatArray | None = None  # (K, dof) running sum of the 2 pi turns
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        """``(n, K, dof)`` solutions of samples ``start ..``, ``(n, K)`` valid (verified
+        and within the limits), the ``K`` branch labels."""
+        robot = self.robot
+        batch = solve_batch(robot, goal, q_ref=self.ref)
+        q = np.array(batch.q)
+        exists = np.asarray(batch.exists)
+        revolute = ~robot.prismatic
+        two_pi = 2.0 * np.pi
+        if self._filled is None:
+            q_ext, ex_ext = q, exists
+        else:
+            # The previous piece's last filled row stands in for the samples before.
+            q_ext = np.concatenate([self._filled[None], q])
+            ex_ext = np.concatenate([np.ones((1, q.shape[1]), bool), exists])
+        if ex_ext.all():
+            filled = q_ext  # nothing to carry over (the usual case): the same values
+        else:
+            # Carry each branch's last existing sample forward over gaps.
+            index = np.where(ex_ext, np.arange(len(q_ext))[:, None], 0)
+            last = np.maximum.accumulate(index, axis=0)
+            filled = np.take_along_axis(q_ext, last[..., None], axis=0)
+        step = np.diff(filled, axis=0)
+        turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
+        if self._turns is None:
+            # The first sample: no turn yet.
+            summed = np.cumsum(turns, axis=0)
+            shift = np.concatenate([np.zeros((1, *q.shape[1:])), -summed])
+        else:
+            # cumsum is sequential: starting it from the carried sum adds in the same order.
+            summed = np.cumsum(np.concatenate([self._turns[None], turns]), axis=0)[1:]
+            shift = -summed
+        if len(summed):
+            self._turns = summed[-1]
+        elif self._turns is None:
+            self._turns = np.zeros(q.shape[1:])
+        self._filled = filled[-1]
+        shifted = q + shift
+        lo, hi = robot.limits[:, 0], robot.limits[:, 1]
+        in_shifted = np.all((shifted >= lo) & (shifted <= hi), axis=-1)
+        in_q = np.all((q >= lo) & (q <= hi), axis=-1)
+        take = in_shifted | ~in_q
+        take &= exists
+        q = np.where(take[..., None], shifted, q)
+        # The limits of what was kept, without testing it again.
+        valid = exists & np.where(take, in_shifted, in_q)
+        return PathSolutions(q, valid, batch.branches, ordered=True)
+
+
+class NumericTrack:
+    """One numeric solution of each of the next targets, continuous from ``ref``.
+
+    Its keyframes are solved when it is made, from ``goal_at`` (sample indices ``(k,)``
+    -> their targets ``(k, 4, 4)``) over the path's ``n_samples``; then call it with
+    consecutive pieces of the path, from sample 0.
+    """
+
+    def __init__(
+        self,
+        robot: SerialChain,
+        ref: FloatArray,
+        n_samples: int,
+        goal_at: Callable[[np.ndarray], FloatArray],
+    ) -> None:
+        self.robot = robot
+        keys = np.unique(np.r_[np.arange(0, n_samples, KEY_STRIDE), n_samples - 1])
+        key_q = np.zeros((len(keys), robot.dof))
+        key_ok = np.zeros(len(keys), dtype=bool)
+        prev = ref
+        for lo in range(0, len(keys), KEY_BLOCK):
+            block = keys[lo : lo + KEY_BLOCK]
+            goal = goal_at(block)
+            for i, target in enumerate(goal):
+                sol = solve(robot, target, q_ref=prev, restarts=0)
+                if not len(sol.q):
+                    sol = solve(robot, target, q_ref=prev)
+                if len(sol.q):
+                    key_q[lo + i], key_ok[lo + i], prev = sol.q[0], True, sol.q[0]
+        self._good = keys[key_ok]
+        self._good_q = key_q[key_ok]
+        self._limit = max(2.0 * np.abs(np.diff(self._good_q, axis=0)).max(initial=0.0), JUMP)
+        self._last_q: FloatArray | None = None
+        self._last_valid = False
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        """``(n, 1, dof)`` solutions of samples ``start ..`` and ``(n, 1)`` valid (verified
+        and within the limits), labelled ``"numeric"``."""
+        robot, n = self.robot, len(goal)
+        if not len(self._good):
+            return PathSolutions(
+                np.zeros((n, 1, robot.dof)), np.zeros((n, 1), bool), ("numeric",), False
+            )
+        index = np.arange(start, start + n)
+        seeds = np.stack(
+            [np.interp(index, self._good, self._good_q[:, j]) for j in range(robot.dof)], axis=1
+        )
+        batch = solve_batch(robot, goal, q_ref=seeds, method="numeric", restarts=0)
+        q = batch.q[:, 0].copy()
+        valid = batch.valid[:, 0].copy()
+        strayed = valid & (np.abs(q - seeds).max(axis=1) > self._limit)
+        for k in np.flatnonzero(~valid | strayed):
+            if k:
+                before, ok = q[k - 1], bool(valid[k - 1])
+            else:
+                before, ok = self._last_q, self._last_valid
+            seed = before if (start + k) and ok and before is not None else seeds[k]
+            sol = solve(robot, goal[k], q_ref=seed)
+            valid[k] = bool(len(sol.q))
+            if valid[k]:
+                q[k] = sol.q[0]
+        if n:
+            self._last_q, self._last_valid = q[-1].copy(), bool(valid[-1])
+        return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)

@@ -1,38 +1,45 @@
 """Planning: a path -> targets -> every solution -> one followed branch -> commands.
 
 For any mechanism: the path is sampled in time (:mod:`kinsim.scenario.trajectory`), its
-targets are solved by the mechanism (:meth:`~kinsim.model.mechanism.Mechanism.solve_path`),
-the IK policy filters the solutions (``branch``: one label; ``collision_free``: those
-MuJoCo finds free), and :func:`~kinsim.scenario.follow.follow` picks one per sample.
-A joint path commands the joints directly; a branch tour dwells on every solution of one
-pose in turn.
+targets are solved by the mechanism piece by piece (:func:`path_solver`; a serial arm by
+:mod:`kinsim.ik.track`), the IK policy filters the solutions (``branch``: one label;
+``collision_free``: those MuJoCo finds free; with the world: no command through it where
+a clear one exists), and :func:`~kinsim.scenario.follow.follow_chunk` picks one per
+sample. A joint path commands the joints directly; a branch tour dwells on every
+solution of one pose in turn.
+
+:class:`PlanStream` plans one piece after the other, in memory that does not grow with
+the path's duration (following, the closed-form turns and the numeric keyframes carry
+across); :func:`plan` is the whole path as one piece. ``tests/scenario/test_stream.py``
+holds a plan the same, bit for bit, whatever its pieces.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+from typing import Protocol
 
 import numpy as np
 
 from kinsim.errors import ScenarioError
-from kinsim.ik.redundant_path import holds_branch, sweep
+from kinsim.ik.closed import closed_form
+from kinsim.ik.redundant_path import RedundantRobot, holds_branch, sweep
 from kinsim.ik.robot import Robot
-from kinsim.model.mechanism import PathSolutions, Task, planar_poses
+from kinsim.ik.track import KEY_STRIDE, ClosedFormTrack, NumericTrack
+from kinsim.ik.user import SolverCheck, UserIK, check_solver
+from kinsim.model.mechanism import Mechanism, PathSolutions, Task, planar_poses
 from kinsim.model.transforms import FloatArray
+from kinsim.physics.world import World
 from kinsim.scenario.events import Event
-from kinsim.scenario.follow import distance, follow
+from kinsim.scenario.follow import FollowState, distance, follow_chunk
 from kinsim.scenario.spec import Scenario
-from kinsim.scenario.trajectory import (
-    circle_path,
-    joint_path,
-    lissajous,
-    pose_path,
-    time_scale,
-)
+from kinsim.scenario.trajectory import circle_path, joint_path, lissajous, pose_path, time_scale
 
 Collides = Callable[[FloatArray], np.ndarray]
 """Collision query: configurations ``(N, m)`` -> ``(N,)`` bool (obstacle or self-contact)."""
+TimeAt = Callable[[np.ndarray], FloatArray]
+"""Sample indices ``(k,)`` -> their times ``(k,)`` [s]."""
 
 
 @dataclass(frozen=True)
@@ -93,50 +100,17 @@ def reference(scenario: Scenario) -> FloatArray:
     return scenario.mechanism.home_config()
 
 
-def plan(scenario: Scenario, time: FloatArray, collides: Collides | None = None) -> Plan:
-    """Commands at every sample, by the scenario's IK policy."""
-    mech = scenario.mechanism
-    m = scenario.motion
-    ref = reference(scenario)
-    n_t = len(time)
-    if m.kind == "joint":
-        q = joint_path(time, m.duration, m.waypoints, m.time_scaling)
-        return Plan(
-            time,
-            q,
-            mech.commands(q),
-            None,
-            np.zeros(n_t, bool),
-            np.zeros(n_t, bool),
-            ("joint",) * n_t,
-        )
-    if m.kind == "branch_tour":
-        return _branch_tour(scenario, time, ref)
-
-    goal = targets(scenario, time)
-    sol = self_motion(scenario, time) if m.kind == "self_motion" else mech.solve_path(goal, ref)
-    q, valid, labels = sol.q, sol.valid, sol.labels
-    notes: list[str] = list(sol.notes)
-    if scenario.ik_policy == "branch":
-        valid = valid & branch_mask(scenario, sol)
-    elif scenario.ik_policy == "collision_free" and collides is not None:
-        hits = colliding_solutions(q, valid, collides)
-        notes += collision_note(q, valid, hits, labels, ref)
-        valid = valid & ~hits
-    config, unreachable, branch, events = follow(time, q, valid, labels, ref)
-    if mech.start_note and branch:
-        notes.append(mech.start_note.format(branch[0]))
-    return Plan(
-        time,
-        config,
-        mech.commands(config),
-        goal,
-        ~unreachable,
-        unreachable,
-        tuple(branch),
-        tuple(events),
-        tuple(notes),
-    )
+def plan(
+    scenario: Scenario,
+    time: FloatArray,
+    collides: Collides | None = None,
+    world: World | None = None,
+) -> Plan:
+    """Commands at every sample of ``time``, by the scenario's IK policy: the whole path
+    as one piece of a :class:`PlanStream` (its events and notes)."""
+    stream = PlanStream(scenario, len(time), collides, world, time)
+    p = stream(time)
+    return replace(p, events=tuple(stream.events), notes=tuple(stream.notes))
 
 
 def branch_mask(scenario: Scenario, sol: PathSolutions) -> np.ndarray:
@@ -205,6 +179,22 @@ def _listed(names: list[str]) -> str:
     return f"{', '.join(names[:_LISTED])} and {len(names) - _LISTED} more"
 
 
+def _joint(scenario: Scenario, time: FloatArray) -> Plan:
+    """A joint path: the joints commanded directly."""
+    m = scenario.motion
+    q = joint_path(time, m.duration, m.waypoints, m.time_scaling)
+    n_t = len(time)
+    return Plan(
+        time,
+        q,
+        scenario.mechanism.commands(q),
+        None,
+        np.zeros(n_t, bool),
+        np.zeros(n_t, bool),
+        ("joint",) * n_t,
+    )
+
+
 def _branch_tour(scenario: Scenario, time: FloatArray, ref: FloatArray) -> Plan:
     """Dwell on every IK branch of one pose in turn, moving between them in joint space."""
     m = scenario.motion
@@ -247,3 +237,265 @@ def _branch_tour(scenario: Scenario, time: FloatArray, ref: FloatArray) -> Plan:
         tuple(events),
         notes,
     )
+
+
+class PathSolver(Protocol):
+    """Every admissible solution of the next targets of a path, continuing the last call."""
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        """Solutions of targets ``(n, 4, 4)``: samples ``start .. start + n - 1``."""
+
+
+def path_solver(scenario: Scenario, n_samples: int, time_at: TimeAt) -> PathSolver:
+    """The piecewise solver of a scenario's mechanism (its targets, from its reference)
+    over a path of ``n_samples`` samples at ``time_at`` (indices -> times)."""
+    mech = scenario.mechanism
+    ref = reference(scenario)
+    if scenario.motion.kind == "self_motion":
+        return _SelfMotion(scenario, time_at)
+    if isinstance(mech, RedundantRobot):
+        return _Direct(mech, ref)  # every sample on its own: the grid covers the branches
+    if isinstance(mech, UserIK):
+        return _Whole(scenario, mech, ref, n_samples, time_at)
+    if isinstance(mech, Robot):
+        if closed_form(mech) is not None:
+            return ClosedFormTrack(mech, ref)
+        return NumericTrack(mech, ref, n_samples, lambda keys: targets(scenario, time_at(keys)))
+    return _Direct(mech, ref)
+
+
+class _SelfMotion:
+    """A ``self_motion`` path: the redundant joint's value is a function of time alone."""
+
+    def __init__(self, scenario: Scenario, time_at: TimeAt) -> None:
+        self.scenario, self.time_at = scenario, time_at
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        return self_motion(self.scenario, self.time_at(np.arange(start, start + len(goal))))
+
+
+class _Direct:
+    """A mechanism whose solver treats every sample on its own (the linkages)."""
+
+    def __init__(self, mech: Mechanism, ref: FloatArray) -> None:
+        self.mech, self.ref = mech, ref
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        return self.mech.solve_path(goal, self.ref)
+
+
+class _Whole:
+    """A user's IK function: the whole path at the first call (its notes sum up every
+    call, and each call follows the previous answer), then handed out piece by piece.
+    Its memory grows with the path (a user's function runs ~100 us a call anyway).
+    :attr:`check` holds its failures against kinsim's own IK, for the verdict."""
+
+    def __init__(
+        self, scenario: Scenario, mech: UserIK, ref: FloatArray, n_samples: int, time_at: TimeAt
+    ) -> None:
+        self.scenario, self.mech, self.ref, self.n = scenario, mech, ref, n_samples
+        self.time_at = time_at
+        self._sol: PathSolutions | None = None
+        self.check: SolverCheck | None = None
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        if self._sol is None:
+            time = self.time_at(np.arange(self.n))
+            whole = targets(self.scenario, time)
+            self._sol = self.mech.solve_path(whole, self.ref)
+            self.check = check_solver(self.mech, whole, self._sol, time)
+        sol, part = self._sol, slice(start, start + len(goal))
+        notes = sol.notes if start == 0 else ()
+        return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
+
+
+LOOKAHEAD_STRIDE = 4 * KEY_STRIDE
+"""Samples between two looks at each branch along the whole path, for the start branch."""
+PLAN_STRIDE = 64
+"""Samples between two evaluated ones when the followed commands are checked against the
+world (exact all the same: the motion bound evaluates every sample that may collide)."""
+WORLD_ROUNDS = 4
+"""Times a piece is followed again after the world ruled out a command (each round rules
+out more; what still collides then is left for the world check to fail)."""
+
+
+class PlanStream:
+    """Planning, one piece of the path after the other.
+
+    Call it with consecutive pieces of the sample times; each call returns the plan of
+    its samples. :attr:`events` and :attr:`notes` hold what planning found so far.
+    ``time`` is the whole path's ``n_samples`` sample times where they are not
+    ``k * sim.timestep`` (what a run takes).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        n_samples: int,
+        collides: Collides | None = None,
+        world: World | None = None,
+        time: FloatArray | None = None,
+    ) -> None:
+        self.scenario = scenario
+        self.collides = collides
+        self.world = world
+        self.events: list[Event] = []
+        self.notes: list[str] = []
+        self._ref = reference(scenario)
+        self._state = FollowState(self._ref)
+        self._start = 0
+        self._samples = n_samples
+        self._clear: np.ndarray | None = None
+        self._time_at = _sample_times(scenario.sim.timestep, time)
+        kind = scenario.motion.kind
+        self._solver = (
+            None
+            if kind in ("joint", "branch_tour")
+            else path_solver(scenario, n_samples, self._time_at)
+        )
+
+    @property
+    def solver_check(self) -> SolverCheck | None:
+        """A user's IK function's failures against kinsim's own IK (None for kinsim's)."""
+        return self._solver.check if isinstance(self._solver, _Whole) else None
+
+    def beyond_workspace(self, unreachable: np.ndarray, start: int) -> np.ndarray:
+        """The samples ``start ..`` of ``unreachable`` that kinsim's own IK finds no
+        solution of either (every one, where kinsim's IK planned the path)."""
+        check = self.solver_check
+        if check is None or not check.missed:
+            return unreachable
+        return unreachable & ~check.missed_mask[start : start + len(unreachable)]
+
+    def _clear_of_world(
+        self,
+        time: FloatArray,
+        q: FloatArray,
+        valid: np.ndarray,
+        labels: tuple[str, ...],
+        start: int,
+    ) -> tuple[FloatArray, np.ndarray, list[str], list[Event]]:
+        """Follow the solutions, never through the floor, the pedestal, an obstacle or
+        the robot itself where a clear solution exists.
+
+        ``collision_free`` tests every solution first (its note names what it ruled out);
+        the other policies test the commands followed, then every solution of a sample
+        whose command collides, and follow again (:data:`WORLD_ROUNDS` at most). A sample
+        all of whose solutions collide keeps them: the run then fails by the world check,
+        with the reason.
+        """
+        assert self.collides is not None
+        hits = np.zeros_like(valid)
+        tested = ~valid
+        if self.scenario.ik_policy == "collision_free":
+            hits = colliding_solutions(q, valid, self.collides)
+            tested = np.ones_like(valid)
+            if not start:
+                self.notes += collision_note(q, valid, hits, labels, self._ref)
+        first: list[str] = []
+        for _ in range(WORLD_ROUNDS):
+            free = valid & ~hits
+            stuck = ~free.any(axis=1) & tested.all(axis=1)
+            use = np.where(stuck[:, None], valid, free)
+            if not start and len(use) and (use[0] & self._clear_branches()).any():
+                use[0] &= self._clear_branches()
+            config, unreachable, branch, events, state = follow_chunk(
+                time, q, use, labels, self._state
+            )
+            if not first:
+                first = branch
+            meets = np.zeros(len(time), dtype=bool)
+            act = ~unreachable & ~stuck
+            if act.any():
+                if self.world is not None:
+                    # Along the followed commands: exact wherever a contact is possible.
+                    clear = self.world.clearance(config, 0.0, PLAN_STRIDE)
+                    meets = act & (clear.distance < 0.0)
+                else:
+                    meets[act] = self.collides(config[act])
+            fresh = meets & ~tested.all(axis=1)
+            if not fresh.any():
+                break
+            hits[fresh] = colliding_solutions(q[fresh], valid[fresh], self.collides)
+            tested[fresh] = True
+        self._state = state
+        if not start and branch and first and branch[0] != first[0]:
+            self.notes.append(
+                f"first sample: the nearest branch {first[0]} meets the world "
+                f"(floor, pedestal, obstacles or itself); taken: {branch[0]}"
+            )
+        return config, unreachable, branch, events
+
+    def _clear_branches(self) -> np.ndarray:
+        """``(K,)`` the closed-form branches that stay clear of the world along the whole
+        path, seen at one sample in :data:`LOOKAHEAD_STRIDE` (every branch
+        where the mechanism has no ordered branches): the start takes one of them where
+        one exists, so that no clear start is given up for a branch switch (a jump no
+        servo makes) further on."""
+        if self._clear is None:
+            sc, n = self.scenario, self._samples
+            clear: np.ndarray = np.ones(1, dtype=bool)
+            if isinstance(self._solver, ClosedFormTrack) and self.collides is not None:
+                keys = np.unique(np.r_[np.arange(0, n, LOOKAHEAD_STRIDE), n - 1])
+                sol = ClosedFormTrack(self._solver.robot, self._ref)(
+                    targets(sc, self._time_at(keys)), 0
+                )
+                hits = colliding_solutions(sol.q, sol.valid, self.collides)
+                clear = np.asarray(~hits.any(axis=0), dtype=bool)
+            self._clear = clear
+        return self._clear
+
+    def __call__(self, time: FloatArray) -> Plan:
+        sc, start = self.scenario, self._start
+        self._start += len(time)
+        if self._solver is None:
+            # Joint paths and branch tours are functions of time alone.
+            joint = sc.motion.kind == "joint"
+            p = _joint(sc, time) if joint else _branch_tour(sc, time, self._ref)
+            if not start:
+                self.events += p.events
+                self.notes += p.notes
+            return p
+        mech = sc.mechanism
+        goal = targets(sc, time)
+        sol = self._solver(goal, start)
+        q, valid, labels = sol.q, sol.valid, sol.labels
+        if not start:
+            self.notes += sol.notes
+        if sc.ik_policy == "branch":
+            valid = valid & branch_mask(sc, sol)
+            config, unreachable, branch, events, self._state = follow_chunk(
+                time, q, valid, labels, self._state
+            )
+        elif self.collides is not None and (
+            self.world is not None or sc.ik_policy == "collision_free"
+        ):
+            config, unreachable, branch, events = self._clear_of_world(
+                time, q, valid, labels, start
+            )
+        else:
+            config, unreachable, branch, events, self._state = follow_chunk(
+                time, q, valid, labels, self._state
+            )
+        if not start and mech.start_note and branch:
+            self.notes.append(mech.start_note.format(branch[0]))
+        self.events += events
+        return Plan(
+            time,
+            config,
+            mech.commands(config),
+            goal,
+            ~unreachable,
+            unreachable,
+            tuple(branch),
+            tuple(events),
+            (),
+        )
+
+
+def _sample_times(timestep: float, time: FloatArray | None) -> TimeAt:
+    """Indices -> sample times: ``time[k]``, else ``k * timestep``."""
+    if time is None:
+        return lambda k: k.astype(np.float64) * timestep
+    given = np.asarray(time, dtype=np.float64)
+    return lambda k: given[k]

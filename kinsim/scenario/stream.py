@@ -3,7 +3,7 @@
 the arrays in memory) and keeping nothing of it afterwards: memory does not grow with
 the duration of a run.
 
-The pieces join without a seam: planning carries its state (:mod:`.plan_stream`), the
+The pieces join without a seam: planning carries its state (:class:`.plan.PlanStream`), the
 simulation its state (:class:`~kinsim.physics.rollout.Stepper`), the commanded
 velocities and the feed-forward are differentiated over a window two samples wider on
 each side, and the verdict is gathered exactly (:class:`~kinsim.scenario.verdict.Tally`).
@@ -36,8 +36,7 @@ from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
 from kinsim.scenario.physical import PREFLIGHT_STRIDE, Preflight, TorqueTally, WorldTally
 from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
-from kinsim.scenario.plan import Plan
-from kinsim.scenario.plan_stream import PlanStream
+from kinsim.scenario.plan import Plan, PlanStream
 from kinsim.scenario.rates import (
     WINDOW,
     RateTally,

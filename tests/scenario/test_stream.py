@@ -1,10 +1,10 @@
 """A run taken in pieces is the run taken at once, bit for bit.
 
-Three references: the whole-path functions the stream replaces piece by piece
-(:func:`~kinsim.scenario.plan.plan` with :func:`kinsim.ik.track.closed_form_track` and
-:func:`~kinsim.ik.track.numeric_track`, :meth:`Simulation.run`, one
-:func:`~kinsim.scenario.measure.measure` of the whole trace); the same stream with
-other piece sizes; exact rational arithmetic for the sums behind the RMS figures.
+Three references: the whole path taken as one piece (:func:`~kinsim.scenario.plan.plan`,
+:meth:`Simulation.run`, one :func:`~kinsim.scenario.measure.measure` of the whole trace);
+the same stream with other piece sizes; exact rational arithmetic for the sums behind the
+RMS figures. The trackers' own reference, a plain loop over the samples, is
+``tests/ik/test_track.py``.
 """
 
 from __future__ import annotations
@@ -22,8 +22,7 @@ from kinsim.physics.harness import Simulation
 from kinsim.scenario.follow import FollowState, follow, follow_chunk
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.measure import measure, velocities
-from kinsim.scenario.plan import Plan, plan
-from kinsim.scenario.plan_stream import PlanStream
+from kinsim.scenario.plan import Plan, PlanStream, plan
 from kinsim.scenario.result import RunData
 from kinsim.scenario.run import simulate
 from kinsim.scenario.spec import Scenario
@@ -123,7 +122,7 @@ def test_stream_equals_the_whole_path_functions(name: str) -> None:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["puma_circle", "panda_line", "puma_obstacle", "doggy_sway"])
-def test_plan_stream_equals_plan(name: str) -> None:
+def test_plan_in_pieces_is_the_plan_at_once(name: str) -> None:
     sc = load_scenario(FILES[name])
     sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
     time = sample_times(sc.motion.duration, sc.sim.timestep)
@@ -147,10 +146,11 @@ def planner(sc: Scenario, sim: Simulation, n: int) -> PlanStream:
 
 
 def whole_plan(sc: Scenario, sim: Simulation, time: np.ndarray) -> Plan:
-    """The whole path planned as one piece."""
-    stream = planner(sc, sim, len(time))
-    p = stream(time)
-    return replace(p, events=tuple(stream.events), notes=tuple(stream.notes))
+    """The whole path planned as one piece, with the world checks a run makes."""
+    world = sim.world()
+    if world is None:
+        return plan(sc, time)
+    return plan(sc, time, sim.collisions, world.copy())
 
 
 def test_simulation_in_pieces_equals_one_rollout() -> None:
