@@ -4,8 +4,9 @@ One table from a mechanism's ``kind`` to what maps it (the pattern of
 :mod:`kinsim.physics.rigs`): a serial arm by joint-space sampling
 (:class:`~kinsim.workspace.serial.SerialMapper`), a closed chain by its IK at every voxel
 centre (:class:`~kinsim.workspace.linkage.FiveBarMapper`,
-:class:`~kinsim.workspace.linkage.QuadrupedMapper`). Nothing else asks which concrete kind
-a mechanism is: the map, its orientations, its options and its picture ask the mapper.
+:class:`~kinsim.workspace.linkage.QuadrupedMapper`). The map, its orientations, the
+command's options and the pictures ask the mapper; none of them asks which concrete kind
+a mechanism is (tests/workspace/test_kinds.py reads them for it).
 """
 
 from __future__ import annotations
