@@ -20,6 +20,8 @@ from typing import Any
 
 import numpy as np
 
+from kinsim.scenario.verdict import as_expected, breaks
+
 GREEN = (24, 150, 70)
 RED = (205, 40, 40)
 
@@ -39,9 +41,9 @@ def headline(summary: Mapping[str, Any]) -> Headline:
     """The headline of a summary."""
     verdict = str(summary.get("verdict", "?"))
     expected = str(summary.get("expected", "pass"))
-    if verdict == expected == "pass":
-        return Headline("PASS", "every figure within its bound", GREEN)
-    if verdict == expected:
+    if as_expected(verdict, expected):
+        if verdict == "pass":
+            return Headline("PASS", "every figure within its bound", GREEN)
         return Headline("EXPECTED-FAIL", f"{verdict}, as the scenario expects", GREEN)
     return Headline("FAIL", f"{verdict} (the scenario expects {expected})", RED)
 
@@ -67,7 +69,7 @@ def judged_rows(summary: Mapping[str, Any]) -> list[tuple[str, str, str, bool]]:
         if not isinstance(bound, int | float) or not isinstance(value, int | float):
             continue
         shown = "-" if math.isnan(value) else f"{value * scale:{fmt}}"
-        ok = (value >= bound) if lower else (value <= bound)
+        ok = not breaks(value, bound, lower=lower)
         if math.isnan(value):
             ok = key == "max_task"  # no Cartesian target judged: nothing to break
         sign = ">=" if lower else "<="

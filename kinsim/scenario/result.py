@@ -8,7 +8,7 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Generic, TypeVar, overload
 
 import numpy as np
 
@@ -17,6 +17,8 @@ from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import Geom
 from kinsim.scenario.events import EVENT_KINDS, Event
 from kinsim.scenario.verdict import Verdict
+
+T = TypeVar("T")
 
 
 def _readonly(a: Any, dtype: type = np.float64) -> FloatArray:
@@ -131,37 +133,47 @@ def _check(argument: str, expected: str, arr: FloatArray, shape: tuple[int, ...]
         raise ShapeError(argument, expected, arr.shape)
 
 
+class _FromVerdict(Generic[T]):
+    """A read-only attribute of a :class:`ScenarioResult` that is its verdict's."""
+
+    def __set_name__(self, _owner: type, name: str) -> None:
+        self.name = name
+
+    @overload
+    def __get__(self, result: None, _owner: type) -> _FromVerdict[T]: ...
+    @overload
+    def __get__(self, result: ScenarioResult, _owner: type | None = None) -> T: ...
+    def __get__(
+        self, result: ScenarioResult | None, _owner: type | None = None
+    ) -> T | _FromVerdict[T]:
+        if result is None:  # read on the class: the attribute itself
+            return self
+        value: T = getattr(result.outcome, self.name)
+        return value
+
+
 @dataclass(frozen=True)
 class ScenarioResult:
     """The figures of one run; lengths [m], angles [rad].
 
     The one summary of a run: :meth:`record` is what a recording and a baseline store,
-    :meth:`as_dict` what ``--json`` prints, and the run table shows the same figures.
+    :meth:`as_dict` what ``--json`` prints, and the run table shows the same figures. The
+    verdict and its figures are the :class:`~kinsim.scenario.verdict.Verdict`'s
+    (:attr:`outcome`), read here under the same names (``verdict``, ``ok``,
+    ``max_tracking``, ...); the rest are the run's facts.
     """
 
     name: str
     robot: str
     steps: int
-    expected: str
-    verdict: str
-    """``pass``, ``fail`` or ``unreachable``."""
-    max_consistency: float
-    max_tracking: float
-    rms_tracking: float
-    max_tracking_rot: float
-    rms_tracking_rot: float
-    max_task: float
-    """NaN where the path has no Cartesian target."""
-    ik_failures: int
-    branch_switches: int
-    max_task_rot: float = math.nan
-    """The task error's rotation part [rad]; NaN where the target is not a tool pose."""
+    outcome: Verdict
+    """The verdict of the run and its judged figures, as
+    :func:`~kinsim.scenario.verdict.judge` decided them."""
     wall_time: float = 0.0
     """[s], the whole run including recording."""
     record_time: float = 0.0
     """[s] spent writing the recording."""
     recording: str = ""
-    reasons: tuple[str, ...] = ()
     notes: tuple[str, ...] = ()
     """What IK decided, in words (e.g. which branches a collision ruled out)."""
     start_branch: str = ""
@@ -174,52 +186,26 @@ class ScenarioResult:
     """The tool's largest commanded and simulated speed, acceleration and jerk [m/s,
     m/s^2, m/s^3], and with ``[limits]`` the largest fraction of each limit the commands
     use (:data:`kinsim.scenario.rates.FIGURES`); empty for closed chains."""
-    physical: Mapping[str, float | str] = field(default_factory=dict)
-    """The world and motor figures (:attr:`kinsim.scenario.verdict.Verdict.physical`):
-    ``min_clearance`` [m] and ``max_torque_ratio``, where and when; empty where not judged."""
-    limits: Mapping[str, float] = field(default_factory=dict)
-    """The bound each judged figure keeps to, by figure name (``max_tracking`` [m], ...,
-    ``min_clearance`` [m] a lower bound, ``max_torque_ratio`` 1): what the report shows
-    beside each figure."""
     events: tuple[Event, ...] = field(default=(), repr=False)
     data: RunData | None = field(default=None, repr=False, compare=False)
     """The finished arrays of the run (for recordings and baselines), None if not kept."""
 
-    @classmethod
-    def of(
-        cls,
-        name: str,
-        robot: str,
-        steps: int,
-        expected: str,
-        verdict: Verdict,
-        **rest: Any,
-    ) -> ScenarioResult:
-        """A result from a :class:`~kinsim.scenario.verdict.Verdict` and the run's facts."""
-        return cls(
-            name=name,
-            robot=robot,
-            steps=steps,
-            expected=expected,
-            verdict=verdict.verdict,
-            max_consistency=verdict.max_consistency,
-            max_tracking=verdict.max_tracking,
-            rms_tracking=verdict.rms_tracking,
-            max_tracking_rot=verdict.max_tracking_rot,
-            rms_tracking_rot=verdict.rms_tracking_rot,
-            max_task=verdict.max_task,
-            max_task_rot=verdict.max_task_rot,
-            ik_failures=verdict.ik_failures,
-            branch_switches=verdict.branch_switches,
-            reasons=verdict.reasons,
-            physical=verdict.physical,
-            **rest,
-        )
-
-    @property
-    def ok(self) -> bool:
-        """True when the verdict is what the scenario expects."""
-        return self.verdict == self.expected
+    # The verdict's, by name (:class:`~kinsim.scenario.verdict.Verdict` says what each is).
+    verdict = _FromVerdict[str]()
+    expected = _FromVerdict[str]()
+    ok = _FromVerdict[bool]()
+    reasons = _FromVerdict[tuple[str, ...]]()
+    max_consistency = _FromVerdict[float]()
+    max_tracking = _FromVerdict[float]()
+    rms_tracking = _FromVerdict[float]()
+    max_tracking_rot = _FromVerdict[float]()
+    rms_tracking_rot = _FromVerdict[float]()
+    max_task = _FromVerdict[float]()
+    max_task_rot = _FromVerdict[float]()
+    ik_failures = _FromVerdict[int]()
+    branch_switches = _FromVerdict[int]()
+    physical = _FromVerdict[Mapping[str, float | str]]()
+    limits = _FromVerdict[Mapping[str, float]]()
 
     def record(self) -> dict[str, float | int | str]:
         """The summary a recording (and a baseline) stores; SI units."""

@@ -25,7 +25,6 @@ import numpy as np
 
 from kinsim.errors import SimulationError
 from kinsim.model.chain import SerialChain
-from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
@@ -47,7 +46,7 @@ from kinsim.scenario.rates import (
 from kinsim.scenario.result import ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
-from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict, diverged
+from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict, judge
 
 CHUNK_STEPS = 1024
 """Samples of one piece of a run (a few tens of MB of poses and solutions)."""
@@ -105,7 +104,14 @@ def stream_run(
     except SimulationError as exc:
         for s in begun:
             s.abort()
-        return _diverged(scenario, n_t, exc, _time.perf_counter() - start)
+        verdict = run.verdict(Findings(diverged=_divergence(scenario, exc)))
+        return ScenarioResult(
+            scenario.name,
+            scenario.mechanism.name,
+            n_t,
+            verdict,
+            wall_time=_time.perf_counter() - start,
+        )
     except BaseException:
         for s in begun:
             s.abort()
@@ -113,21 +119,16 @@ def stream_run(
     motion: dict[str, float] = {}
     if run.rates is not None:
         motion = run.rates.figures()
-    verdict = run.tally.verdict(
-        scenario.tolerances, scenario.expect, tuple(run.plans.events), run.findings()
-    )
-    result = ScenarioResult.of(
+    result = ScenarioResult(
         scenario.name,
         sim.mechanism.name,
         n_t,
-        scenario.expect,
-        verdict,
+        run.verdict(run.findings()),
         notes=tuple(run.plans.notes),
         start_branch=run.start_branch,
         events=tuple(run.plans.events),
         workspace=run.unreached.notes(scenario.mechanism),
         motion=motion,
-        limits=_limits(scenario, verdict),
         wall_time=_time.perf_counter() - start,
     )
     for s in sinks:
@@ -227,6 +228,13 @@ class _Pipeline:
             figures=figures,
             solver=self.plans.solver_check,
         )
+
+    def verdict(self, findings: Findings) -> Verdict:
+        """The run's verdict (:func:`~kinsim.scenario.verdict.judge`): its tally so far
+        and ``findings``."""
+        sc = self.scenario
+        events = tuple(self.plans.events)
+        return judge(self.tally, sc.tolerances, sc.expect, events, findings, task=sc.mechanism.task)
 
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
@@ -443,23 +451,6 @@ class Simulated:
     clearance: Clearance | None = None
 
 
-def _limits(scenario: Scenario, verdict: Verdict) -> dict[str, float]:
-    """The bound of each figure the verdict judged (:attr:`ScenarioResult.limits`)."""
-    tol = scenario.tolerances
-    out = {"max_consistency": tol.consistency, "max_tracking": tol.tracking}
-    if scenario.mechanism.task is not Task.POINT:  # a point has no orientation to judge
-        out["max_tracking_rot"] = tol.tracking_rot
-    if scenario.motion.kind != "joint":
-        out["max_task"] = tol.task
-        if scenario.mechanism.task is Task.POSE:
-            out["max_task_rot"] = tol.task_rot
-    if "min_clearance" in verdict.physical:
-        out["min_clearance"] = tol.clearance
-    if "max_torque_ratio" in verdict.physical:
-        out["max_torque_ratio"] = 1.0
-    return out
-
-
 def _away_from_events(
     time: FloatArray, events: tuple[Event, ...], settle: float, dt: float
 ) -> np.ndarray:
@@ -472,16 +463,11 @@ def _away_from_events(
     return keep
 
 
-def _diverged(
-    scenario: Scenario, steps: int, exc: SimulationError, seconds: float
-) -> ScenarioResult:
+def _divergence(scenario: Scenario, exc: SimulationError) -> str:
+    """Why a run MuJoCo could not finish failed, and what to change, in one line."""
     where = f" at joint {exc.joint}" if exc.joint else ""
     what = f"MuJoCo {exc.warning}" if exc.warning else str(exc)
-    reason = (
+    return (
         f"{scenario.path}: the simulation diverged ({what}) at t = {exc.time:.6g} s{where}: "
         "lower sim.timestep or sim.bandwidth, or give the path more time"
-    )
-    verdict = diverged(reason)
-    return ScenarioResult.of(
-        scenario.name, scenario.mechanism.name, steps, scenario.expect, verdict, wall_time=seconds
     )

@@ -21,6 +21,12 @@ Nor does ``unreachable`` stand for a silent solver: it says the workspace ends t
 run none of whose samples was reached judged nothing of its path and fails; so does a run
 whose user IK function failed a target that kinsim's own IK reaches within the joint
 limits (:class:`~kinsim.ik.user.SolverCheck`), whatever the scenario expects.
+
+One function decides: :func:`judge` takes the run's :class:`Tally` and everything the run
+found beside it (:class:`Findings`: world, torque, rates, a user solver's misses, a
+divergence) and returns the :class:`Verdict`, whose :attr:`Verdict.ok` says whether the
+run went as its scenario expects. Nothing else in kinsim makes a verdict or compares a
+figure with its bound to decide one (``tests/scenario/test_verdict_one_place.py``).
 """
 
 from __future__ import annotations
@@ -34,6 +40,7 @@ import numpy as np
 
 from kinsim.ik.user import SolverCheck
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
+from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
 from kinsim.scenario.spec import Tolerances
@@ -65,10 +72,13 @@ class Measured:
 
 @dataclass(frozen=True)
 class Verdict:
-    """The judged figures of one run (lengths [m], angles [rad]) and what they mean."""
+    """The judged figures of one run (lengths [m], angles [rad]), the bound each keeps to,
+    and what they mean against what the scenario expects. Made by :func:`judge` only."""
 
     verdict: str
-    """``pass``, ``fail`` or ``unreachable``."""
+    """``pass``, ``fail``, ``unreachable``, ``collision`` or ``torque`` (:func:`decide`)."""
+    expected: str
+    """The verdict the scenario expects (its ``expect``)."""
     reasons: tuple[str, ...]
     max_consistency: float
     max_tracking: float
@@ -77,13 +87,34 @@ class Verdict:
     rms_tracking_rot: float
     max_task: float
     """NaN where the path has no target."""
+    max_task_rot: float
+    """The task error's rotation part [rad]; NaN where the target is not a tool pose."""
     ik_failures: int
     branch_switches: int
     physical: Mapping[str, float | str] = field(default_factory=dict)
     """The world and motor figures (:mod:`kinsim.scenario.physical`): ``min_clearance``
     [m], ``max_torque_ratio``, where and when; empty where they were not judged."""
-    max_task_rot: float = math.nan
-    """The task error's rotation part [rad]; NaN where the target is not a tool pose."""
+    limits: Mapping[str, float] = field(default_factory=dict)
+    """The bound each judged figure keeps to, by figure name (``max_tracking`` [m], ...,
+    ``min_clearance`` [m] a lower bound, ``max_torque_ratio`` 1); empty where nothing was
+    judged (a divergence)."""
+
+    @property
+    def ok(self) -> bool:
+        """True when the verdict is what the scenario expects (:func:`as_expected`)."""
+        return as_expected(self.verdict, self.expected)
+
+
+def as_expected(verdict: str, expected: str) -> bool:
+    """Whether a run went as its scenario expects: its verdict is the one expected (a
+    recording's summary is read by this rule too)."""
+    return verdict == expected
+
+
+def breaks(value: float, bound: float, *, lower: bool = False) -> bool:
+    """Whether a figure breaks its bound: above an upper bound, below a ``lower`` one. NaN
+    breaks nothing (a figure not measured; a non-finite series fails a run on its own)."""
+    return value < bound if lower else value > bound
 
 
 @dataclass(frozen=True)
@@ -96,8 +127,9 @@ class Findings:
     """Saturated motors, found in the run or before it (inverse dynamics)."""
     rates: tuple[str, ...] = ()
     """Joint or tool rates past their limits (:mod:`kinsim.scenario.rates`)."""
-    untrusted: tuple[str, ...] = ()
-    """Why nothing or too little could be judged (a divergence)."""
+    diverged: str = ""
+    """Why MuJoCo could not finish the run, in one line; empty when it did. A run that
+    diverged judged nothing: its figures are NaN and this is its one reason."""
     solver: SolverCheck | None = None
     """A user's IK function's failures against kinsim's own IK; None for kinsim's IK."""
     figures: Mapping[str, float | str] = field(default_factory=dict)
@@ -136,13 +168,6 @@ def decide(
     if other:
         return "fail"
     return "unreachable" if unreachable else "pass"
-
-
-def diverged(reason: str) -> Verdict:
-    """The verdict of a run MuJoCo could not finish: nothing was judged."""
-    nan = math.nan
-    kind = decide((reason,), (), (), (), 0)
-    return Verdict(kind, (reason,), nan, nan, nan, nan, nan, nan, 0, 0)
 
 
 def settled_mask(time: FloatArray, events: tuple[Event, ...], settle: float) -> np.ndarray:
@@ -230,7 +255,7 @@ _SERIES = (
 
 class Tally:
     """The verdict's figures, gathered piece by piece along a run (:meth:`add`), judged
-    at its end (:meth:`verdict`): the same figures, bit for bit, however the run is cut."""
+    at its end (:func:`judge`): the same figures, bit for bit, however the run is cut."""
 
     def __init__(self) -> None:
         self._first: dict[str, tuple[float, float]] = {}
@@ -283,75 +308,6 @@ class Tally:
         self.unreachable += int(unreachable.sum())
         self.samples += len(time)
 
-    def verdict(
-        self,
-        tol: Tolerances,
-        expect: str,
-        events: tuple[Event, ...],
-        findings: Findings | None = None,
-    ) -> Verdict:
-        """The verdict against the tolerances, what the run found beside its error series
-        (``findings``) and what the scenario expects (:func:`decide` names it)."""
-        found = findings if findings is not None else Findings()
-        untrusted: list[str] = list(found.untrusted)
-        for name, key in _SERIES:
-            if key in self._first:
-                when, value = self._first[key]
-                untrusted.append(
-                    f"{name} is not finite ({value}) at t = {when:.6g} s: nothing was judged there"
-                )
-        untrusted += _unjudged(found.solver, self.unreachable, self.samples)
-        n_judged = self.judged
-        if n_judged < MIN_JUDGED_SAMPLES:
-            untrusted.append(
-                f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are "
-                "needed): the settle time and the events leave too little of the run"
-            )
-        reasons: list[str] = []
-        cmax, crot = self._cmax, self._crot
-        if max(cmax, crot) > tol.consistency:
-            reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
-        tmax, rmax = self._tmax, self._rmax
-        if tmax > tol.tracking:
-            reasons.append(f"tracking {tmax * 1e3:.3f} mm > {tol.tracking * 1e3:.3f} mm")
-        if rmax > tol.tracking_rot:
-            reasons.append(
-                f"tracking {math.degrees(rmax):.4f} deg > {math.degrees(tol.tracking_rot):.4f} deg"
-            )
-        task_max = math.nan if self._task is None else self._task
-        if task_max > tol.task:
-            reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
-        task_rot = math.nan if self._task_rot is None else self._task_rot
-        if task_rot > tol.task_rot:
-            reasons.append(
-                f"task error {math.degrees(task_rot):.4f} deg > "
-                f"{math.degrees(tol.task_rot):.4f} deg"
-            )
-        reasons += found.rates
-        n_fail = self.unreachable
-        missed = 0 if found.solver is None else found.solver.missed
-        reached = self.samples - n_fail
-        verdict = decide(
-            untrusted, found.world, found.torque, reasons, n_fail, reached=reached, missed=missed
-        )
-        every = [*untrusted, *found.world, *found.torque, *reasons]
-        if n_fail and expect == "pass":
-            every.append(f"{n_fail} samples unreachable")
-        return Verdict(
-            verdict=verdict,
-            reasons=tuple(every),
-            max_consistency=cmax,
-            max_tracking=tmax,
-            rms_tracking=math.sqrt(self._rms.mean()),
-            max_tracking_rot=rmax,
-            rms_tracking_rot=math.sqrt(self._rms_rot.mean()),
-            max_task=task_max,
-            ik_failures=n_fail,
-            branch_switches=sum(e.kind == "branch_switch" for e in events),
-            physical=dict(found.figures),
-            max_task_rot=task_rot,
-        )
-
 
 def _unjudged(solver: SolverCheck | None, unreachable: int, samples: int) -> list[str]:
     """Why the path's unreachable samples say nothing of the workspace, in one line: a
@@ -377,14 +333,100 @@ def _unjudged(solver: SolverCheck | None, unreachable: int, samples: int) -> lis
 
 
 def judge(
-    err: Measured,
+    tally: Tally,
     tol: Tolerances,
     expect: str,
-    unreachable: np.ndarray,
-    events: tuple[Event, ...],
-    time: FloatArray,
+    events: tuple[Event, ...] = (),
+    findings: Findings | None = None,
+    *,
+    task: Task,
 ) -> Verdict:
-    """The verdict against the tolerances and what the scenario expects."""
-    tally = Tally()
-    tally.add(err, unreachable, time)
-    return tally.verdict(tol, expect, events)
+    """The verdict of a run: its tallied figures against the tolerances, what it found
+    beside them (``findings``) and what the scenario expects (:func:`decide` names it).
+
+    The one place a verdict is made. ``task`` is what the mechanism's path prescribes (a
+    point has no orientation whose bound to report); ``events`` count the branch switches.
+    A run that diverged (``findings.diverged``) judged nothing: its figures are NaN.
+    """
+    found = findings if findings is not None else Findings()
+    if found.diverged:
+        nan = math.nan
+        kind = decide((found.diverged,), (), (), (), 0)
+        return Verdict(kind, expect, (found.diverged,), nan, nan, nan, nan, nan, nan, nan, 0, 0)
+    untrusted: list[str] = []
+    for name, key in _SERIES:
+        if key in tally._first:
+            when, value = tally._first[key]
+            untrusted.append(
+                f"{name} is not finite ({value}) at t = {when:.6g} s: nothing was judged there"
+            )
+    untrusted += _unjudged(found.solver, tally.unreachable, tally.samples)
+    n_judged = tally.judged
+    if n_judged < MIN_JUDGED_SAMPLES:
+        untrusted.append(
+            f"only {n_judged} samples were judged (at least {MIN_JUDGED_SAMPLES} are "
+            "needed): the settle time and the events leave too little of the run"
+        )
+    reasons: list[str] = []
+    cmax, crot = tally._cmax, tally._crot
+    if breaks(max(cmax, crot), tol.consistency):
+        reasons.append(f"consistency {max(cmax, crot):.3g} > {tol.consistency:.3g}")
+    tmax, rmax = tally._tmax, tally._rmax
+    if breaks(tmax, tol.tracking):
+        reasons.append(f"tracking {tmax * 1e3:.3f} mm > {tol.tracking * 1e3:.3f} mm")
+    if breaks(rmax, tol.tracking_rot):
+        reasons.append(
+            f"tracking {math.degrees(rmax):.4f} deg > {math.degrees(tol.tracking_rot):.4f} deg"
+        )
+    task_max = math.nan if tally._task is None else tally._task
+    if breaks(task_max, tol.task):
+        reasons.append(f"task error {task_max * 1e3:.3f} mm > {tol.task * 1e3:.3f} mm")
+    task_rot = math.nan if tally._task_rot is None else tally._task_rot
+    if breaks(task_rot, tol.task_rot):
+        reasons.append(
+            f"task error {math.degrees(task_rot):.4f} deg > {math.degrees(tol.task_rot):.4f} deg"
+        )
+    reasons += found.rates
+    n_fail = tally.unreachable
+    missed = 0 if found.solver is None else found.solver.missed
+    reached = tally.samples - n_fail
+    verdict = decide(
+        untrusted, found.world, found.torque, reasons, n_fail, reached=reached, missed=missed
+    )
+    every = [*untrusted, *found.world, *found.torque, *reasons]
+    if n_fail and expect == "pass":
+        every.append(f"{n_fail} samples unreachable")
+    return Verdict(
+        verdict=verdict,
+        expected=expect,
+        reasons=tuple(every),
+        max_consistency=cmax,
+        max_tracking=tmax,
+        rms_tracking=math.sqrt(tally._rms.mean()),
+        max_tracking_rot=rmax,
+        rms_tracking_rot=math.sqrt(tally._rms_rot.mean()),
+        max_task=task_max,
+        max_task_rot=task_rot,
+        ik_failures=n_fail,
+        branch_switches=sum(e.kind == "branch_switch" for e in events),
+        physical=dict(found.figures),
+        limits=_limits(tol, task, tally, found.figures),
+    )
+
+
+def _limits(
+    tol: Tolerances, task: Task, tally: Tally, figures: Mapping[str, float | str]
+) -> dict[str, float]:
+    """The bound of each figure the verdict judged (:attr:`Verdict.limits`)."""
+    out = {"max_consistency": tol.consistency, "max_tracking": tol.tracking}
+    if task is not Task.POINT:  # a point has no orientation to judge
+        out["max_tracking_rot"] = tol.tracking_rot
+    if tally._task is not None:  # the path has targets
+        out["max_task"] = tol.task
+        if tally._task_rot is not None:  # ... and they are tool poses
+            out["max_task_rot"] = tol.task_rot
+    if "min_clearance" in figures:
+        out["min_clearance"] = tol.clearance
+    if "max_torque_ratio" in figures:
+        out["max_torque_ratio"] = 1.0
+    return out

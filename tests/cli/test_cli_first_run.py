@@ -23,6 +23,7 @@ from kinsim.model import jit
 from kinsim.model.transforms import pose_error, pose_from_xyz_rpy
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.result import ScenarioResult
+from kinsim.scenario.verdict import Verdict
 
 ROOT = Path(__file__).resolve().parents[2]
 POSE = (0.35, 0.15, 0.3, 0.3, 1.2, -0.4)
@@ -119,9 +120,8 @@ def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixtur
 
 def _result(name: str, verdict: str, expected: str) -> ScenarioResult:
     nan = float("nan")
-    return ScenarioResult(
-        name, "puma560", 10, expected, verdict, nan, nan, nan, nan, nan, nan, 0, 0
-    )
+    figures = Verdict(verdict, expected, (), nan, nan, nan, nan, nan, nan, nan, 0, 0)
+    return ScenarioResult(name, "puma560", 10, figures)
 
 
 def test_the_last_line_says_whether_all_went_as_expected() -> None:

@@ -38,10 +38,11 @@ from kinsim.errors import ParameterError
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.user import check_solver
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
+from kinsim.model.mechanism import Task
 from kinsim.model.transforms import pose_error
 from kinsim.scenario.follow import follow
 from kinsim.scenario.spec import Tolerances
-from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict
+from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict, judge
 
 REPO = Path(__file__).resolve().parents[2]
 DT = 0.01
@@ -70,7 +71,8 @@ def judged(robot: Robot, answer: Answer, outside: np.ndarray, expect: str) -> tu
     measured = Measured(zero, zero, zero, task, every, ~unreachable, zero)
     tally = Tally()
     tally.add(measured, unreachable, time)
-    verdict = tally.verdict(Tolerances(), expect, tuple(events), Findings(solver=check))
+    found = Findings(solver=check)
+    verdict = judge(tally, Tolerances(), expect, tuple(events), found, task=Task.POSE)
     return verdict, expected_ok(robot, expect, outside, targets, mech.box.values)
 
 

@@ -14,9 +14,10 @@ from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.sandbox import Outcome, UserFunction
 from kinsim.ik.sandbox_worker import to_numbers
 from kinsim.ik.user import SolverCheck, UserIK, check_solver
+from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.spec import Tolerances
-from kinsim.scenario.verdict import Findings, Measured, Tally, decide
+from kinsim.scenario.verdict import Findings, Measured, Tally, decide, judge
 
 T: FloatArray = np.arange(201) * 1e-2
 
@@ -139,7 +140,7 @@ def _measured() -> Measured:
 def _verdict(unreachable: np.ndarray, solver: SolverCheck | None, expect: str) -> Any:
     tally = Tally()
     tally.add(_measured(), unreachable, T)
-    return tally.verdict(Tolerances(), expect, (), Findings(solver=solver))
+    return judge(tally, Tolerances(), expect, (), Findings(solver=solver), task=Task.POSE)
 
 
 @pytest.mark.parametrize("expect", ["pass", "unreachable"])

@@ -9,9 +9,10 @@ import numpy as np
 import pytest
 
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
+from kinsim.model.mechanism import Task
 from kinsim.scenario.events import Event
 from kinsim.scenario.spec import Tolerances
-from kinsim.scenario.verdict import Measured, judge, settled_mask
+from kinsim.scenario.verdict import Measured, Tally, Verdict, judge, settled_mask
 
 T = np.arange(1001) * 1e-3
 
@@ -31,8 +32,15 @@ def _measured(**changes: object) -> Measured:
     return Measured(**base)  # type: ignore[arg-type]
 
 
+def _judge(m: Measured, expect: str, unreachable: np.ndarray) -> Verdict:
+    """The verdict of a run of one piece."""
+    tally = Tally()
+    tally.add(m, unreachable, T)
+    return judge(tally, Tolerances(), expect, task=Task.POSE)
+
+
 def _verdict(m: Measured, expect: str = "pass") -> tuple[str, tuple[str, ...]]:
-    v = judge(m, Tolerances(), expect, np.zeros(len(T), bool), (), T)
+    v = _judge(m, expect, np.zeros(len(T), bool))
     return v.verdict, v.reasons
 
 
@@ -72,7 +80,7 @@ def test_an_expected_unreachable_run_is_still_judged() -> None:
     tracking = np.full(len(T), math.nan)
     unreachable = np.zeros(len(T), bool)
     unreachable[500:] = True
-    v = judge(_measured(tracking=tracking), Tolerances(), "unreachable", unreachable, (), T)
+    v = _judge(_measured(tracking=tracking), "unreachable", unreachable)
     assert v.verdict == "fail"
 
 
