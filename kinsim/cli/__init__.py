@@ -15,10 +15,7 @@ traceback or a death by the signal.
 
 Modules:
 
-- ``parser``: the ``kinsim`` argument parser, every sub-command's arguments, nothing heavy
-- ``parser_calibrate``: the arguments of ``kinsim calibrate``
-- ``parser_open``: the arguments of ``kinsim import``, ``export`` and ``grade``
-- ``arg_types``: argument types the sub-commands share (bounded numbers, a robot)
+- ``parser``: the ``kinsim`` argument parser: shared argument types, every sub-command's arguments
 - ``args``: command-line values: numbers, joint vectors, printed poses
 - ``one_pose``: robots for the commands that compute one pose and end (``fk``, ``ik``)
 - ``kinematics``: ``kinsim list``, ``fk`` and ``ik``

@@ -1,5 +1,10 @@
 """The ``kinsim`` argument parser: every sub-command's arguments, and nothing heavy.
 
+One grammar in one module (about 560 lines, past the ~500 guide on purpose): the
+argument types every sub-command shares (bounded numbers, the robot), each sub-command's
+arguments and the parser that holds them, so that the wording of ``--help`` and of a
+mistake is the same everywhere and no part of the grammar imports another.
+
 Handlers live in :mod:`kinsim.cli.kinematics`, :mod:`kinsim.cli.models`,
 :mod:`kinsim.cli.runs` and :mod:`kinsim.cli.workspace`; :func:`kinsim.cli.main` imports only
 the one a command needs, so that ``kinsim fk`` loads no MuJoCo, dm_control or Rerun.
@@ -8,18 +13,19 @@ the one a command needs, so that ``kinsim fk`` loads no MuJoCo, dm_control or Re
 from __future__ import annotations
 
 import argparse
+import math
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
-from kinsim.cli.arg_types import int_in, robot_arg
-from kinsim.cli.parser_calibrate import add_calibrate
-from kinsim.cli.parser_open import add_export, add_grade, add_import
 from kinsim.model.bounds import (
     MAX_CHECK_SAMPLES,
+    MAX_GRADE_SAMPLES,
     MAX_JOBS,
     MAX_ORIENTATIONS,
     MAX_SEED,
     MAX_WORKSPACE_SAMPLES,
+    MIN_CERTIFICATE_SAMPLES,
+    USER_CALL_TIMEOUT,
 )
 from kinsim.version import __version__
 
@@ -29,6 +35,55 @@ class Parser(argparse.ArgumentParser):
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{self.prog}: error: {' '.join(message.split())}\n")
+
+
+# Argument types shared by the sub-commands
+
+
+def int_in(lo: int, hi: int) -> Callable[[str], int]:
+    """An argparse type: an integer in ``[lo, hi]``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer in [{lo}, {hi}], got {text!r}")
+        return value
+
+    return parse
+
+
+def float_in(lo: float, hi: float, *, open_low: bool = False) -> Callable[[str], float]:
+    """An argparse type: a finite number in ``[lo, hi]`` (``(lo, hi]`` with ``open_low``)."""
+
+    def parse(text: str) -> float:
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        low_ok = value > lo if open_low else value >= lo
+        if not (math.isfinite(value) and low_ok and value <= hi):
+            bracket = "(" if open_low else "["
+            raise argparse.ArgumentTypeError(
+                f"expected a number in {bracket}{lo:g}, {hi:g}], got {text!r}"
+            )
+        return value
+
+    return parse
+
+
+def robot_arg(p: argparse.ArgumentParser) -> None:
+    """The positional ROBOT argument."""
+    p.add_argument(
+        "robot",
+        help="a model name (built-in, ./models/NAME/ or $KINSIM_MODELS; see `kinsim list`) "
+        "or a model .toml path",
+    )
+
+
+# Each sub-command's arguments
 
 
 def add_list(p: argparse.ArgumentParser) -> None:
@@ -248,6 +303,168 @@ def add_view(p: argparse.ArgumentParser) -> None:
 
 
 # (name, help, add-arguments function, handler module, handler function)
+def add_import(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim import``."""
+    p.add_argument("file", help="a URDF (.urdf) or MJCF (.xml) file")
+    p.add_argument("--base", help="base link or body (default: the world, the file's root)")
+    p.add_argument(
+        "--tip",
+        help="tip link, body or site (default: the end of the chain of joints; required "
+        "where the tree branches)",
+    )
+    p.add_argument(
+        "--convention",
+        choices=["modified", "standard"],
+        default="modified",
+        help="DH convention of the table (default: modified)",
+    )
+    p.add_argument("--name", help="model name (default: the file's robot or model name)")
+    p.add_argument(
+        "--models",
+        help="folder of models to write <name>/ into (default: ./models of the current "
+        "folder, where a name finds it)",
+    )
+    p.add_argument("--force", action="store_true", help="replace a model of the same name")
+    _certificate_args(p)
+
+
+def _certificate_args(p: argparse.ArgumentParser) -> None:
+    """``--samples``, ``--seed`` and ``--json`` of a command that proves a table."""
+    p.add_argument(
+        "--samples",
+        type=int_in(MIN_CERTIFICATE_SAMPLES, MAX_CHECK_SAMPLES),
+        default=MIN_CERTIFICATE_SAMPLES,
+        help=f"random configurations of the certificate (default {MIN_CERTIFICATE_SAMPLES})",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+def add_export(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim export``."""
+    robot_arg(p)
+    p.add_argument("--urdf", action="store_true", help="write a URDF (the one format)")
+    p.add_argument(
+        "--output",
+        "-o",
+        help="file or folder to write (default: ./<robot>.urdf; a trailing / means a folder)",
+    )
+    p.add_argument(
+        "--force", action="store_true", help="replace an existing file that is not a URDF"
+    )
+    _certificate_args(p)
+
+
+def add_grade(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim grade``."""
+    p.add_argument("kind", choices=["fk", "ik"], help="what the function computes")
+    p.add_argument(
+        "function",
+        metavar="MODULE:FUNCTION",
+        help="fk(robot, q) -> 4x4, or ik(robot, target, q_ref) -> q or None "
+        "(module:function or path/to/file.py:function)",
+    )
+    p.add_argument(
+        "--robot",
+        required=True,
+        help="a model name (built-in, ./models/NAME/ or $KINSIM_MODELS) or a model .toml path",
+    )
+    p.add_argument(
+        "--samples",
+        type=int_in(1, MAX_GRADE_SAMPLES),
+        default=1000,
+        help="random configurations or targets (default 1000), besides the hard cases",
+    )
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+    p.add_argument(
+        "--tol",
+        type=float_in(0.0, 1.0, open_low=True),
+        default=None,
+        help="accuracy in m and rad (default 1e-9 for fk, 1e-6 for ik)",
+    )
+    p.add_argument(
+        "--min-solved",
+        type=float_in(0.0, 1.0),
+        default=None,
+        help="share of reachable targets an IK function must solve (default 0.99)",
+    )
+    lo, hi = USER_CALL_TIMEOUT
+    p.add_argument(
+        "--timeout",
+        type=float_in(lo, hi),
+        default=2.0,
+        help="time limit of one call [s] (default 2)",
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+
+
+MAX_MEASUREMENTS = 100_000
+"""Most configurations ``--plan`` and ``--simulate`` take."""
+
+
+def add_calibrate(p: argparse.ArgumentParser) -> None:
+    """Arguments of ``kinsim calibrate``."""
+    robot_arg(p)
+    p.add_argument(
+        "measurements",
+        nargs="?",
+        help="CSV: q1..qn,x,y,z[,qw,qx,qy,qz] a row, units in a header comment: "
+        '# angle_unit = "deg", length_unit = "mm"',
+    )
+    p.add_argument(
+        "-o",
+        "--output",
+        help="write the calibrated model .toml here (with --plan: the CSV of joint readings)",
+    )
+    p.add_argument("--name", help="the calibrated model's name (default: <robot>_calibrated)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.add_argument("--rrd", help="write a Rerun recording of the residuals and the report")
+    p.add_argument(
+        "--no-hayati",
+        action="store_true",
+        help="plain DH for nearly parallel axes (no Hayati beta)",
+    )
+    p.add_argument(
+        "--plan",
+        type=int_in(1, MAX_MEASUREMENTS),
+        metavar="N",
+        help="plan N configurations to measure (within the limits, clear of collisions, "
+        "maximising observability) and print or write (-o) them as CSV",
+    )
+    p.add_argument(
+        "--orientation",
+        action="store_true",
+        help="with --plan: plan for pose measurements (position only by default)",
+    )
+    p.add_argument(
+        "--simulate",
+        type=int_in(1, MAX_MEASUREMENTS),
+        metavar="N",
+        help="prove by simulation: a true robot with random errors measured in MuJoCo at N "
+        "planned configurations, calibrated, validated, a scenario re-run with each table",
+    )
+    p.add_argument(
+        "--errors",
+        default="0.5mm,0.1deg",
+        help="with --simulate: standard deviation of the true robot's length and angle "
+        "errors (default 0.5mm,0.1deg)",
+    )
+    p.add_argument(
+        "--noise",
+        default="0.05mm",
+        help="with --simulate: standard deviation of each measured coordinate (default "
+        "0.05mm); with an angle too (0.05mm,0.01deg) the orientation is measured as well",
+    )
+    p.add_argument(
+        "--scenario",
+        default="",
+        help="with --simulate: the scenario to re-run (name or file; default: the robot's "
+        "first built-in one; none: no run)",
+    )
+    p.add_argument("--csv", help="with --simulate: write the simulated measurements here")
+    p.add_argument("--seed", type=int_in(0, MAX_SEED), default=0, help="random seed")
+
+
 COMMANDS: list[tuple[str, str, Callable[[argparse.ArgumentParser], None], str, str]] = [
     ("list", "list the built-in robots", add_list, "kinematics", "cmd_list"),
     ("fk", "forward kinematics of one configuration", add_fk, "kinematics", "cmd_fk"),

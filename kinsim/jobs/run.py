@@ -9,8 +9,7 @@ from kinsim.errors import RecordingError
 from kinsim.jobs.workspace import run_overlay
 from kinsim.model import jit
 from kinsim.physics.harness import Simulation
-from kinsim.recording.baseline import Difference, compare_to_baseline
-from kinsim.recording.baseline_tap import BaselineTap
+from kinsim.recording.baseline import BaselineTap, Difference, compare_to_baseline
 from kinsim.recording.stream import VIEWER_PORT, RecordingSink
 from kinsim.recording.write import write_recording
 from kinsim.scenario.pieces import Collect, Sink

@@ -10,8 +10,7 @@ Modules:
 - ``stream``: a run recorded as it streams, piece by piece (:class:`RecordingSink`)
 - ``files``: files written atomically; what a killed process left is swept
 - ``read``: recordings read back to arrays, for tests and baselines
-- ``baseline``: a fresh run compared with its committed baseline recording
-- ``baseline_tap``: the samples of a streamed run its baseline keeps, gathered as it goes
+- ``baseline``: a fresh run compared with its baseline; the samples a baseline keeps
 - ``layout``: what a person sees: the viewer layout (blueprint), camera, series styles
 - ``shapes``: how a recording draws MuJoCo geoms, paths and a mechanism's joints
 - ``verdict_view``: how a run's verdict is shown: headline word, colour, reasons, figures

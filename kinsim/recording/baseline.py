@@ -6,6 +6,9 @@ run (a :class:`~kinsim.scenario.result.RunData` or a recording of it) is sampled
 times (linear interpolation; exact where the times coincide) and every value must satisfy
 ``|fresh - baseline| <= abs + rel * |baseline|``. Each series that breaks its tolerance gives
 one :class:`Difference` at the first time it does.
+
+A streamed run keeps its baseline's samples as it goes (:class:`BaselineTap`, a sink of
+:func:`kinsim.scenario.stream.stream_run`): what a baseline holds is decided here, once.
 """
 
 from __future__ import annotations
@@ -20,9 +23,10 @@ import numpy as np
 import numpy.typing as npt
 
 from kinsim.errors import ParameterError
-from kinsim.recording.entities import ERRORS, MANIPULABILITY, Q_CMD, Q_SIM
+from kinsim.recording.entities import ERRORS, MANIPULABILITY, Q_CMD, Q_SIM, baseline_indices
 from kinsim.recording.read import Recording, Series, read_recording, run_series
-from kinsim.scenario.result import RunData
+from kinsim.scenario.pieces import RunChunk, RunHeader, run_data
+from kinsim.scenario.result import RunData, ScenarioResult
 
 _TIME_SLACK = 1e-6  # [s] a fresh run may end this much before the baseline (ns time stamps)
 
@@ -246,3 +250,50 @@ def _summary_differences(
         if not ((math.isnan(g) and math.isnan(e)) or abs(g - e) <= allowed):
             out.append(Difference(scenario, name, None, g, e, allowed))
     return out
+
+
+class BaselineTap:
+    """Keeps the samples of a streamed run that a baseline holds
+    (:func:`~kinsim.recording.entities.baseline_indices`), as :class:`RunData` with
+    ``samples`` set: :attr:`data`, once the run ended."""
+
+    def __init__(self) -> None:
+        self.data: RunData | None = None
+
+    def begin(self, header: RunHeader) -> None:
+        self._header = header
+        self._keep = baseline_indices(header.steps)
+        self._parts: list[dict[str, Any]] = []
+
+    def add(self, chunk: RunChunk) -> None:
+        lo = np.searchsorted(self._keep, chunk.start)
+        hi = np.searchsorted(self._keep, chunk.start + len(chunk.time))
+        k = self._keep[lo:hi] - chunk.start
+        part: dict[str, Any] = {
+            name: getattr(chunk, name)[k]
+            for name in ("time", "q_cmd", "q_sim", "body_poses", "tool_cmd", "tool_sim")
+        }
+        if chunk.target_path is not None:
+            part["target_path"] = chunk.target_path[k]
+        part["errors"] = {n: v[k] for n, v in chunk.errors.items()}
+        part["manipulability"] = chunk.singularity(k)
+        self._parts.append(part)
+
+    def end(self, result: ScenarioResult) -> None:
+        parts, h = self._parts, self._header
+
+        def cat(name: str) -> Any:
+            return np.concatenate([p[name] for p in parts])
+
+        self.data = run_data(
+            h,
+            result,
+            cat,
+            {n: np.concatenate([p["errors"][n] for p in parts]) for n in parts[0]["errors"]},
+            cat("manipulability"),
+            samples=h.steps,
+        )
+        self._parts = []
+
+    def abort(self) -> None:
+        self._parts = []

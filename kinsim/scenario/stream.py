@@ -34,7 +34,7 @@ from kinsim.physics.world import Clearance
 from kinsim.scenario.events import Event
 from kinsim.scenario.measure import measure, velocities
 from kinsim.scenario.physical import PREFLIGHT_STRIDE, Preflight, TorqueTally, WorldTally
-from kinsim.scenario.pieces import Collect, RunChunk, RunHeader, Sink
+from kinsim.scenario.pieces import RunChunk, RunHeader, Sink
 from kinsim.scenario.plan import Plan, PlanStream
 from kinsim.scenario.rates import (
     WINDOW,
@@ -54,7 +54,7 @@ HALO = WINDOW
 """Samples of commands beyond each end of a piece that its feed-forward (two) and its
 rates (three: the jerk) need."""
 
-__all__ = ["CHUNK_STEPS", "Collect", "Progress", "RunChunk", "RunHeader", "Sink", "stream_run"]
+__all__ = ["CHUNK_STEPS", "Progress", "stream_run"]
 
 Progress = Callable[[int, int], None]
 """Called after each piece with the samples done and the samples of the run."""

@@ -14,8 +14,9 @@ from kinsim.physics.harness import Simulation
 from kinsim.recording.read import read_layout, read_recording
 from kinsim.recording.stream import NAN_NOT_JUDGED, RecordingSink, WindowMax, recorded
 from kinsim.scenario.load import load_scenario
+from kinsim.scenario.pieces import Collect
 from kinsim.scenario.spec import RecordSettings
-from kinsim.scenario.stream import Collect, stream_run
+from kinsim.scenario.stream import stream_run
 from tests.recording.test_layout import view_angles
 
 ROOT = Path(__file__).resolve().parents[2]
