@@ -56,7 +56,7 @@ from kinsim.ik.elimination import (
 from kinsim.ik.families import Candidates, ClosedForm, OneKernel
 from kinsim.ik.general_6r_kernel import MAX_SOLUTIONS
 from kinsim.ik.numeric import kernel_chain, solve_numeric
-from kinsim.ik.six_dof import POLISH, TOL
+from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, SINGULAR_CONDITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse
 
@@ -64,10 +64,6 @@ BRANCHES = tuple(f"root{k + 1}" for k in range(MAX_SOLUTIONS))
 """Column labels: roots in order of increasing ``q3`` (a general arm has no branch words)."""
 METHOD = "algebraic:general_6r"
 _CALIBRATION = 24
-SINGULAR_CONDITION = 1e-4
-"""The singularity test of every IK result, :data:`kinsim.ik.solve.SINGULAR_CONDITION`
-(which cannot be imported here: solve imports this module's caller; a test checks that
-they agree), as :data:`kinsim.ik.six_dof.TOL` is its verification tolerance."""
 _FALLBACK_RESTARTS = 72
 
 
@@ -123,7 +119,7 @@ class General6R:
             self.unit,
             chain.reach,
             SINGULAR_CONDITION,
-            (TOL, TOL, POLISH),
+            (POSITION_TOL, ROTATION_TOL, POLISH),
         )
         kernel.entry(kernel.PREPARE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
 

@@ -40,7 +40,7 @@ from numba import njit
 
 from kinsim.ik.lapack import cond, eig, solve, svd
 from kinsim.ik.lm import damped_step, errors_of, walk
-from kinsim.ik.six_dof import DUPLICATE
+from kinsim.ik.rules import TWO_PI, same_joint, wrapped
 from kinsim.ik.six_dof_verify import is_rigid, wrap_joint
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
@@ -88,7 +88,6 @@ def rz(q: FloatArray) -> FloatArray:
 
 RZ_GRID = rz(GRID)
 RZ_NEG_GRID = rz(-GRID)
-_TWO_PI = 2.0 * math.pi
 _N = MAX_SOLUTIONS
 WIDTH = 10
 """Columns of a row of :func:`finish`: ``q`` (6), position error [m], rotation
@@ -649,7 +648,7 @@ def _newton(g: FloatArray, t: FloatArray, q: FloatArray) -> tuple[float, float]:
 def _wrapped_gap(a: FloatArray, b: FloatArray) -> float:
     gap = 0.0
     for i in range(a.shape[0]):
-        gap = max(gap, abs((a[i] - b[i] + math.pi) % _TWO_PI - math.pi))
+        gap = max(gap, abs(wrapped(a[i] - b[i])))
     return gap
 
 
@@ -801,7 +800,7 @@ def _unread(raw: FloatArray, ok: np.ndarray, reverse: bool, shift: int, q: Float
             q[k, 5 - j if reverse else j] = x
     key = np.empty(_N)
     for k in range(_N):
-        key[k] = (q[k, 2] + math.pi) % _TWO_PI if ok[k] else math.inf
+        key[k] = (q[k, 2] + math.pi) % TWO_PI if ok[k] else math.inf
     order = _stable_order(key)
     sorted_q = np.empty((_N, 6))
     sorted_ok = np.empty(_N, dtype=np.bool_)
@@ -912,7 +911,12 @@ def finish(
         k = order[i]
         duplicate = False
         for r in range(rows):
-            if _wrapped_gap(raw[k, :6], out[r, :6]) <= DUPLICATE:
+            same = True
+            for j in range(6):  # every joint revolute (kinsim.ik.rules)
+                if not same_joint(raw[k, j] - out[r, j], False):
+                    same = False
+                    break
+            if same:
                 duplicate = True
                 break
         if duplicate:

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import typeof
 
-from kinsim.ik import six_dof, six_dof_verify
+from kinsim.ik import rules, six_dof, six_dof_verify
 from kinsim.ik.families import ClosedForm, OneKernel, Verified
 from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
@@ -203,8 +203,8 @@ class Kernel:
             m = targets.shape[0]
             err = pose_error(self.chain.fk(q.reshape(-1, 6)).reshape(m, 8, 4, 4), targets[:, None])
             out[..., 6], out[..., 7] = err.position, err.rotation
-            good = (err.position <= six_dof.TOL) & (err.rotation <= six_dof.TOL)
-            near = (err.position <= six_dof.POLISH) & (err.rotation <= six_dof.POLISH)
+            good = (err.position <= rules.POSITION_TOL) & (err.rotation <= rules.ROTATION_TOL)
+            near = (err.position <= rules.POLISH) & (err.rotation <= rules.POLISH)
             out[..., 8] = np.where(
                 good, six_dof.VERIFIED, np.where(near, six_dof.CLOSE, six_dof.FAILED)
             )

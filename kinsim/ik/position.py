@@ -9,7 +9,7 @@ converge within the limits the numeric pose solver's seeds follow in the same or
 (:mod:`kinsim.ik.position_lm`, the pose solver's walk and step); revolute angles then move
 by 2 pi towards the reference (:func:`kinsim.ik.wrap.wrap_into_limits`) and every answer
 is verified by forward kinematics (:meth:`SerialChain.fk`): position error at most
-:data:`kinsim.ik.solve.POSITION_TOL`, every joint within its limits.
+:data:`kinsim.ik.rules.POSITION_TOL`, every joint within its limits.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.numeric import PARALLEL_MIN, kernel_chain, seed_iterations, seeds
+from kinsim.ik.rules import POSITION_TOL
 from kinsim.ik.solution import readonly
 from kinsim.ik.wrap import wrap_into_limits
 from kinsim.model.bounds import MAX_POSITION
@@ -29,9 +30,6 @@ from kinsim.model.transforms import FloatArray
 
 RESTARTS = 72
 """Seeds tried after the reference (as the pose solver's numeric method)."""
-POSITION_TOL = 1e-9
-"""An answer's tool position must be within this of the target [m] (as
-:data:`kinsim.ik.solve.POSITION_TOL`)."""
 
 
 class PositionIK(NamedTuple):

@@ -33,13 +33,11 @@ from kinsim.ik import lm, six_dof, six_dof_verify
 from kinsim.ik.geometric import Binding, bind
 from kinsim.ik.numeric import kernel_chain
 from kinsim.ik.poe import Axes, axes_of
+from kinsim.ik.rules import POSITION_TOL, ROTATION_TOL
 from kinsim.ik.solution import built
 from kinsim.ik.subproblems import mat, mm, rot_cs, transpose
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, inverse, rigid_problem
-
-TOL = 1e-9
-"""Verification tolerance: position [m] and rotation [rad]."""
 
 
 @dataclass(frozen=True)
@@ -214,7 +212,7 @@ def _solve_values(
                 math.sqrt(sx * sx + sy * sy + sz * sz), d[0][0] + d[1][1] + d[2][2] - 1.0
             )
             report[v, k, 0], report[v, k, 1] = pos, ang
-            report[v, k, 2] = 1.0 if pos <= TOL and ang <= TOL else 0.0
+            report[v, k, 2] = 1.0 if pos <= POSITION_TOL and ang <= ROTATION_TOL else 0.0
             report[v, k, 3] = out[v, k, 9]
 
 

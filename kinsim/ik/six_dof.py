@@ -74,14 +74,9 @@ FAMILIES = (
 WIDTH = 10
 """Columns of an output row: ``q`` (6), position error, rotation error, status, within."""
 VERIFIED, CLOSE, FAILED = 1.0, 2.0, 3.0
-"""Status of a row: verified (position and rotation within :data:`TOL`); close (within
-:data:`POLISH`: worth Newton steps); failed."""
-TOL = 1e-9
-"""Verification tolerance: position [m] and rotation [rad] (as :mod:`kinsim.ik.solve`)."""
-POLISH = 1e-4
-"""Candidates this close are polished before verification [m], [rad]."""
-DUPLICATE = 1e-7
-"""Two solutions closer than this (max abs joint difference) are one [rad or m]."""
+"""Status of a row: verified (position and rotation within :data:`kinsim.ik.rules.POSITION_TOL`
+and :data:`~kinsim.ik.rules.ROTATION_TOL`); close (within :data:`~kinsim.ik.rules.POLISH`:
+worth Newton steps); failed."""
 # Rows of the packed geometry (pack): axes, offsets, tool rotation at zero, limits, the
 # output column of each branch.
 ROW_H, ROW_P, ROW_RT, ROW_LO, ROW_HI, ROW_COL = 0, 6, 13, 16, 18, 20

@@ -13,17 +13,15 @@ from typing import Any
 
 import numpy as np
 
+from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, same_joint
 from kinsim.ik.six_dof import (
     CLOSE,
-    DUPLICATE,
     FAILED,
-    POLISH,
     ROW_H,
     ROW_HI,
     ROW_LO,
     ROW_P,
     ROW_RT,
-    TOL,
     VERIFIED,
     WIDTH,
     candidates,
@@ -51,8 +49,6 @@ from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
-_TWO_PI = 2.0 * math.pi
-
 
 @njit(cache=True, error_model="numpy")
 def _nearest_in_range(b: float, lo: float, hi: float) -> float:
@@ -61,11 +57,11 @@ def _nearest_in_range(b: float, lo: float, hi: float) -> float:
     if lo <= b <= hi:
         return b
     below = b < lo
-    k = math.ceil(((lo - b) if below else (b - hi)) / _TWO_PI)
-    near = b + _TWO_PI * k if below else b - _TWO_PI * k
+    k = math.ceil(((lo - b) if below else (b - hi)) / TWO_PI)
+    near = b + TWO_PI * k if below else b - TWO_PI * k
     if lo <= near <= hi:
         return near
-    back = near - _TWO_PI if below else near + _TWO_PI
+    back = near - TWO_PI if below else near + TWO_PI
     viol_near = near - hi if below else lo - near
     viol_back = lo - back if below else back - hi
     return near if viol_near <= viol_back else back
@@ -82,7 +78,7 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
     (:func:`kinsim.ik.wrap._fit`)."""
     if lo <= b <= hi:
         return b
-    up, dn = b + _TWO_PI, b - _TWO_PI
+    up, dn = b + TWO_PI, b - TWO_PI
     in_up, in_dn = lo <= up <= hi, lo <= dn <= hi
     if in_up or in_dn:
         nearer_up = abs(up - centre) <= abs(dn - centre)
@@ -99,7 +95,7 @@ def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_r
     if has_ref:
         ref = min(max(ref, lo), hi)
     if revolute and has_ref:
-        x = x + float(round((ref - x) / _TWO_PI)) * _TWO_PI
+        x = x + float(round((ref - x) / TWO_PI)) * TWO_PI
     if lo <= x <= hi:
         return x
     if revolute:
@@ -206,7 +202,7 @@ def solve_target(
         err = math.sqrt(dot(d, d))
         angle = _rotation_angle(mm(r, tool), rt)
         out[m, k, 6], out[m, k, 7], out[m, k, 9] = err, angle, 1.0 if within else 0.0
-        if err <= TOL and angle <= TOL:
+        if err <= POSITION_TOL and angle <= ROTATION_TOL:
             out[m, k, 8] = VERIFIED
         elif err <= POLISH and angle <= POLISH:
             out[m, k, 8] = CLOSE
@@ -298,14 +294,11 @@ def solve_sorted(
         k = int(order[i])
         duplicate = False
         for r in range(rows):
-            # The largest joint gap (2 pi wrapped) within DUPLICATE: the first joint past
-            # it decides (a raw gap within it is within it wrapped: no modulo needed).
+            # One solution when every joint is the same (kinsim.ik.rules): the first
+            # joint that differs decides.
             same = True
             for j in range(6):
-                diff = raw[k, j] - out[r, j]
-                if abs(diff) <= DUPLICATE:
-                    continue
-                if is_prismatic(family, j) or abs((diff + math.pi) % _TWO_PI - math.pi) > DUPLICATE:
+                if not same_joint(raw[k, j] - out[r, j], is_prismatic(family, j)):
                     same = False
                     break
             if same:

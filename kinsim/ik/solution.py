@@ -103,8 +103,8 @@ class IKResult:
     q: FloatArray
     """``(dof,)`` the solution nearest to ``q_ref`` [rad, m]; ``q_ref`` when not ``success``."""
     success: bool
-    """True when ``q`` is verified by FK (within :data:`kinsim.ik.solve.POSITION_TOL` and
-    :data:`kinsim.ik.solve.ROTATION_TOL`) and within the joint limits."""
+    """True when ``q`` is verified by FK (within :data:`kinsim.ik.rules.POSITION_TOL` and
+    :data:`kinsim.ik.rules.ROTATION_TOL`) and within the joint limits."""
     position_error: float
     """Tool position residual of ``fk(q)`` to the target [m]."""
     rotation_error: float

@@ -40,6 +40,14 @@ from kinsim.ik.numeric import (
     pose_errors,
     solve_numeric,
 )
+from kinsim.ik.rules import (
+    DUPLICATE,
+    POLISH,
+    POSITION_TOL,
+    ROTATION_TOL,
+    SINGULAR_CONDITION,
+    joint_gap,
+)
 from kinsim.ik.solution import IKBatch, IKSolution, readonly
 from kinsim.ik.solve_one import compiled_one, numeric_one, why_unreachable
 from kinsim.ik.wrap import wrap_into_limits
@@ -47,20 +55,6 @@ from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
 from kinsim.model.chain import SerialChain, real_array
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, rigid_problem, rotation_angle
 
-POSITION_TOL = 1e-9
-"""A solution's tool position must be within this of the target [m]."""
-ROTATION_TOL = 1e-9
-"""A solution's tool rotation must be within this of the target [rad]."""
-# Candidates this close are polished by Newton steps before verification [m], [rad].
-_POLISH_WITHIN = 1e-4
-# Two solutions closer than this (max abs joint difference) are one [rad or m].
-_DUPLICATE_TOL = 1e-7
-SINGULAR_CONDITION = 1e-4
-"""A numeric solution is singular when its Jacobian, linear rows divided by the arm's
-length scale (:attr:`SerialChain.reach`) so that every entry is dimensionless, has a
-smallest-to-largest singular value ratio below this. A solver that converges to 1e-11 on
-the workspace boundary stops about 5e-6 rad from the exact singularity, so the bound
-sits well above that and well below random configurations (~1e-2)."""
 _NUMERIC_RESTARTS = 72
 # Newton steps polishing a close candidate, and rescuing a singular target's seeds.
 _POLISH_STEPS = 10
@@ -220,7 +214,7 @@ def _solve(
     q = wrap_into_limits(robot, q, ref)
     pos, rot = _verify(robot, q, t)
     verified = ok & (pos <= POSITION_TOL) & (rot <= ROTATION_TOL)
-    close = ok & ~verified & (pos <= _POLISH_WITHIN) & (rot <= _POLISH_WITHIN)
+    close = ok & ~verified & (pos <= POLISH) & (rot <= POLISH)
     singular = singular & ok.any(axis=1)
     if np.any(close):
         _polish(robot, t, ref, q, close, verified, pos, rot, _POLISH_STEPS)
@@ -379,8 +373,7 @@ def solve(
     keep: list[int] = []
     for i in range(len(q_all)):
         gap = q_all[i] - q_all[keep]
-        gap = np.where(revolute, np.abs((gap + np.pi) % (2.0 * np.pi) - np.pi), np.abs(gap))
-        if not len(keep) or np.all(gap.max(axis=-1) > _DUPLICATE_TOL):
+        if not len(keep) or np.all(joint_gap(gap, revolute).max(axis=-1) > DUPLICATE):
             keep.append(i)
     q_all, pos, rot, within = q_all[keep], pos[keep], rot[keep], within[keep]
     labels = [labels[i] for i in keep]

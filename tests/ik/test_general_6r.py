@@ -393,9 +393,3 @@ def test_robot_ik_gives_the_reference_methods_solutions_in_its_order(convention:
             assert (a.reachable, a.singular, a.reason) == (b.reachable, b.singular, b.reason)
             if len(a.all_q):
                 assert np.abs(a.all_q - b.all_q).max() <= 1e-9
-
-
-def test_the_singularity_condition_is_the_one_of_every_ik_result() -> None:
-    from kinsim.ik.solve import SINGULAR_CONDITION
-
-    assert general_6r.SINGULAR_CONDITION == SINGULAR_CONDITION
