@@ -3,10 +3,10 @@
 Prints, for figures measured in this run on this machine:
 
 * speed, one pose a call, against the baseline in the same run: ``robot.ik(T)`` (the
-  compiled elimination, :mod:`kinsim.ik.general_6r_kernel`) warm, its first call on a new
+  compiled elimination, :mod:`kinsim.ik.general_6r.kernel`) warm, its first call on a new
   arm (the arm's calibration included) and on the first arm of a fresh process (a
   subprocess: numba's cached kernels loaded, import excluded), each beside the method as
-  it was before it was compiled (:func:`kinsim.ik.general_6r.bind_reference`: numpy
+  it was before it was compiled (:func:`kinsim.ik.general_6r.solver.bind_reference`: numpy
   elimination, 24 x 24 eigenproblem, :mod:`kinsim.ik.solve`'s general path) with the
   ratio; the solution sets of both compared (same solutions, same order), and an
   independent Levenberg-Marquardt search on the same poses (``--seeds`` seeds each, every
@@ -39,8 +39,10 @@ import time
 import numpy as np
 from ik import best_of, check, hp_model, optional, to_peer
 
-from kinsim.ik import elimination, general_6r, solve
-from kinsim.ik.numeric import pose_errors, solve_numeric
+from kinsim.ik import solve
+from kinsim.ik.general_6r import elimination
+from kinsim.ik.general_6r import solver as general_6r
+from kinsim.ik.numeric.solver import pose_errors, solve_numeric
 from kinsim.ik.robot import Robot
 from kinsim.model.dh import DHRow, DHTable, Frame
 from kinsim.model.transforms import FloatArray

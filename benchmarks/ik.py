@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.ik import solve_batch
-from kinsim.ik.poe import axes_of, classify, offsets
+from kinsim.ik.closed_form.poe import axes_of, classify, offsets
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.dh import DHRow, DHTable, JointType
 from kinsim.model.transforms import FloatArray, pose_error

@@ -22,7 +22,7 @@ import numpy as np
 
 from kinsim.ik.closed import closed_form, complete_form
 from kinsim.ik.robot import Robot, load_robot
-from kinsim.ik.sandbox import InProcess, Sandbox, UserFunction
+from kinsim.ik.user_solvers.sandbox import InProcess, Sandbox, UserFunction
 from kinsim.jobs.grade import grade
 from kinsim.model.catalog import builtin_robot_names
 from kinsim.physics.importer import import_robot

@@ -3,7 +3,7 @@
 Four series, each timed as a user would call it, with the memory it needs beside it:
 
 - numeric IK against the number of joints (6, 7, 9, 12: random revolute DH chains, 40
-  reachable targets from FK of random configurations, ``kinsim.ik.numeric.solve_numeric``
+  reachable targets from FK of random configurations, ``kinsim.ik.numeric.solver.solve_numeric``
   with 8 restarts): time a target, tracemalloc peak;
 - a run against its duration (the PUMA circle of ``scenarios/puma_circle.toml`` with its
   duration set to 1 to 600 s, no recording, each in a fresh process): wall time, peak RSS;
@@ -87,7 +87,7 @@ def random_arm(dof: int, rng: np.random.Generator):  # type: ignore[no-untyped-d
 
 
 def ik_series(quick: bool) -> Series:
-    from kinsim.ik.numeric import solve_numeric
+    from kinsim.ik.numeric.solver import solve_numeric
 
     sizes = [6, 7, 9, 12]
     times, mems, solved = [], [], []

@@ -224,7 +224,7 @@ def _real_interrupts(guard: _Guard) -> Iterator[None]:
 def _report(kind: str, function: UserCode, robot: Robot, **options: Any) -> GradeReport:
     # Imported here, as every kinsim import of the plugin: loading it must cost a user's
     # pytest session nothing until a fixture or helper is used.
-    from kinsim.ik.sandbox import InProcess, Sandbox, UserFunction
+    from kinsim.ik.user_solvers.sandbox import InProcess, Sandbox, UserFunction
     from kinsim.jobs.grade import grade_fk, grade_ik
 
     run = grade_fk if kind == "fk" else grade_ik

@@ -1,7 +1,7 @@
 """No private imports across modules (the package's rule, kept by reading every module).
 
 A name with a leading underscore belongs to its module: another module of kinsim that
-imports it (``from kinsim.ik.lm import _step``) or reaches for it through the module
+imports it (``from kinsim.ik.numeric.lm import _step``) or reaches for it through the module
 (``trig._COS``) ties itself to what the owner may change without notice. Names shared
 between modules are public ones, documented where they are defined.
 """
@@ -59,7 +59,7 @@ def test_the_check_sees_both_kinds_of_breach(tmp_path: Path) -> None:
     imported module, and lets a module's own private names and dunders pass."""
     bad = tmp_path / "bad.py"
     bad.write_text(
-        "from kinsim.ik.lm import _step, walk\n"
+        "from kinsim.ik.numeric.lm import _step, walk\n"
         "from kinsim.model import trig\n"
         "import kinsim.model.fastfk as ff\n"
         "x = trig._COS\n"
@@ -67,4 +67,4 @@ def test_the_check_sees_both_kinds_of_breach(tmp_path: Path) -> None:
         "z = trig.__doc__\n"
         "def _mine():\n    return walk\n"
     )
-    assert _breaches(bad) == ["1: kinsim.ik.lm._step", "4: trig._COS", "5: ff._table"]
+    assert _breaches(bad) == ["1: kinsim.ik.numeric.lm._step", "4: trig._COS", "5: ff._table"]

@@ -1,7 +1,7 @@
 """Paths of a 7-joint arm over its self-motion: redundancy used, not left to the seeds.
 
 :class:`RedundantRobot` solves each target of a path at a grid of values of the redundant
-joint (:mod:`kinsim.ik.redundant`): every branch at every value is a column, so path
+joint (:mod:`kinsim.ik.redundancy.redundant`): every branch at every value is a column, so path
 following (nearest the previous sample, or the first admissible one clear of obstacles)
 chooses among the whole solution set, where the numeric solver would return whichever
 solution its seeds reach. :func:`sweep` is the self-motion of one pose in time: the
@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from kinsim.errors import ParameterError
-from kinsim.ik.redundant import redundancy, solve_at
+from kinsim.ik.redundancy.redundant import redundancy, solve_at
 from kinsim.ik.robot import Robot
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import PathSolutions

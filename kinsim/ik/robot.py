@@ -18,7 +18,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ModelFileError, ShapeError
 from kinsim.ik.closed import closed_form
-from kinsim.ik.position import PositionIK, points_of, solve_position, why_not
+from kinsim.ik.numeric.position import PositionIK, points_of, solve_position, why_not
 from kinsim.ik.solution import IKBatch, IKResult, IKSolution, readonly
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
@@ -30,7 +30,7 @@ from kinsim.model.mechanism import Mechanism, PathSolutions, Task
 from kinsim.model.transforms import FloatArray, pose_error
 
 if TYPE_CHECKING:
-    from kinsim.ik.redundant import SelfMotion
+    from kinsim.ik.redundancy.redundant import SelfMotion
 
 
 class Robot(SerialChain):
@@ -86,7 +86,7 @@ class Robot(SerialChain):
                 [m] (or a 4x4 pose, of which only the translation counts).
             q_ref: ``(dof,)`` reference [rad, m]; default :meth:`home_config`.
             position_only: The tool orientation is free: Levenberg-Marquardt from
-                ``q_ref`` towards the position (:mod:`kinsim.ik.position`), verified by FK.
+                ``q_ref`` towards the position (:mod:`kinsim.ik.numeric.position`), verified by FK.
 
         Returns:
             An :class:`IKResult`. For a pose target it is the first row of :meth:`ik` with
@@ -151,16 +151,16 @@ class Robot(SerialChain):
     ) -> SelfMotion:
         """Every branch of one target at given values of the redundant joint: a 7-joint
         arm whose last (or first) joint, held, leaves a closed form (the Panda's ``q7``);
-        see :mod:`kinsim.ik.redundant`."""
+        see :mod:`kinsim.ik.redundancy.redundant`."""
         # Imported here: the compiled solver loads numba, which FK alone never needs.
-        from kinsim.ik import redundant
+        from kinsim.ik.redundancy import redundant
 
         return redundant.solve_at(self, target, values, q_ref)
 
     def self_motion(self, target: ArrayLike, samples: int = 181) -> SelfMotion:
         """The self-motion of one target: every branch over ``samples`` values of the
         redundant joint spread over its range (:meth:`ik_redundant`)."""
-        from kinsim.ik import redundant  # see ik_redundant
+        from kinsim.ik.redundancy import redundant  # see ik_redundant
 
         return redundant.self_motion(self, target, samples)
 

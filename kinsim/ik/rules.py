@@ -2,12 +2,14 @@
 when two solutions are one.
 
 Every solver answers by these: the numpy paths of :mod:`kinsim.ik.solve`, the compiled
-closed forms (:mod:`kinsim.ik.six_dof_verify`), the general 6R elimination
-(:mod:`kinsim.ik.general_6r`, :mod:`kinsim.ik.general_6r_kernel`), the 7-joint families
-(:mod:`kinsim.ik.redundant`) and position-only IK (:mod:`kinsim.ik.position`). The
+closed forms (:mod:`kinsim.ik.closed_form.six_dof_verify`), the general 6R elimination
+(:mod:`kinsim.ik.general_6r.solver`, :mod:`kinsim.ik.general_6r.kernel`), the 7-joint families
+(:mod:`kinsim.ik.redundancy.redundant`) and position-only IK
+(:mod:`kinsim.ik.numeric.position`). The
 compiled code calls the scalar tests below (:func:`wrapped`, :func:`same_joint`), the
 numpy code their array twin (:func:`joint_gap`), so that a rule changed here changes
-everywhere.
+everywhere. Importing it loads no numba: the scalar tests compile with their first
+compiled caller (:func:`kinsim.model.jit.deferred`).
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import math
 
 import numpy as np
 
-from kinsim.model.jit import njit
+from kinsim.model.jit import deferred
 from kinsim.model.transforms import FloatArray
 
 POSITION_TOL = 1e-9
@@ -39,13 +41,13 @@ singularity, so the bound sits well above that and well below random configurati
 TWO_PI = 2.0 * math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@deferred(cache=True, error_model="numpy")
 def wrapped(x: float) -> float:
     """``x`` moved by whole turns into ``[-pi, pi)``."""
     return (x + math.pi) % TWO_PI - math.pi
 
 
-@njit(cache=True, error_model="numpy")
+@deferred(cache=True, error_model="numpy")
 def same_joint(diff: float, prismatic: bool) -> bool:
     """Whether a joint's difference ``diff`` between two solutions is within
     :data:`DUPLICATE` (2 pi wrapped for a revolute joint). A raw difference within it is

@@ -5,10 +5,10 @@
 Targets are ``world_T_tool`` (the table's base and tool transforms included).
 
 Method: a closed form where the robot's geometry belongs to a known family
-(:mod:`kinsim.ik.families`: planar 3R and RPR, PUMA-like, Stanford-like, UR-like), for
+(:mod:`kinsim.ik.closed_form.families`: planar 3R and RPR, PUMA-like, Stanford-like, UR-like), for
 ``method="auto"`` the complete elimination of any other 6R arm it holds for
-(:mod:`kinsim.ik.general_6r`), else numeric Levenberg-Marquardt
-(:mod:`kinsim.ik.numeric`). Every candidate then goes through the same steps:
+(:mod:`kinsim.ik.general_6r.solver`), else numeric Levenberg-Marquardt
+(:mod:`kinsim.ik.numeric.solver`). Every candidate then goes through the same steps:
 
 1. revolute angles move by multiples of 2 pi into the joint range where that fits (towards
    ``q_ref`` when given, else as little as possible);
@@ -33,8 +33,8 @@ from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik.closed import closed_form, complete_form
-from kinsim.ik.families import ClosedForm, Verified
-from kinsim.ik.numeric import (
+from kinsim.ik.closed_form.families import ClosedForm, Verified
+from kinsim.ik.numeric.solver import (
     jacobians,
     levenberg_marquardt,
     pose_errors,
@@ -109,7 +109,9 @@ def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
     t = targets if isinstance(targets, np.ndarray) else None
     if robot.dof < 6 or t is None or t.dtype != np.float64 or t.ndim != 3 or len(t) > 16:
         return False
-    from kinsim.ik.six_dof_verify import is_rigid  # numba is loaded for these arms anyway
+    from kinsim.ik.closed_form.six_dof_verify import (
+        is_rigid,  # numba is loaded for these arms anyway
+    )
 
     return t.shape[1:] == (4, 4) and all(
         is_rigid(np.ascontiguousarray(x), RIGID_TOLERANCE) for x in t

@@ -13,8 +13,8 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.ik.families import ClosedForm, OneFn, OneKernel
-from kinsim.ik.numeric import first_one
+from kinsim.ik.closed_form.families import ClosedForm, OneFn, OneKernel
+from kinsim.ik.numeric.solver import first_one
 from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.chain import SerialChain
@@ -107,7 +107,7 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     call: OneFn
     if isinstance(kernel, OneKernel):
         # Imported here: the compiled families load numba, which a planar arm never needs.
-        from kinsim.ik.six_dof import WIDTH
+        from kinsim.ik.closed_form.six_dof import WIDTH
 
         entry, family, geometry, rows = kernel
         zero, empty = np.zeros(robot.dof), np.empty

@@ -1,6 +1,7 @@
 """``kinsim grade fk|ik``: a user's FK or IK function against kinsim's FK and MuJoCo.
 
-The lecture's assignments as a tool. The function (:mod:`kinsim.ik.sandbox`: signatures,
+The lecture's assignments as a tool. The function (:mod:`kinsim.ik.user_solvers.sandbox`:
+signatures,
 time limit) is called on random configurations (FK) or targets reached from random
 configurations (IK), and on the hard cases: configurations at the joint limits, at
 singular configurations (joints at 0, +-90, +-180 deg), joint values given in degrees by
@@ -20,8 +21,8 @@ import numpy as np
 
 from kinsim.errors import ParameterError
 from kinsim.ik.robot import Robot
-from kinsim.ik.sandbox import CALL_TIMEOUT, Calls, Sandbox, UserFunction
-from kinsim.ik.user import Answers, ik_answers, numbers_of, problem_lines, within
+from kinsim.ik.user_solvers.sandbox import CALL_TIMEOUT, Calls, Sandbox, UserFunction
+from kinsim.ik.user_solvers.user import Answers, ik_answers, numbers_of, problem_lines, within
 from kinsim.jobs import grade_cases as gc
 from kinsim.jobs.grade_report import GradeCheck, GradeReport, floats
 from kinsim.model.bounds import MAX_GRADE_SAMPLES

@@ -9,7 +9,7 @@ same figures and verdicts as a serial run. Each worker's numba runs one thread
 (``NUMBA_NUM_THREADS=1``): the processes share the cores instead.
 
 No worker outlives the parent: each asks the kernel for SIGTERM when the parent dies
-(SIGKILL included; :func:`kinsim.ik.process_tree.die_with_parent`), unwinds what it was
+(SIGKILL included; :func:`kinsim.ik.user_solvers.process_tree.die_with_parent`), unwinds what it was
 writing and exits; a user's IK function it runs ends with it (its sandbox's lifeline).
 Ctrl-C or SIGTERM of the parent stops the workers the same way (a worker that has not
 unwound within :data:`STOP_GRACE_S` is killed, and what it was writing removed), so an
@@ -40,7 +40,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError
-from kinsim.ik.process_tree import die_with_parent, wait_for_kills
+from kinsim.ik.user_solvers.process_tree import die_with_parent, wait_for_kills
 
 if TYPE_CHECKING:  # a worker imports this module before it may load numba
     from kinsim.jobs.preflight import Prepared

@@ -214,6 +214,19 @@ def njit(*args: Any, **kwargs: Any) -> Any:
     return numba.njit(*args, **kwargs)
 
 
+def deferred(**options: Any) -> Callable[[_F], _F]:
+    """A small scalar kernel whose compile waits for its first compiled caller: importing
+    its module loads no numba (an :class:`Interpreted` kernel: a call from Python runs
+    the function itself; a compiled kernel that calls it compiles it with ``options``,
+    cached on disk as usual). For rules that numpy code and kernels share
+    (:mod:`kinsim.ik.rules`)."""
+
+    def decorate(func: _F) -> _F:
+        return Interpreted(func, options)  # type: ignore[return-value]
+
+    return decorate
+
+
 def __getattr__(name: str) -> Any:
     if name == "prange":  # numba's parallel range, or range where interpreted
         if interpreted():

@@ -27,7 +27,7 @@ from kinsim.ik.closed import closed_form
 from kinsim.ik.redundant_path import RedundantRobot, holds_branch, sweep
 from kinsim.ik.robot import Robot
 from kinsim.ik.track import KEY_STRIDE, ClosedFormTrack, NumericTrack
-from kinsim.ik.user import SolverCheck, UserIK, check_solver
+from kinsim.ik.user_solvers.user import SolverCheck, UserIK, check_solver
 from kinsim.model.mechanism import Mechanism, PathSolutions, Task, planar_poses
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.world import World

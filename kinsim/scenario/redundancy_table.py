@@ -1,4 +1,4 @@
-"""A scenario's use of a 7-joint arm's redundancy (:mod:`kinsim.ik.redundant`).
+"""A scenario's use of a 7-joint arm's redundancy (:mod:`kinsim.ik.redundancy.redundant`).
 
 * ``[ik] redundancy = N``: each target is solved at ``N`` values of the redundant joint
   spread over its range, every branch at every value a column
@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.ik.redundant import redundancy
+from kinsim.ik.redundancy.redundant import redundancy
 from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.ik.robot import Robot
 from kinsim.model.bounds import MAX_REDUNDANCY_VALUES

@@ -124,7 +124,7 @@ class Scenario:
     ik_branch: str = ""
     ik_solver: str = ""
     """A user's IK function (``module:function``, ``file.py:function``), or ``""``: then
-    ``mechanism`` is a :class:`~kinsim.ik.user.UserIK` that calls it."""
+    ``mechanism`` is a :class:`~kinsim.ik.user_solvers.user.UserIK` that calls it."""
     q_start: tuple[float, ...] | None = None
     sim: SimSettings = field(default_factory=SimSettings)
     """Physics settings (the mechanism's defaults where the file gives none)."""

@@ -19,8 +19,8 @@ from typing import Any
 
 from kinsim.errors import KinsimError, ParameterError, ScenarioError
 from kinsim.ik.robot import Robot, load_mechanism
-from kinsim.ik.sandbox import CALL_TIMEOUT, UserFunction
-from kinsim.ik.user import UserIK
+from kinsim.ik.user_solvers.sandbox import CALL_TIMEOUT, UserFunction
+from kinsim.ik.user_solvers.user import UserIK
 from kinsim.model.bounds import (
     BANDWIDTH,
     DAMPRATIO,

@@ -20,7 +20,7 @@ the time it first appears, and so does a tracking verdict that looked at fewer t
 Nor does ``unreachable`` stand for a silent solver: it says the workspace ends there. A
 run none of whose samples was reached judged nothing of its path and fails; so does a run
 whose user IK function failed a target that kinsim's own IK reaches within the joint
-limits (:class:`~kinsim.ik.user.SolverCheck`), whatever the scenario expects.
+limits (:class:`~kinsim.ik.user_solvers.user.SolverCheck`), whatever the scenario expects.
 
 One function decides: :func:`judge` takes the run's :class:`Tally` and everything the run
 found beside it (:class:`Findings`: world, torque, rates, a user solver's misses, a
@@ -38,7 +38,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from kinsim.ik.user import SolverCheck
+from kinsim.ik.user_solvers.user import SolverCheck
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
 from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray

@@ -3,8 +3,8 @@
 A workspace map counts, per voxel, the distinct IK branches whose configurations reach it.
 Solving IK for every sample would cost ~5 us each; instead each sample is labelled by the
 sign conditions that tell the closed form's branches apart: the planar arms' re-derived
-here from :mod:`kinsim.ik.planar`'s equations, the 6-joint arms' geometric words from
-:func:`kinsim.ik.geometric.branch_classifier`.
+here from :mod:`kinsim.ik.closed_form.planar`'s equations, the 6-joint arms' geometric words from
+:func:`kinsim.ik.closed_form.geometric.branch_classifier`.
 Column ``k`` of :meth:`Classifier.classify` is column ``k`` of the closed form's solutions
 (``robot.ik_batch``): the tests solve the FK pose of random configurations and find each
 one in the column this module names.
@@ -16,7 +16,7 @@ In the closed forms' symbols (``t = q + theta offsets``):
 * planar RPR: ``d+`` when the slide ``d >= -c.u`` (the root of ``|c + d u| = r`` with the
   plus sign), else ``d-``;
 * 6-joint arms: shoulder, elbow (or boom) and wrist words from the axis lines at the
-  configuration (:mod:`kinsim.ik.geometric`).
+  configuration (:mod:`kinsim.ik.closed_form.geometric`).
 
 At a singular configuration (where branches meet) a sample gets one of the meeting
 branches; such samples have measure zero.
@@ -98,8 +98,10 @@ def classifier(chain: SerialChain) -> Classifier | None:
     if form.method in _FAMILIES:
         fn = _FAMILIES[form.method](chain.table.to_modified())
         return Classifier(form.method, tuple(form.branches), fn)
-    # A 6-joint arm: its branch words from its axis lines (kinsim.ik.geometric).
-    from kinsim.ik.geometric import branch_classifier  # numba: loaded for these arms anyway
+    # A 6-joint arm: its branch words from its axis lines (kinsim.ik.closed_form.geometric).
+    from kinsim.ik.closed_form.geometric import (
+        branch_classifier,  # numba: loaded for these arms anyway
+    )
 
     branch = branch_classifier(chain)
     return None if branch is None else Classifier(form.method, tuple(form.branches), branch)

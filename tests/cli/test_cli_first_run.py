@@ -110,7 +110,7 @@ def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_what_calls_interpr
 
 def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
     from kinsim.cli import main
-    from kinsim.ik import six_dof_verify
+    from kinsim.ik.closed_form import six_dof_verify
 
     assert main(["ik", "puma560", "--pose", ",".join(map(str, POSE))]) in (0, 1)
     capsys.readouterr()

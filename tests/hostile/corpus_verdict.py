@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 
 from kinsim.ik.robot import Robot
-from kinsim.ik.sandbox import Outcome, UserFunction
-from kinsim.ik.sandbox_worker import describe_exception, to_numbers
-from kinsim.ik.user import UserIK
+from kinsim.ik.user_solvers.sandbox import Outcome, UserFunction
+from kinsim.ik.user_solvers.sandbox_worker import describe_exception, to_numbers
+from kinsim.ik.user_solvers.user import UserIK
 from kinsim.model.transforms import FloatArray
 
 N = 24

@@ -36,7 +36,7 @@ from hypothesis.extra import numpy as hnp
 from kinsim.cli import main
 from kinsim.errors import ParameterError
 from kinsim.ik.robot import Robot, load_robot
-from kinsim.ik.user import check_solver
+from kinsim.ik.user_solvers.user import check_solver
 from kinsim.model.bounds import MIN_JUDGED_SAMPLES
 from kinsim.model.mechanism import Task
 from kinsim.model.transforms import pose_error

@@ -21,7 +21,7 @@ from pathlib import Path
 
 import pytest
 
-from kinsim.ik.process_tree import descendants
+from kinsim.ik.user_solvers.process_tree import descendants
 
 pytestmark = [
     pytest.mark.slow,  # subprocesses that import kinsim: seconds each

@@ -33,7 +33,7 @@ from __future__ import annotations
 import numpy as np
 from lecture_wrist import wrist_angles
 
-from kinsim.ik.families import (
+from kinsim.ik.closed_form.families import (
     Candidates,
     ClosedForm,
     ends,

@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from kinsim.ik.redundant import SelfMotion
+from kinsim.ik.redundancy.redundant import SelfMotion
 from kinsim.ik.solution import IKSolution, built
 
 

@@ -10,7 +10,7 @@ import pytest
 
 from kinsim.errors import ParameterError
 from kinsim.ik import solve_batch
-from kinsim.ik.planar import lecture_3r
+from kinsim.ik.closed_form.planar import lecture_3r
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.dh import DHRow, DHTable, Frame, JointType
 from kinsim.model.transforms import pose_error

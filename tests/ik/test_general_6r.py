@@ -1,4 +1,4 @@
-"""The complete method for general 6R arms (:mod:`kinsim.ik.general_6r`).
+"""The complete method for general 6R arms (:mod:`kinsim.ik.general_6r.solver`).
 
 References independent of the code under test: the DH product written out here, kinsim's
 FK (exact against vendor models), Raghavan and Roth's structure checked at random angles,
@@ -12,8 +12,9 @@ import math
 import numpy as np
 import pytest
 
-from kinsim.ik import elimination, general_6r
-from kinsim.ik.numeric import pose_errors, solve_numeric
+from kinsim.ik.general_6r import elimination
+from kinsim.ik.general_6r import solver as general_6r
+from kinsim.ik.numeric.solver import pose_errors, solve_numeric
 from kinsim.ik.robot import Robot
 from kinsim.model.dh import DHRow, DHTable, Frame
 
@@ -302,7 +303,7 @@ def test_a_reversed_reading_takes_an_arm_its_base_reading_cannot() -> None:
 
 # A general arm (standard DH rows alpha, a, d; theta = 0) and a configuration whose pose
 # has the full 16 real solutions: found by a hill climb on the solution count over random
-# arms and configurations (`kinsim.ik.general_6r.complete` as the count), rounded to 1e-6.
+# arms and configurations (`kinsim.ik.general_6r.solver.complete` as the count), rounded to 1e-6.
 SIXTEEN = (
     (2.167041, 0.351262, -0.2514),
     (1.397584, -0.314272, -0.261572),

@@ -1,4 +1,4 @@
-"""The compiled single-target numeric path (:mod:`kinsim.ik.lm_one`) gives what the numpy
+"""The compiled single-target numeric path (:mod:`kinsim.ik.numeric.lm_one`) gives what the numpy
 pipeline of :mod:`kinsim.ik.solve` gives for the same target in a batch."""
 
 from __future__ import annotations
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from random_dh import random_tables
 
-from kinsim.ik import lm_one, solve_batch
+from kinsim.ik import solve_batch
+from kinsim.ik.numeric import lm_one
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.wrap import LIMIT_SNAP, wrap_into_limits
 from kinsim.model.dh import DHRow, DHTable, JointType

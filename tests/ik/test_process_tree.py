@@ -12,8 +12,8 @@ import time
 
 import pytest
 
-from kinsim.ik import process_tree
-from kinsim.ik.process_tree import kill_tree, wait_for_kills
+from kinsim.ik.user_solvers import process_tree
+from kinsim.ik.user_solvers.process_tree import kill_tree, wait_for_kills
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="/proc")
 

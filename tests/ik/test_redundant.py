@@ -10,7 +10,7 @@ import pytest
 
 from kinsim.errors import ParameterError, TargetError
 from kinsim.ik import solve
-from kinsim.ik.redundant import redundancy
+from kinsim.ik.redundancy.redundant import redundancy
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.dh import DHRow, DHTable, JointType
 from kinsim.model.transforms import pose_error

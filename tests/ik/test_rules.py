@@ -24,7 +24,7 @@ def test_no_other_ik_module_declares_a_rule_of_its_own() -> None:
     outside rules.py would be a second declaration of a rule: every IK module imports
     them (a geometry test's own 1e-9, e.g. poe.py's ANGLE_TOL, is another rule)."""
     found = []
-    for path in sorted(IK.glob("*.py")):
+    for path in sorted(IK.rglob("*.py")):
         if path.name == "rules.py":
             continue
         for node in ast.parse(path.read_text(encoding="utf-8")).body:

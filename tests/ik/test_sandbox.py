@@ -10,8 +10,8 @@ import pytest
 
 from kinsim.errors import ParameterError
 from kinsim.ik.robot import load_robot
-from kinsim.ik.sandbox import MAX_HANGS, InProcess, Sandbox, UserFunction
-from kinsim.ik.user import ik_answers, numbers_of, problem_lines
+from kinsim.ik.user_solvers.sandbox import MAX_HANGS, InProcess, Sandbox, UserFunction
+from kinsim.ik.user_solvers.user import ik_answers, numbers_of, problem_lines
 
 USER = Path(__file__).resolve().parents[1] / "data" / "user"
 PUMA = load_robot("puma560")

@@ -18,7 +18,8 @@ import lecture_stanford
 import numpy as np
 import pytest
 
-from kinsim.ik import closed, six_dof, six_dof_verify, solve, solve_batch
+from kinsim.ik import closed, solve, solve_batch
+from kinsim.ik.closed_form import six_dof, six_dof_verify
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.solution import IKSolution
 from kinsim.model.dh import DHRow, DHTable, Frame, JointType

@@ -14,7 +14,7 @@ import pytest
 
 from kinsim.cli import main
 from kinsim.ik.robot import load_robot
-from kinsim.ik.sandbox import InProcess
+from kinsim.ik.user_solvers.sandbox import InProcess
 from kinsim.jobs.grade import grade_fk, grade_ik
 
 USER = Path(__file__).resolve().parents[1] / "data" / "user"

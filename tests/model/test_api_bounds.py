@@ -331,8 +331,8 @@ def test_references_are_checked_as_joint_values() -> None:
 def test_a_user_ik_answer_beyond_the_bound_is_garbage_not_an_error() -> None:
     # A user's IK function answering 1e20 rad (or degrees of many turns) is graded as
     # garbage; its answers are never handed to FK, which would refuse them.
-    from kinsim.ik.sandbox import Outcome
-    from kinsim.ik.user import ik_answers
+    from kinsim.ik.user_solvers.sandbox import Outcome
+    from kinsim.ik.user_solvers.user import ik_answers
 
     good = np.array([0.1, -0.2, 0.3, 0.0, MAX_JOINT_VALUE, -MAX_JOINT_VALUE])
     outcomes = [

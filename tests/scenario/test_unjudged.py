@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from kinsim.ik.robot import Robot, load_robot
-from kinsim.ik.sandbox import Outcome, UserFunction
-from kinsim.ik.sandbox_worker import to_numbers
-from kinsim.ik.user import SolverCheck, UserIK, check_solver
+from kinsim.ik.user_solvers.sandbox import Outcome, UserFunction
+from kinsim.ik.user_solvers.sandbox_worker import to_numbers
+from kinsim.ik.user_solvers.user import SolverCheck, UserIK, check_solver
 from kinsim.model.mechanism import Task
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.spec import Tolerances
@@ -23,7 +23,8 @@ T: FloatArray = np.arange(201) * 1e-2
 
 
 class Box:
-    """An in-process stand-in for :class:`kinsim.ik.sandbox.Sandbox`: each call gives what
+    """An in-process stand-in for :class:`kinsim.ik.user_solvers.sandbox.Sandbox`: each call
+    gives what
     ``answer(k, target, q_ref)`` returns (or raises), read as the child reads it."""
 
     def __init__(self, answer: Any) -> None:

@@ -13,7 +13,7 @@ from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.errors import ScenarioError
-from kinsim.ik.user import UserIK
+from kinsim.ik.user_solvers.user import UserIK
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.plan import plan
 from kinsim.scenario.tables import with_solver

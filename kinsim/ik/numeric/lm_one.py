@@ -1,5 +1,5 @@
 """One numeric target end to end, compiled: the first seed that converges within the
-limits (:func:`kinsim.ik.lm.first_solution`), its angles wrapped by 2 pi as
+limits (:func:`kinsim.ik.numeric.lm.first_solution`), its angles wrapped by 2 pi as
 :func:`kinsim.ik.wrap.wrap_into_limits` wraps them, its FK verified and its Jacobian's
 condition tested as :func:`kinsim.ik.solve.singular_configurations` tests it.
 
@@ -13,8 +13,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from kinsim.ik.lm import errors_of, first_of_seeds
-from kinsim.ik.six_dof_verify import wrap_joint
+from kinsim.ik.closed_form.six_dof_verify import wrap_joint
+from kinsim.ik.numeric.lm import errors_of, first_of_seeds
 from kinsim.model.transforms import FloatArray
 
 

@@ -5,8 +5,8 @@ Three equations for ``dof`` unknowns: an arm of three joints or more has a famil
 solutions (a 6-joint arm a 3-parameter one), so the answer is the one Levenberg-Marquardt
 reaches from the reference configuration, the first seed; when that seed does not
 converge within the limits the numeric pose solver's seeds follow in the same order
-(:func:`kinsim.ik.numeric.seeds`). The iterations run compiled
-(:mod:`kinsim.ik.position_lm`, the pose solver's walk and step); revolute angles then move
+(:func:`kinsim.ik.numeric.solver.seeds`). The iterations run compiled
+(:mod:`kinsim.ik.numeric.position_lm`, the pose solver's walk and step); revolute angles then move
 by 2 pi towards the reference (:func:`kinsim.ik.wrap.wrap_into_limits`) and every answer
 is verified by forward kinematics (:meth:`SerialChain.fk`): position error at most
 :data:`kinsim.ik.rules.POSITION_TOL`, every joint within its limits.
@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik.numeric import PARALLEL_MIN, kernel_chain, seed_iterations, seeds
+from kinsim.ik.numeric.solver import PARALLEL_MIN, kernel_chain, seed_iterations, seeds
 from kinsim.ik.rules import POSITION_TOL
 from kinsim.ik.solution import readonly
 from kinsim.ik.wrap import wrap_into_limits
@@ -94,7 +94,7 @@ def solve_position(
     except ValueError:
         raise ShapeError("q_ref", f"({dof},) or {batch + (dof,)}", ref.shape) from None
     # Imported here: numba loads in about half a second, which FK alone never needs.
-    from kinsim.ik import position_lm
+    from kinsim.ik.numeric import position_lm
 
     params, ends, limits = kernel_chain(robot)
     pool = np.ascontiguousarray(seeds(robot, restarts))

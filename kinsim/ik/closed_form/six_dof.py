@@ -1,6 +1,6 @@
 """Closed-form IK of 6-joint arms by subproblem decomposition, verified, compiled (numba).
 
-Each family (:func:`kinsim.ik.poe.classify`) writes a target's eight candidate branches
+Each family (:func:`kinsim.ik.closed_form.poe.classify`) writes a target's eight candidate branches
 into row ``k = 4 a + 2 b + c`` of its output, ``a, b, c`` the root taken by its three
 two-root subproblems, in that order:
 
@@ -24,7 +24,7 @@ verification rejects it, or, near a tangent where round-off hid the root, Newton
 polish it (:mod:`kinsim.ik.solve`).
 
 Every candidate then goes through the steps of :mod:`kinsim.ik.solve` without leaving
-compiled code (:mod:`kinsim.ik.six_dof_verify`): revolute angles move by multiples of
+compiled code (:mod:`kinsim.ik.closed_form.six_dof_verify`): revolute angles move by multiples of
 2 pi into the joint range (the rules of :func:`kinsim.ik.wrap.wrap_into_limits`), the
 tool pose is recomputed from the axis lines (product of exponentials, independent of the
 subproblems) and compared with the target. The geometry travels as one array
@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from kinsim.ik.subproblems import (
+from kinsim.ik.closed_form.subproblems import (
     EYE,
     Angle,
     Mat,

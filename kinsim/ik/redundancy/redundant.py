@@ -2,7 +2,8 @@
 
 Fixing the last joint (``q7``) or the first (``q1``) of a 7-joint arm leaves a 6-joint
 chain whose axis lines do not move with the fixed value: only the target does. Where that
-chain has a closed form (:func:`kinsim.ik.geometric.bind`, read from its base or from its
+chain has a closed form (:func:`kinsim.ik.closed_form.geometric.bind`, read from its base or
+from its
 tool), every value of the parameter gives every branch in one compiled call. The Panda is
 such an arm with ``q7`` fixed (axes 1-3 meet: a spherical shoulder, and 5 meets 6), as in
 the published analytic Panda solutions.
@@ -13,7 +14,7 @@ With ``T = exp(xi_1 q_1) ... exp(xi_7 q_7) M``:
 * parameter ``q1 = v``: ``exp(xi_2 q_2) ... exp(xi_7 q_7) = E_1(v)^-1 T M^-1``;
 
 ``E_j(v)`` the motion of joint ``j`` by ``v`` about (or along) its line. Every candidate
-is then checked by the arm's own DH forward kinematics (:func:`kinsim.ik.lm.pose_errors`)
+is then checked by the arm's own DH forward kinematics (:func:`kinsim.ik.numeric.lm.pose_errors`)
 against ``T`` to 1e-9 m / 1e-9 rad, and its 2 pi representatives chosen within the joint
 ranges as for every other closed form.
 """
@@ -29,13 +30,14 @@ from numba import njit
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik import lm, six_dof, six_dof_verify
-from kinsim.ik.geometric import Binding, bind
-from kinsim.ik.numeric import kernel_chain
-from kinsim.ik.poe import Axes, axes_of
+from kinsim.ik.closed_form import six_dof, six_dof_verify
+from kinsim.ik.closed_form.geometric import Binding, bind
+from kinsim.ik.closed_form.poe import Axes, axes_of
+from kinsim.ik.closed_form.subproblems import mat, mm, rot_cs, transpose
+from kinsim.ik.numeric import lm
+from kinsim.ik.numeric.solver import kernel_chain
 from kinsim.ik.rules import POSITION_TOL, ROTATION_TOL
 from kinsim.ik.solution import built
-from kinsim.ik.subproblems import mat, mm, rot_cs, transpose
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, inverse, rigid_problem
 

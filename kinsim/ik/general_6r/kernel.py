@@ -2,7 +2,7 @@
 candidates (:func:`complete_many`; a reading of the chain: :func:`entry`), and one pose
 of ``robot.ik`` from those to sorted, verified rows (:func:`finish`).
 
-The steps and their numbers are those of :mod:`kinsim.ik.elimination` (its numpy
+The steps and their numbers are those of :mod:`kinsim.ik.general_6r.elimination` (its numpy
 ``Elimination.roots`` and ``complete`` are the reference the tests compare this with),
 with one change in how the eigenproblem is solved. The companion matrix ``C (24, 24)`` of
 ``M(y) = A0 + y A1 + y^2 A2`` has 8 eigenvalues at ``y = +-i`` that are no roots (the
@@ -10,7 +10,7 @@ factor ``(1 + y^2)^4`` of ``det M``). Their eigenvectors ``[w; +-i w]`` do not d
 the target: ``M(i)`` keeps only the ``cos q3 + i sin q3`` part of the left side, whose
 rows for the ``x`` and ``y`` components of each rotated vector are proportional, so its
 null space ``w`` (4 vectors) is that of the arm's constant left coefficients
-(:func:`kinsim.ik.elimination.deflation_basis`, once per arm). With an orthonormal basis
+(:func:`kinsim.ik.general_6r.elimination.deflation_basis`, once per arm). With an orthonormal basis
 ``Q = [Q1 Q2]`` whose ``Q1`` spans them, ``Q^T C Q = [[C11, C12], [0, C22]]``: the 16
 roots are the eigenvalues of ``C22 (16, 16)`` (a third of the work of the 24 x 24
 problem), and an eigenvector ``u`` of ``C22`` gives ``C``'s as ``Q1 z + Q2 u`` with
@@ -19,7 +19,7 @@ the target) or does not split ``C`` (``|C21|`` above round-off) the full problem
 solved.
 
 The eigenproblem is LAPACK's real ``dgeev``, the SVDs and linear solves LAPACK's
-``dgesdd`` and ``dgesv`` as numba's ``np.linalg`` calls them (:mod:`kinsim.ik.lapack`);
+``dgesdd`` and ``dgesv`` as numba's ``np.linalg`` calls them (:mod:`kinsim.ik.general_6r.lapack`);
 everything else is plain loops.
 
 Compiling on an empty numba cache (a fresh clone, CI) is the cost this layout keeps
@@ -38,10 +38,10 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsim.ik.lapack import cond, eig, solve, svd
-from kinsim.ik.lm import damped_step, errors_of, walk
+from kinsim.ik.closed_form.six_dof_verify import is_rigid, wrap_joint
+from kinsim.ik.general_6r.lapack import cond, eig, solve, svd
+from kinsim.ik.numeric.lm import damped_step, errors_of, walk
 from kinsim.ik.rules import TWO_PI, same_joint, wrapped
-from kinsim.ik.six_dof_verify import is_rigid, wrap_joint
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
 MAX_SOLUTIONS = 16
@@ -147,7 +147,7 @@ def _times_rz(a: FloatArray, q: float, out: FloatArray) -> FloatArray:
 @njit(cache=True, error_model="numpy")
 def _quantities(v: FloatArray, out: FloatArray) -> None:
     """The 14 quantities of ``z = v[:3, 0]``, ``p = v[:3, 1]`` into ``out (14,)``
-    (:func:`kinsim.ik.elimination._quantities`)."""
+    (:func:`kinsim.ik.general_6r.elimination._quantities`)."""
     z0, z1, z2 = v[0, 0], v[1, 0], v[2, 0]
     p0, p1, p2 = v[0, 1], v[1, 1], v[2, 1]
     pp = p0 * p0 + p1 * p1 + p2 * p2
@@ -168,7 +168,7 @@ def _quantities(v: FloatArray, out: FloatArray) -> None:
 @njit(cache=True, error_model="numpy")
 def constant_part(g: FloatArray, left: FloatArray, shifted: FloatArray) -> None:
     """``left (3, 14, 9)`` and ``shifted (3, 3, 14, 9)`` of constants ``g (7, 4, 4)``
-    (:class:`kinsim.ik.elimination.Elimination`)."""
+    (:class:`kinsim.ik.general_6r.elimination.Elimination`)."""
     quant = np.empty((3, 3, 3, 14))
     a = np.empty((4, 4))
     b = np.empty((4, 4))
@@ -244,7 +244,7 @@ def basis_of(left: FloatArray, basis: FloatArray) -> bool:
 @njit(cache=True, error_model="numpy")
 def _right(g_inv: FloatArray, t: FloatArray, out: FloatArray) -> None:
     """``out (14, 9)``: the right side's coefficients over ``{1, cos, sin}`` of ``q1``
-    times those of ``q2`` (:meth:`kinsim.ik.elimination.Elimination.right`)."""
+    times those of ``q2`` (:meth:`kinsim.ik.general_6r.elimination.Elimination.right`)."""
     a = _mm(_mm(g_inv[0], t, np.empty((4, 4))), g_inv[6], np.empty((4, 4)))
     x = np.empty((4, 2))
     for r in range(4):
@@ -446,7 +446,7 @@ def _ratio_angles(w: FloatArray) -> tuple[float, float]:
     """``q4, q5`` from the eigenvector's ``w (4, 3)``: each ``2 atan(num / den)`` at the
     largest ``|den|``, ``den = w[a, b]``, ``num = w[a + da, b + db]`` over ``a < rows, b <
     cols`` (``(rows, cols, da, db)`` (3, 3, 1, 0) for ``q4``, (4, 2, 0, 1) for ``q5``;
-    :func:`kinsim.ik.elimination._ratio_angle`). One function, not one per literal
+    :func:`kinsim.ik.general_6r.elimination._ratio_angle`). One function, not one per literal
     ``(rows, cols, da, db)``: numba compiles a specialisation for each."""
     out = np.empty(2)
     for k in range(2):
@@ -488,7 +488,8 @@ def roots(
 ) -> bool:
     """Raw candidates of target ``t (4, 4)`` into ``q (16, 6)``, ``ok (16,)`` (columns in
     order of their eigenvalue's distance from the real axis); True where the elimination
-    is degenerate (no candidate then). :meth:`kinsim.ik.elimination.Elimination.roots`."""
+    is degenerate (no candidate then).
+    :meth:`kinsim.ik.general_6r.elimination.Elimination.roots`."""
     q[:] = 0.0
     ok[:] = False
     q_right = np.empty((14, 9))
@@ -592,7 +593,7 @@ def roots(
 @njit(cache=True, error_model="numpy")
 def _pose_and_jacobian(g: FloatArray, q: FloatArray, frame: FloatArray, jac: FloatArray) -> None:
     """Tool pose ``frame (4, 4)`` and geometric Jacobian ``jac (6, 6)`` (rows ``[v; w]``)
-    at ``q (6,)`` (:func:`kinsim.ik.elimination._pose_and_jacobian`)."""
+    at ``q (6,)`` (:func:`kinsim.ik.general_6r.elimination._pose_and_jacobian`)."""
     _copy(g[0], frame)
     tmp = np.empty((4, 4))
     o = np.empty((6, 3))
@@ -614,8 +615,8 @@ def _pose_and_jacobian(g: FloatArray, q: FloatArray, frame: FloatArray, jac: Flo
 @njit(cache=True, error_model="numpy")
 def _newton(g: FloatArray, t: FloatArray, q: FloatArray) -> tuple[float, float]:
     """Damped Newton steps on ``q (6,)`` in place towards ``t`` until below
-    :data:`~kinsim.ik.elimination.NEWTON_STOP`: ``(position, rotation)`` errors
-    (:func:`kinsim.ik.elimination.newton`)."""
+    :data:`~kinsim.ik.general_6r.elimination.NEWTON_STOP`: ``(position, rotation)`` errors
+    (:func:`kinsim.ik.general_6r.elimination.newton`)."""
     frame = np.empty((4, 4))
     jac = np.empty((6, 6))
     e = np.empty(6)
@@ -702,7 +703,7 @@ def complete_one(
 ) -> bool:
     """Every solution the elimination finds for ``t``, polished and distinct, ``ok``
     columns first, into ``q (16, 6)`` and ``ok (16,)``; True where degenerate
-    (:func:`kinsim.ik.elimination.complete`, one target): :func:`roots`, then
+    (:func:`kinsim.ik.general_6r.elimination.complete`, one target): :func:`roots`, then
     :func:`polish`."""
     degenerate = roots(g, g_inv, left, shifted, basis, has_basis, t, q, ok)
     polish(g, t, q, ok)
@@ -756,8 +757,8 @@ def _reading(
     gi: FloatArray,
 ) -> FloatArray:
     """The problem of one target ``world_T_tool`` in a reading of the chain
-    (:meth:`kinsim.ik.general_6r.General6R.complete`): read from the tool (``reverse``)
-    and from joint ``shift + 1`` (:func:`kinsim.ik.general_6r.cycled`; constants ``g`` in
+    (:meth:`kinsim.ik.general_6r.solver.General6R.complete`): read from the tool (``reverse``)
+    and from joint ``shift + 1`` (:func:`kinsim.ik.general_6r.solver.cycled`; constants ``g`` in
     units of ``unit``). Into ``gc (7, 4, 4)`` its constants, ``gi`` their inverses, and,
     where the left side depends on the target (shifts 1 to 3), into ``lc``, ``sc`` its
     left side (else they keep the arm's); returns its target."""
@@ -836,7 +837,7 @@ def finish(
     ``ok (16,)`` (:data:`CANDIDATES` of :func:`entry`) to the rows of
     :func:`kinsim.ik.solve.solve`, as :mod:`kinsim.ik.solve` computes them for a general
     6R arm: each candidate wrapped into the limits, verified by the arm's DH walk
-    (``params``, ``ends``: :func:`kinsim.ik.numeric.kernel_chain`) to
+    (``params``, ``ends``: :func:`kinsim.ik.numeric.solver.kernel_chain`) to
     ``tolerances[:2]`` [m], [rad], its Jacobian's condition tested (linear rows over
     ``reach``, singular below ``condition``); distinct rows within the limits first, then
     by distance to ``ref``.
@@ -957,7 +958,7 @@ def pack(
     """One arm, one reading, as one array for :func:`entry` (its left side and deflation
     basis still to be made: mode :data:`PREPARE`). ``g (7, 4, 4)`` the reading's constants
     in units of ``unit``; ``params``, ``ends``, ``limits`` the arm's DH walk
-    (:func:`kinsim.ik.numeric.kernel_chain`); ``reach`` [m] scales the Jacobian's linear
+    (:func:`kinsim.ik.numeric.solver.kernel_chain`); ``reach`` [m] scales the Jacobian's linear
     rows for the singularity test (singular below ``condition``); ``tolerances`` the
     verification's position [m] and rotation [rad] and the polish threshold."""
     out = np.zeros(PACKED)
@@ -988,7 +989,7 @@ def entry(
       (:func:`constant_part`, :func:`basis_of`),
       written into ``arm`` (once per arm; ``target`` unused); code 0;
     * :data:`RECOVERS`: whether the configuration ``ref`` is among the candidates of its
-      pose (the arm's DH walk, :func:`kinsim.ik.lm.walk`; ``target`` unused) within
+      pose (the arm's DH walk, :func:`kinsim.ik.numeric.lm.walk`; ``target`` unused) within
       1e-6 rad: code 0, else 1 (or degenerate)."""
     s = arm[_SCALARS:]
     g = arm[_G:_LEFT].reshape((7, 4, 4))

@@ -1,5 +1,5 @@
 """Levenberg-Marquardt IK for any DH chain, compiled (numba): the kernels under
-:mod:`kinsim.ik.numeric`.
+:mod:`kinsim.ik.numeric.solver`.
 
 The chain travels as arrays: ``params (n, 5)`` rows ``alpha, a, d, theta, prismatic`` of
 the table in the modified convention, ``ends (2, 4, 4)`` the base and tool transforms and
@@ -20,7 +20,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from kinsim.ik.subproblems import dot, mat, mm, transpose
+from kinsim.ik.closed_form.subproblems import dot, mat, mm, transpose
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.transforms import FloatArray
 

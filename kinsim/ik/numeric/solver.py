@@ -6,7 +6,7 @@ and shrinks on an accepted one). ``e`` stacks the position error [m] and the rot
 vector of ``R_target R^T`` [rad], both in the world frame, matching the geometric
 Jacobian's rows ``[v; w]``. ``lambda`` is small (1e-10) so that targets on the workspace
 boundary, where ``J`` loses rank at the solution, still converge to 1e-11. The iterations
-run compiled, one sample per core at a time (:mod:`kinsim.ik.lm`).
+run compiled, one sample per core at a time (:mod:`kinsim.ik.numeric.lm`).
 
 Joint limits: iterating unconstrained and then moving angles by 2 pi into their ranges
 converged far more often than projecting every step onto the limits (measured: PUMA 560
@@ -39,7 +39,7 @@ PARALLEL_MIN = 16
 
 
 def kernel_chain(robot: SerialChain) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """``(params, ends, limits)`` of ``robot`` for :mod:`kinsim.ik.lm` (cached)."""
+    """``(params, ends, limits)`` of ``robot`` for :mod:`kinsim.ik.numeric.lm` (cached)."""
     got = _CHAINS.get(robot)
     if got is None:
         table = robot.table.to_modified()
@@ -76,7 +76,7 @@ def levenberg_marquardt(
         ``(N, dof)`` configurations and ``(N,)`` mask: below the stop residuals.
     """
     # Imported here: numba loads in about half a second, which FK alone never needs.
-    from kinsim.ik import lm
+    from kinsim.ik.numeric import lm
 
     params, ends, limits = kernel_chain(robot)
     q = np.array(q0, dtype=float, order="C")
@@ -125,7 +125,7 @@ def solve_numeric(
     Returns:
         ``(M, K, dof)`` configurations and ``(M, K)`` converged mask.
     """
-    from kinsim.ik import lm  # see levenberg_marquardt
+    from kinsim.ik.numeric import lm  # see levenberg_marquardt
 
     m, dof = targets.shape[0], robot.dof
     pool = np.ascontiguousarray(seeds(robot, restarts))
@@ -165,8 +165,8 @@ def first_one(
 ) -> tuple[int, FloatArray]:
     """:func:`solve_numeric` of one target ``(1, 4, 4)`` (``q_ref (1, dof)`` or None)
     with its wrapping, verification and singularity test in one compiled call
-    (:func:`kinsim.ik.lm_one.solve_one`): ``(code, out)``."""
-    from kinsim.ik import lm_one  # see levenberg_marquardt
+    (:func:`kinsim.ik.numeric.lm_one.solve_one`): ``(code, out)``."""
+    from kinsim.ik.numeric import lm_one  # see levenberg_marquardt
 
     params, ends, limits = kernel_chain(robot)
     pool = np.ascontiguousarray(seeds(robot, restarts))
@@ -194,7 +194,7 @@ def pose_errors(
 ) -> tuple[FloatArray, FloatArray]:
     """Position [m] and rotation [rad] residuals ``(M, K)`` of ``fk(q (M, K, dof))`` to
     ``targets (M, 4, 4)``, by the compiled DH walk."""
-    from kinsim.ik import lm  # see levenberg_marquardt
+    from kinsim.ik.numeric import lm  # see levenberg_marquardt
 
     params, ends, _ = kernel_chain(robot)
     m, k, _ = q.shape
@@ -208,7 +208,7 @@ def pose_errors(
 
 def jacobians(robot: SerialChain, q: FloatArray) -> FloatArray:
     """Geometric Jacobians ``(N, 6, dof)`` at ``q (N, dof)``, by the compiled DH walk."""
-    from kinsim.ik import lm  # see levenberg_marquardt
+    from kinsim.ik.numeric import lm  # see levenberg_marquardt
 
     params, ends, _ = kernel_chain(robot)
     out = np.empty((q.shape[0], 6, robot.dof))

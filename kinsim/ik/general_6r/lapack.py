@@ -3,7 +3,7 @@
 
 numba's ``np.linalg.eig`` refuses a real matrix with complex eigenvalues (its result type
 cannot depend on the values), and its complex ``eig`` costs three times the real one. The
-general 6R elimination (:mod:`kinsim.ik.general_6r_kernel`) needs the real one: its
+general 6R elimination (:mod:`kinsim.ik.general_6r.kernel`) needs the real one: its
 companion matrix has complex eigenvalues by nature. Its SVDs and solves are the calls
 numba's ``np.linalg.svd``, ``cond`` and ``solve`` make (same routines, same workspace,
 same layouts: the same numbers), without what those compile around them: on an empty

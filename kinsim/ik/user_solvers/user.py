@@ -2,7 +2,7 @@
 
 :class:`UserIK` is a :class:`~kinsim.ik.robot.Robot` (the same table, FK, Jacobian and
 MuJoCo model) whose :meth:`~UserIK.solve_path` asks the user's function
-(:mod:`kinsim.ik.sandbox`) for each target of a path in turn, passing the previous
+(:mod:`kinsim.ik.user_solvers.sandbox`) for each target of a path in turn, passing the previous
 answer as the reference configuration. An answer counts when it is ``dof`` finite
 numbers within the joint limits (:data:`LIMIT_SLACK`); anything else (None, an exception,
 a hang, garbage, a configuration outside the limits) is a failure of that sample, which
@@ -31,9 +31,9 @@ import numpy as np
 
 from kinsim.errors import ParameterError
 from kinsim.ik.robot import Robot
-from kinsim.ik.sandbox import CALL_TIMEOUT, Outcome, Sandbox, UserFunction
 from kinsim.ik.solve import solve_batch
 from kinsim.ik.track import JUMP
+from kinsim.ik.user_solvers.sandbox import CALL_TIMEOUT, Outcome, Sandbox, UserFunction
 from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import PathSolutions
@@ -58,7 +58,7 @@ class Answers:
 
     Attributes:
         q: ``(N, dof)`` the answers (0.0 where there is none).
-        status: ``N`` statuses: those of :class:`~kinsim.ik.sandbox.Outcome`, with a
+        status: ``N`` statuses: those of :class:`~kinsim.ik.user_solvers.sandbox.Outcome`, with a
             wrong shape or a non-finite number turned into ``"garbage"``.
         detail: ``N`` lines saying what went wrong (``""`` for ``"ok"``).
         seconds: ``(N,)`` time of each call [s].

@@ -1,8 +1,8 @@
 """What the closed-form families share: their result types and geometry tests.
 
-:mod:`kinsim.ik.planar` (numpy) offers ``match(table) -> ClosedForm | None`` whose
+:mod:`kinsim.ik.closed_form.planar` (numpy) offers ``match(table) -> ClosedForm | None`` whose
 ``solve`` maps a batch of targets ``world_T_tool`` ``(M, 4, 4)`` to candidate joint
-vectors ``(M, K, dof)``; :mod:`kinsim.ik.geometric` (compiled, 6-joint arms) offers
+vectors ``(M, K, dof)``; :mod:`kinsim.ik.closed_form.geometric` (compiled, 6-joint arms) offers
 ``match(chain)`` whose ``verified`` also wraps and verifies them. Either way column ``k``
 is the same branch for every target. :mod:`kinsim.ik.closed` tries them in turn.
 """
@@ -72,7 +72,7 @@ code 0 done, else the general path must answer."""
 class OneKernel(NamedTuple):
     """A compiled single-target solver bound to one arm:
     ``entry(family, geometry, target (4, 4), ref (dof,), has_ref, out (rows, WIDTH)) ->
-    (code, singular, count, within)`` (:func:`kinsim.ik.six_dof_verify.solve_sorted`,
+    (code, singular, count, within)`` (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`,
     its compiled entry point: no type dispatch), ``target`` and ``ref`` C-contiguous
     float64; code 0 done, else the general path must answer."""
 

@@ -2,12 +2,12 @@
 
 A function is named ``module:function`` (an importable module, e.g. ``mypkg.arm:ik``) or
 ``path/to/file.py:function``. :class:`Sandbox` imports it in a child Python process
-(:mod:`kinsim.ik.sandbox_worker`) and calls it there, one call at a time with a time
+(:mod:`kinsim.ik.user_solvers.sandbox_worker`) and calls it there, one call at a time with a time
 limit: a function that raises, hangs, crashes its interpreter or returns something that is
 not numbers becomes an :class:`Outcome` with one clear line, never a traceback in kinsim.
 What the function prints is discarded, and what it starts ends with it: a time limit,
 :meth:`Sandbox.close` and the death of kinsim (SIGKILL included) end the child's whole
-process tree (:mod:`kinsim.ik.sandbox_worker`). The signatures (SI units: rad, m):
+process tree (:mod:`kinsim.ik.user_solvers.sandbox_worker`). The signatures (SI units: rad, m):
 
 * FK: ``fk(robot, q) -> (4, 4)`` ``world_T_tool`` for joint values ``q`` ``(dof,)``;
 * IK: ``ik(robot, target, q_ref) -> (dof,) | None``: a configuration reaching ``target``
@@ -37,9 +37,9 @@ from typing import Any, Protocol
 import numpy as np
 
 from kinsim.errors import ParameterError
-from kinsim.ik.process_tree import kill_tree
 from kinsim.ik.robot import Robot
-from kinsim.ik.sandbox_worker import describe_exception, to_numbers
+from kinsim.ik.user_solvers.process_tree import kill_tree
+from kinsim.ik.user_solvers.sandbox_worker import describe_exception, to_numbers
 from kinsim.model.bounds import USER_CALL_TIMEOUT
 from kinsim.model.dh import DHTable
 
@@ -195,7 +195,7 @@ class Sandbox:
         from_child_r, from_child_w = os.pipe()
         # Never written to: its end-of-file tells the child that this process is gone.
         life_r, self._lifeline = os.pipe()
-        cmd = [sys.executable, "-m", "kinsim.ik.sandbox_worker", str(to_child_r)]
+        cmd = [sys.executable, "-m", "kinsim.ik.user_solvers.sandbox_worker", str(to_child_r)]
         cmd += [str(from_child_w), str(MEMORY_LIMIT), str(life_r)]
         env = dict(os.environ, PYTHONDONTWRITEBYTECODE="1")
         self._proc = subprocess.Popen(

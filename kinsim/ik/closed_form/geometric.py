@@ -1,7 +1,7 @@
 """Closed forms of 6-joint arms recognised by the geometry of their axis lines.
 
-:func:`match` classifies a chain (:func:`kinsim.ik.poe.classify`) and binds the compiled
-subproblem solver of its family (:mod:`kinsim.ik.six_dof`) to its geometry. Nothing
+:func:`match` classifies a chain (:func:`kinsim.ik.closed_form.poe.classify`) and binds the compiled
+subproblem solver of its family (:mod:`kinsim.ik.closed_form.six_dof`) to its geometry. Nothing
 depends on how the table is written: sign conventions, joint offsets, base and tool
 transforms, standard or modified DH give the same axis lines, hence the same solutions.
 
@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 from numba import typeof
 
-from kinsim.ik import rules, six_dof, six_dof_verify
-from kinsim.ik.families import ClosedForm, OneKernel, Verified
-from kinsim.ik.poe import Axes, axes_of, classify, offsets, reversed_axes
+from kinsim.ik import rules
+from kinsim.ik.closed_form import six_dof, six_dof_verify
+from kinsim.ik.closed_form.families import ClosedForm, OneKernel, Verified
+from kinsim.ik.closed_form.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse, pose_error
 
@@ -97,7 +98,7 @@ class Binding:
 
     family: str
     geometry: FloatArray
-    """Packed for :mod:`kinsim.ik.six_dof` (columns in label order)."""
+    """Packed for :mod:`kinsim.ik.closed_form.six_dof` (columns in label order)."""
     labels: tuple[str, ...]
     reversed: bool
     zero: FloatArray
@@ -105,7 +106,7 @@ class Binding:
 
     @property
     def index(self) -> int:
-        """The family's index in :data:`kinsim.ik.six_dof.FAMILIES`."""
+        """The family's index in :data:`kinsim.ik.closed_form.six_dof.FAMILIES`."""
         return six_dof.FAMILIES.index(self.family)
 
     def solve(
@@ -222,7 +223,8 @@ class Kernel:
         )
 
     def one(self) -> OneKernel | None:
-        """The single-target solver of :func:`kinsim.ik.six_dof_verify.solve_sorted`, bound
+        """The single-target solver of
+        :func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`, bound
         to this arm (None for a reversed binding: its tool pose is verified by the chain's
         FK)."""
         if self.binding.reversed:

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.ik.families import (
+from kinsim.ik.closed_form.families import (
     Candidates,
     ClosedForm,
     ends,

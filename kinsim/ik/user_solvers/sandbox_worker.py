@@ -1,12 +1,14 @@
-"""The child process of :class:`kinsim.ik.sandbox.Sandbox`: imports a user's function and
-calls it, answering over a pipe. Run as ``python -m kinsim.ik.sandbox_worker IN OUT MEM
+"""The child process of :class:`kinsim.ik.user_solvers.sandbox.Sandbox`: imports a user's
+function and
+calls it, answering over a pipe. Run as ``python -m kinsim.ik.user_solvers.sandbox_worker IN OUT MEM
 LIFE`` (pipe descriptors, an address-space limit in bytes, the read end of a pipe nothing
 is ever written to); its own stdout and stderr are ``/dev/null``, so nothing the function
 prints reaches the user's terminal.
 
 What the function starts ends with the worker: the worker adopts orphans below it (a
 subreaper), so that the parent's time limit finds and kills the whole tree, ``setsid``
-escapes included (:func:`kinsim.ik.process_tree.kill_tree`); when the parent dies, even of
+escapes included (:func:`kinsim.ik.user_solvers.process_tree.kill_tree`); when the parent dies,
+even of
 SIGKILL, the lifeline pipe reads end-of-file and a watcher thread kills every descendant
 and exits. The number of processes the user may start is capped (``RLIMIT_NPROC``; root
 is exempt from it, and the stop-then-kill of the tree bounds a fork bomb there).
@@ -15,7 +17,7 @@ Messages in: ``("load", module, path, attribute, search, table)``, then
 ``("call", [args, ...])``. Messages out: ``("loaded",)`` or ``("error", reason)``, then
 ``("ready",)`` once kinsim's own compiled kernels are loaded (:func:`warm_up`: a user's
 first call of ``robot.ik`` must not pay for them inside its time limit), then one
-``(status, value, seconds, detail)`` per call (see :class:`kinsim.ik.sandbox.Outcome`).
+``(status, value, seconds, detail)`` per call (see :class:`kinsim.ik.user_solvers.sandbox.Outcome`).
 """
 
 from __future__ import annotations
@@ -37,7 +39,7 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.ik.process_tree import become_subreaper, kill_tree
+from kinsim.ik.user_solvers.process_tree import become_subreaper, kill_tree
 
 MAX_NUMBERS = 4096
 """A function returning more numbers than this returned garbage."""

@@ -1,9 +1,9 @@
 """Levenberg-Marquardt towards a tool *position* (orientation free), compiled: the kernels
-under :mod:`kinsim.ik.position`.
+under :mod:`kinsim.ik.numeric.position`.
 
-The same chain arrays, walk and step as the pose solver (:mod:`kinsim.ik.lm`): the
+The same chain arrays, walk and step as the pose solver (:mod:`kinsim.ik.numeric.lm`): the
 residual keeps only its position rows ``p_target - p`` [m] and the Jacobian only its
-linear rows (the angular rows are zeroed, so :func:`kinsim.ik.lm.damped_step` solves
+linear rows (the angular rows are zeroed, so :func:`kinsim.ik.numeric.lm.damped_step` solves
 ``(Jv^T Jv + mu (E + lambda) I) dq = Jv^T e``). A sample stops below :data:`lm.STOP` in
 position, or when ``mu`` exceeds :data:`lm.MU_MAX` (a local minimum).
 """
@@ -15,7 +15,7 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from kinsim.ik.lm import LAMBDA, MU_MAX, MU_MIN, STOP, damped_step, walk, within_after_wrap
+from kinsim.ik.numeric.lm import LAMBDA, MU_MAX, MU_MIN, STOP, damped_step, walk, within_after_wrap
 from kinsim.model.transforms import FloatArray
 
 

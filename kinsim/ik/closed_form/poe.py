@@ -11,7 +11,7 @@ with ``R_k = rot(h[k], q_k)`` and ``p[k]`` the vector from joint ``k``'s referen
 joint ``k + 1``'s (``p[n]`` to the tool). Reference points are moved along their axes to
 where axes meet, so that ``p`` of intersecting axes is zero. :func:`classify` names the
 pairs of axes that are parallel, coincident or intersecting; the closed-form families of
-:mod:`kinsim.ik.six_dof` are chosen from that, never from how the table is written.
+:mod:`kinsim.ik.closed_form.six_dof` are chosen from that, never from how the table is written.
 Tolerances are relative to the arm's length scale.
 """
 

@@ -1,9 +1,9 @@
-"""Closed-form IK of 6-joint arms, the compiled second half: every candidate of
-:func:`kinsim.ik.six_dof.candidates` moved by 2 pi into the joint range, its tool pose
+"""Closed-form IK of 6-joint arms, verified: every candidate of
+:func:`kinsim.ik.closed_form.six_dof.candidates` moved by 2 pi into the joint range, its tool pose
 recomputed from the axis lines (product of exponentials, independent of the
 subproblems), compared with the target, polished where it is close, and sorted; the
 batched and parallel entry points. The rules are those of :mod:`kinsim.ik.solve` and
-:mod:`kinsim.ik.wrap`; the layout of a row is :mod:`kinsim.ik.six_dof`'s.
+:mod:`kinsim.ik.wrap`; the layout of a row is :mod:`kinsim.ik.closed_form.six_dof`'s.
 """
 
 from __future__ import annotations
@@ -13,8 +13,7 @@ from typing import Any
 
 import numpy as np
 
-from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, same_joint
-from kinsim.ik.six_dof import (
+from kinsim.ik.closed_form.six_dof import (
     CLOSE,
     FAILED,
     ROW_H,
@@ -28,7 +27,7 @@ from kinsim.ik.six_dof import (
     is_prismatic,
     joint_limit,
 )
-from kinsim.ik.subproblems import (
+from kinsim.ik.closed_form.subproblems import (
     EYE,
     Mat,
     Vec,
@@ -44,6 +43,7 @@ from kinsim.ik.subproblems import (
     sub,
     transpose,
 )
+from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, same_joint
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.jit import njit, prange

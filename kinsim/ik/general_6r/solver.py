@@ -1,7 +1,7 @@
 """Every solution of a general 6R arm: Raghavan and Roth's elimination, as an eigenproblem.
 
 An arm of six revolute joints whose axis lines fit no closed-form family
-(:mod:`kinsim.ik.poe`) has up to 16 solutions, the roots of a polynomial of degree 16.
+(:mod:`kinsim.ik.closed_form.poe`) has up to 16 solutions, the roots of a polynomial of degree 16.
 The method (Raghavan & Roth 1993, "Inverse kinematics of the general 6R manipulator and
 related linkages"; the eigenvalue form of Manocha & Canny 1994):
 
@@ -19,7 +19,7 @@ related linkages"; the eigenvalue form of Manocha & Canny 1994):
    ``x4`` they are 12 equations in the 12 monomials ``x4^a x5^b`` (a <= 3, b <= 2),
    quadratic in ``x3``. ``det M(x3) = 0`` is the polynomial of degree 16 (times
    ``(1 + x3^2)^4``), solved as the 24 x 24 companion eigenproblem, deflated to 16 x 16
-   by the arm's own eigenvectors at ``x3 = +-i`` (:mod:`kinsim.ik.general_6r_kernel`);
+   by the arm's own eigenvectors at ``x3 = +-i`` (:mod:`kinsim.ik.general_6r.kernel`);
    each real eigenvalue gives ``q3``, its eigenvector ``q4, q5``, the right side's terms
    ``q1, q2``, the pose ``q6``.
 
@@ -46,16 +46,16 @@ import weakref
 import numpy as np
 from numba import typeof
 
-from kinsim.ik import general_6r_kernel as kernel
-from kinsim.ik.elimination import (
+from kinsim.ik.closed_form.families import Candidates, ClosedForm, OneKernel
+from kinsim.ik.general_6r import kernel
+from kinsim.ik.general_6r.elimination import (
     Elimination,
     chain_constants,
     complete_reference,
     pack,
 )
-from kinsim.ik.families import Candidates, ClosedForm, OneKernel
-from kinsim.ik.general_6r_kernel import MAX_SOLUTIONS
-from kinsim.ik.numeric import kernel_chain, solve_numeric
+from kinsim.ik.general_6r.kernel import MAX_SOLUTIONS
+from kinsim.ik.numeric.solver import kernel_chain, solve_numeric
 from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, SINGULAR_CONDITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse
@@ -93,10 +93,10 @@ class General6R:
     reading degenerates (axes 1 and 2 meeting, say, or parallel) another holds.
 
     What depends on the arm alone is computed here, once, into one array
-    (:func:`kinsim.ik.general_6r_kernel.pack`): the reading's constants, the left side's
+    (:func:`kinsim.ik.general_6r.kernel.pack`): the reading's constants, the left side's
     coefficients and the deflation basis of the eigenproblem, the arm's DH walk and the
     verification's rules; a target then costs one compiled call
-    (:func:`kinsim.ik.general_6r_kernel.entry`)."""
+    (:func:`kinsim.ik.general_6r.kernel.entry`)."""
 
     def __init__(self, chain: SerialChain, reverse: bool = False, shift: int = 0) -> None:
         self.chain = chain
@@ -158,7 +158,7 @@ class General6R:
 
     def one(self) -> OneKernel:
         """The single-target solver of ``robot.ik``: the compiled entry point of
-        :func:`kinsim.ik.general_6r_kernel.entry` (mode :data:`~kinsim.ik.general_6r_kernel.SOLVE`)
+        :func:`kinsim.ik.general_6r.kernel.entry` (mode :data:`~kinsim.ik.general_6r.kernel.SOLVE`)
         bound to this arm."""
         args = (kernel.SOLVE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
         kernel.entry(*args)  # compiled (or loaded) for this signature
@@ -217,7 +217,8 @@ _CACHE: weakref.WeakKeyDictionary[SerialChain, tuple[ClosedForm | None]] = (
 
 class Reference6R(General6R):
     """The method as it was before it was compiled, kept as the benchmark's baseline and
-    the tests' reference: the numpy elimination (:func:`kinsim.ik.elimination.complete_reference`,
+    the tests' reference: the numpy elimination
+    (:func:`kinsim.ik.general_6r.elimination.complete_reference`,
     24 x 24 eigenproblem) and :mod:`kinsim.ik.solve`'s general path (no single-target
     call)."""
 

@@ -1,12 +1,12 @@
 """Raghavan and Roth's elimination of a 6R chain, as Manocha and Canny's eigenproblem:
-the numbers under :mod:`kinsim.ik.general_6r` (which chooses the reading of an arm and
+the numbers under :mod:`kinsim.ik.general_6r.solver` (which chooses the reading of an arm and
 binds it to ``robot.ik``).
 
 A chain is its constants ``G``: ``T = G0 Rz(q1) G1 ... Rz(q6) G6``
 (:func:`chain_constants`). :class:`Elimination` holds the constant part for ``A`` chains
 (one, or one per target) and :meth:`Elimination.roots` the candidates of targets;
 :func:`complete` polishes them by Newton steps (:func:`newton`) and removes duplicates.
-The method is described in :mod:`kinsim.ik.general_6r`.
+The method is described in :mod:`kinsim.ik.general_6r.solver`.
 """
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ import math
 
 import numpy as np
 
-from kinsim.ik import general_6r_kernel as kernel
-from kinsim.ik.general_6r_kernel import (
+from kinsim.ik.closed_form.poe import axes_of
+from kinsim.ik.general_6r import kernel
+from kinsim.ik.general_6r.kernel import (
     ACCEPT_TOL,
     DUPLICATE_TOL,
     FROM_GRID,
@@ -33,7 +34,6 @@ from kinsim.ik.general_6r_kernel import (
     SHIFTS,
     rz,
 )
-from kinsim.ik.poe import axes_of
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse
 
@@ -289,8 +289,8 @@ def complete(
 ) -> tuple[FloatArray, np.ndarray, np.ndarray]:
     """Every solution the elimination finds, polished and distinct:
     ``(q (M, 16, 6), ok (M, 16), degenerate (M,))``, ``ok`` columns first (no numeric
-    fallback; :class:`kinsim.ik.general_6r.General6R` orders them by ``q3``). Compiled
-    (:func:`kinsim.ik.general_6r_kernel.complete_many`)."""
+    fallback; :class:`kinsim.ik.general_6r.solver.General6R` orders them by ``q3``). Compiled
+    (:func:`kinsim.ik.general_6r.kernel.complete_many`)."""
     t = np.ascontiguousarray(targets, dtype=float)
     m = t.shape[0]
     q = np.empty((m, MAX_SOLUTIONS, 6))
