@@ -156,7 +156,7 @@ robot = Robot(DHTable("fresh", "standard", rows))
 target = robot.fk(np.array({q!r}))
 t0, c0 = time.perf_counter(), time.process_time()
 if sys.argv[1] == "baseline":
-    from kinsim.ik import general_6r
+    from kinsim.ik.general_6r import solver as general_6r
     general_6r.bind_reference(robot)
 robot.ik(target)
 print(time.perf_counter() - t0, time.process_time() - c0)

@@ -36,7 +36,7 @@ try:
     runpy.run_module("kinsim", run_name="__main__", alter_sys=True)
 except SystemExit as exc:
     code = exc.code
-from kinsim.ik import six_dof_verify
+from kinsim.ik.closed_form import six_dof_verify
 print("KERNEL", type(six_dof_verify.solve_sorted).__name__, code)
 """
 

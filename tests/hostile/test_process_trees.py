@@ -303,8 +303,12 @@ def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
         proc = _group("sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
     try:
         assert wait_for(lambda: len(_workers(proc.pid)) >= 2, 60), "no workers started"
-        if moment == "running":
-            time.sleep(2.5)  # past their imports, into their first runs
+        if moment == "running" and command == "run":
+            # Into a run: its recording begun, not yet kept (a fixed sleep let the short
+            # planar run finish first on a quiet machine, and its recording was kept).
+            assert wait_for(lambda: any(logs.glob(".*.kinsim-tmp")), 60), "no run began"
+        elif moment == "running":
+            time.sleep(2.5)  # past their imports, into their first variants
         assert proc.poll() is None, "it ended before the signal"
         os.killpg(proc.pid, signal.SIGINT)
         _out, err = proc.communicate(timeout=60)
