@@ -57,6 +57,22 @@ def same_joint(diff: float, prismatic: bool) -> bool:
     return not prismatic and abs(wrapped(diff)) <= DUPLICATE
 
 
+@deferred(cache=True, error_model="numpy")
+def is_duplicate(q: FloatArray, kept: FloatArray, rows: int, n: int, prismatic: int) -> bool:
+    """Whether the solution ``q[:n]`` is one of ``kept[:rows, :n]``: every joint the same
+    (:func:`same_joint`; joint ``prismatic`` is prismatic, -1 for none), the first joint
+    that differs deciding."""
+    for r in range(rows):
+        same = True
+        for j in range(n):
+            if not same_joint(q[j] - kept[r, j], j == prismatic):
+                same = False
+                break
+        if same:
+            return True
+    return False
+
+
 def joint_gap(diff: FloatArray, revolute: np.ndarray) -> FloatArray:
     """The gap of each joint difference ``diff (..., n)``: 2 pi wrapped where ``revolute
     (n,)``, plain for a prismatic joint (the array form of :func:`same_joint`'s test: two

@@ -43,7 +43,7 @@ from kinsim.ik.closed_form.subproblems import (
     sub,
     transpose,
 )
-from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, same_joint
+from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, is_duplicate
 from kinsim.ik.wrap import LIMIT_SNAP
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.jit import njit, prange
@@ -290,21 +290,13 @@ def solve_sorted(
         return 2, False, 0, 0
     rows = 0
     inside = 0
+    prismatic = -1  # the family's prismatic joint, if it has one
+    for j in range(6):
+        if is_prismatic(family, j):
+            prismatic = j
     for i in range(n):
         k = int(order[i])
-        duplicate = False
-        for r in range(rows):
-            # One solution when every joint is the same (kinsim.ik.rules): the first
-            # joint that differs decides.
-            same = True
-            for j in range(6):
-                if not same_joint(raw[k, j] - out[r, j], is_prismatic(family, j)):
-                    same = False
-                    break
-            if same:
-                duplicate = True
-                break
-        if duplicate:
+        if is_duplicate(raw[k], out, rows, 6, prismatic):
             continue
         for j in range(WIDTH):
             out[rows, j] = raw[k, j]

@@ -41,7 +41,7 @@ from numba import njit
 from kinsim.ik.closed_form.six_dof_verify import is_rigid, wrap_joint
 from kinsim.ik.general_6r.lapack import cond, eig, solve, svd
 from kinsim.ik.numeric.lm import damped_step, errors_of, walk
-from kinsim.ik.rules import TWO_PI, same_joint, wrapped
+from kinsim.ik.rules import TWO_PI, is_duplicate, wrapped
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
 MAX_SOLUTIONS = 16
@@ -910,17 +910,7 @@ def finish(
     inside = 0
     for i in range(n):
         k = order[i]
-        duplicate = False
-        for r in range(rows):
-            same = True
-            for j in range(6):  # every joint revolute (kinsim.ik.rules)
-                if not same_joint(raw[k, j] - out[r, j], False):
-                    same = False
-                    break
-            if same:
-                duplicate = True
-                break
-        if duplicate:
+        if is_duplicate(raw[k], out, rows, 6, -1):  # every joint revolute
             continue
         for j in range(WIDTH):
             out[rows, j] = raw[k, j]
