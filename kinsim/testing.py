@@ -70,9 +70,9 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 def _robot(robot: Robot | str | Path) -> Robot:
-    from kinsim.ik.robot import Robot, load_robot  # kinsim loads when first asked for
+    from kinsim.ik.robot import load_robot  # kinsim loads when first asked for
 
-    return robot if isinstance(robot, Robot) else load_robot(robot)
+    return load_robot(robot) if isinstance(robot, str | Path) else robot
 
 
 @pytest.fixture

@@ -18,8 +18,9 @@ import numpy as np
 from kinsim.errors import ParameterError
 from kinsim.ik.redundancy.redundant import redundancy, solve_at
 from kinsim.ik.robot import Robot
+from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
-from kinsim.model.mechanism import PathSolutions
+from kinsim.model.mechanism import EachSample, PathSolutions, PathSolver, WholePath
 from kinsim.model.transforms import FloatArray
 
 _AT = "deg/"
@@ -66,8 +67,12 @@ class RedundantRobot(Robot):
             valid[k] = sm.valid.reshape(-1)
         return PathSolutions(q, valid, self.branch_labels, ordered=True)
 
+    def path_solver(self, ref: FloatArray, path: WholePath) -> PathSolver:
+        """Every sample on its own: the grid of values covers the branches."""
+        return EachSample(self.solve_path, ref)
 
-def sweep(robot: Robot, target: FloatArray, values: FloatArray) -> PathSolutions:
+
+def sweep(robot: SerialChain, target: FloatArray, values: FloatArray) -> PathSolutions:
     """The self-motion of one pose in time: the redundant joint at ``values[t]`` at sample
     ``t``, every branch a column, the tool held at ``target``."""
     sm = solve_at(robot, target, values)

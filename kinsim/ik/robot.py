@@ -26,7 +26,7 @@ from kinsim.ik.track import ClosedFormTrack, NumericTrack
 from kinsim.model.catalog import builtin_robot_names, load_model
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
-from kinsim.model.mechanism import Mechanism, PathSolutions, Task
+from kinsim.model.mechanism import Mechanism, PathSolutions, PathSolver, Task, WholePath
 from kinsim.model.transforms import FloatArray, pose_error
 
 if TYPE_CHECKING:
@@ -222,6 +222,14 @@ class Robot(SerialChain):
         if closed_form(self) is not None:
             return ClosedFormTrack(self, ref)(targets, 0)
         return NumericTrack(self, ref, len(targets), lambda keys: targets[keys])(targets, 0)
+
+    def path_solver(self, ref: FloatArray, path: WholePath) -> PathSolver:
+        """Every branch of the closed form tracked from ``ref``, else one numeric track
+        from ``ref`` that looks ahead along ``path`` (the trackers of :mod:`kinsim.ik.track`;
+        :meth:`solve_path` is the same with the whole path as one piece)."""
+        if closed_form(self) is not None:
+            return ClosedFormTrack(self, ref)
+        return NumericTrack(self, ref, path.samples, path.targets)
 
     def every_solution(
         self, target: FloatArray, ref: FloatArray

@@ -397,8 +397,8 @@ def _put(
 def _perturbed(
     sweep: Sweep, sc: Scenario, offsets: list[tuple[str, list[str | int], float]]
 ) -> Robot:
-    mech = sc.mechanism
-    if not isinstance(mech, Robot):
+    mech = sc.mechanism.chain
+    if mech is None:
         raise SweepError(sweep.path, "", "dh.* perturbations need a serial robot (a DH table)")
     rows = list(mech.table.rows)
     for field, parts, delta in offsets:

@@ -375,6 +375,12 @@ class SerialChain:
         return out.reshape(batch + (self.dof + 1, 4, 4))
 
     @property
+    def chain(self) -> SerialChain:
+        """The serial chain this mechanism is: itself (see
+        :attr:`kinsim.model.mechanism.Mechanism.chain`)."""
+        return self
+
+    @property
     def rate_limits(self) -> FloatArray:
         """``(dof, 3)`` the joints' published velocity, acceleration and jerk limits
         [rad/s, rad/s^2, rad/s^3 or m/s, ...]; ``inf`` where the model file gives none."""

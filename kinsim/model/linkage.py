@@ -17,7 +17,7 @@ from typing import ClassVar
 import numpy as np
 
 from kinsim.model.bounds import MAX_JOINT_ANGLE
-from kinsim.model.mechanism import PathSolutions
+from kinsim.model.mechanism import EachSample, PathSolutions, PathSolver, WholePath
 from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
 
 PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
@@ -60,9 +60,16 @@ class PlanarLinkage(ABC):
         """The angles have no limits (two turns each way)."""
         return np.tile([-MAX_JOINT_ANGLE, MAX_JOINT_ANGLE], (4, 1))
 
+    chain = None
+    """A closed chain is no serial chain."""
+
     def home_config(self) -> FloatArray:
         """The home pose's angles (:meth:`home_angles`)."""
         return self.home_angles()
+
+    def path_solver(self, ref: FloatArray, path: WholePath) -> PathSolver:
+        """Every sample solved on its own: each target's every solution, in closed form."""
+        return EachSample(self.solve_path, ref)
 
     def every_solution(
         self, target: FloatArray, ref: FloatArray

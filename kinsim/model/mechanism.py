@@ -6,6 +6,9 @@ column per branch), which joints are actuated (the commands), and the forward ma
 commands back to the task. The scenario runner, the simulator, ``kinsim check``, the
 recorder and the baselines work through this protocol only; the MuJoCo side of each kind
 lives in :mod:`kinsim.physics.rigs`, its workspace side in :mod:`kinsim.workspace.kinds`.
+How a path of it is followed, each kind answers itself (:meth:`Mechanism.path_solver`),
+and whether it is a serial chain (joint rates, a DH table to perturb, a user's IK) too
+(:attr:`Mechanism.chain`): nothing above asks which class a mechanism is.
 
 Targets and outputs are ``(T, 4, 4)`` transforms in the mechanism's task frame
 (``task_frame`` maps it into the world): a point in a plane is a pose with the identity
@@ -14,14 +17,18 @@ rotation, a planar body pose ``(x, y, phi)`` is ``Rz(phi)`` at ``(x, y, 0)``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
-from typing import Protocol
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.model.transforms import FloatArray
+
+if TYPE_CHECKING:
+    from kinsim.model.chain import SerialChain
 
 
 class Task(str, Enum):
@@ -62,6 +69,42 @@ class PathSolutions:
     notes: tuple[str, ...] = ()
 
 
+class PathSolver(Protocol):
+    """Every admissible solution of the next targets of a path, continuing the last call."""
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        """Solutions of targets ``(n, 4, 4)``: samples ``start .. start + n - 1``."""
+
+
+@dataclass(frozen=True)
+class WholePath:
+    """What a path solver may ask of the whole path beyond the piece at hand.
+
+    Attributes:
+        samples: Samples of the whole path.
+        time: Sample indices -> their times [s].
+        targets: Sample indices -> their targets ``(n, 4, 4)`` (a look ahead).
+    """
+
+    samples: int
+    time: Callable[[np.ndarray], FloatArray]
+    targets: Callable[[np.ndarray], FloatArray]
+
+
+class EachSample:
+    """The path solver of a mechanism whose solver treats every sample on its own (the
+    linkages, a redundant arm's grid of self-motion values): ``solve(targets, ref)``, its
+    ``solve_path``, at each piece."""
+
+    def __init__(
+        self, solve: Callable[[FloatArray, FloatArray], PathSolutions], ref: FloatArray
+    ) -> None:
+        self.solve, self.ref = solve, ref
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        return self.solve(goal, self.ref)
+
+
 class Mechanism(Protocol):
     """What every mechanism offers the stages above the model (see the module docstring)."""
 
@@ -76,6 +119,11 @@ class Mechanism(Protocol):
     @property
     def description(self) -> str:
         """One line about the model."""
+
+    @property
+    def chain(self) -> SerialChain | None:
+        """The serial chain this mechanism is (its DH table, joints and rates); None for a
+        closed chain."""
 
     @property
     def task(self) -> Task:
@@ -129,6 +177,11 @@ class Mechanism(Protocol):
     ) -> tuple[FloatArray, tuple[str, ...]]:
         """``(k, m)`` every admissible solution of one target, nearest to ``ref`` first,
         and their labels."""
+
+    def path_solver(self, ref: FloatArray, path: WholePath) -> PathSolver:
+        """How this mechanism follows ``path`` from ``ref``, piece by piece: the same
+        solutions whatever the pieces (closed forms track their branches, a numeric
+        solver follows its last answer, a linkage solves each sample on its own)."""
 
     def commands(self, config: FloatArray) -> FloatArray:
         """Actuated joint values ``(..., nact)`` of configurations ``(..., m)``."""

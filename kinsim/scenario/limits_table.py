@@ -16,7 +16,6 @@ from typing import Any
 import numpy as np
 
 from kinsim.model.bounds import MAX_JOINT_RATES
-from kinsim.model.chain import SerialChain
 from kinsim.scenario.context import Context
 
 KINDS = (("velocity", "/s"), ("acceleration", "/s^2"), ("jerk", "/s^3"))
@@ -28,8 +27,8 @@ def parse_limits(ctx: Context, table: dict[str, Any]) -> tuple[tuple[float, ...]
     f.keys(table, "limits", (), tuple(k for k, _ in KINDS))
     if not table:
         return None
-    chain = ctx.mechanism
-    if not isinstance(chain, SerialChain):
+    chain = ctx.mechanism.chain
+    if chain is None:
         raise f.fail("limits", "joint rate limits apply to serial robots")
     out = np.full((chain.dof, 3), math.inf)
     for k, (kind, per) in enumerate(KINDS):

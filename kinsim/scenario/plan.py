@@ -18,17 +18,20 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from typing import Protocol
 
 import numpy as np
 
 from kinsim.errors import ScenarioError
-from kinsim.ik.closed import closed_form
-from kinsim.ik.redundant_path import RedundantRobot, holds_branch, sweep
-from kinsim.ik.robot import Robot
-from kinsim.ik.track import KEY_STRIDE, ClosedFormTrack, NumericTrack
-from kinsim.ik.user_solvers.user import SolverCheck, UserIK, check_solver
-from kinsim.model.mechanism import Mechanism, PathSolutions, Task, planar_poses
+from kinsim.ik.redundant_path import holds_branch, sweep
+from kinsim.ik.track import KEY_STRIDE, ClosedFormTrack
+from kinsim.ik.user_solvers.user import SolverCheck, UserPath
+from kinsim.model.mechanism import (
+    PathSolutions,
+    PathSolver,
+    Task,
+    WholePath,
+    planar_poses,
+)
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.world import World
 from kinsim.scenario.events import Event
@@ -137,9 +140,9 @@ def self_motion(scenario: Scenario, time: FloatArray) -> PathSolutions:
     m = scenario.motion
     a, b = m.sweep
     values = a + (b - a) * time_scale(time / m.duration, m.time_scaling)
-    robot = scenario.mechanism
-    assert isinstance(robot, Robot)
-    return sweep(robot, m.pose_array()[0], values)
+    chain = scenario.mechanism.chain
+    assert chain is not None  # the scenario file's check: a redundant serial arm
+    return sweep(chain, m.pose_array()[0], values)
 
 
 def colliding_solutions(q: FloatArray, valid: np.ndarray, collides: Collides) -> np.ndarray:
@@ -239,29 +242,14 @@ def _branch_tour(scenario: Scenario, time: FloatArray, ref: FloatArray) -> Plan:
     )
 
 
-class PathSolver(Protocol):
-    """Every admissible solution of the next targets of a path, continuing the last call."""
-
-    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
-        """Solutions of targets ``(n, 4, 4)``: samples ``start .. start + n - 1``."""
-
-
 def path_solver(scenario: Scenario, n_samples: int, time_at: TimeAt) -> PathSolver:
-    """The piecewise solver of a scenario's mechanism (its targets, from its reference)
-    over a path of ``n_samples`` samples at ``time_at`` (indices -> times)."""
-    mech = scenario.mechanism
-    ref = reference(scenario)
+    """The piecewise solver of a scenario's path of ``n_samples`` samples at ``time_at``
+    (indices -> times): a ``self_motion`` path's, else the one its mechanism follows a
+    path with (:meth:`~kinsim.model.mechanism.Mechanism.path_solver`), from its reference."""
     if scenario.motion.kind == "self_motion":
         return _SelfMotion(scenario, time_at)
-    if isinstance(mech, RedundantRobot):
-        return _Direct(mech, ref)  # every sample on its own: the grid covers the branches
-    if isinstance(mech, UserIK):
-        return _Whole(scenario, mech, ref, n_samples, time_at)
-    if isinstance(mech, Robot):
-        if closed_form(mech) is not None:
-            return ClosedFormTrack(mech, ref)
-        return NumericTrack(mech, ref, n_samples, lambda keys: targets(scenario, time_at(keys)))
-    return _Direct(mech, ref)
+    path = WholePath(n_samples, time_at, lambda keys: targets(scenario, time_at(keys)))
+    return scenario.mechanism.path_solver(reference(scenario), path)
 
 
 class _SelfMotion:
@@ -272,41 +260,6 @@ class _SelfMotion:
 
     def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
         return self_motion(self.scenario, self.time_at(np.arange(start, start + len(goal))))
-
-
-class _Direct:
-    """A mechanism whose solver treats every sample on its own (the linkages)."""
-
-    def __init__(self, mech: Mechanism, ref: FloatArray) -> None:
-        self.mech, self.ref = mech, ref
-
-    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
-        return self.mech.solve_path(goal, self.ref)
-
-
-class _Whole:
-    """A user's IK function: the whole path at the first call (its notes sum up every
-    call, and each call follows the previous answer), then handed out piece by piece.
-    Its memory grows with the path (a user's function runs ~100 us a call anyway).
-    :attr:`check` holds its failures against kinsim's own IK, for the verdict."""
-
-    def __init__(
-        self, scenario: Scenario, mech: UserIK, ref: FloatArray, n_samples: int, time_at: TimeAt
-    ) -> None:
-        self.scenario, self.mech, self.ref, self.n = scenario, mech, ref, n_samples
-        self.time_at = time_at
-        self._sol: PathSolutions | None = None
-        self.check: SolverCheck | None = None
-
-    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
-        if self._sol is None:
-            time = self.time_at(np.arange(self.n))
-            whole = targets(self.scenario, time)
-            self._sol = self.mech.solve_path(whole, self.ref)
-            self.check = check_solver(self.mech, whole, self._sol, time)
-        sol, part = self._sol, slice(start, start + len(goal))
-        notes = sol.notes if start == 0 else ()
-        return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
 
 
 LOOKAHEAD_STRIDE = 4 * KEY_STRIDE
@@ -357,7 +310,7 @@ class PlanStream:
     @property
     def solver_check(self) -> SolverCheck | None:
         """A user's IK function's failures against kinsim's own IK (None for kinsim's)."""
-        return self._solver.check if isinstance(self._solver, _Whole) else None
+        return self._solver.check if isinstance(self._solver, UserPath) else None
 
     def beyond_workspace(self, unreachable: np.ndarray, start: int) -> np.ndarray:
         """The samples ``start ..`` of ``unreachable`` that kinsim's own IK finds no

@@ -17,21 +17,22 @@ import numpy as np
 
 from kinsim.ik.redundancy.redundant import redundancy
 from kinsim.ik.redundant_path import RedundantRobot
-from kinsim.ik.robot import Robot
 from kinsim.model.bounds import MAX_REDUNDANCY_VALUES
+from kinsim.model.chain import SerialChain
 from kinsim.model.mechanism import Mechanism
 from kinsim.scenario.context import Context
 
 
-def _needs(ctx: Context, field: str) -> Robot:
+def _needs(ctx: Context, field: str) -> SerialChain:
     mech = ctx.mechanism
-    if not isinstance(mech, Robot) or redundancy(mech) is None:
+    chain = mech.chain
+    if chain is None or redundancy(chain) is None:
         raise ctx.f.fail(
             field,
             f"needs a 7-joint arm whose first or last joint, held, leaves a closed form (the "
             f"Panda's q7); {mech.name} has none",
         )
-    return mech
+    return chain
 
 
 def self_motion_branches(ctx: Context) -> tuple[str, ...]:

@@ -24,7 +24,6 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from kinsim.errors import SimulationError
-from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.geoms import geoms_from_model
 from kinsim.physics.harness import Simulation
@@ -202,10 +201,11 @@ class _Pipeline:
         self.rates: RateTally | None = None
         self._sim_rates: SimulatedRates | None = None
         planned, plant = scenario.mechanism, sim.mechanism
-        if isinstance(planned, SerialChain) and isinstance(plant, SerialChain):
+        planned_chain, plant_chain = planned.chain, plant.chain
+        if planned_chain is not None and plant_chain is not None:
             limits = None if scenario.rate_limits is None else np.array(scenario.rate_limits)
-            self.rates = RateTally(limits, planned.joint_names, planned.prismatic)
-            self._sim_rates = SimulatedRates(plant, scenario.sim.timestep)
+            self.rates = RateTally(limits, planned_chain.joint_names, planned_chain.prismatic)
+            self._sim_rates = SimulatedRates(plant_chain, scenario.sim.timestep)
 
     def findings(self) -> Findings:
         """What the world and rate checks found, for the verdict."""
@@ -329,8 +329,8 @@ class _Pipeline:
         """Commanded joint rates and the tool's speed, acceleration and jerk of a piece,
         differentiated over :data:`WINDOW` samples either side (as if the path were
         differentiated whole); None for a closed chain."""
-        chain = self.scenario.mechanism
-        if self.rates is None or not isinstance(chain, SerialChain):
+        chain = self.scenario.mechanism.chain
+        if self.rates is None or chain is None:
             return None
         ahead = np.zeros((0, tail.shape[1])) if nxt is None else nxt.commands[:WINDOW]
         window = np.concatenate([tail, cur.commands, ahead])

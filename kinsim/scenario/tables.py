@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from kinsim.errors import KinsimError, ParameterError, ScenarioError
-from kinsim.ik.robot import Robot, load_mechanism
+from kinsim.ik.robot import load_mechanism
 from kinsim.ik.user_solvers.sandbox import CALL_TIMEOUT, UserFunction
 from kinsim.ik.user_solvers.user import UserIK
 from kinsim.model.bounds import (
@@ -260,7 +260,8 @@ def user_solver(
     Raises:
         ParameterError: naming ``field``.
     """
-    if not isinstance(mechanism, Robot):
+    chain = mechanism.chain
+    if chain is None:
         raise ParameterError(
             field,
             f"a user's IK solver needs a serial robot; {mechanism.name} is a "
@@ -273,8 +274,7 @@ def user_solver(
             "answer per target: use policy = 'continuous'",
         )
     function = UserFunction.parse(spec, base, field)
-    robot = Robot(mechanism.table, mechanism.source)
-    return UserIK.wrap(robot, function, field, timeout)
+    return UserIK(chain.table, chain.source, function, field, timeout)
 
 
 def with_solver(scenario: Scenario, spec: str, field: str = "--ik") -> Scenario:

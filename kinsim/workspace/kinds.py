@@ -6,7 +6,7 @@ One table from a mechanism's ``kind`` to what maps it (the pattern of
 centre (:class:`~kinsim.workspace.linkage.FiveBarMapper`,
 :class:`~kinsim.workspace.linkage.QuadrupedMapper`). The map, its orientations, the
 command's options and the pictures ask the mapper; none of them asks which concrete kind
-a mechanism is (tests/workspace/test_kinds.py reads them for it).
+a mechanism is (tests/test_kind_checks.py reads kinsim for it).
 """
 
 from __future__ import annotations

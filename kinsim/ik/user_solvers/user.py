@@ -11,6 +11,9 @@ kind, limit violations, branch flips (a joint moving more than
 :data:`~kinsim.ik.track.JUMP` between samples), the largest FK error of the answers
 against their targets, and the time per call.
 
+A path is asked of the function whole, at its first piece (:class:`UserPath`, the run's
+path solver of a :class:`UserIK`), and handed out piece by piece.
+
 A failed sample is not taken at the function's word: :func:`check_solver` asks kinsim's
 own solver (the closed form, the complete 6R elimination or numeric IK of the same table,
 :func:`kinsim_reaches`) whether the target has a solution within the limits. One that has
@@ -36,7 +39,7 @@ from kinsim.ik.track import JUMP
 from kinsim.ik.user_solvers.sandbox import CALL_TIMEOUT, Outcome, Sandbox, UserFunction
 from kinsim.model.bounds import MAX_JOINT_VALUE
 from kinsim.model.dh import DHTable
-from kinsim.model.mechanism import PathSolutions
+from kinsim.model.mechanism import PathSolutions, PathSolver, WholePath
 from kinsim.model.transforms import FloatArray, pose_error
 
 LIMIT_SLACK = 1e-9
@@ -202,6 +205,10 @@ class UserIK(Robot):
         q = np.where(inside[:, None], answers.q, 0.0)
         return PathSolutions(q[:, None], inside[:, None], ("user",), False, notes)
 
+    def path_solver(self, ref: FloatArray, path: WholePath) -> PathSolver:
+        """The whole path asked of the function at the first piece (:class:`UserPath`)."""
+        return UserPath(self, ref, path)
+
     def every_solution(
         self, target: FloatArray, ref: FloatArray
     ) -> tuple[FloatArray, tuple[str, ...]]:
@@ -300,3 +307,25 @@ def check_solver(
         float(time[missed[0]]) if len(missed) else math.nan,
         mask,
     )
+
+
+class UserPath:
+    """A user's IK function's path: the whole path at the first call (its notes sum up
+    every call, and each call follows the previous answer), then handed out piece by
+    piece. Its memory grows with the path (a user's function runs ~100 us a call anyway).
+    :attr:`check` holds its failures against kinsim's own IK, for the verdict."""
+
+    def __init__(self, robot: UserIK, ref: FloatArray, path: WholePath) -> None:
+        self.robot, self.ref, self.path = robot, ref, path
+        self._sol: PathSolutions | None = None
+        self.check: SolverCheck | None = None
+
+    def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
+        if self._sol is None:
+            keys = np.arange(self.path.samples)
+            whole = self.path.targets(keys)
+            self._sol = self.robot.solve_path(whole, self.ref)
+            self.check = check_solver(self.robot, whole, self._sol, self.path.time(keys))
+        sol, part = self._sol, slice(start, start + len(goal))
+        notes = sol.notes if start == 0 else ()
+        return PathSolutions(sol.q[part], sol.valid[part], sol.labels, sol.ordered, notes)
