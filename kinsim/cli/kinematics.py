@@ -51,7 +51,9 @@ def cmd_list(args: argparse.Namespace) -> int:
         return 0
     print(f"{'robot':<12} {'dof':>3}  {'joints':<8} {'convention':<10} description")
     for row in rows:
-        text = f"does not load: {row['error']}" if "error" in row else row["description"]
+        text = row["description"]
+        if "error" in row:  # its file is named once, in brackets, as for every user's model
+            text = f"does not load: {row['error'].removeprefix(row['source'] + ': ')}"
         if row["source"] != "built-in":
             text = f"{text} [{row['source']}]"
         print(

@@ -27,7 +27,7 @@ from kinsim.model.pose_kernels import pose_errors
 from kinsim.model.transforms import FloatArray, homogeneous, pose_error
 from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
-from kinsim.physics.serial_dress import PEDESTAL_RADIUS, link_radius, stand
+from kinsim.physics.serial_dress import PEDESTAL_RADIUS, floor_height, link_radius, stand
 from kinsim.physics.serial_model import robot_model, robot_xml, scene_xml
 from kinsim.physics.settings import SERIAL_SETTINGS, SimSettings
 from kinsim.physics.world import levers
@@ -138,8 +138,7 @@ class SerialRig:
     def floor(self) -> float:
         """Frame 0's height less its :func:`~kinsim.physics.serial_dress.stand`'s (on a
         pedestal or on its own base)."""
-        robot = self.mechanism
-        return float(robot.table.to_modified().base.matrix[2, 3]) - stand(robot).height
+        return floor_height(self.mechanism)
 
     def pedestal(self) -> tuple[FloatArray, float] | None:
         """From the floor up to frame 0, unless the arm stands on its own base."""

@@ -45,6 +45,12 @@ def stand(robot: SerialChain) -> Stand:
     return Stand(0.0 if own else max(round(0.65 * robot.reach, 2), round(4.0 * radius, 3)), own)
 
 
+def floor_height(robot: SerialChain) -> float:
+    """The floor's height in the world: frame 0's less its :func:`stand`'s (on a pedestal or
+    on its own base)."""
+    return float(robot.table.to_modified().base.matrix[2, 3]) - stand(robot).height
+
+
 PEDESTAL = ("pedestal", "pedestal_foot")
 """The pedestal's geoms: its column and its foot plate (in the base body)."""
 PEDESTAL_RADIUS = 1.6

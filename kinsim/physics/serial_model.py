@@ -54,7 +54,14 @@ from kinsim.model.dh import Convention, DHRow
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
 from kinsim.physics import scene
 from kinsim.physics.engine import compile_model, mjcf, mujoco
-from kinsim.physics.serial_dress import Stand, add_flange, add_pedestal, link_radius, stand
+from kinsim.physics.serial_dress import (
+    Stand,
+    add_flange,
+    add_pedestal,
+    floor_height,
+    link_radius,
+    stand,
+)
 from kinsim.physics.settings import SimSettings
 from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
 
@@ -247,7 +254,7 @@ def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     mod = robot.table.to_modified()
     body = root.worldbody.add("body", name="base", **_pose_attrs(mod.base.matrix))
     mount = stand(robot)
-    floor_z = float(mod.base.matrix[2, 3]) - mount.height
+    floor_z = floor_height(robot)
     add_floor(root, floor_z, max(1.0, 1.5 * robot.reach))
     add_pedestal(body, mod.base.matrix, floor_z, mount, parent_T_body[0], radius)
     solid = [_fill_body(body, 0, robot, parent_T_body, body_T_site, tool, radius, mount)]

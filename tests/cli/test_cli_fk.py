@@ -145,7 +145,7 @@ def test_list_shows_the_users_own_models_and_where_they_are(
     assert str(here / "models" / "myarm" / "myarm.toml") in lines["myarm"]
     assert str(far / "models" / "farm" / "farm.toml") in lines["farm"]
     assert "does not load" in lines["broken"]
-    assert "broken.toml" in lines["broken"]
+    assert lines["broken"].count("broken.toml") == 1  # named once, as every user's model
     code, out, _ = run(capsys, "list", "--json")
     rows = {r["name"]: r for r in json.loads(out)}
     assert rows["puma560"]["source"] == "built-in"
