@@ -153,23 +153,24 @@ def _made_once(make: Callable[[SortedRows], Any]) -> Any:
 class SortedRows(IKSolution):
     """An :class:`IKSolution` of one target read from a compiled closed form's sorted rows
     (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`): the same fields, each made on first
-    access from the rows (made eagerly, the eleven fields cost as much as the solve: ~2
-    of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its base; printed,
-    compared and pickled field by field the same way."""
+    access from the rows, read-only (made eagerly, the eleven fields cost as much as the
+    solve: ~2 of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its
+    base; printed, compared and pickled field by field the same way."""
 
-    # (rows (read-only), how many, how many within the limits, the closed form's branch
-    # labels by index, singular, method, reason): set by :meth:`of` only.
+    # (rows (the solver's, nobody else's), how many, how many within the limits, the closed
+    # form's branch labels by index, singular, method, reason): set by :meth:`of` (or the
+    # compiled single-pose path of kinsim.ik.solve_one, the same tuple) only.
     _raw: tuple[FloatArray, int, int, tuple[str, ...], bool, str, str]
 
     @_made_once
     def q(self) -> FloatArray:
         rows, _, inside = self._raw[:3]
-        return rows[:inside, :6]
+        return readonly(rows[:inside, :6])
 
     @_made_once
     def all_q(self) -> FloatArray:
         rows, count = self._raw[:2]
-        return rows[:count, :6]
+        return readonly(rows[:count, :6])
 
     @_made_once
     def all_branches(self) -> tuple[str, ...]:
@@ -187,12 +188,12 @@ class SortedRows(IKSolution):
     @_made_once
     def position_error(self) -> FloatArray:
         rows, _, inside = self._raw[:3]
-        return rows[:inside, 6]
+        return readonly(rows[:inside, 6])
 
     @_made_once
     def rotation_error(self) -> FloatArray:
         rows, _, inside = self._raw[:3]
-        return rows[:inside, 7]
+        return readonly(rows[:inside, 7])
 
     @_made_once
     def reachable(self) -> bool:
@@ -220,8 +221,8 @@ class SortedRows(IKSolution):
         method: str,
         reason: str,
     ) -> SortedRows:
-        """The solution of ``count`` sorted ``rows`` (read-only), ``inside`` of them within
-        the limits."""
+        """The solution of ``count`` sorted ``rows`` (kept by it alone), ``inside`` of them
+        within the limits."""
         made = _new(SortedRows)
         made.__dict__["_raw"] = (rows, count, inside, labels, singular, method, reason)
         return made

@@ -86,6 +86,8 @@ def numeric_one(
     )
 
 
+_new = object.__new__
+
 OnePose = Callable[[FloatArray, FloatArray | None], IKSolution | None]
 """``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm, both arrays
 C-contiguous float64 (see :func:`one_pose`)."""
@@ -103,13 +105,41 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     if form is None or kernel is None:
         return None
     labels, method = form.branches, form.method
-    made = SortedRows.of
+    new, raw = _new, "_raw"
+    if isinstance(kernel, OneKernel) and kernel.scratch is not None:
+        entry, family, geometry, rows, scratch = kernel
+        zero, empty = np.zeros(robot.dof), np.empty
+        # Imported here: the compiled families load numba, which a planar arm never needs.
+        from kinsim.ik.closed_form.six_dof import WIDTH
+
+        def compiled(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
+            # The whole call in one frame (each Python call costs ~0.1 us of ~5).
+            out = empty((rows, WIDTH))
+            if ref is None:
+                code, singular, n, inside = entry(
+                    family, geometry, target, zero, False, out, scratch
+                )
+            else:
+                code, singular, n, inside = entry(family, geometry, target, ref, True, out, scratch)
+            if code:
+                return None
+            reason = ""
+            if not inside:
+                reason = why_unreachable(robot, method, target, False, n)
+                if singular:
+                    reason = f"singular pose: {reason}"
+            made = new(SortedRows)
+            made.__dict__[raw] = (out, n, inside, labels, singular, method, reason)
+            return made
+
+        return compiled
+    made_of = SortedRows.of
     call: OneFn
     if isinstance(kernel, OneKernel):
         # Imported here: the compiled families load numba, which a planar arm never needs.
         from kinsim.ik.closed_form.six_dof import WIDTH
 
-        entry, family, geometry, rows = kernel
+        entry, family, geometry, rows, _ = kernel
         zero, empty = np.zeros(robot.dof), np.empty
 
         def direct(
@@ -139,13 +169,12 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
         code, singular, n, inside, out = call(target, ref)
         if code:
             return None
-        out.setflags(write=False)  # every view made of it is read-only with it
         reason = ""
         if not inside:
             reason = why_unreachable(robot, method, target, False, n)
             if singular:
                 reason = f"singular pose: {reason}"
-        return made(out, n, inside, labels, singular, method, reason)
+        return made_of(out, n, inside, labels, singular, method, reason)
 
     return solve
 

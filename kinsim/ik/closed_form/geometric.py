@@ -133,12 +133,17 @@ class Binding:
 
 
 def bind(
-    axes: Axes, limits: FloatArray, target_of: Callable[[FloatArray], FloatArray]
+    axes: Axes,
+    limits: FloatArray,
+    target_of: Callable[[FloatArray], FloatArray],
+    walk: six_dof.Walk | None = None,
 ) -> Binding | None:
     """The binding of a 6-axis chain, forward or reversed, or None if neither fits.
 
     ``target_of(q (6,))`` is the chain's tool pose at ``q`` (for the calibration of the
-    branch labels on a generic pose)."""
+    branch labels on a generic pose); ``walk``, the chain's DH walk, verifies the
+    candidates of a binding read from the base (a reversed one: the product of
+    exponentials of the reversed lines)."""
     if len(axes.h) != 6:
         return None
     for rev in (False, True):
@@ -148,14 +153,19 @@ def bind(
             continue
         lim = np.ascontiguousarray(limits[::-1] if rev else limits)
         p = offsets(view, shape.points)
+        dh = None if rev else walk
         raw = Binding(
-            shape.family, six_dof.pack(view.h, p, view.tool[:3, :3], lim), (), rev, axes.tool
+            shape.family,
+            six_dof.pack(view.h, p, view.tool[:3, :3], lim, walk=dh),
+            (),
+            rev,
+            axes.tool,
         )
         words = _labels(raw, view, shape.points, limits, target_of)
         # Columns in reading order: left before right, up (boom+) before down, noflip first.
         labels = tuple(sorted(words, key=lambda w: [_ORDER.get(x, 9) for x in w.split("/")]))
         columns = tuple(labels.index(label) for label in words)
-        geometry = six_dof.pack(view.h, p, view.tool[:3, :3], lim, columns)
+        geometry = six_dof.pack(view.h, p, view.tool[:3, :3], lim, columns, dh)
         return Binding(shape.family, geometry, labels, rev, axes.tool)
     return None
 
@@ -230,20 +240,29 @@ class Kernel:
         if self.binding.reversed:
             return None
         b = self.binding
-        solve = six_dof_verify.solve_sorted
+        verify = six_dof_verify
+        solve = verify.solve_sorted
+        scratch = np.zeros((verify.SCRATCH_ROWS, 12))
         # The compiled entry point of the one signature it is called with, found once:
         # the dispatcher's type resolution costs ~1 us of a ~6 us call.
         args = (b.index, b.geometry, np.eye(4), np.zeros(6), False, np.empty((16, six_dof.WIDTH)))
-        solve(*args)
-        entry = solve.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
-        return OneKernel(entry, b.index, b.geometry, 16)
+        solve(*args, scratch)
+        types = tuple(map(typeof, (*args, scratch)))
+        entry = solve.overloads[types].entry_point  # type: ignore[attr-defined]
+        return OneKernel(entry, b.index, b.geometry, 16, scratch)
+
+
+def walk_of(chain: SerialChain) -> six_dof.Walk:
+    """The chain's DH walk, as its compiled forward kinematics takes it."""
+    t = chain.kernel_tables
+    return six_dof.Walk(t.links, t.fixed, t.base, t.tool, t.tool_identity)
 
 
 def match(chain: SerialChain) -> ClosedForm | None:
     """The subproblem closed form of a 6-joint ``chain``, or None if its axes fit none."""
     if chain.dof != 6:
         return None
-    binding = bind(axes_of(chain), np.asarray(chain.limits), chain.fk)
+    binding = bind(axes_of(chain), np.asarray(chain.limits), chain.fk, walk_of(chain))
     if binding is None:
         return None
     kernel = Kernel(binding, chain)
@@ -263,7 +282,9 @@ def branch_classifier(chain: SerialChain) -> Callable[[FloatArray], np.ndarray] 
     from its base (a reversed binding's words are those of the reversed chain)."""
     axes = axes_of(chain)
     shape = classify(axes)
-    binding = bind(axes, np.asarray(chain.limits), chain.fk) if shape.family else None
+    binding = (
+        bind(axes, np.asarray(chain.limits), chain.fk, walk_of(chain)) if shape.family else None
+    )
     if binding is None or binding.reversed:
         return None
     modified = SerialChain(chain.table.to_modified())

@@ -37,6 +37,7 @@ Output rows ``(8, WIDTH)``: ``q`` (6), position error [m], rotation error [rad],
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -81,6 +82,26 @@ worth Newton steps); failed."""
 # output column of each branch.
 ROW_H, ROW_P, ROW_RT, ROW_LO, ROW_HI, ROW_COL = 0, 6, 13, 16, 18, 20
 ROWS = 23
+# Rows of the chain's own DH walk, when packed (:class:`Walk`): three a joint (cos alpha,
+# sin alpha, a; d, theta, prismatic; cos and sin of a prismatic joint's theta), the base
+# and the tool (rotation rows, then the position), whether the tool is the identity.
+ROW_DH, ROW_BASE, ROW_TOOL, ROW_TOOL_IDENTITY = 23, 41, 45, 49
+ROWS_DH = 50
+
+
+class Walk(NamedTuple):
+    """A chain's modified-DH walk as :class:`kinsim.model.fastfk.Tables` holds it: the
+    verification's forward kinematics, when the solver reads the chain from its base."""
+
+    links: FloatArray
+    """``(6, 6)`` rows ``[cos alpha, sin alpha, a, d, theta, prismatic]``."""
+    fixed: FloatArray
+    """``(6, 2)`` cos and sin of each prismatic joint's constant theta."""
+    base: FloatArray
+    """``(4, 4)`` world_T_frame0."""
+    tool: FloatArray
+    """``(4, 4)`` frame6_T_tool."""
+    tool_identity: bool
 
 
 def pack(
@@ -89,17 +110,29 @@ def pack(
     r_tool0: FloatArray,
     limits: FloatArray,
     columns: tuple[int, ...] = tuple(range(8)),
+    walk: Walk | None = None,
 ) -> FloatArray:
     """The geometry of one arm as a ``(23, 3)`` array: axes ``h (6, 3)``, offsets
     ``p (7, 3)``, the tool's rotation at ``q = 0``, lower then upper limits ``(6, 2)``,
-    and the output column of branch ``k = 4 a + 2 b + c``."""
-    g = np.zeros((ROWS, 3))
-    g[ROW_COL:].reshape(-1)[:8] = columns
+    and the output column of branch ``k = 4 a + 2 b + c``; with the chain's DH ``walk``
+    ``(50, 3)`` (candidates are then verified by the chain's own forward kinematics, a
+    third cheaper a joint than the product of exponentials)."""
+    g = np.zeros((ROWS if walk is None else ROWS_DH, 3))
+    g[ROW_COL:ROWS].reshape(-1)[:8] = columns
     g[ROW_H : ROW_H + 6] = h
     g[ROW_P : ROW_P + 7] = p
     g[ROW_RT : ROW_RT + 3] = r_tool0
     g[ROW_LO : ROW_LO + 2] = limits[:, 0].reshape(2, 3)
     g[ROW_HI : ROW_HI + 2] = limits[:, 1].reshape(2, 3)
+    if walk is not None:
+        dh = g[ROW_DH:ROW_BASE].reshape(6, 9)
+        dh[:, :6] = walk.links
+        dh[:, 6:8] = walk.fixed
+        g[ROW_BASE : ROW_BASE + 3] = walk.base[:3, :3]
+        g[ROW_BASE + 3] = walk.base[:3, 3]
+        g[ROW_TOOL : ROW_TOOL + 3] = walk.tool[:3, :3]
+        g[ROW_TOOL + 3] = walk.tool[:3, 3]
+        g[ROW_TOOL_IDENTITY, 0] = 1.0 if walk.tool_identity else 0.0
     return g
 
 

@@ -16,11 +16,16 @@ import numpy as np
 from kinsim.ik.closed_form.six_dof import (
     CLOSE,
     FAILED,
+    ROW_BASE,
+    ROW_DH,
     ROW_H,
     ROW_HI,
     ROW_LO,
     ROW_P,
     ROW_RT,
+    ROW_TOOL,
+    ROW_TOOL_IDENTITY,
+    ROWS_DH,
     VERIFIED,
     WIDTH,
     candidates,
@@ -139,22 +144,106 @@ def _rotation_angle(a: Mat, b: Mat) -> float:
     return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
 
 
-@njit(cache=True, error_model="numpy")
-def _store(cache: FloatArray, j: int, r: Mat, pos: Vec) -> None:
-    for i in range(3):
-        cache[j, 3 * i], cache[j, 3 * i + 1], cache[j, 3 * i + 2] = r[i]
-    cache[j, 9], cache[j, 10], cache[j, 11] = pos
+Frame = tuple[Vec, Vec, Vec, Vec]
+"""A frame as its three axes (the rotation's columns) and its origin."""
 
 
 @njit(cache=True, error_model="numpy")
-def _load(cache: FloatArray, j: int) -> tuple[Mat, Vec]:
+def _dh_joint(g: FloatArray, j: int, q: float, x: Vec, y: Vec, z: Vec, p: Vec) -> Frame:
+    """The frame after joint ``j`` at ``q`` of the chain's modified-DH walk: the
+    operations of :func:`kinsim.model.fk_kernels._walk`, in its order (C library trig)."""
+    b = ROW_DH + 3 * j
+    ca, sa, a = g[b, 0], g[b, 1], g[b, 2]
+    d, theta, prismatic = g[b + 1, 0], g[b + 1, 1], g[b + 1, 2]
+    if a != 0.0:
+        p = (p[0] + x[0] * a, p[1] + x[1] * a, p[2] + x[2] * a)
+    u = (y[0] * ca + z[0] * sa, y[1] * ca + z[1] * sa, y[2] * ca + z[2] * sa)
+    w = (y[0] * -sa + z[0] * ca, y[1] * -sa + z[1] * ca, y[2] * -sa + z[2] * ca)
+    if prismatic != 0.0:
+        ct, st = g[b + 2, 0], g[b + 2, 1]
+        dd = q + d
+    else:
+        ct, st = math.cos(q + theta), math.sin(q + theta)
+        dd = d
+    x, y = (
+        (x[0] * ct + u[0] * st, x[1] * ct + u[1] * st, x[2] * ct + u[2] * st),
+        (u[0] * ct - x[0] * st, u[1] * ct - x[1] * st, u[2] * ct - x[2] * st),
+    )
+    if prismatic != 0.0 or dd != 0.0:
+        p = (p[0] + w[0] * dd, p[1] + w[1] * dd, p[2] + w[2] * dd)
+    return x, y, w, p
+
+
+@njit(cache=True, error_model="numpy")
+def _dh_tool(g: FloatArray, x: Vec, y: Vec, z: Vec, p: Vec) -> Frame:
+    """The tool frame after the last joint's frame (:func:`kinsim.model.fk_kernels._tool`'s
+    operations)."""
+    if g[ROW_TOOL_IDENTITY, 0] != 0.0:
+        return x, y, z, p
+    t = ROW_TOOL
+    return (
+        _tool_column(g, t, 0, x, y, z),
+        _tool_column(g, t, 1, x, y, z),
+        _tool_column(g, t, 2, x, y, z),
+        add(p, _tool_column(g, t + 3, -1, x, y, z)),
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _tool_column(g: FloatArray, t: int, c: int, x: Vec, y: Vec, z: Vec) -> Vec:
+    """``R t_c`` for ``R`` of columns ``x, y, z`` and ``t_c`` column ``c`` of the tool's
+    rotation rows ``g[t:t + 3]`` (``c = -1``: the row ``g[t]``, its position)."""
+    if c < 0:
+        t0, t1, t2 = g[t, 0], g[t, 1], g[t, 2]
+    else:
+        t0, t1, t2 = g[t, c], g[t + 1, c], g[t + 2, c]
+    return (
+        (x[0] * t0 + y[0] * t1) + z[0] * t2,
+        (x[1] * t0 + y[1] * t1) + z[1] * t2,
+        (x[2] * t0 + y[2] * t1) + z[2] * t2,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _poe_frame(r: Mat, pos: Vec) -> Frame:
+    return (
+        (r[0][0], r[1][0], r[2][0]),
+        (r[0][1], r[1][1], r[2][1]),
+        (r[0][2], r[1][2], r[2][2]),
+        pos,
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _store(cache: FloatArray, j: int, f: Frame) -> None:
+    for i in range(4):
+        cache[j, 3 * i], cache[j, 3 * i + 1], cache[j, 3 * i + 2] = f[i]
+
+
+@njit(cache=True, error_model="numpy")
+def _load(cache: FloatArray, j: int) -> Frame:
     c = cache[j]
-    r = ((c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]))
-    return r, (c[9], c[10], c[11])
+    return (c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]), (c[9], c[10], c[11])
 
 
 @njit(cache=True, error_model="numpy")
-def solve_target(
+def _angle(x: Vec, y: Vec, z: Vec, rt: Mat) -> float:
+    """Angle of ``R^T rt`` for ``R`` of columns ``x, y, z`` (:func:`_rotation_angle`)."""
+    bt = transpose(rt)
+    d00, d11, d22 = dot(x, bt[0]), dot(y, bt[1]), dot(z, bt[2])
+    sx = dot(z, bt[1]) - dot(y, bt[2])
+    sy = dot(x, bt[2]) - dot(z, bt[0])
+    sz = dot(y, bt[0]) - dot(x, bt[1])
+    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
+
+
+CACHE_ROWS = 7
+"""Rows of :func:`verify`'s scratch ``(7, 12)``: the frame after each joint, then the
+joint values it was computed for."""
+
+
+@njit(cache=True, error_model="numpy")
+def verify(
     family: int,
     g: FloatArray,
     targets: FloatArray,
@@ -162,24 +251,24 @@ def solve_target(
     has_ref: bool,
     m: int,
     out: FloatArray,
-) -> bool:
-    """Candidates of ``targets[m]``, wrapped and verified, into ``out[m] (8, WIDTH)``;
-    True at a singular or boundary pose.
+    cache: FloatArray,
+) -> None:
+    """The candidates in ``out[m] (8, WIDTH)`` wrapped into the limits and verified.
 
-    The FK of each candidate is the product of its six joint motions; where a candidate's
-    leading joint values equal the previous one's (branches share ``q1``, often ``q2,
-    q3``) the product of those factors is reused, not recomputed.
+    The FK of each candidate is the chain's DH walk where ``g`` holds it (:func:`pack`'s
+    ``walk``), else the product of the joint motions about the axis lines; where a
+    candidate's leading joint values equal the previous one's (branches share ``q1``,
+    often ``q2, q3``) the frames after those joints are reused, not recomputed
+    (``cache (CACHE_ROWS, 12)``).
     """
-    singular = candidates(family, g, targets, refs, has_ref, m, out)
     rt = (
         (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
         (targets[m, 1, 0], targets[m, 1, 1], targets[m, 1, 2]),
         (targets[m, 2, 0], targets[m, 2, 1], targets[m, 2, 2]),
     )
     pt = (targets[m, 0, 3], targets[m, 1, 3], targets[m, 2, 3])
-    tool = (row(g, ROW_RT), row(g, ROW_RT + 1), row(g, ROW_RT + 2))
-    cache = np.empty((6, 12))
-    prev = np.empty(6)
+    dh = g.shape[0] >= ROWS_DH
+    prev = cache[6]
     have = 0
     for k in range(8):
         within = True
@@ -192,15 +281,46 @@ def solve_target(
         start = 0
         while start < have and out[m, k, start] == prev[start]:
             start += 1
-        r, pos = (EYE, row(g, ROW_P)) if start == 0 else _load(cache, start - 1)
+        if start > 0:
+            f = _load(cache, start - 1)
+        elif dh:
+            f = (row(g, ROW_BASE), row(g, ROW_BASE + 1), row(g, ROW_BASE + 2), row(g, ROW_BASE + 3))
+            f = (
+                (f[0][0], f[1][0], f[2][0]),
+                (f[0][1], f[1][1], f[2][1]),
+                (f[0][2], f[1][2], f[2][2]),
+                f[3],
+            )
+        else:
+            f = _poe_frame(EYE, row(g, ROW_P))
         for j in range(start, 6):
-            r, pos = _joint(family, g, j, out[m, k, j], r, pos)
-            _store(cache, j, r, pos)
+            if dh:
+                f = _dh_joint(g, j, out[m, k, j], f[0], f[1], f[2], f[3])
+            else:
+                r = (
+                    (f[0][0], f[1][0], f[2][0]),
+                    (f[0][1], f[1][1], f[2][1]),
+                    (f[0][2], f[1][2], f[2][2]),
+                )
+                r, pos = _joint(family, g, j, out[m, k, j], r, f[3])
+                f = _poe_frame(r, pos)
+            _store(cache, j, f)
             prev[j] = out[m, k, j]
         have = 6
+        if dh:
+            x_, y_, z_, pos = _dh_tool(g, f[0], f[1], f[2], f[3])
+            angle = _angle(x_, y_, z_, rt)
+        else:
+            r = (
+                (f[0][0], f[1][0], f[2][0]),
+                (f[0][1], f[1][1], f[2][1]),
+                (f[0][2], f[1][2], f[2][2]),
+            )
+            tool = (row(g, ROW_RT), row(g, ROW_RT + 1), row(g, ROW_RT + 2))
+            pos = f[3]
+            angle = _rotation_angle(mm(r, tool), rt)
         d = sub(pos, pt)
         err = math.sqrt(dot(d, d))
-        angle = _rotation_angle(mm(r, tool), rt)
         out[m, k, 6], out[m, k, 7], out[m, k, 9] = err, angle, 1.0 if within else 0.0
         if err <= POSITION_TOL and angle <= ROTATION_TOL:
             out[m, k, 8] = VERIFIED
@@ -208,6 +328,22 @@ def solve_target(
             out[m, k, 8] = CLOSE
         else:
             out[m, k, 8] = FAILED
+
+
+@njit(cache=True, error_model="numpy")
+def solve_target(
+    family: int,
+    g: FloatArray,
+    targets: FloatArray,
+    refs: FloatArray,
+    has_ref: bool,
+    m: int,
+    out: FloatArray,
+) -> bool:
+    """Candidates of ``targets[m]``, wrapped and verified (:func:`verify`), into ``out[m]
+    (8, WIDTH)``; True at a singular or boundary pose."""
+    singular = candidates(family, g, targets, refs, has_ref, m, out)
+    verify(family, g, targets, refs, has_ref, m, out, np.empty((CACHE_ROWS, 12)))
     return singular
 
 
@@ -229,6 +365,11 @@ def is_rigid(t: FloatArray, tol: float) -> bool:
     return dot(r[0], cross(r[1], r[2])) > 0.0
 
 
+SCRATCH_ROWS = CACHE_ROWS + 3
+"""Rows of :func:`solve_sorted`'s scratch ``(SCRATCH_ROWS, 12)``: :func:`verify`'s, then
+the sort's key, order and side of the limits."""
+
+
 @njit(cache=True, error_model="numpy")
 def solve_sorted(
     family: int,
@@ -237,17 +378,18 @@ def solve_sorted(
     ref: FloatArray,
     has_ref: bool,
     out: FloatArray,
+    scratch: FloatArray,
 ) -> tuple[int, bool, int, int]:
     """One target ``target (4, 4)`` (``ref (6,)``), all the way to
     :class:`kinsim.ik.solve.IKSolution`'s rows, in one call from Python.
 
     ``out (16, WIDTH)``: rows 0..7 receive the distinct verified solutions, within the
     limits first, then by distance to ``ref`` (branch order without one); column 8 holds
-    each row's branch index instead of its status. Rows 8..15 are the candidates' scratch
-    (one allocation a call, the caller's). Returns ``(code, singular, rows, within)``:
-    code 0 done, 1 the target or ``ref`` is not valid input, 2 a candidate needs Newton
-    polish, or a singular target has no verified branch (the caller takes the general
-    path).
+    each row's branch index instead of its status. Rows 8..15 receive the candidates.
+    ``scratch (SCRATCH_ROWS, 12)`` is work space (nothing is allocated: the caller keeps
+    one per arm). Returns ``(code, singular, rows, within)``: code 0 done, 1 the target or
+    ``ref`` is not valid input, 2 a candidate needs Newton polish, or a singular target
+    has no verified branch (the caller takes the general path).
     """
     if not is_rigid(target, RIGID_TOLERANCE):
         return 1, False, 0, 0
@@ -258,17 +400,16 @@ def solve_sorted(
         if not math.isfinite(ref[j]):
             return 1, False, 0, 0
     buffer = out[8:16].reshape(1, 8, WIDTH)
-    # np.int64(0), not 0: a literal index would compile solve_target and candidates once
-    # more for it (numba specialises on literals), seconds of CPU on an empty cache.
+    # np.int64(0), not 0: a literal index would compile candidates and verify once more
+    # for it (numba specialises on literals), seconds of CPU on an empty cache.
     first: Any = np.int64(0)
-    singular = solve_target(
-        family, g, target.reshape(1, 4, 4), ref.reshape(1, 6), has_ref, first, buffer
-    )
+    targets, refs = target.reshape(1, 4, 4), ref.reshape(1, 6)
+    singular = candidates(family, g, targets, refs, has_ref, first, buffer)
+    verify(family, g, targets, refs, has_ref, first, buffer, scratch[:CACHE_ROWS])
     raw = buffer[0]
     # Verified rows, within the limits first, then nearest to ref (an insertion sort on
-    # the key, stable: ties keep the branch order). work: key, order, outside.
-    work = np.empty((3, 8))
-    key, order, outside = work[0], work[1], work[2]
+    # the key, stable: ties keep the branch order).
+    key, order, outside = scratch[CACHE_ROWS], scratch[CACHE_ROWS + 1], scratch[CACHE_ROWS + 2]
     n = 0
     for k in range(8):
         if raw[k, 8] == CLOSE:
@@ -341,7 +482,7 @@ def solve_targets_parallel(
     for m in prange(targets.shape[0]):
         rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
-            # prange's index is a uint64: as an int64, solve_sorted's compiled solve_target
-            # serves here too (not a third compile of it and of candidates).
+            # prange's index is a uint64: as an int64, solve_targets' compiled solve_target
+            # serves here too (not a second compile of it, candidates and verify).
             index: Any = np.int64(m)
             singular[m] = solve_target(family, g, targets, refs, has_ref, index, out)
