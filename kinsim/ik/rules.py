@@ -51,10 +51,18 @@ def wrapped(x: float) -> float:
 def same_joint(diff: float, prismatic: bool) -> bool:
     """Whether a joint's difference ``diff`` between two solutions is within
     :data:`DUPLICATE` (2 pi wrapped for a revolute joint). A raw difference within it is
-    within it wrapped: no modulo needed then."""
-    if abs(diff) <= DUPLICATE:
+    within it wrapped: no modulo needed then; nor for one clearly away from every whole
+    turn (the distance to the nearest, by a division, differs from the modulo's only by
+    round-off, ~1e-15, far inside the margin), as most gaps between distinct solutions
+    are: the modulo costs more than the rest of the test."""
+    gap = abs(diff)
+    if gap <= DUPLICATE:
         return True
-    return not prismatic and abs(wrapped(diff)) <= DUPLICATE
+    if prismatic or 2.0 * DUPLICATE < gap < TWO_PI - 2.0 * DUPLICATE:
+        return False
+    if abs(diff - TWO_PI * round(diff / TWO_PI)) > 2.0 * DUPLICATE:
+        return False
+    return abs(wrapped(diff)) <= DUPLICATE
 
 
 @deferred(cache=True, error_model="numpy")

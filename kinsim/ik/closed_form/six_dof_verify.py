@@ -50,6 +50,7 @@ from kinsim.ik.closed_form.subproblems import (
 )
 from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, is_duplicate
 from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.model import trig
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
@@ -144,6 +145,40 @@ def _rotation_angle(a: Mat, b: Mat) -> float:
     return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
 
 
+_INV_H, _H_HI, _H_LO, _MASK = trig.INV_H, trig.H_HI, trig.H_LO, np.int64(trig.MASK)
+_S3, _C2, _C4 = trig.S3, trig.C2, trig.C4
+_COS, _SIN = trig.COS_TABLE, trig.SIN_TABLE  # constants of the compiled code (numba freezes them)
+
+
+@njit(cache=True, error_model="numpy")
+def _cos_sin(x: float) -> tuple[float, float]:
+    """``(cos x, sin x)`` by :mod:`kinsim.model.trig`'s table, as the compiled FK kernel
+    computes them (:func:`kinsim.model.fk_kernels._cos_sin`: the same operations, within
+    1 ulp of the C library, a fifth of its time); the C library beyond the table's reach."""
+    kf = np.rint(x * _INV_H)
+    if not abs(kf) < 9.0e18:  # NaN, inf, or beyond int64
+        return math.cos(x), math.sin(x)
+    r = x - kf * _H_HI
+    r -= kf * _H_LO
+    idx = np.int64(kf) & _MASK
+    ck = _COS[idx]
+    sk = _SIN[idx]
+    r2 = r * r
+    sr = r2 * _S3
+    sr *= r
+    sr += r
+    em = r2 * _C4
+    em += _C2
+    em *= r2
+    c = ck * em
+    c += ck
+    c -= sk * sr
+    s = sk * em
+    s += sk
+    s += ck * sr
+    return c, s
+
+
 Frame = tuple[Vec, Vec, Vec, Vec]
 """A frame as its three axes (the rotation's columns) and its origin."""
 
@@ -151,7 +186,8 @@ Frame = tuple[Vec, Vec, Vec, Vec]
 @njit(cache=True, error_model="numpy")
 def _dh_joint(g: FloatArray, j: int, q: float, x: Vec, y: Vec, z: Vec, p: Vec) -> Frame:
     """The frame after joint ``j`` at ``q`` of the chain's modified-DH walk: the
-    operations of :func:`kinsim.model.fk_kernels._walk`, in its order (C library trig)."""
+    operations of :func:`kinsim.model.fk_kernels._walk`, in its order: the numbers of
+    ``robot.fk``'s compiled kernel."""
     b = ROW_DH + 3 * j
     ca, sa, a = g[b, 0], g[b, 1], g[b, 2]
     d, theta, prismatic = g[b + 1, 0], g[b + 1, 1], g[b + 1, 2]
@@ -163,7 +199,7 @@ def _dh_joint(g: FloatArray, j: int, q: float, x: Vec, y: Vec, z: Vec, p: Vec) -
         ct, st = g[b + 2, 0], g[b + 2, 1]
         dd = q + d
     else:
-        ct, st = math.cos(q + theta), math.sin(q + theta)
+        ct, st = _cos_sin(q + theta)
         dd = d
     x, y = (
         (x[0] * ct + u[0] * st, x[1] * ct + u[1] * st, x[2] * ct + u[2] * st),
@@ -234,7 +270,12 @@ def _angle(x: Vec, y: Vec, z: Vec, rt: Mat) -> float:
     sx = dot(z, bt[1]) - dot(y, bt[2])
     sy = dot(x, bt[2]) - dot(z, bt[0])
     sz = dot(y, bt[0]) - dot(x, bt[1])
-    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
+    s, c = math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0
+    if c > 0.0 and s < 1e-8 * c:
+        # atan(x) = x (1 - x^2 / 3 + ...): x itself within an ulp below 1e-8, where a
+        # verified candidate lies; the C library's atan2 costs more than the rest here.
+        return s / c
+    return math.atan2(s, c)
 
 
 CACHE_ROWS = 7
