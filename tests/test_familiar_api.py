@@ -7,6 +7,7 @@ matrices, scipy's rotations, finite differences of FK, MuJoCo's ``mj_jacSite``.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,6 +15,8 @@ from scipy.spatial.transform import Rotation
 
 import kinsim
 from kinsim.model.dh import Convention, DHRow, DHTable, Frame, JointType
+
+ROOT = Path(__file__).resolve().parents[1]
 
 RNG_SEED = 2323
 BUILTINS = ["panda", "planar_3r", "planar_rpr", "puma560", "stanford", "ur5e"]
@@ -223,6 +226,45 @@ def test_repr_html_is_one_table_with_a_row_per_joint() -> None:
         head = [th.text for th in table.findall("thead/tr/th")]
         assert len(head) == 8
         assert [row.findall("td")[2].text for row in body] == list(robot.joint_types)
+
+
+def test_print_linkage_is_its_model_file_in_mm_and_degrees() -> None:
+    """``print(linkage)`` and Jupyter: every parameter of the model file, read here with
+    tomllib (metres and degrees there), shown in mm and degrees."""
+    import tomllib
+    import xml.etree.ElementTree as ET
+
+    five = tomllib.loads((ROOT / "models" / "fivebar" / "fivebar.toml").read_text())
+    text = str(kinsim.load_mechanism("fivebar"))
+    lines = text.splitlines()
+    assert lines[0].startswith("fivebar: fivebar closed chain, 2 degrees of freedom, driven t1, t3")
+    assert lines[1].split() == ["parameter", "value", "what"]
+    table = {line.split()[0]: line.split()[1:] for line in lines[2:9]}
+    for key, metres in five["links"].items():
+        assert table[key][:2] == [f"{metres * 1000:g}", "mm"], key
+    home = five["home"]
+    assert table["home"][:3] == [f"{home['t1']:g},", f"{home['t3']:g}", "deg"]
+    assert table["home"][-1] == home["mode"]
+    assert lines[-1] == five["description"]
+
+    dog = tomllib.loads((ROOT / "models" / "doggy" / "doggy.toml").read_text())
+    mech = kinsim.load_mechanism("doggy")
+    rows = {r[0]: r for r in mech.parameter_rows()}
+    for side in ("rear", "front"):
+        leg = dog[side]
+        assert rows[f"{side}.thigh"][1] == f"{leg['thigh'] * 1000:g} mm"
+        assert rows[f"{side}.shank"][1] == f"{leg['shank'] * 1000:g} mm"
+        assert rows[f"{side}.shank"][2].endswith(f"knee {leg['knee']}")
+        hx, hy = (v * 1000 for v in leg["hip"])
+        assert rows[f"{side}.hip"][1] == f"({hx:g}, {hy:g}) mm"
+    x, y, phi = dog["home"]["body"]
+    assert rows["home"][1] == f"({x * 1000:g}, {y * 1000:g}) mm, {phi:g} deg"
+    for m in (kinsim.load_mechanism("fivebar"), mech):
+        root = ET.fromstring(f"<div>{m._repr_html_()}</div>")  # well-formed, parseable
+        body = root.findall("table/tbody/tr")
+        assert [[td.text for td in tr.findall("td")] for tr in body] == [
+            list(r) for r in m.parameter_rows()
+        ]
 
 
 # -- Jacobians in the world and the tool frame ---------------------------------------------

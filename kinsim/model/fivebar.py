@@ -124,6 +124,21 @@ class FiveBar(PlanarLinkage):
     branch_labels = MODES
     plane_height = PIVOT_HEIGHT
 
+    def parameter_rows(self) -> list[tuple[str, str, str]]:
+        """The links (mm), the right pivot and the home pose (deg, assembly mode)."""
+        mm = [
+            ("l1", self.l1, "left crank O -> B"),
+            ("l2", self.l2, "B -> end point E along the left coupler"),
+            ("l3", self.l3, "right crank D -> C"),
+            ("l4", self.l4, "right coupler C -> A"),
+            ("l5", self.l5, "B -> joint A along the left coupler"),
+            ("d", self.d, "right pivot D = (d, 0)"),
+        ]
+        rows = [(k, f"{v * 1e3:g} mm", what) for k, v, what in mm]
+        t1, t3 = (math.degrees(v) for v in self.home)
+        rows.append(("home", f"{t1:g}, {t3:g} deg", f"t1, t3; assembly mode {self.home_mode}"))
+        return rows
+
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every working mode of each end point, in the assembly mode the model is built in."""
         x, y, _ = planar_coordinates(targets)

@@ -6,10 +6,13 @@ both stand in the world's vertical x-z plane (lecture ``(x, y)`` is world ``(x, 
 their home pose and give every solution of one target from :meth:`solve_path`'s columns:
 :class:`PlanarLinkage` is that half, once. Each kind adds its geometry, its solver and its
 forward map.
+``print(linkage)`` and Jupyter show each kind's parameters as a table
+(:meth:`PlanarLinkage.parameter_rows`), as ``print(robot)`` shows a DH table.
 """
 
 from __future__ import annotations
 
+import html
 import math
 from abc import ABC, abstractmethod
 from typing import ClassVar
@@ -17,7 +20,7 @@ from typing import ClassVar
 import numpy as np
 
 from kinsim.model.bounds import MAX_JOINT_ANGLE
-from kinsim.model.mechanism import EachSample, PathSolutions, PathSolver, WholePath
+from kinsim.model.mechanism import EachSample, PathSolutions, PathSolver, Task, WholePath
 from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
 
 PLANE_QUAT = (math.sqrt(0.5), math.sqrt(0.5), 0.0, 0.0)
@@ -31,6 +34,12 @@ class PlanarLinkage(ABC):
     joint_types = "closed"
     convention = "linkage"
     start_note = "working mode {}"
+    name: str
+    description: str
+    kind: ClassVar[str]
+    task: ClassVar[Task]
+    actuated_names: ClassVar[tuple[str, ...]]
+    mobility: ClassVar[int]
     plane_height: ClassVar[float]
     """Height of the plane's origin above the floor [m] (the stand its pivots sit on)."""
 
@@ -41,6 +50,43 @@ class PlanarLinkage(ABC):
     @abstractmethod
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every solution of each target, one column per branch."""
+
+    @abstractmethod
+    def parameter_rows(self) -> list[tuple[str, str, str]]:
+        """``(parameter, value with its unit, what it is)`` for each parameter, in mm and
+        degrees as the model file may write them."""
+
+    def _title(self) -> str:
+        driven = ", ".join(self.actuated_names)
+        task = {Task.POINT: "a point (x, y)", Task.PLANAR_POSE: "a body pose (x, y, phi)"}
+        return (
+            f"{self.name}: {self.kind} closed chain, {self.mobility} degrees of freedom, "
+            f"driven {driven}; a path moves {task.get(self.task, self.task.value)} in the "
+            "lecture's x-y plane"
+        )
+
+    def __str__(self) -> str:
+        head = ("parameter", "value", "what")
+        rows = [head, *self.parameter_rows()]
+        widths = [max(len(r[i]) for r in rows) for i in range(2)]
+        lines = [self._title()]
+        lines += [f"{r[0]:<{widths[0]}}  {r[1]:>{widths[1]}}  {r[2]}".rstrip() for r in rows]
+        if self.description:
+            lines.append(self.description)
+        return "\n".join(lines)
+
+    def _repr_html_(self) -> str:
+        """The parameter table for Jupyter."""
+        esc = html.escape
+        body = "".join(
+            "<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>"
+            for r in self.parameter_rows()
+        )
+        note = f"<p>{esc(self.description)}</p>" if self.description else ""
+        return (
+            f"<table><caption>{esc(self._title())}</caption><thead><tr><th>parameter</th>"
+            f"<th>value</th><th>what</th></tr></thead><tbody>{body}</tbody></table>{note}"
+        )
 
     @property
     def task_frame(self) -> FloatArray:

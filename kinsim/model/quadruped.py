@@ -113,6 +113,24 @@ class Quadruped(PlanarLinkage):
     branch_labels = BRANCHES
     plane_height = FOOT_HEIGHT
 
+    def parameter_rows(self) -> list[tuple[str, str, str]]:
+        """Each leg's hip, foot and links (mm, its home knee branch), the home body pose."""
+        rows = []
+        for leg, side in ((self.rear, "rear"), (self.front, "front")):
+            hx, hy = (v * 1e3 for v in leg.hip)
+            fx, fy = (v * 1e3 for v in leg.foot)
+            rows += [
+                (f"{side}.hip", f"({hx:g}, {hy:g}) mm", f"{side} hip in the body frame"),
+                (f"{side}.foot", f"({fx:g}, {fy:g}) mm", f"{side} foot on the ground"),
+                (f"{side}.thigh", f"{leg.thigh * 1e3:g} mm", "hip -> knee"),
+                (f"{side}.shank", f"{leg.shank * 1e3:g} mm", f"knee -> foot; knee {leg.knee}"),
+            ]
+        x, y, phi = self.home
+        rows.append(
+            ("home", f"({x * 1e3:g}, {y * 1e3:g}) mm, {math.degrees(phi):g} deg", "body x, y, phi")
+        )
+        return rows
+
     def solve_path(self, targets: FloatArray, ref: FloatArray) -> PathSolutions:
         """Every knee-branch combination reaching each body pose with the feet fixed."""
         x, y, phi = planar_coordinates(targets)
