@@ -157,59 +157,62 @@ class SortedRows(IKSolution):
     solve: ~2 of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its
     base; printed, compared and pickled field by field the same way."""
 
-    # (rows (the solver's, nobody else's), how many, how many within the limits, the closed
-    # form's branch labels by index, singular, method, reason): set by :meth:`of` (or the
-    # compiled single-pose path of kinsim.ik.solve_one, the same tuple) only.
-    _raw: tuple[FloatArray, int, int, tuple[str, ...], bool, str, str]
+    __slots__ = ("_raw",)
+    # (a block of results (rows nobody else writes), the slot of this one: the sorted rows
+    # are block[slot, 0], the solver's (code, singular, how many, how many within the
+    # limits), (the closed form's branch labels by index, method)): set by :meth:`of` or
+    # :data:`SET_RAW` only; a reason, where there is one, set as the field.
+    _raw: tuple[FloatArray, int, tuple[int, bool, int, int], tuple[tuple[str, ...], str]]
 
     @_made_once
     def q(self) -> FloatArray:
-        rows, _, inside = self._raw[:3]
-        return readonly(rows[:inside, :6])
+        block, slot, got, _ = self._raw
+        return readonly(block[slot, 0, : got[3], :6])
 
     @_made_once
     def all_q(self) -> FloatArray:
-        rows, count = self._raw[:2]
-        return readonly(rows[:count, :6])
+        block, slot, got, _ = self._raw
+        return readonly(block[slot, 0, : got[2], :6])
 
     @_made_once
     def all_branches(self) -> tuple[str, ...]:
-        rows, count, _, labels = self._raw[:4]
-        return tuple(map(labels.__getitem__, rows[:count, 8].astype(int).tolist()))
+        block, slot, got, (labels, _) = self._raw
+        return tuple(map(labels.__getitem__, block[slot, 0, : got[2], 8].astype(int).tolist()))
 
     @_made_once
     def branches(self) -> tuple[str, ...]:
-        return self.all_branches[: self._raw[2]]
+        return self.all_branches[: self._raw[2][3]]
 
     @_made_once
     def within_limits(self) -> np.ndarray:
-        return _WITHIN[self._raw[1]][self._raw[2]]
+        got = self._raw[2]
+        return _WITHIN[got[2]][got[3]]
 
     @_made_once
     def position_error(self) -> FloatArray:
-        rows, _, inside = self._raw[:3]
-        return readonly(rows[:inside, 6])
+        block, slot, got, _ = self._raw
+        return readonly(block[slot, 0, : got[3], 6])
 
     @_made_once
     def rotation_error(self) -> FloatArray:
-        rows, _, inside = self._raw[:3]
-        return readonly(rows[:inside, 7])
+        block, slot, got, _ = self._raw
+        return readonly(block[slot, 0, : got[3], 7])
 
     @_made_once
     def reachable(self) -> bool:
-        return self._raw[2] > 0
+        return self._raw[2][3] > 0
 
     @_made_once
     def singular(self) -> bool:
-        return self._raw[4]
+        return self._raw[2][1]
 
     @_made_once
     def method(self) -> str:
-        return self._raw[5]
+        return self._raw[3][1]
 
     @_made_once
     def reason(self) -> str:
-        return self._raw[6]
+        return ""
 
     @staticmethod
     def of(
@@ -224,7 +227,9 @@ class SortedRows(IKSolution):
         """The solution of ``count`` sorted ``rows`` (kept by it alone), ``inside`` of them
         within the limits."""
         made = _new(SortedRows)
-        made.__dict__["_raw"] = (rows, count, inside, labels, singular, method, reason)
+        SET_RAW(made, (rows[None, None], 0, (0, singular, count, inside), (labels, method)))
+        if reason:
+            made.__dict__["reason"] = reason
         return made
 
     def __reduce__(self) -> tuple[type[IKSolution], tuple[Any, ...]]:
@@ -233,3 +238,5 @@ class SortedRows(IKSolution):
 
 
 SortedRows.__qualname__ = "IKSolution"  # printed as its base (the same fields)
+SET_RAW: Callable[[SortedRows, Any], None] = SortedRows._raw.__set__  # type: ignore[attr-defined]
+"""Sets a new :class:`SortedRows`'s ``_raw`` (its slot's setter: the class is frozen)."""

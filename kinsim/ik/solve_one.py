@@ -8,14 +8,15 @@ Each gives what the batch pipeline gives for the same target (the tests compare 
 from __future__ import annotations
 
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from itertools import repeat
 
 import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.ik.closed_form.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric.solver import first_one
-from kinsim.ik.solution import IKBatch, IKSolution, SortedRows, built
+from kinsim.ik.solution import SET_RAW, IKBatch, IKSolution, SortedRows, built
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
@@ -87,6 +88,9 @@ def numeric_one(
 
 
 _new = object.__new__
+BLOCK = 16
+"""Results of one arm's compiled single-pose path share a block of this many (a result
+kept keeps its block, ~20 kB, alive)."""
 
 OnePose = Callable[[FloatArray, FloatArray | None], IKSolution | None]
 """``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm, both arrays
@@ -105,31 +109,37 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     if form is None or kernel is None:
         return None
     labels, method = form.branches, form.method
-    new, raw = _new, "_raw"
     if isinstance(kernel, OneKernel) and kernel.scratch is not None:
         entry, family, geometry, rows, scratch = kernel
-        zero, empty = np.zeros(robot.dof), np.empty
+        zero, empty, new, set_raw = np.zeros(robot.dof), np.empty, _new, SET_RAW
+        context = (labels, method)
         # Imported here: the compiled families load numba, which a planar arm never needs.
         from kinsim.ik.closed_form.six_dof import WIDTH
 
+        shape = (BLOCK, 2, rows, WIDTH)
+        slots: Iterator[tuple[FloatArray, int]] = iter(())
+
         def compiled(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
-            # The whole call in one frame (each Python call costs ~0.1 us of ~5).
-            out = empty((rows, WIDTH))
+            # The whole call in one frame (each Python call costs ~0.1 us of ~5). The rows
+            # are a slot of a block of results, taken by one next() (atomic under the GIL:
+            # no two calls share a slot), not an allocation a call (~0.3 us).
+            nonlocal slots
+            try:
+                block, slot = next(slots)
+            except StopIteration:
+                slots = zip(repeat(empty(shape), BLOCK), range(BLOCK), strict=True)
+                block, slot = next(slots)
             if ref is None:
-                code, singular, n, inside = entry(
-                    family, geometry, target, zero, False, out, scratch
-                )
+                got = entry(family, geometry, target, zero, False, block, slot, scratch)
             else:
-                code, singular, n, inside = entry(family, geometry, target, ref, True, out, scratch)
-            if code:
+                got = entry(family, geometry, target, ref, True, block, slot, scratch)
+            if got[0]:
                 return None
-            reason = ""
-            if not inside:
-                reason = why_unreachable(robot, method, target, False, n)
-                if singular:
-                    reason = f"singular pose: {reason}"
             made = new(SortedRows)
-            made.__dict__[raw] = (out, n, inside, labels, singular, method, reason)
+            set_raw(made, (block, slot, got, context))
+            if not got[3]:
+                reason = why_unreachable(robot, method, target, False, got[2])
+                made.__dict__["reason"] = f"singular pose: {reason}" if got[1] else reason
             return made
 
         return compiled

@@ -71,17 +71,19 @@ code 0 done, else the general path must answer."""
 
 class OneKernel(NamedTuple):
     """A compiled single-target solver bound to one arm:
-    ``entry(family, geometry, target (4, 4), ref (dof,), has_ref, out (rows, WIDTH)[,
-    scratch]) -> (code, singular, count, within)``
-    (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`, its compiled entry point:
-    no type dispatch), ``target`` and ``ref`` C-contiguous float64; code 0 done, else the
-    general path must answer."""
+    ``entry(family, geometry, target (4, 4), ref (dof,), has_ref, out (rows, WIDTH)) ->
+    (code, singular, count, within)``, or with a ``scratch`` ``entry(family, geometry,
+    target, ref, has_ref, block (slots, 2, rows, WIDTH), slot, scratch)`` writing into
+    ``block[slot]`` (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`); the
+    compiled entry point (no type dispatch), ``target`` and ``ref`` C-contiguous float64;
+    code 0 done, else the general path must answer."""
 
     entry: Callable[..., tuple[int, bool, int, int]]
     family: int
     geometry: FloatArray
     rows: int
-    """Rows of ``out``: the sorted solutions first, then the kernel's scratch."""
+    """Rows of ``out`` (the sorted solutions first, then the kernel's scratch), or of a
+    block's ``[slot, 0]`` and ``[slot, 1]``."""
     scratch: FloatArray | None = None
     """The kernel's work space, kept with the arm and passed last (None: it takes none).
     Compiled code holds the GIL: two threads never share it at once."""

@@ -245,11 +245,11 @@ class Kernel:
         scratch = np.zeros((verify.SCRATCH_ROWS, 12))
         # The compiled entry point of the one signature it is called with, found once:
         # the dispatcher's type resolution costs ~1 us of a ~6 us call.
-        args = (b.index, b.geometry, np.eye(4), np.zeros(6), False, np.empty((16, six_dof.WIDTH)))
-        solve(*args, scratch)
-        types = tuple(map(typeof, (*args, scratch)))
-        entry = solve.overloads[types].entry_point  # type: ignore[attr-defined]
-        return OneKernel(entry, b.index, b.geometry, 16, scratch)
+        block = np.empty((1, 2, 8, six_dof.WIDTH))
+        args = (b.index, b.geometry, np.eye(4), np.zeros(6), False, block, 0, scratch)
+        solve(*args)
+        entry = solve.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
+        return OneKernel(entry, b.index, b.geometry, 8, scratch)
 
 
 def walk_of(chain: SerialChain) -> six_dof.Walk:

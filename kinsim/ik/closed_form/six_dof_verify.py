@@ -418,19 +418,21 @@ def solve_sorted(
     target: FloatArray,
     ref: FloatArray,
     has_ref: bool,
-    out: FloatArray,
+    block: FloatArray,
+    slot: int,
     scratch: FloatArray,
 ) -> tuple[int, bool, int, int]:
     """One target ``target (4, 4)`` (``ref (6,)``), all the way to
     :class:`kinsim.ik.solve.IKSolution`'s rows, in one call from Python.
 
-    ``out (16, WIDTH)``: rows 0..7 receive the distinct verified solutions, within the
-    limits first, then by distance to ``ref`` (branch order without one); column 8 holds
-    each row's branch index instead of its status. Rows 8..15 receive the candidates.
-    ``scratch (SCRATCH_ROWS, 12)`` is work space (nothing is allocated: the caller keeps
-    one per arm). Returns ``(code, singular, rows, within)``: code 0 done, 1 the target or
-    ``ref`` is not valid input, 2 a candidate needs Newton polish, or a singular target
-    has no verified branch (the caller takes the general path).
+    ``block[slot] (2, 8, WIDTH)`` of a block of results: rows ``[0]`` receive the
+    distinct verified solutions, within the limits first, then by distance to ``ref``
+    (branch order without one); column 8 holds each row's branch index instead of its
+    status. Rows ``[1]`` receive the candidates. ``scratch (SCRATCH_ROWS, 12)`` is work
+    space (nothing is allocated: the caller keeps one per arm). Returns ``(code,
+    singular, rows, within)``: code 0 done, 1 the target or ``ref`` is not valid input, 2
+    a candidate needs Newton polish, or a singular target has no verified branch (the
+    caller takes the general path).
     """
     if not is_rigid(target, RIGID_TOLERANCE):
         return 1, False, 0, 0
@@ -440,7 +442,7 @@ def solve_sorted(
     for j in range(6):
         if not math.isfinite(ref[j]):
             return 1, False, 0, 0
-    buffer = out[8:16].reshape(1, 8, WIDTH)
+    out, buffer = block[slot, 0], block[slot, 1:2]
     # np.int64(0), not 0: a literal index would compile candidates and verify once more
     # for it (numba specialises on literals), seconds of CPU on an empty cache.
     first: Any = np.int64(0)
