@@ -119,8 +119,27 @@ def to_peer(targets: FloatArray, r_tool0: FloatArray) -> FloatArray:
     return out
 
 
-def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator) -> None:
-    """One target per call, all branches."""
+def interleaved(
+    calls: list[Callable[[FloatArray], Any]], args: list[list[Any]], rounds: int
+) -> list[float]:
+    """Seconds a call of each of ``calls`` on its ``args``, measured in turn over chunks of
+    30 calls for ``rounds`` rounds: each chunk's best, summed (a busy machine slows a
+    chunk of both, not one tool's whole run)."""
+    n = len(args[0])
+    best = [[math.inf] * len(range(0, n, 30)) for _ in calls]
+    for _ in range(rounds):
+        for c, (call, a) in enumerate(zip(calls, args, strict=True)):
+            for i, start in enumerate(range(0, n, 30)):
+                chunk = a[start : start + 30]
+                t0 = time.perf_counter()
+                for x in chunk:
+                    call(x)
+                best[c][i] = min(best[c][i], time.perf_counter() - t0)
+    return [sum(b) / n for b in best]
+
+
+def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator, rounds: int) -> None:
+    """One target per call, all branches; kinsim and EAIK also measured interleaved."""
     q0 = robot.random_q(n, rng)
     targets = robot.fk(q0)
     robot.ik(targets[0])  # warm-up (compilation, cache)
@@ -141,6 +160,11 @@ def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator) -> No
             print(
                 f"          EAIK IK: {t_e / n * 1e6:6.1f} us/call, kinsim/EAIK x"
                 f"{per_k / (t_e / n):.2f}; {check(robot, [o.Q for o in out], targets, q0)}"
+            )
+            k, e = interleaved([robot.ik, model.IK], [list(targets), list(peer_t)], rounds)
+            print(
+                f"          interleaved, best of {rounds} rounds a chunk of 30: kinsim "
+                f"{k * 1e6:.2f} us/call, EAIK {e * 1e6:.2f}: kinsim/EAIK x{k / e:.2f}"
             )
         else:
             print("          EAIK: its FK of this model disagrees with kinsim's: skipped")
@@ -368,7 +392,7 @@ def main() -> None:
     }
     print(f"== one pose per call, all branches, verified ({n_single} random reachable poses)")
     for name, robot in arms.items():
-        single_pose(name, robot, n_single, np.random.default_rng(1))
+        single_pose(name, robot, n_single, np.random.default_rng(1), 200 if args.quick else 100)
     print(f"== batched, all branches, verified ({n_batch} poses)")
     for name, robot in arms.items():
         batched(name, robot, n_batch, np.random.default_rng(2))
