@@ -7,14 +7,17 @@ wall and CPU time (user + sys of the process and its children) of each, the cold
 ratio, and the issue's targets (issue 23):
 
 * a cold ``kinsim run`` at most 1.5x a warm one (one scenario, and the whole suite);
-* ``kinsim fk`` / ``kinsim ik`` of one pose under 1 s warm and 3 s cold (wall, 2 cores);
-  the PUMA 560 (closed form, interpreted in a one-pose process) and the Panda (redundant:
-  its numeric kernels are compiled).
+* ``kinsim fk`` / ``kinsim ik`` of one pose under 1 s warm and 3 s cold (wall, 2 cores),
+  for every built-in serial robot: the closed forms (interpreted in a one-pose process)
+  and the Panda (redundant: its numeric seeds run in numpy,
+  :mod:`kinsim.ik.numeric.lm_numpy`), with a Panda target that no seed reaches (every
+  seed runs all its iterations: the slowest one pose).
 
 Recordings go to a temporary folder. Other work on the machine inflates wall times (the
 CPU figures less so): compare ratios measured in the same run.
 
-    python benchmarks/cold_start.py [--scenario puma_circle] [--no-suite] [--repeat 1]
+    python benchmarks/cold_start.py [--scenario puma_circle] [--no-suite] [--one-pose]
+                                    [--repeat 1]
 """
 
 from __future__ import annotations
@@ -32,6 +35,21 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 POSE = "0.4,0.2,0.3,0,1.57,0"
 Q = "0.1,0.2,0.3,0.4,0.5,0.6"
+ONE_POSE = (
+    ("fk puma560", ["fk", "puma560", "--q", Q]),
+    ("fk panda", ["fk", "panda", "--q", "0.2,-0.3,0.1,-2.0,0.1,1.8,0.6"]),
+    ("ik puma560", ["ik", "puma560", "--pose", POSE]),
+    ("ik stanford", ["ik", "stanford", "--pose", "-0.2613,0.0804,0.3301,-0.1213,-0.0784,0.5756"]),
+    ("ik ur5e", ["ik", "ur5e", "--pose", "-0.4919,-0.3094,0.4589,2.4527,0.0070,1.6086"]),
+    ("ik planar_3r", ["ik", "planar_3r", "--pose", "0.9406,0.5126,0,0,0,0.4"]),
+    ("ik planar_rpr", ["ik", "planar_rpr", "--pose", "0.6767,0.1278,0,0,0,-0.1"]),
+    ("ik panda (redundant)", ["ik", "panda", "--pose", "0.5,0.1,0.4,3.14159,0,0"]),
+    ("ik panda --list", ["ik", "panda", "--pose", "0.5,0.1,0.4,3.14159,0,0", "--list"]),
+    ("ik panda unreachable", ["ik", "panda", "--pose", "0.9,0,0.3,0,0,0"]),
+)
+"""``kinsim fk`` / ``kinsim ik`` of one pose: (row name, arguments). The closed forms'
+targets are FK of a configuration within the limits (all reachable); the last Panda
+target is beyond its reach, so that each of its 73 seeds runs all 60 iterations."""
 
 
 @dataclass(frozen=True)
@@ -102,27 +120,18 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--scenario", default="puma_circle", help="the one-scenario run")
     parser.add_argument("--no-suite", action="store_true", help="skip the whole suite's run")
+    parser.add_argument("--one-pose", action="store_true", help="only the fk / ik rows")
     parser.add_argument("--repeat", type=int, default=1, help="cold/warm pairs; best kept")
     args = parser.parse_args()
     scenarios = ROOT / "scenarios"
     logs = ["--logs", "logs"]
     print(f"cores: {len(os.sched_getaffinity(0))}, load average: {os.getloadavg()[0]:.1f}")
     print(f"{'command':<22} {'cold s':>8} {'cold cpu':>8} {'warm s':>8} {'warm cpu':>8} ratio")
-    measure("fk puma560", ["fk", "puma560", "--q", Q], "< 1 s warm, < 3 s cold", args.repeat, None)
-    measure(
-        "ik puma560",
-        ["ik", "puma560", "--pose", POSE],
-        "< 1 s warm, < 3 s cold",
-        args.repeat,
-        None,
-    )
-    measure(
-        "ik panda (redundant)",
-        ["ik", "panda", "--pose", "0.5,0.1,0.4,3.14159,0,0"],
-        "< 1 s warm, < 3 s cold",
-        args.repeat,
-        None,
-    )
+    for name, argv in ONE_POSE:
+        measure(name, argv, "< 1 s warm, < 3 s cold", args.repeat, None)
+    if args.one_pose:
+        print(f"load average after: {os.getloadavg()[0]:.1f}")
+        return
     one = str(scenarios / f"{args.scenario}.toml")
     measure(
         f"run {args.scenario}",

@@ -36,8 +36,9 @@ try:
     runpy.run_module("kinsim", run_name="__main__", alter_sys=True)
 except SystemExit as exc:
     code = exc.code
+numba = "numba" in sys.modules
 from kinsim.ik.closed_form import six_dof_verify
-print("KERNEL", type(six_dof_verify.solve_sorted).__name__, code)
+print("KERNEL", type(six_dof_verify.solve_sorted).__name__, code, "numba" if numba else "-")
 """
 
 
@@ -57,18 +58,20 @@ def _as_program(*argv: str) -> tuple[dict[str, object], str]:
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("robot", ["puma560", "stanford", "ur5e"])
+@pytest.mark.parametrize("robot", ["puma560", "stanford", "ur5e", "panda"])
 def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
     robot: str,
 ) -> None:
     pose = ",".join(map(str, POSE))
     out, kernel = _as_program("ik", robot, "--pose", pose, "--all", "--json")
-    assert kernel.split() == ["Interpreted", "0" if out["reachable"] else "1"]
+    assert kernel.split()[:2] == ["Interpreted", "0" if out["reachable"] else "1"]
+    if robot == "panda":  # numeric, every seed in numpy: numba never loads
+        assert kernel.split()[2] == "-"
     # The same solutions as this process's compiled kernels, and each one reaches the
     # target by the numpy FK (an independent check of the interpreted code).
     arm = kinsim.load_robot(robot)
     target = pose_from_xyz_rpy(np.array(POSE[:3]), np.array(POSE[3:]))
-    sol = arm.ik(target)
+    sol = arm.ik(target, q_ref=arm.home_config() if arm.dof > 6 else None)  # as kinsim ik
     rows = out["solutions"]
     assert isinstance(rows, list)
     q = np.array([r["q"] for r in rows]).reshape(-1, arm.dof)
@@ -80,28 +83,30 @@ def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
         assert err.rotation.max() < 1e-9
 
 
-@pytest.mark.slow  # compiles the numeric kernels on an empty cache (~15 s of CPU)
-def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_what_calls_interpreted_kernels(
-    tmp_path: Path,
-) -> None:
-    # The Panda's numeric kernels (compiled) call the subproblem kernels, interpreted in
-    # this process: numba must still compile them, on an empty cache too.
-    env = {**os.environ, "MUJOCO_GL": "egl", "NUMBA_CACHE_DIR": str(tmp_path)}
+@pytest.mark.slow
+def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_nothing(tmp_path: Path) -> None:
+    # The Panda's seeds run in numpy (kinsim.ik.numeric.lm_numpy) and the rest of its
+    # kernels interpreted: on an empty cache nothing compiles and nothing is written.
+    cache = tmp_path / "numba"
+    env = {**os.environ, "MUJOCO_GL": "egl", "NUMBA_CACHE_DIR": str(cache)}
     pose = "0.5,0.1,0.4,3.14159,0,0"
     done = subprocess.run(
-        [sys.executable, "-m", "kinsim", "ik", "panda", "--pose", pose, "--json"],
+        [sys.executable, "-m", "kinsim", "ik", "panda", "--pose", pose, "--json", "--list"],
         capture_output=True,
         text=True,
         env=env,
         cwd=ROOT,
-        timeout=600,
+        timeout=120,
         check=False,
     )
     assert "Traceback" not in done.stderr
     assert done.returncode == 0, done.stderr
+    assert not cache.exists() or not any(cache.rglob("*"))
     rows = json.loads(done.stdout)["solutions"]
     arm = kinsim.load_robot("panda")
     target = pose_from_xyz_rpy(np.array([0.5, 0.1, 0.4]), np.array([3.14159, 0.0, 0.0]))
+    sol = arm.ik(target, q_ref=arm.home_config())  # compiled here: the same solutions
+    np.testing.assert_array_equal(np.array([r["q"] for r in rows]), sol.q)
     err = pose_error(arm.fk(np.array([r["q"] for r in rows])), target)
     assert len(rows) > 0
     assert err.position.max() < 1e-9

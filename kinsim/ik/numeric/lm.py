@@ -11,6 +11,13 @@ J^T e`` with ``E = |e|^2 / 2``, accepted when ``E`` decreases (``mu`` halves, no
 :data:`STOP` in position and rotation, or when ``mu`` exceeds :data:`MU_MAX` (a local
 minimum). The normal equations are solved by Cholesky in place: nothing is allocated per
 iteration, so one iteration of a 7-joint arm costs about a microsecond.
+
+The kernels are :func:`kinsim.model.jit.njit`'s: where a process runs kernels interpreted
+they are their Python functions, and the solver runs many samples at once in numpy
+instead (:mod:`kinsim.ik.numeric.lm_numpy`), to the same bits. Squares are written
+``x * x``: interpreted, ``x ** 2`` of a numpy float is numpy's power, which can round
+differently from the product (83 of 100,000 random sums of six squares; compiled, both are
+the product).
 """
 
 from __future__ import annotations
@@ -18,10 +25,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
 from kinsim.ik.closed_form.subproblems import dot, mat, mm, transpose
 from kinsim.ik.wrap import LIMIT_SNAP
+from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import FloatArray
 
 STOP = 1e-11
@@ -99,7 +106,7 @@ def walk(
 
 
 @njit(cache=True, error_model="numpy")
-def _residual(
+def residual(
     target: FloatArray,
     pose: tuple[float, float, float, float, float, float, float, float, float, float, float, float],
     e: FloatArray,
@@ -133,7 +140,7 @@ def _residual(
     else:
         scale = angle / sin2 if sin2 > 1e-12 else 0.5 + angle * angle / 12.0
         e[3], e[4], e[5] = sx * scale, sy * scale, sz * scale
-    return 0.5 * (e[0] ** 2 + e[1] ** 2 + e[2] ** 2 + e[3] ** 2 + e[4] ** 2 + e[5] ** 2)
+    return 0.5 * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2] + e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
 
 
 @njit(cache=True, error_model="numpy")
@@ -178,8 +185,8 @@ def damped_step(
 @njit(cache=True, error_model="numpy")
 def _converged(e: FloatArray) -> bool:
     return (
-        math.sqrt(e[0] ** 2 + e[1] ** 2 + e[2] ** 2) <= STOP
-        and math.sqrt(e[3] ** 2 + e[4] ** 2 + e[5] ** 2) <= STOP
+        math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]) <= STOP
+        and math.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5]) <= STOP
     )
 
 
@@ -206,7 +213,7 @@ def run(
     if clamp:
         for i in range(n):
             q[i] = min(max(q[i], limits[i, 0]), limits[i, 1])
-    energy = _residual(target, walk(params, ends, q, jac, axes), e)
+    energy = residual(target, walk(params, ends, q, jac, axes), e)
     mu = MU_MIN
     for _ in range(max_iter):
         if _converged(e) or mu >= MU_MAX:
@@ -216,7 +223,7 @@ def run(
             qn[i] = q[i] + dq[i]
             if clamp:
                 qn[i] = min(max(qn[i], limits[i, 0]), limits[i, 1])
-        energy_n = _residual(target, walk(params, ends, qn, jac_n, axes), en)
+        energy_n = residual(target, walk(params, ends, qn, jac_n, axes), en)
         if energy_n < energy:
             q[:] = qn
             e[:] = en

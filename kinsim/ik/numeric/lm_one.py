@@ -11,10 +11,10 @@ Levenberg-Marquardt runs themselves. The tests compare both paths.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 
 from kinsim.ik.closed_form.six_dof_verify import wrap_joint
 from kinsim.ik.numeric.lm import errors_of, first_of_seeds
+from kinsim.model.jit import njit
 from kinsim.model.transforms import FloatArray
 
 

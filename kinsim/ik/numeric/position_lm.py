@@ -13,9 +13,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
 
 from kinsim.ik.numeric.lm import LAMBDA, MU_MAX, MU_MIN, STOP, damped_step, walk, within_after_wrap
+from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import FloatArray
 
 
@@ -29,7 +29,7 @@ def _residual(
     for r in range(3, 6):
         for c in range(jac.shape[1]):
             jac[r, c] = 0.0
-    return 0.5 * (e[0] ** 2 + e[1] ** 2 + e[2] ** 2)
+    return 0.5 * (e[0] * e[0] + e[1] * e[1] + e[2] * e[2])
 
 
 @njit(cache=True, error_model="numpy")

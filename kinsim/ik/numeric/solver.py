@@ -25,6 +25,7 @@ import weakref
 
 import numpy as np
 
+from kinsim.model import jit
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
 
@@ -75,13 +76,20 @@ def levenberg_marquardt(
     Returns:
         ``(N, dof)`` configurations and ``(N,)`` mask: below the stop residuals.
     """
-    # Imported here: numba loads in about half a second, which FK alone never needs.
-    from kinsim.ik.numeric import lm
-
     params, ends, limits = kernel_chain(robot)
     q = np.array(q0, dtype=float, order="C")
     ok = np.zeros(q.shape[0], dtype=bool)
     t = np.ascontiguousarray(targets, dtype=float)
+    if jit.interpreted():
+        # Interpreted one sample at a time, a redundant arm's seeds cost seconds; numpy
+        # runs them all at once, to the same bits.
+        from kinsim.ik.numeric import lm_numpy
+
+        lm_numpy.run_many(params, ends, limits, t, q, max_iter, clamp, ok)
+        return q, ok
+    # Imported here: numba loads in about half a second, which FK alone never needs.
+    from kinsim.ik.numeric import lm
+
     run = lm.run_many_parallel if q.shape[0] >= PARALLEL_MIN else lm.run_many
     run(params, ends, limits, t, q, max_iter, clamp, ok)
     return q, ok

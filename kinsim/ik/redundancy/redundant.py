@@ -26,7 +26,6 @@ import weakref
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
@@ -39,6 +38,7 @@ from kinsim.ik.numeric.solver import kernel_chain
 from kinsim.ik.rules import POSITION_TOL, ROTATION_TOL
 from kinsim.ik.solution import built
 from kinsim.model.chain import SerialChain
+from kinsim.model.jit import njit
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray, inverse, rigid_problem
 
 
