@@ -11,6 +11,10 @@ what the rows depend on (the sweep file, its scenario, kinsim's version): result
 different sweep are never mixed in. When every variant is done the sweep writes
 ``variants.parquet`` (the same rows, typed), ``summary.json`` and ``sweep.rrd`` (metrics
 against parameters, :mod:`kinsim.recording.sweep`).
+
+Past the ~500-line guide on purpose: running the variants, the journal that makes a
+sweep resumable (written and read back by the same column rules), the local pool, Ray
+and the outputs are one sweep's life cycle around its journal.
 """
 
 from __future__ import annotations

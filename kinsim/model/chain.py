@@ -12,6 +12,10 @@ numpy evaluates far faster than stacks of small 4x4 matrix products. Large batch
 :meth:`SerialChain.fk` and :meth:`SerialChain.jacobian` go through compiled programs
 (:mod:`kinsim.model.fastfk`: the same numbers, the Jacobian's traced from this kernel, ~3x
 faster on one core and threaded); this kernel is the fallback and serves small batches.
+
+Past the ~500-line guide on purpose: FK, every frame, the Jacobian and the accelerations
+are one kernel's (the frame columns of :meth:`SerialChain._chain`, the chain's
+constants); apart, each would reach into the others' internals.
 """
 
 from __future__ import annotations

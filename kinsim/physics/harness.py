@@ -27,6 +27,10 @@ Collisions: the dynamics model lets links touch the world (obstacles, floor) but
 other; :meth:`Simulation.collisions` uses a copy where every collision capsule meets every
 other one, except parent-child pairs and links joined only through bodies without
 collision geometry. Short links (under 2.5 radii) carry no collision geometry.
+
+Past the ~500-line guide on purpose: the one harness every mechanism kind runs through
+(building, stepping, kinematics, collisions, inverse dynamics share one compiled model
+and its indices).
 """
 
 from __future__ import annotations

@@ -24,6 +24,10 @@ the file's reference configuration puts them, with a note. The joints keep the f
 effort limit as ``torque`` (URDF ``effort``; MJCF ``actuatorfrcrange``, else the force
 range of the actuators on the joint times their gear) and the URDF ``velocity``; 0 or
 none means no limit.
+
+Past the ~500-line guide on purpose: one path from a description file to a proven table
+(the chain found, its axis lines, limits, dynamics, the certificate), whose steps share
+the compiled description and its names.
 """
 
 from __future__ import annotations

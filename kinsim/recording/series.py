@@ -3,6 +3,10 @@
 errors, the overview (events and unreachable stretches on the time axes) and the footer
 (report, summary). :func:`kinsim.recording.write.write_recording` logs a finished run
 with them, :class:`kinsim.recording.stream.RecordingSink` a run piece by piece.
+
+Past the ~500-line guide on purpose: every part of a run recording's layout, logged as
+columns; the writer of a finished run and the streaming sink share each part, so each is
+written once, here.
 """
 
 from __future__ import annotations

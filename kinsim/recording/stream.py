@@ -8,6 +8,9 @@ interval of ``stride`` steps, at the step where each is largest. NaN ranks above
 number there (a failure is never hidden), except in the task series, where NaN marks a
 sample without a target. The entities are those of :mod:`.entities`, written by the
 functions of :mod:`.write`; :class:`BaselineTap` keeps a baseline's samples of a run.
+
+Past the ~500-line guide on purpose: the streaming sink and its decimation (the window
+maxima that never hide a failure) are one concept, the recording of a run as it comes.
 """
 
 from __future__ import annotations

@@ -36,6 +36,9 @@ Entity paths (static; no timeline):
 
 A run's recording can carry the section too (:func:`log_overlay`, under
 ``world/workspace/section``).
+
+Past the ~500-line guide on purpose: one recording, the workspace map's, whose section
+image, key, 3D view and blueprint share its colours, ticks and entity paths.
 """
 
 from __future__ import annotations
