@@ -5,7 +5,10 @@ code of the closed-form IK kernels takes ~1.2 s, compiling them on an empty cach
 CPU, while one pose takes milliseconds with the same kernels interpreted. Where kinsim is
 the program (the ``kinsim`` script, ``python -m kinsim``; not a library or a test calling
 :func:`kinsim.cli.main` in its own process), the kernels imported from here on run
-interpreted (:func:`kinsim.model.jit.interpret`): the same code, the same numbers.
+interpreted (:func:`kinsim.model.jit.interpret`): the same code, the same numbers. A
+numeric IK (the Panda's, a redundant arm's 73 seeds) runs its seeds all at once in numpy
+(:mod:`kinsim.ik.numeric.lm_numpy`, the kernel's operations to the bit): one sample at a
+time, interpreted, they would take seconds.
 """
 
 from __future__ import annotations
