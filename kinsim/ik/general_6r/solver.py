@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 import weakref
+from collections.abc import Callable
 
 import numpy as np
 from numba import typeof
@@ -122,6 +123,7 @@ class General6R:
             (POSITION_TOL, ROTATION_TOL, POLISH),
         )
         kernel.entry(kernel.PREPARE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
+        self._run = _entry_point(self._arm)
 
     def complete(self, targets: FloatArray) -> tuple[FloatArray, np.ndarray, np.ndarray]:
         """:func:`complete` for the chain's own targets and joint order, solutions first
@@ -131,7 +133,7 @@ class General6R:
         m = t.shape[0]
         out = np.empty((m, MAX_SOLUTIONS, kernel.WIDTH))
         degenerate = np.empty(m, dtype=bool)
-        run, arm, mode = kernel.entry, self._arm, kernel.CANDIDATES
+        run, arm, mode = self._run, self._arm, kernel.CANDIDATES
         for k in range(m):
             degenerate[k] = run(mode, arm, t[k], _ZERO_REF, False, out[k])[0] != 0
         return np.ascontiguousarray(out[..., :6]), out[..., 6] > 0.5, degenerate
@@ -139,7 +141,7 @@ class General6R:
     def recovers(self, q: FloatArray) -> bool:
         """Each configuration ``q (N, 6)`` is among the solutions of its pose (the arm's
         DH walk), and no pose's elimination is degenerate."""
-        run, arm, mode = kernel.entry, self._arm, kernel.RECOVERS
+        run, arm, mode = self._run, self._arm, kernel.RECOVERS
         qs = np.ascontiguousarray(q, dtype=float)
         return all(run(mode, arm, _EYE, x, False, _SCRATCH)[0] == 0 for x in qs)
 
@@ -160,15 +162,24 @@ class General6R:
         """The single-target solver of ``robot.ik``: the compiled entry point of
         :func:`kinsim.ik.general_6r.kernel.entry` (mode :data:`~kinsim.ik.general_6r.kernel.SOLVE`)
         bound to this arm."""
-        args = (kernel.SOLVE, self._arm, _EYE, _ZERO_REF, False, _SCRATCH)
-        kernel.entry(*args)  # compiled (or loaded) for this signature
-        found = kernel.entry.overloads[tuple(map(typeof, args))].entry_point  # type: ignore[attr-defined]
-        return OneKernel(found, kernel.SOLVE, self._arm, MAX_SOLUTIONS)
+        return OneKernel(self._run, kernel.SOLVE, self._arm, MAX_SOLUTIONS)
 
 
 _EYE = np.eye(4)
 _SCRATCH = np.empty((MAX_SOLUTIONS, kernel.WIDTH))
 _ZERO_REF = np.zeros(6)
+_ENTRY: list[Callable[..., tuple[int, bool, int, int]]] = []
+
+
+def _entry_point(arm: FloatArray) -> Callable[..., tuple[int, bool, int, int]]:
+    """The compiled entry point of :func:`kinsim.ik.general_6r.kernel.entry` for the one
+    signature every mode calls it with (compiled or loaded by a call through its
+    dispatcher first), found once a process: the dispatcher's type resolution costs
+    ~10 us a call, and an arm's calibration makes 24."""
+    if not _ENTRY:
+        types = tuple(map(typeof, (kernel.SOLVE, arm, _EYE, _ZERO_REF, False, _SCRATCH)))
+        _ENTRY.append(kernel.entry.overloads[types].entry_point)  # type: ignore[attr-defined]
+    return _ENTRY[0]
 
 
 def recovers(solver: General6R, q: FloatArray | None = None) -> bool:
