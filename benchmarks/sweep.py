@@ -1,21 +1,42 @@
-"""Sweeps: variants a second for many short variants, and the speed-up from more workers.
+"""Sweeps and ``kinsim run -j``: throughput on every core, start-up measured apart.
 
-A random sweep of ``--variants`` short PUMA 560 circles (0.1 s, 101 steps each; radius,
-height and servo bandwidth drawn, seeded) run on the local pool with 1 worker, then with
-2 (target: >= 1.8x on 2 cores), each into a fresh folder; the same rows both times.
-Worker start-up (MuJoCo, Rerun, the compiled IK: 2-3 s a process) is included, as a
-user sees it. With ``--ray`` the same sweep runs once more on a local Ray instance.
+A random sweep of short PUMA 560 circles (0.1 s, 101 steps each; radius, height and servo
+bandwidth drawn, seeded), run with ``run_sweep`` as ``kinsim sweep`` runs it, each into a
+fresh folder:
 
-    python benchmarks/sweep.py [--variants 1000] [--ray]
+- on the local pool with 1 worker and with every core's worth (2 here), each twice: with
+  one variant (start-up: spawning the workers, importing MuJoCo, Rerun and the IK, loading
+  the kernels, plus one variant) and with ``--variants`` (start-up plus the rest). A
+  variant's steady cost is the difference over ``variants - 1``; the speed-up 1 -> N
+  workers is that of the steady throughput (target >= 1.8x on 2 cores), and of the
+  whole sweep as a user sees it;
+- with ``--ray``, on a local Ray instance: ``ray.init`` timed on its own, then the same
+  two sweeps in that session (Ray's workers start with the first); what a batch costs to
+  send (the pickled sweep and its variants) and what its rows cost to return (pickled
+  rows) are measured on their own; target: Ray's steady throughput within 1.2x of the
+  pool's.
+- ``kinsim run --no-record -j 1`` and ``-j N`` of the default suite (every file in
+  ``scenarios/``), alternated, best of ``--repeat`` (target: ``-j N`` faster).
+
+The rows of every sweep are compared: the same verdicts and figures whatever runs them.
+
+    python benchmarks/sweep.py [--variants 200] [--repeat 2] [--ray]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import pickle
+import subprocess
+import sys
 import tempfile
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
+ROOT = Path(__file__).resolve().parent.parent
 SCENARIO = """robot = "puma560"
 angle_unit = "deg"
 length_unit = "m"
@@ -46,43 +67,124 @@ range = [80.0, 160.0]
 """
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--variants", type=int, default=1000)
-    parser.add_argument("--ray", action="store_true", help="also run on a local Ray instance")
-    args = parser.parse_args()
-
-    from kinsim.jobs.sweep import run_sweep
+def _sweeps(folder: Path, n: int) -> tuple[Any, Any]:
+    """The one-variant and the ``n``-variant sweep (the same first variant)."""
     from kinsim.jobs.sweep_file import load_sweep
 
+    (folder / "base.toml").write_text(SCENARIO)
+    (folder / "one.toml").write_text(SWEEP.format(n=1))
+    (folder / "all.toml").write_text(SWEEP.format(n=n))
+    return load_sweep(folder / "one.toml"), load_sweep(folder / "all.toml")
+
+
+def _timed(run: Callable[[], Any]) -> tuple[float, Any]:
+    t0 = time.perf_counter()
+    out = run()
+    return time.perf_counter() - t0, out
+
+
+def _measure(
+    label: str, one: Any, all_: Any, folder: Path, **kw: Any
+) -> tuple[float, float, float, list[Any]]:
+    """Start-up, steady seconds a variant, the whole sweep's seconds, and its rows."""
+    from kinsim.jobs.sweep import run_sweep
+
+    tag = label.replace(" ", "_")
+    t1, _ = _timed(lambda: run_sweep(one, folder / f"{tag}_1", **kw))
+    tn, run = _timed(lambda: run_sweep(all_, folder / f"{tag}_n", **kw))
+    n = len(run.rows)
+    steady = (tn - t1) / (n - 1)
+    start = t1 - steady
+    print(
+        f"{label:<14} start-up {start:5.2f} s, then {1 / steady:6.1f} variants/s "
+        f"({steady * 1e3:5.1f} ms a variant); {n} variants in {tn:5.1f} s "
+        f"({n / tn:5.1f} variants/s as a user sees it)",
+        flush=True,
+    )
+    return start, steady, tn, [(r["verdict"], r["max_tracking"]) for r in run.rows]
+
+
+def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
+    import ray
+
+    from kinsim.jobs.parallel import cores
+
+    t_init, _ = _timed(
+        lambda: ray.init(
+            include_dashboard=False,
+            log_to_driver=False,
+            runtime_env={"env_vars": {"NUMBA_NUM_THREADS": "1", "RUST_LOG": "off"}},
+        )
+    )
+    print(f"{'Ray (local)':<14} ray.init {t_init:5.2f} s (Ray's own start, apart)", flush=True)
+    try:
+        _, steady, _, rows = _measure("Ray (local)", one, all_, folder, ray_address="")
+        todo = list(enumerate(all_.variants()))
+        size = max(1, min(16, len(todo) // (4 * cores()) or 1))  # as the sweep batches them
+        batches = [todo[i : i + size] for i in range(0, len(todo), size)]
+        sent = pickle.dumps((all_, batches[0]))
+        t_send, _ = _timed(lambda: [pickle.loads(pickle.dumps((all_, b))) for b in batches])
+        back = pickle.dumps(rows[: len(batches[0])])
+        print(
+            f"{'':<14} a batch of {len(batches[0])} variants sent: {len(sent) / 1e3:.1f} kB "
+            f"(all {len(batches)} pickled and unpickled in {t_send * 1e3:.1f} ms); its "
+            f"rows back ~{len(back) / 1e3:.1f} kB",
+            flush=True,
+        )
+    finally:
+        ray.shutdown()
+    return steady, rows
+
+
+def _suite(jobs: int, repeat: int) -> float:
+    best = float("inf")
+    env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+    cmd = [sys.executable, "-m", "kinsim", "run", "--no-record", "-j", str(jobs)]
+    for _ in range(repeat):
+        t, proc = _timed(lambda: subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True))
+        if proc.returncode != 0:
+            raise SystemExit(f"kinsim run -j {jobs} failed:\n{proc.stderr.decode()[-2000:]}")
+        best = min(best, t)
+    return best
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--variants", type=int, default=200)
+    parser.add_argument("--repeat", type=int, default=2, help="kinsim run -j: best of")
+    parser.add_argument("--ray", action="store_true", help="also run on a local Ray instance")
+    parser.add_argument("--no-suite", action="store_true", help="skip kinsim run -j")
+    args = parser.parse_args()
+    from kinsim.jobs.parallel import cores
+
+    n_cores = cores()
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        (folder / "base.toml").write_text(SCENARIO)
-        (folder / "s.toml").write_text(SWEEP.format(n=args.variants))
-        sweep = load_sweep(folder / "s.toml")
-        seconds = {}
-        rows = {}
-        runs = [("1 worker", 1, None), ("2 workers", 2, None)]
-        if args.ray:
-            runs.append(("Ray (local)", None, ""))
-        for label, jobs, ray in runs:
-            t0 = time.perf_counter()
-            run = run_sweep(sweep, folder / label.replace(" ", "_"), jobs=jobs, ray_address=ray)
-            seconds[label] = time.perf_counter() - t0
-            rows[label] = [(r["verdict"], r["max_tracking"]) for r in run.rows]
-            per = sum(r["wall_time"] for r in run.rows) / len(run.rows)
-            print(
-                f"{label:<12} {len(run.rows)} variants in {seconds[label]:6.1f} s: "
-                f"{len(run.rows) / seconds[label]:6.1f} variants/s "
-                f"({per * 1e3:.0f} ms a variant in its worker)",
-                flush=True,
-            )
-        speedup = seconds["1 worker"] / seconds["2 workers"]
+        one, all_ = _sweeps(folder, args.variants)
+        _, s1, w1, rows1 = _measure("1 worker", one, all_, folder, jobs=1)
+        _, sn, wn, rowsn = _measure(f"{n_cores} workers", one, all_, folder, jobs=n_cores)
+        assert rowsn == rows1, "rows differ between 1 and N workers"
+        target = 0.9 * n_cores
         print(
-            f"speed-up 1 -> 2 workers: x{speedup:.2f} (target >= 1.8: "
-            f"{'PASS' if speedup >= 1.8 else 'MISS'})"
+            f"speed-up 1 -> {n_cores} workers: x{s1 / sn:.2f} steady (target >= {target:.1f}: "
+            f"{'met' if s1 / sn >= target else 'MISSED'}), x{w1 / wn:.2f} whole sweeps"
         )
-        assert all(v == rows["1 worker"] for v in rows.values()), "rows differ between runs"
+        if args.ray:
+            sr, rowsr = _ray(one, all_, folder)
+            assert rowsr == rows1, "rows differ between the pool and Ray"
+            print(
+                f"Ray / pool, steady a variant: x{sr / sn:.2f} (target <= 1.2: "
+                f"{'met' if sr / sn <= 1.2 else 'MISSED'})"
+            )
+    if not args.no_suite:
+        t1 = tn = 0.0
+        for _ in range(args.repeat):  # alternated, so that both see the same machine
+            t1 = _suite(1, 1) if not t1 else min(t1, _suite(1, 1))
+            tn = _suite(n_cores, 1) if not tn else min(tn, _suite(n_cores, 1))
+        print(
+            f"kinsim run (default suite): -j 1 {t1:.1f} s, -j {n_cores} {tn:.1f} s: "
+            f"x{t1 / tn:.2f} (target > 1: {'met' if tn < t1 else 'MISSED'})"
+        )
 
 
 if __name__ == "__main__":

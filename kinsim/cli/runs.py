@@ -19,7 +19,7 @@ from typing import Any
 
 from kinsim.cli.progress import RunProgress
 from kinsim.errors import UsageError
-from kinsim.jobs.parallel import default_jobs, run_all
+from kinsim.jobs.parallel import WorkerPool, default_jobs, early_pool, run_all
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model import jit
@@ -32,6 +32,7 @@ from kinsim.recording.stream import viewer_on_port
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
 from kinsim.scenario.result import ScenarioResult
+from kinsim.scenario.spec import Scenario
 from kinsim.scenario.tables import with_solver
 
 
@@ -49,6 +50,21 @@ def cmd_run(args: argparse.Namespace) -> int:
     if args.ik is not None:
         scenarios = [with_solver(sc, args.ik) for sc in scenarios]
     logs = None if args.no_record else Path(args.logs)
+    steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
+    jobs = args.jobs or default_jobs(steps, len(scenarios))
+    # The workers start now: their start-up (seconds) overlaps the checks.
+    with early_pool(jobs, len(scenarios), args.spawn, logs) as pool:
+        return _checked_run(args, files, scenarios, logs, jobs, pool)
+
+
+def _checked_run(
+    args: argparse.Namespace,
+    files: list[Path],
+    scenarios: list[Scenario],
+    logs: Path | None,
+    jobs: int,
+    pool: WorkerPool | None,
+) -> int:
     prepared = prepare(scenarios, logs)
     if args.ik is not None:
         for sc in scenarios:
@@ -68,7 +84,6 @@ def cmd_run(args: argparse.Namespace) -> int:
             f"are unset) and no viewer listening on port {args.viewer_port}; run without "
             "--spawn and look with `kinsim view logs/<scenario>.rrd --web`"
         )
-    jobs = args.jobs or default_jobs(sum(p.steps for p in prepared), len(prepared))
     problems: list[str] = []
     with RunProgress(prepared) as bar:
 
@@ -93,6 +108,7 @@ def cmd_run(args: argparse.Namespace) -> int:
                 ik=args.ik,
                 report=bar.report,
                 done=finished,
+                pool=pool,
             )
         finally:
             jit.notify()

@@ -8,6 +8,12 @@ progress to the parent piece by piece; the results come back in the order given,
 same figures and verdicts as a serial run. Each worker's numba runs one thread
 (``NUMBA_NUM_THREADS=1``): the processes share the cores instead.
 
+The workers start before the scenarios are checked (:func:`early_pool`: ``kinsim run``
+opens it first), each loading what a run needs (:func:`warm_worker`: MuJoCo, Rerun,
+the IK modules, numba and its first kernel, ~3 s of CPU a process), so that their start-up
+overlaps the parent's checks; the runs are handed out longest first (by steps), so the
+last one to start is a short one.
+
 No worker outlives the parent: each asks the kernel for SIGTERM when the parent dies
 (SIGKILL included; :func:`kinsim.ik.user_solvers.process_tree.die_with_parent`), unwinds what it was
 writing and exits; a user's IK function it runs ends with it (its sandbox's lifeline).
@@ -176,6 +182,7 @@ class WorkerPool:
 
     def __init__(self, jobs: int, progress: bool = False) -> None:
         self._context = _WorkerContext()
+        self.jobs = jobs
         self.progress: Any = self._context.SimpleQueue() if progress else None
         self.executor = ProcessPoolExecutor(
             jobs,
@@ -183,6 +190,12 @@ class WorkerPool:
             initializer=init_worker,
             initargs=(self.progress, os.getpid()),
         )
+        self._warm: list[Future[None]] = []
+
+    def warm_up(self) -> None:
+        """Start every worker now, each importing what a run needs (MuJoCo, Rerun, the IK):
+        what the parent does meanwhile (checking the scenarios) hides their start-up."""
+        self._warm = [self.executor.submit(warm_worker) for _ in range(self.jobs)]
 
     def stop(self, logs: Path | None = None) -> None:
         """End every worker: SIGTERM (each removes what it was writing), SIGKILL after
@@ -240,6 +253,20 @@ def _orphan_watch(parent: int) -> None:
     os._exit(128 + signal.SIGTERM)
 
 
+def warm_worker() -> None:
+    """Load, in a worker, what every run and sweep variant loads (see :func:`_run_task`):
+    the modules, and numba with its first kernel (its first cached kernel in a process
+    loads numba's registries: ~1 s, then ~0.1 s for a run's first one; measured). Not a
+    task: a SIGTERM meanwhile ends the worker at once (it has written nothing)."""
+    import kinsim.jobs.run
+    import kinsim.recording.stream
+    import kinsim.scenario.load  # noqa: F401
+    from kinsim.model.pose_kernels import pose_errors  # every run's tracking measure
+
+    eye = np.eye(4)[None]
+    pose_errors(eye, eye)
+
+
 def run_task(task: Task) -> ScenarioResult:
     """Run one task in a worker (see the module docstring)."""
     with task_scope():
@@ -289,6 +316,7 @@ def run_all(
     ik: str | None = None,
     report: Report | None = None,
     done: Callable[[ScenarioResult], None] | None = None,
+    pool: WorkerPool | None = None,
 ) -> list[ScenarioResult]:
     """Run every prepared scenario; results in the order given.
 
@@ -304,10 +332,12 @@ def run_all(
             each scenario from its file and give it again.
         report: Progress of the runs, piece by piece.
         done: Called with each result as it finishes (in the order given).
+        pool: The workers to run on, started before the scenarios were checked
+            (:func:`early_pool`); None: started here where ``jobs`` asks for them.
     """
     from kinsim.jobs.run import run_scenario  # see run_task: numba loads after the pool
 
-    if jobs <= 1 or len(prepared) <= 1 or spawn:
+    if pool is None and not pooled(jobs, len(prepared), spawn):
         out = []
         for item in prepared:
             name = item.scenario.name
@@ -341,7 +371,37 @@ def run_all(
         )
         for p in prepared
     ]
-    return _pool(tasks, min(jobs, len(prepared)), report, done, logs)
+    steps = [p.steps for p in prepared]
+    if pool is not None:
+        return _pool(tasks, steps, pool, report, done)
+    with early_pool(jobs, len(prepared), spawn, logs) as own:
+        assert own is not None
+        return _pool(tasks, steps, own, report, done)
+
+
+def pooled(jobs: int, runs: int, spawn: bool) -> bool:
+    """Whether :func:`run_all` runs on worker processes (else here, one run at a time)."""
+    return jobs > 1 and runs > 1 and not spawn
+
+
+@contextmanager
+def early_pool(
+    jobs: int, runs: int, spawn: bool = False, logs: Path | None = None
+) -> Iterator[WorkerPool | None]:
+    """The workers :func:`run_all` will run ``runs`` runs on, started and warming up now
+    (None where it runs them here, :func:`pooled`). On the way out they are shut down, or
+    stopped (what they were writing in ``logs`` removed) where an exception leaves."""
+    if not pooled(jobs, runs, spawn):
+        yield None
+        return
+    pool = WorkerPool(min(jobs, runs), progress=True)
+    pool.warm_up()
+    try:
+        yield pool
+    except BaseException:
+        pool.stop(logs)  # each worker removes its half-written recording first
+        raise
+    pool.executor.shutdown()
 
 
 STOP_GRACE_S = 5.0
@@ -350,12 +410,13 @@ STOP_GRACE_S = 5.0
 
 def _pool(
     tasks: list[Task],
-    jobs: int,
+    steps: list[int],
+    pool: WorkerPool,
     report: Report | None,
     done: Callable[[ScenarioResult], None] | None,
-    logs: Path | None,
 ) -> list[ScenarioResult]:
-    pool = WorkerPool(jobs, progress=True)
+    """``tasks`` on ``pool``, the longest first (by ``steps``: the last to start is a short
+    one, not the run every other worker waits for); results in the order given."""
     progress = pool.progress
     stop = threading.Event()
 
@@ -373,17 +434,16 @@ def _pool(
     listener = threading.Thread(target=relay, daemon=True)
     listener.start()
     try:
-        futures: list[Future[ScenarioResult]] = [pool.executor.submit(run_task, t) for t in tasks]
+        order = sorted(range(len(tasks)), key=lambda i: -steps[i])
+        futures: dict[int, Future[ScenarioResult]] = {
+            i: pool.executor.submit(run_task, tasks[i]) for i in order
+        }
         results = []
-        for f in futures:
-            results.append(f.result())
+        for i in range(len(tasks)):
+            results.append(futures[i].result())
             if done is not None:
                 done(results[-1])
-        pool.executor.shutdown()
         return results
-    except BaseException:
-        pool.stop(logs)  # each worker removes its half-written recording first
-        raise
-    finally:
+    finally:  # an exception: early_pool stops the workers on its way out
         stop.set()
         listener.join(timeout=1.0)

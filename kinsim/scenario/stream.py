@@ -9,6 +9,9 @@ velocities and the feed-forward are differentiated over a window two samples wid
 each side, and the verdict is gathered exactly (:class:`~kinsim.scenario.verdict.Tally`).
 A run's figures, series and verdict are the same, bit for bit, whatever the piece size
 (``tests/scenario/test_stream.py``).
+
+Past the ~500-line guide on purpose: a run's pipeline (planning, simulation, measures,
+rates and the world, judged at the end) is one loop whose pieces share their state.
 """
 
 from __future__ import annotations

@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import io
 import json
+import multiprocessing as mp
 from pathlib import Path
 
 import numpy as np
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.cli.progress import RunProgress
@@ -72,3 +74,24 @@ def test_progress_shows_steps_rate_and_simulated_time() -> None:
     with RunProgress(prepared, stream=quiet) as bar:
         bar.report(NAMES[0], 1500, 3001)
     assert quiet.getvalue() == ""  # not a terminal: silent
+
+
+def test_a_check_that_fails_after_the_workers_started_stops_them(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """``-j 2`` starts its workers before the scenarios are checked (their start-up
+    overlaps the checks); a check that fails then is one line, exit 2, no recording, and
+    no worker left running."""
+    good = tmp_path / "good.toml"
+    good.write_text(puma_circle(1.0, 0.05, name="good"))
+    bad = tmp_path / "bad.toml"
+    sim = '[sim]\ntimestep = 0.01\nbandwidth = 2000\nintegrator = "Euler"\n'
+    bad.write_text(puma_circle(1.0, 0.05, name="bad", tables=sim))
+    logs = tmp_path / "logs"
+    code = main(["run", str(good), str(bad), "-j", "2", "--logs", str(logs)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1
+    assert "bad.toml: sim.bandwidth: the servos would diverge" in err
+    assert not logs.exists() or not any(logs.iterdir())
+    assert mp.active_children() == []
