@@ -50,7 +50,6 @@ from kinsim.ik.closed_form.subproblems import (
 )
 from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, is_duplicate
 from kinsim.ik.wrap import LIMIT_SNAP
-from kinsim.model import trig
 from kinsim.model.bounds import MAX_POSITION
 from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
@@ -142,41 +141,12 @@ def _rotation_angle(a: Mat, b: Mat) -> float:
     sx = dot(at[2], bt[1]) - dot(at[1], bt[2])
     sy = dot(at[0], bt[2]) - dot(at[2], bt[0])
     sz = dot(at[1], bt[0]) - dot(at[0], bt[1])
-    return math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0)
-
-
-_INV_H, _H_HI, _H_LO, _MASK = trig.INV_H, trig.H_HI, trig.H_LO, np.int64(trig.MASK)
-_S3, _C2, _C4 = trig.S3, trig.C2, trig.C4
-_COS, _SIN = trig.COS_TABLE, trig.SIN_TABLE  # constants of the compiled code (numba freezes them)
-
-
-@njit(cache=True, error_model="numpy")
-def _cos_sin(x: float) -> tuple[float, float]:
-    """``(cos x, sin x)`` by :mod:`kinsim.model.trig`'s table, as the compiled FK kernel
-    computes them (:func:`kinsim.model.fk_kernels._cos_sin`: the same operations, within
-    1 ulp of the C library, a fifth of its time); the C library beyond the table's reach."""
-    kf = np.rint(x * _INV_H)
-    if not abs(kf) < 9.0e18:  # NaN, inf, or beyond int64
-        return math.cos(x), math.sin(x)
-    r = x - kf * _H_HI
-    r -= kf * _H_LO
-    idx = np.int64(kf) & _MASK
-    ck = _COS[idx]
-    sk = _SIN[idx]
-    r2 = r * r
-    sr = r2 * _S3
-    sr *= r
-    sr += r
-    em = r2 * _C4
-    em += _C2
-    em *= r2
-    c = ck * em
-    c += ck
-    c -= sk * sr
-    s = sk * em
-    s += sk
-    s += ck * sr
-    return c, s
+    s, c = math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0
+    if c > 0.0 and s < 1e-8 * c:
+        # atan(x) = x (1 - x^2 / 3 + ...): x itself within an ulp below 1e-8, where a
+        # verified candidate lies; the C library's atan2 costs more than the rest here.
+        return s / c
+    return math.atan2(s, c)
 
 
 Frame = tuple[Vec, Vec, Vec, Vec]
@@ -186,8 +156,8 @@ Frame = tuple[Vec, Vec, Vec, Vec]
 @njit(cache=True, error_model="numpy")
 def _dh_joint(g: FloatArray, j: int, q: float, x: Vec, y: Vec, z: Vec, p: Vec) -> Frame:
     """The frame after joint ``j`` at ``q`` of the chain's modified-DH walk: the
-    operations of :func:`kinsim.model.fk_kernels._walk`, in its order: the numbers of
-    ``robot.fk``'s compiled kernel."""
+    operations of :func:`kinsim.model.fk_kernels._walk`, in its order (the C library's
+    trig)."""
     b = ROW_DH + 3 * j
     ca, sa, a = g[b, 0], g[b, 1], g[b, 2]
     d, theta, prismatic = g[b + 1, 0], g[b + 1, 1], g[b + 1, 2]
@@ -199,7 +169,7 @@ def _dh_joint(g: FloatArray, j: int, q: float, x: Vec, y: Vec, z: Vec, p: Vec) -
         ct, st = g[b + 2, 0], g[b + 2, 1]
         dd = q + d
     else:
-        ct, st = _cos_sin(q + theta)
+        ct, st = math.cos(q + theta), math.sin(q + theta)
         dd = d
     x, y = (
         (x[0] * ct + u[0] * st, x[1] * ct + u[1] * st, x[2] * ct + u[2] * st),
@@ -217,26 +187,30 @@ def _dh_tool(g: FloatArray, x: Vec, y: Vec, z: Vec, p: Vec) -> Frame:
     if g[ROW_TOOL_IDENTITY, 0] != 0.0:
         return x, y, z, p
     t = ROW_TOOL
+    r0, r1, r2, d = row(g, t), row(g, t + 1), row(g, t + 2), row(g, t + 3)
+    # Column k of R t: (x_i t0k + y_i t1k) + z_i t2k, row i; the position's the same with
+    # the tool's translation d.
     return (
-        _tool_column(g, t, 0, x, y, z),
-        _tool_column(g, t, 1, x, y, z),
-        _tool_column(g, t, 2, x, y, z),
-        add(p, _tool_column(g, t + 3, -1, x, y, z)),
-    )
-
-
-@njit(cache=True, error_model="numpy")
-def _tool_column(g: FloatArray, t: int, c: int, x: Vec, y: Vec, z: Vec) -> Vec:
-    """``R t_c`` for ``R`` of columns ``x, y, z`` and ``t_c`` column ``c`` of the tool's
-    rotation rows ``g[t:t + 3]`` (``c = -1``: the row ``g[t]``, its position)."""
-    if c < 0:
-        t0, t1, t2 = g[t, 0], g[t, 1], g[t, 2]
-    else:
-        t0, t1, t2 = g[t, c], g[t + 1, c], g[t + 2, c]
-    return (
-        (x[0] * t0 + y[0] * t1) + z[0] * t2,
-        (x[1] * t0 + y[1] * t1) + z[1] * t2,
-        (x[2] * t0 + y[2] * t1) + z[2] * t2,
+        (
+            (x[0] * r0[0] + y[0] * r1[0]) + z[0] * r2[0],
+            (x[1] * r0[0] + y[1] * r1[0]) + z[1] * r2[0],
+            (x[2] * r0[0] + y[2] * r1[0]) + z[2] * r2[0],
+        ),
+        (
+            (x[0] * r0[1] + y[0] * r1[1]) + z[0] * r2[1],
+            (x[1] * r0[1] + y[1] * r1[1]) + z[1] * r2[1],
+            (x[2] * r0[1] + y[2] * r1[1]) + z[2] * r2[1],
+        ),
+        (
+            (x[0] * r0[2] + y[0] * r1[2]) + z[0] * r2[2],
+            (x[1] * r0[2] + y[1] * r1[2]) + z[1] * r2[2],
+            (x[2] * r0[2] + y[2] * r1[2]) + z[2] * r2[2],
+        ),
+        (
+            p[0] + ((x[0] * d[0] + y[0] * d[1]) + z[0] * d[2]),
+            p[1] + ((x[1] * d[0] + y[1] * d[1]) + z[1] * d[2]),
+            p[2] + ((x[2] * d[0] + y[2] * d[1]) + z[2] * d[2]),
+        ),
     )
 
 
@@ -260,22 +234,6 @@ def _store(cache: FloatArray, j: int, f: Frame) -> None:
 def _load(cache: FloatArray, j: int) -> Frame:
     c = cache[j]
     return (c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]), (c[9], c[10], c[11])
-
-
-@njit(cache=True, error_model="numpy")
-def _angle(x: Vec, y: Vec, z: Vec, rt: Mat) -> float:
-    """Angle of ``R^T rt`` for ``R`` of columns ``x, y, z`` (:func:`_rotation_angle`)."""
-    bt = transpose(rt)
-    d00, d11, d22 = dot(x, bt[0]), dot(y, bt[1]), dot(z, bt[2])
-    sx = dot(z, bt[1]) - dot(y, bt[2])
-    sy = dot(x, bt[2]) - dot(z, bt[0])
-    sz = dot(y, bt[0]) - dot(x, bt[1])
-    s, c = math.sqrt(sx * sx + sy * sy + sz * sz), d00 + d11 + d22 - 1.0
-    if c > 0.0 and s < 1e-8 * c:
-        # atan(x) = x (1 - x^2 / 3 + ...): x itself within an ulp below 1e-8, where a
-        # verified candidate lies; the C library's atan2 costs more than the rest here.
-        return s / c
-    return math.atan2(s, c)
 
 
 CACHE_ROWS = 7
@@ -350,7 +308,8 @@ def verify(
         have = 6
         if dh:
             x_, y_, z_, pos = _dh_tool(g, f[0], f[1], f[2], f[3])
-            angle = _angle(x_, y_, z_, rt)
+            r = ((x_[0], y_[0], z_[0]), (x_[1], y_[1], z_[1]), (x_[2], y_[2], z_[2]))
+            angle = _rotation_angle(r, rt)
         else:
             r = (
                 (f[0][0], f[1][0], f[2][0]),
