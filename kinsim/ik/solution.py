@@ -131,6 +131,12 @@ first), shared read-only."""
 _new = object.__new__
 
 
+def packed(count: int, inside: int, singular: bool) -> int:
+    """A solver's answer as one int: ``count | inside << 5 | singular << 10`` (``count``
+    and ``inside`` at most 16), as the compiled closed forms return it."""
+    return count | inside << 5 | (1024 if singular else 0)
+
+
 def _made_once(make: Callable[[SortedRows], Any]) -> Any:
     """A field of :class:`SortedRows` made by ``make`` on first access and kept in the
     instance's ``__dict__`` under its own name (as a dataclass keeps it); assigning it, as
@@ -159,52 +165,52 @@ class SortedRows(IKSolution):
 
     __slots__ = ("_raw",)
     # (a block of results (rows nobody else writes), the slot of this one: the sorted rows
-    # are block[slot, 0], the solver's (code, singular, how many, how many within the
-    # limits), (the closed form's branch labels by index, method)): set by :meth:`of` or
-    # :data:`SET_RAW` only; a reason, where there is one, set as the field.
-    _raw: tuple[FloatArray, int, tuple[int, bool, int, int], tuple[tuple[str, ...], str]]
+    # are block[slot, 0], the solver's rows | within << 5 | singular << 10 (see
+    # :func:`packed`), (the closed form's branch labels by index, method)): set by
+    # :meth:`of` or :data:`SET_RAW` only; a reason, where there is one, set as the field.
+    _raw: tuple[FloatArray, int, int, tuple[tuple[str, ...], str]]
 
     @_made_once
     def q(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got[3], :6])
+        return readonly(block[slot, 0, : got >> 5 & 31, :6])
 
     @_made_once
     def all_q(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got[2], :6])
+        return readonly(block[slot, 0, : got & 31, :6])
 
     @_made_once
     def all_branches(self) -> tuple[str, ...]:
         block, slot, got, (labels, _) = self._raw
-        return tuple(map(labels.__getitem__, block[slot, 0, : got[2], 8].astype(int).tolist()))
+        return tuple(map(labels.__getitem__, block[slot, 0, : got & 31, 8].astype(int).tolist()))
 
     @_made_once
     def branches(self) -> tuple[str, ...]:
-        return self.all_branches[: self._raw[2][3]]
+        return self.all_branches[: self._raw[2] >> 5 & 31]
 
     @_made_once
     def within_limits(self) -> np.ndarray:
         got = self._raw[2]
-        return _WITHIN[got[2]][got[3]]
+        return _WITHIN[got & 31][got >> 5 & 31]
 
     @_made_once
     def position_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got[3], 6])
+        return readonly(block[slot, 0, : got >> 5 & 31, 6])
 
     @_made_once
     def rotation_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got[3], 7])
+        return readonly(block[slot, 0, : got >> 5 & 31, 7])
 
     @_made_once
     def reachable(self) -> bool:
-        return self._raw[2][3] > 0
+        return self._raw[2] >> 5 & 31 > 0
 
     @_made_once
     def singular(self) -> bool:
-        return self._raw[2][1]
+        return self._raw[2] >= 1024
 
     @_made_once
     def method(self) -> str:
@@ -227,7 +233,7 @@ class SortedRows(IKSolution):
         """The solution of ``count`` sorted ``rows`` (kept by it alone), ``inside`` of them
         within the limits."""
         made = _new(SortedRows)
-        SET_RAW(made, (rows[None, None], 0, (0, singular, count, inside), (labels, method)))
+        SET_RAW(made, (rows[None, None], 0, packed(count, inside, singular), (labels, method)))
         if reason:
             made.__dict__["reason"] = reason
         return made

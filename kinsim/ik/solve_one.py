@@ -133,13 +133,13 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
                 got = entry(family, geometry, target, zero, False, block, slot, scratch)
             else:
                 got = entry(family, geometry, target, ref, True, block, slot, scratch)
-            if got[0]:
+            if got < 0:
                 return None
             made = new(SortedRows)
             set_raw(made, (block, slot, got, context))
-            if not got[3]:
-                reason = why_unreachable(robot, method, target, False, got[2])
-                made.__dict__["reason"] = f"singular pose: {reason}" if got[1] else reason
+            if not got & 992:  # none within the limits (kinsim.ik.solution.packed)
+                reason = why_unreachable(robot, method, target, False, got & 31)
+                made.__dict__["reason"] = f"singular pose: {reason}" if got >= 1024 else reason
             return made
 
         return compiled
@@ -156,9 +156,12 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
             target: FloatArray, ref: FloatArray | None
         ) -> tuple[int, bool, int, int, FloatArray]:
             out = empty((rows, WIDTH))
+            got: tuple[int, bool, int, int]
             if ref is None:
-                return (*entry(family, geometry, target, zero, False, out), out)
-            return (*entry(family, geometry, target, ref, True, out), out)
+                got = entry(family, geometry, target, zero, False, out)
+            else:
+                got = entry(family, geometry, target, ref, True, out)
+            return got[0], got[1], got[2], got[3], out
 
         call = direct
     else:

@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -74,11 +74,14 @@ class OneKernel(NamedTuple):
     ``entry(family, geometry, target (4, 4), ref (dof,), has_ref, out (rows, WIDTH)) ->
     (code, singular, count, within)``, or with a ``scratch`` ``entry(family, geometry,
     target, ref, has_ref, block (slots, 2, rows, WIDTH), slot, scratch)`` writing into
-    ``block[slot]`` (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`); the
+    ``block[slot]`` and answering one int (minus the code, else
+    :func:`kinsim.ik.solution.packed`;
+    :func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`); the
     compiled entry point (no type dispatch), ``target`` and ``ref`` C-contiguous float64;
     code 0 done, else the general path must answer."""
 
-    entry: Callable[..., tuple[int, bool, int, int]]
+    entry: Callable[..., Any]
+    """The 4-tuple answer without a scratch, the packed int with one."""
     family: int
     geometry: FloatArray
     rows: int

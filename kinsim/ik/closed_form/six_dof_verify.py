@@ -380,7 +380,7 @@ def solve_sorted(
     block: FloatArray,
     slot: int,
     scratch: FloatArray,
-) -> tuple[int, bool, int, int]:
+) -> int:
     """One target ``target (4, 4)`` (``ref (6,)``), all the way to
     :class:`kinsim.ik.solve.IKSolution`'s rows, in one call from Python.
 
@@ -388,19 +388,20 @@ def solve_sorted(
     distinct verified solutions, within the limits first, then by distance to ``ref``
     (branch order without one); column 8 holds each row's branch index instead of its
     status. Rows ``[1]`` receive the candidates. ``scratch (SCRATCH_ROWS, 12)`` is work
-    space (nothing is allocated: the caller keeps one per arm). Returns ``(code,
-    singular, rows, within)``: code 0 done, 1 the target or ``ref`` is not valid input, 2
-    a candidate needs Newton polish, or a singular target has no verified branch (the
-    caller takes the general path).
+    space (nothing is allocated: the caller keeps one per arm). Returns the rows, within
+    the limits ``<< 5`` and singular ``<< 10`` in one int (a tuple costs a Python object a
+    call), or minus the code: 1 the target or ``ref`` is not valid input, 2 a candidate
+    needs Newton polish, or a singular target has no verified branch (the caller takes
+    the general path). :data:`kinsim.ik.solution.COUNT` and the rest decode it.
     """
     if not is_rigid(target, RIGID_TOLERANCE):
-        return 1, False, 0, 0
+        return -1
     for i in range(3):
         if not abs(target[i, 3]) <= MAX_POSITION:  # the general path names the bound
-            return 1, False, 0, 0
+            return -1
     for j in range(6):
         if not math.isfinite(ref[j]):
-            return 1, False, 0, 0
+            return -1
     out, buffer = block[slot, 0], block[slot, 1:2]
     # np.int64(0), not 0: a literal index would compile candidates and verify once more
     # for it (numba specialises on literals), seconds of CPU on an empty cache.
@@ -415,7 +416,7 @@ def solve_sorted(
     n = 0
     for k in range(8):
         if raw[k, 8] == CLOSE:
-            return 2, False, 0, 0
+            return -2
         if raw[k, 8] != VERIFIED:
             continue
         dist = 0.0
@@ -430,7 +431,7 @@ def solve_sorted(
         key[i], order[i], outside[i] = kk, k, ko
         n += 1
     if n == 0 and singular:
-        return 2, False, 0, 0
+        return -2
     rows = 0
     inside = 0
     prismatic = -1  # the family's prismatic joint, if it has one
@@ -446,7 +447,7 @@ def solve_sorted(
         out[rows, 8] = k
         inside += 1 if raw[k, 9] > 0 else 0
         rows += 1
-    return 0, singular, rows, inside
+    return rows | inside << 5 | (1024 if singular else 0)
 
 
 @njit(cache=True, error_model="numpy")
