@@ -10,11 +10,11 @@ fresh folder:
   variant's steady cost is the difference over ``variants - 1``; the speed-up 1 -> N
   workers is that of the steady throughput (target >= 1.8x on 2 cores), and of the
   whole sweep as a user sees it;
-- with ``--ray``, on a local Ray instance: ``ray.init`` timed on its own, then the same
-  two sweeps in that session (Ray's workers start with the first); what a batch costs to
-  send (the pickled sweep and its variants) and what its rows cost to return (pickled
-  rows) are measured on their own; target: Ray's steady throughput within 1.2x of the
-  pool's.
+- with ``--ray``, on a local Ray instance: ``ray.init`` timed on its own, Ray's workers
+  started by a short sweep (timed; they outlive a sweep in the session), then the same
+  two sweeps in that session; what a batch costs to send (the pickled sweep and its
+  variants) and what its rows cost to return (pickled rows) are measured on their own;
+  target: Ray's steady throughput within 1.2x of the pool's.
 - ``kinsim run --no-record -j 1`` and ``-j N`` of the default suite (every file in
   ``scenarios/``), alternated, best of ``--repeat`` (target: ``-j N`` faster).
 
@@ -118,6 +118,15 @@ def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
     )
     print(f"{'Ray (local)':<14} ray.init {t_init:5.2f} s (Ray's own start, apart)", flush=True)
     try:
+        from kinsim.jobs.sweep import run_sweep
+        from kinsim.jobs.sweep_file import load_sweep
+
+        # Ray's workers outlive a sweep in its session: started here, by a sweep of a few
+        # variants a core, they are not counted in the steady figure below.
+        (folder / "warm.toml").write_text(SWEEP.format(n=4 * cores()))
+        warm = load_sweep(folder / "warm.toml")
+        t_warm, _ = _timed(lambda: run_sweep(warm, folder / "ray_warm", ray_address=""))
+        print(f"{'':<14} its workers started by a sweep of {4 * cores()}: {t_warm:5.2f} s")
         _, steady, _, rows = _measure("Ray (local)", one, all_, folder, ray_address="")
         todo = list(enumerate(all_.variants()))
         size = max(1, min(16, len(todo) // (4 * cores()) or 1))  # as the sweep batches them
