@@ -62,7 +62,10 @@ def _nearest_in_range(b: float, lo: float, hi: float) -> float:
     if lo <= b <= hi:
         return b
     below = b < lo
-    k = math.ceil(((lo - b) if below else (b - hi)) / TWO_PI)
+    gap = (lo - b) if below else (b - hi)
+    # Within a turn (the common case) the quotient lies in (0, 1]: its ceiling is 1,
+    # without the division.
+    k = 1 if 1e-300 < gap <= TWO_PI else math.ceil(gap / TWO_PI)
     near = b + TWO_PI * k if below else b - TWO_PI * k
     if lo <= near <= hi:
         return near
