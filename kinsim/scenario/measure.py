@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from kinsim.ik.track import JUMP
+from kinsim.model import fastfk
 from kinsim.model.mechanism import Task
 from kinsim.model.pose_kernels import pose_errors
 from kinsim.model.transforms import FloatArray
@@ -40,6 +41,9 @@ def measure(
     simulated mechanism (``sim.mechanism``: the plant, which a tolerance study perturbs);
     task compares it with the targets IK planned for.
     """
+    # A piece is a large batch: the compiled FK (the same numbers as numpy's chain, ~5x
+    # faster on a piece) is worth loading, once a process (~0.07 s with numba in).
+    fastfk.kernels()
     out_sim = sim.rig.output(trace)
     out_cmd = sim.mechanism.output(p.commands)
     track = pose_errors(out_sim, out_cmd)
