@@ -29,6 +29,10 @@ steps (:func:`_reading`, :func:`roots`, :func:`polish`, :func:`_unread`,
 :func:`finish`) itself, not each through the one before; array-to-array slice
 assignments and numba's ``np.linalg`` (whose shape checks compile their error messages)
 are kept out.
+
+The module runs past the ~500-line guide as one concept: one compiled pipeline from a
+pose to sorted rows, whose steps share the packed arm's layout and its small dense
+helpers; split, its halves would import each other's private names.
 """
 
 from __future__ import annotations
