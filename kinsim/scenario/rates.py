@@ -15,13 +15,18 @@ path) has no finite rate: its rates are ``inf`` there, which a limit never passe
 
 from __future__ import annotations
 
+import weakref
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kinsim.ik.track import JUMP
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
+
+if TYPE_CHECKING:
+    from kinsim.model.acceleration import Constants
 
 KINDS = ("velocity", "acceleration", "jerk")
 # Units of each kind, revolute and prismatic.
@@ -72,14 +77,23 @@ def tool_velocity_acceleration(
     chain: SerialChain, q: FloatArray, qd: FloatArray, qdd: FloatArray
 ) -> tuple[FloatArray, FloatArray]:
     """The tool point's velocity ``J qd`` and acceleration ``J qdd + Jdot qd`` ``(T, 3)``
-    in one compiled call: the acceleration at rest (``qd = 0``, so ``Jdot = 0``) with
-    ``qdd = qd`` is the velocity, so both come from :meth:`SerialChain.accelerations`
-    (no Jacobian is formed)."""
-    n = len(q)
-    tool = chain.accelerations(
-        np.concatenate([q, q]), np.concatenate([np.zeros_like(qd), qd]), np.concatenate([qd, qdd])
-    )[:, -1, :3]
-    return tool[:n], tool[n:]
+    in one compiled walk a sample (:func:`kinsim.model.acceleration.tool_motion`): the
+    velocity is the acceleration at rest (``qd = 0``, so ``Jdot = 0``) with ``qdd = qd``,
+    the same bits as :meth:`SerialChain.accelerations` gives either (no Jacobian is
+    formed)."""
+    # Imported here: the kernel loads numba, which importing the rates does not need.
+    from kinsim.model import acceleration
+
+    consts = _CONSTANTS.get(chain)
+    if consts is None:
+        consts = _CONSTANTS[chain] = acceleration.constants(
+            chain.table.to_modified(), chain.frame_offsets()
+        )
+    return acceleration.tool_motion(consts, q, qd, qdd)
+
+
+_CONSTANTS: weakref.WeakKeyDictionary[SerialChain, Constants] = weakref.WeakKeyDictionary()
+"""The acceleration kernel's constants of each chain, made once (a run asks every piece)."""
 
 
 def tool_rates(

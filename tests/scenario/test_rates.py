@@ -122,3 +122,23 @@ def test_tool_velocity_is_the_derivative_of_the_tool_point(name: str) -> None:
     fd = (robot.fk(q + h * qd)[:, :3, 3] - robot.fk(q - h * qd)[:, :3, 3]) / (2 * h)
     assert np.abs(v - fd).max() <= 1e-7
     np.testing.assert_array_equal(a, robot.accelerations(q, qd, qdd)[:, -1, :3])
+
+
+@pytest.mark.parametrize("name", ["puma560", "stanford", "ur5e", "panda", "planar_rpr"])
+@pytest.mark.parametrize("n", [7, 1030, 5000])  # one thread, and threaded past 2,048
+def test_tool_motion_is_two_acceleration_walks_bit_for_bit(name: str, n: int) -> None:
+    """The one-walk kernel a run's rates use gives the numbers of robot.accelerations
+    called twice (at rest with qdd = qd, then qd, qdd), signs of zeros included."""
+    from kinsim.scenario.rates import tool_velocity_acceleration
+
+    robot = load_robot(name)
+    rng = np.random.default_rng(11)
+    q = robot.random_q(n, rng)
+    qd, qdd = 3.0 * rng.normal(size=q.shape), 30.0 * rng.normal(size=q.shape)
+    qd[::5] = 0.0
+    v, a = tool_velocity_acceleration(robot, q, qd, qdd)
+    v_ref = robot.accelerations(q, np.zeros_like(qd), qd)[:, -1, :3]
+    a_ref = robot.accelerations(q, qd, qdd)[:, -1, :3]
+    for got, ref in ((v, v_ref), (a, a_ref)):
+        np.testing.assert_array_equal(got, ref)
+        np.testing.assert_array_equal(np.signbit(got), np.signbit(ref))
