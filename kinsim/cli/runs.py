@@ -19,7 +19,7 @@ from typing import Any
 
 from kinsim.cli.progress import RunProgress
 from kinsim.errors import UsageError
-from kinsim.jobs.parallel import WorkerPool, default_jobs, early_pool, run_all
+from kinsim.jobs.parallel import WorkerPool, default_jobs, early_pool, prepare_on, run_all
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model import jit
@@ -65,7 +65,9 @@ def _checked_run(
     jobs: int,
     pool: WorkerPool | None,
 ) -> int:
-    prepared = prepare(scenarios, logs)
+    prepared = (
+        prepare(scenarios, logs) if pool is None else prepare_on(pool, scenarios, logs, args.ik)
+    )
     if args.ik is not None:
         for sc in scenarios:
             if sc.motion.kind == "joint":  # it would run, the solver never called

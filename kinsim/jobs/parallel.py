@@ -49,8 +49,10 @@ from kinsim.errors import KinsimError, RemoteError
 from kinsim.ik.user_solvers.process_tree import die_with_parent, wait_for_kills
 
 if TYPE_CHECKING:  # a worker imports this module before it may load numba
-    from kinsim.jobs.preflight import Prepared
+    from kinsim.jobs.preflight import Estimate, Prepared
+    from kinsim.physics.harness import Simulation
     from kinsim.scenario.result import ScenarioResult
+    from kinsim.scenario.spec import Scenario
 
 Report = Callable[[str, int, int], None]
 """Progress of one run: its name, the samples done, the samples of the run."""
@@ -267,6 +269,78 @@ def warm_worker() -> None:
     pose_errors(eye, eye)
 
 
+CHECKED_KEPT = 16
+"""Compiled simulations a worker keeps from its checks for the runs it gets (each a few MB)."""
+_CHECKED: dict[tuple[str, str | None], Simulation] = {}  # the worker's, by (file, --ik)
+
+
+def _load(path: str, ik: str | None) -> Scenario:
+    """A worker's scenario: reloaded from its file (the parent checked it), ``ik`` given."""
+    from kinsim.scenario.load import load_scenario
+    from kinsim.scenario.tables import with_solver
+
+    try:
+        scenario = load_scenario(path)
+        return scenario if ik is None else with_solver(scenario, ik)
+    except KinsimError as exc:
+        raise RemoteError(str(exc)) from None
+
+
+def check_task(path: str, ik: str | None) -> Estimate:
+    """Compile and check one scenario's model in a worker
+    (:func:`kinsim.jobs.preflight.estimate`), keeping it for a run of it there."""
+    with task_scope():
+        from kinsim.jobs.preflight import estimate
+        from kinsim.physics.harness import Simulation
+
+        logging.getLogger("absl").setLevel(logging.CRITICAL)
+        sc = _load(path, ik)
+        try:
+            sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+            est = estimate(sc, sim)
+        except KinsimError as exc:
+            raise RemoteError(str(exc)) from None
+        if len(_CHECKED) >= CHECKED_KEPT:
+            del _CHECKED[next(iter(_CHECKED))]
+        _CHECKED[(path, ik)] = sim
+        return est
+
+
+def prepare_on(
+    pool: WorkerPool, scenarios: list[Scenario], logs: Path | None, ik: str | None = None
+) -> list[Prepared]:
+    """:func:`kinsim.jobs.preflight.prepare` of a batch to run on ``pool``: the same
+    checks with the same words, each model compiled and checked by a worker, side by side
+    and longest first (the worker keeps it for a run it then gets), none in this process;
+    a problem is the first in the order given."""
+    from kinsim.jobs.preflight import (
+        Prepared,
+        check_disk,
+        check_logs,
+        check_mechanism,
+        check_memory,
+        check_names,
+    )
+    from kinsim.model.memory import available_bytes
+
+    check_names(scenarios)
+    if logs is not None:
+        check_logs(logs)
+    for sc in scenarios:
+        check_mechanism(sc)
+    steps = [round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios]
+    order = sorted(range(len(scenarios)), key=lambda i: -steps[i])
+    checks = {i: pool.executor.submit(check_task, str(scenarios[i].path), ik) for i in order}
+    memory = available_bytes()
+    need_disk = 0.0
+    for i, sc in enumerate(scenarios):
+        est = checks[i].result()
+        check_memory(sc, est, memory)
+        need_disk += est.disk
+    check_disk(logs, need_disk)
+    return [Prepared(sc, None) for sc in scenarios]
+
+
 def run_task(task: Task) -> ScenarioResult:
     """Run one task in a worker (see the module docstring)."""
     with task_scope():
@@ -277,16 +351,10 @@ def _run_task(task: Task) -> ScenarioResult:
     # Imported here: a worker imports this module before NUMBA_NUM_THREADS is set, and
     # these load numba (and MuJoCo), which read it once.
     from kinsim.jobs.run import run_scenario
-    from kinsim.scenario.load import load_scenario
-    from kinsim.scenario.tables import with_solver
 
     logging.getLogger("absl").setLevel(logging.CRITICAL)
-    try:
-        scenario = load_scenario(task.path)
-        if task.ik is not None:
-            scenario = with_solver(scenario, task.ik)
-    except KinsimError as exc:
-        raise RemoteError(str(exc)) from None
+    scenario = _load(task.path, task.ik)
+    sim = _CHECKED.pop((task.path, task.ik), None)  # compiled by this worker's check
 
     def report(done: int, total: int) -> None:
         if _QUEUE is not None:
@@ -297,7 +365,7 @@ def _run_task(task: Task) -> ScenarioResult:
             warnings.simplefilter("ignore")
             logs = None if task.logs is None else Path(task.logs)
             return run_scenario(
-                scenario, logs, keep=task.keep, progress=report, workspace=task.workspace
+                scenario, logs, sim=sim, keep=task.keep, progress=report, workspace=task.workspace
             )
     except KinsimError as exc:
         # Errors with fields do not unpickle; the message is what the user sees.

@@ -5,7 +5,9 @@ runs or touches a log: that no two share a name (they would write the same recor
 that the log folder is a folder kinsim can write, that each model compiles and its servos
 are stable at the scenario's settings (:mod:`kinsim.physics.stability`), that each run
 fits in memory and its recording on the disk. The compiled simulations are kept for the
-runs, so nothing is built twice.
+runs, so nothing is built twice. On a pool of workers (:func:`kinsim.jobs.parallel.
+prepare_on`) the workers compile and check the models, side by side, and keep them for
+the runs they get.
 """
 
 from __future__ import annotations
@@ -34,10 +36,12 @@ row ids, times and compression; 17 entities on the PUMA 560)."""
 
 @dataclass(frozen=True)
 class Prepared:
-    """A scenario checked for running, and its compiled simulation."""
+    """A scenario checked for running, and its compiled simulation (None where a worker
+    process checked it: the worker compiles its own, :func:`kinsim.jobs.parallel.
+    prepare_on`)."""
 
     scenario: Scenario
-    sim: Simulation
+    sim: Simulation | None
 
     @property
     def steps(self) -> int:
@@ -89,6 +93,34 @@ def check_logs(folder: Path) -> None:
 
 def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
     """Check every scenario for running, in order, before any runs (see the module)."""
+    check_names(scenarios)
+    if logs is not None:
+        check_logs(logs)
+    out = []
+    memory = available_bytes()
+    need_disk = 0.0
+    for sc in scenarios:
+        check_mechanism(sc)
+        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+        est = estimate(sc, sim)
+        check_memory(sc, est, memory)
+        need_disk += est.disk
+        out.append(Prepared(sc, sim))
+    check_disk(logs, need_disk)
+    return out
+
+
+@dataclass(frozen=True)
+class Estimate:
+    """What one scenario's run needs: its steps, memory [bytes] and recording [bytes]."""
+
+    steps: int
+    memory: float
+    disk: float
+
+
+def check_names(scenarios: list[Scenario]) -> None:
+    """No two scenarios share a name (they would write the same recording)."""
     seen: dict[str, Scenario] = {}
     for sc in scenarios:
         if sc.name in seen:
@@ -99,40 +131,47 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
                 f"{seen[sc.name].path} (both would write {sc.name}.rrd)",
             )
         seen[sc.name] = sc
-    if logs is not None:
-        check_logs(logs)
-    out = []
-    memory = available_bytes()
-    need_disk = 0.0
-    for sc in scenarios:
-        # A mechanism may have its own check (a user's IK function must import).
-        early = getattr(sc.mechanism, "preflight", None)
-        if early is not None:
-            try:
-                early()
-            except ParameterError as exc:
-                raise ScenarioError(sc.path, exc.field, exc.reason) from None
-        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
-        _check_stability(sc, sim)
-        steps = round(sc.motion.duration / sc.sim.timestep) + 1
-        need = run_bytes(sim, steps)
-        if need > MEMORY_SHARE * memory:
-            raise ScenarioError(
-                sc.path,
-                "path.duration",
-                f"{steps:,} steps would need about {need / 1e9:.1f} GB of memory, "
-                f"{memory / 1e9:.1f} GB is available: shorten the path or lengthen sim.timestep",
-            )
-        need_disk += recording_bytes(sc, sim, steps)
-        out.append(Prepared(sc, sim))
-    if logs is not None:
-        free = float(shutil.disk_usage(logs).free)
-        if need_disk > free:
-            raise RecordingError(
-                f"{logs}: --logs: the recordings need about {need_disk / 1e6:.0f} MB, "
-                f"{free / 1e6:.0f} MB is free there"
-            )
-    return out
+
+
+def check_mechanism(sc: Scenario) -> None:
+    """A mechanism's own check (a user's IK function must import)."""
+    early = getattr(sc.mechanism, "preflight", None)
+    if early is not None:
+        try:
+            early()
+        except ParameterError as exc:
+            raise ScenarioError(sc.path, exc.field, exc.reason) from None
+
+
+def estimate(sc: Scenario, sim: Simulation) -> Estimate:
+    """Check that ``sim``'s servos are stable at the scenario's settings; what its run
+    needs (:func:`run_bytes`, :func:`recording_bytes`)."""
+    _check_stability(sc, sim)
+    steps = round(sc.motion.duration / sc.sim.timestep) + 1
+    return Estimate(steps, run_bytes(sim, steps), recording_bytes(sc, sim, steps))
+
+
+def check_memory(sc: Scenario, est: Estimate, memory: float) -> None:
+    """The run fits in :data:`MEMORY_SHARE` of ``memory`` [bytes]."""
+    if est.memory > MEMORY_SHARE * memory:
+        raise ScenarioError(
+            sc.path,
+            "path.duration",
+            f"{est.steps:,} steps would need about {est.memory / 1e9:.1f} GB of memory, "
+            f"{memory / 1e9:.1f} GB is available: shorten the path or lengthen sim.timestep",
+        )
+
+
+def check_disk(logs: Path | None, need: float) -> None:
+    """The recordings, ``need`` bytes in all, fit on the disk of ``logs``."""
+    if logs is None:
+        return
+    free = float(shutil.disk_usage(logs).free)
+    if need > free:
+        raise RecordingError(
+            f"{logs}: --logs: the recordings need about {need / 1e6:.0f} MB, "
+            f"{free / 1e6:.0f} MB is free there"
+        )
 
 
 def _check_stability(sc: Scenario, sim: Simulation) -> None:
