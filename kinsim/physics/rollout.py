@@ -10,6 +10,8 @@ MuJoCo reported.
 
 from __future__ import annotations
 
+import sys
+import threading
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -17,6 +19,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import SimulationError
+from kinsim.model import jit
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import mujoco
 
@@ -215,10 +218,46 @@ def _as_index(ids: np.ndarray) -> slice | np.ndarray:
 
 def _fill_poses(out: FloatArray, xpos: FloatArray, xmat: FloatArray) -> None:
     """Write ``(..., 3)`` positions and ``(..., 9)`` rotations into ``out[..., 4, 4]``."""
+    kernel = _compiled_fill() if out.ndim == 5 else None
+    if kernel is not None:
+        kernel(out, xpos, xmat)
+        return
     out[..., :3, :3] = xmat.reshape((*xmat.shape[:-1], 3, 3))
     out[..., :3, 3] = xpos
     out[..., 3, :3] = 0.0
     out[..., 3, 3] = 1.0
+
+
+def _fill_records(out: FloatArray, xpos: FloatArray, xmat: FloatArray) -> None:
+    """:func:`_fill_poses` of records ``(B, T, K, ...)``, one pose after the other (the
+    same copies; numpy's strided 3x3 assignments cost ~7x more on a piece)."""
+    for i in range(out.shape[0]):
+        for j in range(out.shape[1]):
+            for s in range(out.shape[2]):
+                o, m, p = out[i, j, s], xmat[i, j, s], xpos[i, j, s]
+                o[0, 0], o[0, 1], o[0, 2], o[0, 3] = m[0], m[1], m[2], p[0]
+                o[1, 0], o[1, 1], o[1, 2], o[1, 3] = m[3], m[4], m[5], p[1]
+                o[2, 0], o[2, 1], o[2, 2], o[2, 3] = m[6], m[7], m[8], p[2]
+                o[3, 0], o[3, 1], o[3, 2], o[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+_fill_kernel: list[Any] = []
+_fill_lock = threading.Lock()
+
+
+def _compiled_fill() -> Any:
+    """:func:`_fill_records` compiled, once numba is loaded (by whatever loaded it: a run's
+    kernels); None before, and where kernels run interpreted. Stepping alone never loads
+    numba (``kinsim check``, ``kinsim build``)."""
+    if _fill_kernel:
+        return _fill_kernel[0]
+    if "numba" not in sys.modules or jit.interpreted():
+        return None
+    with _fill_lock:
+        if not _fill_kernel:
+            # nogil: the chunked rollout fills poses on a second thread while MuJoCo steps.
+            _fill_kernel.append(jit.njit(cache=True, nogil=True)(_fill_records))
+    return _fill_kernel[0]
 
 
 def _raise_on_warning(b: Any, sim: int, rec_time: FloatArray, t: FloatArray, dt: float) -> None:

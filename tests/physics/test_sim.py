@@ -230,3 +230,30 @@ def test_late_divergence_is_timed_across_chunks() -> None:
     with pytest.raises(SimulationError) as info:
         sim.run(t, q)
     assert 3.0 <= info.value.time <= 3.05
+
+
+def test_trace_poses_are_mujocos_own_bit_for_bit_with_numba_loaded() -> None:
+    """Once numba is loaded a rollout copies its records into 4x4 poses with a compiled
+    loop: the poses are MuJoCo's kinematics at each recorded qpos, to the bit."""
+    pytest.importorskip("numba")
+    robot = load_robot("puma560")
+    sim = Simulation(robot)
+    rng = np.random.default_rng(4)
+    t = np.arange(300) * sim.settings.timestep
+    q = np.repeat(robot.random_q(3, rng), 100, axis=0)
+    trace = sim.run(t, q)
+    model, data = sim.model, mujoco.MjData(sim.model)
+    sites = [model.site(n).id for n in trace.site_names]
+    bodies = [model.body(n).id for n in trace.body_names]
+    for k in (0, 1, 150, 298):
+        data.qpos[:] = trace.qpos[k]
+        mujoco.mj_kinematics(model, data)
+        for ids, poses, xpos, xmat in (
+            (sites, trace.site_poses[k], data.site_xpos, data.site_xmat),
+            (bodies, trace.body_poses[k], data.xpos, data.xmat),
+        ):
+            want = np.zeros((len(ids), 4, 4))
+            want[:, :3, :3] = xmat[ids].reshape(-1, 3, 3)
+            want[:, :3, 3] = xpos[ids]
+            want[:, 3, 3] = 1.0
+            np.testing.assert_array_equal(poses, want)
