@@ -107,7 +107,7 @@ def _measure(
 def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
     import ray
 
-    from kinsim.jobs.parallel import cores
+    from kinsim.jobs.pool import cores
 
     t_init, _ = _timed(
         lambda: ray.init(
@@ -164,7 +164,7 @@ def main() -> None:
     parser.add_argument("--ray", action="store_true", help="also run on a local Ray instance")
     parser.add_argument("--no-suite", action="store_true", help="skip kinsim run -j")
     args = parser.parse_args()
-    from kinsim.jobs.parallel import cores
+    from kinsim.jobs.pool import cores
 
     n_cores = cores()
     with tempfile.TemporaryDirectory() as tmp:

@@ -79,3 +79,21 @@ def test_the_check_finds_a_missing_a_ghost_a_twice_listed_and_a_long_entry(tmp_p
         f"ghost: listed in {tmp_path.name}'s docstring, no such module",
     ]
     assert packages(tmp_path) == [tmp_path, tmp_path / "sub"]
+
+
+LONG = 500
+"""The guide for one module (issue 22): past it, its docstring says why."""
+
+
+def test_a_module_past_500_lines_says_why_in_its_docstring() -> None:
+    """One concept per module; one that runs past ~500 lines says why it is one concept
+    ("past the ~500-line guide" in its docstring, with the reason)."""
+    silent = []
+    for path in sorted(KINSIM.rglob("*.py")):
+        text = path.read_text(encoding="utf-8")
+        if text.count("\n") <= LONG:
+            continue
+        doc = " ".join((ast.get_docstring(ast.parse(text)) or "").split())
+        if not re.search(r"past the ~500(-line)? guide", doc, re.IGNORECASE):
+            silent.append(f"{path.relative_to(KINSIM.parent)} ({text.count(chr(10))} lines)")
+    assert silent == []

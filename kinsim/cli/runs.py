@@ -19,7 +19,8 @@ from typing import Any
 
 from kinsim.cli.progress import RunProgress
 from kinsim.errors import UsageError
-from kinsim.jobs.parallel import WorkerPool, default_jobs, early_pool, prepare_on, run_all
+from kinsim.jobs.parallel import default_jobs, early_pool, prepare_on, run_all
+from kinsim.jobs.pool import WorkerPool
 from kinsim.jobs.preflight import prepare
 from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model import jit

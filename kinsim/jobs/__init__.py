@@ -7,7 +7,8 @@ Modules:
 
 - ``run``: one scenario run, simulated and recorded; its baseline compared or rewritten
 - ``preflight``: what a batch of runs can be checked for before the first physics step
-- ``parallel``: many runs on every core: a pool of worker processes
+- ``pool``: kinsim's pool of worker processes, and how its workers live and die
+- ``parallel``: many runs on every core, scenarios run whole on the pool
 - ``sweep_file``: sweep files: one base scenario and the parameters that vary it
 - ``sweep``: ``kinsim sweep``: every variant of a sweep file run, one row each, resumable
 - ``workspace``: a workspace map as a user asks for it, and a run's workspace overlay

@@ -1,52 +1,36 @@
-"""Many runs on every core: a pool of worker processes, each running whole scenarios.
+"""Many runs on every core: scenarios run whole on a pool of worker processes.
 
 :func:`run_all` runs prepared scenarios one after another in this process (``jobs=1``),
-or on a pool of ``jobs`` processes (``spawn``ed: MuJoCo's and numba's threads do not
-survive a ``fork``). A worker reloads its scenario from its file (the parent checked
-it already), runs it exactly as a serial run would, writes its recording, and sends its
-progress to the parent piece by piece; the results come back in the order given, the
-same figures and verdicts as a serial run. Each worker's numba runs one thread
-(``NUMBA_NUM_THREADS=1``): the processes share the cores instead.
+or on a :class:`~kinsim.jobs.pool.WorkerPool` of ``jobs`` processes. A worker reloads its
+scenario from its file, runs it exactly as a serial run would, writes its recording, and
+sends its progress to the parent piece by piece; the results come back in the order
+given, the same figures and verdicts as a serial run.
 
 The workers start before the scenarios are checked (:func:`early_pool`: ``kinsim run``
-opens it first), each loading what a run needs (:func:`warm_worker`: MuJoCo, Rerun,
-the IK modules, numba and its first kernel, ~3 s of CPU a process), so that their start-up
-overlaps the parent's checks; the runs are handed out longest first (by steps), so the
-last one to start is a short one.
-
-No worker outlives the parent: each asks the kernel for SIGTERM when the parent dies
-(SIGKILL included; :func:`kinsim.ik.user_solvers.process_tree.die_with_parent`), unwinds what it was
-writing and exits; a user's IK function it runs ends with it (its sandbox's lifeline).
-Ctrl-C or SIGTERM of the parent stops the workers the same way (a worker that has not
-unwound within :data:`STOP_GRACE_S` is killed, and what it was writing removed), so an
-interrupted batch leaves no temporary file and no recording of a run it did not finish.
-A terminal's Ctrl-C reaches the workers too (the whole foreground group): they leave it
-to the parent (:class:`WorkerPool` starts them with SIGINT blocked, and
-:func:`init_worker` ignores it), so that it prints one line, not one traceback a worker.
+opens it first), each loading what a run needs
+(:func:`~kinsim.jobs.pool.warm_worker`), so that their start-up overlaps the parent's
+checks; they compile and check the models themselves, side by side
+(:func:`prepare_on`), each keeping what it compiled for a run it then gets; the runs are
+handed out longest first (by steps), so the last one to start is a short one.
 """
 
 from __future__ import annotations
 
 import logging
-import multiprocessing as mp
-import os
 import queue
-import signal
 import threading
-import time
 import warnings
 from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures import Future
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError
-from kinsim.ik.user_solvers.process_tree import die_with_parent, wait_for_kills
+from kinsim.jobs.pool import WorkerPool, cores, send_progress, task_scope
 
 if TYPE_CHECKING:  # a worker imports this module before it may load numba
     from kinsim.jobs.preflight import Estimate, Prepared
@@ -56,20 +40,6 @@ if TYPE_CHECKING:  # a worker imports this module before it may load numba
 
 Report = Callable[[str, int, int], None]
 """Progress of one run: its name, the samples done, the samples of the run."""
-
-_QUEUE: Any = None  # the worker's end of the progress queue
-_PARENT: int | None = None  # the pid of the process that started the worker
-_BUSY = False  # the worker is running a task (SIGTERM unwinds it)
-_STOPPING = False  # a SIGTERM is unwinding the task already
-
-
-def cores() -> int:
-    """Cores this process may run on."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except (AttributeError, OSError):
-        return max(1, os.cpu_count() or 1)
-
 
 AUTO_PARALLEL_STEPS = 400_000
 """Steps of all runs together above which ``kinsim run`` uses every core by default: a
@@ -93,180 +63,6 @@ class Task:
     workspace: bool = False
     ik: str | None = None
     """A user's IK function to solve with (``kinsim run --ik``), or None."""
-
-
-class WorkerStop(BaseException):
-    """SIGTERM reached a worker: unwind, so that its recording leaves no temp file."""
-
-
-_RAISE_LATER = (f"{os.sep}llvmlite{os.sep}", "<frozen importlib")
-"""Code a signal's exception must not be raised in (as in :mod:`kinsim.cli`): llvmlite's
-callbacks from C swallow it, a C extension's initialisation turns it into an ImportError."""
-
-
-def _on_term(signum: int, frame: FrameType | None) -> None:
-    global _STOPPING
-    if not _BUSY:  # idle: nothing to clean up
-        wait_for_kills()
-        os._exit(128 + signal.SIGTERM)
-    if _STOPPING:
-        # The task is unwinding already: a second SIGTERM (the kernel's for the parent's
-        # death, then the orphan watch's) must not cut its cleanup short, such as a
-        # sandbox's process tree stopped but not yet killed.
-        return
-    while frame is not None:
-        if any(part in frame.f_code.co_filename for part in _RAISE_LATER):
-            timer = threading.Timer(0.02, os.kill, (os.getpid(), signum))
-            timer.daemon = True
-            timer.start()
-            return
-        frame = frame.f_back
-    _STOPPING = True
-    raise WorkerStop
-
-
-@contextmanager
-def task_scope() -> Iterator[None]:
-    """A task in a worker: SIGTERM unwinds it (its files are cleaned up on the way), then
-    the worker exits. SIGTERM means the parent is stopping the batch or is gone; back in
-    the pool's loop the worker would wait on a call queue whose lock another worker,
-    ended while waiting there, may hold forever (the parent's shutdown then hung)."""
-    global _BUSY
-    _BUSY = True
-    try:
-        yield
-    except WorkerStop:
-        wait_for_kills()  # a thread closing a sandbox: let it end the sandbox's tree
-        os._exit(128 + signal.SIGTERM)
-    finally:
-        _BUSY = False
-
-
-class _WorkerProcess(mp.context.SpawnProcess):
-    """A spawned worker whose SIGINT is blocked from its first instruction: the mask is
-    inherited through fork and exec, so a Ctrl-C while it starts (importing kinsim, seconds)
-    cannot raise a traceback in it; :func:`init_worker` then ignores SIGINT for good."""
-
-    @staticmethod
-    def _Popen(process_obj: Any) -> Any:
-        # Blocked in this thread only (the one starting the worker): the parent's Ctrl-C
-        # still reaches it through its other threads, and its handler runs as before.
-        old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
-        try:
-            return mp.context.SpawnProcess._Popen(process_obj)
-        finally:
-            signal.pthread_sigmask(signal.SIG_SETMASK, old)
-
-
-class _WorkerContext(mp.context.SpawnContext):
-    """``spawn``, each worker a :class:`_WorkerProcess`, every one started kept in
-    :attr:`workers` (so that :class:`WorkerPool` stops them without reaching into the
-    executor's private attributes)."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.workers: list[_WorkerProcess] = []
-
-    def Process(self, *args: Any, **kwargs: Any) -> _WorkerProcess:  # type: ignore[override]
-        proc = _WorkerProcess(*args, **kwargs)
-        self.workers.append(proc)
-        return proc
-
-
-class WorkerPool:
-    """kinsim's pool of worker processes (see the module): a ``ProcessPoolExecutor`` on
-    :class:`_WorkerContext`, each worker set up by :func:`init_worker`.
-
-    Args:
-        jobs: Worker processes.
-        progress: Give the workers a queue to send progress on (:attr:`progress`).
-    """
-
-    def __init__(self, jobs: int, progress: bool = False) -> None:
-        self._context = _WorkerContext()
-        self.jobs = jobs
-        self.progress: Any = self._context.SimpleQueue() if progress else None
-        self.executor = ProcessPoolExecutor(
-            jobs,
-            mp_context=self._context,
-            initializer=init_worker,
-            initargs=(self.progress, os.getpid()),
-        )
-        self._warm: list[Future[None]] = []
-
-    def warm_up(self) -> None:
-        """Start every worker now, each importing what a run needs (MuJoCo, Rerun, the IK):
-        what the parent does meanwhile (checking the scenarios) hides their start-up."""
-        self._warm = [self.executor.submit(warm_worker) for _ in range(self.jobs)]
-
-    def stop(self, logs: Path | None = None) -> None:
-        """End every worker: SIGTERM (each removes what it was writing), SIGKILL after
-        :data:`STOP_GRACE_S`, sweep what a killed one left in ``logs``, then shut the pool
-        down without waiting for work not started. Ctrl-C may have reached the workers
-        too, SIGTERM only this process: all are stopped alike."""
-        procs = list(self._context.workers)
-        for proc in procs:
-            if proc.is_alive():
-                proc.terminate()
-        deadline = time.monotonic() + STOP_GRACE_S
-        for proc in procs:
-            if proc.pid is not None:
-                proc.join(max(0.0, deadline - time.monotonic()))
-        for proc in procs:
-            if proc.is_alive():
-                proc.kill()
-                proc.join(1.0)
-        if logs is not None:
-            from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
-
-            sweep_stale(logs)
-        self.executor.shutdown(wait=True, cancel_futures=True)
-
-
-def init_worker(progress: Any, parent: int | None = None) -> None:
-    """A new worker: one numba thread, quiet libraries, progress sent to ``progress``,
-    SIGTERM when the process ``parent`` dies."""
-    global _QUEUE, _PARENT
-    os.environ["NUMBA_NUM_THREADS"] = "1"
-    os.environ.setdefault("RUST_LOG", "off")
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    signal.signal(signal.SIGTERM, _on_term)
-    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent's to handle (see the module)
-    signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
-    _QUEUE = progress
-    _PARENT = parent
-    if parent is not None:
-        die_with_parent(signal.SIGTERM, parent)
-        threading.Thread(target=_orphan_watch, args=(parent,), daemon=True).start()
-
-
-ORPHAN_GRACE_S = 5.0
-"""How long an orphaned worker may take to unwind before it exits regardless [s]."""
-
-
-def _orphan_watch(parent: int) -> None:
-    """Where the kernel sends no signal (not Linux), or a C callback swallowed it: see
-    the parent go, terminate this worker, and end it if it has not ended soon after."""
-    while os.getppid() == parent:
-        time.sleep(0.5)
-    os.kill(os.getpid(), signal.SIGTERM)
-    time.sleep(ORPHAN_GRACE_S)
-    wait_for_kills()
-    os._exit(128 + signal.SIGTERM)
-
-
-def warm_worker() -> None:
-    """Load, in a worker, what every run and sweep variant loads (see :func:`_run_task`):
-    the modules, and numba with its first kernel (its first cached kernel in a process
-    loads numba's registries: ~1 s, then ~0.1 s for a run's first one; measured). Not a
-    task: a SIGTERM meanwhile ends the worker at once (it has written nothing)."""
-    import kinsim.jobs.run
-    import kinsim.recording.stream
-    import kinsim.scenario.load  # noqa: F401
-    from kinsim.model.pose_kernels import pose_errors  # every run's tracking measure
-
-    eye = np.eye(4)[None]
-    pose_errors(eye, eye)
 
 
 CHECKED_KEPT = 16
@@ -357,8 +153,7 @@ def _run_task(task: Task) -> ScenarioResult:
     sim = _CHECKED.pop((task.path, task.ik), None)  # compiled by this worker's check
 
     def report(done: int, total: int) -> None:
-        if _QUEUE is not None:
-            _QUEUE.put((task.name, done, total))
+        send_progress((task.name, done, total))
 
     try:
         with warnings.catch_warnings(), np.errstate(all="ignore"):
@@ -470,10 +265,6 @@ def early_pool(
         pool.stop(logs)  # each worker removes its half-written recording first
         raise
     pool.executor.shutdown()
-
-
-STOP_GRACE_S = 5.0
-"""How long a worker may take to unwind its run when the batch is stopped [s]."""
 
 
 def _pool(

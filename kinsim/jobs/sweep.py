@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
-from kinsim.jobs.parallel import WorkerPool, cores, task_scope
+from kinsim.jobs.pool import WorkerPool, cores, task_scope
 from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
 METRICS = (
