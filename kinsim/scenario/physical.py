@@ -110,6 +110,8 @@ class TorqueTally:
         sample's largest share of a motor's limit, NaN where not judged."""
         share = np.abs(needed) / self.limits
         largest = share.max(axis=1) if len(time) else np.zeros(0)
+        if keep is not None and keep.all():
+            keep = None  # the usual piece, away from every event: nothing to take out
         if keep is not None:
             time, needed, share = time[keep], needed[keep], share[keep]
         if len(time):

@@ -102,10 +102,16 @@ def tool_rates(
     """The tool point's speed, acceleration and jerk magnitudes ``(T,)`` [m/s, m/s^2,
     m/s^3] at ``q, qd, qdd (T, n)`` (non-finite joint rates give ``inf``)."""
     finite: np.ndarray = np.asarray(np.isfinite(qd).all(axis=1) & np.isfinite(qdd).all(axis=1))
-    qd_f, qdd_f = np.where(finite[:, None], qd, 0.0), np.where(finite[:, None], qdd, 0.0)
+    every = bool(finite.all())  # the usual piece: nothing to mask
+    if every:
+        qd_f, qdd_f = qd, qdd
+    else:
+        qd_f, qdd_f = np.where(finite[:, None], qd, 0.0), np.where(finite[:, None], qdd, 0.0)
     v, a = tool_velocity_acceleration(chain, q, qd_f, qdd_f)
     j = differences(a, timestep)
     speed, acc, jerk = (np.linalg.norm(x, axis=1) for x in (v, a, j))
+    if every:
+        return speed, acc, jerk
     bad = ~finite
     # A jerk difference reaches one sample beyond a non-finite one on either side.
     near = bad | np.r_[bad[1:], False] | np.r_[False, bad[:-1]]
