@@ -2,7 +2,7 @@
 when two solutions are one.
 
 Every solver answers by these: the numpy paths of :mod:`kinsim.ik.solve`, the compiled
-closed forms (:mod:`kinsim.ik.closed_form.six_dof_verify`), the general 6R elimination
+closed forms (:mod:`kinsim.ik.closed_form.six_dof`), the general 6R elimination
 (:mod:`kinsim.ik.general_6r.solver`, :mod:`kinsim.ik.general_6r.kernel`), the 7-joint families
 (:mod:`kinsim.ik.redundancy.redundant`) and position-only IK
 (:mod:`kinsim.ik.numeric.position`). The

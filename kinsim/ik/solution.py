@@ -158,7 +158,7 @@ def _made_once(make: Callable[[SortedRows], Any]) -> Any:
 
 class SortedRows(IKSolution):
     """An :class:`IKSolution` of one target read from a compiled closed form's sorted rows
-    (:func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`): the same fields, each made on first
+    (:func:`kinsim.ik.closed_form.six_dof.solve_sorted`): the same fields, each made on first
     access from the rows, read-only (made eagerly, the eleven fields cost as much as the
     solve: ~2 of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its
     base; printed, compared and pickled field by field the same way."""

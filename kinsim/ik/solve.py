@@ -109,7 +109,7 @@ def _few_compiled(robot: SerialChain, targets: ArrayLike) -> bool:
     t = targets if isinstance(targets, np.ndarray) else None
     if robot.dof < 6 or t is None or t.dtype != np.float64 or t.ndim != 3 or len(t) > 16:
         return False
-    from kinsim.ik.closed_form.six_dof_verify import (
+    from kinsim.ik.closed_form.six_dof import (
         is_rigid,  # numba is loaded for these arms anyway
     )
 

@@ -37,8 +37,8 @@ try:
 except SystemExit as exc:
     code = exc.code
 numba = "numba" in sys.modules
-from kinsim.ik.closed_form import six_dof_verify
-print("KERNEL", type(six_dof_verify.solve_sorted).__name__, code, "numba" if numba else "-")
+from kinsim.ik.closed_form import six_dof
+print("KERNEL", type(six_dof.solve_sorted).__name__, code, "numba" if numba else "-")
 """
 
 
@@ -65,8 +65,8 @@ def test_kinsim_ik_as_the_program_interprets_the_kernels_with_the_same_answers(
     pose = ",".join(map(str, POSE))
     out, kernel = _as_program("ik", robot, "--pose", pose, "--all", "--json")
     assert kernel.split()[:2] == ["Interpreted", "0" if out["reachable"] else "1"]
-    if robot == "panda":  # numeric, every seed in numpy: numba never loads
-        assert kernel.split()[2] == "-"
+    # numba never loads: closed forms interpreted, the Panda's seeds in numpy.
+    assert kernel.split()[2] == "-"
     # The same solutions as this process's compiled kernels, and each one reaches the
     # target by the numpy FK (an independent check of the interpreted code).
     arm = kinsim.load_robot(robot)
@@ -115,11 +115,11 @@ def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_nothing(tmp_path: 
 
 def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
     from kinsim.cli import main
-    from kinsim.ik.closed_form import six_dof_verify
+    from kinsim.ik.closed_form import six_dof
 
     assert main(["ik", "puma560", "--pose", ",".join(map(str, POSE))]) in (0, 1)
     capsys.readouterr()
-    assert not isinstance(six_dof_verify.solve_sorted, jit.Interpreted)
+    assert not isinstance(six_dof.solve_sorted, jit.Interpreted)
     assert not jit._interpret
 
 

@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 from kinsim.ik import closed, solve, solve_batch
-from kinsim.ik.closed_form import six_dof, six_dof_verify
+from kinsim.ik.closed_form import six_dof
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.solution import IKSolution
 from kinsim.model.dh import DHRow, DHTable, Frame, JointType
@@ -370,9 +370,9 @@ def test_compiled_wrap_against_brute_force() -> None:
         hi = lo + rng.choice([rng.uniform(0.1, 2.0), rng.uniform(2.0, 13.0)])
         x, centre = rng.uniform(-12.0, 12.0), rng.uniform(lo, hi)
         for c in (None, centre):
-            got = six_dof_verify.wrap_joint(x, lo, hi, True, 0.0 if c is None else c, c is not None)
+            got = six_dof.wrap_joint(x, lo, hi, True, 0.0 if c is None else c, c is not None)
             assert got == pytest.approx(_wrap_reference(x, lo, hi, c), abs=1e-12)
-    assert six_dof_verify.wrap_joint(7.0, -1.0, 1.0, False, 0.0, True) == 7.0  # prismatic: no wrap
+    assert six_dof.wrap_joint(7.0, -1.0, 1.0, False, 0.0, True) == 7.0  # prismatic: no wrap
 
 
 def test_rtb_standard_dh_puma_is_recognised_and_complete() -> None:

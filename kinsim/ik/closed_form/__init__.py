@@ -7,6 +7,5 @@ Modules:
 - ``geometric``: the 6-joint families recognised by their axis lines, bound to a solver
 - ``planar``: planar 3-DOF arms: 3R (the lecture's wrist-point method) and RPR
 - ``subproblems``: the Paden-Kahan subproblems and their 3-vector algebra, compiled
-- ``six_dof``: a 6-joint family's candidates by subproblem decomposition, compiled
-- ``six_dof_verify``: each candidate wrapped into range, verified by FK, sorted, compiled
+- ``six_dof``: 6-joint families: candidates by subproblems, wrapped, verified by FK, sorted
 """

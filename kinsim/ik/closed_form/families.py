@@ -76,7 +76,7 @@ class OneKernel(NamedTuple):
     target, ref, has_ref, block (slots, 2, rows, WIDTH), slot, scratch)`` writing into
     ``block[slot]`` and answering one int (minus the code, else
     :func:`kinsim.ik.solution.packed`;
-    :func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`); the
+    :func:`kinsim.ik.closed_form.six_dof.solve_sorted`); the
     compiled entry point (no type dispatch), ``target`` and ``ref`` C-contiguous float64;
     code 0 done, else the general path must answer."""
 

@@ -27,12 +27,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numba import typeof
 
 from kinsim.ik import rules
-from kinsim.ik.closed_form import six_dof, six_dof_verify
+from kinsim.ik.closed_form import six_dof
 from kinsim.ik.closed_form.families import ClosedForm, OneKernel, Verified
 from kinsim.ik.closed_form.poe import Axes, axes_of, classify, offsets, reversed_axes
+from kinsim.model import jit
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray, inverse, pose_error
 
@@ -124,8 +124,7 @@ class Binding:
         out = np.zeros((m, 8, six_dof.WIDTH))
         singular = np.zeros(m, dtype=bool)
         rigid = np.empty(m, dtype=bool)
-        verify = six_dof_verify
-        run = verify.solve_targets_parallel if m >= _PARALLEL_MIN else verify.solve_targets
+        run = six_dof.solve_targets_parallel if m >= _PARALLEL_MIN else six_dof.solve_targets
         run(self.index, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
         if self.reversed:
             out[..., :6] = out[..., 5::-1].copy()
@@ -234,15 +233,18 @@ class Kernel:
 
     def one(self) -> OneKernel | None:
         """The single-target solver of
-        :func:`kinsim.ik.closed_form.six_dof_verify.solve_sorted`, bound
+        :func:`kinsim.ik.closed_form.six_dof.solve_sorted`, bound
         to this arm (None for a reversed binding: its tool pose is verified by the chain's
         FK)."""
         if self.binding.reversed:
             return None
         b = self.binding
-        verify = six_dof_verify
-        solve = verify.solve_sorted
-        scratch = np.zeros((verify.SCRATCH_ROWS, 12))
+        solve = six_dof.solve_sorted
+        scratch = np.zeros((six_dof.SCRATCH_ROWS, 12))
+        if isinstance(solve, jit.Interpreted):  # one pose of a command: numba not loaded
+            return OneKernel(solve.py_func, b.index, b.geometry, 8, scratch)
+        from numba import typeof  # loaded by the compiled kernel already
+
         # The compiled entry point of the one signature it is called with, found once:
         # the dispatcher's type resolution costs ~1 us of a ~6 us call.
         block = np.empty((1, 2, 8, six_dof.WIDTH))

@@ -42,7 +42,7 @@ import math
 import numpy as np
 from numba import njit
 
-from kinsim.ik.closed_form.six_dof_verify import is_rigid, wrap_joint
+from kinsim.ik.closed_form.six_dof import is_rigid, wrap_joint
 from kinsim.ik.general_6r.lapack import cond, eig, solve, svd
 from kinsim.ik.numeric.lm import damped_step, errors_of, walk
 from kinsim.ik.rules import TWO_PI, is_duplicate, wrapped

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from kinsim.ik.closed_form.six_dof_verify import wrap_joint
+from kinsim.ik.closed_form.six_dof import wrap_joint
 from kinsim.ik.numeric.lm import errors_of, first_of_seeds
 from kinsim.model.jit import njit
 from kinsim.model.transforms import FloatArray

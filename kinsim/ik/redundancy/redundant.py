@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from kinsim.errors import ParameterError, ShapeError, TargetError
-from kinsim.ik.closed_form import six_dof, six_dof_verify
+from kinsim.ik.closed_form import six_dof
 from kinsim.ik.closed_form.geometric import Binding, bind
 from kinsim.ik.closed_form.poe import Axes, axes_of
 from kinsim.ik.closed_form.subproblems import mat, mm, rot_cs, transpose
@@ -194,7 +194,7 @@ def _solve_values(
                     sub[v, i, j] = r[j, i]
                 sub[v, i, 3] = -(r[0, i] * p[0] + r[1, i] * p[1] + r[2, i] * p[2])
             refs[v] = refs[v, ::-1].copy()
-        singular[v] = six_dof_verify.solve_target(family, g, sub, refs, has_ref, v, out)
+        singular[v] = six_dof.solve_target(family, g, sub, refs, has_ref, v, out)
         for k in range(8):
             m = 0
             for j in range(7):
@@ -299,7 +299,7 @@ def solve_at(
     t = np.ascontiguousarray(target, dtype=float)
     if t.shape != (4, 4):
         raise ShapeError("target", "(4, 4)", t.shape)
-    if not six_dof_verify.is_rigid(t, RIGID_TOLERANCE):
+    if not six_dof.is_rigid(t, RIGID_TOLERANCE):
         problem = rigid_problem(t[None])
         raise TargetError(f"target: {problem[1] if problem else 'expected a rigid transform'}")
     v = np.ascontiguousarray(values, dtype=float)
