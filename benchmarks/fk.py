@@ -206,6 +206,25 @@ def main() -> None:
             f"x{ns[what + ' numpy'] / public:4.1f} vs numpy kernel   "
             f"target {goal}>= x{MATMUL_TARGET:.0f}: {'PASS' if ok else 'MISS'}"
         )
+    one = q[:1].copy()
+    one_row = one[0].copy()
+    assert np.array_equal(robot.fk(one_row), numpy_kernel(lambda: robot.fk(one_row))())
+    t1 = best_times(
+        {
+            "fk": lambda: robot.fk(one_row),
+            "fk numpy": numpy_kernel(lambda: robot.fk(one_row)),
+            "fk matmul": lambda: baseline_fk(robot, one),
+            "jac": lambda: robot.jacobian(one_row),
+            "jac numpy": numpy_kernel(lambda: robot.jacobian(one_row)),
+        },
+        args.repeat * 200,
+    )
+    us = {name: v * 1e6 for name, v in t1.items()}
+    print(
+        f"one configuration a call: fk {us['fk']:.1f} us (numpy kernel {us['fk numpy']:.1f}, "
+        f"matmul chain {us['fk matmul']:.1f}: x{us['fk matmul'] / us['fk']:.1f}), jacobian "
+        f"{us['jac']:.1f} us (numpy kernel {us['jac numpy']:.1f})"
+    )
     print(f"public call on 1 thread against {nthreads} (ns/config; the best of interleaved runs)")
     rng = np.random.default_rng(1)
     for n in (10_000, 100_000, 1_000_000):

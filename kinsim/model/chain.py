@@ -317,8 +317,8 @@ class SerialChain:
     def fk(self, q: ArrayLike) -> FloatArray:
         """Tool pose in the world frame, ``world_T_tool``.
 
-        A large batch goes through the compiled kernel (:func:`kinsim.model.fastfk.wanted`
-        says when); the numbers are the same.
+        The compiled kernel answers once it is loaded, or for a huge batch
+        (:func:`kinsim.model.fastfk.wanted` says when); the numbers are the same.
 
         Args:
             q: Joint variables ``(..., dof)`` [rad for R, m for P], real numbers within

@@ -13,9 +13,10 @@ kernel. Threads: numba's (``NUMBA_NUM_THREADS``, by default every core); a batch
 4,096 configurations stays on the calling thread.
 
 :class:`~kinsim.model.chain.SerialChain` switches to the compiled kernel for a batch of at
-least :data:`LOAD_BATCH` configurations, or of :data:`USE_BATCH` once the kernels are
-loaded (by a large batch, or by :func:`kernels` from code that knows it will need them,
-such as the workspace maps).
+least :data:`LOAD_BATCH` configurations, and for every batch once the kernels are loaded
+(by a large batch, by IK, or by :func:`kernels` from code that knows it will need them,
+such as the workspace maps and a run's measures); a command that loads no numba (``kinsim
+fk`` of one pose) keeps the numpy kernel.
 """
 
 from __future__ import annotations
@@ -38,9 +39,11 @@ from kinsim.model.transforms import FloatArray, exact_cos_sin
 DISABLE_ENV = "KINSIM_NO_NUMBA"
 """Set this environment variable (to anything but ``""`` or ``"0"``) to keep numba unloaded:
 every batch then goes through the numpy kernel."""
-USE_BATCH = 512
-"""Batches of at least this many configurations use the compiled kernel once it is loaded
-(below it, numba's dispatch and thread start-up cost more than they save)."""
+USE_BATCH = 1
+"""Batches of at least this many configurations use the compiled kernel once it is loaded:
+every one (a small batch runs on the calling thread, so one configuration costs the
+dispatch, ~5 us, against ~250-500 us through the numpy kernel's many small operations;
+measured by ``benchmarks/fk.py``, the same numbers)."""
 LOAD_BATCH = 4_000_000
 """A batch this large loads the compiled kernel: loading costs about 0.65 s in a fresh
 process (numba's import ~0.25 s, then ~0.4 s to bring the cached machine code in on the

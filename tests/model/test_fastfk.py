@@ -248,9 +248,9 @@ def test_large_batches_use_the_compiled_kernel_and_agree(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     robot = kinsim.load_robot("ur5e")
-    q = robot.random_q(fastfk.USE_BATCH, np.random.default_rng(14))
-    assert fastfk.wanted(fastfk.USE_BATCH) is not None  # loaded by the tests above
-    assert fastfk.wanted(fastfk.USE_BATCH - 1) is None
+    q = robot.random_q(512, np.random.default_rng(14))
+    assert fastfk.wanted(1) is not None  # loaded by the tests above: every batch
+    assert fastfk.wanted(0) is None
     assert np.max(np.abs(robot.fk(q) - numpy_fk(robot, q, monkeypatch))) <= 1e-15
     monkeypatch.setenv(fastfk.DISABLE_ENV, "1")
     assert fastfk.wanted(fastfk.LOAD_BATCH) is None
