@@ -188,7 +188,7 @@ class SerialChain:
         self._tool = self._modified.tool.matrix
         self._tool_identity = self._modified.tool.is_identity
         self._accel: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
-        self._jac_programs: dict[bool, Program] = {}
+        self._jac_programs: dict[bool | None, Program] = {}  # None: the pose alone
         self.kernel_tables = fastfk.Tables.of(self._modified)
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
@@ -340,8 +340,12 @@ class SerialChain:
         behaviour (what the bit-for-bit tests of the kernels feed)."""
         n = flat.shape[0]
         compiled = fastfk.wanted(n)
-        if compiled is not None:
+        if compiled is not None and n >= fastfk.WALK_BATCH:
             out: FloatArray = fastfk.fk(compiled, self.kernel_tables, np.ascontiguousarray(flat))
+            return out
+        if compiled is not None:  # the numpy kernel below, traced: the same bits, ~5 us a call
+            out = np.empty((n, 4, 4))
+            self._fk_program().run(compiled, np.ascontiguousarray(flat), out.reshape(n, 16))
             return out
         out = np.empty((n, 4, 4))
         out[:, 3, :3] = 0.0
@@ -485,6 +489,21 @@ class SerialChain:
                 (5, j, z[2]),
             ]
         return tip, entries
+
+    def _fk_program(self) -> Program:
+        """:meth:`_fk_rows`' numpy kernel traced: outputs the ``(4, 4)`` tool pose,
+        row-major."""
+        program = self._jac_programs.get(None)
+        if program is None:
+
+            def kernel(q: list[fkprogram.Sym], cs: CosSin) -> list[list[fkprogram.Value]]:
+                (tip,) = self._chain(q, keep=False, cos_sin=cs)
+                if not self._tool_identity:
+                    tip = _apply_fixed(tip, self._tool)
+                return [[tip[c][r] for r in range(3) for c in range(4)] + [0.0, 0.0, 0.0, 1.0]]
+
+            program = self._jac_programs[None] = fkprogram.trace(self.dof, kernel)
+        return program
 
     def _jacobian_program(self, with_pose: bool) -> Program:
         """:meth:`_jacobian`'s numpy kernel traced: outputs the ``(6, dof)`` Jacobian (and

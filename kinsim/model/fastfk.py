@@ -40,10 +40,14 @@ DISABLE_ENV = "KINSIM_NO_NUMBA"
 """Set this environment variable (to anything but ``""`` or ``"0"``) to keep numba unloaded:
 every batch then goes through the numpy kernel."""
 USE_BATCH = 1
-"""Batches of at least this many configurations use the compiled kernel once it is loaded:
-every one (a small batch runs on the calling thread, so one configuration costs the
-dispatch, ~5 us, against ~250-500 us through the numpy kernel's many small operations;
-measured by ``benchmarks/fk.py``, the same numbers)."""
+"""Batches of at least this many configurations use compiled code once it is loaded: every
+one. Below :data:`WALK_BATCH` FK runs the numpy kernel traced into a program (the same
+bits, signs of zeros included; on the calling thread, so one configuration costs the
+dispatch, ~5 us, against ~250-500 us through the numpy kernel's many small operations:
+``benchmarks/fk.py``)."""
+WALK_BATCH = 512
+"""Batches of at least this many configurations take FK's compiled walk (threaded; equal
+values, a zero's sign may differ from the numpy kernel's)."""
 LOAD_BATCH = 4_000_000
 """A batch this large loads the compiled kernel: loading costs about 0.65 s in a fresh
 process (numba's import ~0.25 s, then ~0.4 s to bring the cached machine code in on the

@@ -265,3 +265,23 @@ def test_small_batches_and_import_load_no_numba() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_small_batches_once_loaded_are_the_numpy_kernel_bit_for_bit(
+    seed: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Below WALK_BATCH the compiled FK is the numpy kernel traced: the same bits, the
+    signs of zeros included (q = 0 and quarter turns among the rows), on built-in and
+    random arms of both conventions, one configuration and small batches alike."""
+    assert fastfk.kernels() is not None
+    rng = np.random.default_rng(1300 + seed)
+    arms: list[SerialChain] = [kinsim.load_robot(name) for name in BUILTINS]
+    arms += [SerialChain(random_table(rng, Convention(c))) for c in ("modified", "standard")] * 20
+    for chain in arms:
+        for n in (1, 2, 33, fastfk.WALK_BATCH - 1):
+            q = hostile_q(chain, max(n, 40), rng)[:n] if n > 1 else np.zeros((1, chain.dof))
+            with np.errstate(all="ignore"):
+                assert fastfk.wanted(n) is not None
+                assert_same_bits(chain._fk_rows(q), numpy_fk(chain, q, monkeypatch))
+                assert_same_bits(chain.fk(q[0]), numpy_fk(chain, q[:1], monkeypatch)[0])
