@@ -15,26 +15,22 @@ import time
 import urllib.parse
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from kinsim.cli.progress import RunProgress
 from kinsim.errors import UsageError
 from kinsim.jobs.parallel import default_jobs, early_pool, prepare_on, run_all
-from kinsim.jobs.pool import WorkerPool
-from kinsim.jobs.preflight import prepare
-from kinsim.jobs.run import baseline_differences, update_baseline
 from kinsim.model import jit
 from kinsim.model.fields import probe
-from kinsim.recording.files import sweep_stale
-from kinsim.recording.layout import summary_figures
-from kinsim.recording.read import read_recording, recording_kind
-from kinsim.recording.screenshot import end_group
-from kinsim.recording.stream import viewer_on_port
-from kinsim.recording.write import viewer_executable
 from kinsim.scenario.load import load_scenario, scenario_files
-from kinsim.scenario.result import ScenarioResult
-from kinsim.scenario.spec import Scenario
 from kinsim.scenario.tables import with_solver
+
+if TYPE_CHECKING:
+    from kinsim.jobs.pool import WorkerPool
+    from kinsim.scenario.result import ScenarioResult
+    from kinsim.scenario.spec import Scenario
+
+# MuJoCo, dm_control and Rerun (~0.75 s of imports) load where they are first needed:
+# after `kinsim run -j N` has started its workers, which load them too meanwhile.
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -66,6 +62,12 @@ def _checked_run(
     jobs: int,
     pool: WorkerPool | None,
 ) -> int:
+    from kinsim.cli.progress import RunProgress
+    from kinsim.jobs.preflight import prepare
+    from kinsim.jobs.run import baseline_differences, update_baseline
+    from kinsim.recording.files import sweep_stale
+    from kinsim.recording.stream import viewer_on_port
+
     prepared = (
         prepare(scenarios, logs) if pool is None else prepare_on(pool, scenarios, logs, args.ik)
     )
@@ -174,6 +176,10 @@ def _baseline_dir(first: Path) -> Path:
 def cmd_view(args: argparse.Namespace) -> int:
     """Open a recording in the Rerun viewer, serve it to a browser (``--web``), or print
     its summary in the run table's units (``--summary``)."""
+    from kinsim.recording.layout import summary_figures
+    from kinsim.recording.read import read_recording, recording_kind
+    from kinsim.recording.write import viewer_executable
+
     # Reading first turns a missing or foreign file into one line, before any window opens.
     kind, meta = recording_kind(args.recording)
     if kind != "run" and args.summary:  # a workspace map or a sweep: kinsim's too
@@ -223,6 +229,9 @@ def _serve_web(recording: Path, web_port: int, grpc_port: int) -> int:
     and WebGL works in every browser. The viewer runs in a process group of its own, ended
     whole on the way out (a ``rerun`` Python wrapper would leave its ``rerun_cli`` child).
     """
+    from kinsim.recording.screenshot import end_group
+    from kinsim.recording.write import viewer_executable
+
     for name, port in (("--web-port", web_port), ("--grpc-port", grpc_port)):
         if not 0 < port < 65536:
             raise UsageError(f"view {name}: expected a port number 1..65535, got {port}")
