@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from ik import rtb_puma_table  # this folder's IK benchmark: the same table
 
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.solution import IKSolution
@@ -32,26 +33,8 @@ EXACT += ("singular", "method", "reason")
 CLOSE = ("position_error", "rotation_error")
 
 
-def rtb_puma() -> Robot:
-    """Robotics Toolbox for Python's Puma560 (standard DH), as benchmarks/ik.py builds it."""
-    geo = (
-        (90, 0.0, 0.67183, -160, 160),
-        (0, 0.4318, 0.0, -45, 225),
-        (-90, 0.0203, 0.15005, -225, 45),
-        (90, 0.0, 0.4318, -110, 170),
-        (-90, 0.0, 0.0, -100, 100),
-        (0, 0.0, 0.0, -266, 266),
-    )
-    deg = math.pi / 180
-    rows = tuple(
-        DHRow(JointType.REVOLUTE, al * deg, a, d, 0.0, lo * deg, hi * deg)
-        for al, a, d, lo, hi in geo
-    )
-    return Robot(DHTable("rtb_puma560", "standard", rows))
-
-
 def general_6r() -> Robot:
-    """A 6R arm of no special geometry (as benchmarks/general_6r.py's first arm)."""
+    """A 6R arm of no special geometry (seeded)."""
     rng = np.random.default_rng(3)
     rows = tuple(
         DHRow(
@@ -74,7 +57,7 @@ def arms(general: bool) -> dict[str, Robot]:
         "puma560": load_robot("puma560"),
         "stanford": load_robot("stanford"),
         "ur5e": load_robot("ur5e"),
-        "rtb_puma560": rtb_puma(),
+        "rtb_puma560": rtb_puma_table(),
     }
     if general:
         out["general_6r"] = general_6r()

@@ -108,6 +108,7 @@ def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
     import ray
 
     from kinsim.jobs.pool import cores
+    from kinsim.jobs.sweep import split_batches
 
     t_init, _ = _timed(
         lambda: ray.init(
@@ -128,9 +129,7 @@ def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
         t_warm, _ = _timed(lambda: run_sweep(warm, folder / "ray_warm", ray_address=""))
         print(f"{'':<14} its workers started by a sweep of {4 * cores()}: {t_warm:5.2f} s")
         _, steady, _, rows = _measure("Ray (local)", one, all_, folder, ray_address="")
-        todo = list(enumerate(all_.variants()))
-        size = max(1, min(16, len(todo) // (4 * cores()) or 1))  # as the sweep batches them
-        batches = [todo[i : i + size] for i in range(0, len(todo), size)]
+        batches = split_batches(list(enumerate(all_.variants())), cores())  # as Ray gets them
         sent = pickle.dumps((all_, batches[0]))
         t_send, _ = _timed(lambda: [pickle.loads(pickle.dumps((all_, b))) for b in batches])
         back = pickle.dumps(rows[: len(batches[0])])

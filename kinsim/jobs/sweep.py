@@ -392,7 +392,7 @@ def _run_sweep(
     return SweepRun(sweep, out, typed, len(todo), resumed, time.perf_counter() - start)
 
 
-def _split(todo: list[tuple[int, dict[str, Value]]], workers: int) -> list[list[Any]]:
+def split_batches(todo: list[tuple[int, dict[str, Value]]], workers: int) -> list[list[Any]]:
     """Batches small enough to share the work out, large enough to cost little to send."""
     size = max(1, min(16, len(todo) // (4 * workers) or 1))
     return [todo[i : i + size] for i in range(0, len(todo), size)]
@@ -404,12 +404,12 @@ def _batches(
     if not todo:
         return
     if ray_address is not None:
-        yield from _on_ray(sweep, _split(todo, cores()), record)
+        yield from _on_ray(sweep, split_batches(todo, cores()), record)
         return
     pool = WorkerPool(min(workers, len(todo)))
     try:
         pending: set[Future[list[Row]]] = {
-            pool.executor.submit(run_batch, sweep, b, record) for b in _split(todo, workers)
+            pool.executor.submit(run_batch, sweep, b, record) for b in split_batches(todo, workers)
         }
         while pending:
             finished, pending = wait(pending, return_when=FIRST_COMPLETED)

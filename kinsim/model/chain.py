@@ -188,7 +188,8 @@ class SerialChain:
         self._tool = self._modified.tool.matrix
         self._tool_identity = self._modified.tool.is_identity
         self._accel: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
-        self._jac_programs: dict[bool | None, Program] = {}  # None: the pose alone
+        self._jac_programs: dict[bool, Program] = {}
+        self._fk_prog: Program | None = None
         self.kernel_tables = fastfk.Tables.of(self._modified)
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
@@ -493,7 +494,7 @@ class SerialChain:
     def _fk_program(self) -> Program:
         """:meth:`_fk_rows`' numpy kernel traced: outputs the ``(4, 4)`` tool pose,
         row-major."""
-        program = self._jac_programs.get(None)
+        program = self._fk_prog
         if program is None:
 
             def kernel(q: list[fkprogram.Sym], cs: CosSin) -> list[list[fkprogram.Value]]:
@@ -502,7 +503,7 @@ class SerialChain:
                     tip = _apply_fixed(tip, self._tool)
                 return [[tip[c][r] for r in range(3) for c in range(4)] + [0.0, 0.0, 0.0, 1.0]]
 
-            program = self._jac_programs[None] = fkprogram.trace(self.dof, kernel)
+            program = self._fk_prog = fkprogram.trace(self.dof, kernel)
         return program
 
     def _jacobian_program(self, with_pose: bool) -> Program:

@@ -5,6 +5,8 @@ Lengths are shown in mm and angles in degrees, each column headed by its unit; t
 columns follow the table's own convention (modified: ``alpha_{i-1}, a_{i-1}, theta_i,
 d_i``; standard: ``theta_i, d_i, a_i, alpha_i``). The joint variable ``q_i`` appears in
 ``theta`` (R) or ``d`` (P), with the table's constant offset added to it.
+:func:`text_table` and :func:`html_table` lay out any such table (the closed chains'
+parameters too, :mod:`kinsim.model.linkage`).
 """
 
 from __future__ import annotations
@@ -80,31 +82,43 @@ def _extras(table: DHTable) -> list[str]:
     return lines
 
 
-def dh_text(table: DHTable) -> str:
-    """``table`` as aligned plain-text columns, a title line first."""
-    head, body = columns(table)
+def text_table(
+    title: str, head: list[str], body: list[list[str]], left: set[int], notes: list[str]
+) -> str:
+    """A table as aligned plain-text columns: ``title``, the head, the rows (columns in
+    ``left`` left-aligned, the others right-aligned), then ``notes``, a line each."""
     widths = [max(len(r[c]) for r in [head, *body]) for c in range(len(head))]
-    text_cols = {1, 2, len(head) - 1}  # name, type, limits: left-aligned
 
     def line(cells: list[str]) -> str:
         parts = [
-            c.ljust(w) if k in text_cols else c.rjust(w)
+            c.ljust(w) if k in left else c.rjust(w)
             for k, (c, w) in enumerate(zip(cells, widths, strict=True))
         ]
         return "  ".join(parts).rstrip()
 
-    lines = [_title(table), line(head), *(line(r) for r in body), *_extras(table)]
-    return "\n".join(lines)
+    return "\n".join([title, line(head), *(line(r) for r in body), *notes])
+
+
+def html_table(title: str, head: list[str], body: list[list[str]], notes: list[str]) -> str:
+    """The same table as an HTML ``<table>`` (the title as its caption), for Jupyter."""
+    esc = html.escape
+    rows = "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>" for r in body)
+    extras = "".join(f"<p>{esc(x)}</p>" for x in notes)
+    return (
+        f"<table><caption>{esc(title)}</caption>"
+        f"<thead><tr>{''.join(f'<th>{esc(h)}</th>' for h in head)}</tr></thead>"
+        f"<tbody>{rows}</tbody></table>{extras}"
+    )
+
+
+def dh_text(table: DHTable) -> str:
+    """``table`` as aligned plain-text columns, a title line first."""
+    head, body = columns(table)
+    left = {1, 2, len(head) - 1}  # name, type, limits: left-aligned
+    return text_table(_title(table), head, body, left, _extras(table))
 
 
 def dh_html(table: DHTable) -> str:
     """``table`` as an HTML ``<table>`` (the title as its caption), for Jupyter."""
     head, body = columns(table)
-    esc = html.escape
-    rows = "".join("<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>" for r in body)
-    extras = "".join(f"<p>{esc(x)}</p>" for x in _extras(table))
-    return (
-        f"<table><caption>{esc(_title(table))}</caption>"
-        f"<thead><tr>{''.join(f'<th>{esc(h)}</th>' for h in head)}</tr></thead>"
-        f"<tbody>{rows}</tbody></table>{extras}"
-    )
+    return html_table(_title(table), head, body, _extras(table))

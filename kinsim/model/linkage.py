@@ -12,7 +12,6 @@ forward map.
 
 from __future__ import annotations
 
-import html
 import math
 from abc import ABC, abstractmethod
 from typing import ClassVar
@@ -20,6 +19,7 @@ from typing import ClassVar
 import numpy as np
 
 from kinsim.model.bounds import MAX_JOINT_ANGLE
+from kinsim.model.dh_text import html_table, text_table
 from kinsim.model.mechanism import EachSample, PathSolutions, PathSolver, Task, WholePath
 from kinsim.model.transforms import FloatArray, homogeneous, quat_to_matrix
 
@@ -65,28 +65,22 @@ class PlanarLinkage(ABC):
             "lecture's x-y plane"
         )
 
+    def _table(self) -> tuple[str, list[str], list[list[str]], list[str]]:
+        rows = [list(r) for r in self.parameter_rows()]
+        return (
+            self._title(),
+            ["parameter", "value", "what"],
+            rows,
+            [self.description] if self.description else [],
+        )
+
     def __str__(self) -> str:
-        head = ("parameter", "value", "what")
-        rows = [head, *self.parameter_rows()]
-        widths = [max(len(r[i]) for r in rows) for i in range(2)]
-        lines = [self._title()]
-        lines += [f"{r[0]:<{widths[0]}}  {r[1]:>{widths[1]}}  {r[2]}".rstrip() for r in rows]
-        if self.description:
-            lines.append(self.description)
-        return "\n".join(lines)
+        title, head, body, notes = self._table()
+        return text_table(title, head, body, {0, 2}, notes)
 
     def _repr_html_(self) -> str:
         """The parameter table for Jupyter."""
-        esc = html.escape
-        body = "".join(
-            "<tr>" + "".join(f"<td>{esc(c)}</td>" for c in r) + "</tr>"
-            for r in self.parameter_rows()
-        )
-        note = f"<p>{esc(self.description)}</p>" if self.description else ""
-        return (
-            f"<table><caption>{esc(self._title())}</caption><thead><tr><th>parameter</th>"
-            f"<th>value</th><th>what</th></tr></thead><tbody>{body}</tbody></table>{note}"
-        )
+        return html_table(*self._table())
 
     @property
     def task_frame(self) -> FloatArray:
