@@ -299,7 +299,11 @@ def branch_classifier(chain: SerialChain) -> Callable[[FloatArray], np.ndarray] 
     def branch(q: FloatArray) -> np.ndarray:
         f = modified.fk_all(q)[:, 1:7]
         h = f[..., :3, 2]
-        c = np.einsum("nkij,kj->nki", f[..., :3, :3], local) + f[..., :3, 3]
+        # np.einsum("nkij,kj->nki", rot, local) as einsum sums it ((j0 + j2) + j1), bit
+        # for bit, in a third of its time (it was most of a workspace map's classifying).
+        rot = f[..., :3, :3]
+        terms = [rot[..., j] * local[:, None, j] for j in range(3)]
+        c = (terms[0] + terms[2]) + terms[1] + f[..., :3, 3]
         z1, z2 = h[:, 0], h[:, 1]
         w = c[:, 5] - c[:, 0]
         reach = np.einsum("ni,ni->n", w, np.cross(z2, z1))
