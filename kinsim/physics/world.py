@@ -74,7 +74,7 @@ class World:
         self.pair_names = tuple(
             f"{part_name(model, int(a))} / {part_name(model, int(b))}" for a, b in self.pairs
         )
-        self._fromto = np.zeros(6)
+        self._pair_list = [(int(a), int(b)) for a, b in self.pairs]
 
     def copy(self) -> World:
         """The same world with its own ``MjData``, for another thread."""
@@ -93,13 +93,15 @@ class World:
         m, d = self.model, self._data
         q = np.atleast_2d(np.asarray(q, dtype=float))
         out = np.empty((len(q), len(self.pairs)))
-        dist, ft = mujoco.mj_geomDistance, self._fromto
-        pairs = [(int(a), int(b)) for a, b in self.pairs]
+        dist, kinematics = mujoco.mj_geomDistance, mujoco.mj_kinematics
+        qpos, adr = d.qpos, self._qadr
+        pairs = self._pair_list
         for i, row in enumerate(q):
-            d.qpos[self._qadr] = row
-            mujoco.mj_kinematics(m, d)
-            for p, (a, b) in enumerate(pairs):
-                out[i, p] = dist(m, d, a, b, DIST_MAX, ft)
+            qpos[adr] = row
+            kinematics(m, d)
+            # No fromto asked for: the same distance, without converting an output array
+            # on each of the P calls (~40% of the time here).
+            out[i] = [dist(m, d, a, b, DIST_MAX, None) for a, b in pairs]
         return out
 
     def clearance(self, q: FloatArray, limit: float = 0.0, stride: int = STRIDE) -> Clearance:

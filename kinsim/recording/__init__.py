@@ -8,6 +8,7 @@ Modules:
 - ``series``: the parts of a run recording, each logged as columns
 - ``write``: a run's recording, written columnar and atomically
 - ``stream``: a run recorded as it streams, piece by piece (:class:`RecordingSink`)
+- ``window_max``: an error series decimated to the largest value of each interval
 - ``files``: files written atomically; what a killed process left is swept
 - ``read``: recordings read back to arrays, for tests and baselines
 - ``baseline``: a fresh run compared with its baseline; the samples a baseline keeps

@@ -506,11 +506,14 @@ def log_error_path(
     :func:`error_key`); False (nothing drawn) without a path or a limit."""
     if len(xyz) < 2 or len(error) != len(xyz) or not (limit > 0.0):
         return False
-    segments = np.stack([xyz[:-1], xyz[1:]], axis=1)
+    # float32, as Rerun stores points anyway.
+    segments = np.stack([xyz[:-1], xyz[1:]], axis=1).astype(np.float32)
     colors = error_colors(np.fmax(error[:-1], error[1:]), limit)
     rec.log(
         f"{PATHS}/tool_error",
-        rr.LineStrips3D(list(segments), colors=colors, radii=[1.5 * scale.line]),
+        # One (k - 1, 2, 3) array: Rerun converts it at once (a list of k - 1 strips is
+        # converted strip by strip, ~30 us each: most of the end of a long run).
+        rr.LineStrips3D(segments, colors=colors, radii=[1.5 * scale.line]),
         static=True,
     )
     return True

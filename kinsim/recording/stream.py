@@ -56,6 +56,7 @@ from kinsim.recording.series import (
     marker_source,
 )
 from kinsim.recording.shapes import joint_radius
+from kinsim.recording.window_max import WindowMax
 from kinsim.recording.workspace import log_overlay
 from kinsim.recording.write import viewer_executable
 from kinsim.scenario.events import Event
@@ -122,43 +123,6 @@ def recorded(start: int, n: int, stride: int, total: int) -> np.ndarray:
 NAN_NOT_JUDGED = ("task", "task_rot", "torque_ratio")
 """Error series whose NaN means "not judged here" (no target, an event's window), not a
 worst case: a decimated recording keeps their largest judged value."""
-
-
-class WindowMax:
-    """The largest value of each interval of ``stride`` samples of a series, taken piece
-    by piece: ``(time, value)`` of the first sample where it is reached."""
-
-    def __init__(self, stride: int, total: int, nan_is_worst: bool) -> None:
-        self.stride, self.total = stride, total
-        self._nan = math.inf if nan_is_worst else -math.inf
-        self._open: tuple[int, float, float, float] | None = None  # window, key, time, value
-
-    def add(
-        self, start: int, time: FloatArray, values: FloatArray
-    ) -> tuple[FloatArray, FloatArray]:
-        """The intervals these samples complete: their times and values."""
-        n = len(values)
-        if not n:
-            return np.zeros(0), np.zeros(0)
-        key = np.where(np.isnan(values), self._nan, values)
-        window = (start + np.arange(n)) // self.stride
-        starts = np.r_[0, np.flatnonzero(np.diff(window)) + 1]
-        best = np.maximum.reduceat(key, starts)
-        lengths = np.diff(np.r_[starts, n])
-        hit = key == np.repeat(best, lengths)
-        first = np.minimum.reduceat(np.where(hit, np.arange(n), n), starts)
-        w_ids, keys = window[starts], best
-        times, vals = time[first].astype(float), values[first].astype(float)
-        if self._open is not None and self._open[0] == w_ids[0] and not keys[0] > self._open[1]:
-            # The interval began in an earlier piece, whose best is not beaten (ties: first).
-            times[0], vals[0], keys[0] = self._open[2], self._open[3], self._open[1]
-        last_w = int(w_ids[-1])
-        complete = start + n >= min((last_w + 1) * self.stride, self.total)
-        if complete:
-            self._open = None
-            return times, vals
-        self._open = (last_w, float(keys[-1]), float(times[-1]), float(vals[-1]))
-        return times[:-1], vals[:-1]
 
 
 def _empty(header: RunHeader) -> RunData:
@@ -408,12 +372,12 @@ class RecordingSink:
         self._flush()
         errors, shown = {}, {}
         for name, window in self._windows.items():
-            if window._open is not None:
-                _, _, t, v = window._open
+            if window.pending is not None:
+                t, v = window.pending
                 errors[name] = (np.array([t]), np.array([v]))
         for name, window in self._shown_windows.items():
-            if window._open is not None:
-                _, _, t, v = window._open
+            if window.pending is not None:
+                t, v = window.pending
                 shown[name] = (np.array([t]), np.array([v]))
         for e in self._pending:  # events after the last sample: drawn at it
             self._markers.setdefault(e.kind, []).append(self._where(e.kind, self._last))

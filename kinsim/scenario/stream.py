@@ -1,4 +1,4 @@
-"""A run as a stream: plan, simulate, measure and judge a path in pieces of
+"""A run as a stream: plan, simulate, measure and judge a path in pieces of at most
 :data:`CHUNK_STEPS` samples, handing each piece to its sinks (a recording, a baseline,
 the arrays in memory) and keeping nothing of it afterwards: memory does not grow with
 the duration of a run.
@@ -50,13 +50,16 @@ from kinsim.scenario.spec import Scenario
 from kinsim.scenario.unreached import Unreached
 from kinsim.scenario.verdict import Findings, Measured, Tally, Verdict, judge
 
-CHUNK_STEPS = 1024
-"""Samples of one piece of a run (a few tens of MB of poses and solutions)."""
+CHUNK_STEPS = 4096
+"""Samples of the largest piece of a run (~10 kB a sample in flight: poses, solutions)."""
+FIRST_STEPS = 1024
+"""Samples of a run's first pieces: they grow to :data:`CHUNK_STEPS` along a long run
+and shrink again towards its end (:func:`piece_size`)."""
 HALO = WINDOW
 """Samples of commands beyond each end of a piece that its feed-forward (two) and its
 rates (three: the jerk) need."""
 
-__all__ = ["CHUNK_STEPS", "Progress", "stream_run"]
+__all__ = ["CHUNK_STEPS", "FIRST_STEPS", "Progress", "piece_size", "stream_run"]
 
 Progress = Callable[[int, int], None]
 """Called after each piece with the samples done and the samples of the run."""
@@ -70,7 +73,8 @@ def stream_run(
     chunk: int = CHUNK_STEPS,
     progress: Progress | None = None,
 ) -> ScenarioResult:
-    """Run one scenario end to end in pieces of ``chunk`` samples, feeding ``sinks``.
+    """Run one scenario end to end in pieces of at most ``chunk`` samples
+    (:func:`piece_size`), feeding ``sinks``.
 
     A run that MuJoCo cannot finish (it diverged) is a result too: verdict ``fail`` with
     the reason, and every sink aborted.
@@ -138,6 +142,21 @@ def stream_run(
     return replace(result, wall_time=_time.perf_counter() - start)
 
 
+def piece_size(k0: int, n_t: int, chunk: int) -> int:
+    """Samples of the piece that starts at sample ``k0`` of a run of ``n_t``, pieces at
+    most ``chunk`` long.
+
+    A piece costs a fixed overhead (a few hundred small numpy and Python calls, ~1 ms)
+    besides its samples, so long pieces are cheaper a step; but the first two pieces are
+    planned before MuJoCo starts and the last one is judged after it stopped, with
+    nothing alongside: short pieces there. So a piece is as long as what came before it
+    and a quarter of what is left, within ``FIRST_STEPS .. chunk`` (``chunk`` alone
+    where it is the smaller). The run is the same, bit for bit, whatever its pieces.
+    """
+    first = min(chunk, FIRST_STEPS)
+    return max(first, min(chunk, k0, (n_t - k0) // 4))
+
+
 def _halve_cores() -> int | None:
     """Run the calling thread's threaded kernels on half the cores; the thread's count
     before (None where no kernel is loaded: nothing to share).
@@ -198,6 +217,7 @@ class _Pipeline:
         )
         self.unreached = Unreached()
         self.start_branch = ""
+        self._stepper: Stepper | None = None  # made by the first piece, on the physics thread
         self._numba = threading.Lock()
         # Rates of serial robots: commanded through the planning model, simulated through
         # the plant (they differ in a sweep's perturbed table).
@@ -242,7 +262,7 @@ class _Pipeline:
     def _plan(self, k0: int) -> Plan | None:
         if k0 >= self.n_t:
             return None
-        k1 = min(k0 + self.chunk, self.n_t)
+        k1 = min(k0 + piece_size(k0, self.n_t, self.chunk), self.n_t)
         with self._compiled():
             return self.plans(np.arange(k0, k1, dtype=np.float64) * self.scenario.sim.timestep)
 
@@ -260,17 +280,17 @@ class _Pipeline:
         return nullcontext() if layer in ("omp", "tbb") else self._numba
 
     def __iter__(self) -> Iterator[RunChunk]:
-        """The pieces in order. MuJoCo steps piece ``c`` on a second thread (it releases
-        the GIL) while this one measures and hands out piece ``c - 1`` and plans ahead."""
-        sim = self.sim
+        """The pieces in order. A second thread takes piece ``c`` from its commands to its
+        measures (its feed-forward, preflight and commanded rates, then MuJoCo's steps; it
+        releases the GIL while MuJoCo steps) while this one judges and hands out piece
+        ``c - 1`` and plans ahead: planning, IK mostly, is the larger half of a run."""
         cur = self._plan(0)
         assert cur is not None
         self.start_branch = cur.branch[0] if cur.branch else ""
         first = None if cur.targets is None else cur.targets[0]
         nxt = self._plan(len(cur.time))
         tail = np.zeros((0, cur.commands.shape[1]))
-        stepper: Stepper | None = None
-        done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
+        done: tuple[Plan, Future[Simulated], int] | None = None
         k0 = 0
         with (
             _cores_halved(),
@@ -283,24 +303,12 @@ class _Pipeline:
                     raise SimulationError(
                         "commands are not finite", float(cur.time[np.argmax(bad)])
                     )
-                qd, qdd, ff = self._drive(cur, nxt, tail, k0, k1)
-                if self.preflight is not None:
-                    settle = self.scenario.tolerances.settle
-                    away = _away_from_events(
-                        cur.time, tuple(self.plans.events), settle, self.scenario.sim.timestep
-                    )
-                    away &= (k0 + np.arange(len(cur.time))) % PREFLIGHT_STRIDE == 0
-                    self.preflight.add(cur.time[away], cur.commands[away], qd[away], qdd[away])
-                rates = self._commanded_rates(cur, nxt, tail)
-                if stepper is None:
-                    stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
-                final = nxt is None
                 # One thread, so the pieces are stepped in order, each from the last state.
                 events = tuple(self.plans.events)  # all that can touch this piece
-                job = physics.submit(self._simulate, stepper, cur, ff, final, events)
+                job = physics.submit(self._simulate, cur, nxt, tail, k0, events, first)
                 if done is not None:
                     yield self._finish(*done)
-                done = (cur, job, k0, rates)
+                done = (cur, job, k0)
                 tail = np.concatenate([tail, cur.commands])[-HALO:]
                 after = None if nxt is None else self._plan(k1 + len(nxt.time))
                 cur, nxt, k0 = nxt, after, k1
@@ -344,11 +352,30 @@ class _Pipeline:
         return (qd[piece], qdd[piece], qddd[piece]), (speed[piece], acc[piece], jerk[piece])
 
     def _simulate(
-        self, stepper: Stepper, cur: Plan, ff: FloatArray, final: bool, events: tuple[Event, ...]
+        self,
+        cur: Plan,
+        nxt: Plan | None,
+        tail: FloatArray,
+        k0: int,
+        events: tuple[Event, ...],
+        first: FloatArray | None,
     ) -> Simulated:
-        """Step a piece and measure it (on the physics thread: MuJoCo and numpy's loops
-        run there without the GIL while planning goes on)."""
+        """Drive, step and measure a piece (on the physics thread, pieces in order: MuJoCo
+        and numpy's loops run there without the GIL while planning goes on)."""
         sim = self.sim
+        k1 = k0 + len(cur.time)
+        final = nxt is None
+        with self._compiled():
+            qd, qdd, ff = self._drive(cur, nxt, tail, k0, k1)
+            if self.preflight is not None:
+                settle = self.scenario.tolerances.settle
+                away = _away_from_events(cur.time, events, settle, self.scenario.sim.timestep)
+                away &= (k0 + np.arange(len(cur.time))) % PREFLIGHT_STRIDE == 0
+                self.preflight.add(cur.time[away], cur.commands[away], qd[away], qdd[away])
+            rates = self._commanded_rates(cur, nxt, tail)
+        if self._stepper is None:
+            self._stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
+        stepper = self._stepper
         out = stepper.advance(cur.time, sim.controls(cur.commands[None], ff[None]), final)
         trace = sim.traces(cur.time, cur.commands[None], ff[None], out)[0]
         if final:
@@ -358,19 +385,18 @@ class _Pipeline:
                 sim, self.scenario, replace(cur, events=events), trace
             )
         clear = None if self._clearance is None else self._clearance(trace.qpos)
-        return Simulated(trace, measured, out_cmd, out_sim, events, clear)
+        return Simulated(trace, measured, out_cmd, out_sim, events, clear, rates)
 
     def _finish(
         self,
         cur: Plan,
         job: Future[Simulated],
         k0: int,
-        rates: _CmdRates,
     ) -> RunChunk:
         """Judge a simulated piece and hand it out."""
         mech = self.sim.mechanism
         done = job.result()
-        measured, trace = done.measured, done.trace
+        measured, trace, rates = done.measured, done.trace, done.rates
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
         physical: dict[str, FloatArray] = {}
@@ -452,6 +478,8 @@ class Simulated:
     out_sim: FloatArray
     events: tuple[Event, ...]
     clearance: Clearance | None = None
+    rates: _CmdRates = None
+    """The piece's commanded joint and tool rates (:meth:`_Pipeline._commanded_rates`)."""
 
 
 def _away_from_events(

@@ -12,7 +12,8 @@ import pytest
 
 from kinsim.physics.harness import Simulation
 from kinsim.recording.read import read_layout, read_recording
-from kinsim.recording.stream import NAN_NOT_JUDGED, RecordingSink, WindowMax, recorded
+from kinsim.recording.stream import NAN_NOT_JUDGED, RecordingSink, recorded
+from kinsim.recording.window_max import WindowMax, window_best
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.pieces import Collect
 from kinsim.scenario.spec import RecordSettings
@@ -55,6 +56,31 @@ def test_window_maxima_in_any_pieces(nan_is_worst: bool) -> None:
         k = window_reference(values, stride, nan_is_worst)
         np.testing.assert_array_equal(got_t, time[k])
         np.testing.assert_array_equal(got_v, values[k])
+
+
+@pytest.mark.parametrize("nan_key", [np.inf, -np.inf])
+def test_window_kernel_equals_numpy_reductions(
+    nan_key: float, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    # The compiled one-pass kernel and numpy's reductions pick the same samples: ties
+    # (the first), NaN, infinities and signed zeros included.
+    import numba  # noqa: F401  (the kernel compiles once numba is loaded)
+
+    from kinsim.recording import window_max
+
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        n, stride = int(rng.integers(1, 300)), int(rng.integers(1, 50))
+        start = int(rng.integers(0, 500))
+        values = rng.choice([0.0, -0.0, 1.0, 2.0, np.inf, -np.inf, np.nan], n)
+        values += rng.random(n) * (rng.random() < 0.3)
+        compiled = window_best(values, start, stride, nan_key)
+        with monkeypatch.context() as m:
+            m.setattr(window_max, "_compiled", lambda: None)
+            reference = window_best(values, start, stride, nan_key)
+        assert window_max._compiled() is not None
+        np.testing.assert_array_equal(compiled[0], reference[0])
+        np.testing.assert_array_equal(compiled[1], reference[1])
 
 
 def record_and_keep(name: str, settings: RecordSettings, tmp: Path, chunk: int = 997) -> tuple:
