@@ -33,6 +33,12 @@ if TYPE_CHECKING:
     from kinsim.ik.redundancy.redundant import SelfMotion
 
 
+_NDARRAY = np.ndarray
+_FLOAT64 = np.dtype(np.float64)
+"""Native float64: any other float64 dtype object (a pickled array's) takes the general
+path, with the same answer."""
+
+
 class Robot(SerialChain):
     """A serial robot: the kinematics of its DH table (see :class:`SerialChain`) and its IK.
 
@@ -56,15 +62,15 @@ class Robot(SerialChain):
             one = self._one_pose = one_pose(self, closed_form(self))
         if (
             one is not None
-            and type(target) is np.ndarray
+            and type(target) is _NDARRAY
+            and target.dtype is _FLOAT64  # `==` costs ~0.1 us of ~5 (a conversion)
             and target.shape == (4, 4)
-            and target.dtype == np.float64
             and target.flags.c_contiguous
         ):
             if q_ref is None:
                 fast = one(target, None)  # type: ignore[operator]
             else:
-                if type(q_ref) is np.ndarray and q_ref.dtype == np.float64 and q_ref.ndim == 1:
+                if type(q_ref) is _NDARRAY and q_ref.dtype is _FLOAT64 and q_ref.ndim == 1:
                     self._within_bounds(q_ref, "q_ref")  # what checked_q adds, without a copy
                     ref = q_ref
                 else:

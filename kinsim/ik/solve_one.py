@@ -121,12 +121,14 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
 
         def compiled(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
             # The whole call in one frame (each Python call costs ~0.1 us of ~5). The rows
-            # are a slot of a block of results, taken by one next() (atomic under the GIL:
-            # no two calls share a slot), not an allocation a call (~0.3 us).
+            # are a slot of a block of results, taken by one step of an iterator (atomic
+            # under the GIL: no two calls share a slot), not an allocation a call (~0.3
+            # us); a for loop, not next(): the end of a block raises no StopIteration
+            # (~1 us a block).
             nonlocal slots
-            try:
-                block, slot = next(slots)
-            except StopIteration:
+            for block, slot in slots:  # noqa: B007 (used after the loop)
+                break
+            else:
                 slots = zip(repeat(empty(shape), BLOCK), range(BLOCK), strict=True)
                 block, slot = next(slots)
             if ref is None:

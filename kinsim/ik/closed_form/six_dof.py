@@ -160,7 +160,10 @@ def is_prismatic(family: int, j: int) -> bool:
 # -- the families ------------------------------------------------------------------------
 
 
-@njit(cache=True, error_model="numpy")
+# The two wrist functions are inlined in numba's IR (the same operations, optimised with
+# their caller's: a PUMA's single-pose kernel ~0.1 us faster of ~4.3); inlining more
+# (the joint wrap, the verification) measured slower.
+@njit(cache=True, error_model="numpy", inline="always")
 def _wrist_one(
     r36: Mat, h4: Vec, h5: Vec, h6: Vec, t1: Angle, t2: Angle, share: bool
 ) -> tuple[Angle, Angle, Angle]:
@@ -175,7 +178,7 @@ def _wrist_one(
     return q4, q5, q6
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _wrist(
     r36: Mat, h4: Vec, h5: Vec, h6: Vec, q4_ref: float, has_ref: bool
 ) -> tuple[tuple[Angle, Angle, Angle], tuple[Angle, Angle, Angle], bool]:
@@ -676,29 +679,36 @@ def solve_sorted(
     # np.int64(0), not 0: a literal index would compile candidates and verify once more
     # for it (numba specialises on literals), seconds of CPU on an empty cache.
     first: Any = np.int64(0)
-    targets, refs = target.reshape(1, 4, 4), ref.reshape(1, 6)
+    # [None], not reshape: the same C-contiguous views without a helper call (~50 ns each).
+    targets, refs = target[None], ref[None]
     singular = candidates(family, g, targets, refs, has_ref, first, buffer)
-    verify(family, g, targets, refs, has_ref, first, buffer, scratch[:CACHE_ROWS])
-    raw = buffer[0]
+    verify(family, g, targets, refs, has_ref, first, buffer, scratch)  # its first CACHE_ROWS
     # Verified rows, within the limits first, then nearest to ref (an insertion sort on
-    # the key, stable: ties keep the branch order).
-    key, order, outside = scratch[CACHE_ROWS], scratch[CACHE_ROWS + 1], scratch[CACHE_ROWS + 2]
+    # the key, stable: ties keep the branch order). The key, order and side of the limits
+    # are scratch rows c, c + 1 and c + 2, indexed in place (a view a row costs reference
+    # counting).
+    c = CACHE_ROWS
     n = 0
     for k in range(8):
-        if raw[k, 8] == CLOSE:
+        status = buffer[0, k, 8]
+        if status == CLOSE:
             return -2
-        if raw[k, 8] != VERIFIED:
+        if status != VERIFIED:
             continue
         dist = 0.0
         if has_ref:
             for j in range(6):
-                dist += (raw[k, j] - ref[j]) ** 2
-        kk, ko = math.sqrt(dist), 1.0 if raw[k, 9] == 0.0 else 0.0
+                dist += (buffer[0, k, j] - ref[j]) ** 2
+        kk, ko = math.sqrt(dist), 1.0 if buffer[0, k, 9] == 0.0 else 0.0
         i = n
-        while i > 0 and (outside[i - 1] > ko or (outside[i - 1] == ko and key[i - 1] > kk)):
-            key[i], order[i], outside[i] = key[i - 1], order[i - 1], outside[i - 1]
+        while i > 0 and (
+            scratch[c + 2, i - 1] > ko or (scratch[c + 2, i - 1] == ko and scratch[c, i - 1] > kk)
+        ):
+            scratch[c, i] = scratch[c, i - 1]
+            scratch[c + 1, i] = scratch[c + 1, i - 1]
+            scratch[c + 2, i] = scratch[c + 2, i - 1]
             i -= 1
-        key[i], order[i], outside[i] = kk, k, ko
+        scratch[c, i], scratch[c + 1, i], scratch[c + 2, i] = kk, k, ko
         n += 1
     if n == 0 and singular:
         return -2
@@ -708,8 +718,9 @@ def solve_sorted(
     for j in range(6):
         if is_prismatic(family, j):
             prismatic = j
+    raw = buffer[0]
     for i in range(n):
-        k = int(order[i])
+        k = int(scratch[c + 1, i])
         if is_duplicate(raw[k], out, rows, 6, prismatic):
             continue
         for j in range(WIDTH):
