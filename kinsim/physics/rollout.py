@@ -25,8 +25,11 @@ from kinsim.physics.engine import mujoco
 
 _TIME = int(mujoco.mjtState.mjSTATE_TIME)
 _FORCES = ("actuator_force", "qfrc_actuator", "qfrc_gravcomp")
-CHUNK = 2048
-"""Steps per ``mujoco.batch`` rollout call."""
+CHUNK = 4096
+"""Steps per ``mujoco.batch`` rollout call: at least a streamed run's largest piece
+(:data:`kinsim.scenario.stream.CHUNK_STEPS`), which then steps in one call, with no
+second thread to start for its records (a third thread beside a run's two, on a piece's
+few ms)."""
 
 
 def warning_names() -> list[str]:

@@ -9,11 +9,15 @@ followed to the same commands and events, bit for bit, as the whole path at once
 
 from __future__ import annotations
 
+import sys
+import threading
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
 from kinsim.ik.track import JUMP
+from kinsim.model import jit
 from kinsim.model.transforms import FloatArray
 from kinsim.scenario.events import Event
 
@@ -64,9 +68,22 @@ def follow(
     return out, unreachable, branch, events
 
 
+PAIRWISE_BLOCK = 128
+"""The most terms numpy sums in one pairwise block (beyond, it splits: the kernel of
+:func:`_run_end` sums up to this many joints as numpy does)."""
+
+
 def _run_end(q: FloatArray, valid: np.ndarray, j: int, k: int) -> int:
     """First sample after ``k`` where column ``j`` stops being followed (it is invalid, or
-    another admissible column is strictly nearer the previous command); ``len(q)`` if none."""
+    another admissible column is strictly nearer the previous command); ``len(q)`` if none.
+
+    Sample by sample, stopping where the run ends, by a compiled kernel once numba is
+    loaded (a run's kernels load it): the same distances, bit for bit, as numpy's
+    :func:`distance` of every column of every sample, which it evaluated for the rest of
+    the piece (~0.5 us a step)."""
+    kernel = _compiled_run_end()
+    if kernel is not None and q.shape[-1] <= PAIRWISE_BLOCK:
+        return int(kernel(q, valid, j, k))
     seg_q = q[k + 1 :]
     seg_prev = q[k:-1, j]
     d_all = np.where(valid[k + 1 :], distance(seg_q, seg_prev[:, None, :]), np.inf)
@@ -139,11 +156,13 @@ def follow_chunk(
         prev, prev_label = out[end - 1], label
         k = end
     names = labels if len(labels) > 1 else labels * max(1, q.shape[1])
-    branch: list[str] = []
-    last = state.branch
-    for c in col:
-        last = names[c] if c >= 0 else last
-        branch.append(last)
+    # Each sample's label is its column's, else (held) the last sample's with a column,
+    # else the previous piece's: the columns filled forward, in one pass of numpy's.
+    held = np.maximum.accumulate(np.where(col >= 0, np.arange(n_t), -1)) if n_t else col
+    index = np.where(held >= 0, col[np.maximum(held, 0)], len(names))
+    extended = (*names, state.branch)
+    branch: list[str] = [extended[i] for i in index.tolist()]
+    last = branch[-1] if n_t else state.branch
     ended_in_run = bool(n_t) and not unreachable[-1]
     after = FollowState(
         prev=np.asarray(prev, dtype=float),
@@ -154,3 +173,75 @@ def follow_chunk(
         branch=last,
     )
     return out, unreachable, branch, events, after
+
+
+def _run_end_kernel(q: FloatArray, valid: np.ndarray, j: int, k: int) -> int:
+    """:func:`_run_end` sample by sample. Each squared distance is summed as numpy sums a
+    contiguous last axis (pairwise: in order below 8 terms, else 8 running sums, joined
+    in pairs, then the rest in order), and a NaN distance of an admissible column makes
+    the nearest NaN (no switch), as numpy's ``min`` does."""
+    n, cols, dof = q.shape
+    sq = np.empty(dof)
+    for i in range(k + 1, n):
+        if not valid[i, j]:
+            return i
+        own = 0.0
+        nearest = 0.0
+        for c in range(-1, cols):
+            col = j if c < 0 else c
+            if c == j or (c >= 0 and not valid[i, c]):
+                continue
+            for t in range(dof):
+                d = q[i, col, t] - q[i - 1, j, t]
+                sq[t] = d * d
+            if dof < 8:
+                total = 0.0
+                for t in range(dof):
+                    total += sq[t]
+            else:
+                r0, r1, r2, r3 = sq[0], sq[1], sq[2], sq[3]
+                r4, r5, r6, r7 = sq[4], sq[5], sq[6], sq[7]
+                t = 8
+                while t < dof - dof % 8:
+                    r0 += sq[t]
+                    r1 += sq[t + 1]
+                    r2 += sq[t + 2]
+                    r3 += sq[t + 3]
+                    r4 += sq[t + 4]
+                    r5 += sq[t + 5]
+                    r6 += sq[t + 6]
+                    r7 += sq[t + 7]
+                    t += 8
+                total = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+                while t < dof:
+                    total += sq[t]
+                    t += 1
+            dist = np.sqrt(total)
+            if c < 0:
+                own = dist
+                nearest = dist
+            elif np.isnan(dist):
+                nearest = dist
+                break
+            elif dist < nearest:
+                nearest = dist
+        if nearest < own:
+            return i
+    return n
+
+
+_kernel: list[Any] = []
+_kernel_lock = threading.Lock()
+
+
+def _compiled_run_end() -> Any:
+    """:func:`_run_end_kernel` compiled, once numba is loaded (by whatever loaded it: a
+    run's kernels); None before, and where kernels run interpreted."""
+    if _kernel:
+        return _kernel[0]
+    if "numba" not in sys.modules or jit.interpreted():
+        return None
+    with _kernel_lock:
+        if not _kernel:
+            _kernel.append(jit.njit(cache=True, nogil=True)(_run_end_kernel))
+    return _kernel[0]

@@ -215,3 +215,10 @@ def test_exact_sum_is_exact_in_any_pieces() -> None:
     assert s.mean() == math.inf
     s.add(np.array([math.nan]))
     assert math.isnan(s.mean())
+
+
+def test_a_piece_steps_in_one_rollout_call() -> None:
+    from kinsim.physics import rollout
+    from kinsim.scenario.stream import CHUNK_STEPS
+
+    assert CHUNK_STEPS <= rollout.CHUNK
