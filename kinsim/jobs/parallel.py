@@ -6,12 +6,18 @@ scenario from its file, runs it exactly as a serial run would, writes its record
 sends its progress to the parent piece by piece; the results come back in the order
 given, the same figures and verdicts as a serial run.
 
+``jobs`` processes are this one and ``jobs - 1`` workers: the parent has loaded what a
+run needs to check the scenarios anyway, and a worker's start-up costs ~2.5 s of CPU
+(MuJoCo, Rerun, the compiled IK), which on 2 cores is the time of most of a suite's runs.
 The workers start before the scenarios are checked (:func:`early_pool`: ``kinsim run``
 opens it first), each loading what a run needs
 (:func:`~kinsim.jobs.pool.warm_worker`), so that their start-up overlaps the parent's
-checks; they compile and check the models themselves, side by side
-(:func:`prepare_on`), each keeping what it compiled for a run it then gets; the runs are
-handed out longest first (by steps), so the last one to start is a short one.
+checks. The checks and then the runs are handed out longest first (by
+:attr:`~kinsim.jobs.preflight.Prepared.cost`), one at a
+time to each worker as it becomes free and to this process between its own
+(:func:`_share`): the parent checks as soon as it starts, a worker as soon as it has
+started, and each side runs first what it compiled and checked itself (a model checked by
+a worker stays there for a run it then gets), so nothing waits and little is built twice.
 """
 
 from __future__ import annotations
@@ -20,12 +26,12 @@ import logging
 import queue
 import threading
 import warnings
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import Future
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
 
@@ -40,6 +46,8 @@ if TYPE_CHECKING:  # a worker imports this module before it may load numba
 
 Report = Callable[[str, int, int], None]
 """Progress of one run: its name, the samples done, the samples of the run."""
+
+_T = TypeVar("_T")
 
 AUTO_PARALLEL_STEPS = 400_000
 """Steps of all runs together above which ``kinsim run`` uses every core by default: a
@@ -105,10 +113,11 @@ def check_task(path: str, ik: str | None) -> Estimate:
 def prepare_on(
     pool: WorkerPool, scenarios: list[Scenario], logs: Path | None, ik: str | None = None
 ) -> list[Prepared]:
-    """:func:`kinsim.jobs.preflight.prepare` of a batch to run on ``pool``: the same
-    checks with the same words, each model compiled and checked by a worker, side by side
-    and longest first (the worker keeps it for a run it then gets), none in this process;
-    a problem is the first in the order given."""
+    """:func:`kinsim.jobs.preflight.prepare` of a batch to run on ``pool`` and here: the
+    same checks with the same words, each model compiled and checked here or by a worker,
+    side by side and longest first (each keeps what it compiled for a run of it there:
+    :attr:`~kinsim.jobs.preflight.Prepared.sim` is None where a worker has it); a problem
+    is the first in the order given."""
     from kinsim.jobs.preflight import (
         Prepared,
         check_disk,
@@ -116,8 +125,10 @@ def prepare_on(
         check_mechanism,
         check_memory,
         check_names,
+        estimate,
     )
     from kinsim.model.memory import available_bytes
+    from kinsim.physics.harness import Simulation
 
     check_names(scenarios)
     if logs is not None:
@@ -126,15 +137,92 @@ def prepare_on(
         check_mechanism(sc)
     steps = [round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios]
     order = sorted(range(len(scenarios)), key=lambda i: -steps[i])
-    checks = {i: pool.executor.submit(check_task, str(scenarios[i].path), ik) for i in order}
+
+    def here(i: int) -> tuple[Estimate, Simulation | None]:
+        sc = scenarios[i]
+        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+        return estimate(sc, sim), sim
+
+    def there(i: int) -> Future[tuple[Estimate, Simulation | None]]:
+        out: Future[tuple[Estimate, Simulation | None]] = Future()
+        check = pool.executor.submit(check_task, str(scenarios[i].path), ik)
+
+        def copy(f: Future[Estimate]) -> None:
+            exc = f.exception()
+            if exc is None:
+                out.set_result((f.result(), None))
+            else:
+                out.set_exception(exc)
+
+        check.add_done_callback(copy)
+        return out
+
+    checks = _share(order, pool.jobs, here, there)
     memory = available_bytes()
     need_disk = 0.0
+    prepared = []
     for i, sc in enumerate(scenarios):
-        est = checks[i].result()
+        est, sim = checks[i].result()
         check_memory(sc, est, memory)
         need_disk += est.disk
+        prepared.append(Prepared(sc, sim))
     check_disk(logs, need_disk)
-    return [Prepared(sc, None) for sc in scenarios]
+    return prepared
+
+
+def _share(
+    order: Iterable[int],
+    workers: int,
+    here: Callable[[int], _T],
+    there: Callable[[int], Future[_T]],
+    mine: Callable[[int], bool] = lambda i: False,
+    between: Callable[[], None] = lambda: None,
+    shared: dict[int, Future[_T]] | None = None,
+) -> dict[int, Future[_T]]:
+    """Do every item of ``order`` (indices, first first) once: in this process
+    (``here(i)``, one after the other) and on ``workers`` workers (``there(i)``: a future;
+    each worker is given its next item when its last one is done). This process takes the
+    first item left that is ``mine`` (a model it compiled, say), else the first; a worker
+    the first that is not, else the first. Returns when this process finds nothing left;
+    the workers' futures may still be running. An exception is kept in its item's future
+    (read them in the order given to see the first). ``between`` is called here after each
+    item done here; the futures go into ``shared`` as they are made, where given."""
+    lock = threading.Lock()
+    left = list(order)
+    out: dict[int, Future[_T]] = {} if shared is None else shared
+
+    def take(here_side: bool) -> int | None:
+        if not left:
+            return None
+        pick = next((k for k, i in enumerate(left) if mine(i) == here_side), 0)
+        return left.pop(pick)
+
+    def feed(_: object = None) -> None:
+        with lock:
+            i = take(False)
+            if i is None:
+                return
+            try:
+                fut = there(i)
+            except Exception as exc:  # the pool is shut down or broken: kept, not lost
+                fut = Future()
+                fut.set_exception(exc)
+            out[i] = fut
+        fut.add_done_callback(feed)
+
+    for _ in range(workers):
+        feed()
+    while True:
+        with lock:
+            i = take(True)
+            if i is None:
+                return out
+            fut = out[i] = Future()
+        try:
+            fut.set_result(here(i))
+        except Exception as exc:
+            fut.set_exception(exc)
+        between()
 
 
 def run_task(task: Task) -> ScenarioResult:
@@ -186,7 +274,8 @@ def run_all(
     Args:
         prepared: Checked scenarios (:func:`kinsim.jobs.preflight.prepare`).
         logs: Folder of the recordings, or None.
-        jobs: Processes to run on; 1 runs here, one scenario after the other.
+        jobs: Processes to run on: this one and ``jobs - 1`` workers; 1 runs here, one
+            scenario after the other.
         keep: What each result keeps of its arrays (see :func:`kinsim.jobs.run.run_scenario`).
         spawn: Stream each recording to a live viewer too (runs here, one at a time).
         viewer_port: The live viewer's port (one already listening there is used).
@@ -200,25 +289,28 @@ def run_all(
     """
     from kinsim.jobs.run import run_scenario  # see run_task: numba loads after the pool
 
+    def run_here(item: Prepared, progress: Report | None) -> ScenarioResult:
+        name = item.scenario.name
+
+        def each(d: int, t: int) -> None:
+            if progress is not None:
+                progress(name, d, t)
+
+        return run_scenario(
+            item.scenario,
+            logs,
+            spawn=spawn,
+            viewer_port=viewer_port,
+            sim=item.sim,
+            keep=keep,
+            progress=each,
+            workspace=workspace,
+        )
+
     if pool is None and not pooled(jobs, len(prepared), spawn):
         out = []
         for item in prepared:
-            name = item.scenario.name
-
-            def each(d: int, t: int, name: str = name) -> None:
-                if report is not None:
-                    report(name, d, t)
-
-            res = run_scenario(
-                item.scenario,
-                logs,
-                spawn=spawn,
-                viewer_port=viewer_port,
-                sim=item.sim,
-                keep=keep,
-                progress=each,
-                workspace=workspace,
-            )
+            res = run_here(item, report)
             out.append(res)
             if done is not None:
                 done(res)
@@ -234,16 +326,22 @@ def run_all(
         )
         for p in prepared
     ]
-    steps = [p.steps for p in prepared]
     if pool is not None:
-        return _pool(tasks, steps, pool, report, done)
+        return _pool(prepared, tasks, pool, run_here, report, done)
     with early_pool(jobs, len(prepared), spawn, logs) as own:
         assert own is not None
-        return _pool(tasks, steps, own, report, done)
+        return _pool(prepared, tasks, own, run_here, report, done)
+
+
+def workers(jobs: int, runs: int, spawn: bool = False) -> int:
+    """Worker processes :func:`run_all` starts for ``runs`` runs on ``jobs`` processes:
+    this process is one of them, and there are no more processes than runs."""
+    return min(jobs, runs) - 1 if pooled(jobs, runs, spawn) else 0
 
 
 def pooled(jobs: int, runs: int, spawn: bool) -> bool:
-    """Whether :func:`run_all` runs on worker processes (else here, one run at a time)."""
+    """Whether :func:`run_all` runs on worker processes too (else here, one run at a
+    time)."""
     return jobs > 1 and runs > 1 and not spawn
 
 
@@ -251,13 +349,14 @@ def pooled(jobs: int, runs: int, spawn: bool) -> bool:
 def early_pool(
     jobs: int, runs: int, spawn: bool = False, logs: Path | None = None
 ) -> Iterator[WorkerPool | None]:
-    """The workers :func:`run_all` will run ``runs`` runs on, started and warming up now
-    (None where it runs them here, :func:`pooled`). On the way out they are shut down, or
-    stopped (what they were writing in ``logs`` removed) where an exception leaves."""
+    """The workers :func:`run_all` will run ``runs`` runs on beside this process (``jobs``
+    processes in all), started and warming up now (None where it runs them here alone,
+    :func:`pooled`). On the way out they are shut down, or stopped (what they were
+    writing in ``logs`` removed) where an exception leaves."""
     if not pooled(jobs, runs, spawn):
         yield None
         return
-    pool = WorkerPool(min(jobs, runs), progress=True)
+    pool = WorkerPool(workers(jobs, runs), progress=True, logs=logs)
     pool.warm_up()
     try:
         yield pool
@@ -268,16 +367,25 @@ def early_pool(
 
 
 def _pool(
+    prepared: Sequence[Prepared],
     tasks: list[Task],
-    steps: list[int],
     pool: WorkerPool,
+    run_here: Callable[[Prepared, Report | None], ScenarioResult],
     report: Report | None,
     done: Callable[[ScenarioResult], None] | None,
 ) -> list[ScenarioResult]:
-    """``tasks`` on ``pool``, the longest first (by ``steps``: the last to start is a short
-    one, not the run every other worker waits for); results in the order given."""
+    """``tasks`` here and on ``pool``, the longest first (by their expected cost: the
+    last to start is a short one, not the run every other process waits for), each side
+    first what it checked (:func:`_share`); results in the order given, ``done`` called
+    with each in that order, here (the progress it shares with the workers' is locked)."""
     progress = pool.progress
     stop = threading.Event()
+    lock = threading.Lock()
+
+    def locked(name: str, d: int, t: int) -> None:
+        if report is not None:
+            with lock:
+                report(name, d, t)
 
     def relay() -> None:
         while not stop.is_set() or not progress.empty():
@@ -287,21 +395,39 @@ def _pool(
                 return
             if msg is None:
                 stop.wait(0.05)
-            elif report is not None:
-                report(*msg)
+            else:
+                locked(*msg)
+
+    results: list[ScenarioResult] = []
+    futures: dict[int, Future[ScenarioResult]] = {}
+
+    def finish(block: bool) -> None:
+        """Collect the results, in order, as far as they are done (all: ``block``)."""
+        while len(results) < len(tasks):
+            fut = futures.get(len(results))
+            if fut is None or not (block or fut.done()):
+                return
+            results.append(fut.result())
+            if done is not None:
+                with lock:
+                    done(results[-1])
 
     listener = threading.Thread(target=relay, daemon=True)
     listener.start()
     try:
-        order = sorted(range(len(tasks)), key=lambda i: -steps[i])
-        futures: dict[int, Future[ScenarioResult]] = {
-            i: pool.executor.submit(run_task, tasks[i]) for i in order
-        }
-        results = []
-        for i in range(len(tasks)):
-            results.append(futures[i].result())
-            if done is not None:
-                done(results[-1])
+        order = sorted(range(len(tasks)), key=lambda i: -prepared[i].cost)
+        futures.update(
+            _share(
+                order,
+                pool.jobs,
+                lambda i: run_here(prepared[i], locked),
+                lambda i: pool.executor.submit(run_task, tasks[i]),
+                mine=lambda i: prepared[i].sim is not None,
+                between=lambda: finish(False),
+                shared=futures,
+            )
+        )
+        finish(True)
         return results
     finally:  # an exception: early_pool stops the workers on its way out
         stop.set()

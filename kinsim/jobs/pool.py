@@ -40,6 +40,7 @@ _QUEUE: Any = None  # the worker's end of the progress queue
 _PARENT: int | None = None  # the pid of the process that started the worker
 _BUSY = False  # the worker is running a task (SIGTERM unwinds it)
 _STOPPING = False  # a SIGTERM is unwinding the task already
+_LOGS: str | None = None  # the batch's recordings, which the parent writes too
 
 
 def cores() -> int:
@@ -61,8 +62,9 @@ callbacks from C swallow it, a C extension's initialisation turns it into an Imp
 
 def _on_term(signum: int, frame: FrameType | None) -> None:
     global _STOPPING
-    if not _BUSY:  # idle: nothing to clean up
+    if not _BUSY:  # idle: nothing of its own to clean up
         wait_for_kills()
+        _sweep_for_parent()
         os._exit(128 + signal.SIGTERM)
     if _STOPPING:
         # The task is unwinding already: a second SIGTERM (the kernel's for the parent's
@@ -92,9 +94,36 @@ def task_scope() -> Iterator[None]:
         yield
     except WorkerStop:
         wait_for_kills()  # a thread closing a sandbox: let it end the sandbox's tree
+        _sweep_for_parent()
         os._exit(128 + signal.SIGTERM)
     finally:
         _BUSY = False
+
+
+PARENT_GONE_S = 1.0
+"""How long a worker whose parent died waits for it to be reaped before sweeping [s]."""
+
+
+def _sweep_for_parent() -> None:
+    """The parent is gone, killed outright (SIGKILL): the recording of a run it was making
+    itself (:mod:`kinsim.jobs.parallel`) is left as a temporary file, which its worker
+    removes on its way out (:func:`kinsim.recording.files.sweep_stale`: the files of
+    processes that no longer run; a zombie still runs, so it waits a moment for the
+    parent's reaping)."""
+    if _LOGS is None or _PARENT is None or os.getppid() == _PARENT:
+        return
+    deadline = time.monotonic() + PARENT_GONE_S
+    while time.monotonic() < deadline:
+        try:
+            os.kill(_PARENT, 0)
+        except ProcessLookupError:
+            break
+        except OSError:
+            return
+        time.sleep(0.02)
+    from kinsim.recording.files import sweep_stale  # loaded already (warm_worker)
+
+    sweep_stale(Path(_LOGS))
 
 
 class _WorkerProcess(mp.context.SpawnProcess):
@@ -135,9 +164,11 @@ class WorkerPool:
     Args:
         jobs: Worker processes.
         progress: Give the workers a queue to send progress on (:attr:`progress`).
+        logs: The folder of the batch's recordings, where the parent writes too: a worker
+            whose parent is killed removes what it left there.
     """
 
-    def __init__(self, jobs: int, progress: bool = False) -> None:
+    def __init__(self, jobs: int, progress: bool = False, logs: Path | None = None) -> None:
         self._context = _WorkerContext()
         self.jobs = jobs
         self.progress: Any = self._context.SimpleQueue() if progress else None
@@ -145,7 +176,7 @@ class WorkerPool:
             jobs,
             mp_context=self._context,
             initializer=init_worker,
-            initargs=(self.progress, os.getpid()),
+            initargs=(self.progress, os.getpid(), None if logs is None else str(logs)),
         )
 
     def warm_up(self) -> None:
@@ -178,10 +209,11 @@ class WorkerPool:
         self.executor.shutdown(wait=True, cancel_futures=True)
 
 
-def init_worker(progress: Any, parent: int | None = None) -> None:
+def init_worker(progress: Any, parent: int | None = None, logs: str | None = None) -> None:
     """A new worker: one numba thread, quiet libraries, progress sent to ``progress``,
-    SIGTERM when the process ``parent`` dies."""
-    global _QUEUE, _PARENT
+    SIGTERM when the process ``parent`` dies (then the recordings it left in ``logs`` are
+    removed: :func:`_sweep_for_parent`)."""
+    global _QUEUE, _PARENT, _LOGS
     os.environ["NUMBA_NUM_THREADS"] = "1"
     os.environ.setdefault("RUST_LOG", "off")
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -190,6 +222,7 @@ def init_worker(progress: Any, parent: int | None = None) -> None:
     signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT})
     _QUEUE = progress
     _PARENT = parent
+    _LOGS = logs
     if parent is not None:
         die_with_parent(signal.SIGTERM, parent)
         threading.Thread(target=_orphan_watch, args=(parent,), daemon=True).start()

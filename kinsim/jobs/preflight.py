@@ -29,6 +29,10 @@ MEMORY_SHARE = 0.6
 PROCESS_BYTES = 400e6
 """What a run's process holds before its first sample: MuJoCo, dm_control, Rerun, numba
 and the compiled IK (measured: ~340 MB)."""
+MAP_COST_STEPS = 200_000
+"""A workspace map's cost in steps of a run: a run that misses targets measures its path
+against its arm's map (:mod:`kinsim.scenario.unreached`), which for a serial arm samples
+10^6 configurations (~2.5 s on this machine's core, a run's step ~12 us)."""
 RECORDED_SAMPLE_BYTES = 60.0
 """Bytes a recorded sample takes per temporal entity (measured: ~35 with Rerun's
 row ids, times and compression; 17 entities on the PUMA 560)."""
@@ -47,6 +51,13 @@ class Prepared:
     def steps(self) -> int:
         """Samples of the run (one physics step each)."""
         return round(self.scenario.motion.duration / self.scenario.sim.timestep) + 1
+
+    @property
+    def cost(self) -> int:
+        """What the run is expected to cost, in steps: its steps, and
+        :data:`MAP_COST_STEPS` more where it expects to leave the workspace (what hands
+        the longest runs out first, :mod:`kinsim.jobs.parallel`)."""
+        return self.steps + (MAP_COST_STEPS if self.scenario.expect == "unreachable" else 0)
 
 
 def run_bytes(sim: Simulation, steps: int) -> float:

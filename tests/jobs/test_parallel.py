@@ -13,7 +13,7 @@ from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.cli.progress import RunProgress
-from kinsim.jobs.parallel import AUTO_PARALLEL_STEPS, default_jobs
+from kinsim.jobs.parallel import AUTO_PARALLEL_STEPS, default_jobs, workers
 from kinsim.jobs.preflight import prepare
 from kinsim.recording.read import read_recording
 from kinsim.scenario.load import load_scenario
@@ -95,3 +95,13 @@ def test_a_check_that_fails_after_the_workers_started_stops_them(
     assert "bad.toml: sim.bandwidth: the servos would diverge" in err
     assert not logs.exists() or not any(logs.iterdir())
     assert mp.active_children() == []
+
+
+def test_j_n_is_this_process_and_n_minus_1_workers() -> None:
+    """``-j 2`` starts one worker: the parent runs scenarios too (a worker's start-up is
+    ~2.5 s of CPU, most of a suite's runs on 2 cores)."""
+    assert workers(1, 4) == 0
+    assert workers(2, 1) == 0  # one run: here
+    assert workers(2, 4) == 1
+    assert workers(8, 3) == 2  # no more processes than runs
+    assert workers(4, 4, spawn=True) == 0  # a live viewer: one run at a time, here
