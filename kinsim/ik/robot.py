@@ -64,8 +64,7 @@ class Robot(SerialChain):
             one is not None
             and type(target) is _NDARRAY
             and target.dtype is _FLOAT64  # `==` costs ~0.1 us of ~5 (a conversion)
-            and target.shape == (4, 4)
-            and target.flags.c_contiguous
+            and target.ndim == 2  # the shape and layout: the solver's to check
         ):
             if q_ref is None:
                 fast = one(target, None)  # type: ignore[operator]

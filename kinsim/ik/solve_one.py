@@ -93,8 +93,9 @@ BLOCK = 16
 kept keeps its block, ~20 kB, alive)."""
 
 OnePose = Callable[[FloatArray, FloatArray | None], IKSolution | None]
-"""``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm, both arrays
-C-contiguous float64 (see :func:`one_pose`)."""
+"""``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm (see
+:func:`one_pose`): both arrays float64 of the native byte order, ``target`` 2-D and
+``ref`` C-contiguous ``(dof,)``; any other target shape or layout answers None."""
 
 _BOUND: weakref.WeakKeyDictionary[SerialChain, OnePose | None] = weakref.WeakKeyDictionary()
 
@@ -181,6 +182,8 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
         call = bounded
 
     def solve(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
+        if target.shape != (4, 4) or not target.flags.c_contiguous:
+            return None
         code, singular, n, inside, out = call(target, ref)
         if code:
             return None

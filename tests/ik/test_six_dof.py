@@ -18,6 +18,7 @@ import lecture_stanford
 import numpy as np
 import pytest
 
+from kinsim.errors import ShapeError
 from kinsim.ik import closed, solve, solve_batch
 from kinsim.ik.closed_form import six_dof
 from kinsim.ik.robot import Robot, load_robot
@@ -246,6 +247,49 @@ def test_compiled_single_pose_path_equals_the_general_path(name: str) -> None:
             b.reason,
         )
         np.testing.assert_allclose(a.position_error, b.position_error, atol=1e-15)
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_a_target_of_any_layout_gets_the_answer_of_its_c_contiguous_copy(name: str) -> None:
+    """The single-pose solver checks the target's shape and strides itself (the caller
+    only its type, dtype and dimensions): a Fortran-ordered, strided, byte-swapped,
+    read-only or list target is answered as the plain array is, and a wrong shape is
+    refused as the general path refuses it."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(17)
+    for target in robot.fk(robot.random_q(10, rng)):
+        ref = robot.random_q(1, rng)[0]
+        wide = np.zeros((4, 8))
+        wide[:, ::2] = target
+        frozen = target.copy()
+        frozen.setflags(write=False)
+        swapped = target.astype(">f8")
+        for q_ref in (None, ref, ref.tolist(), np.asfortranarray(np.stack([ref, ref]))[0]):
+            want = robot.ik(target.copy(), q_ref)
+            for variant in (
+                np.asfortranarray(target),
+                wide[:, ::2],
+                swapped,
+                frozen,
+                target.tolist(),
+            ):
+                got = robot.ik(variant, q_ref)
+                assert got.branches == want.branches
+                assert np.array_equal(got.all_q, want.all_q)
+                assert np.array_equal(got.position_error, want.position_error)
+                assert (got.reachable, got.singular, got.reason) == (
+                    want.reachable,
+                    want.singular,
+                    want.reason,
+                )
+    for bad in (
+        np.zeros((3, 4)),
+        np.zeros((4, 5)),
+        np.zeros((8, 8))[::2, ::2][:3],
+        np.eye(4)[None],
+    ):
+        with pytest.raises(ShapeError, match="target"):
+            robot.ik(bad)
 
 
 def test_a_single_pose_result_reads_copies_and_pickles_as_its_fields() -> None:

@@ -160,9 +160,9 @@ def is_prismatic(family: int, j: int) -> bool:
 # -- the families ------------------------------------------------------------------------
 
 
-# The two wrist functions are inlined in numba's IR (the same operations, optimised with
-# their caller's: a PUMA's single-pose kernel ~0.1 us faster of ~4.3); inlining more
-# (the joint wrap, the verification) measured slower.
+# Inlined in numba's IR (inline="always"), as are wrap_joint and is_rigid: the same
+# operations (no fast-math), optimised with their caller's; together ~0.4 us of a PUMA's
+# ~4.5 us single-pose kernel. Inlining the verification or the candidates measured slower.
 @njit(cache=True, error_model="numpy", inline="always")
 def _wrist_one(
     r36: Mat, h4: Vec, h5: Vec, h6: Vec, t1: Angle, t2: Angle, share: bool
@@ -366,7 +366,7 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
     return dn if v_dn < min(v_b, v_up) else least
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
     """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
     reference outside the range is clipped into it first: the same choice)."""
@@ -620,7 +620,7 @@ def solve_target(
     return singular
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def is_rigid(t: FloatArray, tol: float) -> bool:
     """``t`` is a rigid transform (:func:`kinsim.model.transforms.rigid_problem`)."""
     for i in range(4):
@@ -666,7 +666,15 @@ def solve_sorted(
     call), or minus the code: 1 the target or ``ref`` is not valid input, 2 a candidate
     needs Newton polish, or a singular target has no verified branch (the caller takes
     the general path). :data:`kinsim.ik.solution.COUNT` and the rest decode it.
+
+    ``target`` and ``ref`` may come with any shape and strides (their type, dtype and
+    number of dimensions are the caller's to check): they are tested here before any
+    element is read, ~0.1 us cheaper than in Python.
     """
+    if target.shape[0] != 4 or target.shape[1] != 4 or ref.shape[0] != 6:
+        return -1
+    if target.strides[0] != 32 or target.strides[1] != 8 or ref.strides[0] != 8:
+        return -1
     if not is_rigid(target, RIGID_TOLERANCE):
         return -1
     for i in range(3):
