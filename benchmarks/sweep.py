@@ -15,6 +15,11 @@ fresh folder:
   two sweeps in that session; what a batch costs to send (the pickled sweep and its
   variants) and what its rows cost to return (pickled rows) are measured on their own;
   target: Ray's steady throughput within 1.2x of the pool's.
+- throughput a core, with every core busy: sweeps of ``--long`` s circles (thousands of
+  steps each, so that a variant's own start is small beside its steps) on every core's
+  worth of workers, N and 3N variants; the steady steps a second a core (the difference
+  of the two over their steps, over N cores) against a bare ``mujoco.rollout`` step of
+  the same model on one thread, measured in the same run (target >= 0.5);
 - ``kinsim run --no-record -j 1`` and ``-j N`` of the default suite (every file in
   ``scenarios/``), alternated, best of ``--repeat`` (target: ``-j N`` faster).
 
@@ -144,6 +149,41 @@ def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
     return steady, rows
 
 
+def _per_core(folder: Path, duration: float, n_cores: int) -> None:
+    """Steady throughput a core of a sweep of long variants on every core, against a bare
+    rollout step (see the module)."""
+    from bare import bare_step
+
+    from kinsim.jobs.sweep import run_sweep
+    from kinsim.jobs.sweep_file import load_sweep
+    from kinsim.scenario.load import load_scenario
+
+    folder = folder / "long"  # its own base.toml
+    folder.mkdir()
+    (folder / "base.toml").write_text(SCENARIO.replace("duration = 0.1", f"duration = {duration}"))
+    sizes = (n_cores, 3 * n_cores)
+    walls, steps = [], []
+    for n in sizes:
+        (folder / f"long{n}.toml").write_text(SWEEP.format(n=n))
+        t, run = _timed(
+            lambda n=n: run_sweep(
+                load_sweep(folder / f"long{n}.toml"), folder / f"long_{n}", jobs=n_cores
+            )
+        )
+        walls.append(t)
+        steps.append(sum(int(r["steps"]) for r in run.rows))
+    step_wall = (walls[1] - walls[0]) / (steps[1] - steps[0])  # all cores together
+    bare, _ = bare_step(load_scenario(folder / "base.toml"), steps[1] - steps[0])
+    share = bare / (step_wall * n_cores)
+    print(
+        f"throughput a core ({duration:g} s circles, {sizes[0]} and {sizes[1]} variants on "
+        f"{n_cores} workers): {1 / (step_wall * n_cores):,.0f} steps/s a core against a bare "
+        f"rollout's {1 / bare:,.0f} on one thread: {share:.2f} of bare (target >= 0.5: "
+        f"{'met' if share >= 0.5 else 'MISSED'})",
+        flush=True,
+    )
+
+
 def _suite(jobs: int, repeat: int) -> float:
     best = float("inf")
     env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
@@ -162,6 +202,7 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=2, help="kinsim run -j: best of")
     parser.add_argument("--ray", action="store_true", help="also run on a local Ray instance")
     parser.add_argument("--no-suite", action="store_true", help="skip kinsim run -j")
+    parser.add_argument("--long", type=float, default=20.0, help="throughput's circles [s]")
     args = parser.parse_args()
     from kinsim.jobs.pool import cores
 
@@ -177,6 +218,7 @@ def main() -> None:
             f"speed-up 1 -> {n_cores} workers: x{s1 / sn:.2f} steady (target >= {target:.1f}: "
             f"{'met' if s1 / sn >= target else 'MISSED'}), x{w1 / wn:.2f} whole sweeps"
         )
+        _per_core(folder, args.long, n_cores)
         if args.ray:
             sr, rowsr = _ray(one, all_, folder)
             assert rowsr == rows1, "rows differ between the pool and Ray"
