@@ -12,7 +12,8 @@ import math
 import numpy as np
 import pytest
 
-from kinsim.ik.general_6r import elimination
+from kinsim.ik.closed_form import poe
+from kinsim.ik.general_6r import elimination, kernel
 from kinsim.ik.general_6r import solver as general_6r
 from kinsim.ik.numeric.solver import pose_errors, solve_numeric
 from kinsim.ik.robot import Robot
@@ -394,3 +395,65 @@ def test_robot_ik_gives_the_reference_methods_solutions_in_its_order(convention:
             assert (a.reachable, a.singular, a.reason) == (b.reachable, b.singular, b.reason)
             if len(a.all_q):
                 assert np.abs(a.all_q - b.all_q).max() <= 1e-9
+
+
+def test_the_axis_lines_are_the_chains_own_fk_at_zero_bit_for_bit() -> None:
+    """The axis lines an arm's first IK reads (:func:`kinsim.ik.closed_form.poe.axes_of`,
+    computed by a walk of its own) are the frames of the chain's FK at ``q = 0`` in the
+    modified convention and its tool pose, to the bit, signs of zero included (the
+    closed forms' ``atan2`` of an exact zero depends on its sign): random chains of 2 to
+    7 joints, revolute and prismatic, both conventions, exact and signed-zero
+    parameters, exact and general base and tool rotations."""
+    rng = np.random.default_rng(41)
+    special = [0.0, -0.0, 1.0, -1.0, math.pi / 2, -math.pi / 2, math.pi]
+
+    def value() -> float:
+        return float(rng.choice(special)) if rng.uniform() < 0.6 else rng.uniform(-2, 2)
+
+    def frame() -> Frame:
+        kind = rng.integers(3)
+        if kind == 0:
+            return Frame.from_xyz_rpy([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+        if kind == 1:
+            xyz = rng.uniform(-1, 1, 3) * (rng.uniform(size=3) < 0.5)
+            return Frame.from_xyz_rpy(xyz, [float(rng.choice(special)) for _ in range(3)])
+        return Frame.from_xyz_rpy(rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3))
+
+    for k in range(300):
+        rows = tuple(
+            DHRow("P" if rng.uniform() < 0.15 else "R", value(), value(), value(), value())
+            for _ in range(int(rng.integers(2, 8)))
+        )
+        convention = "standard" if k % 2 else "modified"
+        robot = Robot(DHTable(f"chain{k}", convention, rows, frame(), frame()))
+        axes = poe.axes_of(robot)
+        frames = Robot(robot.table.to_modified()).fk_all(np.zeros(robot.dof))
+        assert axes.h.tobytes() == np.ascontiguousarray(frames[1:, :3, 2]).tobytes(), k
+        assert axes.points.tobytes() == np.ascontiguousarray(frames[1:, :3, 3]).tobytes(), k
+        assert axes.tool.tobytes() == robot.fk(np.zeros(robot.dof)).tobytes(), k
+
+
+def test_a_matrix_proven_well_conditioned_is_so() -> None:
+    """The bound that spares the SVD of a leading matrix (and of a solution's Jacobian):
+    where it proves ``s_min / s_max`` above a score, numpy's SVD finds it above that
+    score; it proves it for matrices well inside (condition under a thousandth of
+    ``1 / score``) and never for singular ones."""
+    rng = np.random.default_rng(43)
+    proven = 0
+    for k in range(600):
+        n = 12 if k % 2 else 6
+        u, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        v, _ = np.linalg.qr(rng.normal(size=(n, n)))
+        condition = 10.0 ** rng.uniform(0, 9)
+        s = np.geomspace(1.0, 1.0 / condition, n) * 10.0 ** rng.uniform(-6, 6)
+        a = (u * s) @ v.T
+        if k % 7 == 0:
+            a[:, -1] = a[:, 0]  # singular
+        score = 10.0 ** rng.uniform(-7, -3)
+        sv = np.linalg.svd(a, compute_uv=False)
+        if kernel._proves_conditioned(a, score):
+            proven += 1
+            assert sv[-1] / sv[0] > score, (k, condition, score)
+        elif k % 7 and condition < 1e-3 / score:
+            raise AssertionError(f"not proven: condition {condition:.3g}, score {score:.3g}")
+    assert proven > 200

@@ -23,7 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from kinsim.model.chain import SerialChain
-from kinsim.model.transforms import FloatArray
+from kinsim.model.fastfk import Tables
+from kinsim.model.transforms import FloatArray, exact_cos_sin
+from kinsim.model.trig import cos_sin
 
 ANGLE_TOL = 1e-9
 """Two axes are parallel when ``|h_i x h_j|`` is below this [-]."""
@@ -51,12 +53,12 @@ class Axes:
 
     def parallel(self, i: int, j: int) -> bool:
         """Axes ``i`` and ``j`` are parallel (or anti-parallel)."""
-        return bool(np.linalg.norm(np.cross(self.h[i], self.h[j])) < ANGLE_TOL)
+        return bool(np.linalg.norm(_cross(self.h[i], self.h[j])) < ANGLE_TOL)
 
     def distance(self, i: int, j: int) -> float:
         """Shortest distance between the lines of axes ``i`` and ``j`` [m]."""
         d = self.points[j] - self.points[i]
-        n = np.cross(self.h[i], self.h[j])
+        n = _cross(self.h[i], self.h[j])
         if np.linalg.norm(n) < ANGLE_TOL:
             return float(np.linalg.norm(d - (d @ self.h[i]) * self.h[i]))
         return float(abs(d @ n) / np.linalg.norm(n))
@@ -75,11 +77,19 @@ class Axes:
         pi, pj, hi, hj = self.points[i], self.points[j], self.h[i], self.h[j]
         w = pi - pj
         b = hi @ hj
-        n = np.cross(hi, hj)
+        n = _cross(hi, hj)
         denom = float(n @ n)  # 1 - b^2, which rounds to 0 for axes ~1e-9 rad apart
         s = (b * (hj @ w) - (hi @ w)) / denom
         t = ((hj @ w) - b * (hi @ w)) / denom
         return np.asarray(0.5 * ((pi + s * hi) + (pj + t * hj)), dtype=float)
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.cross`` of two 3-vectors, bit for bit (its products and differences, in its
+    order), without its axis handling: ~1 us, not ~15 (a 6R arm's first IK makes a dozen)."""
+    a0, a1, a2 = a.tolist()
+    b0, b1, b2 = b.tolist()
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
 
 
 def axes_of(chain: SerialChain) -> Axes:
@@ -98,17 +108,116 @@ _AXES: weakref.WeakKeyDictionary[SerialChain, Axes] = weakref.WeakKeyDictionary(
 
 
 def _axes_of(chain: SerialChain) -> Axes:
-    modified = SerialChain(chain.table.to_modified())
-    frames = modified.fk_all(np.zeros(chain.dof))
-    h = np.ascontiguousarray(frames[1:, :3, 2])
-    points = np.ascontiguousarray(frames[1:, :3, 3])
+    frames, tool = _walk_at_zero(chain.kernel_tables)
     return Axes(
-        h=h,
-        points=points,
+        h=np.ascontiguousarray(frames[1:, :3, 2]),
+        points=np.ascontiguousarray(frames[1:, :3, 3]),
         prismatic=np.array(chain.prismatic),
-        tool=chain.fk(np.zeros(chain.dof)),
+        tool=tool,
         scale=max(chain.reach, 1e-3),
     )
+
+
+class _Num(float):
+    """A value that :meth:`kinsim.model.chain.SerialChain._chain` holds as an array over the
+    batch (a joint's cosine and all it touches): plain arithmetic, none of the shortcuts
+    of the exact constants (plain floats) it still holds as Python floats."""
+
+    __slots__ = ()
+
+
+def _num(r: float, a: float, b: float) -> float:
+    return _Num(r) if type(a) is _Num or type(b) is _Num else r
+
+
+def _neg(a: float) -> float:
+    return _Num(-a) if type(a) is _Num else -a
+
+
+def _mul(a: float, b: float) -> float:
+    if type(a) is float:
+        if a == 0.0:
+            return 0.0
+        if a == 1.0:
+            return b
+        if a == -1.0:
+            return _neg(b)
+    if type(b) is float:
+        if b == 0.0:
+            return 0.0
+        if b == 1.0:
+            return a
+        if b == -1.0:
+            return _neg(a)
+    return _num(a * b, a, b)
+
+
+def _add(a: float, b: float) -> float:
+    if type(a) is float and a == 0.0:
+        return b
+    if type(b) is float and b == 0.0:
+        return a
+    return _num(a + b, a, b)
+
+
+def _sub(a: float, b: float) -> float:
+    if type(b) is float and b == 0.0:
+        return a
+    if type(a) is float and a == 0.0:
+        return _neg(b)
+    return _num(a - b, a, b)
+
+
+def _walk_at_zero(tables: Tables) -> tuple[FloatArray, FloatArray]:
+    """Every frame ``(n + 1, 4, 4)`` of the chain's modified table and the tool pose
+    ``(4, 4)`` at ``q = 0``, bit for bit (signs of zero included) those of
+    :meth:`~kinsim.model.chain.SerialChain.fk_all` of that table and of
+    :meth:`~kinsim.model.chain.SerialChain.fk`: their walk's operations in their order, on
+    Python floats, with the walk's exact-constant shortcuts where it keeps a constant
+    (:class:`_Num` marks where it does not). Those two walks over one-element arrays
+    cost an arm's first IK ~1 ms; this ~0.15 ms."""
+    links = tables.links.tolist()
+    angles = [0.0 + row[4] if row[4] != 0.0 else 0.0 for row in links]
+    cos_q, sin_q = cos_sin(np.array(angles))
+    b = tables.base
+    frame = [[float(b[r, c]) for r in range(3)] for c in range(4)]
+    frames = [frame]
+    for i, (ca, sa, a, d, theta, prismatic) in enumerate(links):
+        x, y, z, p = frame
+        if a != 0.0:
+            p = [_add(p[k], _mul(x[k], a)) for k in range(3)]
+        u = [_add(_mul(y[k], ca), _mul(z[k], sa)) for k in range(3)]
+        w = [_add(_mul(y[k], -sa), _mul(z[k], ca)) for k in range(3)]
+        if prismatic:
+            ct, st = exact_cos_sin(theta)
+            dd: float = _Num(0.0 + d)
+        else:
+            ct, st = _Num(cos_q[i]), _Num(sin_q[i])
+            dd = d
+        nx = [_add(_mul(x[k], ct), _mul(u[k], st)) for k in range(3)]
+        ny = [_sub(_mul(u[k], ct), _mul(x[k], st)) for k in range(3)]
+        if prismatic or dd != 0.0:
+            p = [_add(p[k], _mul(w[k], dd)) for k in range(3)]
+        frame = [nx, ny, w, p]
+        frames.append(frame)
+    tip = frame
+    if not tables.tool_identity:
+        m = tables.tool.tolist()
+        tip = []
+        for c in range(4):
+            col = []
+            for k in range(3):
+                acc = 0.0
+                for j in range(3):
+                    acc = _add(acc, _mul(frame[j][k], m[j][c]))
+                col.append(acc)
+            tip.append(col)
+        tip[3] = [_add(frame[3][k], tip[3][k]) for k in range(3)]
+    out = np.zeros((len(frames) + 1, 4, 4))
+    for k, f in enumerate([*frames, tip]):
+        out[k, :3] = np.array(f).T
+        out[k, 3, 3] = 1.0
+    return out[:-1], out[-1]
 
 
 def offsets(axes: Axes, points: FloatArray) -> FloatArray:

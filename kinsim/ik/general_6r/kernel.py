@@ -293,15 +293,18 @@ def _leading(
                     s += null[r, n] * coef
                 six[i3, r, c] = s
     out[:] = 0.0
+    h = np.empty(9)
     for k in range(3):
         for r in range(6):
+            for c in range(9):
+                hc = 0.0
+                for i3 in range(3):
+                    hc += HALF[i3, k] * six[i3, r, c]
+                h[c] = hc
             for cp in range(9):
                 s = 0.0
                 for c in range(9):
-                    h = 0.0
-                    for i3 in range(3):
-                        h += HALF[i3, k] * six[i3, r, c]
-                    s += h * HALF2[c, cp]
+                    s += h[c] * HALF2[c, cp]
                 out[k, r, cp] = s
                 out[k, r + 6, cp + 3] = s
 
@@ -313,6 +316,53 @@ def _score(a2: FloatArray) -> float:
     if not c < math.inf:
         return 0.0
     return 1.0 / c
+
+
+@njit(cache=True, error_model="numpy")
+def _companion_rhs(mat: FloatArray) -> FloatArray:
+    """``[A0 A1] (12, 24)`` of the coefficients ``mat (3, 12, 12)``: the right side whose
+    solution by ``A2`` is minus the companion's last block row."""
+    rhs = np.empty((12, 24))
+    for i in range(12):
+        for j in range(12):
+            rhs[i, j], rhs[i, 12 + j] = mat[0, i, j], mat[1, i, j]
+    return rhs
+
+
+@njit(cache=True, error_model="numpy")
+def _proves_conditioned(a: FloatArray, score: float) -> bool:
+    """True where the smallest over the largest singular value of ``a (n, n)`` is proven
+    above ``score``: ``s_min / s_max >= 1 / (|A|_F |A^-1|_F)``, the inverse by one LU
+    solve, asked to clear twice ``score`` (the rounding of the inverse of a matrix this
+    well conditioned is far below that margin, and so is that of the SVD's own score:
+    where this holds, ``1 / cond(a) > score`` holds too). False proves nothing: the SVD
+    then decides. A solve costs a fraction of the SVD's singular values."""
+    n = a.shape[0]
+    eye = np.zeros((n, n))
+    for i in range(n):
+        eye[i, i] = 1.0
+    inv, info = solve(a, eye)
+    if info != 0:
+        return False
+    na = ni = 0.0
+    for i in range(n):
+        for j in range(n):
+            na += a[i, j] * a[i, j]
+            ni += inv[i, j] * inv[i, j]
+    bound = 1.0 / (2.0 * score)
+    return na * ni < bound * bound
+
+
+@njit(cache=True, error_model="numpy")
+def _first_solve(
+    mats: FloatArray, null: FloatArray, shifted: FloatArray, q_right: FloatArray
+) -> tuple[FloatArray, int, bool]:
+    """The leading coefficients of shift 0 into ``mats[0]`` and their companion row
+    (``x``, ``info`` of :func:`kinsim.ik.general_6r.lapack.solve`), and whether the
+    leading matrix is proven well conditioned (score above :data:`LEAD_TOL`)."""
+    _leading(null, shifted, q_right, 0, mats[0])
+    x, info = solve(mats[0, 2], _companion_rhs(mats[0]))
+    return x, info, info == 0 and _proves_conditioned(mats[0, 2], LEAD_TOL)
 
 
 @njit(cache=True, error_model="numpy")
@@ -503,27 +553,30 @@ def roots(
         return True
     null = np.ascontiguousarray(u[:, 8:].T)
     mats = np.empty((3, 3, 12, 12))
-    score = np.zeros(3)
-    best = -1
-    for d in range(3):
-        _leading(null, shifted, q_right, d, mats[d])
-        score[d] = _score(mats[d, 2])
-        if score[d] > LEAD_TOL:
-            best = d
-            break
-    if best < 0:
-        best = 0
-        for d in range(1, 3):
-            if score[d] > score[best]:
+    # Shift 0's leading matrix is factored whatever its condition (its companion is the
+    # one wanted unless its score is below LEAD_TOL); a bound through its inverse that
+    # proves the score above LEAD_TOL (:func:`_proves_conditioned`) spares its SVD.
+    x, info, certified = _first_solve(mats, null, shifted, q_right)
+    best = 0
+    if not certified:
+        score = np.zeros(3)
+        best = -1
+        for d in range(3):
+            if d:
+                _leading(null, shifted, q_right, d, mats[d])
+            score[d] = _score(mats[d, 2])
+            if score[d] > LEAD_TOL:
                 best = d
-    if score[best] <= RANK_TOL:
-        return True
-    mat = mats[best]
-    rhs = np.empty((12, 24))
-    for i in range(12):
-        for j in range(12):
-            rhs[i, j], rhs[i, 12 + j] = mat[0, i, j], mat[1, i, j]
-    x, info = solve(mat[2], rhs)
+                break
+        if best < 0:
+            best = 0
+            for d in range(1, 3):
+                if score[d] > score[best]:
+                    best = d
+        if score[best] <= RANK_TOL:
+            return True
+        if best != 0:
+            x, info = solve(mats[best, 2], _companion_rhs(mats[best]))
     if info != 0:
         return True
     b = -x
@@ -889,8 +942,10 @@ def finish(
         for i in range(3):
             for j in range(6):
                 jac[i, j] /= reach
-        if cond(jac) > 1.0 / condition:
-            singular = True
+        # Once singular, no further test can change it; a Jacobian proven well
+        # conditioned needs no SVD.
+        if not singular and not _proves_conditioned(jac, condition):
+            singular = cond(jac) > 1.0 / condition
     # Within the limits first, then nearest to ref (stable: ties keep the column order).
     order = np.empty(_N, dtype=np.int64)
     key = np.empty(_N)
@@ -1026,13 +1081,14 @@ def entry(
         t = target
     else:
         return 1, False, 0, 0
-    # The steps called from here, not nested (see the module's docstring); copies of
-    # the left sides: the reading of shifts 1 to 3 writes its own.
+    # The steps called from here, not nested (see the module's docstring); the reading
+    # of shifts 1 to 3 writes a left side of its own (into copies), the others keep the
+    # arm's.
     gc, gi = np.empty((7, 4, 4)), np.empty((7, 4, 4))
-    lc, sc = left.copy(), shifted.copy()
+    fixed = shift == 0 or shift >= 4
+    lc, sc = (left, shifted) if fixed else (left.copy(), shifted.copy())
     tc = _reading(g, reverse, shift, unit, t, gc, lc, sc, gi)
     raw = np.empty((_N, 6))
-    fixed = shift == 0 or shift >= 4
     degenerate = roots(gc, gi, lc, sc, basis, has_basis and fixed, tc, raw, ok)
     polish(gc, tc, raw, ok)
     _unread(raw, ok, reverse, shift, q)
