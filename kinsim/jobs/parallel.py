@@ -198,17 +198,21 @@ def _share(
         return left.pop(pick)
 
     def feed(_: object = None) -> None:
-        with lock:
-            i = take(False)
-            if i is None:
-                return
-            try:
-                fut = there(i)
-            except Exception as exc:  # the pool is shut down or broken: kept, not lost
-                fut = Future()
-                fut.set_exception(exc)
-            out[i] = fut
-        fut.add_done_callback(feed)
+        while True:  # a loop, not a chain of callbacks, through items that cannot start
+            with lock:
+                i = take(False)
+                if i is None:
+                    return
+                try:
+                    fut = there(i)
+                except Exception as exc:  # the pool is shut down or broken: kept, not lost
+                    failed: Future[_T] = Future()
+                    failed.set_exception(exc)
+                    out[i] = failed
+                    continue
+                out[i] = fut
+            fut.add_done_callback(feed)
+            return
 
     for _ in range(workers):
         feed()
