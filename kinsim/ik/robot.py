@@ -68,12 +68,15 @@ class Robot(SerialChain):
         ):
             if q_ref is None:
                 fast = one(target, None)  # type: ignore[operator]
+            elif type(q_ref) is _NDARRAY and q_ref.dtype is _FLOAT64 and q_ref.ndim == 1:
+                # The solver refuses a reference of another shape, or beyond
+                # MAX_JOINT_VALUE: what checked_q adds (~1 us) is checked only then, and
+                # for the targets it was checked for before the general path's checks.
+                fast = one(target, q_ref)  # type: ignore[operator]
+                if fast is None and target.shape == (4, 4) and target.flags.c_contiguous:
+                    self._within_bounds(q_ref, "q_ref")
             else:
-                if type(q_ref) is _NDARRAY and q_ref.dtype is _FLOAT64 and q_ref.ndim == 1:
-                    self._within_bounds(q_ref, "q_ref")  # what checked_q adds, without a copy
-                    ref = q_ref
-                else:
-                    ref = self.checked_q(q_ref, "q_ref")
+                ref = self.checked_q(q_ref, "q_ref")
                 fast = compiled_one(self, closed_form(self), target, ref)  # type: ignore[arg-type]
             if fast is not None:
                 return fast

@@ -17,7 +17,7 @@ from numpy.typing import ArrayLike
 from kinsim.ik.closed_form.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric.solver import first_one
 from kinsim.ik.solution import SET_RAW, IKBatch, IKSolution, SortedRows, built
-from kinsim.model.bounds import MAX_POSITION
+from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
 
@@ -27,6 +27,13 @@ def within_max_position(target: FloatArray) -> bool:
     for NaN too: the general path then says what is wrong)."""
     b = MAX_POSITION
     return abs(target.item(3)) <= b and abs(target.item(7)) <= b and abs(target.item(11)) <= b
+
+
+def within_max_joint_value(ref: FloatArray) -> bool:
+    """False when a value of ``ref`` lies beyond ``MAX_JOINT_VALUE`` (a NaN is not: the
+    general path says what is wrong with it)."""
+    b = MAX_JOINT_VALUE
+    return not any(abs(x) > b for x in ref.tolist())
 
 
 def why_unreachable(
@@ -95,7 +102,7 @@ kept keeps its block, ~20 kB, alive)."""
 OnePose = Callable[[FloatArray, FloatArray | None], IKSolution | None]
 """``(target (4, 4), ref (dof,) | None) -> IKSolution | None`` of one arm (see
 :func:`one_pose`): both arrays float64 of the native byte order, ``target`` 2-D and
-``ref`` C-contiguous ``(dof,)``; any other target shape or layout answers None."""
+``ref`` 1-D; any other shape or layout answers None."""
 
 _BOUND: weakref.WeakKeyDictionary[SerialChain, OnePose | None] = weakref.WeakKeyDictionary()
 
@@ -181,8 +188,14 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
 
         call = bounded
 
+    dof = (robot.dof,)
+
     def solve(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
         if target.shape != (4, 4) or not target.flags.c_contiguous:
+            return None
+        if ref is not None and (
+            ref.shape != dof or not ref.flags.c_contiguous or not within_max_joint_value(ref)
+        ):
             return None
         code, singular, n, inside, out = call(target, ref)
         if code:

@@ -18,7 +18,7 @@ import lecture_stanford
 import numpy as np
 import pytest
 
-from kinsim.errors import ShapeError
+from kinsim.errors import ParameterError, ShapeError, TargetError
 from kinsim.ik import closed, solve, solve_batch
 from kinsim.ik.closed_form import six_dof
 from kinsim.ik.robot import Robot, load_robot
@@ -290,6 +290,19 @@ def test_a_target_of_any_layout_gets_the_answer_of_its_c_contiguous_copy(name: s
     ):
         with pytest.raises(ShapeError, match="target"):
             robot.ik(bad)
+    # A reference array the solver refuses is named as checked_q names it.
+    target = robot.fk(robot.home_config())
+    for value, error in (
+        (1e5, ParameterError),
+        (math.inf, ParameterError),
+        (math.nan, TargetError),
+    ):
+        ref = np.zeros(6)
+        ref[2] = value
+        with pytest.raises(error, match=r"^q_ref: "):
+            robot.ik(target, ref)
+    with pytest.raises(ShapeError, match=r"^q_ref: "):
+        robot.ik(target, np.zeros(5))
 
 
 def test_a_single_pose_result_reads_copies_and_pickles_as_its_fields() -> None:

@@ -73,7 +73,7 @@ from kinsim.ik.closed_form.subproblems import (
 )
 from kinsim.ik.rules import POLISH, POSITION_TOL, ROTATION_TOL, TWO_PI, is_duplicate
 from kinsim.ik.wrap import LIMIT_SNAP
-from kinsim.model.bounds import MAX_POSITION
+from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
 from kinsim.model.jit import njit, prange
 from kinsim.model.transforms import RIGID_TOLERANCE, FloatArray
 
@@ -681,7 +681,7 @@ def solve_sorted(
         if not abs(target[i, 3]) <= MAX_POSITION:  # the general path names the bound
             return -1
     for j in range(6):
-        if not math.isfinite(ref[j]):
+        if not abs(ref[j]) <= MAX_JOINT_VALUE:  # NaN too: the general path names it
             return -1
     out, buffer = block[slot, 0], block[slot, 1:2]
     # np.int64(0), not 0: a literal index would compile candidates and verify once more
