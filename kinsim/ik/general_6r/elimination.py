@@ -43,14 +43,22 @@ def _trig(q: FloatArray) -> FloatArray:
     return np.stack([np.ones_like(q), np.cos(q), np.sin(q)], axis=-1)
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``np.cross`` of rows ``(n, 3)``, bit for bit (its products and differences, in its
+    order), without its axis handling: ~10 us, not ~25 (an arm's first IK asks)."""
+    a0, a1, a2 = a[:, 0], a[:, 1], a[:, 2]
+    b0, b1, b2 = b[:, 0], b[:, 1], b[:, 2]
+    return np.stack([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0], axis=1)
+
+
 def _frames(h: FloatArray, c: FloatArray) -> FloatArray:
     """Frames ``(n, 4, 4)`` with ``z`` along ``h (n, 3)`` and origins ``c (n, 3)``."""
     z = h / np.linalg.norm(h, axis=1)[:, None]
     t = np.where((np.abs(z[:, 0]) < 0.9)[:, None], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0])
-    x = np.cross(t, z)
+    x = _cross(t, z)
     x /= np.linalg.norm(x, axis=1)[:, None]
     f = np.zeros((len(h), 4, 4))
-    f[:, :3, 0], f[:, :3, 1], f[:, :3, 2], f[:, :3, 3] = x, np.cross(z, x), z, c
+    f[:, :3, 0], f[:, :3, 1], f[:, :3, 2], f[:, :3, 3] = x, _cross(z, x), z, c
     f[:, 3, 3] = 1.0
     return f
 
