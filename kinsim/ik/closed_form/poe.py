@@ -118,54 +118,58 @@ def _axes_of(chain: SerialChain) -> Axes:
     )
 
 
-class _Num(float):
-    """A value that :meth:`kinsim.model.chain.SerialChain._chain` holds as an array over the
-    batch (a joint's cosine and all it touches): plain arithmetic, none of the shortcuts
-    of the exact constants (plain floats) it still holds as Python floats."""
+class _Exact(float):
+    """A value that :meth:`kinsim.model.chain.SerialChain._chain` still holds as a Python
+    float, an exact constant, with its shortcuts (0 absorbs, 1 and -1 pass through); a
+    plain float is one it holds as an array over the batch (a joint's cosine and all it
+    touches): plain arithmetic. Arithmetic on this subclass gives plain floats, so only
+    a result of two constants is marked again."""
 
     __slots__ = ()
 
 
-def _num(r: float, a: float, b: float) -> float:
-    return _Num(r) if type(a) is _Num or type(b) is _Num else r
+_ZERO = _Exact(0.0)
 
 
 def _neg(a: float) -> float:
-    return _Num(-a) if type(a) is _Num else -a
+    return _Exact(-a) if type(a) is _Exact else -a
 
 
 def _mul(a: float, b: float) -> float:
-    if type(a) is float:
+    exact_a, exact_b = type(a) is _Exact, type(b) is _Exact
+    if exact_a:
         if a == 0.0:
-            return 0.0
+            return _ZERO
         if a == 1.0:
             return b
         if a == -1.0:
             return _neg(b)
-    if type(b) is float:
+    if exact_b:
         if b == 0.0:
-            return 0.0
+            return _ZERO
         if b == 1.0:
             return a
         if b == -1.0:
             return _neg(a)
-    return _num(a * b, a, b)
+    return _Exact(a * b) if exact_a and exact_b else a * b
 
 
 def _add(a: float, b: float) -> float:
-    if type(a) is float and a == 0.0:
+    exact_a, exact_b = type(a) is _Exact, type(b) is _Exact
+    if exact_a and a == 0.0:
         return b
-    if type(b) is float and b == 0.0:
+    if exact_b and b == 0.0:
         return a
-    return _num(a + b, a, b)
+    return _Exact(a + b) if exact_a and exact_b else a + b
 
 
 def _sub(a: float, b: float) -> float:
-    if type(b) is float and b == 0.0:
+    exact_a, exact_b = type(a) is _Exact, type(b) is _Exact
+    if exact_b and b == 0.0:
         return a
-    if type(a) is float and a == 0.0:
+    if exact_a and a == 0.0:
         return _neg(b)
-    return _num(a - b, a, b)
+    return _Exact(a - b) if exact_a and exact_b else a - b
 
 
 def _walk_at_zero(tables: Tables) -> tuple[FloatArray, FloatArray]:
@@ -173,26 +177,28 @@ def _walk_at_zero(tables: Tables) -> tuple[FloatArray, FloatArray]:
     ``(4, 4)`` at ``q = 0``, bit for bit (signs of zero included) those of
     :meth:`~kinsim.model.chain.SerialChain.fk_all` of that table and of
     :meth:`~kinsim.model.chain.SerialChain.fk`: their walk's operations in their order, on
-    Python floats, with the walk's exact-constant shortcuts where it keeps a constant
-    (:class:`_Num` marks where it does not). Those two walks over one-element arrays
-    cost an arm's first IK ~1 ms; this ~0.15 ms."""
-    links = tables.links.tolist()
+    Python floats, with the walk's shortcuts where it keeps an exact constant
+    (:class:`_Exact`). Those two walks over one-element arrays cost an arm's first IK
+    ~1 ms; this ~0.1-0.15 ms."""
+    links: list[list[float]] = [[_Exact(v) for v in row] for row in tables.links.tolist()]
     angles = [0.0 + row[4] if row[4] != 0.0 else 0.0 for row in links]
     cos_q, sin_q = cos_sin(np.array(angles))
     b = tables.base
-    frame = [[float(b[r, c]) for r in range(3)] for c in range(4)]
+    frame: list[list[float]] = [[_Exact(b[r, c]) for r in range(3)] for c in range(4)]
     frames = [frame]
     for i, (ca, sa, a, d, theta, prismatic) in enumerate(links):
         x, y, z, p = frame
         if a != 0.0:
             p = [_add(p[k], _mul(x[k], a)) for k in range(3)]
         u = [_add(_mul(y[k], ca), _mul(z[k], sa)) for k in range(3)]
-        w = [_add(_mul(y[k], -sa), _mul(z[k], ca)) for k in range(3)]
+        w = [_add(_mul(y[k], _neg(sa)), _mul(z[k], ca)) for k in range(3)]
         if prismatic:
-            ct, st = exact_cos_sin(theta)
-            dd: float = _Num(0.0 + d)
+            fixed = exact_cos_sin(theta)
+            ct: float = _Exact(fixed[0])
+            st: float = _Exact(fixed[1])
+            dd = float(0.0 + d)
         else:
-            ct, st = _Num(cos_q[i]), _Num(sin_q[i])
+            ct, st = float(cos_q[i]), float(sin_q[i])
             dd = d
         nx = [_add(_mul(x[k], ct), _mul(u[k], st)) for k in range(3)]
         ny = [_sub(_mul(u[k], ct), _mul(x[k], st)) for k in range(3)]
@@ -202,12 +208,12 @@ def _walk_at_zero(tables: Tables) -> tuple[FloatArray, FloatArray]:
         frames.append(frame)
     tip = frame
     if not tables.tool_identity:
-        m = tables.tool.tolist()
+        m: list[list[float]] = [[_Exact(v) for v in row] for row in tables.tool.tolist()]
         tip = []
         for c in range(4):
             col = []
             for k in range(3):
-                acc = 0.0
+                acc: float = _ZERO
                 for j in range(3):
                     acc = _add(acc, _mul(frame[j][k], m[j][c]))
                 col.append(acc)
