@@ -138,6 +138,11 @@ def interleaved(
     return [sum(b) / n for b in best]
 
 
+def read(sol: Any) -> tuple[FloatArray, tuple[str, ...]]:
+    """The solutions and their branch labels of a kinsim result (made on first access)."""
+    return sol.q, sol.branches
+
+
 def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator, rounds: int) -> None:
     """One target per call, all branches; kinsim and EAIK also measured interleaved."""
     q0 = robot.random_q(n, rng)
@@ -164,6 +169,17 @@ def single_pose(name: str, robot: Robot, n: int, rng: np.random.Generator, round
             k, e = interleaved([robot.ik, model.IK], [list(targets), list(peer_t)], rounds)
             print(
                 f"          interleaved, best of {rounds} rounds a chunk of 30: kinsim "
+                f"{k * 1e6:.2f} us/call, EAIK {e * 1e6:.2f}: kinsim/EAIK x{k / e:.2f}"
+            )
+            # kinsim's result makes its arrays and labels on first access: the same calls
+            # with the solutions read (kinsim's q and branch labels, EAIK's Q).
+            k, e = interleaved(
+                [lambda t: read(robot.ik(t)), lambda t: model.IK(t).Q],
+                [list(targets), list(peer_t)],
+                rounds,
+            )
+            print(
+                f"          the same, solutions read (kinsim q and branches, EAIK Q): kinsim "
                 f"{k * 1e6:.2f} us/call, EAIK {e * 1e6:.2f}: kinsim/EAIK x{k / e:.2f}"
             )
         else:

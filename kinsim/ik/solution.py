@@ -133,8 +133,40 @@ _new = object.__new__
 
 def packed(count: int, inside: int, singular: bool) -> int:
     """A solver's answer as one int: ``count | inside << 5 | singular << 10`` (``count``
-    and ``inside`` at most 16), as the compiled closed forms return it."""
+    and ``inside`` at most 16), as the compiled closed forms return it; theirs also holds
+    each row's branch index, 3 bits a row, ``<< 11`` (:class:`Labels`)."""
     return count | inside << 5 | (1024 if singular else 0)
+
+
+_ORDER = 11
+"""Where the row's branch indices start in a compiled closed form's :func:`packed` int."""
+
+
+class Labels(dict[int, tuple[str, ...]]):
+    """The branch labels of an arm's rows, by the rows' count and branch indices as
+    :func:`packed` holds them (kept for the first ``LIMIT`` orders met: a tuple from the
+    int costs ~0.5 us, a lookup ~0.05)."""
+
+    LIMIT = 4096
+
+    def __init__(self, labels: tuple[str, ...]) -> None:
+        super().__init__()
+        self.labels = labels
+
+    def of(self, got: int, rows: int) -> tuple[str, ...]:
+        """The labels of the first ``rows`` rows of ``got`` (a :func:`packed` int with
+        branch indices)."""
+        key = got & ~2047 | rows
+        made = self.get(key)
+        if made is None:
+            labels = self.labels
+            made = tuple([labels[got >> s & 7] for s in range(_ORDER, _ORDER + 3 * rows, 3)])
+            if len(self) < self.LIMIT:
+                self[key] = made
+        return made
+
+
+_Q = slice(None, 6)  # a slice built once: ~0.15 us a field read
 
 
 def _made_once(make: Callable[[SortedRows], Any]) -> Any:
@@ -159,35 +191,42 @@ def _made_once(make: Callable[[SortedRows], Any]) -> Any:
 class SortedRows(IKSolution):
     """An :class:`IKSolution` of one target read from a compiled closed form's sorted rows
     (:func:`kinsim.ik.closed_form.six_dof.solve_sorted`): the same fields, each made on first
-    access from the rows, read-only (made eagerly, the eleven fields cost as much as the
-    solve: ~2 of ~6 us; a caller reading ``q[0]`` needs one of them). Frozen like its
-    base; printed, compared and pickled field by field the same way."""
+    access from the rows (made eagerly, the eleven fields cost as much as the solve: ~2 of
+    ~6 us; a caller reading ``q[0]`` needs one of them). The rows are read-only, and so
+    every view of them. Frozen like its base; printed, compared and pickled field by
+    field the same way."""
 
     __slots__ = ("_raw",)
-    # (a block of results (rows nobody else writes), the slot of this one: the sorted rows
-    # are block[slot, 0], the solver's rows | within << 5 | singular << 10 (see
-    # :func:`packed`), (the closed form's branch labels by index, method)): set by
+    # (a block of results (rows nobody else writes, flagged read-only), the slot of this
+    # one: the sorted rows are block[slot, 0], the solver's rows | within << 5 | singular
+    # << 10 (| the rows' branch indices << 11 where the labels are Labels; see
+    # :func:`packed`), (the branch labels by index, or their Labels, method)): set by
     # :meth:`of` or :data:`SET_RAW` only; a reason, where there is one, set as the field.
-    _raw: tuple[FloatArray, int, int, tuple[tuple[str, ...], str]]
+    _raw: tuple[FloatArray, int, int, tuple[tuple[str, ...] | Labels, str]]
 
     @_made_once
     def q(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got >> 5 & 31, :6])
+        return block[slot, 0, : got >> 5 & 31, _Q]
 
     @_made_once
     def all_q(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got & 31, :6])
+        return block[slot, 0, : got & 31, _Q]
 
     @_made_once
     def all_branches(self) -> tuple[str, ...]:
         block, slot, got, (labels, _) = self._raw
+        if isinstance(labels, Labels):
+            return labels.of(got, got & 31)
         return tuple(map(labels.__getitem__, block[slot, 0, : got & 31, 8].astype(int).tolist()))
 
     @_made_once
     def branches(self) -> tuple[str, ...]:
-        return self.all_branches[: self._raw[2] >> 5 & 31]
+        got, labels = self._raw[2], self._raw[3][0]
+        if isinstance(labels, Labels):
+            return labels.of(got, got >> 5 & 31)
+        return self.all_branches[: got >> 5 & 31]
 
     @_made_once
     def within_limits(self) -> np.ndarray:
@@ -197,12 +236,12 @@ class SortedRows(IKSolution):
     @_made_once
     def position_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got >> 5 & 31, 6])
+        return block[slot, 0, : got >> 5 & 31, 6]
 
     @_made_once
     def rotation_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return readonly(block[slot, 0, : got >> 5 & 31, 7])
+        return block[slot, 0, : got >> 5 & 31, 7]
 
     @_made_once
     def reachable(self) -> bool:
@@ -210,7 +249,7 @@ class SortedRows(IKSolution):
 
     @_made_once
     def singular(self) -> bool:
-        return self._raw[2] >= 1024
+        return bool(self._raw[2] & 1024)
 
     @_made_once
     def method(self) -> str:
@@ -233,6 +272,7 @@ class SortedRows(IKSolution):
         """The solution of ``count`` sorted ``rows`` (kept by it alone), ``inside`` of them
         within the limits."""
         made = _new(SortedRows)
+        rows.setflags(write=False)
         SET_RAW(made, (rows[None, None], 0, packed(count, inside, singular), (labels, method)))
         if reason:
             made.__dict__["reason"] = reason

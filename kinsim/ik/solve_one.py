@@ -16,7 +16,7 @@ from numpy.typing import ArrayLike
 
 from kinsim.ik.closed_form.families import ClosedForm, OneFn, OneKernel
 from kinsim.ik.numeric.solver import first_one
-from kinsim.ik.solution import SET_RAW, IKBatch, IKSolution, SortedRows, built
+from kinsim.ik.solution import SET_RAW, IKBatch, IKSolution, Labels, SortedRows, built
 from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
 from kinsim.model.chain import SerialChain
 from kinsim.model.transforms import FloatArray
@@ -120,12 +120,19 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     if isinstance(kernel, OneKernel) and kernel.scratch is not None:
         entry, family, geometry, rows, scratch = kernel
         zero, empty, new, set_raw = np.zeros(robot.dof), np.empty, _new, SET_RAW
-        context = (labels, method)
+        context = (Labels(labels), method)
         # Imported here: the compiled families load numba, which a planar arm never needs.
         from kinsim.ik.closed_form.six_dof import WIDTH
 
         shape = (BLOCK, 2, rows, WIDTH)
         slots: Iterator[tuple[FloatArray, int]] = iter(())
+
+        def read_only_block() -> FloatArray:
+            # Flagged read-only for the results' views (no setflags a view, ~0.3 us); the
+            # compiled kernel writes it all the same.
+            block = empty(shape)
+            block.setflags(write=False)
+            return block
 
         def compiled(target: FloatArray, ref: FloatArray | None) -> IKSolution | None:
             # The whole call in one frame (each Python call costs ~0.1 us of ~5). The rows
@@ -137,7 +144,7 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
             for block, slot in slots:  # noqa: B007 (used after the loop)
                 break
             else:
-                slots = zip(repeat(empty(shape), BLOCK), range(BLOCK), strict=True)
+                slots = zip(repeat(read_only_block(), BLOCK), range(BLOCK), strict=True)
                 block, slot = next(slots)
             if ref is None:
                 got = entry(family, geometry, target, zero, False, block, slot, scratch)
@@ -149,7 +156,7 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
             set_raw(made, (block, slot, got, context))
             if not got & 992:  # none within the limits (kinsim.ik.solution.packed)
                 reason = why_unreachable(robot, method, target, False, got & 31)
-                made.__dict__["reason"] = f"singular pose: {reason}" if got >= 1024 else reason
+                made.__dict__["reason"] = f"singular pose: {reason}" if got & 1024 else reason
             return made
 
         return compiled

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -242,7 +243,19 @@ class Kernel:
         solve = six_dof.solve_sorted
         scratch = np.zeros((six_dof.SCRATCH_ROWS, 12))
         if isinstance(solve, jit.Interpreted):  # one pose of a command: numba not loaded
-            return OneKernel(solve.py_func, b.index, b.geometry, 8, scratch)
+            py_func = solve.py_func
+
+            def interpreted(*args: Any) -> int:
+                # The block comes flagged read-only (for its results' views): numpy writes
+                # it only once it is writeable again.
+                block = args[5]
+                block.setflags(write=True)
+                try:
+                    return int(py_func(*args))
+                finally:
+                    block.setflags(write=False)
+
+            return OneKernel(interpreted, b.index, b.geometry, 8, scratch)
         from numba import typeof  # loaded by the compiled kernel already
 
         # The compiled entry point of the one signature it is called with, found once:

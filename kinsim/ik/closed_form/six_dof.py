@@ -662,10 +662,12 @@ def solve_sorted(
     (branch order without one); column 8 holds each row's branch index instead of its
     status. Rows ``[1]`` receive the candidates. ``scratch (SCRATCH_ROWS, 12)`` is work
     space (nothing is allocated: the caller keeps one per arm). Returns the rows, within
-    the limits ``<< 5`` and singular ``<< 10`` in one int (a tuple costs a Python object a
-    call), or minus the code: 1 the target or ``ref`` is not valid input, 2 a candidate
-    needs Newton polish, or a singular target has no verified branch (the caller takes
-    the general path). :data:`kinsim.ik.solution.COUNT` and the rest decode it.
+    the limits ``<< 5``, singular ``<< 10`` and each row's branch index (3 bits a row)
+    ``<< 11`` in one int (a tuple costs a Python object a call;
+    :func:`kinsim.ik.solution.packed`), or minus the code: 1 the target or ``ref`` is not
+    valid input, 2 a candidate needs Newton polish, or a singular target has no verified
+    branch (the caller takes the general path). The block may be flagged read-only (its
+    views are then read-only at no cost): compiled code writes it all the same.
 
     ``target`` and ``ref`` may come with any shape and strides (their type, dtype and
     number of dimensions are the caller's to check): they are tested here before any
@@ -727,6 +729,7 @@ def solve_sorted(
         if is_prismatic(family, j):
             prismatic = j
     raw = buffer[0]
+    order = 0  # each row's branch, 3 bits a row: the labels read without numpy
     for i in range(n):
         k = int(scratch[c + 1, i])
         if is_duplicate(raw[k], out, rows, 6, prismatic):
@@ -734,9 +737,10 @@ def solve_sorted(
         for j in range(WIDTH):
             out[rows, j] = raw[k, j]
         out[rows, 8] = k
+        order |= k << 3 * rows
         inside += 1 if raw[k, 9] > 0 else 0
         rows += 1
-    return rows | inside << 5 | (1024 if singular else 0)
+    return rows | inside << 5 | (1024 if singular else 0) | order << 11
 
 
 @njit(cache=True, error_model="numpy")
