@@ -14,6 +14,7 @@ import it (this layer cannot compile one; :mod:`kinsim.physics.importer` does).
 from __future__ import annotations
 
 import os
+import stat
 import tomllib
 from pathlib import Path
 
@@ -145,21 +146,35 @@ def _description_error(path: Path) -> ModelFileError:
     )
 
 
+_KINDS: dict[Path, tuple[int, int, str]] = {}  # a model file's mtime, size and kind
+
+
 def builtin_models() -> dict[str, str]:
     """Built-in model names (of :func:`models_root` only) and their ``kind``, sorted by
-    name."""
+    name. A file's kind is read again only when the file changed (its modification time
+    or size): a sweep asks for every variant (~0.6 ms a file to parse)."""
     root = models_root()
     if not probe(root, "is_dir"):
         return {}
     out = {}
     for folder in sorted(root.iterdir()):
         path = folder / f"{folder.name}.toml"
-        if path.is_file():
-            try:
-                kind = tomllib.loads(path.read_text(encoding="utf-8")).get("kind", SERIAL)
-            except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
-                kind = SERIAL  # reading it properly reports the problem
-            out[folder.name] = str(kind)
+        try:
+            st = path.stat()
+        except OSError:
+            continue
+        if not stat.S_ISREG(st.st_mode):
+            continue
+        seen = _KINDS.get(path)
+        if seen is not None and seen[:2] == (st.st_mtime_ns, st.st_size):
+            out[folder.name] = seen[2]
+            continue
+        try:
+            kind = str(tomllib.loads(path.read_text(encoding="utf-8")).get("kind", SERIAL))
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+            kind = SERIAL  # reading it properly reports the problem
+        _KINDS[path] = (st.st_mtime_ns, st.st_size, kind)
+        out[folder.name] = kind
     return out
 
 
