@@ -126,13 +126,9 @@ def cost_a_step(short: float, long: float) -> None:
     import re
 
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
-    from mujoco import rollout
+    from bare import bare_step
 
-    from kinsim.physics.engine import mujoco
-    from kinsim.physics.harness import Simulation
     from kinsim.scenario.load import load_scenario
-    from kinsim.scenario.plan import plan
-    from kinsim.scenario.trajectory import sample_times
 
     base = (ROOT / "scenarios" / "puma_circle.toml").read_text()
     with tempfile.TemporaryDirectory() as tmp:
@@ -144,24 +140,7 @@ def cost_a_step(short: float, long: float) -> None:
     steps = n2 - n1
     run_wall, run_cpu = (w2 - w1) / steps, (c2 - c1) / steps
     # The bare physics: the same model, one thread, the servos holding the first command.
-    sim = Simulation(sc.mechanism, sc.sim)
-    model, data = sim.model, mujoco.MjData(sim.model)
-    q0 = plan(sc, sample_times(sc.sim.timestep, sc.sim.timestep)).commands[0]
-    qpos, qvel = sim.rig.initial_state(model, q0[None], np.zeros((1, len(q0))), None)
-    data.qpos[:], data.qvel[:] = qpos[0], qvel[0]
-    spec = int(mujoco.mjtState.mjSTATE_FULLPHYSICS)
-    state = np.empty(mujoco.mj_stateSize(model, spec))
-    mujoco.mj_getState(model, data, state, spec)
-    ctrl = sim.controls(q0[None, None], np.zeros((1, 1, len(q0))))
-    chunk = 20_000
-    out = np.empty((1, chunk, len(state)))
-    w0, c0 = time.perf_counter(), time.process_time()
-    done = 0
-    while done < steps:
-        rollout.rollout(model, data, state[None], ctrl, nstep=chunk, state=out)
-        state = out[0, -1].copy()
-        done += chunk
-    bare_wall, bare_cpu = (time.perf_counter() - w0) / done, (time.process_time() - c0) / done
+    bare_wall, bare_cpu = bare_step(sc, steps)
     print(
         f"cost a step (puma_circle {long:g} s minus {short:g} s: {steps:,} steps, "
         f"world and torque checks on, recording written)"
