@@ -41,6 +41,7 @@ _PARENT: int | None = None  # the pid of the process that started the worker
 _BUSY = False  # the worker is running a task (SIGTERM unwinds it)
 _STOPPING = False  # a SIGTERM is unwinding the task already
 _LOGS: str | None = None  # the batch's recordings, which the parent writes too
+_STOPPED: Any = None  # set by the parent when it stops the workers itself
 
 
 def cores() -> int:
@@ -100,30 +101,28 @@ def task_scope() -> Iterator[None]:
         _BUSY = False
 
 
-PARENT_GONE_S = 1.0
-"""How long a worker whose parent died waits for it to be reaped before sweeping [s]."""
+PARENT_GONE_S = 2.0
+"""How long a worker whose parent died waits to see it gone before sweeping [s]."""
 
 
 def _sweep_for_parent() -> None:
-    """The parent is gone, killed outright (SIGKILL): the recording of a run it was making
+    """The parent was killed outright (SIGKILL): the recording of a run it was making
     itself (:mod:`kinsim.jobs.parallel`) is left as a temporary file, which its worker
-    removes on its way out (:func:`kinsim.recording.files.sweep_stale`: the files of
-    processes that no longer run; a zombie still runs, so it waits a moment for the
-    parent's reaping)."""
-    if _LOGS is None or _PARENT is None or os.getppid() == _PARENT:
+    removes on its way out (:func:`kinsim.recording.files.sweep_stale`). Not when the
+    parent stops the workers itself (:meth:`WorkerPool.stop` says so first): it removes
+    its own. The kernel's signal for a parent's death comes as its first thread exits,
+    while the worker's parent is still the dying process: the worker waits (at most
+    :data:`PARENT_GONE_S`) until it is another one."""
+    if _LOGS is None or _PARENT is None or _STOPPED is None or _STOPPED.is_set():
         return
     deadline = time.monotonic() + PARENT_GONE_S
-    while time.monotonic() < deadline:
-        try:
-            os.kill(_PARENT, 0)
-        except ProcessLookupError:
-            break
-        except OSError:
+    while os.getppid() == _PARENT:
+        if time.monotonic() > deadline:
             return
-        time.sleep(0.02)
+        time.sleep(0.01)
     from kinsim.recording.files import sweep_stale  # loaded already (warm_worker)
 
-    sweep_stale(Path(_LOGS))
+    sweep_stale(Path(_LOGS), gone=_PARENT)
 
 
 class _WorkerProcess(mp.context.SpawnProcess):
@@ -172,11 +171,17 @@ class WorkerPool:
         self._context = _WorkerContext()
         self.jobs = jobs
         self.progress: Any = self._context.SimpleQueue() if progress else None
+        self._stopped = self._context.Event()
         self.executor = ProcessPoolExecutor(
             jobs,
             mp_context=self._context,
             initializer=init_worker,
-            initargs=(self.progress, os.getpid(), None if logs is None else str(logs)),
+            initargs=(
+                self.progress,
+                os.getpid(),
+                None if logs is None else str(logs),
+                self._stopped,
+            ),
         )
 
     def warm_up(self) -> None:
@@ -191,6 +196,7 @@ class WorkerPool:
         down without waiting for work not started. Ctrl-C may have reached the workers
         too, SIGTERM only this process: all are stopped alike."""
         procs = list(self._context.workers)
+        self._stopped.set()  # the workers' SIGTERM is this, not their parent's death
         for proc in procs:
             if proc.is_alive():
                 proc.terminate()
@@ -209,11 +215,13 @@ class WorkerPool:
         self.executor.shutdown(wait=True, cancel_futures=True)
 
 
-def init_worker(progress: Any, parent: int | None = None, logs: str | None = None) -> None:
+def init_worker(
+    progress: Any, parent: int | None = None, logs: str | None = None, stopped: Any = None
+) -> None:
     """A new worker: one numba thread, quiet libraries, progress sent to ``progress``,
     SIGTERM when the process ``parent`` dies (then the recordings it left in ``logs`` are
-    removed: :func:`_sweep_for_parent`)."""
-    global _QUEUE, _PARENT, _LOGS
+    removed, unless ``stopped`` is set: :func:`_sweep_for_parent`)."""
+    global _QUEUE, _PARENT, _LOGS, _STOPPED
     os.environ["NUMBA_NUM_THREADS"] = "1"
     os.environ.setdefault("RUST_LOG", "off")
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -223,6 +231,7 @@ def init_worker(progress: Any, parent: int | None = None, logs: str | None = Non
     _QUEUE = progress
     _PARENT = parent
     _LOGS = logs
+    _STOPPED = stopped
     if parent is not None:
         die_with_parent(signal.SIGTERM, parent)
         threading.Thread(target=_orphan_watch, args=(parent,), daemon=True).start()

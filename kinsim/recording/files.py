@@ -83,11 +83,13 @@ def _free_bytes(folder: Path) -> float:
         return math.nan
 
 
-def sweep_stale(folder: Path) -> list[Path]:
+def sweep_stale(folder: Path, gone: int | None = None) -> list[Path]:
     """Remove temporary recordings that killed kinsim processes left in ``folder``.
 
     Only kinsim's own temporary files (``.<name>.rrd.<pid>.<hex>.kinsim-tmp``) whose
-    process no longer runs are removed; a running process's file is left alone.
+    process no longer runs are removed; a running process's file is left alone. ``gone``:
+    a process known to have died, whose files go too (a dead process not yet reaped by
+    its parent still looks alive).
     """
     removed: list[Path] = []
     try:
@@ -97,7 +99,7 @@ def sweep_stale(folder: Path) -> list[Path]:
     for tmp in candidates:
         parts = tmp.name[: -len(TEMP_SUFFIX)].split(".")
         pid = int(parts[-2]) if len(parts) >= 3 and parts[-2].isdigit() else -1
-        if pid > 0 and _alive(pid):
+        if pid > 0 and pid != gone and _alive(pid):
             continue
         try:
             tmp.unlink()
