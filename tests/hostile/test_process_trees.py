@@ -158,7 +158,12 @@ def test_a_fork_bomb_is_bounded_and_ends_with_the_time_limit(solver: Path) -> No
 
 
 def _workers(pid: int) -> list[int]:
-    return [p for p in descendants(pid) if "multiprocessing" in _cmdline(p)]
+    """The worker processes under ``pid`` (multiprocessing's resource tracker is not one)."""
+    return [
+        p
+        for p in descendants(pid)
+        if "multiprocessing" in (line := _cmdline(p)) and "resource_tracker" not in line
+    ]
 
 
 def test_sigkill_of_run_j2_ends_its_workers_and_their_solvers(solver: Path, tmp_path: Path) -> None:
@@ -168,7 +173,7 @@ def test_sigkill_of_run_j2_ends_its_workers_and_their_solvers(solver: Path, tmp_
         tag, "run", "-j", "2", *scenarios, "--ik", f"{solver}:ik", "--logs", str(tmp_path)
     )
     try:
-        assert wait_for(lambda: len(_sleeps(tag)) >= 3, 90), "the solver never ran in a worker"
+        assert wait_for(lambda: len(_sleeps(tag)) >= 3, 90), "the solver never ran"
         workers = _workers(proc.pid)
         assert workers
         proc.kill()
@@ -301,8 +306,10 @@ def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
     else:
         sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
         proc = _group("sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
+    # run -j 2 is this process and one worker; a sweep's two workers run its variants
+    expected = 1 if command == "run" else 2
     try:
-        assert wait_for(lambda: len(_workers(proc.pid)) >= 2, 60), "no workers started"
+        assert wait_for(lambda: len(_workers(proc.pid)) >= expected, 60), "no workers started"
         if moment == "running" and command == "run":
             # Into a run: its recording begun, not yet kept (a fixed sleep let the short
             # planar run finish first on a quiet machine, and its recording was kept).
