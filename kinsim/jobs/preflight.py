@@ -91,8 +91,10 @@ def check_logs(folder: Path) -> None:
             raise RecordingError(f"{folder}: --logs: expected a folder, got a file")
         folder.mkdir(parents=True, exist_ok=True)
         probe = folder / f".kinsim-probe.{os.getpid()}.{uuid.uuid4().hex}"
-        probe.write_bytes(b"")
-        probe.unlink()
+        try:
+            probe.write_bytes(b"")
+        finally:  # a signal's exception (Ctrl-C, SIGTERM) right after the write, too
+            probe.unlink(missing_ok=True)
     except RecordingError:
         raise
     except OSError as exc:
