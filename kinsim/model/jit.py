@@ -227,6 +227,27 @@ def deferred(**options: Any) -> Callable[[_F], _F]:
     return decorate
 
 
+def once_loaded(func: Callable[..., Any], **options: Any) -> Callable[[], Any]:
+    """A getter of ``func`` compiled (numba's ``njit`` with ``options``) once numba is
+    loaded, by whatever loaded it (a run's kernels); it gives None before, and where
+    kernels run interpreted (:func:`interpreted`): a caller then runs its numpy twin, and
+    a module that only needs ``func`` now and then never loads numba itself."""
+    made: list[Any] = []
+    lock = threading.Lock()
+
+    def get() -> Any:
+        if made:
+            return made[0]
+        if "numba" not in sys.modules or interpreted():
+            return None
+        with lock:
+            if not made:
+                made.append(njit(**options)(func))
+        return made[0]
+
+    return get
+
+
 def __getattr__(name: str) -> Any:
     if name == "prange":  # numba's parallel range, or range where interpreted
         if interpreted():

@@ -11,9 +11,6 @@ of a long run; the kernel ~3 ns.
 from __future__ import annotations
 
 import math
-import sys
-import threading
-from typing import Any
 
 import numpy as np
 
@@ -110,19 +107,5 @@ def _window_best_kernel(
             first[j] = i
 
 
-_kernel: list[Any] = []
-_kernel_lock = threading.Lock()
-
-
-def _compiled() -> Any:
-    """:func:`_window_best_kernel` compiled, once numba is loaded (by whatever loaded it:
-    a run's kernels); None before, and where kernels run interpreted (recording alone
-    never loads numba)."""
-    if _kernel:
-        return _kernel[0]
-    if "numba" not in sys.modules or jit.interpreted():
-        return None
-    with _kernel_lock:
-        if not _kernel:
-            _kernel.append(jit.njit(cache=True, nogil=True)(_window_best_kernel))
-    return _kernel[0]
+_compiled = jit.once_loaded(_window_best_kernel, cache=True, nogil=True)
+"""_window_best_kernel compiled once numba is loaded (:func:`kinsim.model.jit.once_loaded`)."""

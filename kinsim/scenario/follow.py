@@ -9,10 +9,7 @@ followed to the same commands and events, bit for bit, as the whole path at once
 
 from __future__ import annotations
 
-import sys
-import threading
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 
@@ -230,18 +227,5 @@ def _run_end_kernel(q: FloatArray, valid: np.ndarray, j: int, k: int) -> int:
     return n
 
 
-_kernel: list[Any] = []
-_kernel_lock = threading.Lock()
-
-
-def _compiled_run_end() -> Any:
-    """:func:`_run_end_kernel` compiled, once numba is loaded (by whatever loaded it: a
-    run's kernels); None before, and where kernels run interpreted."""
-    if _kernel:
-        return _kernel[0]
-    if "numba" not in sys.modules or jit.interpreted():
-        return None
-    with _kernel_lock:
-        if not _kernel:
-            _kernel.append(jit.njit(cache=True, nogil=True)(_run_end_kernel))
-    return _kernel[0]
+_compiled_run_end = jit.once_loaded(_run_end_kernel, cache=True, nogil=True)
+"""_run_end_kernel compiled once numba is loaded (:func:`kinsim.model.jit.once_loaded`)."""
