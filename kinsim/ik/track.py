@@ -18,11 +18,13 @@ its seed (a branch jump) is solved again in sequence.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
 
 from kinsim.ik.solve import solve, solve_batch
+from kinsim.model import jit
 from kinsim.model.chain import SerialChain
 from kinsim.model.mechanism import PathSolutions
 from kinsim.model.transforms import FloatArray
@@ -33,6 +35,7 @@ JUMP = 0.05
 """A joint-space step larger than this between two samples is a discontinuity [rad | m]."""
 KEY_BLOCK = 4096
 """Keyframes of a numeric track solved per block of targets (bounds their memory)."""
+TWO_PI = 2.0 * np.pi
 
 
 class ClosedFormTrack:
@@ -49,14 +52,33 @@ class ClosedFormTrack:
         self.robot, self.ref = robot, ref
         self._filled: FloatArray | None = None  # (K, dof) last existing solution of each branch
         self._turns: FloatArray | None = None  # (K, dof) running sum of the 2 pi turns
+        self._lo = np.ascontiguousarray(robot.limits[:, 0])
+        self._hi = np.ascontiguousarray(robot.limits[:, 1])
+        self._revolute = np.ascontiguousarray(~robot.prismatic)
 
     def __call__(self, goal: FloatArray, start: int) -> PathSolutions:
         """``(n, K, dof)`` solutions of samples ``start ..``, ``(n, K)`` valid (verified
         and within the limits), the ``K`` branch labels."""
-        robot = self.robot
-        batch = solve_batch(robot, goal, q_ref=self.ref)
-        q = np.array(batch.q)
+        batch = solve_batch(self.robot, goal, q_ref=self.ref)
+        q = np.asarray(batch.q)
         exists = np.asarray(batch.exists)
+        kernel = _compiled_continue()
+        if kernel is None or not len(q):
+            q, valid = self._continue(np.array(q), exists)
+            return PathSolutions(q, valid, batch.branches, ordered=True)
+        # The same numbers in one compiled pass (~0.1 against ~1.7 us a PUMA sample).
+        first = self._filled is None or self._turns is None
+        # The carried state, copied: the kernel writes the new one into these arrays.
+        filled = np.empty(q.shape[1:]) if self._filled is None else np.array(self._filled)
+        turns = np.zeros(q.shape[1:]) if self._turns is None else np.array(self._turns)
+        out, valid = np.empty_like(q), np.empty(exists.shape, dtype=bool)
+        kernel(q, exists, self._revolute, self._lo, self._hi, first, filled, turns, out, valid)
+        self._filled, self._turns = filled, turns
+        return PathSolutions(out, valid, batch.branches, ordered=True)
+
+    def _continue(self, q: FloatArray, exists: np.ndarray) -> tuple[FloatArray, np.ndarray]:
+        """The continuity of the next samples in numpy: their solutions and validity."""
+        robot = self.robot
         revolute = ~robot.prismatic
         two_pi = 2.0 * np.pi
         if self._filled is None:
@@ -96,7 +118,7 @@ class ClosedFormTrack:
         q = np.where(take[..., None], shifted, q)
         # The limits of what was kept, without testing it again.
         valid = exists & np.where(take, in_shifted, in_q)
-        return PathSolutions(q, valid, batch.branches, ordered=True)
+        return q, valid
 
 
 class NumericTrack:
@@ -163,3 +185,58 @@ class NumericTrack:
         if n:
             self._last_q, self._last_valid = q[-1].copy(), bool(valid[-1])
         return PathSolutions(q[:, None], valid[:, None], ("numeric",), ordered=False)
+
+
+def _continue_kernel(
+    q: FloatArray,
+    exists: np.ndarray,
+    revolute: np.ndarray,
+    lo: FloatArray,
+    hi: FloatArray,
+    first: bool,
+    filled: FloatArray,
+    turns: FloatArray,
+    out: FloatArray,
+    valid: np.ndarray,
+) -> None:
+    """:meth:`ClosedFormTrack._continue` sample by sample, bit for bit: ``out (n, K, dof)``
+    and ``valid (n, K)`` of ``q`` and ``exists``; ``filled`` and ``turns`` ``(K, dof)`` hold
+    the carried state (read unless ``first``) and receive the new one.
+
+    numpy's operations, in its order: a branch's filled sample is its own where it exists,
+    else the one before (the first sample of a path its own either way); a step's turns
+    are ``rint(step / 2 pi) * (2 pi or 0)``, summed in sequence from the carried sum (from
+    the first turn on a path's first piece, whose first sample is shifted by ``+0.0``)."""
+    n, cols, dof = q.shape
+    shifted = np.empty(dof)
+    for i in range(n):
+        for k in range(cols):
+            for j in range(dof):
+                x = q[i, k, j]
+                if first and i == 0:
+                    filled[k, j] = x
+                    shifted[j] = x + 0.0
+                    continue
+                src = x if exists[i, k] else filled[k, j]
+                step = src - filled[k, j]
+                if abs(step) < 3.0:
+                    # |step / 2 pi| < 0.48: rint gives a zero of the step's sign, and so
+                    # does its product by 2 pi or 0 (without the division: ~3x faster).
+                    turn = math.copysign(0.0, step)
+                else:
+                    turn = np.rint(step / TWO_PI) * (TWO_PI if revolute[j] else 0.0)
+                total = turn if first and i == 1 else turns[k, j] + turn
+                turns[k, j], filled[k, j] = total, src
+                shifted[j] = x + -total
+            in_shifted, in_q = True, True
+            for j in range(dof):
+                in_shifted = in_shifted and lo[j] <= shifted[j] <= hi[j]
+                in_q = in_q and lo[j] <= q[i, k, j] <= hi[j]
+            take = (in_shifted or not in_q) and exists[i, k]
+            for j in range(dof):
+                out[i, k, j] = shifted[j] if take else q[i, k, j]
+            valid[i, k] = exists[i, k] and (in_shifted if take else in_q)
+
+
+_compiled_continue = jit.once_loaded(_continue_kernel, cache=True, nogil=True)
+"""_continue_kernel compiled once numba is loaded (:func:`kinsim.model.jit.once_loaded`)."""

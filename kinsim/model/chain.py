@@ -190,6 +190,7 @@ class SerialChain:
         self._accel: tuple[FloatArray, FloatArray, FloatArray, FloatArray] | None = None
         self._jac_programs: dict[bool, Program] = {}
         self._fk_prog: Program | None = None
+        self._fk_all_prog: Program | None = None
         self.kernel_tables = fastfk.Tables.of(self._modified)
         # Standard-convention DH frame k = modified frame k @ Dx(a_k) Rx(alpha_k).
         self._frame_post: list[FloatArray | None] = [None] * (self.dof + 1)
@@ -369,7 +370,19 @@ class SerialChain:
             ``(..., dof + 1, 4, 4)`` homogeneous transforms.
         """
         flat, batch = self._q(q)
+        return self._fk_all_rows(flat).reshape(batch + (self.dof + 1, 4, 4))
+
+    def _fk_all_rows(self, flat: FloatArray) -> FloatArray:
+        """:meth:`fk_all` of ``(N, dof)`` floats, unchecked (as :meth:`_fk_rows`): the
+        numpy kernel, or once the compiled kernels are loaded that kernel traced (the same
+        bits, ~2x faster: ~200 against ~410 ns a PUMA configuration)."""
         n = flat.shape[0]
+        compiled = fastfk.wanted(n)
+        if compiled is not None:
+            traced = np.empty((n, self.dof + 1, 4, 4))
+            program = self._fk_all_program()
+            program.run(compiled, np.ascontiguousarray(flat), traced.reshape(n, -1))
+            return traced
         out = np.empty((n, self.dof + 1, 4, 4))
         out[:, :, 3, :3] = 0.0
         out[:, :, 3, 3] = 1.0
@@ -381,7 +394,7 @@ class SerialChain:
                 if post is not None:
                     frame = _apply_fixed(frame, post)
                 self._write(out[s : s + _BLOCK, k], frame)
-        return out.reshape(batch + (self.dof + 1, 4, 4))
+        return out
 
     @property
     def chain(self) -> SerialChain:
@@ -504,6 +517,25 @@ class SerialChain:
                 return [[tip[c][r] for r in range(3) for c in range(4)] + [0.0, 0.0, 0.0, 1.0]]
 
             program = self._fk_prog = fkprogram.trace(self.dof, kernel)
+        return program
+
+    def _fk_all_program(self) -> Program:
+        """:meth:`_fk_all_rows`' numpy kernel traced: outputs frames ``0..n``, each ``(4,
+        4)`` row-major, one after the other."""
+        program = self._fk_all_prog
+        if program is None:
+
+            def kernel(q: list[fkprogram.Sym], cs: CosSin) -> list[list[fkprogram.Value]]:
+                row: list[fkprogram.Value] = []
+                for k, frame in enumerate(self._chain(q, keep=True, cos_sin=cs)):
+                    post = self._frame_post[k]
+                    if post is not None:
+                        frame = _apply_fixed(frame, post)
+                    row += [frame[c][r] for r in range(3) for c in range(4)]
+                    row += [0.0, 0.0, 0.0, 1.0]
+                return [row]
+
+            program = self._fk_all_prog = fkprogram.trace(self.dof, kernel)
         return program
 
     def _jacobian_program(self, with_pose: bool) -> Program:

@@ -281,17 +281,17 @@ class _Pipeline:
 
     def __iter__(self) -> Iterator[RunChunk]:
         """The pieces in order. A second thread takes piece ``c`` from its commands to its
-        measures (its feed-forward, preflight and commanded rates, then MuJoCo's steps; it
-        releases the GIL while MuJoCo steps) while this one judges and hands out piece
-        ``c - 1`` and plans ahead (IK mostly): the two threads carry about the same work
-        a step (~8 us each of CPU on the PUMA circle)."""
+        measures (its feed-forward and preflight, then MuJoCo's steps; it releases the GIL
+        while MuJoCo steps) while this one differentiates it (its commanded rates), judges
+        and hands out piece ``c - 1`` and plans ahead (IK mostly): the two threads carry
+        about the same work a step (~7 us each of CPU on the PUMA circle)."""
         cur = self._plan(0)
         assert cur is not None
         self.start_branch = cur.branch[0] if cur.branch else ""
         first = None if cur.targets is None else cur.targets[0]
         nxt = self._plan(len(cur.time))
         tail = np.zeros((0, cur.commands.shape[1]))
-        done: tuple[Plan, Future[Simulated], int] | None = None
+        done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
         k0 = 0
         with (
             _cores_halved(),
@@ -307,9 +307,11 @@ class _Pipeline:
                 # One thread, so the pieces are stepped in order, each from the last state.
                 events = tuple(self.plans.events)  # all that can touch this piece
                 job = physics.submit(self._simulate, cur, nxt, tail, k0, events, first)
+                with self._compiled():  # here, while MuJoCo steps the piece
+                    rates = self._commanded_rates(cur, nxt, tail)
                 if done is not None:
                     yield self._finish(*done)
-                done = (cur, job, k0)
+                done = (cur, job, k0, rates)
                 tail = np.concatenate([tail, cur.commands])[-HALO:]
                 after = None if nxt is None else self._plan(k1 + len(nxt.time))
                 cur, nxt, k0 = nxt, after, k1
@@ -373,7 +375,6 @@ class _Pipeline:
                 away = _away_from_events(cur.time, events, settle, self.scenario.sim.timestep)
                 away &= (k0 + np.arange(len(cur.time))) % PREFLIGHT_STRIDE == 0
                 self.preflight.add(cur.time[away], cur.commands[away], qd[away], qdd[away])
-            rates = self._commanded_rates(cur, nxt, tail)
         if self._stepper is None:
             self._stepper = sim.stepper(float(cur.time[0]), cur.commands[0], qd[0], first)
         stepper = self._stepper
@@ -386,18 +387,19 @@ class _Pipeline:
                 sim, self.scenario, replace(cur, events=events), trace
             )
         clear = None if self._clearance is None else self._clearance(trace.qpos)
-        return Simulated(trace, measured, out_cmd, out_sim, events, clear, rates)
+        return Simulated(trace, measured, out_cmd, out_sim, events, clear)
 
     def _finish(
         self,
         cur: Plan,
         job: Future[Simulated],
         k0: int,
+        rates: _CmdRates,
     ) -> RunChunk:
-        """Judge a simulated piece and hand it out."""
+        """Judge a simulated piece (``rates``: its commanded rates) and hand it out."""
         mech = self.sim.mechanism
         done = job.result()
-        measured, trace, rates = done.measured, done.trace, done.rates
+        measured, trace = done.measured, done.trace
         self.tally.add(measured, cur.unreachable, cur.time)
         series: dict[str, FloatArray] = {}
         physical: dict[str, FloatArray] = {}
@@ -479,8 +481,6 @@ class Simulated:
     out_sim: FloatArray
     events: tuple[Event, ...]
     clearance: Clearance | None = None
-    rates: _CmdRates = None
-    """The piece's commanded joint and tool rates (:meth:`_Pipeline._commanded_rates`)."""
 
 
 def _away_from_events(

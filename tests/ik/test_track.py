@@ -158,3 +158,78 @@ def test_numeric_track_in_pieces_is_the_whole_path(cuts: tuple[int, ...]) -> Non
     parts = [track(targets[a:b], a) for a, b in itertools.pairwise(cuts)]
     np.testing.assert_array_equal(np.concatenate([p.q for p in parts]), whole.q)
     np.testing.assert_array_equal(np.concatenate([p.valid for p in parts]), whole.valid)
+
+
+def same_numbers(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bit for bit, signed zeros included; NaN where the other has NaN (a NaN's
+    payload is not a number)."""
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    return bool(
+        np.array_equal(nan_a, nan_b)
+        and np.array_equal(a[~nan_a].view(np.int64), b[~nan_b].view(np.int64))
+    )
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_compiled_continuity_is_numpys_bit_for_bit(seed: int) -> None:
+    """The compiled continuity step of a closed-form track against its numpy twin, on
+    hostile pieces: branches that vanish and come back, steps of every size (below, at and
+    past the 3 rad shortcut, whole turns), NaN, signed zeros, a first piece of one sample."""
+    from kinsim.ik import track as tracks
+
+    rng = np.random.default_rng(4200 + seed)
+    robot = load_robot(("puma560", "stanford", "ur5e")[seed % 3])
+    robot.ik(robot.fk(robot.home_config()))  # loads the kernels
+    kernel = tracks._compiled_continue()
+    assert kernel is not None
+    cols, dof = 8, 6
+    steps = np.array([0.0, -0.0, 1e-3, 2.999, 3.0, np.pi, 3.5, TWO_PI, 9.0, 20.0])
+    for _ in range(40):
+        pieces = [1, *rng.integers(0, 30, rng.integers(1, 5))] if rng.random() < 0.3 else None
+        pieces = pieces or [int(n) for n in rng.integers(1, 30, rng.integers(1, 5))]
+        numpy_side = ClosedFormTrack(robot, robot.home_config())
+        compiled = ClosedFormTrack(robot, robot.home_config())
+        for n in pieces:
+            jumps = rng.choice(steps, (n, cols, dof)) * rng.choice([-1.0, 1.0], (n, cols, dof))
+            q = rng.uniform(-4.0, 4.0, (1, cols, dof)) + np.cumsum(jumps, axis=0)
+            q[rng.random(q.shape) < 0.02] = np.nan
+            q[rng.random(q.shape) < 0.03] = -0.0
+            q[rng.random(q.shape) < 0.03] = 0.0
+            exists = rng.random((n, cols)) > 0.2
+            want_q, want_valid = numpy_side._continue(q.copy(), exists)
+            first = compiled._filled is None
+            filled = np.empty((cols, dof)) if first else np.array(compiled._filled)
+            turns = np.zeros((cols, dof)) if first else np.array(compiled._turns)
+            got_q, got_valid = np.empty_like(q), np.empty(exists.shape, dtype=bool)
+            lo, hi, rev = compiled._lo, compiled._hi, compiled._revolute
+            kernel(q, exists, rev, lo, hi, first, filled, turns, got_q, got_valid)
+            compiled._filled, compiled._turns = filled, turns
+            assert same_numbers(got_q, want_q)
+            np.testing.assert_array_equal(got_valid, want_valid)
+            assert numpy_side._filled is not None
+            assert numpy_side._turns is not None
+            assert same_numbers(filled, numpy_side._filled)
+            assert same_numbers(turns, numpy_side._turns)
+
+
+@pytest.mark.parametrize("cuts", CUTS)
+def test_closed_form_track_compiled_or_not_is_the_same(
+    cuts: tuple[int, ...], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The public tracker in pieces, with and without its compiled step: the same bits."""
+    from kinsim.ik import track as tracks
+
+    robot = load_robot("ur5e")
+    start, end = [0.3, -1.2, 1.5, -0.8, 1.1, 0.2], [4.5, -1.0, 1.2, -0.5, 1.3, -4.8]
+    targets = out_of_reach(robot.fk(joint_line(start, end, 240)), GAP)
+    ref = robot.home_config()
+    robot.ik(targets[0])
+    assert tracks._compiled_continue() is not None
+    fast = ClosedFormTrack(robot, ref)
+    compiled = [fast(targets[a:b], a) for a, b in itertools.pairwise(cuts)]
+    monkeypatch.setattr(tracks, "_compiled_continue", lambda: None)
+    slow = ClosedFormTrack(robot, ref)
+    plain = [slow(targets[a:b], a) for a, b in itertools.pairwise(cuts)]
+    for got, want in zip(compiled, plain, strict=True):
+        assert same_numbers(got.q, want.q)
+        np.testing.assert_array_equal(got.valid, want.valid)

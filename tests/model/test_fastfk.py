@@ -5,7 +5,7 @@ closed forms) in test_fk.py and test_dh.py; here the compiled kernel must give i
 (to 1e-15) over random configurations of every built-in robot and of random DH tables of
 both conventions, with prismatic joints and base and tool transforms. The compiled FK
 program must give the scalar walk's bits (the workspace kernels' positions, the compiled FK
-of earlier releases) and the compiled Jacobian the numpy kernel's bits, NaN, inf, huge
+of earlier releases), and the compiled Jacobian and frames the numpy kernel's bits, NaN, inf, huge
 angles and batches that are split over threads included. The compiled manipulability is
 checked against the product of the Jacobian's singular values (SVD).
 """
@@ -38,6 +38,12 @@ def numpy_fk(chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch)
     with monkeypatch.context() as m:
         m.setenv(fastfk.DISABLE_ENV, "1")
         return chain._fk_rows(q)
+
+
+def numpy_fk_all(chain: SerialChain, q: np.ndarray, monkeypatch: pytest.MonkeyPatch) -> np.ndarray:
+    with monkeypatch.context() as m:
+        m.setenv(fastfk.DISABLE_ENV, "1")
+        return chain._fk_all_rows(q)
 
 
 def numpy_fk_jacobian(
@@ -203,6 +209,8 @@ def test_compiled_fk_is_the_scalar_walk_and_jacobian_the_numpy_kernel_bit_for_bi
         assert_same_bits(jac, want_jac)
         assert_same_bits(pose_j, want_pose)
         assert_same_bits(chain._jacobian_rows(q, with_pose=False)[1], want_jac)
+        # Every frame: the numpy kernel traced, the same bits (a run's consistency check).
+        assert_same_bits(chain._fk_all_rows(q), numpy_fk_all(chain, q, monkeypatch))
         # The public calls: the kernels' bits on every row they take (NaN rows included),
         # in any batch shape; hostile_q's huge and infinite rows they refuse.
         ok = accepted(chain, q)
@@ -285,3 +293,4 @@ def test_small_batches_once_loaded_are_the_numpy_kernel_bit_for_bit(
                 assert fastfk.wanted(n) is not None
                 assert_same_bits(chain._fk_rows(q), numpy_fk(chain, q, monkeypatch))
                 assert_same_bits(chain.fk(q[0]), numpy_fk(chain, q[:1], monkeypatch)[0])
+                assert_same_bits(chain._fk_all_rows(q), numpy_fk_all(chain, q, monkeypatch))
