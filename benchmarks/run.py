@@ -19,6 +19,9 @@ Rerun and MuJoCo are imported before any clock starts: the first import of rerun
 takes ~0.7 s, which is start-up, not the cost of a run.
 
     python benchmarks/run.py [--repeat 3] [--short 60 --long 600] [--only-cost]
+
+``--repeat`` is the timed runs of the circle, and with ``--only-cost`` the rounds of the cost
+a step.
 """
 
 from __future__ import annotations
@@ -41,7 +44,7 @@ def main() -> None:
     parser.add_argument("--only-cost", action="store_true", help="only the cost a step")
     args = parser.parse_args()
     if args.only_cost:
-        cost_a_step(args.short, args.long)
+        cost_a_step(args.short, args.long, args.repeat)
         return
 
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
@@ -121,8 +124,12 @@ def timed_run(text: str, logs: Path) -> tuple[int, float, float]:
     return r.steps, wall, cpu
 
 
-def cost_a_step(short: float, long: float) -> None:
-    """A run's marginal cost a step against a bare ``mujoco.rollout`` step."""
+def cost_a_step(short: float, long: float, rounds: int = 1) -> None:
+    """A run's marginal cost a step against a bare ``mujoco.rollout`` step, over
+    ``rounds`` rounds (short run, long run, bare rollout, one after the other): each
+    round's figures, then the median round's and the best round's. A run keeps two
+    threads busy, so it feels a machine whose second core is shared far more than the
+    one-thread bare step does: the rounds show that spread."""
     import re
 
     import rerun  # noqa: F401  (start-up cost kept out of the timings)
@@ -131,27 +138,38 @@ def cost_a_step(short: float, long: float) -> None:
     from kinsim.scenario.load import load_scenario
 
     base = (ROOT / "scenarios" / "puma_circle.toml").read_text()
+    sc = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
+    print(
+        f"cost a step (puma_circle {long:g} s minus {short:g} s, world and torque checks on, "
+        f"recording written; bare: mujoco.rollout of the same model, one thread)"
+    )
+    figures = []
     with tempfile.TemporaryDirectory() as tmp:
         logs = Path(tmp)
         timed_run(re.sub(r"duration = [0-9.]+", "duration = 2", base), logs)  # warm
-        n1, w1, c1 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {short}", base), logs)
-        n2, w2, c2 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {long}", base), logs)
-        sc = load_scenario(ROOT / "scenarios" / "puma_circle.toml")
-    steps = n2 - n1
-    run_wall, run_cpu = (w2 - w1) / steps, (c2 - c1) / steps
-    # The bare physics: the same model, one thread, the servos holding the first command.
-    bare_wall, bare_cpu = bare_step(sc, steps)
-    print(
-        f"cost a step (puma_circle {long:g} s minus {short:g} s: {steps:,} steps, "
-        f"world and torque checks on, recording written)"
-    )
-    print(
-        f"  run   {run_wall * 1e6:6.2f} us wall, {run_cpu * 1e6:6.2f} us CPU  "
-        f"(runs at {bare_wall / run_wall:.2f} of a bare step in wall time, target >= 0.5: "
-        f"{'PASS' if bare_wall / run_wall >= 0.5 else 'MISS'}; "
-        f"{bare_cpu / run_cpu:.2f} in CPU time)"
-    )
-    print(f"  bare  {bare_wall * 1e6:6.2f} us wall, {bare_cpu * 1e6:6.2f} us CPU  (mujoco.rollout)")
+        for r in range(rounds):
+            n1, w1, c1 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {short}", base), logs)
+            n2, w2, c2 = timed_run(re.sub(r"duration = [0-9.]+", f"duration = {long}", base), logs)
+            steps = n2 - n1
+            run_wall, run_cpu = (w2 - w1) / steps, (c2 - c1) / steps
+            # The bare physics: the same model, one thread, the servos holding the first
+            # command.
+            bare_wall, bare_cpu = bare_step(sc, steps)
+            figures.append((bare_wall / run_wall, run_wall, run_cpu, bare_wall, bare_cpu))
+            print(
+                f"  round {r + 1}: run {run_wall * 1e6:6.2f} us wall, {run_cpu * 1e6:6.2f} us CPU; "
+                f"bare {bare_wall * 1e6:5.2f} us wall, {bare_cpu * 1e6:5.2f} us CPU "
+                f"({steps:,} steps)"
+            )
+    ranked = sorted(figures)
+    picks = [("median", ranked[len(ranked) // 2])] if rounds > 1 else []
+    for label, (speed, run_wall, run_cpu, bare_wall, bare_cpu) in [*picks, ("best", ranked[-1])]:
+        print(
+            f"  {label:6s} run at {speed:.2f} of a bare step in wall time (target >= 0.5: "
+            f"{'PASS' if speed >= 0.5 else 'MISS'}), {bare_cpu / run_cpu:.2f} in CPU time: "
+            f"{run_wall * 1e6:.2f} us wall and {run_cpu * 1e6:.2f} us CPU a step against "
+            f"{bare_wall * 1e6:.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -15,11 +15,12 @@ fresh folder:
   two sweeps in that session; what a batch costs to send (the pickled sweep and its
   variants) and what its rows cost to return (pickled rows) are measured on their own;
   target: Ray's steady throughput within 1.2x of the pool's.
-- throughput a core, with every core busy: sweeps of ``--long`` s circles (thousands of
+- throughput a core, with every core busy: a sweep of ``--long`` s circles (thousands of
   steps each, so that a variant's own start is small beside its steps) on every core's
-  worth of workers, N and 3N variants; the steady steps a second a core (the difference
-  of the two over their steps, over N cores) against a bare ``mujoco.rollout`` step of
-  the same model on one thread, measured in the same run (target >= 0.5);
+  worth of workers, 6 variants a worker; the steady steps a second a core (from the
+  variants' own wall times, less each worker's first and the last ones) against a bare
+  ``mujoco.rollout`` step of the same model on one thread, measured in the same run
+  (target >= 0.5);
 - ``kinsim run --no-record -j 1`` and ``-j N`` of the default suite (every file in
   ``scenarios/``), alternated, best of ``--repeat`` (target: ``-j N`` faster).
 
@@ -151,7 +152,12 @@ def _ray(one: Any, all_: Any, folder: Path) -> tuple[float, list[Any]]:
 
 def _per_core(folder: Path, duration: float, n_cores: int) -> None:
     """Steady throughput a core of a sweep of long variants on every core, against a bare
-    rollout step (see the module)."""
+    rollout step (see the module).
+
+    From the variants' own wall times, not from the difference of two sweeps' totals
+    (start-up overlaps the first variants there, and made that difference meaningless):
+    a sweep of 6 variants a worker, all workers busy, less the first variant each worker
+    takes (it builds and loads its model) and the last ones (they may run alone)."""
     from bare import bare_step
 
     from kinsim.jobs.sweep import run_sweep
@@ -161,25 +167,23 @@ def _per_core(folder: Path, duration: float, n_cores: int) -> None:
     folder = folder / "long"  # its own base.toml
     folder.mkdir()
     (folder / "base.toml").write_text(SCENARIO.replace("duration = 0.1", f"duration = {duration}"))
-    sizes = (n_cores, 3 * n_cores)
-    walls, steps = [], []
-    for n in sizes:
-        (folder / f"long{n}.toml").write_text(SWEEP.format(n=n))
-        t, run = _timed(
-            lambda n=n: run_sweep(
-                load_sweep(folder / f"long{n}.toml"), folder / f"long_{n}", jobs=n_cores
-            )
-        )
-        walls.append(t)
-        steps.append(sum(int(r["steps"]) for r in run.rows))
-    step_wall = (walls[1] - walls[0]) / (steps[1] - steps[0])  # all cores together
-    bare, _ = bare_step(load_scenario(folder / "base.toml"), steps[1] - steps[0])
-    share = bare / (step_wall * n_cores)
+    n = 6 * n_cores
+    (folder / "long.toml").write_text(SWEEP.format(n=n))
+    run = run_sweep(load_sweep(folder / "long.toml"), folder / "long_out", jobs=n_cores)
+    rows = sorted(run.rows, key=lambda r: int(r["variant"]))
+    steady = rows[n_cores:-n_cores]  # variants are handed out in order, one at a time
+    steps = sum(int(r["steps"]) for r in steady)
+    wall = sum(float(r["wall_time"]) for r in steady)  # each on its own worker
+    per_core = steps / wall  # steps a second of one worker, as many workers as cores
+    bare, _ = bare_step(load_scenario(folder / "base.toml"), steps // len(steady))
+    share = per_core * bare
+    first = [float(r["wall_time"]) for r in rows[:n_cores]]
     print(
-        f"throughput a core ({duration:g} s circles, {sizes[0]} and {sizes[1]} variants on "
-        f"{n_cores} workers): {1 / (step_wall * n_cores):,.0f} steps/s a core against a bare "
-        f"rollout's {1 / bare:,.0f} on one thread: {share:.2f} of bare (target >= 0.5: "
-        f"{'met' if share >= 0.5 else 'MISSED'})",
+        f"throughput a core ({duration:g} s circles, {len(steady)} of {n} variants on "
+        f"{n_cores} workers, each {steps // len(steady):,} steps in {wall / len(steady):.2f} s; "
+        f"a worker's first {min(first):.2f}-{max(first):.2f} s): {per_core:,.0f} steps/s a "
+        f"core against a bare rollout's {1 / bare:,.0f} on one thread: {share:.2f} of bare "
+        f"(target >= 0.5: {'met' if share >= 0.5 else 'MISSED'})",
         flush=True,
     )
 
