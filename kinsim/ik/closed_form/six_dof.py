@@ -373,7 +373,10 @@ def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_r
     if has_ref:
         ref = min(max(ref, lo), hi)
     if revolute and has_ref:
-        x = x + float(round((ref - x) / TWO_PI)) * TWO_PI
+        gap = ref - x
+        # Within 3 rad the quotient lies within 0.48 of zero: round gives 0 (the sum adds
+        # +0.0, as the product does), without the division. NaN takes the long way.
+        x = x + 0.0 if abs(gap) <= 3.0 else x + float(round(gap / TWO_PI)) * TWO_PI
     if lo <= x <= hi:
         return x
     if revolute:
@@ -509,9 +512,9 @@ def _load(cache: FloatArray, j: int) -> Frame:
     return (c[0], c[1], c[2]), (c[3], c[4], c[5]), (c[6], c[7], c[8]), (c[9], c[10], c[11])
 
 
-CACHE_ROWS = 7
-"""Rows of :func:`verify`'s scratch ``(7, 12)``: the frame after each joint, then the
-joint values it was computed for."""
+CACHE_ROWS = 8
+"""Rows of :func:`verify`'s scratch ``(8, 12)``: the frame after each joint, the joint
+values it was computed for, the previous candidate's values before and after the wrap."""
 
 
 @njit(cache=True, error_model="numpy")
@@ -531,7 +534,8 @@ def verify(
     ``walk``), else the product of the joint motions about the axis lines; where a
     candidate's leading joint values equal the previous one's (branches share ``q1``,
     often ``q2, q3``) the frames after those joints are reused, not recomputed
-    (``cache (CACHE_ROWS, 12)``).
+    (``cache (CACHE_ROWS, 12)``: work space; nothing of it is read before this call writes
+    it, so one serves every target).
     """
     rt = (
         (targets[m, 0, 0], targets[m, 0, 1], targets[m, 0, 2]),
@@ -541,13 +545,26 @@ def verify(
     pt = (targets[m, 0, 3], targets[m, 1, 3], targets[m, 2, 3])
     dh = g.shape[0] >= ROWS_DH
     prev = cache[6]
+    # Row 7: each joint's value as the previous candidate had it, then wrapped: branches
+    # share q1 (often q2, q3), and the same bits wrap to the same value.
+    seen = cache[7]
     have = 0
     for k in range(8):
         within = True
         for j in range(6):
             lo, hi = joint_limit(g, ROW_LO, j), joint_limit(g, ROW_HI, j)
-            ref = refs[m, j] if has_ref else 0.0
-            x = wrap_joint(out[m, k, j], lo, hi, not is_prismatic(family, j), ref, has_ref)
+            raw = out[m, k, j]
+            last = seen[j]
+            if (
+                k > 0
+                and raw == last
+                and (raw != 0.0 or math.copysign(1.0, raw) == math.copysign(1.0, last))
+            ):
+                x = seen[6 + j]
+            else:
+                ref = refs[m, j] if has_ref else 0.0
+                x = wrap_joint(raw, lo, hi, not is_prismatic(family, j), ref, has_ref)
+                seen[j], seen[6 + j] = raw, x
             out[m, k, j] = x
             within = within and lo <= x <= hi
         start = 0
@@ -757,10 +774,16 @@ def solve_targets(
     """:func:`solve_target` for ``targets (M, 4, 4)``, ``refs (M, 6)`` into ``out (M, 8,
     WIDTH)`` and ``singular (M,)``, one core; ``rigid (M,)`` False where a target is not a
     rigid transform (its rows are then left unsolved)."""
+    cache = np.empty((CACHE_ROWS, 12))  # one scratch for all: verify reads none of its old content
     for m in range(targets.shape[0]):
         rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
         if rigid[m]:
-            singular[m] = solve_target(family, g, targets, refs, has_ref, m, out)
+            singular[m] = candidates(family, g, targets, refs, has_ref, m, out)
+            verify(family, g, targets, refs, has_ref, m, out, cache)
+
+
+PARALLEL_CHUNK = 64
+"""Targets a task of :func:`solve_targets_parallel` (each allocates its scratch once)."""
 
 
 @njit(cache=True, error_model="numpy", parallel=True)
@@ -775,10 +798,14 @@ def solve_targets_parallel(
     rigid: np.ndarray,
 ) -> None:
     """:func:`solve_targets` on every core."""
-    for m in prange(targets.shape[0]):
-        rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
-        if rigid[m]:
-            # prange's index is a uint64: as an int64, solve_targets' compiled solve_target
-            # serves here too (not a second compile of it, candidates and verify).
-            index: Any = np.int64(m)
-            singular[m] = solve_target(family, g, targets, refs, has_ref, index, out)
+    n = targets.shape[0]
+    for c in prange((n + PARALLEL_CHUNK - 1) // PARALLEL_CHUNK):
+        # prange's index is a uint64: from an int64, solve_targets' compiled candidates and
+        # verify serve here too (not a second compile of them). One scratch a chunk.
+        first = np.int64(c) * PARALLEL_CHUNK
+        cache = np.empty((CACHE_ROWS, 12))
+        for m in range(first, min(n, first + PARALLEL_CHUNK)):
+            rigid[m] = is_rigid(targets[m], RIGID_TOLERANCE)
+            if rigid[m]:
+                singular[m] = candidates(family, g, targets, refs, has_ref, m, out)
+                verify(family, g, targets, refs, has_ref, m, out, cache)
