@@ -57,6 +57,11 @@ REDELIVER_S = 0.02
 _DEFERRED_IN = f"{os.sep}llvmlite{os.sep}"
 """Code a signal's exception must not be raised in: llvmlite calls Python back from C."""
 
+_STARTING_WORKER = ("_Popen", f"{os.sep}kinsim{os.sep}jobs{os.sep}pool.py")
+"""A worker process being started (:class:`kinsim.jobs.pool._WorkerProcess`): an exception
+raised between the spawn and the write of the worker's start-up data left the worker
+reading a closed pipe, and its traceback (EOFError) on the user's terminal."""
+
 _IMPORTING = "<frozen importlib"
 """Frames of an import in progress: an exception raised while a C extension initialises
 (``import mujoco``, PyOpenGL's EGL set-up) becomes ``ImportError: initialization failed``
@@ -119,16 +124,19 @@ def signals_handled() -> Iterator[None]:
     sent again a moment later, from a timer thread (again and again until it lands
     elsewhere); one that another callback swallowed reaches the hook and is sent again too.
     The same holds while a module is being imported (a C extension's initialisation turns
-    the exception into an ImportError). A SIGINT that the parent ignores (a background
-    job) stays ignored; one held since start-up is raised on entry.
+    the exception into an ImportError), and while a worker process is being started (it
+    would read half its start-up data and print a traceback). A SIGINT that the parent
+    ignores (a background job) stays ignored; one held since start-up is raised on entry.
     """
     timers: list[threading.Timer] = []
 
     def handler(exc: type[BaseException]) -> Callable[[int, FrameType | None], None]:
         def on_signal(sig: int, frame: FrameType | None) -> None:
             while frame is not None:
-                name = frame.f_code.co_filename
-                if _DEFERRED_IN in name or name.startswith(_IMPORTING):
+                code = frame.f_code
+                name = code.co_filename
+                starting = (code.co_name, name[-len(_STARTING_WORKER[1]) :]) == _STARTING_WORKER
+                if _DEFERRED_IN in name or name.startswith(_IMPORTING) or starting:
                     _send_again(sig, timers)
                     return
                 frame = frame.f_back
