@@ -496,3 +496,36 @@ def test_arms_read_from_the_tool_get_the_reversed_closed_form(family: str) -> No
         found += int(((gap < 1e-6) & batch.valid).any(axis=1).sum())
         total += len(q)
     assert found / total >= 0.999, f"{total - found} of {total} originals missing"
+
+
+@pytest.mark.parametrize("name", ARMS)
+def test_threaded_and_single_core_batches_are_the_same(
+    name: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A large batch on numba's threads and on one core (a run's thread, a worker): the
+    same bits, and with one thread the threaded kernel is not called."""
+    import numba
+
+    from kinsim.ik.closed_form import geometric
+
+    robot = load_robot(name)
+    rng = np.random.default_rng(77)
+    targets = robot.fk(robot.random_q(500, rng))
+    targets[::7] = robot.fk(robot.random_q(1, rng)[0] * np.array([1, 1, 1, 1, 0, 1]))
+    ref = robot.random_q(1, rng)[0]
+    threads = numba.get_num_threads()
+    threaded = solve_batch(robot, targets, q_ref=ref)
+    calls: list[int] = []
+    kernel = six_dof.solve_targets_parallel
+    monkeypatch.setattr(six_dof, "solve_targets_parallel", lambda *a: calls.append(1) or kernel(*a))
+    numba.set_num_threads(1)
+    try:
+        single = solve_batch(robot, targets, q_ref=ref)
+    finally:
+        numba.set_num_threads(threads)
+    assert geometric._threaded(len(targets)) == (threads > 1)
+    assert not calls
+    np.testing.assert_array_equal(
+        np.asarray(single.q).view(np.int64), np.asarray(threaded.q).view(np.int64)
+    )
+    np.testing.assert_array_equal(single.exists, threaded.exists)

@@ -23,6 +23,7 @@ tests compare them with its closed forms).
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -39,6 +40,20 @@ from kinsim.model.transforms import FloatArray, inverse, pose_error
 
 _PARALLEL_MIN = 64
 """Batches of at least this many targets use every core."""
+
+
+def _threaded(m: int) -> bool:
+    """Whether a batch of ``m`` targets takes the threaded kernel: a large batch, where
+    the calling thread may launch more than one of numba's threads. A run's threads, the
+    workers of ``-j`` and sweeps have one each: the single-core kernel then answers (the
+    same numbers, no launch), and a first run on an empty cache never compiles the
+    threaded one (seconds)."""
+    if m < _PARALLEL_MIN:
+        return False
+    numba = sys.modules.get("numba")
+    return numba is None or int(numba.get_num_threads()) > 1
+
+
 _CALIBRATION_SEEDS = 64
 _ORDER = {"left": 0, "right": 1, "up": 0, "down": 1, "boom+": 0, "boom-": 1, "noflip": 0, "flip": 1}
 
@@ -125,7 +140,7 @@ class Binding:
         out = np.zeros((m, 8, six_dof.WIDTH))
         singular = np.zeros(m, dtype=bool)
         rigid = np.empty(m, dtype=bool)
-        run = six_dof.solve_targets_parallel if m >= _PARALLEL_MIN else six_dof.solve_targets
+        run = six_dof.solve_targets_parallel if _threaded(m) else six_dof.solve_targets
         run(self.index, self.geometry, t, refs, q_ref is not None, out, singular, rigid)
         if self.reversed:
             out[..., :6] = out[..., 5::-1].copy()
