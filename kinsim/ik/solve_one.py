@@ -14,7 +14,7 @@ from itertools import repeat
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.ik.closed_form.families import ClosedForm, OneFn, OneKernel
+from kinsim.ik.closed_form.families import ClosedForm, DeferredOne, OneFn, OneKernel
 from kinsim.ik.numeric.solver import first_one
 from kinsim.ik.solution import SET_RAW, IKBatch, IKSolution, Labels, SortedRows, built
 from kinsim.model.bounds import MAX_JOINT_VALUE, MAX_POSITION
@@ -114,6 +114,8 @@ def one_pose(robot: SerialChain, form: ClosedForm | None) -> OnePose | None:
     has no single-target solver; the solver answers None where the general path must
     (invalid input, a candidate to polish)."""
     kernel = None if form is None else form.one
+    if isinstance(kernel, DeferredOne):
+        kernel = kernel.make()
     if form is None or kernel is None:
         return None
     labels, method = form.branches, form.method

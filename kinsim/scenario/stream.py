@@ -285,11 +285,15 @@ class _Pipeline:
         while MuJoCo steps) while this one differentiates it (its commanded rates), judges
         and hands out piece ``c - 1`` and plans ahead (IK mostly): the two threads carry
         about the same work a step (~7 us each of CPU on the PUMA circle)."""
-        cur = self._plan(0)
-        assert cur is not None
+        # The first two pieces are planned before MuJoCo starts, on half the cores too:
+        # a few ms more than on all of them, and a first run on an empty cache compiles
+        # one kernel for its IK, not two (geometric._threaded: ~3 s).
+        with _cores_halved():
+            cur = self._plan(0)
+            assert cur is not None
+            nxt = self._plan(len(cur.time))
         self.start_branch = cur.branch[0] if cur.branch else ""
         first = None if cur.targets is None else cur.targets[0]
-        nxt = self._plan(len(cur.time))
         tail = np.zeros((0, cur.commands.shape[1]))
         done: tuple[Plan, Future[Simulated], int, _CmdRates] | None = None
         k0 = 0

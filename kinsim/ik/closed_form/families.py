@@ -93,6 +93,15 @@ class OneKernel(NamedTuple):
 
 
 @dataclass(frozen=True)
+class DeferredOne:
+    """A single-target solver made on its first use (:func:`kinsim.ik.solve_one.one_pose`):
+    finding a compiled kernel's entry point compiles it, seconds on an empty cache, which
+    a run that never solves one pose on its own should not pay."""
+
+    make: Callable[[], OneKernel | None]
+
+
+@dataclass(frozen=True)
 class ClosedForm:
     """A closed-form solver bound to one table: ``solve`` (numpy, candidates only) or the
     compiled ``verified`` (wrapping and verification included) with its single-target
@@ -106,10 +115,10 @@ class ClosedForm:
     """``solve(targets (M, 4, 4), q_ref (M, dof) | None) -> Candidates``."""
     verified: VerifiedFn | None = None
     """``verified(targets, q_ref) -> Verified``."""
-    one: OneKernel | OneFn | None = None
-    """The single-target solver (a compiled kernel called directly, or a function), whose
-    ``out[:count]`` are sorted as :func:`kinsim.ik.solve.solve` returns them (see
-    :func:`kinsim.ik.solve_one.one_pose`)."""
+    one: OneKernel | OneFn | DeferredOne | None = None
+    """The single-target solver (a compiled kernel called directly, or a function; or one
+    made on first use), whose ``out[:count]`` are sorted as :func:`kinsim.ik.solve.solve`
+    returns them (see :func:`kinsim.ik.solve_one.one_pose`)."""
     singular_check: bool = False
     """The solver does not flag singular targets: the Jacobian of each solution is
     tested instead (as for numeric results)."""

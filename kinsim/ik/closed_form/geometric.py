@@ -32,7 +32,7 @@ import numpy as np
 
 from kinsim.ik import rules
 from kinsim.ik.closed_form import six_dof
-from kinsim.ik.closed_form.families import ClosedForm, OneKernel, Verified
+from kinsim.ik.closed_form.families import ClosedForm, DeferredOne, OneKernel, Verified
 from kinsim.ik.closed_form.poe import Axes, axes_of, classify, offsets, reversed_axes
 from kinsim.model import jit
 from kinsim.model.chain import SerialChain
@@ -302,7 +302,7 @@ def match(chain: SerialChain) -> ClosedForm | None:
         branches=binding.labels,
         solve=None,
         verified=kernel.batch,
-        one=kernel.one(),
+        one=DeferredOne(kernel.one),
     )
 
 
