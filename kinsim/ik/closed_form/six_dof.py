@@ -366,6 +366,24 @@ def _fit(b: float, centre: float, lo: float, hi: float) -> float:
     return dn if v_dn < min(v_b, v_up) else least
 
 
+def _least(above: float, strict: bool) -> float:
+    """The least double ``g > 0`` whose quotient ``g / TWO_PI`` (rounded, as compiled code
+    rounds it) exceeds ``above`` (or reaches it, not ``strict``): the quotient is monotonic
+    in ``g``, and odd."""
+    g = above * TWO_PI
+    while (g / TWO_PI > above) if strict else (g / TWO_PI >= above):
+        g = math.nextafter(g, 0.0)
+    while not ((g / TWO_PI > above) if strict else (g / TWO_PI >= above)):
+        g = math.nextafter(g, math.inf)
+    return g
+
+
+ONE_TURN = _least(0.5, True)
+"""From here ``round(gap / TWO_PI)`` is 1 (0.5 rounds to even: 0)."""
+TWO_TURNS = _least(1.5, False)
+"""From here ``round(gap / TWO_PI)`` is 2 (1.5 rounds to even: 2)."""
+
+
 @njit(cache=True, error_model="numpy", inline="always")
 def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_ref: bool) -> float:
     """One joint value through :func:`kinsim.ik.wrap.wrap_into_limits`'s rules (a
@@ -374,9 +392,13 @@ def wrap_joint(x: float, lo: float, hi: float, revolute: bool, ref: float, has_r
         ref = min(max(ref, lo), hi)
     if revolute and has_ref:
         gap = ref - x
-        # Within 3 rad the quotient lies within 0.48 of zero: round gives 0 (the sum adds
-        # +0.0, as the product does), without the division. NaN takes the long way.
-        x = x + 0.0 if abs(gap) <= 3.0 else x + float(round(gap / TWO_PI)) * TWO_PI
+        size = abs(gap)
+        if size < TWO_TURNS:
+            # round(gap / TWO_PI) is 0 below ONE_TURN, else +-1: the same sum (+0.0,
+            # +-TWO_PI) without the division and its branch. NaN takes the long way.
+            x = x + (0.0 if size < ONE_TURN else math.copysign(TWO_PI, gap))
+        else:
+            x = x + float(round(gap / TWO_PI)) * TWO_PI
     if lo <= x <= hi:
         return x
     if revolute:
