@@ -7,7 +7,10 @@ comparisons a sample. :func:`~kinsim.model.transforms.pose_error` does it in num
 formula in one pass (``atan2(|vee(D - D^T)|, trace(D) - 1)`` with ``D = R_a^T R_b``, the
 entries formed from the columns in the same order: the same bits on this machine), ~5x
 faster on 1,024 samples of 7 frames (61 against 307 ns a pose). The tests hold the two to
-1e-15 on random, near-identity and near-pi rotations.
+1e-15 on random, near-identity and near-pi rotations. :func:`worst_errors` is the run's
+consistency check (every DH frame and the tool site against FK) in one pass: each pair's
+:func:`pose_errors`, bit for bit, and the largest of each sample, without copying the
+sites out of the trace (~0.33 against ~0.59 us a sample of the PUMA's 8 poses).
 
 Imported by the code that measures runs (which already runs numba kernels), never by FK.
 """
@@ -42,6 +45,55 @@ def _errors(a: FloatArray, b: FloatArray, position: FloatArray, rotation: FloatA
 @njit(cache=True, error_model="numpy", inline="always")
 def _d(a: FloatArray, b: FloatArray, i: int, j: int, k: int) -> float:
     return a[i, 0, j] * b[i, 0, k] + a[i, 1, j] * b[i, 1, k] + a[i, 2, j] * b[i, 2, k]
+
+
+@njit(cache=True, error_model="numpy")
+def _worst(
+    sites: FloatArray,
+    frames: FloatArray,
+    tool: FloatArray,
+    position: FloatArray,
+    rotation: FloatArray,
+) -> None:
+    n, k = frames.shape[0], frames.shape[1]
+    for i in range(n):
+        worst_p, worst_r = 0.0, 0.0
+        for j in range(k + 1):
+            a = sites[i, j]
+            b = frames[i, j] if j < k else tool[i]
+            x, y, z = a[0, 3] - b[0, 3], a[1, 3] - b[1, 3], a[2, 3] - b[2, 3]
+            p = math.sqrt((x * x + z * z) + y * y)  # as _errors
+            sx = _c(a, b, 2, 1) - _c(a, b, 1, 2)
+            sy = _c(a, b, 0, 2) - _c(a, b, 2, 0)
+            sz = _c(a, b, 1, 0) - _c(a, b, 0, 1)
+            trace = _c(a, b, 0, 0) + _c(a, b, 1, 1) + _c(a, b, 2, 2)
+            r = math.atan2(math.sqrt(sx * sx + sy * sy + sz * sz), trace - 1.0)
+            # numpy's max and maximum: the larger, NaN if either is NaN.
+            worst_p = p if j == 0 or p > worst_p or p != p else worst_p
+            worst_r = r if j == 0 or r > worst_r or r != r else worst_r
+        position[i], rotation[i] = worst_p, worst_r
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _c(a: FloatArray, b: FloatArray, j: int, k: int) -> float:
+    """``D_jk`` of :func:`_errors` for two ``(4, 4)`` poses."""
+    return a[0, j] * b[0, k] + a[1, j] * b[1, k] + a[2, j] * b[2, k]
+
+
+def worst_errors(sites: FloatArray, frames: FloatArray, tool: FloatArray) -> PoseError:
+    """The largest position [m] and rotation [rad] distance of each sample between the
+    first ``k + 1`` of ``sites (N, S, 4, 4)`` and ``frames (N, k, 4, 4)`` then ``tool (N, 4,
+    4)``: the :func:`pose_errors` of each pair, their maximum taken as numpy's ``max`` and
+    ``maximum`` take it (NaN where any is NaN), in one pass over the arrays as they are (a
+    run's consistency check: every DH frame and the tool site against FK)."""
+    n, k = frames.shape[0], frames.shape[1]
+    if sites.shape[0] != n or sites.shape[1] < k + 1 or tool.shape != (n, 4, 4):
+        raise ShapeError(
+            "sites", f"(N, >= {k + 1}, 4, 4) beside (N, {k}, 4, 4) frames", sites.shape
+        )
+    position, rotation = np.empty(n), np.empty(n)
+    _worst(sites, frames, tool, position, rotation)
+    return PoseError(position=position, rotation=rotation)
 
 
 def pose_errors(t_a: FloatArray, t_b: FloatArray) -> PoseError:

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.ik.robot import Robot
-from kinsim.model.pose_kernels import pose_errors
+from kinsim.model.pose_kernels import worst_errors
 from kinsim.model.transforms import FloatArray, homogeneous, pose_error
 from kinsim.physics.engine import batch, compile_model, mujoco
 from kinsim.physics.rig import CheckResult, Consistency, Runner, SimTrace
@@ -110,13 +110,9 @@ class SerialRig:
     def consistency(self, trace: SimTrace) -> Consistency:
         """Frame and tool sites against FK of the simulated joints."""
         robot = self.mechanism
-        n_frames = robot.dof + 1
-        frames = pose_errors(trace.site_poses[:, :n_frames], robot.fk_all(trace.qpos))
-        tool = pose_errors(trace.site_poses[:, n_frames], robot.fk(trace.qpos))
-        return Consistency(
-            position=np.maximum(frames.position.max(axis=1), tool.position),
-            rotation=np.maximum(frames.rotation.max(axis=1), tool.rotation),
-        )
+        # Sites frame0..frameN, then the tool: the largest errors of each sample, one pass.
+        worst = worst_errors(trace.site_poses, robot.fk_all(trace.qpos), robot.fk(trace.qpos))
+        return Consistency(position=worst.position, rotation=worst.rotation)
 
     def levers(self) -> FloatArray | None:
         """The arm's joint levers: the link offsets beyond each joint, a slide's stroke

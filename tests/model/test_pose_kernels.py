@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from kinsim.errors import ShapeError
-from kinsim.model.pose_kernels import pose_errors
+from kinsim.model.pose_kernels import pose_errors, worst_errors
 from kinsim.model.transforms import pose_error
 
 
@@ -70,3 +70,38 @@ def test_other_shapes_are_refused() -> None:
         pose_errors(np.zeros((3, 4, 4)), np.zeros((2, 4, 4)))
     with pytest.raises(ShapeError):
         pose_errors(np.zeros((3, 3, 3)), np.zeros((3, 3, 3)))
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Equal bit for bit; NaN where the other has NaN."""
+    nan_a, nan_b = np.isnan(a), np.isnan(b)
+    return bool(
+        np.array_equal(nan_a, nan_b)
+        and np.array_equal(a[~nan_a].view(np.int64), b[~nan_b].view(np.int64))
+    )
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_worst_errors_are_the_largest_pose_errors_of_each_sample(seed: int) -> None:
+    """A run's consistency check: every frame site and the tool site against FK, the
+    largest of each sample as numpy's max and maximum take it (NaN where any is NaN)."""
+    rng = np.random.default_rng(60 + seed)
+    n, k = 700, int(rng.integers(3, 9))
+    frames = _poses(rng, n * k).reshape(n, k, 4, 4)
+    tool = _poses(rng, n)
+    # The sites: FK moved by errors from round-off to gross, some turned by near pi, a few
+    # NaN, and one more site beyond the tool (it is not compared).
+    sites = np.concatenate([frames, tool[:, None], _poses(rng, n)[:, None]], axis=1)
+    scale = 10.0 ** rng.uniform(-16, -1, (n, k + 2, 1, 1))
+    sites = sites + rng.normal(size=sites.shape) * scale * (rng.random((n, k + 2, 1, 1)) < 0.8)
+    flip = rng.random(n) < 0.1
+    sites[flip, :, :3, :2] *= -1.0
+    sites[rng.random(sites.shape) < 0.001] = np.nan
+    got = worst_errors(sites, frames, tool)
+    each, last = pose_errors(sites[:, :k], frames), pose_errors(sites[:, k], tool)
+    assert _same(got.position, np.maximum(each.position.max(axis=1), last.position))
+    assert _same(got.rotation, np.maximum(each.rotation.max(axis=1), last.rotation))
+    assert np.isnan(got.position).any()
+    assert (got.rotation > 3.0).any()
+    with pytest.raises(ShapeError):
+        worst_errors(sites[:, :k], frames, tool)
