@@ -29,6 +29,7 @@ Subpackages and modules:
 from __future__ import annotations
 
 import os
+import sys
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
@@ -46,6 +47,11 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 # site-packages (every process would compile again). A user cache folder instead (one
 # sub-folder per source folder, so checkouts never share entries); a user's own value kept.
 os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "kinsim", "numba"))  # fmt: skip  # noqa: E501
+# numba reads that variable once, when it is imported: imported before kinsim (a user's
+# script, a notebook), it would cache kinsim's kernels next to their sources all the same.
+# Its setting is read again as each kernel is made, after this.
+if "numba" in sys.modules and not getattr(sys.modules["numba"].config, "CACHE_DIR", ""):
+    sys.modules["numba"].config.CACHE_DIR = os.environ["NUMBA_CACHE_DIR"]
 
 # Public name -> the module that defines it, imported on first use.
 _LAZY = {

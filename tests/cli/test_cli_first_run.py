@@ -113,6 +113,26 @@ def test_kinsim_ik_of_a_redundant_arm_as_the_program_compiles_nothing(tmp_path: 
     assert err.rotation.max() < 1e-9
 
 
+def test_kernels_cache_in_the_user_cache_even_with_numba_imported_first(tmp_path: Path) -> None:
+    """numba reads NUMBA_CACHE_DIR when it is imported: a script that imports numba before
+    kinsim still caches kinsim's kernels in the user cache folder, not next to the
+    sources (read-only in a wheel's site-packages)."""
+    env = {k: v for k, v in os.environ.items() if k != "NUMBA_CACHE_DIR"}
+    env["XDG_CACHE_HOME"] = str(tmp_path)
+    code = (
+        "import numba, numpy as np, kinsim\n"
+        "from kinsim.model import pose_kernels as k\n"
+        "k.pose_errors(np.eye(4)[None], np.eye(4)[None])\n"
+        "print(k._errors.stats.cache_path)\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=120
+    )
+    assert done.returncode == 0, done.stderr
+    assert Path(done.stdout.strip()).is_relative_to(tmp_path / "kinsim" / "numba")
+    assert any((tmp_path / "kinsim" / "numba").rglob("*.nbi"))
+
+
 def test_in_process_main_keeps_the_compiled_kernels(capsys: pytest.CaptureFixture[str]) -> None:
     from kinsim.cli import main
     from kinsim.ik.closed_form import six_dof
