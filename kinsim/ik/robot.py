@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -54,6 +54,14 @@ class Robot(SerialChain):
     _one_pose: OnePose | bool | None = False
     """The single-target solver that answers :meth:`ik` (:func:`kinsim.ik.solve_one.one_pose`),
     bound at the first call (None: the general path answers; False: not bound yet)."""
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without its bound single-target solver (a closure over compiled code,
+        which does not pickle): an unpickled robot binds its own at its first :meth:`ik`.
+        So a robot that has solved poses can still go to a process pool or a Ray task."""
+        state = dict(self.__dict__)
+        state.pop("_one_pose", None)
+        return state
 
     def ik(self, target: ArrayLike, q_ref: ArrayLike | None = None) -> IKSolution:
         """Every solution of one target pose ``world_T_tool`` (4x4); see :mod:`kinsim.ik`."""

@@ -529,3 +529,23 @@ def test_threaded_and_single_core_batches_are_the_same(
         np.asarray(single.q).view(np.int64), np.asarray(threaded.q).view(np.int64)
     )
     np.testing.assert_array_equal(single.exists, threaded.exists)
+
+
+@pytest.mark.parametrize("name", ["puma560", "ur5e", "planar_3r", "panda"])
+def test_a_robot_that_has_solved_poses_pickles_and_solves_the_same(name: str) -> None:
+    """A robot goes to a process pool or a Ray task after it has been used: its bound
+    one-pose solver stays behind and the copy binds its own."""
+    robot = load_robot(name)
+    rng = np.random.default_rng(91)
+    q = robot.random_q(5, rng)
+    targets = robot.fk(q)
+    before = [robot.ik(t, q_ref=robot.home_config()) for t in targets]
+    robot.fk(robot.random_q(5000, rng))  # the compiled FK, too
+    copy = pickle.loads(pickle.dumps(robot))
+    for t, want in zip(targets, before, strict=True):
+        got = copy.ik(t, q_ref=copy.home_config())
+        np.testing.assert_array_equal(got.q, want.q)
+        assert got.branches == want.branches
+        assert len(got.q) > 0
+        err = pose_error(copy.fk(got.q), t)
+        assert err.position.max() < 1e-9
