@@ -5,7 +5,9 @@ A whole path is one piece (:meth:`kinsim.ik.robot.Robot.solve_path`); a run call
 tracker with consecutive pieces and gets the same solutions, bit for bit, in memory that
 does not grow with the path's duration. What carries from one piece to the next:
 
-* closed form: each branch's last existing sample and the running sum of its 2 pi turns;
+* closed form: each branch's last existing sample and the running sum of its 2 pi turns
+  (carried in numpy, or once numba is loaded in one compiled pass, ``_continue_kernel``:
+  the same bits);
 * numeric: the keyframes (one in :data:`KEY_STRIDE` samples), solved in sequence over the
   whole path when the tracker is made, a few bytes a step, and the last sample's solution.
 
