@@ -22,7 +22,9 @@ from kinsim.recording.files import sweep_stale
 from kinsim.recording.read import read_recording
 
 REPO = Path(__file__).resolve().parents[2]
-LONG = puma_circle(200.0, 0.1, name="long_circle", turns=20)
+LONG = puma_circle(3000.0, 0.1, name="long_circle", turns=300)
+"""Long enough to be mid-run seconds after its start (~25 s of stepping on 2 cores: a
+200 s circle now ended within the 4 s the test used to wait)."""
 
 
 def _kinsim(*args: str, **kwargs: object) -> subprocess.Popen[str]:
@@ -57,7 +59,12 @@ def test_a_signal_mid_run_is_one_line_and_loses_nothing(
     scenario = tmp_path / "long_circle.toml"
     scenario.write_text(LONG)
     proc = _kinsim("run", str(scenario), "--logs", str(logs))
-    time.sleep(4.0)  # past the imports and the preflight: physics is running
+    # Past the imports and the preflight: its recording begun, physics running.
+    deadline = time.monotonic() + 60.0
+    while not any(logs.glob(f".*{TEMP_SUFFIX}")) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert any(logs.glob(f".*{TEMP_SUFFIX}")), "no run began"
+    time.sleep(1.0)
     assert proc.poll() is None, "the run ended before the signal"
     proc.send_signal(sig)
     out, err = proc.communicate(timeout=60)
