@@ -25,6 +25,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from kinsim.ik.rules import TWO_PI
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.model import jit
 from kinsim.model.chain import SerialChain
@@ -37,7 +38,6 @@ JUMP = 0.05
 """A joint-space step larger than this between two samples is a discontinuity [rad | m]."""
 KEY_BLOCK = 4096
 """Keyframes of a numeric track solved per block of targets (bounds their memory)."""
-TWO_PI = 2.0 * np.pi
 
 
 class ClosedFormTrack:
@@ -82,7 +82,6 @@ class ClosedFormTrack:
         """The continuity of the next samples in numpy: their solutions and validity."""
         robot = self.robot
         revolute = ~robot.prismatic
-        two_pi = 2.0 * np.pi
         if self._filled is None:
             q_ext, ex_ext = q, exists
         else:
@@ -97,7 +96,7 @@ class ClosedFormTrack:
             last = np.maximum.accumulate(index, axis=0)
             filled = np.take_along_axis(q_ext, last[..., None], axis=0)
         step = np.diff(filled, axis=0)
-        turns = np.round(step / two_pi) * np.where(revolute, two_pi, 0.0)
+        turns = np.round(step / TWO_PI) * np.where(revolute, TWO_PI, 0.0)
         if self._turns is None:
             # The first sample: no turn yet.
             summed = np.cumsum(turns, axis=0)

@@ -8,6 +8,7 @@ import itertools
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.ik.track import ClosedFormTrack, NumericTrack
@@ -160,16 +161,6 @@ def test_numeric_track_in_pieces_is_the_whole_path(cuts: tuple[int, ...]) -> Non
     np.testing.assert_array_equal(np.concatenate([p.valid for p in parts]), whole.valid)
 
 
-def same_numbers(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal bit for bit, signed zeros included; NaN where the other has NaN (a NaN's
-    payload is not a number)."""
-    nan_a, nan_b = np.isnan(a), np.isnan(b)
-    return bool(
-        np.array_equal(nan_a, nan_b)
-        and np.array_equal(a[~nan_a].view(np.int64), b[~nan_b].view(np.int64))
-    )
-
-
 @pytest.mark.parametrize("seed", range(6))
 def test_compiled_continuity_is_numpys_bit_for_bit(seed: int) -> None:
     """The compiled continuity step of a closed-form track against its numpy twin, on
@@ -204,12 +195,12 @@ def test_compiled_continuity_is_numpys_bit_for_bit(seed: int) -> None:
             lo, hi, rev = compiled._lo, compiled._hi, compiled._revolute
             kernel(q, exists, rev, lo, hi, first, filled, turns, got_q, got_valid)
             compiled._filled, compiled._turns = filled, turns
-            assert same_numbers(got_q, want_q)
+            assert_same_bits(got_q, want_q)
             np.testing.assert_array_equal(got_valid, want_valid)
             assert numpy_side._filled is not None
             assert numpy_side._turns is not None
-            assert same_numbers(filled, numpy_side._filled)
-            assert same_numbers(turns, numpy_side._turns)
+            assert_same_bits(filled, numpy_side._filled)
+            assert_same_bits(turns, numpy_side._turns)
 
 
 @pytest.mark.parametrize("cuts", CUTS)
@@ -231,5 +222,5 @@ def test_closed_form_track_compiled_or_not_is_the_same(
     slow = ClosedFormTrack(robot, ref)
     plain = [slow(targets[a:b], a) for a, b in itertools.pairwise(cuts)]
     for got, want in zip(compiled, plain, strict=True):
-        assert same_numbers(got.q, want.q)
+        assert_same_bits(got.q, want.q)
         np.testing.assert_array_equal(got.valid, want.valid)

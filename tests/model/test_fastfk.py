@@ -17,6 +17,7 @@ import sys
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 import kinsim
 from kinsim.model import fastfk
@@ -60,15 +61,6 @@ def accepted(chain: SerialChain, q: np.ndarray) -> np.ndarray:
     """Rows of ``q`` the public calls take: no value beyond the bounds (NaN passes)."""
     out: np.ndarray = ~(np.abs(q) > MAX_JOINT_VALUE).any(axis=1)
     return out
-
-
-def assert_same_bits(got: np.ndarray, want: np.ndarray) -> None:
-    """Equal bit for bit, signed zeros included; NaN where the other has NaN (a NaN's
-    sign bit depends on the order in which a SIMD loop meets two NaN operands)."""
-    assert got.shape == want.shape
-    nan = np.isnan(want)
-    np.testing.assert_array_equal(np.isnan(got), nan)
-    assert np.where(nan, 0.0, got).tobytes() == np.where(nan, 0.0, want).tobytes()
 
 
 def hostile_q(chain: SerialChain, n: int, rng: np.random.Generator) -> np.ndarray:

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from same_bits import assert_same_bits
 
 from kinsim.errors import ShapeError
 from kinsim.model.pose_kernels import pose_errors, worst_errors
@@ -72,15 +73,6 @@ def test_other_shapes_are_refused() -> None:
         pose_errors(np.zeros((3, 3, 3)), np.zeros((3, 3, 3)))
 
 
-def _same(a: np.ndarray, b: np.ndarray) -> bool:
-    """Equal bit for bit; NaN where the other has NaN."""
-    nan_a, nan_b = np.isnan(a), np.isnan(b)
-    return bool(
-        np.array_equal(nan_a, nan_b)
-        and np.array_equal(a[~nan_a].view(np.int64), b[~nan_b].view(np.int64))
-    )
-
-
 @pytest.mark.parametrize("seed", range(5))
 def test_worst_errors_are_the_largest_pose_errors_of_each_sample(seed: int) -> None:
     """A run's consistency check: every frame site and the tool site against FK, the
@@ -99,8 +91,8 @@ def test_worst_errors_are_the_largest_pose_errors_of_each_sample(seed: int) -> N
     sites[rng.random(sites.shape) < 0.001] = np.nan
     got = worst_errors(sites, frames, tool)
     each, last = pose_errors(sites[:, :k], frames), pose_errors(sites[:, k], tool)
-    assert _same(got.position, np.maximum(each.position.max(axis=1), last.position))
-    assert _same(got.rotation, np.maximum(each.rotation.max(axis=1), last.rotation))
+    assert_same_bits(got.position, np.maximum(each.position.max(axis=1), last.position))
+    assert_same_bits(got.rotation, np.maximum(each.rotation.max(axis=1), last.rotation))
     assert np.isnan(got.position).any()
     assert (got.rotation > 3.0).any()
     with pytest.raises(ShapeError):
