@@ -53,7 +53,7 @@ from kinsim.physics.serial_dress import PEDESTAL, PEDESTAL_RADIUS
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
 from kinsim.physics.world import World
-from kinsim.physics.xml import FEEDFORWARD, FLOOR, to_xml
+from kinsim.physics.xml import FEEDFORWARD, FLOOR, Built, servo_gains, to_xml
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
@@ -115,16 +115,9 @@ class Simulation:
         self.rig = rig_for(mechanism)
         self.settings = settings if settings is not None else self.rig.default_settings
         self.obstacles = tuple(obstacles)
-        built = self.rig.build(self.settings)
-        _add_obstacles(built.root, self.obstacles)
-        # The feed-forward acts through a motor on each driven joint, beside its servo:
-        # the joint's torque limit (actuatorfrcrange) clamps their sum, gravity included.
-        for name in built.servos.joints:
-            built.root.actuator.add(
-                "motor", name=f"{name}{FEEDFORWARD}", joint=name, ctrllimited="false"
-            )
-        self.xml = to_xml(built.root)
-        self.model = compile_model(self.xml, mechanism.name)
+        xml, built = self._text(self.settings)
+        self._xml: str | None = xml
+        self.model = compile_model(xml, mechanism.name)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.joint_names = tuple(m.joint(j).name for j in range(m.njnt))
@@ -156,6 +149,63 @@ class Simulation:
         self.inertia = np.asarray(built.servos.inertia, dtype=float)
         self._variants: dict[str, Any] = {}
         self._batches: dict[tuple[str, int], Any] = {}
+        # The simulation a retuned copy came from, whose collision model, batches and
+        # world checks it uses (no servo gain touches them); None: its own.
+        self._collider: Simulation | None = None
+
+    def _text(self, settings: SimSettings) -> tuple[str, Built]:
+        """The model's MJCF text under ``settings``, and what its rig built."""
+        built = self.rig.build(settings)
+        _add_obstacles(built.root, self.obstacles)
+        # The feed-forward acts through a motor on each driven joint, beside its servo:
+        # the joint's torque limit (actuatorfrcrange) clamps their sum, gravity included.
+        for name in built.servos.joints:
+            built.root.actuator.add(
+                "motor", name=f"{name}{FEEDFORWARD}", joint=name, ctrllimited="false"
+            )
+        return to_xml(built.root), built
+
+    @property
+    def xml(self) -> str:
+        """The model text (a :meth:`retuned` copy writes its own on first use)."""
+        if self._xml is None:
+            self._xml = self._text(self.settings)[0]
+        return self._xml
+
+    def retuned(self, settings: SimSettings) -> Simulation:
+        """This simulation with other servo gains: ``settings`` differ from
+        :attr:`settings` in ``bandwidth`` and ``dampratio`` only (a sweep over them).
+
+        The compiled model is copied and each servo's ``kp`` and ``kv`` set as the model
+        builder writes them (:func:`~kinsim.physics.xml.servo_gains` of the inertia it
+        tuned the servo for): the same model, field for field, as one built anew, in
+        ~1 ms instead of the ~45 that writing and compiling its MJCF take. The collision
+        model and the world checks (~40 ms more), which no gain touches, are this one's.
+
+        Raises:
+            SettingsError: ``settings`` change more than the servos.
+        """
+        if settings.untuned() != self.settings.untuned():
+            raise SettingsError(
+                "SimSettings", "a retuned simulation changes only bandwidth and dampratio"
+            )
+        if settings == self.settings:
+            return self
+        new = copy.copy(self)
+        new.settings = settings
+        new._xml = None
+        new.model = m = copy.copy(self.model)
+        nact = len(self.actuated_names)
+        for j, inertia in enumerate(self.inertia):
+            kp, kv = servo_gains(float(inertia), settings.bandwidth, settings.dampratio)
+            m.actuator_gainprm[j, 0] = kp
+            m.actuator_biasprm[j, 1:3] = -kp, -kv
+        new.data = mujoco.MjData(m)
+        new.kv = -m.actuator_biasprm[:nact, 2].copy()
+        new._inverse = None
+        new._variants, new._batches = {}, {}
+        new._collider = self if self._collider is None else self._collider
+        return new
 
     # -----------------------------------------------------------------------------------
 
@@ -164,6 +214,8 @@ class Simulation:
         (contacts off) or for collision checks."""
         if which == "dyn":
             return self.model
+        if which == "col" and self._collider is not None:
+            return self._collider._variant(which)
         found = self._variants.get(which)
         if found is None:
             if which == "kin":
@@ -223,6 +275,8 @@ class Simulation:
         """The world checks of this mechanism (:class:`~kinsim.physics.world.World`: the
         floor, the pedestal, the obstacles and its own links), None where it carries no
         collision geometry to judge."""
+        if self._collider is not None:
+            return self._collider.world()
         if "world" not in self._variants:
             lev = self.rig.levers()
             self._variants["world"] = (
@@ -232,6 +286,8 @@ class Simulation:
         return found
 
     def _batch(self, which: str, nsim: int) -> Any:
+        if which == "col" and self._collider is not None:
+            return self._collider._batch(which, nsim)
         key = (which, nsim)
         b = self._batches.get(key)
         if b is None:

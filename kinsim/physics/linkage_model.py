@@ -45,7 +45,7 @@ from kinsim.model.quadruped import FOOT_HEIGHT, Quadruped
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
-from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
+from kinsim.physics.xml import Built, Servos, add_floor, add_materials, servo_gains, to_xml
 
 FLOOR_Z = 0.0
 """Height of the scene's floor [m] (the pivots and feet stand above it)."""
@@ -150,18 +150,18 @@ def _servos(
         rows.append(ja - jb)
     jac = np.vstack(rows)
     proj = minv - minv @ jac.T @ np.linalg.pinv(jac @ minv @ jac.T, rcond=1e-10) @ jac @ minv
-    w, zeta = settings.bandwidth, settings.dampratio
     inertias = []
     for name in joints:
         dof = model.jnt_dofadr[model.joint(name).id]
         inertia = 1.0 / float(proj[dof, dof])
         inertias.append(inertia)
+        kp, kv = servo_gains(inertia, settings.bandwidth, settings.dampratio)
         root.actuator.add(
             "position",
             name=name,
             joint=name,
-            kp=round_gain(inertia * w * w),
-            kv=round_gain(2.0 * zeta * inertia * w),
+            kp=kp,
+            kv=kv,
             ctrllimited="true",
             ctrlrange=[-math.pi, math.pi],
         )

@@ -63,7 +63,7 @@ from kinsim.physics.serial_dress import (
     stand,
 )
 from kinsim.physics.settings import SimSettings
-from kinsim.physics.xml import Built, Servos, add_floor, add_materials, round_gain, to_xml
+from kinsim.physics.xml import Built, Servos, add_floor, add_materials, servo_gains, to_xml
 
 # Linear mass density of a link [kg/m] and the motor mass at each joint [kg]: a light
 # aluminium arm; the numbers only have to make the dynamics plausible.
@@ -187,15 +187,15 @@ def robot_model(robot: SerialChain, settings: SimSettings | None = None) -> Buil
     settings = settings or SimSettings()
     root = _skeleton(robot, settings)
     inertia = _joint_inertia(root, robot)
-    w, zeta = settings.bandwidth, settings.dampratio
     for j, name in enumerate(robot.joint_names):
         lo, hi = (float(v) for v in robot.limits[j])
+        kp, kv = servo_gains(float(inertia[j]), settings.bandwidth, settings.dampratio)
         root.actuator.add(
             "position",
             name=name,
             joint=name,
-            kp=round_gain(inertia[j] * w * w),
-            kv=round_gain(2.0 * zeta * inertia[j] * w),
+            kp=kp,
+            kv=kv,
             # A locked joint (lower == upper) has no range MuJoCo accepts: leave it free
             # to the servo, which holds it at its command.
             **(

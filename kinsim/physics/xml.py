@@ -1,7 +1,7 @@
 """MJCF text: full-precision floats, scene files, servo gains; shared by every model kind.
 
 Floats are written as their shortest exact decimal (a double reads back bit for bit),
-angles in radians; servo gains are rounded to 6 digits (:func:`round_gain`) so that the
+angles in radians; servo gains are rounded to 6 digits (:func:`servo_gains`) so that the
 committed files are identical on every platform.
 """
 
@@ -42,6 +42,15 @@ def round_gain(value: float) -> float:
     """Six significant digits: gains come from a compiled inertia, whose last bits may
     differ between platforms; rounding keeps the generated files identical everywhere."""
     return float(f"{value:.6g}")
+
+
+def servo_gains(inertia: float, bandwidth: float, dampratio: float) -> tuple[float, float]:
+    """A position servo's ``kp = I w^2`` and ``kv = 2 zeta I w``, each rounded
+    (:func:`round_gain`), for the inertia ``I`` it is tuned for: what every model builder
+    writes, and what :meth:`kinsim.physics.harness.Simulation.retuned` sets on a compiled
+    model (the file's text reads back as the same doubles)."""
+    w = bandwidth
+    return round_gain(inertia * w * w), round_gain(2.0 * dampratio * inertia * w)
 
 
 _FLOAT = re.compile(r"(?<![\w.])-?\d+\.\d*(?:e[-+]?\d+)?(?![\w.])")
