@@ -10,6 +10,9 @@ its commands are the joint vector, its output the tool pose.
 from __future__ import annotations
 
 import math
+from collections.abc import Iterator
+from contextlib import contextmanager
+from contextvars import ContextVar
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -23,7 +26,7 @@ from kinsim.ik.solution import IKBatch, IKResult, IKSolution, readonly
 from kinsim.ik.solve import solve, solve_batch
 from kinsim.ik.solve_one import OnePose, compiled_one, one_pose
 from kinsim.ik.track import ClosedFormTrack, NumericTrack
-from kinsim.model.catalog import builtin_robot_names, load_model
+from kinsim.model.catalog import builtin_robot_names, load_model, model_path
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
 from kinsim.model.mechanism import Mechanism, PathSolutions, PathSolver, Task, WholePath
@@ -289,13 +292,47 @@ def load_robot(name_or_path: str | Path) -> Robot:
 def load_mechanism(name_or_path: str | Path) -> Mechanism:
     """Any model by name (found as :func:`load_robot` finds one), or any model file: a
     :class:`Robot` for a serial ``kind``, the closed chain itself otherwise (each
-    implements the protocol).
+    implements the protocol). Within :func:`shared_mechanisms`, one per model file.
 
     Raises:
         UnknownRobotError: the name is found nowhere (the message lists where it looked).
         ModelFileError: the file is malformed, or is a URDF or MJCF (how to import it).
     """
+    shared = _SHARED.get()
+    if shared is None:
+        return _load_mechanism(name_or_path)
+    path = model_path(name_or_path)
+    try:
+        key = (str(path), path.read_bytes())
+    except OSError:  # read_model says what is wrong with it
+        return _load_mechanism(name_or_path)
+    found = shared.get(key)
+    if found is None:
+        found = shared[key] = _load_mechanism(path)
+    return found
+
+
+def _load_mechanism(name_or_path: str | Path) -> Mechanism:
     model, path = load_model(name_or_path)
     if isinstance(model, DHTable):
         return Robot(model, source=path)
     return model
+
+
+_SHARED: ContextVar[dict[tuple[str, bytes], Mechanism] | None] = ContextVar(
+    "kinsim_shared_mechanisms", default=None
+)
+
+
+@contextmanager
+def shared_mechanisms() -> Iterator[None]:
+    """While the context lasts, :func:`load_mechanism` loads each model file once (by
+    its path and text): what a sweep's variants do, in a worker, so that each does not
+    read its robot again and match its closed form (~14 ms a variant of the PUMA 560),
+    and its compiled FK and IK bindings carry over. Nothing in a run changes a mechanism.
+    Outside it, every call loads its own (a user may change what they load)."""
+    token = _SHARED.set({})
+    try:
+        yield
+    finally:
+        _SHARED.reset(token)

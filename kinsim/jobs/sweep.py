@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
+from kinsim.ik.robot import shared_mechanisms
 from kinsim.jobs.pool import WorkerPool, cores, task_scope
 from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
@@ -86,7 +87,7 @@ def run_batch(
     """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
     logging.getLogger("absl").setLevel(logging.CRITICAL)
     rows = []
-    with task_scope():
+    with task_scope(), shared_mechanisms():
         for index, values in items:
             rows.append(_run_variant(sweep, index, values, record))
     return rows

@@ -14,6 +14,7 @@ from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.errors import UsageError
+from kinsim.ik.robot import load_mechanism, shared_mechanisms
 from kinsim.jobs import sweep as sweep_mod
 from kinsim.jobs.sweep import JOURNAL, read_journal, run_sweep
 from kinsim.jobs.sweep_file import load_sweep, variant
@@ -99,6 +100,55 @@ def test_rows_are_the_variants_run_on_their_own_and_the_drift_is_the_offset(
         assert r["max_consistency"] <= 1e-12
         offset, lag = abs(values["dh.joints[2].a"]), r["max_tracking"] + 1e-9
         assert offset - lag <= r["max_task"] <= offset + lag
+
+
+GAINS = """mode = "grid"
+[[parameters]]
+field = "sim.bandwidth"
+values = [70.0, 125.66370614359172, 160.0]
+[[parameters]]
+field = "sim.dampratio"
+values = [0.7, 1.3]
+[[parameters]]
+field = "path.radius"
+values = [0.03, 0.06]
+"""
+
+
+@pytest.mark.slow
+def test_variants_of_the_servo_gains_run_as_they_would_alone(tmp_path: Path) -> None:
+    # One worker: the variants share one compiled model, retuned for each, and one
+    # loaded robot; each row must be what its scenario gives on a model built for it.
+    sw = load_sweep(write_sweep(tmp_path, GAINS))
+    run = run_sweep(sw, tmp_path / "out", jobs=1)
+    assert len(run.rows) == 12
+    seen = set()
+    for r, values in zip(run.rows, sw.variants(), strict=True):
+        sc = variant(sw, values)
+        alone = stream_run(sc, Simulation(sc.simulated, sc.sim, sc.obstacles)).record()
+        for key in sweep_mod.METRICS:
+            if key in alone:
+                assert r[key] == alone[key] or (r[key] != r[key] and alone[key] != alone[key]), key
+        seen.add(r["max_tracking"])
+    assert len(seen) == 12  # the gains change the runs
+
+
+def test_shared_mechanisms_load_each_model_file_once(tmp_path: Path) -> None:
+    folder = tmp_path / "arm"
+    folder.mkdir()
+    text = (ROOT / "models" / "puma560" / "puma560.toml").read_text()
+    (folder / "arm.toml").write_text(text)
+    assert load_mechanism("puma560") is not load_mechanism("puma560")
+    with shared_mechanisms():
+        a = load_mechanism("puma560")
+        assert load_mechanism("puma560") is a
+        b = load_mechanism(folder / "arm.toml")
+        assert load_mechanism(folder) is b
+        (folder / "arm.toml").write_text(text.replace('name = "puma560"', 'name = "arm2"'))
+        c = load_mechanism(folder / "arm.toml")
+        assert c is not b
+        assert c.name == "arm2"
+    assert load_mechanism("puma560") is not a
 
 
 def test_resume_runs_each_variant_exactly_once(
