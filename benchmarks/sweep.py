@@ -26,7 +26,7 @@ fresh folder:
 
 The rows of every sweep are compared: the same verdicts and figures whatever runs them.
 
-    python benchmarks/sweep.py [--variants 200] [--repeat 2] [--ray]
+    python benchmarks/sweep.py [--variants 1000] [--repeat 2] [--ray]
 """
 
 from __future__ import annotations
@@ -202,7 +202,7 @@ def _suite(jobs: int, repeat: int) -> float:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--variants", type=int, default=200)
+    parser.add_argument("--variants", type=int, default=1000)
     parser.add_argument("--repeat", type=int, default=2, help="kinsim run -j: best of")
     parser.add_argument("--ray", action="store_true", help="also run on a local Ray instance")
     parser.add_argument("--no-suite", action="store_true", help="skip kinsim run -j")
