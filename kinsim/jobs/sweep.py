@@ -107,17 +107,18 @@ def _run_variant(sweep: Sweep, index: int, values: dict[str, Value], record: str
             warnings.simplefilter("ignore")
             sc = variant(sweep, values)
             sc = replace(sc, name=f"{sweep.name}_{index:05d}")
-            # Variants that differ only in their path share a compiled model, and those
-            # that differ in their servos' gains a copy of it, retuned (~1 ms, against
-            # ~85 to write and compile the model and its collision twin).
+            # Variants of one plant, timestep and obstacles share a compiled model: a copy
+            # of it under each variant's other settings (the servos' gains, gravity, the
+            # integrator: ~1 ms, against ~85 to write and compile a model and its
+            # collision twin).
             plant = getattr(sc.simulated, "table", sc.simulated.name)
-            key = (plant, sc.sim.untuned(), sc.obstacles)
+            key = (plant, sc.sim.timestep, sc.obstacles)
             sim = _SIMS.get(key)
             if sim is None:
                 if len(_SIMS) >= 8:
                     _SIMS.clear()
                 sim = _SIMS[key] = Simulation(sc.simulated, sc.sim, sc.obstacles)
-            sim = sim.retuned(sc.sim)
+            sim = sim.with_settings(sc.sim)
             sinks = [RecordingSink(Path(record) / f"{sc.name}.rrd")] if record else []
             res = stream_run(sc, sim, sinks)
         figures = res.record()

@@ -53,10 +53,25 @@ from kinsim.physics.serial_dress import PEDESTAL, PEDESTAL_RADIUS
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
 from kinsim.physics.world import World
-from kinsim.physics.xml import FEEDFORWARD, FLOOR, Built, servo_gains, to_xml
+from kinsim.physics.xml import (
+    FEEDFORWARD,
+    FLOOR,
+    Built,
+    gravity_vector,
+    servo_gains,
+    to_xml,
+)
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
+_INTEGRATORS = {
+    "Euler": "mjINT_EULER",
+    "RK4": "mjINT_RK4",
+    "implicit": "mjINT_IMPLICIT",
+    "implicitfast": "mjINT_IMPLICITFAST",
+}
+"""MuJoCo's integrator of each name a model file writes
+(:data:`~kinsim.physics.settings.INTEGRATORS`)."""
 COLLISION_BLOCK = 256
 """Configurations a collision query hands MuJoCo's threads at once."""
 
@@ -141,15 +156,11 @@ class Simulation:
         self.force_units = tuple("N" if m.jnt_type[j] == slide else "N m" for j in jid)
         """The unit of each driven joint's torque: ``N m``, or ``N`` for a slide."""
         self._inverse: tuple[Any, Any] | None = None
-        if self.settings.computed_torque and (m.neq or len(self.actuated_names) != m.njnt):
-            raise SettingsError(
-                "SimSettings.computed_torque",
-                "expected a serial arm: a closed chain's torques need its loop forces",
-            )
+        self._check_settings()
         self.inertia = np.asarray(built.servos.inertia, dtype=float)
         self._variants: dict[str, Any] = {}
         self._batches: dict[tuple[str, int], Any] = {}
-        # The simulation a retuned copy came from, whose collision model, batches and
+        # The simulation a with_settings copy came from, whose collision model, batches and
         # world checks it uses (no servo gain touches them); None: its own.
         self._collider: Simulation | None = None
 
@@ -167,34 +178,44 @@ class Simulation:
 
     @property
     def xml(self) -> str:
-        """The model text (a :meth:`retuned` copy writes its own on first use)."""
+        """The model text (a :meth:`with_settings` copy writes its own on first use)."""
         if self._xml is None:
             self._xml = self._text(self.settings)[0]
         return self._xml
 
-    def retuned(self, settings: SimSettings) -> Simulation:
-        """This simulation with other servo gains: ``settings`` differ from
-        :attr:`settings` in ``bandwidth`` and ``dampratio`` only (a sweep over them).
+    def with_settings(self, settings: SimSettings) -> Simulation:
+        """This simulation under other ``settings`` of the same timestep (a sweep over the
+        servos' bandwidth or damping, gravity, the integrator, the feed-forward).
 
-        The compiled model is copied and each servo's ``kp`` and ``kv`` set as the model
-        builder writes them (:func:`~kinsim.physics.xml.servo_gains` of the inertia it
-        tuned the servo for): the same model, field for field, as one built anew, in
+        The compiled model is copied and what the settings write into it is set there as
+        the model builders write it (each servo's ``kp`` and ``kv``:
+        :func:`~kinsim.physics.xml.servo_gains` of the inertia it was tuned for; the
+        integrator and gravity: :func:`~kinsim.physics.xml.add_options`): the same model,
+        field for field, as one built anew (``tests/physics/test_with_settings.py``), in
         ~1 ms instead of the ~45 that writing and compiling its MJCF take. The collision
-        model and the world checks (~40 ms more), which no gain touches, are this one's.
+        model and the world checks (~40 ms more), which none of these settings touch, are
+        this one's. A timestep of its own needs a model of its own (a closed chain's loop
+        constraints are stiffened with it).
 
         Raises:
-            SettingsError: ``settings`` change more than the servos.
+            SettingsError: ``settings`` change the timestep, or ask for computed torque
+                on a closed chain.
         """
-        if settings.untuned() != self.settings.untuned():
+        if settings.timestep != self.settings.timestep:
             raise SettingsError(
-                "SimSettings", "a retuned simulation changes only bandwidth and dampratio"
+                "SimSettings.timestep",
+                f"expected {self.settings.timestep!r} s (a timestep of its own needs a "
+                f"Simulation of its own), got {settings.timestep!r}",
             )
         if settings == self.settings:
             return self
         new = copy.copy(self)
         new.settings = settings
+        new._check_settings()
         new._xml = None
         new.model = m = copy.copy(self.model)
+        m.opt.integrator = int(getattr(mujoco.mjtIntegrator, _INTEGRATORS[settings.integrator]))
+        m.opt.gravity[:] = gravity_vector(settings)
         nact = len(self.actuated_names)
         for j, inertia in enumerate(self.inertia):
             kp, kv = servo_gains(float(inertia), settings.bandwidth, settings.dampratio)
@@ -206,6 +227,14 @@ class Simulation:
         new._variants, new._batches = {}, {}
         new._collider = self if self._collider is None else self._collider
         return new
+
+    def _check_settings(self) -> None:
+        m = self.model
+        if self.settings.computed_torque and (m.neq or len(self.actuated_names) != m.njnt):
+            raise SettingsError(
+                "SimSettings.computed_torque",
+                "expected a serial arm: a closed chain's torques need its loop forces",
+            )
 
     # -----------------------------------------------------------------------------------
 

@@ -45,7 +45,15 @@ from kinsim.model.quadruped import FOOT_HEIGHT, Quadruped
 from kinsim.model.transforms import FloatArray
 from kinsim.physics.engine import compile_model, mjcf, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
-from kinsim.physics.xml import Built, Servos, add_floor, add_materials, servo_gains, to_xml
+from kinsim.physics.xml import (
+    Built,
+    Servos,
+    add_floor,
+    add_materials,
+    add_options,
+    servo_gains,
+    to_xml,
+)
 
 FLOOR_Z = 0.0
 """Height of the scene's floor [m] (the pivots and feet stand above it)."""
@@ -56,11 +64,7 @@ _ARMATURE = 0.002  # reflected rotor inertia [kg m^2]
 
 
 def _defaults(root: Any, settings: SimSettings) -> None:
-    root.compiler.angle = "radian"
-    root.compiler.autolimits = "true"
-    root.option.timestep = settings.timestep
-    root.option.integrator = settings.integrator
-    root.option.gravity = [0.0, 0.0, -9.81 if settings.gravity else 0.0]
+    add_options(root, settings)
     d = root.default
     # Linkage links pass through each other in the plane: no contacts at all.
     d.geom.contype = 0

@@ -63,7 +63,15 @@ from kinsim.physics.serial_dress import (
     stand,
 )
 from kinsim.physics.settings import SimSettings
-from kinsim.physics.xml import Built, Servos, add_floor, add_materials, servo_gains, to_xml
+from kinsim.physics.xml import (
+    Built,
+    Servos,
+    add_floor,
+    add_materials,
+    add_options,
+    servo_gains,
+    to_xml,
+)
 
 # Linear mass density of a link [kg/m] and the motor mass at each joint [kg]: a light
 # aluminium arm; the numbers only have to make the dynamics plausible.
@@ -212,11 +220,7 @@ def robot_model(robot: SerialChain, settings: SimSettings | None = None) -> Buil
 def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     """Bodies, joints, geoms, sites and keyframe; no actuators yet."""
     root = mjcf.RootElement(model=robot.name)
-    root.compiler.angle = "radian"
-    root.compiler.autolimits = "true"
-    root.option.timestep = settings.timestep
-    root.option.integrator = settings.integrator
-    root.option.gravity = [0.0, 0.0, -9.81 if settings.gravity else 0.0]
+    add_options(root, settings)
     radius = link_radius(robot)
 
     d = root.default

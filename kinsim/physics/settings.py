@@ -10,7 +10,7 @@ constraints, which need it (FIELD-NOTES).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 from kinsim.errors import SettingsError
 
@@ -64,12 +64,6 @@ class SimSettings:
                 "SimSettings.integrator",
                 f"expected one of {', '.join(INTEGRATORS)}, got {self.integrator!r}",
             )
-
-    def untuned(self) -> SimSettings:
-        """These settings with the default servo gains: what settings that differ only in
-        ``bandwidth`` and ``dampratio`` share, one compiled model
-        (:meth:`kinsim.physics.harness.Simulation.retuned`)."""
-        return replace(self, bandwidth=SimSettings.bandwidth, dampratio=SimSettings.dampratio)
 
 
 SERIAL_SETTINGS = SimSettings()

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.model.transforms import FloatArray
+from kinsim.physics.settings import SimSettings
 
 
 @dataclass(frozen=True)
@@ -44,10 +45,30 @@ def round_gain(value: float) -> float:
     return float(f"{value:.6g}")
 
 
+GRAVITY = 9.81
+"""Gravity [m/s^2] along world -z, where :attr:`SimSettings.gravity` is on."""
+
+
+def gravity_vector(settings: SimSettings) -> list[float]:
+    """The model's gravity [m/s^2] under ``settings``."""
+    return [0.0, 0.0, -GRAVITY if settings.gravity else 0.0]
+
+
+def add_options(root: Any, settings: SimSettings) -> None:
+    """A model's ``<option>`` and ``<compiler>``: timestep, integrator and gravity of
+    ``settings``, angles in radians (what :meth:`kinsim.physics.harness.Simulation.with_settings`
+    sets on a compiled model instead, the timestep aside)."""
+    root.compiler.angle = "radian"
+    root.compiler.autolimits = "true"
+    root.option.timestep = settings.timestep
+    root.option.integrator = settings.integrator
+    root.option.gravity = gravity_vector(settings)
+
+
 def servo_gains(inertia: float, bandwidth: float, dampratio: float) -> tuple[float, float]:
     """A position servo's ``kp = I w^2`` and ``kv = 2 zeta I w``, each rounded
     (:func:`round_gain`), for the inertia ``I`` it is tuned for: what every model builder
-    writes, and what :meth:`kinsim.physics.harness.Simulation.retuned` sets on a compiled
+    writes, and what :meth:`kinsim.physics.harness.Simulation.with_settings` sets on a compiled
     model (the file's text reads back as the same doubles)."""
     w = bandwidth
     return round_gain(inertia * w * w), round_gain(2.0 * dampratio * inertia * w)

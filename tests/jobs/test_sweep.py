@@ -110,14 +110,14 @@ values = [70.0, 125.66370614359172, 160.0]
 field = "sim.dampratio"
 values = [0.7, 1.3]
 [[parameters]]
-field = "path.radius"
-values = [0.03, 0.06]
+field = "sim.gravity"
+values = [true, false]
 """
 
 
 @pytest.mark.slow
-def test_variants_of_the_servo_gains_run_as_they_would_alone(tmp_path: Path) -> None:
-    # One worker: the variants share one compiled model, retuned for each, and one
+def test_variants_of_gains_and_gravity_run_as_they_would_alone(tmp_path: Path) -> None:
+    # One worker: the variants share one compiled model, a copy for each, and one
     # loaded robot; each row must be what its scenario gives on a model built for it.
     sw = load_sweep(write_sweep(tmp_path, GAINS))
     run = run_sweep(sw, tmp_path / "out", jobs=1)

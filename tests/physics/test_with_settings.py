@@ -1,6 +1,7 @@
-"""A simulation retuned to other servo gains (``Simulation.retuned``, what a sweep over
-``sim.bandwidth`` and ``sim.dampratio`` runs on) against one built anew from its MJCF:
-the same compiled model field for field, the same text, the same run bit for bit."""
+"""A simulation under other settings of its timestep (``Simulation.with_settings``: what a
+sweep over the servos' gains, gravity or the integrator runs on) against one built anew
+from its MJCF: the same compiled model field for field, the same text, the same run bit
+for bit."""
 
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from kinsim.ik.robot import load_robot
 from kinsim.model.catalog import builtin_linkage_names, builtin_robot_names, load_linkage
 from kinsim.model.mechanism import Mechanism
 from kinsim.physics.harness import Obstacle, Simulation
-from kinsim.physics.settings import SimSettings
+from kinsim.physics.settings import INTEGRATORS, SimSettings
 from kinsim.scenario.load import load_scenario
 from kinsim.scenario.pieces import Collect
 from kinsim.scenario.stream import stream_run
@@ -50,29 +51,40 @@ def _model_bytes(model: object) -> dict[str, bytes]:
     return out
 
 
-def _gains(rng: np.random.Generator, base: SimSettings) -> SimSettings:
-    return dataclasses.replace(
-        base,
-        bandwidth=float(base.bandwidth * rng.uniform(0.3, 1.5)),
-        dampratio=float(rng.uniform(0.5, 1.5)),
-    )
+def _other(rng: np.random.Generator, base: SimSettings, serial: bool) -> SimSettings:
+    """Random settings of ``base``'s timestep: other gains, and (each half the time) the
+    other gravity, another integrator, the feed-forward off or computed."""
+    change: dict[str, object] = {
+        "bandwidth": float(base.bandwidth * rng.uniform(0.3, 1.5)),
+        "dampratio": float(rng.uniform(0.5, 1.5)),
+    }
+    if rng.random() < 0.5:
+        change["gravity"] = not base.gravity
+    if rng.random() < 0.5:
+        change["integrator"] = str(rng.choice([i for i in INTEGRATORS if i != base.integrator]))
+    if rng.random() < 0.5:
+        change["feedforward"] = False
+    elif serial and rng.random() < 0.5:
+        change["computed_torque"] = True
+    return dataclasses.replace(base, **change)  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("name", NAMES)
-def test_retuned_model_is_the_one_built_anew(name: str) -> None:
+def test_the_model_is_the_one_built_anew(name: str) -> None:
     mech = _mechanism(name)
     base = Simulation(mech)
     rng = np.random.default_rng(sum(map(ord, name)))
-    for _ in range(3):
-        settings = _gains(rng, base.settings)
+    serial = name in builtin_robot_names()
+    for _ in range(6):
+        settings = _other(rng, base.settings, serial)
         fresh = Simulation(mech, settings)
-        tuned = base.retuned(settings)
+        tuned = base.with_settings(settings)
         got, want = _model_bytes(tuned.model), _model_bytes(fresh.model)
         assert got.keys() == want.keys()
         differ = sorted(k for k in want if got[k] != want[k])
         assert not differ, f"{name}: {differ}"
-        # The gains really changed (else the comparison above proves nothing).
-        assert not np.array_equal(tuned.model.actuator_gainprm, base.model.actuator_gainprm)
+        # The model really changed (else the comparison above proves nothing).
+        assert got != _model_bytes(base.model)
         assert tuned.xml == fresh.xml
         assert tuned.settings == settings
         np.testing.assert_array_equal(tuned.kv, fresh.kv)
@@ -82,13 +94,13 @@ def test_retuned_model_is_the_one_built_anew(name: str) -> None:
     assert _model_bytes(base.model) == _model_bytes(Simulation(mech).model)
 
 
-def test_retuned_with_obstacles_shares_its_world() -> None:
+def test_with_obstacles_it_shares_its_world() -> None:
     ob = Obstacle("box", "block", (0.6, 0.0, 0.1), (0.05, 0.05, 0.05))
     robot = load_robot("puma560")
     base = Simulation(robot, obstacles=[ob])
     world = base.world()
     settings = dataclasses.replace(base.settings, bandwidth=100.0)
-    tuned = base.retuned(settings)
+    tuned = base.with_settings(settings)
     assert tuned.world() is world
     fresh = Simulation(robot, settings, obstacles=[ob])
     assert _model_bytes(tuned.model) == _model_bytes(fresh.model)
@@ -96,12 +108,13 @@ def test_retuned_with_obstacles_shares_its_world() -> None:
     np.testing.assert_array_equal(tuned.collisions(q), fresh.collisions(q))
 
 
-def test_a_run_on_a_retuned_model_is_the_same_bit_for_bit(tmp_path: Path) -> None:
+def test_a_run_on_it_is_the_same_bit_for_bit(tmp_path: Path) -> None:
     path = tmp_path / "c.toml"
-    path.write_text(puma_circle(0.4, 0.05, tables="[sim]\nbandwidth = 90.0\ndampratio = 0.8\n"))
+    tables = '[sim]\nbandwidth = 90.0\ndampratio = 0.8\nintegrator = "RK4"\n'
+    path.write_text(puma_circle(0.4, 0.05, tables=tables))
     sc = load_scenario(path)
     runs = []
-    for sim in (Simulation(sc.simulated, sc.sim), Simulation(sc.simulated).retuned(sc.sim)):
+    for sim in (Simulation(sc.simulated, sc.sim), Simulation(sc.simulated).with_settings(sc.sim)):
         sink = Collect()
         stream_run(sc, sim, [sink])
         assert sink.data is not None
@@ -120,12 +133,11 @@ def test_a_run_on_a_retuned_model_is_the_same_bit_for_bit(tmp_path: Path) -> Non
     assert not np.array_equal(sink.data.q_sim, want.q_sim)
 
 
-CHANGES = [{"timestep": 0.002}, {"gravity": False}, {"integrator": "RK4"}, {"feedforward": False}]
-
-
-@pytest.mark.parametrize("change", CHANGES)
-def test_retuning_refuses_what_is_not_a_servo_gain(change: dict[str, object]) -> None:
+def test_another_timestep_or_computed_torque_of_a_closed_chain_is_refused() -> None:
     base = Simulation(load_robot("planar_3r"))
-    with pytest.raises(SettingsError, match="only bandwidth and dampratio"):
-        base.retuned(dataclasses.replace(base.settings, bandwidth=50.0, **change))  # type: ignore[arg-type]
-    assert base.retuned(base.settings) is base
+    with pytest.raises(SettingsError, match="a timestep of its own"):
+        base.with_settings(dataclasses.replace(base.settings, bandwidth=50.0, timestep=0.002))
+    assert base.with_settings(base.settings) is base
+    chain = Simulation(load_linkage("fivebar"))
+    with pytest.raises(SettingsError, match="expected a serial arm"):
+        chain.with_settings(dataclasses.replace(chain.settings, computed_torque=True))
