@@ -22,6 +22,7 @@ Subpackages and modules:
 - ``cli``: the ``kinsim`` command line: parsing and printing only
 - ``errors``: every exception kinsim raises, in one place
 - ``version``: the kinsim version
+- ``cache``: the user cache folder (compiled kernels, default workspace maps)
 - ``testing``: the pytest plugin: regression tests against physics in a user's own suite
 - ``__main__``: ``python -m kinsim``
 """
@@ -33,6 +34,7 @@ import sys
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
+from kinsim.cache import cache_folder as _cache_folder
 from kinsim.version import __version__
 
 # numba's parallel kernels run on OpenMP, whose idle threads spin by default. On 2 cores
@@ -46,7 +48,7 @@ os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 # numba caches compiled kernels next to their sources by default: read-only in a wheel's
 # site-packages (every process would compile again). A user cache folder instead (one
 # sub-folder per source folder, so checkouts never share entries); a user's own value kept.
-os.environ.setdefault("NUMBA_CACHE_DIR", os.path.join(os.environ.get("XDG_CACHE_HOME") or os.path.expanduser("~/.cache"), "kinsim", "numba"))  # fmt: skip  # noqa: E501
+os.environ.setdefault("NUMBA_CACHE_DIR", str(_cache_folder("numba")))
 # numba reads that variable once, when it is imported: imported before kinsim (a user's
 # script, a notebook), it would cache kinsim's kernels next to their sources all the same.
 # Its setting is read again as each kernel is made, after this.

@@ -23,6 +23,7 @@ from kinsim.workspace.grid import Grid, check_voxel
 from kinsim.workspace.kinds import mapper_for
 from kinsim.workspace.map import WorkspaceMap
 from kinsim.workspace.serial import Progress
+from kinsim.workspace.stored import stored_map
 
 DEFAULT_ORIENTATIONS = 24
 """Orientations of a dexterous map by default."""
@@ -121,8 +122,11 @@ _CACHE: weakref.WeakKeyDictionary[object, WorkspaceMap] = weakref.WeakKeyDiction
 def default_map(mech: Mechanism) -> WorkspaceMap:
     """The map of ``mech`` with seed 0 and its kind's scenario samples (a serial arm:
     :data:`kinsim.workspace.serial.SCENARIO_SAMPLES`; a closed chain: its default), built
-    once per mechanism object (what scenario runs compare paths with)."""
+    once per mechanism object (what scenario runs compare paths with), and kept on disk
+    for the next process (:mod:`kinsim.workspace.stored`)."""
     if mech not in _CACHE:
         samples = mapper_for(mech).scenario_samples
-        _CACHE[mech] = workspace_map(mech, samples=samples, seed=0)
+        _CACHE[mech] = stored_map(
+            mech, samples, 0, lambda: workspace_map(mech, samples=samples, seed=0)
+        )
     return _CACHE[mech]
