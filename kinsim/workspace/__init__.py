@@ -17,4 +17,5 @@ Modules:
 - ``distance``: the signed distance of points from the map's envelope
 - ``crossing``: where a path crosses the envelope
 - ``view``: the finished arrays a workspace picture shows
+- ``stored``: the default maps kept on disk between processes (the user cache folder)
 """
