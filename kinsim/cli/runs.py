@@ -18,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from kinsim.errors import UsageError
+from kinsim.jobs.models import shared_models
 from kinsim.jobs.parallel import default_jobs, early_pool, prepare_on, run_all
 from kinsim.model import jit
 from kinsim.model.fields import probe
@@ -43,15 +44,17 @@ def cmd_run(args: argparse.Namespace) -> int:
     files = [_scenario_path(s) for s in args.scenarios] or scenario_files()
     if not files:
         raise UsageError("run: no scenario files given and none found in scenarios/")
-    scenarios = [load_scenario(f) for f in files]
-    if args.ik is not None:
-        scenarios = [with_solver(sc, args.ik) for sc in scenarios]
-    logs = None if args.no_record else Path(args.logs)
-    steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
-    jobs = args.jobs or default_jobs(steps, len(scenarios))
-    # The workers start now: their start-up (seconds) overlaps the checks.
-    with early_pool(jobs, len(scenarios), args.spawn, logs) as pool:
-        return _checked_run(args, files, scenarios, logs, jobs, pool)
+    # The scenarios here share their model files and compiled models (one per robot).
+    with shared_models():
+        scenarios = [load_scenario(f) for f in files]
+        if args.ik is not None:
+            scenarios = [with_solver(sc, args.ik) for sc in scenarios]
+        logs = None if args.no_record else Path(args.logs)
+        steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
+        jobs = args.jobs or default_jobs(steps, len(scenarios))
+        # The workers start now: their start-up (seconds) overlaps the checks.
+        with early_pool(jobs, len(scenarios), args.spawn, logs) as pool:
+            return _checked_run(args, files, scenarios, logs, jobs, pool)
 
 
 def _checked_run(

@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from kinsim.errors import ModelFileError, ShapeError
+from kinsim.errors import KinsimError, ModelFileError, ShapeError
 from kinsim.ik.closed import closed_form
 from kinsim.ik.numeric.position import PositionIK, points_of, solve_position, why_not
 from kinsim.ik.solution import IKBatch, IKResult, IKSolution, readonly
@@ -29,6 +29,7 @@ from kinsim.ik.track import ClosedFormTrack, NumericTrack
 from kinsim.model.catalog import builtin_robot_names, load_model, model_path
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import DHTable
+from kinsim.model.fields import Fields
 from kinsim.model.mechanism import Mechanism, PathSolutions, PathSolver, Task, WholePath
 from kinsim.model.transforms import FloatArray, pose_error
 
@@ -303,8 +304,9 @@ def load_mechanism(name_or_path: str | Path) -> Mechanism:
         return _load_mechanism(name_or_path)
     path = model_path(name_or_path)
     try:
-        key = (str(path), path.read_bytes())
-    except OSError:  # read_model says what is wrong with it
+        # A regular file of bounded size, checked before it is opened (not a FIFO).
+        key = (str(path), Fields(path, ModelFileError).read_text())
+    except KinsimError:  # loading it says what is wrong with it
         return _load_mechanism(name_or_path)
     found = shared.get(key)
     if found is None:
@@ -319,9 +321,16 @@ def _load_mechanism(name_or_path: str | Path) -> Mechanism:
     return model
 
 
-_SHARED: ContextVar[dict[tuple[str, bytes], Mechanism] | None] = ContextVar(
+_SHARED: ContextVar[dict[tuple[str, str], Mechanism] | None] = ContextVar(
     "kinsim_shared_mechanisms", default=None
 )
+
+
+def share_mechanisms_for_good() -> None:
+    """:func:`shared_mechanisms` for the rest of the calling thread's life (a worker
+    process's main thread, whose tasks take their turns)."""
+    if _SHARED.get() is None:
+        _SHARED.set({})
 
 
 @contextmanager

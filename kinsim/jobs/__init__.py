@@ -10,6 +10,7 @@ Modules:
 - ``pool``: kinsim's pool of worker processes, and how its workers live and die
 - ``parallel``: many runs on every core, scenarios run whole on the pool
 - ``sweep_file``: sweep files: one base scenario and the parameters that vary it
+- ``models``: model files and compiled models shared by the runs of a batch
 - ``sweep``: ``kinsim sweep``: every variant of a sweep file run, one row each, resumable
 - ``workspace``: a workspace map as a user asks for it, and a run's workspace overlay
 - ``calibrate``: calibration jobs: the proof by simulation

@@ -94,13 +94,13 @@ def check_task(path: str, ik: str | None) -> Estimate:
     """Compile and check one scenario's model in a worker
     (:func:`kinsim.jobs.preflight.estimate`), keeping it for a run of it there."""
     with task_scope():
+        from kinsim.jobs.models import simulation
         from kinsim.jobs.preflight import estimate
-        from kinsim.physics.harness import Simulation
 
         logging.getLogger("absl").setLevel(logging.CRITICAL)
         sc = _load(path, ik)
         try:
-            sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+            sim = simulation(sc)
             est = estimate(sc, sim)
         except KinsimError as exc:
             raise RemoteError(str(exc)) from None
@@ -118,6 +118,7 @@ def prepare_on(
     side by side and longest first (each keeps what it compiled for a run of it there:
     :attr:`~kinsim.jobs.preflight.Prepared.sim` is None where a worker has it); a problem
     is the first in the order given."""
+    from kinsim.jobs.models import simulation
     from kinsim.jobs.preflight import (
         Prepared,
         check_disk,
@@ -128,7 +129,6 @@ def prepare_on(
         estimate,
     )
     from kinsim.model.memory import available_bytes
-    from kinsim.physics.harness import Simulation
 
     check_names(scenarios)
     if logs is not None:
@@ -140,7 +140,7 @@ def prepare_on(
 
     def here(i: int) -> tuple[Estimate, Simulation | None]:
         sc = scenarios[i]
-        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+        sim = simulation(sc)
         return estimate(sc, sim), sim
 
     def there(i: int) -> Future[tuple[Estimate, Simulation | None]]:

@@ -235,6 +235,10 @@ def init_worker(
     if parent is not None:
         die_with_parent(signal.SIGTERM, parent)
         threading.Thread(target=_orphan_watch, args=(parent,), daemon=True).start()
+    # Imported here, after NUMBA_NUM_THREADS: the worker's runs share their models.
+    from kinsim.jobs.models import share_for_good
+
+    share_for_good()
 
 
 ORPHAN_GRACE_S = 5.0

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kinsim.errors import ParameterError, RecordingError, ScenarioError
+from kinsim.jobs.models import simulation
 from kinsim.model.memory import available_bytes
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.spec import Scenario
@@ -114,7 +115,7 @@ def prepare(scenarios: list[Scenario], logs: Path | None) -> list[Prepared]:
     need_disk = 0.0
     for sc in scenarios:
         check_mechanism(sc)
-        sim = Simulation(sc.simulated, sc.sim, sc.obstacles)
+        sim = simulation(sc)
         est = estimate(sc, sim)
         check_memory(sc, est, memory)
         need_disk += est.disk

@@ -39,7 +39,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.errors import KinsimError, RemoteError, UsageError
-from kinsim.ik.robot import shared_mechanisms
+from kinsim.jobs.models import shared_models, simulation
 from kinsim.jobs.pool import WorkerPool, cores, task_scope
 from kinsim.jobs.sweep_file import DH_FIELDS, Sweep, Value, variant
 
@@ -78,8 +78,6 @@ class SweepRun:
 
 # -- in a worker ------------------------------------------------------------------------
 
-_SIMS: dict[Any, Any] = {}
-
 
 def run_batch(
     sweep: Sweep, items: Sequence[tuple[int, dict[str, Value]]], record: str
@@ -87,7 +85,7 @@ def run_batch(
     """Run variants ``(index, values)`` of ``sweep``; one row each (in a worker)."""
     logging.getLogger("absl").setLevel(logging.CRITICAL)
     rows = []
-    with task_scope(), shared_mechanisms():
+    with task_scope(), shared_models():
         for index, values in items:
             rows.append(_run_variant(sweep, index, values, record))
     return rows
@@ -96,7 +94,6 @@ def run_batch(
 def _run_variant(sweep: Sweep, index: int, values: dict[str, Value], record: str) -> Row:
     # Imported here: MuJoCo, Rerun and numba load in the workers that run variants, not
     # in the parent that only schedules them (and validates the sweep file).
-    from kinsim.physics.harness import Simulation
     from kinsim.recording.stream import RecordingSink
     from kinsim.scenario.stream import stream_run
 
@@ -107,18 +104,7 @@ def _run_variant(sweep: Sweep, index: int, values: dict[str, Value], record: str
             warnings.simplefilter("ignore")
             sc = variant(sweep, values)
             sc = replace(sc, name=f"{sweep.name}_{index:05d}")
-            # Variants of one plant, timestep and obstacles share a compiled model: a copy
-            # of it under each variant's other settings (the servos' gains, gravity, the
-            # integrator: ~1 ms, against ~85 to write and compile a model and its
-            # collision twin).
-            plant = getattr(sc.simulated, "table", sc.simulated.name)
-            key = (plant, sc.sim.timestep, sc.obstacles)
-            sim = _SIMS.get(key)
-            if sim is None:
-                if len(_SIMS) >= 8:
-                    _SIMS.clear()
-                sim = _SIMS[key] = Simulation(sc.simulated, sc.sim, sc.obstacles)
-            sim = sim.with_settings(sc.sim)
+            sim = simulation(sc)  # shared by the batch's variants (shared_models)
             sinks = [RecordingSink(Path(record) / f"{sc.name}.rrd")] if record else []
             res = stream_run(sc, sim, sinks)
         figures = res.record()
