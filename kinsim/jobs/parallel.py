@@ -50,14 +50,18 @@ Report = Callable[[str, int, int], None]
 _T = TypeVar("_T")
 
 AUTO_PARALLEL_STEPS = 400_000
-"""Steps of all runs together above which ``kinsim run`` uses every core by default: a
-worker process takes 2-3 s to start (MuJoCo, Rerun, the compiled IK), which shorter
-batches would not win back."""
+"""Steps of all runs together above which ``kinsim run`` runs several at once by default:
+a worker process takes ~2 s of CPU to start (MuJoCo, Rerun, the compiled IK), which
+shorter batches would not win back."""
 
 
 def default_jobs(steps: int, runs: int) -> int:
-    """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given."""
-    return min(cores(), runs) if steps >= AUTO_PARALLEL_STEPS else 1
+    """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given: one
+    a pair of cores, since a run keeps two threads busy (it plans while MuJoCo steps).
+    Measured on 2 cores (2026-12-24): 4 PUMA circles of 500 s, 2,000,004 steps, take
+    16.7 s with ``-j 1`` and 17.4 s with ``-j 2`` (31.4 s of CPU against 26.6: the four
+    threads contend), the built-in suite 6.0-6.6 against 5.9-7.0 s: on 2 cores one."""
+    return min(max(1, cores() // 2), runs) if steps >= AUTO_PARALLEL_STEPS else 1
 
 
 @dataclass(frozen=True)

@@ -13,6 +13,7 @@ from circle_scenario import puma_circle
 
 from kinsim.cli import main
 from kinsim.cli.progress import RunProgress
+from kinsim.jobs import parallel
 from kinsim.jobs.parallel import AUTO_PARALLEL_STEPS, default_jobs, workers
 from kinsim.jobs.preflight import prepare
 from kinsim.recording.read import read_recording
@@ -49,10 +50,16 @@ def test_parallel_run_equals_serial_run(capsys: pytest.CaptureFixture[str], tmp_
             np.testing.assert_array_equal(a[entity].values, b[entity].values, err_msg=entity)
 
 
-def test_parallel_is_the_default_only_for_long_batches() -> None:
+def test_parallel_is_the_default_only_for_long_batches(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(parallel, "cores", lambda: 8)
     assert default_jobs(AUTO_PARALLEL_STEPS - 1, 8) == 1
-    assert default_jobs(AUTO_PARALLEL_STEPS, 8) >= 1
+    assert default_jobs(AUTO_PARALLEL_STEPS, 8) == 4  # one run a pair of cores
+    assert default_jobs(AUTO_PARALLEL_STEPS, 3) == 3
     assert default_jobs(10**9, 1) == 1
+    monkeypatch.setattr(parallel, "cores", lambda: 2)
+    assert default_jobs(10**9, 8) == 1  # a run keeps both busy already
+    monkeypatch.setattr(parallel, "cores", lambda: 3)
+    assert default_jobs(10**9, 8) == 1
 
 
 class Terminal(io.StringIO):
