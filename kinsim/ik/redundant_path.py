@@ -47,6 +47,11 @@ class RedundantRobot(Robot):
         self.redundant = red
 
     @property
+    def model_text(self) -> str | None:
+        """None: its redundant joint's values are more than the model."""
+        return None
+
+    @property
     def branch_labels(self) -> tuple[str, ...]:
         """``<joint>=<deg>/<branch>`` for every value and branch."""
         name = self.redundant.name

@@ -25,10 +25,7 @@ from contextvars import ContextVar
 from typing import TYPE_CHECKING
 
 from kinsim.ik.robot import share_mechanisms_for_good, shared_mechanisms
-from kinsim.model.dh import DHTable
-from kinsim.model.fivebar import FiveBar
 from kinsim.model.mechanism import Mechanism
-from kinsim.model.quadruped import Quadruped
 
 if TYPE_CHECKING:  # MuJoCo loads where a model is first built
     from kinsim.physics.harness import Simulation
@@ -64,14 +61,13 @@ def share_for_good() -> None:
 
 
 def _plant(mech: Mechanism) -> object | None:
-    """What a compiled model of ``mech`` depends on, exactly, or None where kinsim cannot
-    tell (a mechanism kinsim does not know)."""
-    table = getattr(mech, "table", None)
-    if isinstance(table, DHTable):
-        return (type(mech).__qualname__, repr(table), str(getattr(mech, "source", None)))
-    if type(mech) in (FiveBar, Quadruped):
-        return (type(mech).__qualname__, repr(mech))
-    return None
+    """What a compiled model of ``mech`` depends on, exactly (its kind, its model's text
+    and its file), or None where kinsim cannot tell (a user's IK function wrapped round
+    it: :attr:`~kinsim.model.mechanism.Mechanism.model_text`)."""
+    text = mech.model_text
+    if text is None:
+        return None
+    return (type(mech).__qualname__, text, str(getattr(mech, "source", None)))
 
 
 def simulation(sc: Scenario) -> Simulation:

@@ -403,6 +403,12 @@ class SerialChain:
         return self
 
     @property
+    def model_text(self) -> str | None:
+        """Its DH table, exactly (``repr`` of plain floats; see
+        :attr:`kinsim.model.mechanism.Mechanism.model_text`)."""
+        return repr(self.table)
+
+    @property
     def rate_limits(self) -> FloatArray:
         """``(dof, 3)`` the joints' published velocity, acceleration and jerk limits
         [rad/s, rad/s^2, rad/s^3 or m/s, ...]; ``inf`` where the model file gives none."""

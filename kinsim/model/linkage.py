@@ -83,6 +83,12 @@ class PlanarLinkage(ABC):
         return html_table(*self._table())
 
     @property
+    def model_text(self) -> str | None:
+        """Its dimensions, exactly (the frozen dataclass's ``repr``; see
+        :attr:`kinsim.model.mechanism.Mechanism.model_text`)."""
+        return repr(self)
+
+    @property
     def task_frame(self) -> FloatArray:
         """The lecture's plane in the world: ``Rx(90 deg)`` (:data:`PLANE_QUAT`), its origin
         :attr:`plane_height` above the floor."""

@@ -126,6 +126,14 @@ class Mechanism(Protocol):
         closed chain."""
 
     @property
+    def model_text(self) -> str | None:
+        """The whole model as exact text (a DH table, a linkage's dimensions): everything
+        kinsim derives of the mechanism (its kinematics, its MuJoCo model, its workspace
+        map) follows from it and kinsim's code. None where the mechanism carries more than
+        its model (a user's IK function, a redundancy resolution). What kinsim's caches key
+        on (:mod:`kinsim.workspace.stored`, :mod:`kinsim.jobs.models`)."""
+
+    @property
     def task(self) -> Task:
         """What a path of this mechanism prescribes."""
 

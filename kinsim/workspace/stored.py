@@ -11,8 +11,9 @@ map), and read back instead (~1 ms).
 
 A cache, never a source of truth: a file that cannot be read or unpickled is built again
 and replaced, a folder that cannot be written leaves the map in memory only, and only
-models whose every field the digest covers are kept (a serial robot's DH table, a
-five-bar's, a quadruped's; a user's IK function, for one, is not). At most
+mechanisms whose whole model is its text are kept
+(:attr:`~kinsim.model.mechanism.Mechanism.model_text`: a serial robot's DH table, a
+five-bar's or a quadruped's dimensions; not a user's IK function). At most
 :data:`KEPT` maps stay; the least recently used go first. The files are pickles, read
 from the user's own cache folder only, as numba's compiled kernels beside them.
 """
@@ -27,10 +28,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from kinsim.cache import cache_folder
-from kinsim.ik.robot import Robot
-from kinsim.model.fivebar import FiveBar
 from kinsim.model.mechanism import Mechanism
-from kinsim.model.quadruped import Quadruped
 from kinsim.version import __version__
 from kinsim.workspace.map import WorkspaceMap
 
@@ -52,20 +50,10 @@ def _code_digest() -> bytes:
     return _code[0]
 
 
-def _model_text(mech: Mechanism) -> str | None:
-    """The whole model a map depends on, as exact text, or None where kinsim cannot
-    tell (a wrapper around a mechanism: a user's solver, a redundancy resolution)."""
-    if type(mech) is Robot:
-        return repr(mech.table)
-    if type(mech) in (FiveBar, Quadruped):
-        return repr(mech)
-    return None
-
-
 def map_file(mech: Mechanism, samples: int | None, seed: int) -> Path | None:
     """Where the map of ``mech`` with ``samples`` and ``seed`` is kept, or None where it
     is not (see the module)."""
-    text = _model_text(mech)
+    text = mech.model_text
     if text is None:
         return None
     h = hashlib.sha256(_FORMAT)

@@ -4,6 +4,7 @@ shared outside it or across threads; the runs the same as on their own models.""
 
 from __future__ import annotations
 
+import dataclasses
 import os
 import threading
 from pathlib import Path
@@ -12,7 +13,7 @@ import pytest
 from circle_scenario import puma_circle
 
 from kinsim.errors import ModelFileError
-from kinsim.ik.robot import load_mechanism
+from kinsim.ik.robot import Robot, load_mechanism
 from kinsim.jobs.models import share_for_good, shared_models, simulation
 from kinsim.physics.harness import Simulation
 from kinsim.scenario.load import load_scenario
@@ -99,3 +100,16 @@ def test_a_fifo_in_the_scope_is_refused_not_read(tmp_path: Path) -> None:
     os.mkfifo(fifo)
     with shared_models(), pytest.raises(ModelFileError, match="regular file"):
         load_mechanism(fifo)  # would block forever if opened
+
+
+def test_a_mechanism_that_is_more_than_its_model_gets_its_own(tmp_path: Path) -> None:
+    class Wrapped(Robot):  # a user's solver, say
+        @property
+        def model_text(self) -> str | None:
+            return None
+
+    with shared_models():
+        a = scenario(tmp_path, "a")
+        wrapped = dataclasses.replace(a, plant=Wrapped(a.simulated.table))  # type: ignore[attr-defined]
+        assert simulation(wrapped) is not simulation(wrapped)
+        assert simulation(a) is simulation(a)

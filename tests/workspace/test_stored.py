@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 import pytest
 
+from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.ik.robot import Robot, load_robot
 from kinsim.model.catalog import load_linkage
 from kinsim.model.mechanism import Mechanism
@@ -104,13 +105,17 @@ def test_another_model_seed_or_count_is_another_file() -> None:
     assert stored.map_file(load_robot("planar_3r"), 1000, 0) == stored.map_file(robot, 1000, 0)
 
 
-def test_a_wrapped_mechanism_is_not_kept(cache_home: Path) -> None:
+def test_a_mechanism_that_is_more_than_its_model_is_not_kept(cache_home: Path) -> None:
     robot = load_robot("planar_3r")
 
-    class Wrapped(Robot):
-        pass
+    class Wrapped(Robot):  # a user's solver, say: more than the table says
+        @property
+        def model_text(self) -> str | None:
+            return None
 
     assert stored.map_file(Wrapped(robot.table), 1000, 0) is None
+    panda = load_robot("panda")
+    assert stored.map_file(RedundantRobot(panda.table, np.zeros(3)), 1000, 0) is None
     calls: list[int] = []
     stored.stored_map(Wrapped(robot.table), 1000, 0, _counted(robot, calls))
     stored.stored_map(Wrapped(robot.table), 1000, 0, _counted(robot, calls))

@@ -172,6 +172,11 @@ class UserIK(Robot):
         """None: the function gives one answer per target."""
         return ()
 
+    @property
+    def model_text(self) -> str | None:
+        """None: the user's function is more than the model (nothing caches on it)."""
+        return None
+
     def _sandbox(self) -> Sandbox:
         """The function's child process, started; a problem names :attr:`field`."""
         box = Sandbox(self.function, self.table, self.timeout)
