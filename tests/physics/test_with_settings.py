@@ -23,7 +23,10 @@ from kinsim.scenario.load import load_scenario
 from kinsim.scenario.pieces import Collect
 from kinsim.scenario.stream import stream_run
 
-NAMES = [*builtin_robot_names(), *builtin_linkage_names()]
+NAMES = [
+    pytest.param(n, marks=pytest.mark.slow) if n == "panda" else n  # ~1.6 s: 7 joints
+    for n in (*builtin_robot_names(), *builtin_linkage_names())
+]
 
 
 def _mechanism(name: str) -> Mechanism:

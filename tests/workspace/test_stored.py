@@ -58,7 +58,9 @@ def refuse() -> WorkspaceMap:
     raise AssertionError("built again: the kept map was not read")
 
 
-@pytest.mark.parametrize("name", ["planar_3r", "ur5e", "fivebar"])
+@pytest.mark.parametrize(
+    "name", ["planar_3r", pytest.param("ur5e", marks=pytest.mark.slow), "fivebar"]
+)
 def test_a_kept_map_is_the_map_built_anew(name: str, cache_home: Path) -> None:
     load = load_linkage if name == "fivebar" else load_robot
     mech = load(name)
