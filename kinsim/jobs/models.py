@@ -3,7 +3,7 @@ model built once.
 
 A batch of runs (``kinsim run`` of a suite, a sweep's variants in a worker) names the
 same robots again and again. Within :func:`shared_models`, :func:`simulation` builds one
-compiled :class:`~kinsim.physics.harness.Simulation` per plant, timestep and obstacles
+compiled :class:`~kinsim.physics.harness.Simulation` per plant and obstacles
 and gives each scenario a copy under its own settings
 (:meth:`~kinsim.physics.harness.Simulation.with_settings`: the same model, field for
 field, as one built anew; ~1 ms against ~85 to write and compile a model and its
@@ -79,7 +79,7 @@ def simulation(sc: Scenario) -> Simulation:
     plant = _plant(sc.simulated)
     if sims is None or plant is None:
         return Simulation(sc.simulated, sc.sim, sc.obstacles)
-    key = (plant, sc.sim.timestep, sc.obstacles)
+    key = (plant, sc.obstacles)
     base = sims.get(key)
     if base is None:
         base = Simulation(sc.simulated, sc.sim, sc.obstacles)

@@ -184,29 +184,22 @@ class Simulation:
         return self._xml
 
     def with_settings(self, settings: SimSettings) -> Simulation:
-        """This simulation under other ``settings`` of the same timestep (a sweep over the
-        servos' bandwidth or damping, gravity, the integrator, the feed-forward).
+        """This simulation under other ``settings`` (a sweep over the servos' bandwidth or
+        damping, the timestep, gravity, the integrator, the feed-forward).
 
         The compiled model is copied and what the settings write into it is set there as
         the model builders write it (each servo's ``kp`` and ``kv``:
         :func:`~kinsim.physics.xml.servo_gains` of the inertia it was tuned for; the
-        integrator and gravity: :func:`~kinsim.physics.xml.add_options`): the same model,
-        field for field, as one built anew (``tests/physics/test_with_settings.py``), in
-        ~1 ms instead of the ~45 that writing and compiling its MJCF take. The collision
-        model and the world checks (~40 ms more), which none of these settings touch, are
-        this one's. A timestep of its own needs a model of its own (a closed chain's loop
-        constraints are stiffened with it).
+        timestep, the integrator and gravity: :func:`~kinsim.physics.xml.add_options`;
+        what the rig derives from the timestep: its
+        :meth:`~kinsim.physics.rig.Rig.retime`): the same model, field for field, as one
+        built anew (``tests/physics/test_with_settings.py``), in ~1 ms instead of the ~45
+        that writing and compiling its MJCF take. The collision model and the world checks
+        (~40 ms more), which none of these settings touch, are this one's.
 
         Raises:
-            SettingsError: ``settings`` change the timestep, or ask for computed torque
-                on a closed chain.
+            SettingsError: ``settings`` ask for computed torque on a closed chain.
         """
-        if settings.timestep != self.settings.timestep:
-            raise SettingsError(
-                "SimSettings.timestep",
-                f"expected {self.settings.timestep!r} s (a timestep of its own needs a "
-                f"Simulation of its own), got {settings.timestep!r}",
-            )
         if settings == self.settings:
             return self
         new = copy.copy(self)
@@ -214,6 +207,8 @@ class Simulation:
         new._check_settings()
         new._xml = None
         new.model = m = copy.copy(self.model)
+        m.opt.timestep = settings.timestep
+        self.rig.retime(m, settings.timestep)
         m.opt.integrator = int(getattr(mujoco.mjtIntegrator, _INTEGRATORS[settings.integrator]))
         m.opt.gravity[:] = gravity_vector(settings)
         nact = len(self.actuated_names)

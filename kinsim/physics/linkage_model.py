@@ -63,6 +63,12 @@ _JOINT_MASS = 0.1  # mass at each joint [kg]
 _ARMATURE = 0.002  # reflected rotor inertia [kg m^2]
 
 
+def loop_solref(timestep: float) -> list[float]:
+    """The loops' equality constraint ``solref``: a time constant of two steps, critically
+    damped (FIELD-NOTES: MuJoCo's default leaves a 0.2 mm gap)."""
+    return [2.0 * timestep, 1.0]
+
+
 def _defaults(root: Any, settings: SimSettings) -> None:
     add_options(root, settings)
     d = root.default
@@ -79,7 +85,7 @@ def _defaults(root: Any, settings: SimSettings) -> None:
     d.site.rgba = [1.0, 0.3, 0.3, 1.0]
     d.joint.armature = _ARMATURE
     d.joint.damping = 0.01
-    d.equality.solref = [2.0 * settings.timestep, 1.0]
+    d.equality.solref = loop_solref(settings.timestep)
 
 
 def _bar(body: Any, name: str, length: float) -> None:

@@ -183,6 +183,10 @@ class Rig(Protocol):
     def build(self, settings: SimSettings) -> Built:
         """The MJCF root element and its servos."""
 
+    def retime(self, model: Any, timestep: float) -> None:
+        """Set on a compiled model what :meth:`build` derives from the timestep, beside
+        ``opt.timestep`` (:meth:`kinsim.physics.harness.Simulation.with_settings`)."""
+
     def model_xml(self) -> str:
         """The committed ``models/<name>/<name>.xml`` text."""
 

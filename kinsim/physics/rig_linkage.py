@@ -19,7 +19,7 @@ import numpy as np
 from kinsim.model.mechanism import Mechanism
 from kinsim.model.transforms import FloatArray
 from kinsim.physics import scene
-from kinsim.physics.linkage_model import FLOOR_Z
+from kinsim.physics.linkage_model import FLOOR_Z, loop_solref
 from kinsim.physics.rig import Runner, SimTrace
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
 from kinsim.physics.xml import Built, to_xml
@@ -57,6 +57,11 @@ class LinkageRig(ABC, Generic[L]):
     @abstractmethod
     def build(self, settings: SimSettings) -> Built:
         """The MJCF root element and its servos."""
+
+    def retime(self, model: Any, timestep: float) -> None:
+        """The loops' equality constraints, stiffened with the timestep
+        (:func:`~kinsim.physics.linkage_model.loop_solref`)."""
+        model.eq_solref[:] = loop_solref(timestep)
 
     @property
     def default_settings(self) -> SimSettings:

@@ -65,6 +65,9 @@ class SerialRig:
         """The arm's MJCF (:func:`kinsim.physics.serial_model.robot_model`)."""
         return robot_model(self.mechanism, settings)
 
+    def retime(self, model: Any, timestep: float) -> None:
+        """Nothing: an arm's model takes nothing from its timestep but ``opt.timestep``."""
+
     def model_xml(self) -> str:
         """The committed model text."""
         return robot_xml(self.mechanism)

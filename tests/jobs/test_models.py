@@ -1,5 +1,5 @@
-"""Models shared by a batch's runs (kinsim.jobs.models): one compiled model per plant,
-timestep and obstacles inside the scope, a copy under each scenario's settings; nothing
+"""Models shared by a batch's runs (kinsim.jobs.models): one compiled model per plant and
+obstacles inside the scope, a copy under each scenario's settings; nothing
 shared outside it or across threads; the runs the same as on their own models."""
 
 from __future__ import annotations
@@ -42,8 +42,9 @@ def test_scenarios_of_one_robot_share_its_model(tmp_path: Path) -> None:
         assert sb is not sa
         assert sb.settings == b.sim
         assert sb.world() is sa.world()  # the collision model: the base's
-        assert sd is not sa  # another timestep: a model of its own
+        assert sd is not sa  # another timestep: a copy too
         assert sd.model.opt.timestep == 0.002
+        assert sd.world() is sa.world()
         assert se.world() is not sa.world()  # other obstacles: another model
         assert len(se.obstacles) == 1
     # Outside the scope: each its own.

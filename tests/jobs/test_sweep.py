@@ -110,13 +110,13 @@ values = [70.0, 125.66370614359172, 160.0]
 field = "sim.dampratio"
 values = [0.7, 1.3]
 [[parameters]]
-field = "sim.gravity"
-values = [true, false]
+field = "sim.timestep"
+values = [0.001, 0.0005]
 """
 
 
 @pytest.mark.slow
-def test_variants_of_gains_and_gravity_run_as_they_would_alone(tmp_path: Path) -> None:
+def test_variants_of_gains_and_timestep_run_as_they_would_alone(tmp_path: Path) -> None:
     # One worker: the variants share one compiled model, a copy for each, and one
     # loaded robot; each row must be what its scenario gives on a model built for it.
     sw = load_sweep(write_sweep(tmp_path, GAINS))

@@ -1,5 +1,5 @@
-"""A simulation under other settings of its timestep (``Simulation.with_settings``: what a
-sweep over the servos' gains, gravity or the integrator runs on) against one built anew
+"""A simulation under other settings (``Simulation.with_settings``: what a sweep over the
+servos' gains, the timestep, gravity or the integrator runs on) against one built anew
 from its MJCF: the same compiled model field for field, the same text, the same run bit
 for bit."""
 
@@ -55,12 +55,14 @@ def _model_bytes(model: object) -> dict[str, bytes]:
 
 
 def _other(rng: np.random.Generator, base: SimSettings, serial: bool) -> SimSettings:
-    """Random settings of ``base``'s timestep: other gains, and (each half the time) the
+    """Random settings: other gains, and (each half the time) another timestep, the
     other gravity, another integrator, the feed-forward off or computed."""
     change: dict[str, object] = {
         "bandwidth": float(base.bandwidth * rng.uniform(0.3, 1.5)),
         "dampratio": float(rng.uniform(0.5, 1.5)),
     }
+    if rng.random() < 0.5:
+        change["timestep"] = float(base.timestep * rng.choice([0.25, 0.5, 2.0]))
     if rng.random() < 0.5:
         change["gravity"] = not base.gravity
     if rng.random() < 0.5:
@@ -136,10 +138,8 @@ def test_a_run_on_it_is_the_same_bit_for_bit(tmp_path: Path) -> None:
     assert not np.array_equal(sink.data.q_sim, want.q_sim)
 
 
-def test_another_timestep_or_computed_torque_of_a_closed_chain_is_refused() -> None:
+def test_computed_torque_of_a_closed_chain_is_refused() -> None:
     base = Simulation(load_robot("planar_3r"))
-    with pytest.raises(SettingsError, match="a timestep of its own"):
-        base.with_settings(dataclasses.replace(base.settings, bandwidth=50.0, timestep=0.002))
     assert base.with_settings(base.settings) is base
     chain = Simulation(load_linkage("fivebar"))
     with pytest.raises(SettingsError, match="expected a serial arm"):
