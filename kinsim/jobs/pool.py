@@ -149,8 +149,12 @@ class _WorkerContext(mp.context.SpawnContext):
     def __init__(self) -> None:
         super().__init__()
         self.workers: list[_WorkerProcess] = []
+        self.closed = False
+        """Set as the pool stops: no worker is made after it (the executor's spawn fails)."""
 
     def Process(self, *args: Any, **kwargs: Any) -> _WorkerProcess:  # type: ignore[override]
+        if self.closed:
+            raise RuntimeError("kinsim's worker pool is stopping: no new worker")
         proc = _WorkerProcess(*args, **kwargs)
         self.workers.append(proc)
         return proc
@@ -194,13 +198,39 @@ class WorkerPool:
         """End every worker: SIGTERM (each removes what it was writing), SIGKILL after
         :data:`STOP_GRACE_S`, sweep what a killed one left in ``logs``, then shut the pool
         down without waiting for work not started. Ctrl-C may have reached the workers
-        too, SIGTERM only this process: all are stopped alike."""
-        procs = list(self._context.workers)
+        too, SIGTERM only this process: all are stopped alike.
+
+        No new worker starts meanwhile (a task that failed as its worker ended would
+        otherwise have a done-callback hand out the next one, and the executor spawn a
+        worker for it, which nothing here would stop: left starting after this process
+        had gone, it printed a traceback on the user's terminal); one still being spawned
+        on another thread is waited for, then stopped."""
+        self._context.closed = True
         self._stopped.set()  # the workers' SIGTERM is this, not their parent's death
+        ended: set[int] = set()
+        while True:
+            procs = [p for p in self._context.workers if id(p) not in ended]
+            if not procs:
+                break
+            ended.update(id(p) for p in procs)
+            self._end(procs)
+        if logs is not None:
+            from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
+
+            sweep_stale(logs)
+        self.executor.shutdown(wait=True, cancel_futures=True)
+
+    @staticmethod
+    def _end(procs: list[_WorkerProcess]) -> None:
+        """SIGTERM, then SIGKILL after :data:`STOP_GRACE_S`, to workers (one being spawned
+        on another thread, without a pid yet, is given a moment to get one)."""
+        deadline = time.monotonic() + STOP_GRACE_S
         for proc in procs:
+            spawned = min(deadline, time.monotonic() + 1.0)
+            while proc.pid is None and time.monotonic() < spawned:
+                time.sleep(0.01)
             if proc.is_alive():
                 proc.terminate()
-        deadline = time.monotonic() + STOP_GRACE_S
         for proc in procs:
             if proc.pid is not None:
                 proc.join(max(0.0, deadline - time.monotonic()))
@@ -208,11 +238,6 @@ class WorkerPool:
             if proc.is_alive():
                 proc.kill()
                 proc.join(1.0)
-        if logs is not None:
-            from kinsim.recording.files import sweep_stale  # loads Rerun: only when needed
-
-            sweep_stale(logs)
-        self.executor.shutdown(wait=True, cancel_futures=True)
 
 
 def init_worker(
