@@ -62,6 +62,11 @@ _STARTING_WORKER = ("_Popen", f"{os.sep}kinsim{os.sep}jobs{os.sep}pool.py")
 raised between the spawn and the write of the worker's start-up data left the worker
 reading a closed pipe, and its traceback (EOFError) on the user's terminal."""
 
+_MAKING_RECORDING = ("__init__", f"{os.sep}rerun{os.sep}recording_stream.py")
+"""A Rerun recording stream being made: an exception raised in its ``__init__`` left a
+half-made stream whose ``__del__`` printed a traceback (no attribute ``inner``) on the
+user's terminal when it was collected."""
+
 _IMPORTING = "<frozen importlib"
 """Frames of an import in progress: an exception raised while a C extension initialises
 (``import mujoco``, PyOpenGL's EGL set-up) becomes ``ImportError: initialization failed``
@@ -136,7 +141,8 @@ def signals_handled() -> Iterator[None]:
                 code = frame.f_code
                 name = code.co_filename
                 starting = (code.co_name, name[-len(_STARTING_WORKER[1]) :]) == _STARTING_WORKER
-                if _DEFERRED_IN in name or name.startswith(_IMPORTING) or starting:
+                making = (code.co_name, name[-len(_MAKING_RECORDING[1]) :]) == _MAKING_RECORDING
+                if _DEFERRED_IN in name or name.startswith(_IMPORTING) or starting or making:
                     _send_again(sig, timers)
                     return
                 frame = frame.f_back
