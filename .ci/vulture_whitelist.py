@@ -44,6 +44,7 @@ pytestmark  # type: ignore[name-defined]
 _.pytest_addoption, _.pytest_configure, _.kinsim_simulation
 _.assert_fk_matches, _.assert_ik_valid, _.assert_tracks
 _.pytest_plugins, _._loaded_before_pytester
+_._no_kept_models  # autouse fixtures pytest runs by itself
 
 # tests/data/user: users' functions, called by name ("mistakes.py:fk_raises") from the tests
 _.fk_degrees, _.fk_without_tool, _.fk_raises, _.fk_hangs, _.fk_text, _.fk_3x4, _.fk_nan

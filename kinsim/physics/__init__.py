@@ -19,6 +19,7 @@ Modules:
 - ``rig_fivebar``: the five-bar's rig
 - ``rig_quadruped``: the quadruped's rig
 - ``harness``: one simulation harness for every mechanism: servos, motors, torque, stepping
+- ``stored``: the generated models' text, kept on disk between processes
 - ``rollout``: many simulations at once through ``mujoco.batch``, in chunks
 - ``stability``: whether the servos will be stable, from the compiled model
 - ``world``: clearance from the floor, pedestal, obstacles and the robot's own links

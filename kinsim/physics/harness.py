@@ -52,11 +52,11 @@ from kinsim.physics.rollout import Rollout, Stepper, rollout
 from kinsim.physics.serial_dress import PEDESTAL, PEDESTAL_RADIUS
 from kinsim.physics.settings import Obstacle, SimSettings
 from kinsim.physics.stability import STATES, Stability, servo_stability
+from kinsim.physics.stored import ModelText, stored_text
 from kinsim.physics.world import World
 from kinsim.physics.xml import (
     FEEDFORWARD,
     FLOOR,
-    Built,
     gravity_vector,
     servo_gains,
     to_xml,
@@ -130,13 +130,13 @@ class Simulation:
         self.rig = rig_for(mechanism)
         self.settings = settings if settings is not None else self.rig.default_settings
         self.obstacles = tuple(obstacles)
-        xml, built = self._text(self.settings)
-        self._xml: str | None = xml
-        self.model = compile_model(xml, mechanism.name)
+        made = stored_text(mechanism, self.settings, self.obstacles, self._made)
+        self._xml: str | None = made.xml
+        self.model = compile_model(made.xml, mechanism.name)
         self.data = mujoco.MjData(self.model)
         m = self.model
         self.joint_names = tuple(m.joint(j).name for j in range(m.njnt))
-        self.actuated_names = tuple(built.servos.joints)
+        self.actuated_names = made.joints
         sites, bodies = self.rig.recorded(m)
         self.site_names, self.body_names = tuple(sites), tuple(bodies)
         self._site_ids = np.array([m.site(s).id for s in sites], dtype=int)
@@ -157,16 +157,17 @@ class Simulation:
         """The unit of each driven joint's torque: ``N m``, or ``N`` for a slide."""
         self._inverse: tuple[Any, Any] | None = None
         self._check_settings()
-        self.inertia = np.asarray(built.servos.inertia, dtype=float)
+        self.inertia = np.asarray(made.inertia, dtype=float)
         self._variants: dict[str, Any] = {}
         self._batches: dict[tuple[str, int], Any] = {}
         # The simulation a with_settings copy came from, whose collision model, batches and
         # world checks it uses (no servo gain touches them); None: its own.
         self._collider: Simulation | None = None
 
-    def _text(self, settings: SimSettings) -> tuple[str, Built]:
-        """The model's MJCF text under ``settings``, and what its rig built."""
-        built = self.rig.build(settings)
+    def _made(self) -> ModelText:
+        """The model's MJCF text under this simulation's settings, written by its rig, and
+        its servos (:func:`~kinsim.physics.stored.stored_text` keeps them)."""
+        built = self.rig.build(self.settings)
         _add_obstacles(built.root, self.obstacles)
         # The feed-forward acts through a motor on each driven joint, beside its servo:
         # the joint's torque limit (actuatorfrcrange) clamps their sum, gravity included.
@@ -174,13 +175,15 @@ class Simulation:
             built.root.actuator.add(
                 "motor", name=f"{name}{FEEDFORWARD}", joint=name, ctrllimited="false"
             )
-        return to_xml(built.root), built
+        inertia = tuple(float(v) for v in np.asarray(built.servos.inertia, dtype=float))
+        return ModelText(to_xml(built.root), tuple(built.servos.joints), inertia)
 
     @property
     def xml(self) -> str:
         """The model text (a :meth:`with_settings` copy writes its own on first use)."""
         if self._xml is None:
-            self._xml = self._text(self.settings)[0]
+            made = stored_text(self.mechanism, self.settings, self.obstacles, self._made)
+            self._xml = made.xml
         return self._xml
 
     def with_settings(self, settings: SimSettings) -> Simulation:

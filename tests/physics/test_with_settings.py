@@ -29,6 +29,12 @@ NAMES = [
 ]
 
 
+@pytest.fixture(autouse=True)
+def _no_kept_models(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every model here is written by its rig, none read back (kinsim.physics.stored)."""
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "cache"))
+
+
 def _mechanism(name: str) -> Mechanism:
     return load_linkage(name) if name in builtin_linkage_names() else load_robot(name)
 

@@ -165,7 +165,7 @@ def test_an_unwritable_cache_leaves_the_map_in_memory(
 def test_only_the_most_recently_used_maps_are_kept(
     cache_home: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(stored, "KEPT", 2)
+    monkeypatch.setattr(stored.MAPS, "kept", 2)
     robot = load_robot("planar_3r")
     for seed in range(4):
         stored.stored_map(
