@@ -68,8 +68,6 @@ def _checked_run(
     from kinsim.cli.progress import RunProgress
     from kinsim.jobs.preflight import prepare
     from kinsim.jobs.run import baseline_differences, update_baseline
-    from kinsim.recording.files import sweep_stale
-    from kinsim.recording.stream import viewer_on_port
 
     prepared = (
         prepare(scenarios, logs) if pool is None else prepare_on(pool, scenarios, logs, args.ik)
@@ -81,11 +79,17 @@ def _checked_run(
                     f"{sc.path}: --ik: a joint-space path (path.kind = 'joint') solves no IK; "
                     "run it without --ik"
                 )
-    if logs is not None:
+    if logs is not None:  # the recording layer (Rerun) loads only for a run that records
+        from kinsim.recording.files import sweep_stale
+
         sweep_stale(logs)
     base_dir = Path(args.baselines) if args.baselines else _baseline_dir(files[0])
     keep = "baseline" if args.baseline or args.update_baseline else "none"
-    viewer = args.spawn and viewer_on_port(args.viewer_port)  # a program not a viewer: refused
+    viewer = False
+    if args.spawn:
+        from kinsim.recording.stream import viewer_on_port
+
+        viewer = viewer_on_port(args.viewer_port)  # a program not a viewer: refused
     if args.spawn and logs is not None and not has_display() and not viewer:
         raise UsageError(
             "run --spawn: no display to open the Rerun viewer on (DISPLAY and WAYLAND_DISPLAY "

@@ -189,8 +189,9 @@ class WorkerPool:
         )
 
     def warm_up(self) -> None:
-        """Start every worker now, each importing what a run needs (MuJoCo, Rerun, the IK):
-        what the parent does meanwhile (checking the scenarios) hides their start-up."""
+        """Start every worker now, each importing what a run needs (MuJoCo, the IK, Rerun
+        where the batch records): what the parent does meanwhile (checking the scenarios)
+        hides their start-up."""
         for _ in range(self.jobs):
             self.executor.submit(warm_worker)
 
@@ -283,12 +284,15 @@ def _orphan_watch(parent: int) -> None:
 
 def warm_worker() -> None:
     """Load, in a worker, what every run and sweep variant loads (see :mod:`kinsim.jobs.parallel`):
-    the modules, and numba with its first kernel (its first cached kernel in a process
-    loads numba's registries: ~1 s, then ~0.1 s for a run's first one; measured). Not a
-    task: a SIGTERM meanwhile ends the worker at once (it has written nothing)."""
+    the modules (the recording layer, Rerun's ~0.6 s, where the batch records), and numba
+    with its first kernel (its first cached kernel in a process loads numba's registries:
+    ~1 s, then ~0.1 s for a run's first one; measured). Not a task: a SIGTERM meanwhile
+    ends the worker at once (it has written nothing)."""
     import kinsim.jobs.run
-    import kinsim.recording.stream
-    import kinsim.scenario.load  # noqa: F401
+    import kinsim.scenario.load
+
+    if _LOGS is not None:
+        import kinsim.recording.stream  # noqa: F401
     from kinsim.model.pose_kernels import pose_errors  # every run's tracking measure
 
     eye = np.eye(4)[None]

@@ -1,21 +1,29 @@
-"""One scenario run, simulated and recorded; its baseline compared or rewritten."""
+"""One scenario run, simulated and recorded; its baseline compared or rewritten.
+
+The recording layer (Rerun, ~0.6 s to import, and the workspace pictures) is loaded by a
+run that records or keeps a baseline, not by one that does neither (``kinsim run
+--no-record``, a sweep's worker): ``tests/jobs/test_run_imports.py``.
+"""
 
 from __future__ import annotations
 
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from kinsim.errors import RecordingError
-from kinsim.jobs.workspace import run_overlay
 from kinsim.model import jit
 from kinsim.physics.harness import Simulation
-from kinsim.recording.baseline import BaselineTap, Difference, compare_to_baseline
-from kinsim.recording.stream import VIEWER_PORT, RecordingSink
-from kinsim.recording.write import write_recording
 from kinsim.scenario.pieces import Collect, Sink
 from kinsim.scenario.result import RunData, ScenarioResult
 from kinsim.scenario.spec import Scenario
 from kinsim.scenario.stream import Progress, stream_run
+
+if TYPE_CHECKING:
+    from kinsim.recording.baseline import BaselineTap, Difference
+
+VIEWER_PORT = 9876
+"""The live viewer's port: Rerun's default (:data:`kinsim.recording.stream.VIEWER_PORT`)."""
 
 
 def run_scenario(
@@ -56,6 +64,9 @@ def run_scenario(
     sinks: list[Sink] = []
     recorder = None
     if logs is not None:
+        from kinsim.jobs.workspace import run_overlay
+        from kinsim.recording.stream import RecordingSink
+
         # The overlay is cut through the path as the recording kept it (an overview).
         overlay = (lambda points: run_overlay(scenario.mechanism, points)) if workspace else None
         recorder = RecordingSink(
@@ -65,9 +76,13 @@ def run_scenario(
             viewer_port=viewer_port,
         )
         sinks.append(recorder)
-    holder: Collect | BaselineTap | None = (
-        Collect() if keep == "full" else BaselineTap() if keep == "baseline" else None
-    )
+    holder: Collect | BaselineTap | None = None
+    if keep == "full":
+        holder = Collect()
+    elif keep == "baseline":
+        from kinsim.recording.baseline import BaselineTap
+
+        holder = BaselineTap()
     if holder is not None:
         sinks.append(holder)
     jit.watch()
@@ -97,6 +112,8 @@ def baseline_differences(result: ScenarioResult, folder: Path) -> list[Differenc
     if result.data is None:
         note = "the run produced no data to compare (" + "; ".join(result.reasons) + ")"
         return [Difference(result.name, "run", None, "", "", 0.0, note)]
+    from kinsim.recording.baseline import compare_to_baseline
+
     return compare_to_baseline(
         _data(result), folder / f"{result.name}.rrd", ignore_summary=TIMING_KEYS
     )
@@ -111,6 +128,8 @@ def update_baseline(result: ScenarioResult, folder: Path) -> bool:
     target = folder / f"{result.name}.rrd"
     if target.is_file() and not baseline_differences(result, folder):
         return False
+    from kinsim.recording.write import write_recording
+
     folder.mkdir(parents=True, exist_ok=True)
     write_recording(_data(result), target, baseline=True)
     return True
