@@ -98,19 +98,40 @@ def report_markdown(summary: Mapping[str, Any], rest: list[tuple[str, str]]) -> 
 
 def banner(summary: Mapping[str, Any], width: int = 720, height: int = 120) -> np.ndarray:
     """``(height, width, 3)`` uint8: the headline word in white on its colour, the
-    detail below it."""
-    from matplotlib.figure import Figure
+    detail below it, in DejaVu Sans (matplotlib's own font files).
+
+    Drawn with Pillow (~10 ms, the first included): matplotlib's figure and canvas took
+    ~0.6 s to import, which the first recording of every process paid."""
+    from PIL import Image, ImageDraw
 
     head = headline(summary)
-    # matplotlib is heavy: imported when a banner is drawn, on its own Agg canvas.
-    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    image = Image.new("RGB", (width, height), head.color)
+    draw = ImageDraw.Draw(image)
+    # Sizes as matplotlib drew them at 100 dpi (34 pt and 13 pt); left-middle anchors.
+    scale = height / 120
+    left = round(0.03 * width)
+    draw.text(
+        (left, round(0.38 * height)), head.word, "white", _font("DejaVuSans-Bold", 47 * scale), "lm"
+    )
+    draw.text(
+        (left, round(0.8 * height)), head.detail, "white", _font("DejaVuSans", 18 * scale), "lm"
+    )
+    return np.ascontiguousarray(np.asarray(image, dtype=np.uint8))
 
-    dpi = 100
-    fig = Figure(figsize=(width / dpi, height / dpi), dpi=dpi)
-    r, g, b = (c / 255 for c in head.color)
-    fig.patch.set_facecolor((r, g, b))
-    fig.text(0.03, 0.62, head.word, color="white", fontsize=34, weight="bold", va="center")
-    fig.text(0.03, 0.2, head.detail, color="white", fontsize=13, va="center")
-    canvas: Any = FigureCanvasAgg(fig)
-    canvas.draw()
-    return np.ascontiguousarray(np.asarray(canvas.buffer_rgba())[..., :3])
+
+def _font(name: str, size: float) -> Any:
+    """``name``.ttf of matplotlib's fonts at ``size`` px, found without importing
+    matplotlib; Pillow's own default font where the file cannot be read."""
+    import importlib.util
+    from pathlib import Path
+
+    from PIL import ImageFont
+
+    spec = importlib.util.find_spec("matplotlib")
+    if spec is not None and spec.origin is not None:
+        path = Path(spec.origin).parent / "mpl-data" / "fonts" / "ttf" / f"{name}.ttf"
+        try:
+            return ImageFont.truetype(str(path), max(1, round(size)))
+        except OSError:
+            pass
+    return ImageFont.load_default(max(1, round(size)))
