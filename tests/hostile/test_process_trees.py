@@ -20,6 +20,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 import pytest
+from circle_scenario import puma_circle
 
 from kinsim.ik.user_solvers.process_tree import descendants
 
@@ -206,18 +207,33 @@ def _digests(folder: Path) -> dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
+LONG_RUNS = ("circle_here", "circle_there")
+"""Scenarios of a run -j 2 that a signal interrupts: a 60 s circle each (60,001 steps,
+seconds of recording), so that the signal lands while their recordings are being written;
+the built-in short ones (~0.1 s each) could finish between the test's look and its signal,
+and the finished recording was then rightly kept."""
+
+
+@pytest.fixture(scope="module")
+def long_runs(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
+    folder = tmp_path_factory.mktemp("long_runs")
+    paths = []
+    for name in LONG_RUNS:
+        (folder / f"{name}.toml").write_text(puma_circle(60.0, 0.05))
+        paths.append(str(folder / f"{name}.toml"))
+    return paths
+
+
 @pytest.fixture(scope="module")
 def old_logs(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """Recordings of an earlier run, which an interrupted one must leave as they were."""
     folder = tmp_path_factory.mktemp("old_logs")
-    for name in ("planar3r_elbow_up", "stanford_line"):
+    for name in LONG_RUNS:
         (folder / f"{name}.rrd").write_bytes(f"an earlier recording of {name}".encode())
     return folder
 
 
-def _run_j2(logs: Path) -> subprocess.Popen[str]:
-    names = ("planar3r_elbow_up", "stanford_line")
-    scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in names]
+def _run_j2(logs: Path, scenarios: list[str]) -> subprocess.Popen[str]:
     return subprocess.Popen(
         [sys.executable, "-m", "kinsim", "run", "-j", "2", *scenarios, "--logs", str(logs)],
         stdout=subprocess.PIPE,
@@ -248,23 +264,25 @@ def _assert_stopped(proc: subprocess.Popen[str], sig: int, logs: Path, old: Path
     ids=["term-0.3s", "int-0.9s", "term-1.6s"],
 )
 def test_a_signal_to_a_starting_run_j2_is_one_line_and_changes_no_recording(
-    old_logs: Path, tmp_path: Path, sig: int, delay: float
+    old_logs: Path, long_runs: list[str], tmp_path: Path, sig: int, delay: float
 ) -> None:
     logs = tmp_path / "logs"
     shutil.copytree(old_logs, logs)
-    proc = _run_j2(logs)
+    proc = _run_j2(logs, long_runs)
     time.sleep(delay)
     assert proc.poll() is None
     proc.send_signal(sig)
     _assert_stopped(proc, sig, logs, old_logs)
 
 
-def test_sigterm_while_workers_write_leaves_no_temporary(old_logs: Path, tmp_path: Path) -> None:
+def test_sigterm_while_workers_write_leaves_no_temporary(
+    old_logs: Path, long_runs: list[str], tmp_path: Path
+) -> None:
     """The workers unwind and exit (back in the pool's loop, one waited forever on a queue
     lock that another, ended there, held: the parent hung in the pool's shutdown)."""
     logs = tmp_path / "logs"
     shutil.copytree(old_logs, logs)
-    proc = _run_j2(logs)
+    proc = _run_j2(logs, long_runs)
     try:
         assert wait_for(lambda: any(logs.glob(".*.kinsim-tmp")), 60), "no run began"
         workers = _workers(proc.pid)
@@ -295,14 +313,12 @@ def _group(*args: str) -> subprocess.Popen[str]:
 @pytest.mark.parametrize("moment", ["starting", "running"])
 @pytest.mark.parametrize("command", ["run", "sweep"])
 def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
-    old_logs: Path, tmp_path: Path, command: str, moment: str
+    old_logs: Path, long_runs: list[str], tmp_path: Path, command: str, moment: str
 ) -> None:
     logs = tmp_path / "logs"
     shutil.copytree(old_logs, logs)
     if command == "run":
-        names = ("planar3r_elbow_up", "stanford_line")
-        scenarios = [str(REPO / "scenarios" / f"{n}.toml") for n in names]
-        proc = _group("run", "-j", "2", *scenarios, "--logs", str(logs))
+        proc = _group("run", "-j", "2", *long_runs, "--logs", str(logs))
     else:
         sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
         proc = _group("sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
@@ -311,8 +327,8 @@ def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
     try:
         assert wait_for(lambda: len(_workers(proc.pid)) >= expected, 60), "no workers started"
         if moment == "running" and command == "run":
-            # Into a run: its recording begun, not yet kept (a fixed sleep let the short
-            # planar run finish first on a quiet machine, and its recording was kept).
+            # Into a run: its recording begun, not yet kept (a fixed sleep let a short run
+            # finish first on a quiet machine, and its recording was kept: LONG_RUNS).
             assert wait_for(lambda: any(logs.glob(".*.kinsim-tmp")), 60), "no run began"
         elif moment == "running":
             time.sleep(2.5)  # past their imports, into their first variants
