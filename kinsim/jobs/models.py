@@ -67,7 +67,8 @@ def _plant(mech: Mechanism) -> object | None:
     text = mech.model_text
     if text is None:
         return None
-    return (type(mech).__qualname__, text, str(getattr(mech, "source", None)))
+    kind = f"{type(mech).__module__}.{type(mech).__qualname__}"
+    return (kind, text, str(getattr(mech, "source", None)))
 
 
 def simulation(sc: Scenario) -> Simulation:

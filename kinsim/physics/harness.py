@@ -64,14 +64,6 @@ from kinsim.physics.xml import (
 
 __all__ = ["Obstacle", "SimSettings", "SimTrace", "Simulation"]
 
-_INTEGRATORS = {
-    "Euler": "mjINT_EULER",
-    "RK4": "mjINT_RK4",
-    "implicit": "mjINT_IMPLICIT",
-    "implicitfast": "mjINT_IMPLICITFAST",
-}
-"""MuJoCo's integrator of each name a model file writes
-(:data:`~kinsim.physics.settings.INTEGRATORS`)."""
 COLLISION_BLOCK = 256
 """Configurations a collision query hands MuJoCo's threads at once."""
 
@@ -212,7 +204,9 @@ class Simulation:
         new.model = m = copy.copy(self.model)
         m.opt.timestep = settings.timestep
         self.rig.retime(m, settings.timestep)
-        m.opt.integrator = int(getattr(mujoco.mjtIntegrator, _INTEGRATORS[settings.integrator]))
+        # A model file's integrator name is MuJoCo's enum name: Euler -> mjINT_EULER.
+        integrator = getattr(mujoco.mjtIntegrator, f"mjINT_{settings.integrator.upper()}")
+        m.opt.integrator = int(integrator)
         m.opt.gravity[:] = gravity_vector(settings)
         nact = len(self.actuated_names)
         for j, inertia in enumerate(self.inertia):

@@ -46,12 +46,12 @@ MODELS = Store("models", ModelText, b"kinsim model text 1", KEPT)
 _dm_control: list[str] = []
 
 
-def _libraries() -> bytes:
+def _libraries() -> str:
     """The versions of what writes and tunes the text (dm_control's read once a
     process: ~1 ms)."""
     if not _dm_control:
         _dm_control.append(importlib.metadata.version("dm_control"))
-    return f"{mujoco.__version__} {_dm_control[0]} {np.__version__}".encode()
+    return f"{mujoco.__version__} {_dm_control[0]} {np.__version__}"
 
 
 def model_file(
@@ -64,7 +64,7 @@ def model_file(
         return None
     kind = f"{type(mech).__module__}.{type(mech).__qualname__}"
     parts = (_libraries(), kind, text, repr(settings), repr(tuple(obstacles)))
-    return MODELS.file(mech.name, [p if isinstance(p, bytes) else p.encode() for p in parts])
+    return MODELS.file(mech.name, [p.encode() for p in parts])
 
 
 def stored_text(

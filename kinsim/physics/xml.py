@@ -57,7 +57,7 @@ def gravity_vector(settings: SimSettings) -> list[float]:
 def add_options(root: Any, settings: SimSettings) -> None:
     """A model's ``<option>`` and ``<compiler>``: timestep, integrator and gravity of
     ``settings``, angles in radians (what :meth:`kinsim.physics.harness.Simulation.with_settings`
-    sets on a compiled model instead, the timestep aside)."""
+    sets on a compiled model instead)."""
     root.compiler.angle = "radian"
     root.compiler.autolimits = "true"
     root.option.timestep = settings.timestep
