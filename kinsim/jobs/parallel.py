@@ -365,8 +365,11 @@ def early_pool(
         yield None
         return
     pool = WorkerPool(workers(jobs, runs), progress=True, logs=logs)
-    pool.warm_up()
     try:
+        # Inside: a signal raised as a worker starts (the CLI raises one that lands in the
+        # spawn a moment later, often still here) stops it, or it outlived this process
+        # and printed a traceback reading the semaphores this process had removed.
+        pool.warm_up()
         yield pool
     except BaseException:
         pool.stop(logs)  # each worker removes its half-written recording first
