@@ -187,10 +187,9 @@ def test_sigkill_of_run_j2_ends_its_workers_and_their_solvers(solver: Path, tmp_
         proc.communicate()
 
 
-def test_sigkill_of_a_sweep_ends_its_workers(tmp_path: Path) -> None:
+def test_sigkill_of_a_sweep_ends_its_workers(long_sweep: Path, tmp_path: Path) -> None:
     tag = f"kt{uuid.uuid4().hex[:10]}"
-    sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
-    proc = _start(tag, "sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
+    proc = _start(tag, "sweep", str(long_sweep), "-j", "2", "--out", str(tmp_path / "out"))
     try:
         assert wait_for(lambda: len(_workers(proc.pid)) >= 2, 60), "no workers started"
         workers = _workers(proc.pid)
@@ -222,6 +221,21 @@ def long_runs(tmp_path_factory: pytest.TempPathFactory) -> list[str]:
         (folder / f"{name}.toml").write_text(puma_circle(60.0, 0.05))
         paths.append(str(folder / f"{name}.toml"))
     return paths
+
+
+@pytest.fixture(scope="module")
+def long_sweep(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A sweep of eight 120 s circles (~10 s on 2 workers): its workers are still running
+    variants when a test signals them (the built-in sweep's ten 4 s circles, ~2.5 s in
+    all, could finish first)."""
+    folder = tmp_path_factory.mktemp("long_sweep")
+    (folder / "base.toml").write_text(puma_circle(120.0, 0.05))
+    (folder / "radii.toml").write_text(
+        'scenario = "base.toml"\nangle_unit = "deg"\nlength_unit = "m"\nmode = "grid"\n'
+        '[[parameters]]\nfield = "path.radius"\n'
+        "values = [0.03, 0.04, 0.05, 0.06, 0.07, 0.08, 0.09, 0.1]\n"
+    )
+    return folder / "radii.toml"
 
 
 @pytest.fixture(scope="module")
@@ -313,15 +327,19 @@ def _group(*args: str) -> subprocess.Popen[str]:
 @pytest.mark.parametrize("moment", ["starting", "running"])
 @pytest.mark.parametrize("command", ["run", "sweep"])
 def test_ctrl_c_to_the_group_of_a_j2_job_is_one_line(
-    old_logs: Path, long_runs: list[str], tmp_path: Path, command: str, moment: str
+    old_logs: Path,
+    long_runs: list[str],
+    long_sweep: Path,
+    tmp_path: Path,
+    command: str,
+    moment: str,
 ) -> None:
     logs = tmp_path / "logs"
     shutil.copytree(old_logs, logs)
     if command == "run":
         proc = _group("run", "-j", "2", *long_runs, "--logs", str(logs))
     else:
-        sweep = REPO / "sweeps" / "puma_a2_tolerance.toml"
-        proc = _group("sweep", str(sweep), "-j", "2", "--out", str(tmp_path / "out"))
+        proc = _group("sweep", str(long_sweep), "-j", "2", "--out", str(tmp_path / "out"))
     # run -j 2 is this process and one worker; a sweep's two workers run its variants
     expected = 1 if command == "run" else 2
     try:
