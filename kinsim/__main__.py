@@ -1,5 +1,5 @@
 """``python -m kinsim`` runs the CLI."""
 
-from kinsim.cli import main
+from kinsim.cli import program
 
-raise SystemExit(main())
+raise SystemExit(program())

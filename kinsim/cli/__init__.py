@@ -45,6 +45,7 @@ from types import FrameType
 from typing import Any
 
 from kinsim.errors import KinsimError
+from kinsim.jobs.quick_exit import exit_status, leave_quickly
 
 
 class Terminated(BaseException):
@@ -185,6 +186,15 @@ def _quiet_libraries() -> None:
     os.environ.setdefault("RUST_LOG", "off")
     logging.getLogger("absl").setLevel(logging.CRITICAL)
     # (OpenMP's passive waiting is set by ``import kinsim`` itself: see kinsim/__init__.py.)
+
+
+def program() -> int:
+    """The ``kinsim`` program (and ``python -m kinsim``): :func:`main`, the process then
+    ending without the interpreter's teardown (~0.2 s: :mod:`kinsim.jobs.quick_exit`)."""
+    leave_quickly()
+    status = main()
+    exit_status(status)
+    return status
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -8,6 +8,7 @@ Modules:
 - ``run``: one scenario run, simulated and recorded; its baseline compared or rewritten
 - ``preflight``: what a batch of runs can be checked for before the first physics step
 - ``pool``: kinsim's pool of worker processes, and how its workers live and die
+- ``quick_exit``: kinsim's processes end without the interpreter's teardown
 - ``parallel``: many runs on every core, scenarios run whole on the pool
 - ``sweep_file``: sweep files: one base scenario and the parameters that vary it
 - ``models``: model files and compiled models shared by the runs of a batch

@@ -15,7 +15,8 @@ killed, and what it was writing removed), so an interrupted batch leaves no temp
 file and no recording of a run it did not finish. A terminal's Ctrl-C reaches the workers
 too (the whole foreground group): they leave it to the parent (:class:`WorkerPool` starts
 them with SIGINT blocked, and :func:`init_worker` ignores it), so that it prints one
-line, not one traceback a worker.
+line, not one traceback a worker. A worker the pool shuts down ends without the
+interpreter's teardown (:mod:`kinsim.jobs.quick_exit`), which the shutdown waited for.
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from kinsim.ik.user_solvers.process_tree import die_with_parent, wait_for_kills
+from kinsim.jobs.quick_exit import exit_status, leave_quickly
 
 _QUEUE: Any = None  # the worker's end of the progress queue
 _PARENT: int | None = None  # the pid of the process that started the worker
@@ -129,6 +131,14 @@ class _WorkerProcess(mp.context.SpawnProcess):
     """A spawned worker whose SIGINT is blocked from its first instruction: the mask is
     inherited through fork and exec, so a Ctrl-C while it starts (importing kinsim, seconds)
     cannot raise a traceback in it; :func:`init_worker` then ignores SIGINT for good."""
+
+    def _bootstrap(self, parent_sentinel: Any = None) -> int:
+        # The worker's side, first thing: once its work is done it ends without the
+        # interpreter's teardown (~0.2 s that its pool's shutdown waited for).
+        leave_quickly()
+        status = int(super()._bootstrap(parent_sentinel))  # type: ignore[misc]
+        exit_status(status)
+        return status
 
     @staticmethod
     def _Popen(process_obj: Any) -> Any:
