@@ -44,17 +44,27 @@ def cmd_run(args: argparse.Namespace) -> int:
     files = [_scenario_path(s) for s in args.scenarios] or scenario_files()
     if not files:
         raise UsageError("run: no scenario files given and none found in scenarios/")
+    logs = None if args.no_record else Path(args.logs)
     # The scenarios here share their model files and compiled models (one per robot).
     with shared_models():
-        scenarios = [load_scenario(f) for f in files]
-        if args.ik is not None:
-            scenarios = [with_solver(sc, args.ik) for sc in scenarios]
-        logs = None if args.no_record else Path(args.logs)
+        if args.jobs:
+            # The workers start now: their start-up (seconds) overlaps the scenarios'
+            # loading and checks (~0.4 s and ~0.6 s of the built-in suite).
+            with early_pool(args.jobs, len(files), args.spawn, logs) as pool:
+                scenarios = _loaded(files, args.ik)
+                return _checked_run(args, files, scenarios, logs, args.jobs, pool)
+        scenarios = _loaded(files, args.ik)
         steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
-        jobs = args.jobs or default_jobs(steps, len(scenarios))
-        # The workers start now: their start-up (seconds) overlaps the checks.
+        jobs = default_jobs(steps, len(scenarios))
+        # Where the runs ask for workers, they start now: overlapping the checks.
         with early_pool(jobs, len(scenarios), args.spawn, logs) as pool:
             return _checked_run(args, files, scenarios, logs, jobs, pool)
+
+
+def _loaded(files: list[Path], ik: str | None) -> list[Scenario]:
+    """The scenarios of ``files``, each given the user's IK function ``ik`` (``--ik``)."""
+    scenarios = [load_scenario(f) for f in files]
+    return scenarios if ik is None else [with_solver(sc, ik) for sc in scenarios]
 
 
 def _checked_run(

@@ -9,15 +9,17 @@ given, the same figures and verdicts as a serial run.
 ``jobs`` processes are this one and ``jobs - 1`` workers: the parent has loaded what a
 run needs to check the scenarios anyway, and a worker's start-up costs ~2.5 s of CPU
 (MuJoCo, Rerun, the compiled IK), which on 2 cores is the time of most of a suite's runs.
-The workers start before the scenarios are checked (:func:`early_pool`: ``kinsim run``
-opens it first), each loading what a run needs
+The workers start before the scenarios are loaded and checked (:func:`early_pool`:
+``kinsim run -j N`` opens it first), each loading what a run needs
 (:func:`~kinsim.jobs.pool.warm_worker`), so that their start-up overlaps the parent's
-checks. The checks and then the runs are handed out longest first (by
-:attr:`~kinsim.jobs.preflight.Prepared.cost`), one at a
-time to each worker as it becomes free and to this process between its own
-(:func:`_share`): the parent checks as soon as it starts, a worker as soon as it has
-started, and each side runs first what it compiled and checked itself (a model checked by
-a worker stays there for a run it then gets), so nothing waits and little is built twice.
+loading and checks. The checks and then the runs are handed out longest first (by
+:attr:`~kinsim.jobs.preflight.Prepared.cost`: a redundant arm's run solved at many values
+of its redundant joint costs several times its steps), one at a time to each worker as it
+becomes free and to this process between its own (:func:`_share`): the parent checks as
+soon as it starts, a worker once it has warmed up (nothing this process could do waits for
+a worker still starting), and each side runs first what it compiled and checked itself (a
+model checked by a worker stays there for a run it then gets), so nothing waits and
+little is built twice.
 """
 
 from __future__ import annotations
@@ -161,7 +163,7 @@ def prepare_on(
         check.add_done_callback(copy)
         return out
 
-    checks = _share(order, pool.jobs, here, there)
+    checks = _share(order, pool.jobs, here, there, ready=pool.ready)
     memory = available_bytes()
     need_disk = 0.0
     prepared = []
@@ -182,15 +184,18 @@ def _share(
     mine: Callable[[int], bool] = lambda i: False,
     between: Callable[[], None] = lambda: None,
     shared: dict[int, Future[_T]] | None = None,
+    ready: Sequence[Future[None]] = (),
 ) -> dict[int, Future[_T]]:
     """Do every item of ``order`` (indices, first first) once: in this process
     (``here(i)``, one after the other) and on ``workers`` workers (``there(i)``: a future;
-    each worker is given its next item when its last one is done). This process takes the
-    first item left that is ``mine`` (a model it compiled, say), else the first; a worker
-    the first that is not, else the first. Returns when this process finds nothing left;
-    the workers' futures may still be running. An exception is kept in its item's future
-    (read them in the order given to see the first). ``between`` is called here after each
-    item done here; the futures go into ``shared`` as they are made, where given."""
+    each worker is given its first item once its ``ready`` future is done, where given,
+    and its next one when its last one is done: an item is not left waiting for a worker
+    still starting while this process could do it). This process takes the first item
+    left that is ``mine`` (a model it compiled, say), else the first; a worker the first
+    that is not, else the first. Returns when this process finds nothing left; the
+    workers' futures may still be running. An exception is kept in its item's future (read
+    them in the order given to see the first). ``between`` is called here after each item
+    done here; the futures go into ``shared`` as they are made, where given."""
     lock = threading.Lock()
     left = list(order)
     out: dict[int, Future[_T]] = {} if shared is None else shared
@@ -218,8 +223,12 @@ def _share(
             fut.add_done_callback(feed)
             return
 
-    for _ in range(workers):
-        feed()
+    if ready:
+        for started in ready[:workers]:
+            started.add_done_callback(feed)
+    else:
+        for _ in range(workers):
+            feed()
     while True:
         with lock:
             i = take(True)
@@ -436,6 +445,7 @@ def _pool(
                 mine=lambda i: prepared[i].sim is not None,
                 between=lambda: finish(False),
                 shared=futures,
+                ready=pool.ready,
             )
         )
         finish(True)

@@ -27,7 +27,7 @@ import signal
 import threading
 import time
 from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import Future, ProcessPoolExecutor
 from contextlib import contextmanager
 from pathlib import Path
 from types import FrameType
@@ -186,6 +186,8 @@ class WorkerPool:
         self.jobs = jobs
         self.progress: Any = self._context.SimpleQueue() if progress else None
         self._stopped = self._context.Event()
+        self.ready: list[Future[None]] = []
+        """Done as the workers have warmed up (:meth:`warm_up`; empty: not asked)."""
         self.executor = ProcessPoolExecutor(
             jobs,
             mp_context=self._context,
@@ -201,9 +203,9 @@ class WorkerPool:
     def warm_up(self) -> None:
         """Start every worker now, each importing what a run needs (MuJoCo, the IK, Rerun
         where the batch records): what the parent does meanwhile (checking the scenarios)
-        hides their start-up."""
-        for _ in range(self.jobs):
-            self.executor.submit(warm_worker)
+        hides their start-up. :attr:`ready` holds one future a worker, done as it has
+        warmed up."""
+        self.ready = [self.executor.submit(warm_worker) for _ in range(self.jobs)]
 
     def stop(self, logs: Path | None = None) -> None:
         """End every worker: SIGTERM (each removes what it was writing), SIGKILL after

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kinsim.errors import ParameterError, RecordingError, ScenarioError
+from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.jobs.models import simulation
 from kinsim.model.memory import available_bytes
 from kinsim.physics.harness import Simulation
@@ -33,7 +34,13 @@ and the compiled IK (measured: ~340 MB)."""
 MAP_COST_STEPS = 200_000
 """A workspace map's cost in steps of a run: a run that misses targets measures its path
 against its arm's map (:mod:`kinsim.scenario.unreached`), which for a serial arm samples
-10^6 configurations (~2.5 s on this machine's core, a run's step ~12 us)."""
+10^6 configurations (~2.5 s on this machine's core, a run's step ~12 us), unless the
+map is kept on disk (:mod:`kinsim.workspace.stored`: read in ~1 ms)."""
+REDUNDANT_VALUE_COST = 0.25
+"""What each value of a 7-joint arm's redundant joint (``[ik] redundancy``) adds to a
+step's cost, in steps: every target is solved in closed form at every value, every
+branch (measured, 2026-12-24: ``panda_redundant_obstacle``, 37 values, 3,001 steps, takes
+1.06 s, ~350 us a step, where the default suite's other runs take 6-60 us a step)."""
 RECORDED_SAMPLE_BYTES = 60.0
 """Bytes a recorded sample takes per temporal entity (measured: ~35 with Rerun's
 row ids, times and compression; 17 entities on the PUMA 560)."""
@@ -54,11 +61,21 @@ class Prepared:
         return round(self.scenario.motion.duration / self.scenario.sim.timestep) + 1
 
     @property
-    def cost(self) -> int:
-        """What the run is expected to cost, in steps: its steps, and
-        :data:`MAP_COST_STEPS` more where it expects to leave the workspace (what hands
-        the longest runs out first, :mod:`kinsim.jobs.parallel`)."""
-        return self.steps + (MAP_COST_STEPS if self.scenario.expect == "unreachable" else 0)
+    def cost(self) -> float:
+        """What the run is expected to cost, in steps (what hands the longest runs out
+        first, :mod:`kinsim.jobs.parallel`): its steps, more a step where it solves every
+        target at many values of a redundant joint (:data:`REDUNDANT_VALUE_COST`), and
+        :data:`MAP_COST_STEPS` more where it expects to leave the workspace and must build
+        its map."""
+        mech = self.scenario.mechanism
+        values = len(mech.values) if isinstance(mech, RedundantRobot) else 0
+        cost = self.steps * (1.0 + REDUNDANT_VALUE_COST * values)
+        if self.scenario.expect == "unreachable":
+            from kinsim.workspace.build import default_map_kept  # ~30 ms: where it may
+
+            if not default_map_kept(mech):
+                cost += MAP_COST_STEPS
+        return cost
 
 
 def run_bytes(sim: Simulation, steps: int) -> float:

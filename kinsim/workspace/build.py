@@ -23,7 +23,7 @@ from kinsim.workspace.grid import Grid, check_voxel
 from kinsim.workspace.kinds import mapper_for
 from kinsim.workspace.map import WorkspaceMap
 from kinsim.workspace.serial import Progress
-from kinsim.workspace.stored import stored_map
+from kinsim.workspace.stored import map_file, stored_map
 
 DEFAULT_ORIENTATIONS = 24
 """Orientations of a dexterous map by default."""
@@ -130,3 +130,12 @@ def default_map(mech: Mechanism) -> WorkspaceMap:
             mech, samples, 0, lambda: workspace_map(mech, samples=samples, seed=0)
         )
     return _CACHE[mech]
+
+
+def default_map_kept(mech: Mechanism) -> bool:
+    """Whether :func:`default_map` of ``mech`` would be read, not built: made in this
+    process already, or kept on disk."""
+    if mech in _CACHE:
+        return True
+    path = map_file(mech, mapper_for(mech).scenario_samples, 0)
+    return path is not None and path.is_file()

@@ -112,3 +112,92 @@ def test_j_n_is_this_process_and_n_minus_1_workers() -> None:
     assert workers(2, 4) == 1
     assert workers(8, 3) == 2  # no more processes than runs
     assert workers(4, 4, spawn=True) == 0  # a live viewer: one run at a time, here
+
+
+def test_a_worker_is_given_work_only_once_it_has_started() -> None:
+    """A worker still starting (seconds) is handed nothing this process could do itself
+    meanwhile; once its ``ready`` future is done it takes its share."""
+    from concurrent.futures import Future
+
+    def run(ready: list[Future[None]], start_at: int | None) -> tuple[list[int], list[int]]:
+        here, there = [], []
+
+        def do_here(i: int) -> int:
+            here.append(i)
+            if i == start_at:
+                ready[0].set_result(None)  # the worker has started meanwhile
+            return i
+
+        def do_there(i: int) -> Future[int]:
+            there.append(i)
+            done: Future[int] = Future()
+            done.set_result(i)
+            return done
+
+        out = parallel._share(range(5), 1, do_here, do_there, ready=ready)
+        assert sorted(out) == list(range(5))
+        assert all(out[i].result() == i for i in range(5))
+        return here, there
+
+    assert run([Future()], None) == ([0, 1, 2, 3, 4], [])  # it never started
+    assert run([Future()], 1) == ([0, 1], [2, 3, 4])  # started during item 1
+    started: Future[None] = Future()
+    started.set_result(None)
+    assert run([started], None) == ([], [0, 1, 2, 3, 4])  # started before: it took all
+    # Without readiness futures, every worker is handed its first item at once.
+    assert run([], None) == ([], [0, 1, 2, 3, 4])
+
+
+def test_the_longest_runs_go_first_by_their_real_cost() -> None:
+    """A run of a redundant arm solved at 37 values of its redundant joint costs several
+    times its steps (every target at every value), so it is handed out before runs with
+    more steps; one that expects to leave the workspace counts its map only where the map
+    must be built."""
+    from kinsim.jobs.preflight import MAP_COST_STEPS, REDUNDANT_VALUE_COST, Prepared
+
+    scenarios = ROOT / "scenarios"
+    red = Prepared(load_scenario(scenarios / "panda_redundant_obstacle.toml"), None)
+    line = Prepared(load_scenario(scenarios / "panda_line.toml"), None)
+    tour = Prepared(load_scenario(scenarios / "puma_branch_tour.toml"), None)
+    assert red.steps == line.steps == 3001
+    assert tour.steps == 8001
+    assert line.cost == 3001
+    assert red.cost == pytest.approx(3001 * (1 + REDUNDANT_VALUE_COST * 37))
+    assert red.cost > 3 * tour.cost > 3 * tour.steps - 1
+    assert 10 * tour.steps < MAP_COST_STEPS
+
+
+@pytest.mark.slow
+def test_a_run_that_leaves_the_workspace_counts_its_map_until_it_is_kept(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+) -> None:
+    from kinsim.jobs.preflight import MAP_COST_STEPS, Prepared
+    from kinsim.workspace.build import default_map
+
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))  # no map kept yet
+    leaves = Prepared(load_scenario(ROOT / "scenarios" / "puma_leaves_workspace.toml"), None)
+    assert leaves.cost == leaves.steps + MAP_COST_STEPS
+    default_map(leaves.scenario.mechanism)  # built and kept on disk
+    assert leaves.cost == leaves.steps
+    again = Prepared(load_scenario(ROOT / "scenarios" / "puma_leaves_workspace.toml"), None)
+    assert again.scenario.mechanism is not leaves.scenario.mechanism
+    assert again.cost == again.steps  # read from disk, not built
+
+
+def test_a_file_that_fails_to_load_after_the_workers_started_stops_them(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """With ``-j`` given, the workers start before the files are read (their start-up
+    overlaps the loading); a bad file then is still one line, exit 2, no worker left."""
+    good = tmp_path / "good.toml"
+    good.write_text(puma_circle(1.0, 0.05, name="good"))
+    bad = tmp_path / "bad.toml"
+    bad.write_text(puma_circle(1.0, 0.05, name="bad").replace('kind = "circle"', 'kind = "spiral"'))
+    logs = tmp_path / "logs"
+    code = main(["run", str(good), str(bad), "-j", "2", "--logs", str(logs)])
+    err = capsys.readouterr().err
+    assert code == 2
+    assert err.count("\n") == 1
+    assert f"{bad}: path.kind" in err, err
+    assert not logs.exists() or not any(logs.iterdir())
+    assert mp.active_children() == []
