@@ -383,7 +383,10 @@ def early_pool(
     except BaseException:
         pool.stop(logs)  # each worker removes its half-written recording first
         raise
-    pool.executor.shutdown()
+    if all(started.done() for started in pool.ready):
+        pool.executor.shutdown()
+    else:  # a worker still starting was given nothing: ended now, not waited for (~1 s)
+        pool.stop()
 
 
 def _pool(

@@ -201,3 +201,16 @@ def test_a_file_that_fails_to_load_after_the_workers_started_stops_them(
     assert f"{bad}: path.kind" in err, err
     assert not logs.exists() or not any(logs.iterdir())
     assert mp.active_children() == []
+
+
+def test_a_worker_still_starting_when_the_batch_ends_is_ended_not_waited_for() -> None:
+    """A short batch done here before its worker has warmed up (importing MuJoCo, numba
+    and the kernels: a second or more) ends that worker at once: the process does not
+    wait for a start-up whose worker would get nothing."""
+    with parallel.early_pool(2, 4) as pool:
+        assert pool is not None
+        (started,) = pool.ready
+        assert not started.done()  # spawned a moment ago
+    assert mp.active_children() == []
+    assert started.done()
+    assert started.cancelled() or started.exception() is not None  # cut, not finished
