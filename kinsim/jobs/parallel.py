@@ -53,8 +53,10 @@ _T = TypeVar("_T")
 
 AUTO_PARALLEL_STEPS = 400_000
 """Steps of all runs together above which ``kinsim run`` runs several at once by default:
-a worker process takes ~2 s of CPU to start (MuJoCo, Rerun, the compiled IK), which
-shorter batches would not win back."""
+a worker process takes ~1.5-2 s of CPU to start (MuJoCo, numba, the compiled IK), which
+shorter batches rarely win back on 2 cores (2026-12-24: three 20 s PUMA circles take
+2.8-3.0 s with ``-j 1``, 3.2-3.5 s with ``-j 2``; the built-in suite, many short runs
+whose fixed costs overlap, 3.7-4.2 against 3.1-3.7 s)."""
 
 
 def default_jobs(steps: int, runs: int) -> int:
@@ -62,7 +64,9 @@ def default_jobs(steps: int, runs: int) -> int:
     a pair of cores, since a run keeps two threads busy (it plans while MuJoCo steps).
     Measured on 2 cores (2026-12-24): 4 PUMA circles of 500 s, 2,000,004 steps, take
     16.7 s with ``-j 1`` and 17.4 s with ``-j 2`` (31.4 s of CPU against 26.6: the four
-    threads contend), the built-in suite 6.0-6.6 against 5.9-7.0 s: on 2 cores one."""
+    threads contend). A shorter batch runs here alone; given ``-j 2``, the built-in suite
+    (74,268 steps) now takes 3.1-3.7 s against 3.7-4.2 s with ``-j 1`` (its workers'
+    start-up overlaps the files' loading and checks)."""
     return min(max(1, cores() // 2), runs) if steps >= AUTO_PARALLEL_STEPS else 1
 
 
