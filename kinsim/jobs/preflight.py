@@ -19,7 +19,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from kinsim.errors import ParameterError, RecordingError, ScenarioError
-from kinsim.ik.redundant_path import RedundantRobot
 from kinsim.jobs.models import simulation
 from kinsim.model.memory import available_bytes
 from kinsim.physics.harness import Simulation
@@ -36,11 +35,14 @@ MAP_COST_STEPS = 200_000
 against its arm's map (:mod:`kinsim.scenario.unreached`), which for a serial arm samples
 10^6 configurations (~2.5 s on this machine's core, a run's step ~12 us), unless the
 map is kept on disk (:mod:`kinsim.workspace.stored`: read in ~1 ms)."""
-REDUNDANT_VALUE_COST = 0.25
-"""What each value of a 7-joint arm's redundant joint (``[ik] redundancy``) adds to a
-step's cost, in steps: every target is solved in closed form at every value, every
-branch (measured, 2026-12-24: ``panda_redundant_obstacle``, 37 values, 3,001 steps, takes
-1.06 s, ~350 us a step, where the default suite's other runs take 6-60 us a step)."""
+BRANCH_COST = 1 / 32
+"""What each branch a sample solves beyond a 6-joint arm's eight adds to a step's cost, in
+steps: a redundant arm solved at many values of its redundant joint (``[ik] redundancy``)
+solves every branch at every value (measured, 2026-12-24: ``panda_redundant_obstacle``,
+37 x 8 branches, 3,001 steps, takes 1.06 s, ~350 us a step, where the default suite's
+other runs take 6-65 us a step)."""
+WIDE_BRANCHES = 8
+"""Branches a sample may solve before :data:`BRANCH_COST` counts (a 6-joint closed form's)."""
 RECORDED_SAMPLE_BYTES = 60.0
 """Bytes a recorded sample takes per temporal entity (measured: ~35 with Rerun's
 row ids, times and compression; 17 entities on the PUMA 560)."""
@@ -63,13 +65,13 @@ class Prepared:
     @property
     def cost(self) -> float:
         """What the run is expected to cost, in steps (what hands the longest runs out
-        first, :mod:`kinsim.jobs.parallel`): its steps, more a step where it solves every
-        target at many values of a redundant joint (:data:`REDUNDANT_VALUE_COST`), and
-        :data:`MAP_COST_STEPS` more where it expects to leave the workspace and must build
-        its map."""
+        first, :mod:`kinsim.jobs.parallel`): its steps, more a step where a sample solves
+        more branches than a 6-joint arm's eight (:data:`BRANCH_COST`: a redundant arm at
+        many values of its redundant joint), and :data:`MAP_COST_STEPS` more where it
+        expects to leave the workspace and must build its map."""
         mech = self.scenario.mechanism
-        values = len(mech.values) if isinstance(mech, RedundantRobot) else 0
-        cost = self.steps * (1.0 + REDUNDANT_VALUE_COST * values)
+        wide = max(0, len(mech.branch_labels) - WIDE_BRANCHES)
+        cost = self.steps * (1.0 + BRANCH_COST * wide)
         if self.scenario.expect == "unreachable":
             from kinsim.workspace.build import default_map_kept  # ~30 ms: where it may
 

@@ -150,10 +150,10 @@ def test_a_worker_is_given_work_only_once_it_has_started() -> None:
 
 def test_the_longest_runs_go_first_by_their_real_cost() -> None:
     """A run of a redundant arm solved at 37 values of its redundant joint costs several
-    times its steps (every target at every value), so it is handed out before runs with
+    times its steps (every branch at every value), so it is handed out before runs with
     more steps; one that expects to leave the workspace counts its map only where the map
     must be built."""
-    from kinsim.jobs.preflight import MAP_COST_STEPS, REDUNDANT_VALUE_COST, Prepared
+    from kinsim.jobs.preflight import BRANCH_COST, MAP_COST_STEPS, Prepared
 
     scenarios = ROOT / "scenarios"
     red = Prepared(load_scenario(scenarios / "panda_redundant_obstacle.toml"), None)
@@ -162,7 +162,9 @@ def test_the_longest_runs_go_first_by_their_real_cost() -> None:
     assert red.steps == line.steps == 3001
     assert tour.steps == 8001
     assert line.cost == 3001
-    assert red.cost == pytest.approx(3001 * (1 + REDUNDANT_VALUE_COST * 37))
+    assert len(red.scenario.mechanism.branch_labels) == 37 * 8
+    assert red.cost == pytest.approx(3001 * (1 + BRANCH_COST * (37 - 1) * 8))
+    assert tour.cost == 8001  # eight branches: a step a step
     assert red.cost > 3 * tour.cost > 3 * tour.steps - 1
     assert 10 * tour.steps < MAP_COST_STEPS
 
