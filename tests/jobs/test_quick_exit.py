@@ -9,6 +9,7 @@ quick exit, which does write it: the check can fail.
 from __future__ import annotations
 
 import atexit
+import json
 import multiprocessing as mp
 import subprocess
 import sys
@@ -157,3 +158,28 @@ def test_the_kinsim_program_skips_the_teardown_that_main_alone_leaves(tmp_path: 
         assert proc.returncode == 0, proc.stderr
         assert proc.stdout.startswith("puma560: q = ")
         assert marker.exists() == freed, entry
+
+
+@pytest.mark.slow
+def test_recordings_written_before_a_quick_exit_are_whole(tmp_path: Path) -> None:
+    """``kinsim run -j 2`` as a user runs it: the parent's recording and its worker's are
+    finished and readable (a quick exit after a file half-flushed would cut it short), and
+    say what the table said."""
+    from kinsim.recording.read import read_recording
+
+    root = Path(__file__).resolve().parents[2] / "scenarios"
+    names = ("puma_circle_too_fast", "stanford_line")
+    proc = subprocess.run(
+        [sys.executable, "-m", "kinsim", "run", "-j", "2", "--json", "--logs", str(tmp_path)]
+        + [str(root / f"{n}.toml") for n in names],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    table = {r["scenario"]: r for r in json.loads(proc.stdout)["results"]}
+    for name in names:
+        rec = read_recording(tmp_path / f"{name}.rrd")
+        assert table[name]["ok"]  # as the scenario expects
+        assert rec.summary["verdict"] == table[name]["verdict"]
+        assert len(rec.series) > 5
