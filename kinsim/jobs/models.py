@@ -25,7 +25,7 @@ from contextvars import ContextVar
 from typing import TYPE_CHECKING
 
 from kinsim.ik.robot import share_mechanisms_for_good, shared_mechanisms
-from kinsim.model.mechanism import Mechanism
+from kinsim.model.mechanism import Mechanism, kind_name
 
 if TYPE_CHECKING:  # MuJoCo loads where a model is first built
     from kinsim.physics.harness import Simulation
@@ -67,8 +67,7 @@ def _plant(mech: Mechanism) -> object | None:
     text = mech.model_text
     if text is None:
         return None
-    kind = f"{type(mech).__module__}.{type(mech).__qualname__}"
-    return (kind, text, str(getattr(mech, "source", None)))
+    return (kind_name(mech), text, str(getattr(mech, "source", None)))
 
 
 def simulation(sc: Scenario) -> Simulation:

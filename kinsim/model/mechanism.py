@@ -202,6 +202,12 @@ class Mechanism(Protocol):
         """``(T,)`` distance from singularity (0 at a singular configuration)."""
 
 
+def kind_name(mech: Mechanism) -> str:
+    """The mechanism's kind as its class's module and name (``kinsim.ik.robot.Robot``):
+    what tells two models of the same text apart, since each kind builds its own."""
+    return f"{type(mech).__module__}.{type(mech).__qualname__}"
+
+
 def planar_poses(xy: ArrayLike, phi: ArrayLike | None = None) -> FloatArray:
     """``(T, 4, 4)`` poses in a plane: ``Rz(phi)`` at ``(x, y, 0)``; identity rotation when
     ``phi`` is None."""

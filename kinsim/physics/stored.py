@@ -24,7 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from kinsim.cache import Store
-from kinsim.model.mechanism import Mechanism
+from kinsim.model.mechanism import Mechanism, kind_name
 from kinsim.physics.engine import mujoco
 from kinsim.physics.settings import Obstacle, SimSettings
 
@@ -62,8 +62,7 @@ def model_file(
     text = mech.model_text
     if text is None:
         return None
-    kind = f"{type(mech).__module__}.{type(mech).__qualname__}"
-    parts = (_libraries(), kind, text, repr(settings), repr(tuple(obstacles)))
+    parts = (_libraries(), kind_name(mech), text, repr(settings), repr(tuple(obstacles)))
     return MODELS.file(mech.name, [p.encode() for p in parts])
 
 

@@ -125,9 +125,9 @@ def default_map(mech: Mechanism) -> WorkspaceMap:
     once per mechanism object (what scenario runs compare paths with), and kept on disk
     for the next process (:mod:`kinsim.workspace.stored`)."""
     if mech not in _CACHE:
-        samples = mapper_for(mech).scenario_samples
+        samples, seed = _default_sampling(mech)
         _CACHE[mech] = stored_map(
-            mech, samples, 0, lambda: workspace_map(mech, samples=samples, seed=0)
+            mech, samples, seed, lambda: workspace_map(mech, samples=samples, seed=seed)
         )
     return _CACHE[mech]
 
@@ -137,5 +137,10 @@ def default_map_kept(mech: Mechanism) -> bool:
     process already, or kept on disk."""
     if mech in _CACHE:
         return True
-    path = map_file(mech, mapper_for(mech).scenario_samples, 0)
+    path = map_file(mech, *_default_sampling(mech))
     return path is not None and path.is_file()
+
+
+def _default_sampling(mech: Mechanism) -> tuple[int | None, int]:
+    """The samples and seed of :func:`default_map` of ``mech``."""
+    return mapper_for(mech).scenario_samples, 0
