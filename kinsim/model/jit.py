@@ -85,14 +85,68 @@ def _end() -> None:
         callback(spent)
 
 
+BLAS_MODULES = ("scipy.linalg.cython_blas", "scipy.linalg.cython_lapack")
+"""The extension modules numba takes BLAS and LAPACK from (and
+:mod:`kinsim.ik.general_6r.lapack` its LAPACK calls)."""
+
+
+def load_blas() -> bool:
+    """Load :data:`BLAS_MODULES` without the rest of ``scipy.linalg``; True where they are
+    loaded (by this call or before it).
+
+    numba's CPU target, as a process first compiles or loads a cached kernel, imports
+    ``scipy.linalg.cython_blas`` to see that BLAS is there, and Python imports the
+    package first: all of ``scipy.linalg`` (~0.13 s of a run's start-up, ~0.3 s in a
+    fresh process), of which numba and kinsim use these two modules alone. They are plain
+    extension modules in that package's folder: found here by the standard library's own
+    finder and loaded under their full names (~6 ms), so that numba's import, and any
+    later ``import scipy.linalg``, finds them loaded (the same modules, the same
+    functions; ``import scipy.linalg.cython_blas`` or ``from scipy.linalg import
+    cython_blas`` names them, though the package, imported after, has no such attribute
+    until one of those runs). Where anything differs (no scipy, another layout, a failed load) nothing
+    stays half done, and numba imports them its own way."""
+    if all(name in sys.modules for name in BLAS_MODULES):
+        return True
+    if "scipy.linalg" in sys.modules:
+        return False  # numba's import finds its modules the usual way, at no cost
+    import importlib.machinery
+    import importlib.util
+
+    try:
+        import scipy
+    except ImportError:
+        return False
+    folder = os.path.join(os.path.dirname(scipy.__file__ or ""), "linalg")
+    loader = importlib.machinery.ExtensionFileLoader
+    finder = importlib.machinery.FileFinder(
+        folder, (loader, importlib.machinery.EXTENSION_SUFFIXES)
+    )
+    for name in BLAS_MODULES:
+        if name in sys.modules:
+            continue
+        spec = finder.find_spec(name)
+        if spec is None or spec.loader is None:
+            return False
+        try:
+            module = importlib.util.module_from_spec(spec)
+            sys.modules[name] = module
+            spec.loader.exec_module(module)
+        except Exception:
+            sys.modules.pop(name, None)
+            return False
+    return True
+
+
 def watch() -> None:
-    """Hook numba's compile events (imports numba; idempotent, thread-safe)."""
+    """Hook numba's compile events (imports numba; idempotent, thread-safe), and load
+    numba's BLAS modules the short way first (:func:`load_blas`)."""
     global _installed
     if _installed:
         return
     with _lock:
         if _installed:
             return
+        load_blas()
         try:
             from numba.core import event
         except ImportError:  # no numba: nothing ever compiles

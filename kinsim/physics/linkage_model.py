@@ -43,7 +43,8 @@ from kinsim.model.fivebar import PIVOT_HEIGHT, FiveBar, fivebar_joint_angles
 from kinsim.model.linkage import PLANE_QUAT
 from kinsim.model.quadruped import FOOT_HEIGHT, Quadruped
 from kinsim.model.transforms import FloatArray
-from kinsim.physics.engine import compile_model, mjcf, mujoco
+from kinsim.physics import engine
+from kinsim.physics.engine import compile_model, mujoco
 from kinsim.physics.settings import LINKAGE_SETTINGS, SimSettings
 from kinsim.physics.xml import (
     Built,
@@ -196,7 +197,7 @@ def quadruped_home_qpos(qd: Quadruped) -> FloatArray:
 
 def fivebar_model(fb: FiveBar, settings: SimSettings = LINKAGE_SETTINGS) -> Built:
     """The five-bar's MJCF (``dm_control.mjcf.RootElement``) and its servos."""
-    root = mjcf.RootElement(model=fb.name)
+    root = engine.mjcf.RootElement(model=fb.name)
     _defaults(root, settings)
     # The lecture's plane stands vertically, the pivots on a stand (fb.task_frame).
     wb = root.worldbody.add(
@@ -245,7 +246,7 @@ def fivebar_model(fb: FiveBar, settings: SimSettings = LINKAGE_SETTINGS) -> Buil
 
 def quadruped_model(qd: Quadruped, settings: SimSettings = LINKAGE_SETTINGS) -> Built:
     """The quadruped's MJCF (``dm_control.mjcf.RootElement``) and its servos."""
-    root = mjcf.RootElement(model=qd.name)
+    root = engine.mjcf.RootElement(model=qd.name)
     _defaults(root, settings)
     plane = root.worldbody.add(
         "body", name="plane", pos=[0.0, 0.0, FOOT_HEIGHT], quat=list(PLANE_QUAT)

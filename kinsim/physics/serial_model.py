@@ -52,8 +52,8 @@ import numpy as np
 from kinsim.model.chain import SerialChain
 from kinsim.model.dh import Convention, DHRow
 from kinsim.model.transforms import FloatArray, matrix_to_quat, x_screw, z_screw
-from kinsim.physics import scene
-from kinsim.physics.engine import compile_model, mjcf, mujoco
+from kinsim.physics import engine, scene
+from kinsim.physics.engine import compile_model, mujoco
 from kinsim.physics.serial_dress import (
     Stand,
     add_flange,
@@ -219,7 +219,7 @@ def robot_model(robot: SerialChain, settings: SimSettings | None = None) -> Buil
 
 def _skeleton(robot: SerialChain, settings: SimSettings) -> Any:
     """Bodies, joints, geoms, sites and keyframe; no actuators yet."""
-    root = mjcf.RootElement(model=robot.name)
+    root = engine.mjcf.RootElement(model=robot.name)
     add_options(root, settings)
     radius = link_radius(robot)
 

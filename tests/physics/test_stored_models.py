@@ -201,3 +201,44 @@ def test_a_with_settings_copy_writes_the_text_of_its_settings(cache_home: Path) 
     copy = Simulation(robot).with_settings(other)
     assert copy.xml == Simulation(robot, other).xml
     assert copy.xml != Simulation(robot).xml
+
+
+_DM_PROBE = """
+import json, sys
+from kinsim.ik.robot import load_robot
+from kinsim.physics.harness import Simulation
+from kinsim.physics.settings import SimSettings
+Simulation(load_robot("puma560"), SimSettings())
+before = "dm_control.mjcf" in sys.modules
+from kinsim.physics import engine
+engine.mjcf.RootElement(model="probe")
+print(json.dumps([before, "dm_control.mjcf" in sys.modules]))
+"""
+
+
+@pytest.mark.slow
+def test_a_simulation_from_a_kept_text_imports_no_dm_control(cache_home: Path) -> None:
+    """dm_control's mjcf (~0.13 s of a process's start-up) is imported where a model is
+    written, not where its kept text is read; ``engine.mjcf`` imports it on first use."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "XDG_CACHE_HOME": str(cache_home.parents[1])}
+
+    def probe() -> list[bool]:
+        done = subprocess.run(
+            [sys.executable, "-c", _DM_PROBE],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=True,
+            env=env,
+        )
+        got: list[bool] = json.loads(done.stdout.splitlines()[-1])
+        return got
+
+    assert probe() == [True, True]  # an empty cache: the model is written (and kept)
+    assert any(cache_home.iterdir())
+    assert probe() == [False, True]  # read from the kept text: no dm_control until asked
