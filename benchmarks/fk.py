@@ -8,8 +8,13 @@ matrices, the lecture's ``i-1_T_i``), with the ratios, all measured in the same 
 same inputs (each figure the best of interleaved runs). Every result is checked against
 the baseline's before timing, so all compute the same thing. Then the public call on one
 thread against every thread numba has (``NUMBA_NUM_THREADS``, by default every core) for
-10^4, 10^5 and 10^6 configurations, and the one-time cost of loading the compiled kernel
-(numba's import and its on-disk cache) in a fresh process.
+10^4, 10^5 and 10^6 configurations, two ways: calls alternated one by one between the
+thread counts (the second core idles for the length of each one-thread call, and a virtual
+machine's idle core takes tens of microseconds to wake: what a caller pays who calls now
+and then), and steady, each count's calls back to back in blocks, the blocks alternated
+(the throughput of a caller who calls in a loop; each block's first call, which wakes the
+threads, left out). Then the one-time cost of loading the compiled kernel (numba's import
+and its on-disk cache) in a fresh process.
 
     python benchmarks/fk.py [--n 200000] [--repeat 9]
 """
@@ -95,6 +100,28 @@ def best_times(fns: dict[str, Callable[[], object]], repeat: int) -> dict[str, f
             start = time.perf_counter()
             fn()
             best[name] = min(best[name], time.perf_counter() - start)
+    return best
+
+
+def steady_times(
+    fns: dict[int, Callable[[], object]], repeat: int, rounds: int = 7
+) -> dict[int, float]:
+    """Fastest call [s] of each thread count's function run ``repeat`` times back to back
+    (its first call of a block, which wakes the threads, not counted), the blocks taking
+    turns for ``rounds`` rounds."""
+    best = dict.fromkeys(fns, float("inf"))
+    before = numba.get_num_threads()
+    try:
+        for _ in range(rounds):
+            for count, fn in fns.items():
+                numba.set_num_threads(count)
+                fn()
+                for _ in range(repeat):
+                    start = time.perf_counter()
+                    fn()
+                    best[count] = min(best[count], time.perf_counter() - start)
+    finally:
+        numba.set_num_threads(before)
     return best
 
 
@@ -225,7 +252,7 @@ def main() -> None:
         f"matmul chain {us['fk matmul']:.1f}: x{us['fk matmul'] / us['fk']:.1f}), jacobian "
         f"{us['jac']:.1f} us (numpy kernel {us['jac numpy']:.1f})"
     )
-    print(f"public call on 1 thread against {nthreads} (ns/config; the best of interleaved runs)")
+    print(f"public call on 1 thread against {nthreads} (ns/config)")
     rng = np.random.default_rng(1)
     for n in (10_000, 100_000, 1_000_000):
         qn = robot.random_q(n, rng)
@@ -235,12 +262,19 @@ def main() -> None:
             fns[f"{name} 1"] = threads(1, lambda fn=fn, qn=qn: fn(qn))
             fns[f"{name} N"] = threads(nthreads, lambda fn=fn, qn=qn: fn(qn))
         tn = best_times(fns, rep)
-        for name in ("fk", "jacobian"):
+        for name, fn in (("fk", robot.fk), ("jacobian", robot.jacobian)):
             one, many = tn[f"{name} 1"] / n * 1e9, tn[f"{name} N"] / n * 1e9
-            ok = one / many >= THREADS_TARGET
+            steady = steady_times(
+                {1: lambda fn=fn, qn=qn: fn(qn), nthreads: lambda fn=fn, qn=qn: fn(qn)},
+                max(3, rep // 7),
+            )
+            s_one, s_many = steady[1] / n * 1e9, steady[nthreads] / n * 1e9
+            ok = s_one / s_many >= THREADS_TARGET
             print(
-                f"  {name:8s} {n:>9,}: 1 thread {one:6.1f}   {nthreads} threads {many:6.1f}   "
-                f"x{one / many:4.2f}   target >= x{THREADS_TARGET}: {'PASS' if ok else 'MISS'}"
+                f"  {name:8s} {n:>9,}: alternated call by call: 1 thread {one:6.1f}   "
+                f"{nthreads} threads {many:6.1f}   x{one / many:4.2f};   steady: 1 thread "
+                f"{s_one:6.1f}   {nthreads} threads {s_many:6.1f}   x{s_one / s_many:4.2f}   "
+                f"target >= x{THREADS_TARGET} (steady): {'PASS' if ok else 'MISS'}"
             )
     load, first = load_seconds()
     print(

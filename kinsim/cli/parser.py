@@ -199,7 +199,11 @@ def add_run(p: argparse.ArgumentParser) -> None:
         help="solve every path with your own IK function ik(robot, target, q_ref) -> q or "
         "None (module:function or path/to/file.py:function)",
     )
-    jobs_arg(p, "scenarios run at once, one process each (default: one per core)")
+    jobs_arg(
+        p,
+        "scenarios run at once, one process each (default: one a core for 4 runs or more of "
+        "10,000 steps or fewer on average, one a pair of cores from 400,000 steps, else one)",
+    )
 
 
 def jobs_arg(p: argparse.ArgumentParser, what: str) -> None:

@@ -55,18 +55,33 @@ AUTO_PARALLEL_STEPS = 400_000
 """Steps of all runs together above which ``kinsim run`` runs several at once by default:
 a worker process takes ~1.5-2 s of CPU to start (MuJoCo, numba, the compiled IK), which
 shorter batches rarely win back on 2 cores (2026-12-24: three 20 s PUMA circles take
-2.8-3.0 s with ``-j 1``, 3.2-3.5 s with ``-j 2``; the built-in suite, many short runs
-whose fixed costs overlap, 3.7-4.2 against 3.1-3.7 s)."""
+2.8-3.0 s with ``-j 1``, 3.2-3.5 s with ``-j 2``), except many short runs, whose fixed
+costs overlap (:func:`default_jobs`)."""
+
+
+SHORT_RUN_STEPS = 10_000
+"""Mean steps a run at or under which a batch of :data:`SHORT_RUNS` runs or more is many
+short runs (see :func:`default_jobs`)."""
+SHORT_RUNS = 4
+"""Runs from which a batch of short ones runs on every core by default."""
 
 
 def default_jobs(steps: int, runs: int) -> int:
-    """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given: one
-    a pair of cores, since a run keeps two threads busy (it plans while MuJoCo steps).
-    Measured on 2 cores (2026-12-24): 4 PUMA circles of 500 s, 2,000,004 steps, take
-    16.7 s with ``-j 1`` and 17.4 s with ``-j 2`` (31.4 s of CPU against 26.6: the four
-    threads contend). A shorter batch runs here alone; given ``-j 2``, the built-in suite
-    (74,268 steps) now takes 3.1-3.7 s against 3.7-4.2 s with ``-j 1`` (its workers'
-    start-up overlaps the files' loading and checks)."""
+    """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given.
+
+    - Many short runs (at least :data:`SHORT_RUNS`, at most :data:`SHORT_RUN_STEPS` steps
+      a run on average): one a core. Their fixed costs (each robot's model, its IK
+      binding and compiled kernels, each map, each check) are most of their time, and
+      overlap across processes. Measured on 2 cores (2026-12-24, alternated rounds): the
+      built-in suite (18 runs, 74,268 steps) 4.23-4.68 s with ``-j 1``, 3.30-3.44 s with
+      ``-j 2``; eight 10 s PUMA circles (80,008 steps) 2.15-2.63 against 1.95-2.73 s.
+    - Otherwise one a pair of cores, and only from :data:`AUTO_PARALLEL_STEPS` steps: a
+      run keeps two threads busy (it plans while MuJoCo steps). Four PUMA circles of 500
+      s, 2,000,004 steps, take 16.7 s with ``-j 1`` and 17.4 s with ``-j 2`` (31.4 s of
+      CPU against 26.6: the four threads contend); three of 20 s 2.8-3.0 against 3.2-3.5 s.
+    """
+    if runs >= SHORT_RUNS and steps <= SHORT_RUN_STEPS * runs:
+        return min(cores(), runs)
     return min(max(1, cores() // 2), runs) if steps >= AUTO_PARALLEL_STEPS else 1
 
 

@@ -103,8 +103,8 @@ def load_blas() -> bool:
     later ``import scipy.linalg``, finds them loaded (the same modules, the same
     functions; ``import scipy.linalg.cython_blas`` or ``from scipy.linalg import
     cython_blas`` names them, though the package, imported after, has no such attribute
-    until one of those runs). Where anything differs (no scipy, another layout, a failed load) nothing
-    stays half done, and numba imports them its own way."""
+    until one of those runs). Where anything differs (no scipy, another layout, a failed
+    load) nothing stays half done, and numba imports them its own way."""
     if all(name in sys.modules for name in BLAS_MODULES):
         return True
     if "scipy.linalg" in sys.modules:

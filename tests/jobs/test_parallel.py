@@ -14,7 +14,13 @@ from circle_scenario import puma_circle
 from kinsim.cli import main
 from kinsim.cli.progress import RunProgress
 from kinsim.jobs import parallel
-from kinsim.jobs.parallel import AUTO_PARALLEL_STEPS, default_jobs, workers
+from kinsim.jobs.parallel import (
+    AUTO_PARALLEL_STEPS,
+    SHORT_RUN_STEPS,
+    SHORT_RUNS,
+    default_jobs,
+    workers,
+)
 from kinsim.jobs.preflight import prepare
 from kinsim.recording.read import read_recording
 from kinsim.scenario.load import load_scenario
@@ -50,7 +56,9 @@ def test_parallel_run_equals_serial_run(capsys: pytest.CaptureFixture[str], tmp_
             np.testing.assert_array_equal(a[entity].values, b[entity].values, err_msg=entity)
 
 
-def test_parallel_is_the_default_only_for_long_batches(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_parallel_is_the_default_for_long_batches_and_many_short_runs(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
     monkeypatch.setattr(parallel, "cores", lambda: 8)
     assert default_jobs(AUTO_PARALLEL_STEPS - 1, 8) == 1
     assert default_jobs(AUTO_PARALLEL_STEPS, 8) == 4  # one run a pair of cores
@@ -60,6 +68,19 @@ def test_parallel_is_the_default_only_for_long_batches(monkeypatch: pytest.Monke
     assert default_jobs(10**9, 8) == 1  # a run keeps both busy already
     monkeypatch.setattr(parallel, "cores", lambda: 3)
     assert default_jobs(10**9, 8) == 1
+    # Many short runs: one a core, from SHORT_RUNS runs of SHORT_RUN_STEPS steps or fewer.
+    monkeypatch.setattr(parallel, "cores", lambda: 2)
+    assert default_jobs(74_268, 18) == 2  # the built-in suite
+    assert default_jobs(SHORT_RUN_STEPS * SHORT_RUNS, SHORT_RUNS) == 2
+    assert default_jobs(SHORT_RUN_STEPS * SHORT_RUNS + 1, SHORT_RUNS) == 1
+    assert default_jobs(3 * 1_000, SHORT_RUNS - 1) == 1  # too few to overlap
+    assert default_jobs(3 * 20_001, 3) == 1  # three 20 s circles: one process is faster
+    assert default_jobs(1_000 * 5_000, 1_000) == 2  # many, however many steps in all
+    monkeypatch.setattr(parallel, "cores", lambda: 8)
+    assert default_jobs(74_268, 18) == 8
+    assert default_jobs(5 * 1_000, 5) == 5  # never more processes than runs
+    monkeypatch.setattr(parallel, "cores", lambda: 1)
+    assert default_jobs(74_268, 18) == 1
 
 
 class Terminal(io.StringIO):
