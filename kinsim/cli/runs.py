@@ -19,7 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 from kinsim.errors import UsageError
 from kinsim.jobs.models import shared_models
-from kinsim.jobs.parallel import default_jobs, early_pool, prepare_on, run_all
+from kinsim.jobs.parallel import default_jobs, early_pool, likely_jobs, prepare_on, run_all
 from kinsim.model import jit
 from kinsim.model.fields import probe
 from kinsim.scenario.load import load_scenario, scenario_files
@@ -53,10 +53,18 @@ def cmd_run(args: argparse.Namespace) -> int:
             with early_pool(args.jobs, len(files), args.spawn, logs) as pool:
                 scenarios = _loaded(files, args.ik)
                 return _checked_run(args, files, scenarios, logs, args.jobs, pool)
-        scenarios = _loaded(files, args.ik)
-        steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
-        jobs = default_jobs(steps, len(scenarios))
-        # Where the runs ask for workers, they start now: overlapping the checks.
+        # Many files are usually many short runs (the built-in suite): their workers start
+        # now, as with -j, and are stopped should the runs prove long.
+        guess = likely_jobs(len(files))
+        with early_pool(guess, len(files), args.spawn, logs) as early:
+            scenarios = _loaded(files, args.ik)
+            steps = sum(round(sc.motion.duration / sc.sim.timestep) + 1 for sc in scenarios)
+            jobs = default_jobs(steps, len(scenarios))
+            if jobs == guess:
+                return _checked_run(args, files, scenarios, logs, jobs, early)
+            if early is not None:
+                early.stop()
+        # Where the runs ask for other workers, they start now: overlapping the checks.
         with early_pool(jobs, len(scenarios), args.spawn, logs) as pool:
             return _checked_run(args, files, scenarios, logs, jobs, pool)
 

@@ -85,6 +85,13 @@ def default_jobs(steps: int, runs: int) -> int:
     return min(max(1, cores() // 2), runs) if steps >= AUTO_PARALLEL_STEPS else 1
 
 
+def likely_jobs(runs: int) -> int:
+    """:func:`default_jobs` of ``runs`` short runs, known before their files are read: so
+    that the workers of the usual batch (the built-in suite) start while they are, as
+    with ``-j`` (where the runs prove long, the caller stops them)."""
+    return min(cores(), runs) if runs >= SHORT_RUNS else 1
+
+
 @dataclass(frozen=True)
 class Task:
     """One run for a worker: the scenario's file and how to run it."""
@@ -402,6 +409,8 @@ def early_pool(
     except BaseException:
         pool.stop(logs)  # each worker removes its half-written recording first
         raise
+    if pool.stopped:  # by the caller: the batch runs elsewhere
+        return
     if all(started.done() for started in pool.ready):
         pool.executor.shutdown()
     else:  # a worker still starting was given nothing: ended now, not waited for (~1 s)

@@ -207,6 +207,11 @@ class WorkerPool:
         warmed up."""
         self.ready = [self.executor.submit(warm_worker) for _ in range(self.jobs)]
 
+    @property
+    def stopped(self) -> bool:
+        """Whether :meth:`stop` has been called."""
+        return bool(self._context.closed)
+
     def stop(self, logs: Path | None = None) -> None:
         """End every worker: SIGTERM (each removes what it was writing), SIGKILL after
         :data:`STOP_GRACE_S`, sweep what a killed one left in ``logs``, then shut the pool

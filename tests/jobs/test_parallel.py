@@ -237,3 +237,48 @@ def test_a_worker_still_starting_when_the_batch_ends_is_ended_not_waited_for() -
     assert mp.active_children() == []
     assert started.done()
     assert started.cancelled() or started.exception() is not None  # cut, not finished
+
+
+def test_without_j_many_files_start_workers_early_and_long_runs_stop_them(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Without ``-j``, 4 files or more are taken for many short runs: their workers start
+    before the files are read (as with ``-j``). Runs that prove long (here: more steps a
+    run than SHORT_RUN_STEPS, lowered for the test) run in this process alone, the early
+    workers stopped, none left; the results are those of ``-j 1``."""
+    monkeypatch.setattr(parallel, "cores", lambda: 2)
+    started: list[int] = []
+    real = parallel.WorkerPool.warm_up
+
+    def warm_up(self: parallel.WorkerPool) -> None:
+        started.append(self.jobs)
+        real(self)
+
+    monkeypatch.setattr(parallel.WorkerPool, "warm_up", warm_up)
+    files = []
+    for k in range(SHORT_RUNS):
+        path = tmp_path / f"c{k}.toml"
+        path.write_text(puma_circle(1.0, 0.05 - 0.005 * k, name=f"c{k}"))
+        files.append(str(path))
+    argv = ["run", *files, "--json", "--no-record"]
+
+    def results() -> list[dict[str, object]]:
+        out = json.loads(capsys.readouterr().out)["results"]
+        for r in out:
+            for key in ("wall_time_s", "record_time_s", "recording"):
+                r.pop(key)
+        return out  # type: ignore[no-any-return]
+
+    assert main([*argv, "-j", "1"]) == 0
+    serial = results()
+    monkeypatch.setattr(parallel, "SHORT_RUN_STEPS", 500)  # each run has 1,001 steps
+    assert main(argv) == 0
+    assert started == [1]  # one early worker (this process is the other), then stopped
+    assert mp.active_children() == []
+    assert results() == serial
+    started.clear()
+    monkeypatch.setattr(parallel, "SHORT_RUN_STEPS", 10_000)  # short again: kept and used
+    assert main(argv) == 0
+    assert started == [1]
+    assert mp.active_children() == []
+    assert results() == serial
