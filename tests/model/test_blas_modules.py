@@ -22,14 +22,18 @@ _PROBE = textwrap.dedent(
     """
     import json, sys
     import numpy as np
+    if sys.argv[1] == "6r-first":
+        import kinsim.ik.general_6r.lapack  # LAPACK's addresses taken, nothing else loaded
     import kinsim.model.jit as jit
     if sys.argv[1] == "without":
         jit.load_blas = lambda: False  # numba's own import, as before
     from kinsim.model.pose_kernels import pose_errors
     eye = np.eye(4)[None]
-    pose_errors(eye, eye)  # the process's first compiled kernel: numba's target loads
+    if sys.argv[1] != "6r-first":
+        pose_errors(eye, eye)  # the process's first compiled kernel: numba's target loads
     first = "scipy.linalg" in sys.modules
-    # A general 6R arm (no closed-form family): its solver calls LAPACK from compiled code.
+    # A general 6R arm (no closed-form family): its solver calls LAPACK from compiled code
+    # (its module takes LAPACK's addresses as it is imported).
     from kinsim.ik.robot import Robot
     from kinsim.model.dh import DHRow, DHTable
     rng = np.random.default_rng(7)
@@ -42,6 +46,7 @@ _PROBE = textwrap.dedent(
         sol = robot.ik(t)
         gap = np.abs(np.remainder(sol.all_q - qk + np.pi, 2 * np.pi) - np.pi).max(axis=1)
         found.append(bool(sol.method == "algebraic:general_6r" and gap.min() < 1e-6))
+    after = "scipy.linalg" in sys.modules
     blas = sys.modules.get("scipy.linalg.cython_blas")
     lapack = sys.modules.get("scipy.linalg.cython_lapack")
     import scipy.linalg
@@ -49,8 +54,8 @@ _PROBE = textwrap.dedent(
     from scipy.linalg import cython_lapack as lapack_again
     same = blas_again is blas and lapack_again is lapack
     solved = scipy.linalg.solve(np.array([[2.0, 0.0], [0.0, 4.0]]), np.array([2.0, 2.0]))
-    print(json.dumps({"first": first, "found": found, "same": bool(same and blas is not None),
-                      "solved": solved.tolist()}))
+    print(json.dumps({"first": first, "after": after, "found": found,
+                      "same": bool(same and blas is not None), "solved": solved.tolist()}))
     """
 )
 
@@ -72,9 +77,19 @@ def _probe(mode: str) -> dict[str, Any]:
 def test_kernels_load_without_scipy_linalg_and_lapack_still_solves() -> None:
     now = _probe("with")
     assert now["first"] is False  # no scipy.linalg package after the first kernel
+    assert now["after"] is False  # nor after the general 6R method's LAPACK calls
     assert now["found"] == [True] * 5  # every original configuration among the solutions
     assert now["same"] is True  # a later import of scipy.linalg shares the modules
     assert now["solved"] == [1.0, 0.5]
+
+
+@pytest.mark.slow
+def test_a_general_6r_arm_first_imports_no_scipy_linalg() -> None:
+    """The general 6R method's module takes LAPACK's addresses as it is imported, before
+    any kernel is compiled or loaded: it loads the two modules the same short way."""
+    got = _probe("6r-first")
+    assert got["after"] is False
+    assert got["found"] == [True] * 5
 
 
 @pytest.mark.slow

@@ -20,9 +20,11 @@ import numpy as np
 from numba import njit, types
 from numba.extending import get_cython_function_address
 
+from kinsim.model.jit import load_blas
 from kinsim.model.transforms import FloatArray
 
 SYMBOL = "kinsim_lapack_dgeev"
+load_blas()  # cython_lapack alone, not all of scipy.linalg (see load_blas)
 for _name in ("dgeev", "dgesdd", "dgesv"):
     llvm.add_symbol(
         f"kinsim_lapack_{_name}",
