@@ -201,8 +201,9 @@ def add_run(p: argparse.ArgumentParser) -> None:
     )
     jobs_arg(
         p,
-        "scenarios run at once, one process each (default: one a core for 4 runs or more of "
-        "10,000 steps or fewer on average, one a pair of cores from 400,000 steps, else one)",
+        "scenarios run at once, one process each (default: for 4 runs or more of 10,000 "
+        "steps or fewer on average, one a core, at most one for every 4 runs and two at "
+        "least; else one a pair of cores from 400,000 steps; else one)",
     )
 
 

@@ -70,9 +70,11 @@ def default_jobs(steps: int, runs: int) -> int:
     """Processes for ``runs`` runs of ``steps`` steps in all, when ``-j`` is not given.
 
     - Many short runs (at least :data:`SHORT_RUNS`, at most :data:`SHORT_RUN_STEPS` steps
-      a run on average): one a core. Their fixed costs (each robot's model, its IK
-      binding and compiled kernels, each map, each check) are most of their time, and
-      overlap across processes. Measured on 2 cores (2026-12-24, alternated rounds): the
+      a run on average): one a core, and at most one for every :data:`SHORT_RUNS` runs
+      (two at least), so that each process's start-up (~1.5 s of CPU and ~0.2 GB) serves
+      several runs. Their fixed costs (each robot's model, its IK binding and compiled
+      kernels, each map, each check) are most of their time, and overlap across
+      processes. Measured on 2 cores (2026-12-24, alternated rounds): the
       built-in suite (18 runs, 74,268 steps) 4.23-4.68 s with ``-j 1``, 3.30-3.44 s with
       ``-j 2``; eight 10 s PUMA circles (80,008 steps) 2.15-2.63 against 1.95-2.73 s.
     - Otherwise one a pair of cores, and only from :data:`AUTO_PARALLEL_STEPS` steps: a
@@ -81,7 +83,7 @@ def default_jobs(steps: int, runs: int) -> int:
       CPU against 26.6: the four threads contend); three of 20 s 2.8-3.0 against 3.2-3.5 s.
     """
     if runs >= SHORT_RUNS and steps <= SHORT_RUN_STEPS * runs:
-        return min(cores(), runs)
+        return _short_jobs(runs)
     return min(max(1, cores() // 2), runs) if steps >= AUTO_PARALLEL_STEPS else 1
 
 
@@ -89,7 +91,11 @@ def likely_jobs(runs: int) -> int:
     """:func:`default_jobs` of ``runs`` short runs, known before their files are read: so
     that the workers of the usual batch (the built-in suite) start while they are, as
     with ``-j`` (where the runs prove long, the caller stops them)."""
-    return min(cores(), runs) if runs >= SHORT_RUNS else 1
+    return _short_jobs(runs) if runs >= SHORT_RUNS else 1
+
+
+def _short_jobs(runs: int) -> int:
+    return min(cores(), max(2, runs // SHORT_RUNS))
 
 
 @dataclass(frozen=True)

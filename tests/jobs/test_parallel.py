@@ -77,8 +77,9 @@ def test_parallel_is_the_default_for_long_batches_and_many_short_runs(
     assert default_jobs(3 * 20_001, 3) == 1  # three 20 s circles: one process is faster
     assert default_jobs(1_000 * 5_000, 1_000) == 2  # many, however many steps in all
     monkeypatch.setattr(parallel, "cores", lambda: 8)
-    assert default_jobs(74_268, 18) == 8
-    assert default_jobs(5 * 1_000, 5) == 5  # never more processes than runs
+    assert default_jobs(74_268, 18) == 4  # a process for every SHORT_RUNS runs
+    assert default_jobs(5 * 1_000, 5) == 2  # two at least
+    assert default_jobs(100 * 1_000, 100) == 8  # one a core at most
     monkeypatch.setattr(parallel, "cores", lambda: 1)
     assert default_jobs(74_268, 18) == 1
 
