@@ -25,6 +25,8 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
+from alternate import alternated
+
 ROOT = Path(__file__).resolve().parent.parent
 LOADED = """
 import sys, time
@@ -97,10 +99,7 @@ def main() -> None:
         "a pool's shutdown after a run": (lambda: _shutdown(False), lambda: _shutdown(True)),
     }
     for name, (plain, quick) in rows.items():
-        a, b = [], []
-        for k in range(args.repeat):  # alternated, each first in turn: the same machine
-            for measure, into in ((plain, a), (quick, b))[:: 1 if k % 2 else -1]:
-                into.append(measure())
+        a, b = alternated(plain, quick, args.repeat)
         print(
             f"{name:37s} the interpreter's exit {min(a) * 1e3:7.1f} ms, the quick exit "
             f"{min(b) * 1e3:7.1f} ms (best of {args.repeat}): {min(a) - min(b):+.3f} s",

@@ -36,6 +36,8 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+from alternate import alternated
+
 ROOT = Path(__file__).resolve().parent.parent
 OLD_IMPORTS = "import scipy.linalg\nfrom dm_control import mjcf\n"
 LOADS = """
@@ -106,12 +108,9 @@ def main() -> None:
             "a pool worker's start and warm-up": lambda o: _printed(WORKER, o),
         }
         for name, measure in rows.items():
-            a: list[float] = []
-            b: list[float] = []
-            for k in range(args.repeat):  # alternated, each first in turn: the same machine
-                for where, into in ((old, a), (None, b))[:: 1 if k % 2 else -1]:
-                    into.append(measure(where))
-            _report(name, a, b)
+            _report(
+                name, *alternated(lambda m=measure: m(old), lambda m=measure: m(None), args.repeat)
+            )
 
 
 def _report(name: str, a: list[float], b: list[float]) -> None:

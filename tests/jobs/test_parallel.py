@@ -30,8 +30,11 @@ NAMES = ("puma_leaves_workspace", "fivebar_figure_eight", "panda_line", "puma_ob
 FILES = [str(ROOT / "scenarios" / f"{n}.toml") for n in NAMES]
 
 
-def run_json(capsys: pytest.CaptureFixture[str], *argv: str) -> dict[str, object]:
-    code = main(["run", *FILES, "--json", *argv])
+def run_json(
+    capsys: pytest.CaptureFixture[str], *argv: str, files: list[str] = FILES
+) -> dict[str, object]:
+    """``kinsim run`` of ``files`` as JSON, without its times and paths, and its exit code."""
+    code = main(["run", *files, "--json", *argv])
     out = json.loads(capsys.readouterr().out)
     for r in out["results"]:  # type: ignore[attr-defined]
         for key in ("wall_time_s", "record_time_s", "recording"):
@@ -261,25 +264,15 @@ def test_without_j_many_files_start_workers_early_and_long_runs_stop_them(
         path = tmp_path / f"c{k}.toml"
         path.write_text(puma_circle(1.0, 0.05 - 0.005 * k, name=f"c{k}"))
         files.append(str(path))
-    argv = ["run", *files, "--json", "--no-record"]
 
-    def results() -> list[dict[str, object]]:
-        out = json.loads(capsys.readouterr().out)["results"]
-        for r in out:
-            for key in ("wall_time_s", "record_time_s", "recording"):
-                r.pop(key)
-        return out  # type: ignore[no-any-return]
-
-    assert main([*argv, "-j", "1"]) == 0
-    serial = results()
+    serial = run_json(capsys, "--no-record", "-j", "1", files=files)
+    assert serial["code"] == 0
     monkeypatch.setattr(parallel, "SHORT_RUN_STEPS", 500)  # each run has 1,001 steps
-    assert main(argv) == 0
+    assert run_json(capsys, "--no-record", files=files) == serial
     assert started == [1]  # one early worker (this process is the other), then stopped
     assert mp.active_children() == []
-    assert results() == serial
     started.clear()
     monkeypatch.setattr(parallel, "SHORT_RUN_STEPS", 10_000)  # short again: kept and used
-    assert main(argv) == 0
+    assert run_json(capsys, "--no-record", files=files) == serial
     assert started == [1]
     assert mp.active_children() == []
-    assert results() == serial

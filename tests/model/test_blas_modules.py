@@ -109,6 +109,14 @@ def clean_modules(monkeypatch: pytest.MonkeyPatch) -> dict[str, Any]:
     return sys.modules
 
 
+def _answer(modules: dict[str, Any]) -> bool:
+    """:func:`jit.load_blas`'s answer, asserting that it left ``modules`` as they were."""
+    before = dict(modules)
+    got = jit.load_blas()
+    assert dict(modules) == before
+    return got
+
+
 def _fake_scipy(monkeypatch: pytest.MonkeyPatch, folder: Path) -> None:
     fake = types.ModuleType("scipy")
     fake.__file__ = str(folder / "scipy" / "__init__.py")
@@ -120,27 +128,21 @@ def test_already_loaded_is_true_and_loads_nothing(
 ) -> None:
     for name in jit.BLAS_MODULES:
         monkeypatch.setitem(clean_modules, name, types.ModuleType(name))
-    before = dict(clean_modules)
-    assert jit.load_blas() is True
-    assert dict(clean_modules) == before
+    assert _answer(clean_modules) is True
 
 
 def test_package_imported_leaves_it_to_numba(
     clean_modules: dict[str, Any], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setitem(clean_modules, "scipy.linalg", types.ModuleType("scipy.linalg"))
-    before = dict(clean_modules)
-    assert jit.load_blas() is False
-    assert dict(clean_modules) == before
+    assert _answer(clean_modules) is False
 
 
 def test_another_layout_loads_nothing(
     clean_modules: dict[str, Any], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     _fake_scipy(monkeypatch, tmp_path)  # no linalg folder there
-    before = dict(clean_modules)
-    assert jit.load_blas() is False
-    assert dict(clean_modules) == before
+    assert _answer(clean_modules) is False
 
 
 def test_a_failed_load_leaves_no_module(
@@ -155,6 +157,4 @@ def test_a_failed_load_leaves_no_module(
     suffix = importlib.machinery.EXTENSION_SUFFIXES[0]
     (linalg / f"cython_blas{suffix}").write_bytes(b"not a shared object")
     _fake_scipy(monkeypatch, tmp_path)
-    before = dict(clean_modules)
-    assert jit.load_blas() is False
-    assert dict(clean_modules) == before
+    assert _answer(clean_modules) is False
