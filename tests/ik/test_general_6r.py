@@ -457,3 +457,36 @@ def test_a_matrix_proven_well_conditioned_is_so() -> None:
         elif k % 7 and condition < 1e-3 / score:
             raise AssertionError(f"not proven: condition {condition:.3g}, score {score:.3g}")
     assert proven > 200
+
+
+def test_a_calibration_split_over_two_threads_answers_as_one_thread(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """The calibration's check, half of it on the helper thread: the same answer as on one
+    thread for every place of a configuration it cannot recover (NaN: its pose is no
+    rigid transform), and for a reading that recovers nothing (axes 1 and 2 parallel,
+    read from the base)."""
+    rng = np.random.default_rng(53)
+    robot = _robot(rng, "modified")
+    solver = general_6r.General6R(robot)
+    h = math.pi / 2
+    geometry = [(0, 0, 0, 0), (0, 0.3, 0, 0), (h, 0.2, 0.1, 0)]
+    geometry += [(h, 0.1, 0.3, 0), (h, 0.05, 0.1, 0), (h, 0.1, 0, 0)]
+    parallel = Robot(DHTable("par12", "modified", tuple(DHRow("R", *x) for x in geometry)))
+    cases = [(solver, robot.random_q(24, rng), True)]
+    for row in (0, 5, 11, 12, 23):
+        q = robot.random_q(24, rng)
+        q[row] = math.nan
+        cases.append((solver, q, False))
+    cases.append((general_6r.General6R(parallel), parallel.random_q(24, rng), False))
+    helper = general_6r._helper()
+    if helper is None:
+        pytest.skip("one core: no helper thread")
+    handed = []
+    submit = helper.submit
+    monkeypatch.setattr(helper, "submit", lambda *a: handed.append(len(a[1])) or submit(*a))
+    split = [general_6r.recovers(s, q) for s, q, _ in cases]
+    assert handed == [12] * len(cases)
+    monkeypatch.setattr(general_6r, "_helper", lambda: None)
+    alone = [general_6r.recovers(s, q) for s, q, _ in cases]
+    assert split == alone == [want for _, _, want in cases]

@@ -1021,7 +1021,7 @@ def pack(
     return out
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", nogil=True)
 def entry(
     mode: int, arm: FloatArray, target: FloatArray, ref: FloatArray, has_ref: bool, out: FloatArray
 ) -> tuple[int, bool, int, int]:

@@ -41,8 +41,11 @@ freedom, such as six parallel axes) stays numeric.
 from __future__ import annotations
 
 import math
+import os
+import threading
 import weakref
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 from numba import typeof
@@ -140,10 +143,24 @@ class General6R:
 
     def recovers(self, q: FloatArray) -> bool:
         """Each configuration ``q (N, 6)`` is among the solutions of its pose (the arm's
-        DH walk), and no pose's elimination is degenerate."""
+        DH walk), and no pose's elimination is degenerate.
+
+        Half of them are checked on a second thread where there is a second core (the
+        compiled entry releases the GIL, and reads the arm only): an arm's calibration
+        is most of its first call (24 eliminations of ~0.1 ms)."""
         run, arm, mode = self._run, self._arm, kernel.RECOVERS
         qs = np.ascontiguousarray(q, dtype=float)
-        return all(run(mode, arm, _EYE, x, False, _SCRATCH)[0] == 0 for x in qs)
+
+        def each(rows: FloatArray) -> bool:
+            return all(run(mode, arm, _EYE, x, False, _SCRATCH)[0] == 0 for x in rows)
+
+        helper = _helper() if len(qs) >= _SPLIT else None
+        if helper is None:
+            return each(qs)
+        half = len(qs) // 2
+        theirs = helper.submit(each, qs[half:])
+        mine = each(qs[:half])
+        return theirs.result() and mine
 
     def solve(self, targets: FloatArray, q_ref: FloatArray | None) -> Candidates:
         """:class:`Candidates` for ``targets (M, 4, 4)``; degenerate targets numerically."""
@@ -180,6 +197,40 @@ def _entry_point(arm: FloatArray) -> Callable[..., tuple[int, bool, int, int]]:
         types = tuple(map(typeof, (kernel.SOLVE, arm, _EYE, _ZERO_REF, False, _SCRATCH)))
         _ENTRY.append(kernel.entry.overloads[types].entry_point)  # type: ignore[attr-defined]
     return _ENTRY[0]
+
+
+_SPLIT = 4
+"""Configurations of a check worth splitting over two threads (a thread's hand-over costs
+~20-50 us, an elimination ~100)."""
+_HELPERS: list[ThreadPoolExecutor | None] = []
+_HELPERS_LOCK = threading.Lock()
+
+
+def _forget_helper() -> None:
+    """In a forked child, which has none of its parent's threads: a helper of its own."""
+    global _HELPERS_LOCK
+    _HELPERS.clear()
+    _HELPERS_LOCK = threading.Lock()
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_forget_helper)
+
+
+def _helper() -> ThreadPoolExecutor | None:
+    """The process's one helper thread for calibrations (started on first use), or None
+    on a single core."""
+    if not _HELPERS:
+        with _HELPERS_LOCK:
+            if not _HELPERS:
+                try:
+                    cores = len(os.sched_getaffinity(0))
+                except (AttributeError, OSError):
+                    cores = os.cpu_count() or 1
+                _HELPERS.append(
+                    ThreadPoolExecutor(1, thread_name_prefix="kinsim-6r") if cores > 1 else None
+                )
+    return _HELPERS[0]
 
 
 def recovers(solver: General6R, q: FloatArray | None = None) -> bool:
