@@ -166,26 +166,59 @@ class Labels(dict[int, tuple[str, ...]]):
         return made
 
 
-_Q = slice(None, 6)  # a slice built once: ~0.15 us a field read
+_Q_COLUMNS = slice(None, 6)  # a slice built once: ~0.15 us a field read
 
 
-def _made_once(make: Callable[[SortedRows], Any]) -> Any:
+class _MadeOnce:
     """A field of :class:`SortedRows` made by ``make`` on first access and kept in the
-    instance's ``__dict__`` under its own name (as a dataclass keeps it); assigning it, as
-    the dataclass ``__init__`` of :func:`dataclasses.replace` does, sets it."""
-    name = make.__name__
+    instance's ``__dict__`` under its own name, as a dataclass keeps it: a descriptor
+    without ``__set__``, so that every later read is a plain attribute read (~30 ns, not
+    a Python call), and the dataclass ``__init__`` of :func:`dataclasses.replace` sets it
+    like any field."""
 
-    def get(self: SortedRows) -> Any:
-        d = self.__dict__
-        value = d.get(name, d)  # d: not made yet (a KeyError costs ~0.5 us)
-        if value is d:
-            value = d[name] = make(self)
+    def __init__(self, make: Callable[[SortedRows], Any]) -> None:
+        self.make, self.name, self.__doc__ = make, make.__name__, make.__doc__
+
+    def __get__(self, obj: SortedRows | None, cls: type | None = None) -> Any:
+        if obj is None:
+            return self
+        value = obj.__dict__[self.name] = self.make(obj)
         return value
 
-    def put(self: SortedRows, value: Any) -> None:
-        self.__dict__[name] = value
 
-    return property(get, put, doc=make.__doc__)
+class _Q:
+    """:attr:`IKSolution.q` of a :class:`SortedRows`, made on first access (the field read
+    most: its code here, one Python call, not two)."""
+
+    __slots__ = ()
+
+    def __get__(self, obj: SortedRows | None, cls: type | None = None) -> Any:
+        if obj is None:
+            return self
+        block, slot, got, _ = obj._raw
+        value = obj.__dict__["q"] = block[slot, 0, : got >> 5 & 31, _Q_COLUMNS]
+        return value
+
+
+class _Branches:
+    """:attr:`IKSolution.branches` of a :class:`SortedRows`, made on first access (as
+    :class:`_Q`: the label lookup of :meth:`Labels.of` inlined)."""
+
+    __slots__ = ()
+
+    def __get__(self, obj: SortedRows | None, cls: type | None = None) -> Any:
+        if obj is None:
+            return self
+        _, _, got, (labels, _) = obj._raw
+        rows = got >> 5 & 31
+        if isinstance(labels, Labels):
+            value = labels.get(got & ~2047 | rows)
+            if value is None:
+                value = labels.of(got, rows)
+        else:
+            value = obj.all_branches[:rows]
+        obj.__dict__["branches"] = value
+        return value
 
 
 class SortedRows(IKSolution):
@@ -204,58 +237,50 @@ class SortedRows(IKSolution):
     # :meth:`of` or :data:`SET_RAW` only; a reason, where there is one, set as the field.
     _raw: tuple[FloatArray, int, int, tuple[tuple[str, ...] | Labels, str]]
 
-    @_made_once
-    def q(self) -> FloatArray:
-        block, slot, got, _ = self._raw
-        return block[slot, 0, : got >> 5 & 31, _Q]
+    q = _Q()
 
-    @_made_once
+    @_MadeOnce
     def all_q(self) -> FloatArray:
         block, slot, got, _ = self._raw
-        return block[slot, 0, : got & 31, _Q]
+        return block[slot, 0, : got & 31, _Q_COLUMNS]
 
-    @_made_once
+    @_MadeOnce
     def all_branches(self) -> tuple[str, ...]:
         block, slot, got, (labels, _) = self._raw
         if isinstance(labels, Labels):
             return labels.of(got, got & 31)
         return tuple(map(labels.__getitem__, block[slot, 0, : got & 31, 8].astype(int).tolist()))
 
-    @_made_once
-    def branches(self) -> tuple[str, ...]:
-        got, labels = self._raw[2], self._raw[3][0]
-        if isinstance(labels, Labels):
-            return labels.of(got, got >> 5 & 31)
-        return self.all_branches[: got >> 5 & 31]
+    branches = _Branches()
 
-    @_made_once
+    @_MadeOnce
     def within_limits(self) -> np.ndarray:
         got = self._raw[2]
         return _WITHIN[got & 31][got >> 5 & 31]
 
-    @_made_once
+    @_MadeOnce
     def position_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
         return block[slot, 0, : got >> 5 & 31, 6]
 
-    @_made_once
+    @_MadeOnce
     def rotation_error(self) -> FloatArray:
         block, slot, got, _ = self._raw
         return block[slot, 0, : got >> 5 & 31, 7]
 
-    @_made_once
+    @_MadeOnce
     def reachable(self) -> bool:
         return self._raw[2] >> 5 & 31 > 0
 
-    @_made_once
+    @_MadeOnce
     def singular(self) -> bool:
         return bool(self._raw[2] & 1024)
 
-    @_made_once
+    @_MadeOnce
     def method(self) -> str:
         return self._raw[3][1]
 
-    @_made_once
+    @_MadeOnce
     def reason(self) -> str:
         return ""
 
