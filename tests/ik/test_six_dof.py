@@ -316,6 +316,7 @@ def test_a_single_pose_result_reads_copies_and_pickles_as_its_fields() -> None:
         assert isinstance(sol, IKSolution)
         assert repr(sol).startswith("IKSolution(q=array(")
         assert sol.q is sol.q
+        assert sol.branches is sol.branches
         assert sol.all_branches is sol.all_branches
         for other in (pickle.loads(pickle.dumps(sol)), copy.copy(sol)):
             assert type(other) is IKSolution
