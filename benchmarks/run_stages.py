@@ -32,6 +32,7 @@ from __future__ import annotations
 import argparse
 import functools
 import os
+import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Callable
@@ -96,12 +97,10 @@ def main() -> None:
     def circle(seconds: float) -> Any:
         text = base.replace("duration = 4.0", f"duration = {seconds}")
         assert text != base
-        path = Path(f"/tmp/kinsim_stages_{os.getpid()}_{seconds:g}.toml")
-        path.write_text(text)
-        try:
+        with tempfile.TemporaryDirectory() as tmp:
+            path = Path(tmp) / "puma_circle.toml"
+            path.write_text(text)
             return load_scenario(path)
-        finally:
-            path.unlink()
 
     short, long = circle(args.short), circle(args.long)
     run_scenario(short, None, keep="none")  # warm: kernels loaded, model text kept

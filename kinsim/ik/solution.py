@@ -202,7 +202,7 @@ class _Q:
 
 class _Branches:
     """:attr:`IKSolution.branches` of a :class:`SortedRows`, made on first access (as
-    :class:`_Q`: the label lookup of :meth:`Labels.of` inlined)."""
+    :class:`_Q`)."""
 
     __slots__ = ()
 
@@ -211,12 +211,7 @@ class _Branches:
             return self
         _, _, got, (labels, _) = obj._raw
         rows = got >> 5 & 31
-        if isinstance(labels, Labels):
-            value = labels.get(got & ~2047 | rows)
-            if value is None:
-                value = labels.of(got, rows)
-        else:
-            value = obj.all_branches[:rows]
+        value = labels.of(got, rows) if isinstance(labels, Labels) else obj.all_branches[:rows]
         obj.__dict__["branches"] = value
         return value
 

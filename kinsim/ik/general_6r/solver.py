@@ -47,6 +47,7 @@ import weakref
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
+import numba
 import numpy as np
 from numba import typeof
 
@@ -219,16 +220,14 @@ if hasattr(os, "register_at_fork"):
 
 def _helper() -> ThreadPoolExecutor | None:
     """The process's one helper thread for calibrations (started on first use), or None
-    on a single core."""
+    where numba may use one thread only (``NUMBA_NUM_THREADS``: the cores this process
+    may run on, unless a user set fewer)."""
     if not _HELPERS:
         with _HELPERS_LOCK:
             if not _HELPERS:
-                try:
-                    cores = len(os.sched_getaffinity(0))
-                except (AttributeError, OSError):
-                    cores = os.cpu_count() or 1
+                two = numba.config.NUMBA_NUM_THREADS > 1  # type: ignore[attr-defined]
                 _HELPERS.append(
-                    ThreadPoolExecutor(1, thread_name_prefix="kinsim-6r") if cores > 1 else None
+                    ThreadPoolExecutor(1, thread_name_prefix="kinsim-6r") if two else None
                 )
     return _HELPERS[0]
 
